@@ -1,0 +1,55 @@
+"""Inverse real 2-D FFT backends behind one small interface.
+
+A backend is built for a :class:`clrough.device.Device` and has
+
+- ``name``: ``"scipy"``, ``"vkfft"`` or ``"clfft"``;
+- ``irfft2(spectrum, shape)``: from the half spectrum (device array, complex64, shape
+  ``(ny, nx//2 + 1)``) to the real field (device array, float32, shape ``(ny, nx)``),
+  normalised by ``1/(nx*ny)`` like ``numpy.fft.irfft2``.
+"""
+
+from ..errors import ParameterError
+
+BACKENDS = ("scipy", "vkfft", "clfft")
+
+
+def available_backends():
+    """Names of the backends whose library can be imported here."""
+    names = ["scipy"]
+    for name, module in (("vkfft", "pyvkfft.opencl"), ("clfft", "gpyfft")):
+        try:
+            __import__(module)
+        except ImportError:
+            continue
+        names.append(name)
+    return names
+
+
+def default_backend_name(device):
+    """The measured default for the device type (README: "FFT backends").
+
+    The host transform wins on CPU devices (scipy's pocketfft with threads beats the OpenCL
+    FFTs running through PoCL, and the heights go to host memory for free); on a GPU the
+    device-resident VkFFT avoids the PCIe round trip when pyvkfft is installed.
+    """
+    if device.is_gpu and "vkfft" in available_backends():
+        return "vkfft"
+    return "scipy"
+
+
+def make_backend(device, name=None):
+    """The backend ``name`` (default: :func:`default_backend_name`) for ``device``."""
+    name = default_backend_name(device) if name is None else name
+    if name not in BACKENDS:
+        raise ParameterError("--fft", f"one of {', '.join(BACKENDS)}", name)
+    if name not in available_backends():
+        extra = {"vkfft": "pip install 'clrough[vkfft]' (needs the OpenCL headers)",
+                 "clfft": "Debian's python3-gpyfft"}[name]
+        raise ParameterError("--fft", f"an installed backend ({extra} for {name})", name)
+    if name == "scipy":
+        from .host import HostFFT as backend
+    elif name == "vkfft":
+        from .vkfft import VkFFT as backend
+    else:
+        from .clfft import ClFFT as backend
+    return backend(device)

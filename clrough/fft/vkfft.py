@@ -1,0 +1,24 @@
+"""VkFFT backend through ``pyvkfft.opencl``: the transform stays on the device."""
+
+import numpy as np
+import pyopencl.array as cl_array
+from pyvkfft.opencl import VkFFTApp
+
+
+class VkFFT:
+    """Out-of-place complex-to-real inverse transform, one cached plan per shape."""
+
+    name = "vkfft"
+
+    def __init__(self, device):
+        self.device = device
+        self._apps = {}
+
+    def irfft2(self, spectrum, shape):
+        if shape not in self._apps:
+            # norm=1: the inverse is scaled by 1/size, as numpy's irfft2.
+            self._apps[shape] = VkFFTApp(shape, np.float32, self.device.queue, ndim=2,
+                                         inplace=False, r2c=True, norm=1)
+        z = cl_array.empty(self.device.queue, shape, np.float32)
+        self._apps[shape].ifft(spectrum, z)
+        return z

@@ -1,0 +1,209 @@
+"""The PSD model of the topographies, its closed-form moments, and the simulation grid.
+
+Conventions (see ``docs/conventions.md``): wavenumbers in cycles per unit length,
+``k = 1/wavelength``; radial moments ``M_i = 2*pi * int k**(i+1) S(k) dk``;
+``Rq = sqrt(M0)``, ``lambda0 = sqrt(M0/M2)/2``, ``delta_z = sqrt(1 - M1**2/(M0*M2))``.
+The PSD is zero below ``kL`` (default ``1/L``) and above ``ks``; the grid step is
+``dx = 1/(12*ks)``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import ParameterError
+
+POINTS_PER_SHORTEST_WAVELENGTH = 12
+TRACK_FACTOR = 5
+
+
+def _power_integral(a, b, p):
+    """``int_a^b k**(p-1) dk`` for any real p, stable near and at p = 0 (the log case)."""
+    log_ratio = np.log(b / a)
+    x = p * log_ratio
+    phi = 1.0 if x == 0 else np.expm1(x) / x
+    return a**p * log_ratio * phi
+
+
+@dataclass(frozen=True)
+class PSD:
+    """Radial isotropic PSD: ``S0`` on [kL, kl), ``S0*(kl/k)**alpha`` on [kl, ks], 0 elsewhere.
+
+    Parameters
+    ----------
+    S0 : float
+        Plateau level, length**4 (height**2 * length**2).
+    kL, kl, ks : float
+        Lowest, roll-off and highest wavenumbers, cycles per length, ``0 < kL < kl <= ks``.
+    alpha : float
+        Slope of the self-affine part, ``alpha > 2`` (Hurst exponent ``alpha/2 - 1``).
+    """
+
+    S0: float
+    kL: float
+    kl: float
+    ks: float
+    alpha: float
+
+    def __post_init__(self):
+        if not self.alpha > 2:
+            raise ParameterError("alpha", "> 2", self.alpha)
+        if not self.S0 > 0:
+            raise ParameterError("S0", "> 0", self.S0)
+        if not 0 < self.kl <= self.ks:
+            raise ParameterError("kl", f"in (0, ks={self.ks}]", self.kl)
+        if not 0 < self.kL < self.kl:
+            raise ParameterError(
+                "kL", f"in (0, kl={self.kl:.6g}) so the PSD has a plateau (a larger slider)", self.kL)
+
+    def __call__(self, k):
+        """S(k) for radial wavenumbers k (cycles per length), length**4."""
+        k = np.asarray(k, dtype=float)
+        with np.errstate(divide="ignore"):
+            tail = self.S0 * (self.kl / k) ** self.alpha
+        s = np.where(k < self.kl, self.S0, tail)
+        return np.where((k >= self.kL) & (k <= self.ks), s, 0.0)
+
+    def moment(self, i):
+        """Radial moment ``M_i = 2*pi int k**(i+1) S(k) dk`` in closed form.
+
+        The power-law integral is written as ``kl**p ln(ks/kl) expm1(x)/x`` with
+        ``p = i + 2 - alpha``, ``x = p ln(ks/kl)``: it reduces exactly to the paper's
+        logarithmic cases (alpha = 3 for M1, alpha = 4 for M2) and stays accurate near them.
+        """
+        n = i + 2
+        plateau = (self.kl**n - self.kL**n) / n
+        tail = self.kl**self.alpha * _power_integral(self.kl, self.ks, n - self.alpha)
+        return 2 * np.pi * self.S0 * (plateau + tail)
+
+    @property
+    def M0(self):
+        return self.moment(0)
+
+    @property
+    def M1(self):
+        return self.moment(1)
+
+    @property
+    def M2(self):
+        return self.moment(2)
+
+    @property
+    def Rq(self):
+        """rms height, height units."""
+        return np.sqrt(self.M0)
+
+    @property
+    def lambda0(self):
+        """Central wavelength ``sqrt(M0/M2)/2``, length units."""
+        return 0.5 * np.sqrt(self.M0 / self.M2)
+
+    @property
+    def delta_z(self):
+        """Spectral bandwidth ``sqrt(1 - M1**2/(M0 M2))``, in [0, 1]."""
+        return np.sqrt(1 - self.M1**2 / (self.M0 * self.M2))
+
+    @property
+    def b(self):
+        return self.kl / self.ks
+
+    @property
+    def H(self):
+        """Hurst exponent ``alpha/2 - 1``."""
+        return self.alpha / 2 - 1
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Sizes of the discretised slider and track (points), and the grid step ``dx`` (length).
+
+    Arrays are stored ``[y, x]`` with x, the sliding direction, contiguous.
+    """
+
+    Ls: int
+    dx: float
+    track_factor: int = TRACK_FACTOR
+
+    @property
+    def slider_shape(self):
+        return (self.Ls, self.Ls)
+
+    @property
+    def track_shape(self):
+        return (self.Ls, self.track_factor * self.Ls)
+
+    @property
+    def positions(self):
+        """Number of slider positions u = 0 ... (track_factor - 1) * Ls."""
+        return (self.track_factor - 1) * self.Ls + 1
+
+
+@dataclass(frozen=True)
+class Model:
+    """A simulation case: the PSD of both surfaces and the slider side ``L`` (length)."""
+
+    psd: PSD
+    L: float
+    track_factor: int = TRACK_FACTOR
+
+    @classmethod
+    def from_physical(cls, S0, kl, ks, alpha, L, kL=None, track_factor=TRACK_FACTOR):
+        """Build from S0 (length**4), kl, ks (cycles/length), alpha and L (length).
+
+        ``kL`` defaults to ``1/L``.
+        """
+        if not L > 0:
+            raise ParameterError("L", "> 0", L)
+        psd = PSD(S0=S0, kL=1.0 / L if kL is None else kL, kl=kl, ks=ks, alpha=alpha)
+        return cls(psd=psd, L=L, track_factor=track_factor)
+
+    @classmethod
+    def from_dimensionless(cls, alpha, b, L_tilde, kL_factor=1.0, track_factor=TRACK_FACTOR):
+        """Build in the units Rq = 1, lambda0 = 1 from alpha, b = kl/ks and L_tilde = L/lambda0.
+
+        ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
+        """
+        if not alpha > 2:
+            raise ParameterError("alpha", "> 2", alpha)
+        if not 0 < b <= 1:
+            raise ParameterError("b", "in (0, 1]", b)
+        if not L_tilde > 0:
+            raise ParameterError("L_tilde", "> 0", L_tilde)
+        kL = kL_factor / L_tilde
+
+        def lambda0_minus_one(ks):
+            return PSD(1.0, kL, b * ks, ks, alpha).lambda0 - 1.0
+
+        ks_min = kL / b * (1 + 1e-12)
+        if lambda0_minus_one(ks_min) <= 0:
+            needed = _smallest_L_tilde(alpha, b, kL_factor)
+            raise ParameterError(
+                "L_tilde", f"> {needed:.4g} for alpha={alpha}, b={b} so that kL < kl", L_tilde)
+        ks = brentq(lambda0_minus_one, ks_min, 1e6, xtol=1e-15, rtol=1e-15)
+        unit = PSD(1.0, kL, b * ks, ks, alpha)
+        psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
+        return cls(psd=psd, L=float(L_tilde), track_factor=track_factor)
+
+    @property
+    def L_tilde(self):
+        """Slider side in units of lambda0."""
+        return self.L / self.psd.lambda0
+
+    @property
+    def N(self):
+        """The paper's number of independent patches, ``(4/pi) L_tilde**2``."""
+        return 4 / np.pi * self.L_tilde**2
+
+    @property
+    def grid(self):
+        """The grid: ``dx = 1/(12 ks)`` and ``Ls = round(L/dx)`` points per slider side."""
+        dx = 1.0 / (POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks)
+        return Grid(Ls=max(1, int(round(self.L / dx))), dx=dx, track_factor=self.track_factor)
+
+
+def _smallest_L_tilde(alpha, b, kL_factor):
+    """The L_tilde at which kL reaches kl (the plateau vanishes), for the error message."""
+    # With kl -> kL the PSD is a pure power law on [kL, kL/b], so lambda0 * kL is fixed.
+    kl = 1.0 + 1e-9
+    return kL_factor / PSD(1.0, 1.0, kl, kl / b, alpha).lambda0

@@ -1,0 +1,1 @@
+"""OpenCL C sources of clrough, installed as package data and built by name by ``clrough.device``."""

@@ -1,0 +1,71 @@
+// Spectral fill of a Gaussian topography, and a white-noise (iid Gaussian) field.
+//
+// Both draw from Philox4x32-10 keyed by (seed) with counter (kx, ky, draw, surface) for the
+// spectrum and (i, j, draw, surface | 0x80000000) for white noise: every value depends only on
+// its own indices, so a seed gives the same surface on every device, backend and tiling.
+
+#include <pyopencl-random123/philox.cl>
+
+#define TWO_PI_F 6.28318530717958647692f
+
+// Uniform in [0, 1) from the 24 high bits of a 32-bit word (exact in float32).
+inline float unit_float(uint w) { return (float)(w >> 8) * 0x1.0p-24f; }
+
+// The radial PSD (PHYSICS.md): S0 on [kL, kl), S0 (kl/k)^alpha on [kl, ks], 0 elsewhere.
+inline float psd(float k, float S0, float kL, float kl, float ks, float alpha)
+{
+    if (k < kL || k > ks) return 0.0f;
+    return k < kl ? S0 : S0 * pow(kl / k, alpha);
+}
+
+// Half spectrum F[iy, kx], kx = 0 .. nx/2 (the layout of an inverse real FFT along x), of an
+// ny x nx surface with grid step dx; the inverse transform normalised by 1/(nx ny) gives z.
+// The amplitude is the paper's Eq. (A), A = sqrt(nx ny S(|k|) / dx^2), with
+// k = (kx / (nx dx), ky / (ny dx)) in cycles per length. Phases are uniform in [0, 2 pi).
+// Hermitian symmetry: in the columns kx = 0 and kx = nx/2 both members of a pair (ky, -ky)
+// are stored, so the member with ky < 0 takes minus the phase of its partner. Self-conjugate
+// modes (k = 0 and Nyquist corners) are set to zero: the PSD vanishes there (kL > 0, ks is a
+// sixth of Nyquist).
+__kernel void fill_spectrum(__global float2 *F, const int nx, const int ny, const float dx,
+                            const float S0, const float kL, const float kl, const float ks,
+                            const float alpha, const uint seed_lo, const uint seed_hi,
+                            const uint draw, const uint surface)
+{
+    const int ix = get_global_id(0), iy = get_global_id(1);
+    const int nxh = nx / 2 + 1;
+    if (ix >= nxh || iy >= ny) return;
+
+    const int ky = (2 * iy <= ny) ? iy : iy - ny;
+    const float kx_c = ix / (nx * dx), ky_c = ky / (ny * dx);
+    const float S = psd(hypot(kx_c, ky_c), S0, kL, kl, ks, alpha);
+
+    const bool own_column = (ix == 0) || (2 * ix == nx);
+    const bool self_conjugate = own_column && (ky == 0 || 2 * ky == ny);
+    const int sign = (own_column && ky < 0) ? -1 : 1;
+
+    float2 value = (float2)(0.0f, 0.0f);
+    if (!self_conjugate && S > 0.0f) {
+        philox4x32_ctr_t ctr = {{(uint)ix, (uint)(sign * ky), draw, surface}};
+        philox4x32_key_t key = {{seed_lo, seed_hi}};
+        const philox4x32_ctr_t r = philox4x32(ctr, key);
+        const float phase = sign * TWO_PI_F * unit_float(r.v[0]);
+        const float A = sqrt((float)nx * (float)ny * S) / dx;
+        value = (float2)(A * cos(phase), A * sin(phase));
+    }
+    F[(size_t)iy * nxh + ix] = value;
+}
+
+// iid standard Gaussian heights z[j, i] by Box-Muller on one Philox draw per point.
+__kernel void fill_white(__global float *z, const int nx, const int ny,
+                         const uint seed_lo, const uint seed_hi,
+                         const uint draw, const uint surface)
+{
+    const int i = get_global_id(0), j = get_global_id(1);
+    if (i >= nx || j >= ny) return;
+    philox4x32_ctr_t ctr = {{(uint)i, (uint)j, draw, surface | 0x80000000u}};
+    philox4x32_key_t key = {{seed_lo, seed_hi}};
+    const philox4x32_ctr_t r = philox4x32(ctr, key);
+    const float u1 = 1.0f - unit_float(r.v[0]);  // in (0, 1]: log is finite
+    const float u2 = unit_float(r.v[1]);
+    z[(size_t)j * nx + i] = sqrt(-2.0f * log(u1)) * cos(TWO_PI_F * u2);
+}
