@@ -35,7 +35,7 @@ class PSD:
     S0 : float
         Plateau level, length**4 (height**2 * length**2).
     kL, kl, ks : float
-        Lowest, roll-off and highest wavenumbers, cycles per length, ``0 < kL < kl <= ks``.
+        Lowest, roll-off and highest wavenumbers, cycles per length, ``0 <= kL < kl <= ks``.
     alpha : float
         Slope of the self-affine part, ``alpha > 2`` (Hurst exponent ``alpha/2 - 1``).
     """
@@ -53,9 +53,9 @@ class PSD:
             raise ParameterError("S0", "> 0", self.S0)
         if not 0 < self.kl <= self.ks:
             raise ParameterError("kl", f"in (0, ks={self.ks}]", self.kl)
-        if not 0 < self.kL < self.kl:
+        if not 0 <= self.kL < self.kl:
             raise ParameterError(
-                "kL", f"in (0, kl={self.kl:.6g}) so the PSD has a plateau (a larger slider)", self.kL)
+                "kL", f"in [0, kl={self.kl:.6g}) so the PSD has a plateau (a larger slider)", self.kL)
 
     def __call__(self, k):
         """S(k) for radial wavenumbers k (cycles per length), length**4."""
@@ -175,8 +175,8 @@ class Model:
         def lambda0_minus_one(ks):
             return PSD(1.0, kL, b * ks, ks, alpha).lambda0 - 1.0
 
-        ks_min = kL / b * (1 + 1e-12)
-        if lambda0_minus_one(ks_min) <= 0:
+        ks_min = max(kL / b * (1 + 1e-12), 1e-6)
+        if kL > 0 and lambda0_minus_one(ks_min) <= 0:
             needed = _smallest_L_tilde(alpha, b, kL_factor)
             raise ParameterError(
                 "L_tilde", f"> {needed:.4g} for alpha={alpha}, b={b} so that kL < kl", L_tilde)

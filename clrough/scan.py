@@ -38,6 +38,14 @@ def scan_reference(track, slider):
                     dtype=np.float32)
 
 
+def band_layout(npos, Ls, compute_units):
+    """(position blocks, row bands, rows per band): about 8 work-groups per compute unit."""
+    blocks = -(-npos // SPAN)
+    bands = min(Ls, max(1, -(-8 * compute_units // blocks)))
+    rows_per_band = -(-Ls // bands)
+    return blocks, -(-Ls // rows_per_band), rows_per_band
+
+
 class Scanner:
     """d0 of device-resident surfaces on one device, by the method named.
 
@@ -68,10 +76,7 @@ class Scanner:
                 raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
                                      " (it holds NaN, inf or larger values)")
         Ls, track_nx = slider.shape[0], track.shape[1]
-        blocks = -(-npos // SPAN)
-        bands = self._bands(blocks, Ls)
-        rows_per_band = -(-Ls // bands)
-        bands = -(-Ls // rows_per_band)
+        blocks, bands, rows_per_band = band_layout(npos, Ls, self.device.cl_device.max_compute_units)
         queue = self.device.queue
         partial = cl_array.empty(queue, (bands, npos), np.float32)
         self._scan_brute(
@@ -82,11 +87,6 @@ class Scanner:
         self._reduce_bands(queue, (npos,), None, partial.data, np.int32(bands),
                                   np.int32(npos), d0.data)
         return d0.get()
-
-    def _bands(self, blocks, Ls):
-        """Row bands so that the device has about 8 work-groups per compute unit."""
-        units = self.device.cl_device.max_compute_units
-        return int(min(Ls, max(1, -(-8 * units // blocks))))
 
     def pairs(self, track_shape, slider_shape):
         """Subtract-and-max pairs evaluated by this method for one scan."""

@@ -9,6 +9,7 @@ The numpy twins at the end of this module recompute the same values for tests.
 from dataclasses import dataclass
 
 import numpy as np
+import pyopencl as cl
 import pyopencl.array as cl_array
 
 from .errors import ParameterError
@@ -65,7 +66,9 @@ class SurfaceGenerator:
         self.model = model
         self.white = isinstance(model, WhiteNoise)
         self.fft = None if self.white else make_backend(device, fft)
-        self.program = device.program("spectrum")
+        program = device.program("spectrum")
+        self._fill_spectrum = cl.Kernel(program, "fill_spectrum")
+        self._fill_white = cl.Kernel(program, "fill_white")
 
     @property
     def fft_name(self):
@@ -77,7 +80,7 @@ class SurfaceGenerator:
         psd, dx = self.model.psd, self.model.grid.dx
         out = cl_array.empty(self.device.queue, (ny, nx // 2 + 1), np.complex64)
         f32 = np.float32
-        self.program.fill_spectrum(
+        self._fill_spectrum(
             self.device.queue, (nx // 2 + 1, ny), None, out.data,
             np.int32(nx), np.int32(ny), f32(dx), f32(psd.S0), f32(psd.kL), f32(psd.kl),
             f32(psd.ks), f32(psd.alpha), *split_seed(seed), np.uint32(draw), np.uint32(surface))
@@ -98,7 +101,7 @@ class SurfaceGenerator:
     def _white(self, shape, seed, draw, surface):
         ny, nx = shape
         out = cl_array.empty(self.device.queue, shape, np.float32)
-        self.program.fill_white(self.device.queue, (nx, ny), None, out.data,
+        self._fill_white(self.device.queue, (nx, ny), None, out.data,
                                 np.int32(nx), np.int32(ny), *split_seed(seed),
                                 np.uint32(draw), np.uint32(surface))
         return out
@@ -115,14 +118,15 @@ def philox4x32(counter, key, rounds=10):
     c = [np.asarray(x, dtype=np.uint32) for x in counter]
     k = [np.asarray(x, dtype=np.uint32) for x in key]
     lo32 = np.uint64(0xFFFFFFFF)
-    for r in range(rounds):
+    for r in range(rounds):  # key increments wrap modulo 2**32, as in the kernel
         p0 = _PHILOX_M[0] * c[0].astype(np.uint64)
         p1 = _PHILOX_M[1] * c[2].astype(np.uint64)
         hi0, lo0 = (p0 >> np.uint64(32)).astype(np.uint32), (p0 & lo32).astype(np.uint32)
         hi1, lo1 = (p1 >> np.uint64(32)).astype(np.uint32), (p1 & lo32).astype(np.uint32)
         c = [hi1 ^ c[1] ^ k[0], lo1, hi0 ^ c[3] ^ k[1], lo0]
         if r < rounds - 1:
-            k = [k[0] + _PHILOX_W[0], k[1] + _PHILOX_W[1]]
+            with np.errstate(over="ignore"):
+                k = [k[0] + _PHILOX_W[0], k[1] + _PHILOX_W[1]]
     return c
 
 

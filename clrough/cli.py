@@ -1,0 +1,88 @@
+"""Command line: a thin shell over the Python API. Bad input exits with code 2 and one line."""
+
+import argparse
+import sys
+
+from .errors import ParameterError
+
+
+def _devices(args):
+    from .device import all_devices, describe
+    for index, device in enumerate(all_devices()):
+        info = describe(device)
+        print(f"{index}: {info['platform']}: {info['name']} [{info['type']}] "
+              f"{info['compute_units']} compute units, "
+              f"{info['global_mem_bytes'] / 2**30:.1f} GiB global, "
+              f"{info['max_alloc_bytes'] / 2**30:.1f} GiB max buffer")
+
+
+def _model(args):
+    from .model import Model
+    from .surface import WhiteNoise
+    if args.model == "white":
+        if args.Ls is None:
+            raise ParameterError("--Ls", "given with --model white (slider side in points)")
+        return WhiteNoise(args.Ls)
+    missing = [f"--{name}" for name in ("alpha", "b", "L") if getattr(args, name) is None]
+    if missing:
+        raise ParameterError(missing[0], "given with --model psd (with --alpha, --b, --L)")
+    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=args.kL_factor)
+
+
+def _simulate(args):
+    from .simulate import simulate
+    run = simulate(_model(args), draws=args.draws, seed=args.seed, device=args.device,
+                   fft=args.fft, scan=args.scan, progress=not args.quiet,
+                   keep_surfaces=args.save_surfaces)
+    run.write(args.out)
+    if not args.quiet:
+        s = run.summary
+        print(f"{args.out}: {s['params']['draws']} draws, N = {s['N']:.6g}, "
+              f"mean {s['mean']['value']:.4f} std {s['std']['value']:.4f} "
+              f"skew {s['skew']['value']:.4f} (d0 / Rq*); device {s['device']['name']}, "
+              f"fft {s['fft_backend']}, scan {s['scan_method']}, "
+              f"{s['timings']['total_s']:.2f} s")
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="clrough", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    sub.add_parser("devices", help="list OpenCL platforms and devices").set_defaults(run=_devices)
+
+    s = sub.add_parser("simulate", help="simulate draws of a case; write d0.npy, summary.json")
+    s.add_argument("--model", choices=("psd", "white"), default="psd",
+                   help="the paper's PSD (default) or uncorrelated Gaussian heights")
+    s.add_argument("--alpha", type=float, help="PSD slope alpha (> 2)")
+    s.add_argument("--b", type=float, help="kl/ks, in (0, 1]")
+    s.add_argument("--L", type=float, help="slider side L_tilde = L/lambda0")
+    s.add_argument("--kL-factor", type=float, default=1.0,
+                   help="lowest wavenumber kL = factor/L (cycles per length; default 1)")
+    s.add_argument("--Ls", type=int, help="slider side in points (--model white)")
+    s.add_argument("--draws", type=int, default=15)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--device", help="index or name substring (default: $CLROUGH_DEVICE, "
+                   "else a GPU, else the CPU); see `clrough devices`")
+    s.add_argument("--fft", help="scipy, vkfft or clfft (default per device type)")
+    s.add_argument("--scan", default="brute", help="scan method (brute)")
+    s.add_argument("--save-surfaces", action="store_true",
+                   help="also write each draw's slider and track heights (.npy)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    s.set_defaults(run=_simulate)
+    return p
+
+
+def main(argv=None):
+    from .device import NoPlatformError
+    args = parser().parse_args(argv)
+    try:
+        args.run(args)
+    except (ParameterError, NoPlatformError) as exc:
+        print(f"clrough: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
