@@ -1,0 +1,51 @@
+"""Shared pieces of the benchmark scripts: machine description and result files."""
+
+import json
+import os
+import platform
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import clrough
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def machine():
+    """CPU model, cores and memory of this machine."""
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import psutil
+    return {"cpu": cpu, "cores": os.cpu_count(), "memory_bytes": psutil.virtual_memory().total,
+            "system": platform.platform(), "python": platform.python_version()}
+
+
+def best_of(fn, repeat=3):
+    """Best wall time of ``fn()`` over ``repeat`` calls, seconds (after one warm-up call)."""
+    fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def save(name, device, results):
+    """Write ``bench/results/<name>-<device>.json`` with the machine and device, and print it."""
+    RESULTS.mkdir(exist_ok=True)
+    record = {"benchmark": name, "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+              "clrough": clrough.__version__, "machine": machine(), "device": device.info,
+              "results": results}
+    tag = "".join(c if c.isalnum() else "-" for c in device.info["name"])[:40].strip("-")
+    path = RESULTS / f"{name}-{tag}.json"
+    path.write_text(json.dumps(record, indent=2) + "\n")
+    print(f"saved {path}")
+    return path

@@ -1,0 +1,88 @@
+"""Generation and brute-force scan throughput, against a plain numpy loop and the device's limit.
+
+    python bench/throughput.py [--device SPEC] [--L 8 20 44]
+
+Prints a table and saves bench/results/throughput-<device>.json.
+"""
+
+import argparse
+
+import numpy as np
+import pyopencl as cl
+
+from common import best_of, save
+from clrough.device import Device
+from clrough.fft import available_backends
+from clrough.model import Model
+from clrough.scan import Scanner, scan_reference
+from clrough.surface import SurfaceGenerator
+
+ALPHA, B = 3.2, 0.46
+
+
+def micro_pairs_per_s(device):
+    """Subtract+max pairs/s of kernels/micro.cl: the device's attainable rate for the scan."""
+    kernel = cl.Kernel(device.program("micro"), "subtract_max")
+    items, iterations = 64 * device.info["compute_units"] * 64, 20000
+    out = cl.Buffer(device.context, cl.mem_flags.WRITE_ONLY, 4 * items)
+
+    def run():
+        kernel(device.queue, (items,), (64,), out, np.int32(iterations), np.float32(0.5))
+        device.queue.finish()
+    return items * iterations * 64 / best_of(run)
+
+
+def generation(device, model, fft):
+    gen = SurfaceGenerator(device, model, fft)
+
+    def run():
+        gen.slider(0, 0), gen.track(0, 0)
+        device.queue.finish()
+    points = sum(np.prod(s) for s in (model.grid.slider_shape, model.grid.track_shape))
+    return points / best_of(run)
+
+
+def scan_rates(device, model, numpy_reference):
+    gen = SurfaceGenerator(device, model)
+    track, slider = gen.track(0, 0), gen.slider(0, 0)
+    scanner = Scanner(device, "brute")
+    pairs = scanner.pairs(track.shape, slider.shape)
+    out = {"pairs": int(pairs), "brute_pairs_per_s": pairs / best_of(lambda: scanner(track, slider))}
+    if numpy_reference:
+        t, s = track.get(), slider.get()
+        out["numpy_pairs_per_s"] = pairs / best_of(lambda: scan_reference(t, s), repeat=1)
+    return out
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--device")
+    p.add_argument("--L", type=float, nargs="+", default=[8, 20, 44])
+    p.add_argument("--numpy-up-to", type=float, default=44,
+                   help="largest L_tilde for the (slow) numpy loop")
+    args = p.parse_args()
+    device = Device(args.device)
+    micro = micro_pairs_per_s(device)
+    print(f"device: {device.info['platform']}: {device.info['name']}")
+    print(f"subtract+max micro-kernel: {micro:.3e} pairs/s")
+    rows = []
+    for L in args.L:
+        model = Model.from_dimensionless(ALPHA, B, L)
+        row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": model.grid.Ls,
+               **scan_rates(device, model, L <= args.numpy_up_to)}
+        row["brute_over_micro"] = row["brute_pairs_per_s"] / micro
+        if "numpy_pairs_per_s" in row:
+            row["brute_over_numpy"] = row["brute_pairs_per_s"] / row["numpy_pairs_per_s"]
+        row["generation_points_per_s"] = {f: generation(device, model, f)
+                                          for f in available_backends()}
+        rows.append(row)
+        gen = ", ".join(f"{f} {v:.3e}" for f, v in row["generation_points_per_s"].items())
+        print(f"L~={L:g} Ls={row['Ls']}: brute {row['brute_pairs_per_s']:.3e} pairs/s "
+              f"({100 * row['brute_over_micro']:.0f} % of micro"
+              + (f", {row['brute_over_numpy']:.0f}x numpy" if "brute_over_numpy" in row else "")
+              + f"); generation points/s: {gen}")
+    save("throughput", device, {"micro_pairs_per_s": micro, "cases": rows})
+
+
+if __name__ == "__main__":
+    main()
