@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import scipy.stats
 from tqdm import tqdm
 
 from . import __version__
+from .analysis import moments
 from .device import Device
 from .errors import ParameterError
 from .io import save_json, save_npy
@@ -104,17 +104,12 @@ def _params(model, draws, seed):
             "lambda0": psd.lambda0}
 
 
-def _over_draws(values):
-    values = np.asarray(values, dtype=float)
-    spread = values.std(ddof=1) if values.size > 1 else 0.0
-    return {"value": float(values.mean()), "spread": float(spread)}
-
-
 def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
     grid = model.grid
     lambda0 = 1.0 if isinstance(model, WhiteNoise) else model.psd.lambda0
-    per_draw = [{"mean": float(x.mean()), "std": float(x.std()),
-                 "skew": float(scipy.stats.skew(x))} for x in d0.astype(np.float64)]
+    stats = moments(d0)
+    per_draw = [dict(zip(stats["per_draw"], values))
+                for values in zip(*stats["per_draw"].values())]
     pairs = draws * scanner.pairs(grid.track_shape, grid.slider_shape)
     return {
         "schema_version": SCHEMA_VERSION,
@@ -125,7 +120,7 @@ def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
         "N": float(model.N),
         "delta_z": None if isinstance(model, WhiteNoise) else float(model.psd.delta_z),
         "per_draw": per_draw,
-        **{k: _over_draws([p[k] for p in per_draw]) for k in ("mean", "std", "skew")},
+        **{k: stats[k] for k in ("mean", "std", "skew")},
         "device": device.info,
         "fft_backend": fft_name,
         "scan_method": scanner.method,
