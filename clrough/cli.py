@@ -44,6 +44,30 @@ def _simulate(args):
               f"{s['timings']['total_s']:.2f} s")
 
 
+def _evt(args):
+    from .evt import format_table, predictions
+    from .model import Model
+    delta = args.delta
+    if args.L is not None and (args.alpha is None) != (args.b is None):
+        raise ParameterError("--alpha" if args.alpha is None else "--b",
+                             "given together with --b / --alpha (to compute delta_z)")
+    if delta is None and args.alpha is not None and args.L is not None:
+        delta = Model.from_dimensionless(args.alpha, args.b, args.L).psd.delta_z
+    print(format_table(predictions(N=args.N, delta=delta, L_tilde=args.L)))
+
+
+def _analyze(args):
+    from .results import analyze_run, comparison_table
+    result = analyze_run(args.dir)
+    spectral = result["spectral"]
+    print(comparison_table(result))
+    print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"
+                                   for k, v in spectral.items()))
+    if result["laws"]:
+        print("paper's laws: " + ", ".join(f"{k} {v:.4g}" for k, v in result["laws"].items()))
+    print(f"wrote {args.dir}/analysis.json")
+
+
 def parser():
     p = argparse.ArgumentParser(prog="clrough", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -70,6 +94,18 @@ def parser():
                    help="also write each draw's slider and track heights (.npy)")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     s.set_defaults(run=_simulate)
+
+    e = sub.add_parser("evt", help="theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char.")
+    e.add_argument("--N", type=float, help="number of independent points (default (4/pi) L^2)")
+    e.add_argument("--delta", type=float, help="spectral bandwidth for Preumont, in [0, 1]")
+    e.add_argument("--L", type=float, help="L_tilde, for the Euler characteristic (and N)")
+    e.add_argument("--alpha", type=float, help="with --b and --L: delta = delta_z of the PSD")
+    e.add_argument("--b", type=float)
+    e.set_defaults(run=_evt)
+
+    a = sub.add_parser("analyze", help="statistics, spectra and theories of a run folder")
+    a.add_argument("dir", help="a folder written by `clrough simulate`")
+    a.set_defaults(run=_analyze)
     return p
 
 

@@ -1,0 +1,65 @@
+"""Reading a run folder (``d0.npy`` + ``summary.json``) and writing its ``analysis.json``."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import analyze
+from .errors import ParameterError
+from .evt import format_table, predictions
+from .io import save_json
+
+RUN_HINT = "a folder written by `clrough simulate` (with summary.json and d0.npy)"
+
+
+def load_run(path):
+    """``(d0, summary)`` of a run folder; a clear ParameterError if it is not a complete run."""
+    path = Path(path)
+    try:
+        summary = json.loads((path / "summary.json").read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ParameterError("DIR", RUN_HINT, str(path)) from exc
+    draws, positions = summary["params"]["draws"], summary["grid"]["positions"]
+    allowed = f"a float32 array of shape ({draws}, {positions}) as summary.json says"
+    try:
+        d0 = np.load(path / "d0.npy", allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise ParameterError("d0.npy", allowed, str(path / "d0.npy")) from exc
+    if d0.dtype != np.float32 or d0.shape != (draws, positions) or not np.isfinite(d0).all():
+        raise ParameterError("d0.npy", allowed, str(path / "d0.npy"))
+    return d0, summary
+
+
+def theory(summary):
+    """Every theory's (mean, std, skew) for the run's N, delta_z and L_tilde."""
+    params = summary["params"]
+    return predictions(N=summary["N"], delta=summary.get("delta_z"),
+                       L_tilde=params.get("L_tilde"))
+
+
+def analyze_run(path):
+    """Analyse a run folder, write ``analysis.json`` there atomically, return its content.
+
+    Adds to :func:`clrough.analysis.analyze` each theory's prediction and its relative
+    difference ``(theory - simulation)/|simulation|`` from the measured mean, std, skew.
+    """
+    d0, summary = load_run(path)
+    params, grid = summary["params"], summary["grid"]
+    result = analyze(d0, grid["dU"], ks_tilde=1.0 / (12 * grid["dU"]), b=params.get("b"),
+                     L_tilde=params.get("L_tilde"), delta_z=summary.get("delta_z"))
+    measured = {k: result["moments"][k]["value"] for k in ("mean", "std", "skew")}
+    result["theory"] = theory(summary)
+    result["relative_difference"] = {
+        name: {k: (row[k] - measured[k]) / abs(measured[k]) for k in measured}
+        for name, row in result["theory"].items()}
+    result["run"] = {k: summary[k] for k in ("params", "N", "delta_z", "device", "fft_backend",
+                                             "scan_method", "version")}
+    save_json(Path(path) / "analysis.json", result)
+    return result
+
+
+def comparison_table(result):
+    """The simulation against every theory, as text."""
+    measured = {k: result["moments"][k]["value"] for k in ("mean", "std", "skew")}
+    return format_table(result["theory"], measured)
