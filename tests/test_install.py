@@ -1,0 +1,30 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.slow
+def test_wheel_works_outside_the_source_tree(tmp_path):
+    """A built wheel carries the kernels: installed elsewhere, it builds them and runs."""
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w",
+                    str(tmp_path / "dist"), str(ROOT)], check=True)
+    (wheel,) = (tmp_path / "dist").glob("clrough-*.whl")
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
+                    str(site), str(wheel)], check=True)
+    script = (
+        "import clrough, numpy as np\n"
+        "from clrough.scan import scan, scan_reference\n"
+        "t = np.random.default_rng(0).standard_normal((7, 40)).astype(np.float32)\n"
+        "s = t[:, :7].copy()\n"
+        "assert np.array_equal(scan(t, s), scan_reference(t, s))\n"
+        "print(clrough.__file__)\n")
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    out = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, check=True,
+                         capture_output=True, text=True).stdout
+    assert Path(out.strip()).is_relative_to(site)
