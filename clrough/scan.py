@@ -1,21 +1,35 @@
 """The separation at single-point contact, ``d0[u] = max_ij track[j, i+u] - slider[j, i]``.
 
 Heights in any unit, float32; positions u = 0 ... track_nx - Ls (one grid step each).
-:class:`Scanner` runs the OpenCL kernel (``kernels/scan.cl``); :func:`scan_reference` is the
-plain numpy twin that every fast path is tested against, bit for bit.
+The contact point of position u is the slider point (i, j) of the maximum; among ties, the
+smallest j, then the smallest i (the first in the slider's row-major order). d0 = -0 is
+returned as +0.
+
+Two exact methods give the same d0 and contacts, bit for bit:
+
+- ``brute`` (``kernels/scan.cl``): every one of the ``positions * Ls**2`` pairs;
+- ``pruned`` (``kernels/bounds.cl``, the default): upper bounds of the pairs of slider tiles
+  (coarse tiles, then fine tiles inside the coarse survivors) against a lower bound made of
+  exact pairs; only tiles whose bound reaches it (ties kept) are evaluated exactly.
+
+:func:`scan_reference` is the plain numpy twin that every fast path is tested against.
 """
+
+from dataclasses import dataclass
 
 import numpy as np
 import pyopencl as cl
 import pyopencl.array as cl_array
+from pyopencl import cltypes
 from pyopencl.reduction import ReductionKernel
 
 from .errors import ParameterError
 
-METHODS = ("brute",)
+METHODS = ("pruned", "brute")
 WORK_GROUP = 32
 SPAN = WORK_GROUP * 16  # positions per work-group: WG work-items x float16
 MAX_ABS_HEIGHT = 1e38  # keeps every difference finite (kernels/scan.cl)
+SURVIVOR = cltypes.uint2  # (position in batch, tile)
 
 
 def check_shapes(track_shape, slider_shape):
@@ -28,14 +42,24 @@ def check_shapes(track_shape, slider_shape):
     return nx_t - nx_s + 1
 
 
-def scan_reference(track, slider):
-    """Numpy twin: d0 for every position (float32, ``track_nx - Ls + 1`` values)."""
+def scan_reference(track, slider, contacts=False):
+    """Numpy twin: d0 for every position (float32, ``track_nx - Ls + 1`` values).
+
+    With ``contacts=True``, also the contact points, int32 ``(positions, 2)`` = (i, j):
+    the first (j, i) in row-major order where the pair equals d0.
+    """
     track = np.asarray(track, dtype=np.float32)
     slider = np.asarray(slider, dtype=np.float32)
     npos = check_shapes(track.shape, slider.shape)
     Ls = slider.shape[0]
-    return np.array([(track[:, u:u + Ls] - slider).max() for u in range(npos)],
-                    dtype=np.float32)
+    d0 = np.empty(npos, np.float32)
+    at = np.empty((npos, 2), np.int32)
+    for u in range(npos):
+        diff = track[:, u:u + Ls] - slider
+        d0[u] = diff.max() + np.float32(0)  # -0 -> +0
+        j, i = divmod(int(np.flatnonzero(diff == d0[u])[0]), Ls)
+        at[u] = i, j
+    return (d0, at) if contacts else d0
 
 
 def band_layout(npos, Ls, compute_units):
@@ -46,20 +70,69 @@ def band_layout(npos, Ls, compute_units):
     return blocks, -(-Ls // rows_per_band), rows_per_band
 
 
+FINE = (8, 8)       # (p, q): columns and rows of a fine tile, slider points
+COARSE = (8, 8)     # (KP, KQ): fine tiles per coarse tile along x and y
+BATCH = 4096        # positions per batch of the pruned scan
+MAX_SURVIVORS = 1 << 24  # per level and batch; beyond it (ties nearly everywhere): brute
+
+
+@dataclass(frozen=True)
+class Tiles:
+    """Tiling of an (Ls, Ls) slider: fine tiles of p x q points, coarse tiles of KP x KQ fine
+    tiles. Edge tiles are smaller when Ls is not a multiple; counts are along (x, y)."""
+
+    Ls: int
+    p: int = FINE[0]
+    q: int = FINE[1]
+    KP: int = COARSE[0]
+    KQ: int = COARSE[1]
+
+    @property
+    def fine(self):
+        return -(-self.Ls // self.p), -(-self.Ls // self.q)
+
+    @property
+    def coarse(self):
+        nfx, nfy = self.fine
+        return -(-nfx // self.KP), -(-nfy // self.KQ)
+
+    @property
+    def P(self):
+        """Width of a coarse tile, slider points (its sliding-maximum window)."""
+        return self.KP * self.p
+
+
 class Scanner:
-    """d0 of device-resident surfaces on one device, by the method named.
+    """d0 and contact points of device-resident surfaces on one device, by the method named.
 
     Parameters
     ----------
     device : clrough.device.Device
-    method : {"brute"}
+    method : {"pruned", "brute"}
+        Both are exact and give identical results; ``pruned`` skips the tiles that cannot
+        hold the maximum.
+    fine, coarse : (int, int), optional
+        Pruned scan only: fine tile (p, q) in slider points, coarse tile in fine tiles.
+    batch : int, optional
+        Pruned scan only: positions per batch of kernel launches.
+
+    Attributes
+    ----------
+    pairs_evaluated : int
+        Exact subtract-and-max pairs evaluated by all calls (the pruned scan also computes
+        one exact anchor pair per tile bound, counted in ``last_stats``).
+    brute_pairs_total : int
+        The pairs brute force would have evaluated for the same calls.
+    last_stats : dict
+        Work of the last call: exact pairs, tile bounds and survivors per level, method used.
     """
 
-    def __init__(self, device, method="brute"):
+    def __init__(self, device, method="pruned", fine=FINE, coarse=COARSE, batch=BATCH):
         if method not in METHODS:
             raise ParameterError("--scan", f"one of {', '.join(METHODS)}", method)
         self.device = device
         self.method = method
+        self.fine, self.coarse, self.batch = tuple(fine), tuple(coarse), int(batch)
         self.program = device.program("scan", WG=WORK_GROUP)
         self._count_out_of_range = ReductionKernel(
             device.context, np.int64, neutral="0", reduce_expr="a+b",
@@ -67,40 +140,186 @@ class Scanner:
             arguments="__global const float *x")
         self._scan_brute = cl.Kernel(self.program, "scan_brute")
         self._reduce_bands = cl.Kernel(self.program, "reduce_bands")
+        if method == "pruned":
+            bounds = device.program("bounds")
+            self._k = {name: cl.Kernel(bounds, name) for name in (
+                "slider_fine_tiles", "slider_coarse_tiles", "column_extreme", "sliding_max",
+                "coarse_pass", "fine_lower", "fine_filter", "exact_tiles", "contact_tiles",
+                "finish")}
+        self._buffers = {}
+        self.pairs_evaluated = 0
+        self.brute_pairs_total = 0
+        self.last_stats = {}
 
-    def __call__(self, track, slider):
-        """d0 (host float32 array) of device arrays ``track`` (Ls, nx) and ``slider`` (Ls, Ls)."""
+    def __call__(self, track, slider, contacts=False):
+        """d0 (host float32, one per position) of device arrays ``track`` (Ls, nx) and
+        ``slider`` (Ls, Ls); with ``contacts=True`` also the contact points, host int32
+        ``(positions, 2)`` = slider indices (i, j)."""
         npos = check_shapes(track.shape, slider.shape)
         for name, z in (("track", track), ("slider", slider)):
             if self._count_out_of_range(z).get():
                 raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
                                      " (it holds NaN, inf or larger values)")
+        result = self._pruned(track, slider, npos) if self.method == "pruned" else None
+        if result is None:  # brute asked for, or ties too many to prune
+            result = self._brute(track, slider, npos)
+        d0, at, stats = result
+        self.last_stats = stats
+        self.pairs_evaluated += stats["exact_pairs"]
+        self.brute_pairs_total += self.pairs(track.shape, slider.shape)
+        return (d0.get(), at.get()) if contacts else d0.get()
+
+    def pairs(self, track_shape, slider_shape):
+        """Subtract-and-max pairs of a brute-force scan: positions * Ls**2."""
+        return check_shapes(track_shape, slider_shape) * slider_shape[0] ** 2
+
+    # --- brute force ----------------------------------------------------------------------
+
+    def _brute(self, track, slider, npos):
+        """Every pair (kernels/scan.cl): device d0, contacts and the work done."""
         Ls, track_nx = slider.shape[0], track.shape[1]
         blocks, bands, rows_per_band = band_layout(npos, Ls, self.device.cl_device.max_compute_units)
         queue = self.device.queue
         partial = cl_array.empty(queue, (bands, npos), np.float32)
+        partial_row = cl_array.empty(queue, (bands, npos), np.int32)
         self._scan_brute(
             queue, (blocks * WORK_GROUP, bands), (WORK_GROUP, 1),
             track.data, np.int32(track_nx), slider.data, np.int32(Ls),
-            np.int32(npos), np.int32(rows_per_band), partial.data)
+            np.int32(npos), np.int32(rows_per_band), partial.data, partial_row.data)
         d0 = cl_array.empty(queue, (npos,), np.float32)
-        self._reduce_bands(queue, (npos,), None, partial.data, np.int32(bands),
-                                  np.int32(npos), d0.data)
-        return d0.get()
+        at = cl_array.empty(queue, (npos, 2), np.int32)
+        self._reduce_bands(queue, (npos,), None, partial.data, partial_row.data,
+                           np.int32(bands), np.int32(npos), track.data, np.int32(track_nx),
+                           slider.data, np.int32(Ls), d0.data, at.data)
+        return d0, at, {"method": "brute", "exact_pairs": npos * Ls * Ls}
 
-    def pairs(self, track_shape, slider_shape):
-        """Subtract-and-max pairs evaluated by this method for one scan."""
-        return check_shapes(track_shape, slider_shape) * slider_shape[0] ** 2
+    # --- pruned ---------------------------------------------------------------------------
+
+    def _buffer(self, name, count, dtype):
+        """A reusable device array of at least ``count`` elements of ``dtype`` (grown)."""
+        buf = self._buffers.get(name)
+        if buf is None or buf.size < count or buf.dtype != dtype:
+            buf = cl_array.empty(self.device.queue, (max(int(count), 1),), dtype)
+            self._buffers[name] = buf
+        return buf
+
+    def _tables(self, track, slider, tiles):
+        """Per-draw tables (device): tile minima and anchors of the slider, column minima of
+        the slider and column maxima of the track per fine row block, and the coarse sliding
+        maximum ``wc`` (coarse row blocks x track columns)."""
+        queue, k = self.device.queue, self._k
+        Ls, nx = slider.shape[0], track.shape[1]
+        (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
+        i32 = np.int32
+        t = {"smin_f": cl_array.empty(queue, (nfy * nfx,), np.float32),
+             "anchor_f": cl_array.empty(queue, (nfy * nfx, 2), np.int32),
+             "smin_c": cl_array.empty(queue, (ncy * ncx,), np.float32),
+             "anchor_c": cl_array.empty(queue, (ncy * ncx, 2), np.int32),
+             "scol": cl_array.empty(queue, (nfy, Ls), np.float32),
+             "tcol": cl_array.empty(queue, (nfy, nx), np.float32),
+             "tcol_c": cl_array.empty(queue, (ncy, nx), np.float32),
+             "wc": cl_array.empty(queue, (ncy, nx), np.float32)}
+        k["slider_fine_tiles"](queue, (nfx, nfy), None, slider.data, i32(Ls), i32(tiles.p),
+                               i32(tiles.q), i32(nfx), i32(nfy), t["smin_f"].data,
+                               t["anchor_f"].data)
+        k["slider_coarse_tiles"](queue, (ncx, ncy), None, t["smin_f"].data, t["anchor_f"].data,
+                                 i32(nfx), i32(nfy), i32(tiles.KP), i32(tiles.KQ), i32(ncx),
+                                 i32(ncy), t["smin_c"].data, t["anchor_c"].data)
+        extreme = k["column_extreme"]
+        extreme(queue, (Ls, nfy), None, slider.data, i32(Ls), i32(Ls), i32(tiles.q), i32(-1),
+                t["scol"].data)
+        extreme(queue, (nx, nfy), None, track.data, i32(nx), i32(Ls), i32(tiles.q), i32(1),
+                t["tcol"].data)
+        extreme(queue, (nx, ncy), None, t["tcol"].data, i32(nx), i32(nfy), i32(tiles.KQ),
+                i32(1), t["tcol_c"].data)
+        k["sliding_max"](queue, (-(-nx // tiles.P), ncy), None, t["tcol_c"].data, i32(nx),
+                         i32(ncy), i32(tiles.P), t["wc"].data)
+        return t
+
+    def _pruned(self, track, slider, npos):
+        """The pruned scan: device d0, contacts and the work done, or None when the survivors
+        of a batch exceed MAX_SURVIVORS (then brute force is cheaper anyway)."""
+        queue, k = self.device.queue, self._k
+        Ls, nx = slider.shape[0], track.shape[1]
+        tiles = Tiles(Ls, *self.fine, *self.coarse)
+        (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
+        t = self._tables(track, slider, tiles)
+        B = min(self.batch, npos)
+        lbkey, d0key, ckey = (self._buffer(n, B, np.uint32) for n in ("lbkey", "d0key", "ckey"))
+        n_pairs = self._buffer("n_pairs", 1, np.uint32)
+        d0 = cl_array.empty(queue, (npos,), np.float32)
+        at = cl_array.empty(queue, (npos, 2), np.int32)
+        i32, u32 = np.int32, np.uint32
+        fine_args = (i32(nfx), i32(nfy), i32(ncx), i32(tiles.KP), i32(tiles.KQ))
+        stats = {"method": "pruned", "exact_pairs": 0, "coarse_bounds": npos * ncx * ncy,
+                 "coarse_survivors": 0, "fine_bounds": 0, "fine_survivors": 0,
+                 "tiles": {"fine": [tiles.p, tiles.q], "coarse": [tiles.P, tiles.KQ * tiles.q]}}
+        for u0 in range(0, npos, B):
+            nb = min(B, npos - u0)
+
+            def coarse(cap, s1, count):
+                k["coarse_pass"](queue, (nb,), None, track.data, i32(nx), t["wc"].data,
+                                 t["smin_c"].data, t["anchor_c"].data, i32(ncx), i32(ncy),
+                                 i32(tiles.P), i32(u0), i32(nb), lbkey.data, d0key.data,
+                                 ckey.data, s1.data, count.data, u32(cap))
+            n1, s1 = self._survivors(coarse, "s1", 8 * B)
+            if n1 is None:
+                return None
+            sub = tiles.KP * tiles.KQ
+            k["fine_lower"](queue, (sub, n1), None, track.data, i32(nx), t["smin_f"].data,
+                            t["anchor_f"].data, *fine_args, i32(u0), s1.data, u32(n1),
+                            lbkey.data)
+
+            def fine(cap, s2, count):
+                k["fine_filter"](queue, (sub, n1), None, t["tcol"].data, i32(nx),
+                                 t["scol"].data, i32(Ls), i32(tiles.p), *fine_args, i32(u0),
+                                 s1.data, u32(n1), lbkey.data, s2.data, count.data, u32(cap))
+            n2, s2 = self._survivors(fine, "s2", 8 * B)
+            if n2 is None:
+                return None
+            n_pairs.fill(0)
+            tile_max = self._buffer("tile_max", n2, np.float32)
+            tile_at = self._buffer("tile_at", n2, np.uint32)
+            k["exact_tiles"](queue, (n2,), None, track.data, i32(nx), slider.data, i32(Ls),
+                             i32(tiles.p), i32(tiles.q), i32(nfx), i32(u0), s2.data, u32(n2),
+                             tile_max.data, tile_at.data, d0key.data, n_pairs.data)
+            k["contact_tiles"](queue, (n2,), None, s2.data, u32(n2), tile_max.data,
+                               tile_at.data, d0key.data, ckey.data)
+            k["finish"](queue, (nb,), None, d0key.data, ckey.data, i32(Ls), i32(u0), i32(nb),
+                        d0.data, at.data)
+            stats["exact_pairs"] += int(n_pairs.get()[0])
+            stats["coarse_survivors"] += n1
+            stats["fine_bounds"] += n1 * sub
+            stats["fine_survivors"] += n2
+        return d0, at, stats
+
+    def _survivors(self, launch, name, initial):
+        """Run ``launch(cap, buffer, counter)``, a kernel appending (position, tile) survivors;
+        rerun it with a larger buffer if it overflowed. Returns (count, buffer), or
+        (None, None) when the count exceeds MAX_SURVIVORS."""
+        count = self._buffer(name + "_count", 1, np.uint32)
+        cap = initial
+        while True:
+            buf = self._buffer(name, cap, SURVIVOR)
+            count.fill(0)
+            launch(buf.size, buf, count)
+            n = int(count.get()[0])
+            if n <= buf.size:
+                return n, buf
+            if n > MAX_SURVIVORS:
+                return None, None
+            cap = n
 
 
-def scan(track, slider, method="brute", device=None):
+def scan(track, slider, method="pruned", device=None, contacts=False):
     """d0 of host arrays ``track`` (Ls, nx) and ``slider`` (Ls, Ls) on an OpenCL device.
 
-    ``device`` is a :class:`~clrough.device.Device` (default: ``Device()``).
+    ``device`` is a :class:`~clrough.device.Device` (default: ``Device()``). With
+    ``contacts=True`` returns ``(d0, contacts)``, contacts int32 ``(positions, 2)`` = (i, j).
     """
     from .device import Device
     device = Device() if device is None else device
     queue = device.queue
     put = [cl_array.to_device(queue, np.ascontiguousarray(a, dtype=np.float32))
            for a in (track, slider)]
-    return Scanner(device, method)(*put)
+    return Scanner(device, method)(*put, contacts=contacts)

@@ -15,6 +15,15 @@
 // rows (dimension 1), so a GPU has enough work-groups; reduce_bands takes the maximum over
 // bands. Four accumulators break the dependency chain of the maxima. The slider row chunk
 // and the track segment it meets are staged in local memory.
+//
+// Contact point (i, j) of the maximum, ties broken by the smallest j, then the smallest i
+// (the order of j * Ls + i). The hot loop stays as it was: once per slider row each
+// work-item compares its running maximum with the one before the row, and keeps the row
+// where it last grew strictly -- the first row holding the band's maximum (a few vector ops
+// per row against Ls per row, so the throughput is unchanged). reduce_bands then picks the
+// first band holding d0 and scans that single row for the smallest i (Ls pairs per position,
+// against Ls^2 in the scan). d0 = -0 is returned as +0 (`+ 0.0f`): the two compare equal,
+// and the pruned scan and the numpy reference canonicalise the same way.
 
 #ifndef WG
 #define WG 32
@@ -27,7 +36,7 @@ __kernel __attribute__((reqd_work_group_size(WG, 1, 1)))
 void scan_brute(__global const float *track, const int track_nx,
                 __global const float *slider, const int Ls,
                 const int npos, const int rows_per_band,
-                __global float *partial)
+                __global float *partial, __global int *partial_row)
 {
     __local float t_loc[CHUNK + SPAN];
     __local float s_loc[CHUNK];
@@ -38,6 +47,8 @@ void scan_brute(__global const float *track, const int track_nx,
     const int j1 = min(j0 + rows_per_band, Ls);
 
     float16 b0 = (float16)(-FLT_MAX), b1 = b0, b2 = b0, b3 = b0;
+    float16 before = b0;      // running maximum before the current row
+    int16 row = (int16)(j0);  // first row where the running maximum reached its value
     for (int j = j0; j < j1; ++j) {
         __global const float *t_row = track + (size_t)j * track_nx;
         __global const float *s_row = slider + (size_t)j * Ls;
@@ -62,23 +73,49 @@ void scan_brute(__global const float *track, const int track_nx,
             for (int c = nc4; c < nc; ++c)
                 b0 = max(b0, vload16(0, t + c) - (float16)(s_loc[c]));
         }
+        const float16 now = max(max(b0, b1), max(b2, b3));
+        row = select(row, (int16)(j), isgreater(now, before));
+        before = now;
     }
     float values[VW];
-    vstore16(max(max(b0, b1), max(b2, b3)), 0, values);
+    int rows[VW];
+    vstore16(before, 0, values);
+    vstore16(row, 0, rows);
     for (int v = 0; v < VW; ++v) {
         const int u = u0 + lid * VW + v;
-        if (u < npos) partial[(size_t)band * npos + u] = values[v];
+        if (u < npos) {
+            partial[(size_t)band * npos + u] = values[v];
+            partial_row[(size_t)band * npos + u] = rows[v];
+        }
     }
 }
 
-// d0[u] = max over bands of partial[band, u].
-__kernel void reduce_bands(__global const float *partial, const int bands, const int npos,
-                           __global float *d0)
+// d0[u] = max over bands of partial[band, u]; contact[u] = (i, j): j is the first row of the
+// first band holding d0, i the smallest column of that row where the pair equals d0 (one
+// always does: it is the same IEEE subtraction as in scan_brute).
+__kernel void reduce_bands(__global const float *partial, __global const int *partial_row,
+                           const int bands, const int npos,
+                           __global const float *track, const int track_nx,
+                           __global const float *slider, const int Ls,
+                           __global float *d0, __global int *contact)
 {
     const int u = get_global_id(0);
     if (u >= npos) return;
     float best = partial[u];
-    for (int b = 1; b < bands; ++b)
-        best = max(best, partial[(size_t)b * npos + u]);
-    d0[u] = best;
+    int j = partial_row[u];
+    for (int b = 1; b < bands; ++b) {
+        const float v = partial[(size_t)b * npos + u];
+        if (v > best) {
+            best = v;
+            j = partial_row[(size_t)b * npos + u];
+        }
+    }
+    __global const float *t_row = track + (size_t)j * track_nx + u;
+    __global const float *s_row = slider + (size_t)j * Ls;
+    int i = 0;
+    while (i < Ls - 1 && !(t_row[i] - s_row[i] == best))
+        ++i;
+    d0[u] = best + 0.0f;
+    contact[2 * u] = i;
+    contact[2 * u + 1] = j;
 }
