@@ -68,6 +68,26 @@ def _analyze(args):
     print(f"wrote {args.dir}/analysis.json")
 
 
+def _sweep(args):
+    from .campaign import load_campaign, sweep
+    campaign = load_campaign(args.campaign)
+    for alpha, b, L, reason in campaign.skipped:
+        print(f"skipped alpha={alpha:g} b={b:g} L_tilde={L:g}: {reason}", file=sys.stderr)
+    report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
+                   device=args.device, progress=not args.quiet)
+    print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases, "
+          f"{report.skipped_done} already stored, {len(report.recomputed)} recomputed, "
+          f"{len(report.failures)} failed, {report.seconds:.1f} s")
+    for task, cause in report.failures:
+        print(f"failed: {task}: {cause}", file=sys.stderr)
+    return 1 if report.failures else 0
+
+
+def _collect(args):
+    from .store import collect
+    print(f"wrote {collect(args.dir)}")
+
+
 def parser():
     p = argparse.ArgumentParser(prog="clrough", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -106,6 +126,20 @@ def parser():
     a = sub.add_parser("analyze", help="statistics, spectra and theories of a run folder")
     a.add_argument("dir", help="a folder written by `clrough simulate`")
     a.set_defaults(run=_analyze)
+
+    w = sub.add_parser("sweep", help="run a campaign on Dask into a results store")
+    w.add_argument("campaign", help="a campaign TOML file, or a built-in: paper, paper-small")
+    w.add_argument("--out", required=True, help="the store folder (shared by all workers)")
+    w.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port)")
+    w.add_argument("--workers", type=int, help="workers of the embedded cluster "
+                   "(default: one per GPU plus one for the CPU device)")
+    w.add_argument("--device", help="the device every worker uses (default: per worker)")
+    w.add_argument("--quiet", action="store_true")
+    w.set_defaults(run=_sweep)
+
+    c = sub.add_parser("collect", help="rebuild DIR/summary.csv from a campaign store")
+    c.add_argument("dir")
+    c.set_defaults(run=_collect)
     return p
 
 
@@ -113,11 +147,10 @@ def main(argv=None):
     from .device import NoPlatformError
     args = parser().parse_args(argv)
     try:
-        args.run(args)
+        return args.run(args) or 0
     except (ParameterError, NoPlatformError) as exc:
         print(f"clrough: error: {exc}", file=sys.stderr)
         return 2
-    return 0
 
 
 if __name__ == "__main__":

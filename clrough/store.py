@@ -1,0 +1,191 @@
+"""A campaign's results store: one content-addressed, checksummed file per finished draw.
+
+Layout of a store folder::
+
+    draws/<key>.npz   d0 (float32, positions), contacts (int32, positions x 2) if any, and
+                      meta (JSON: task, per-draw statistics, device, timings, checksum)
+    summary.csv       one row per (alpha, b, L_tilde), rebuilt from draws/ by collect()
+    failures.log      tasks that failed, with their cause
+
+``key`` hashes the task's parameters, seed, draw and ``RESULT_VERSION``: a change of code that
+changes results bumps ``RESULT_VERSION``, so old files are never mistaken for new ones. Each
+file is written under a temporary name, synced and renamed, so a crash leaves either the whole
+file or none; a file that is truncated or whose checksum does not match is reported as
+corrupt and recomputed, never used.
+"""
+
+import hashlib
+import io
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+from .io import write_bytes
+
+RESULT_VERSION = 1  # bump when a code change alters the d0 a task produces
+
+
+def task_key(task):
+    """Content hash (hex, 24 characters) of a task's result-affecting fields."""
+    blob = json.dumps({**task, "result_version": RESULT_VERSION}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _checksum(*arrays):
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+class CorruptResult(Exception):
+    """A stored draw that cannot be read back whole."""
+
+
+class Store:
+    """The results of a campaign in folder ``root``."""
+
+    def __init__(self, root):
+        self.root = Path(root)
+        self.draws = self.root / "draws"
+
+    def path(self, task):
+        return self.draws / f"{task_key(task)}.npz"
+
+    def write(self, task, d0, meta, contacts=None):
+        """Store one finished draw atomically."""
+        self.draws.mkdir(parents=True, exist_ok=True)
+        arrays = {"d0": np.asarray(d0, np.float32)}
+        if contacts is not None:
+            arrays["contacts"] = np.asarray(contacts, np.int32)
+        meta = {**meta, "task": task, "key": task_key(task), "result_version": RESULT_VERSION,
+                "checksum": _checksum(*arrays.values())}
+        buffer = io.BytesIO()
+        np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
+        write_bytes(self.path(task), buffer.getvalue())
+
+    def read(self, path):
+        """``(d0, contacts or None, meta)`` of a stored draw; CorruptResult if it is not whole."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                meta = json.loads(str(f["meta"]))
+                d0 = f["d0"]
+                contacts = f["contacts"] if "contacts" in f.files else None
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            raise CorruptResult(f"{path}: unreadable ({exc})") from exc
+        arrays = [d0] if contacts is None else [d0, contacts]
+        if meta.get("checksum") != _checksum(*arrays) or Path(path).stem != meta.get("key"):
+            raise CorruptResult(f"{path}: checksum or key mismatch")
+        return d0, contacts, meta
+
+    def status(self, task):
+        """``"done"``, ``"missing"`` or ``"corrupt: <why>"`` for a task."""
+        path = self.path(task)
+        if not path.exists():
+            return "missing"
+        try:
+            self.read(path)
+        except CorruptResult as exc:
+            return f"corrupt: {exc}"
+        return "done"
+
+    def contents(self):
+        """``(draws, corrupt)``: every readable stored draw as ``(d0, contacts, meta)`` in key
+        order, and the reasons of the files that are not whole (never used)."""
+        if not self.draws.is_dir():
+            raise ParameterError("DIR", "a campaign store (a folder with draws/)", str(self.root))
+        draws, corrupt = [], []
+        for path in sorted(self.draws.glob("*.npz")):
+            try:
+                draws.append(self.read(path))
+            except CorruptResult as exc:
+                corrupt.append(str(exc))
+        return draws, corrupt
+
+
+def case_key(task):
+    return (task["alpha"], task["b"], task["L_tilde"])
+
+
+def cases(root):
+    """The store's cases, as ``(d0, summary)`` pairs like :func:`clrough.results.load_run`.
+
+    ``d0`` stacks the finished draws of a case (in draw order); ``summary`` is the first
+    draw's, with ``params.draws``, ``per_draw``, ``mean``, ``std``, ``skew`` and ``timings``
+    recomputed over all of them, and ``draw_indices`` and ``task_seeds`` added.
+    Returns ``(cases, corrupt)``.
+    """
+    from .analysis import moments
+    draws, corrupt = Store(root).contents()
+    groups = {}
+    for d0, _, meta in draws:
+        groups.setdefault(case_key(meta["task"]), []).append((meta["task"]["draw"], d0, meta))
+    out = []
+    for key in sorted(groups):
+        members = sorted(groups[key], key=lambda m: m[0])
+        d0 = np.stack([m[1] for m in members])
+        summary = json.loads(json.dumps(members[0][2]["summary"]))
+        stats = moments(d0)
+        summary["params"]["draws"] = len(members)
+        summary["per_draw"] = [dict(zip(stats["per_draw"], v))
+                               for v in zip(*stats["per_draw"].values())]
+        summary.update({k: stats[k] for k in ("mean", "std", "skew")})
+        summary["timings"] = {k: sum(m[2]["summary"]["timings"][k] for m in members)
+                              for k in summary["timings"]}
+        summary["draw_indices"] = [m[0] for m in members]
+        summary["task_seeds"] = [m[2]["task_seed"] for m in members]
+        out.append((d0, summary))
+    return out, corrupt
+
+
+SUMMARY_COLUMNS = [
+    "alpha", "b", "L_tilde", "N", "delta_z", "draws",
+    "mean", "mean_spread", "std", "std_spread", "skew", "skew_spread",
+    "evt_half_mean", "evt_half_std", "evt_half_skew", "preumont_mean", "preumont_std",
+    "euler_mean", "euler_std", "euler_skew",
+    "alpha_star", "kl_star", "lambda0_star", "delta_star"]
+
+
+def summary_row(d0, summary):
+    """One summary.csv row of a case: statistics, theories and spectral parameters."""
+    from .analysis import analyze
+    from .results import theory
+    params, grid = summary["params"], summary["grid"]
+    th = theory(summary)
+    spectral = analyze(d0, grid["dU"], ks_tilde=1 / (12 * grid["dU"]))["spectral"]
+    row = {"alpha": params["alpha"], "b": params["b"], "L_tilde": params["L_tilde"],
+           "N": summary["N"], "delta_z": summary["delta_z"], "draws": params["draws"]}
+    for k in ("mean", "std", "skew"):
+        row[k], row[f"{k}_spread"] = summary[k]["value"], summary[k]["spread"]
+        row[f"evt_half_{k}"] = th["EVT+1/2"][k]
+        row[f"euler_{k}"] = th["Euler characteristic"][k]
+    row["preumont_mean"], row["preumont_std"] = th["Preumont"]["mean"], th["Preumont"]["std"]
+    row.update({"alpha_star": spectral["alpha_star"]["value"],
+                "kl_star": spectral["kl_star_variance"]["value"],
+                "lambda0_star": spectral["lambda0_star"]["value"],
+                "delta_star": spectral["delta_star"]["value"]})
+    return row
+
+
+def collect(root):
+    """Rebuild ``summary.csv`` of the store at ``root`` from its draws; returns its path.
+
+    Corrupt files are reported on stderr and left out.
+    """
+    import csv
+    import sys
+    found, corrupt = cases(root)
+    for reason in corrupt:
+        print(f"clrough: {reason}; left out of summary.csv", file=sys.stderr)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for d0, summary in found:
+        writer.writerow({k: f"{v:.10g}" if isinstance(v, float) else v
+                         for k, v in summary_row(d0, summary).items()})
+    path = Path(root) / "summary.csv"
+    write_bytes(path, buffer.getvalue().encode())
+    return path

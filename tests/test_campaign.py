@@ -1,0 +1,181 @@
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from clrough.campaign import load_campaign, parse_campaign, sweep
+from clrough.cli import main
+from clrough.errors import ParameterError
+from clrough.store import Store, task_key
+
+SMALL = """
+draws = 3
+seed = 4
+[[grid]]
+alpha = [3.5, 4.0]
+b = 0.46
+L_tilde = {start = 6, stop = 10, num = 2}
+"""
+
+
+def write(tmp_path, text, name="c.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def stored(root):
+    """{key: d0 bytes} of a store: what must be identical between runs."""
+    store = Store(root)
+    return {p.stem: store.read(p)[0].tobytes() for p in sorted(store.draws.glob("*.npz"))}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The small campaign run once, uninterrupted, with one worker."""
+    root = tmp_path_factory.mktemp("reference")
+    campaign = load_campaign(write(root, SMALL))
+    report = sweep(campaign, root / "store", workers=1, progress=False)
+    assert report.failures == [] and report.total == 12
+    return root / "store"
+
+
+def test_expansion_order_and_seeds():
+    c = parse_campaign({"draws": 2, "seed": 1, "grid": [
+        {"alpha": [4.0, 3.5], "b": 0.46, "L_tilde": [10, 6]}]})
+    assert c.cases == ((4.0, 0.46, 10.0), (4.0, 0.46, 6.0), (3.5, 0.46, 10.0), (3.5, 0.46, 6.0))
+    tasks = c.tasks()
+    assert [t["draw"] for t in tasks[:4]] == [0, 1, 0, 1]
+    assert len({task_key(t) for t in tasks}) == len(tasks)
+
+
+@pytest.mark.parametrize("text, key", [
+    ("draws = 2\ncolour = 1\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n", "colour"),
+    ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\nbeta = 1\n", "grid[0].beta"),
+    ("[constraints]\nmin_Ls = 3\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n",
+     "constraints.min_Ls"),
+    ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = {start = 20, stop = 10, num = 3}\n",
+     "grid[0].L_tilde"),
+    ("[[grid]]\nalpha = []\nb = 0.5\nL_tilde = 10\n", "grid[0].alpha"),
+    ("[constraints]\nmax_Ls = 5\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = [10, 20]\n", "grid[0]"),
+    ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = [1, 2]\n", "grid[0]"),
+    ("draws = 0\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n", "draws"),
+    ("[[grid]]\nalpha = 4\nb = 0.5\n", "grid[0].L_tilde"),
+])
+def test_bad_campaign_is_refused_naming_the_key(tmp_path, capsys, text, key):
+    path = write(tmp_path, text)
+    with pytest.raises(ParameterError) as err:
+        load_campaign(path)
+    assert key in err.value.name
+    assert main(["sweep", str(path), "--out", str(tmp_path / "store"), "--quiet"]) == 2
+    assert key in capsys.readouterr().err
+    assert not (tmp_path / "store").exists()
+
+
+def test_builtin_campaigns_expand():
+    paper = load_campaign("paper")
+    assert paper.draws == 15
+    assert (4.0, 0.46, 1389.0) in paper.cases
+    assert any(s[:3] == (4.0, 0.46, 1.5) for s in paper.skipped)  # kL > kl: no plateau
+    alphas = {c[0] for c in paper.cases}
+    assert min(alphas) == 3.0 and max(alphas) == 4.0
+    assert len(load_campaign("paper-small").tasks()) < len(paper.tasks())
+
+
+def test_store_and_summary_do_not_depend_on_workers_or_halves(tmp_path, reference):
+    campaign = load_campaign(write(tmp_path, SMALL))
+    two = tmp_path / "two"
+    sweep(campaign, two, workers=2, progress=False)
+    assert stored(two) == stored(reference)
+    assert (two / "summary.csv").read_text() == (reference / "summary.csv").read_text()
+
+    halves = tmp_path / "halves"
+    first = load_campaign(write(tmp_path, SMALL.replace("[3.5, 4.0]", "[3.5]"), "half.toml"))
+    sweep(first, halves, workers=1, progress=False)
+    assert len(stored(halves)) == 6
+    report = sweep(campaign, halves, workers=1, progress=False)
+    assert report.skipped_done == 6
+    assert stored(halves) == stored(reference)
+    assert (halves / "summary.csv").read_text() == (reference / "summary.csv").read_text()
+
+
+def test_summary_csv_rows(reference):
+    lines = (reference / "summary.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    assert len(lines) == 1 + 4
+    row = dict(zip(header, lines[1].split(",")))
+    assert int(row["draws"]) == 3
+    assert float(row["N"]) == pytest.approx(4 / np.pi * float(row["L_tilde"]) ** 2)
+    assert main(["collect", str(reference)]) == 0
+
+
+def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, capsys):
+    root = tmp_path / "store"
+    campaign = load_campaign(write(tmp_path, SMALL))
+    sweep(campaign, root, workers=1, progress=False)
+    victim = sorted((root / "draws").glob("*.npz"))[3]
+    victim.write_bytes(victim.read_bytes()[:500])
+    report = sweep(campaign, root, workers=1, progress=False)
+    assert len(report.recomputed) == 1 and victim.name in report.recomputed[0]
+    assert "recomputing" in capsys.readouterr().err
+    assert stored(root) == stored(reference)
+
+
+def _sweep_command(campaign, out, *extra):
+    return [sys.executable, "-m", "clrough.cli", "sweep", str(campaign), "--out", str(out),
+            "--quiet", *extra]
+
+
+def test_killed_sweep_resumes_to_the_same_results(tmp_path):
+    text = SMALL.replace("draws = 3", "draws = 8")
+    campaign = write(tmp_path, text)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(_sweep_command(campaign, out, "--workers", "1"),
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while len(list((out / "draws").glob("*.npz"))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_at_kill = len(list((out / "draws").glob("*.npz")))
+    assert 3 <= done_at_kill < 32
+    assert subprocess.run(_sweep_command(campaign, out, "--workers", "1")).returncode == 0
+    fresh = tmp_path / "fresh"
+    sweep(load_campaign(campaign), fresh, workers=1, progress=False)
+    assert stored(out) == stored(fresh)
+    assert (out / "summary.csv").read_text() == (fresh / "summary.csv").read_text()
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_external_scheduler_and_worker(tmp_path, reference):
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    bindir = Path(sys.executable).parent
+    scheduler = subprocess.Popen([bindir / "dask", "scheduler", "--host", "127.0.0.1",
+                                  "--port", str(port), "--no-dashboard"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([bindir / "dask", "worker", address, "--nworkers", "1",
+                               "--nthreads", "1", "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = tmp_path / "cluster"
+        result = subprocess.run(_sweep_command(write(tmp_path, SMALL), out, "--scheduler",
+                                               address), timeout=300)
+        assert result.returncode == 0
+        assert stored(out) == stored(reference)
+    finally:
+        for p in (worker, scheduler):
+            p.terminate()
+            p.wait(timeout=30)
