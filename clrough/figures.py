@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import NullFormatter
 
 from . import analysis
 from .evt import GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, preumont, preumont_kappas
@@ -72,14 +73,14 @@ class MissingInput(ValueError):
 
 # --- cases ------------------------------------------------------------------------------
 
-def _unpack(case):
+def unpack_case(case):
     """``(d0, summary, contacts or None)`` of a case of two or three members."""
     d0, summary, *rest = case
     return d0, summary, rest[0] if rest else None
 
 
 def _is_psd(case):
-    return _unpack(case)[1]["params"].get("model", "psd") == "psd"
+    return unpack_case(case)[1]["params"].get("model", "psd") == "psd"
 
 
 def _psd_cases(cases, figure, needed=1):
@@ -99,15 +100,20 @@ def _key(summary):
 
 def case_analysis(case):
     """:func:`clrough.analysis.analyze` of a case, with the call of ``analyze_run``."""
-    d0, summary, _ = _unpack(case)
+    d0, summary, _ = unpack_case(case)
     params, grid = summary["params"], summary["grid"]
     return analysis.analyze(d0, grid["dU"], ks_tilde=1.0 / (12 * grid["dU"]),
                             b=params.get("b"), L_tilde=params.get("L_tilde"),
                             delta_z=summary.get("delta_z"))
 
 
+def analyses_of(cases):
+    """``case_analysis`` of each PSD-model case, None for the others (white noise)."""
+    return [case_analysis(c) if _is_psd(c) else None for c in cases]
+
+
 def _analyses(cases, analyses):
-    return [case_analysis(c) for c in cases] if analyses is None else analyses
+    return analyses_of(cases) if analyses is None else analyses
 
 
 def _styles(summaries):
@@ -179,7 +185,7 @@ def fig1_contact(n=40, seed=3):
     z1, z2 = rng.standard_normal(n), rng.standard_normal(n)
     contact = int(np.argmax(z1 + z2))
     d0 = float(z1[contact] + z2[contact])
-    fig = Figure(figsize=(7.5, 3.8), layout="constrained")
+    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
     ax, axp = fig.subplots(1, 2, sharey=True, width_ratios=(3, 1))
     low, high = -4.0, d0 + 4.0
     ax.fill_between(x, z1, low, step="mid", color="0.8", label="track $Z_1$")
@@ -189,12 +195,13 @@ def fig1_contact(n=40, seed=3):
     for level in (0.0, d0):
         ax.axhline(level, color="black", ls="--", lw=0.8)
     ax.plot(x[contact], z1[contact], "o", color="tab:red", ms=7, label="contact point")
-    ax.annotate("", xy=(-1.5, d0), xytext=(-1.5, 0.0),
+    ax.annotate("", xy=(-3.5, d0), xytext=(-3.5, 0.0),
                 arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.5})
-    ax.text(-1.0, d0 / 2, "$d_0$", color="tab:red", va="center", fontsize=12)
-    ax.set(xlim=(-3, n), ylim=(low, high), xlabel="x (grid steps)", ylabel="height ($R_q$)",
+    ax.text(-3.0, d0 / 2, "$d_0$", color="tab:red", va="center", fontsize=12)
+    ax.set(xlim=(-5, n), ylim=(low, high), xlabel="x (grid steps)", ylabel="height ($R_q$)",
            title="(a) single-point contact")
-    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    fig.legend(handles=ax.get_legend_handles_labels()[0], loc="outside lower center", ncols=3,
+               fontsize=9, frameon=False)
     h = np.linspace(low, high, 400)
     gauss = np.exp(-0.5 * h**2) / np.sqrt(2 * np.pi)
     axp.plot(gauss, h, color="0.4", label="$Z_1$")
@@ -211,7 +218,7 @@ def _model_of(cases, default=(3.2, 0.46, 44.0)):
     """The first PSD-model case's (alpha, b, L_tilde), or the paper's Fig. 6 case."""
     for case in cases:
         if _is_psd(case):
-            return _key(_unpack(case)[1])
+            return _key(unpack_case(case)[1])
     return default
 
 
@@ -328,7 +335,7 @@ def fig4_bandwidth(cases=(), b_values=FIG4_B, alphas=np.linspace(2.5, 5.0, 101))
     for (name, values), grey in zip(curves.items(), np.linspace(0.0, 0.65, len(curves))):
         ax.plot(alphas, values, color=str(grey), lw=1.6, label=f"b = {name}")
     points = [{"alpha": a, "b": b, "L_tilde": L, "delta_z": s["delta_z"]}
-              for s in (_unpack(c)[1] for c in cases if _is_psd(c)) for a, b, L in [_key(s)]]
+              for s in (unpack_case(c)[1] for c in cases if _is_psd(c)) for a, b, L in [_key(s)]]
     if points:
         ax.plot([p["alpha"] for p in points], [p["delta_z"] for p in points], ls="", marker="o",
                 mfc="none", mec="tab:red", label=r"campaign ($k_L = 1/L$)")
@@ -342,7 +349,7 @@ def fig4_bandwidth(cases=(), b_values=FIG4_B, alphas=np.linspace(2.5, 5.0, 101))
 def _pick(cases, index, target):
     """Index of the case closest to ``target = (alpha, b)``, the largest L_tilde first."""
     def distance(i):
-        a, b, L = _key(_unpack(cases[i])[1])
+        a, b, L = _key(unpack_case(cases[i])[1])
         return (round(abs(a - target[0]) + abs(b - target[1]), 9), -L)
     return min(index, key=distance)
 
@@ -374,7 +381,7 @@ def fig5_trace(cases, draw=0, zoom_width=4.0):
     """
     index = _psd_cases(cases, "Fig. 5")
     i = _pick(cases, index, (4.0, 0.46))
-    d0, summary, contacts = _unpack(cases[i])
+    d0, summary, contacts = unpack_case(cases[i])
     alpha, b, L_tilde = _key(summary)
     trace = np.asarray(d0[draw], float)
     u = np.arange(trace.size) * summary["grid"]["dU"]
@@ -409,7 +416,7 @@ def _two_sizes(cases, index):
     """Indices of the smallest and largest L_tilde of one (alpha, b), nearest (3.2, 0.46)."""
     groups = {}
     for i in index:
-        a, b, L = _key(_unpack(cases[i])[1])
+        a, b, L = _key(unpack_case(cases[i])[1])
         groups.setdefault((a, b), []).append((L, i))
     usable = {k: v for k, v in groups.items() if len({L for L, _ in v}) >= 2}
     if not usable:
@@ -437,13 +444,13 @@ def fig6_pdfs(cases, analyses=None):
         Data per size: ``centres, density, error`` (the analysis' pooled pdf), the theory
         grid ``x`` (Rq*) with ``evt_half_pdf`` and ``ec_pdf`` (1/Rq*).
     """
-    index = _psd_cases(cases, "Fig. 6", needed=2)
+    index = _psd_cases(cases, "Fig. 6")
     pair = _two_sizes(cases, index)
     fig = Figure(figsize=(7.0, 4.2), layout="constrained")
     ax = fig.subplots()
     sizes = []
     for i, color in zip(pair, SIZE_COLORS):
-        summary = _unpack(cases[i])[1]
+        summary = unpack_case(cases[i])[1]
         pdf = (analyses[i] if analyses is not None else case_analysis(cases[i]))["pdf"]
         _, _, L_tilde = _key(summary)
         N = summary["N"]
@@ -461,7 +468,7 @@ def fig6_pdfs(cases, analyses=None):
     handles += [Line2D([], [], color="black", ls="--", label=r"EVT + $\frac{1}{2}$"),
                 Line2D([], [], color="black", ls=":", lw=1.6, label="Euler characteristic")]
     ax.set(xlabel=r"$\tilde d_0$ ($R_q^*$)", ylabel=r"pdf (1/$R_q^*$)", ylim=(0, None))
-    alpha, b, _ = _key(_unpack(cases[pair[0]])[1])
+    alpha, b, _ = _key(unpack_case(cases[pair[0]])[1])
     ax.set_title(rf"$\alpha$ = {alpha:g}, b = {b:g}", fontsize=10)
     _outside_legend(ax, handles=handles)
     return fig, {"alpha": alpha, "b": b, "sizes": sizes,
@@ -491,7 +498,8 @@ def _theory_lines(N, delta_min, delta_max):
 
 
 def _draw_theory(ax, moment, N, lines):
-    ax.plot(N, lines["EVT"][moment], label="EVT", **EVT_STYLE)
+    label = "EVT" if moment == "mean" else r"EVT and EVT + $\frac{1}{2}$"
+    ax.plot(N, lines["EVT"][moment], label=label, **EVT_STYLE)
     if moment == "mean":
         ax.plot(N, lines["EVT+1/2"]["mean"], label=r"EVT + $\frac{1}{2}$", **EVT_HALF_STYLE)
     ax.plot(N, lines["Euler characteristic"][moment], label="Euler characteristic", **EC_STYLE)
@@ -500,7 +508,8 @@ def _draw_theory(ax, moment, N, lines):
         return
     for (delta, values), color in zip(lines["Preumont"].items(), PREUMONT_COLORS):
         y = np.array([np.nan if v is None else v for v in values[moment]])
-        ax.plot(N, y, color=color, ls="-.", lw=1.3, label=rf"Preumont, $\delta_z$ = {delta}")
+        ax.plot(N, y, color=color, ls="-.", lw=1.3,
+                label=rf"Preumont, $\delta_z$ = {float(delta):.2f}")
 
 
 def fig7_moments(cases):
@@ -520,7 +529,7 @@ def fig7_moments(cases):
         Data: ``points`` (alpha, b, L_tilde, N, delta_z and each moment with its spread) and
         the theory ``lines`` over ``N``.
     """
-    summaries = [_unpack(cases[i])[1] for i in _psd_cases(cases, "Fig. 7")]
+    summaries = [unpack_case(cases[i])[1] for i in _psd_cases(cases, "Fig. 7")]
     points = [{**dict(zip(("alpha", "b", "L_tilde"), _key(s))), "N": s["N"],
                "delta_z": s["delta_z"],
                **{k: s[k]["value"] for k in MOMENTS},
@@ -536,6 +545,7 @@ def fig7_moments(cases):
         _scatter(ax, Ns, [p[moment] for p in points], [p[f"{moment}_spread"] for p in points],
                  summaries)
         ax.set(xscale="log", ylabel=MOMENT_LABELS[moment])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         _outside_legend(ax, fontsize=8)
     axes[-1].set_xlabel(r"$N = (4/\pi)\,\tilde L^2$")
     fig.legend(handles=_style_handles(summaries), loc="outside lower center", ncols=8,
@@ -558,7 +568,7 @@ def fig8_psd_d0(cases, analyses=None):
     """
     index = _psd_cases(cases, "Fig. 8")
     i = _pick(cases, index, (3.6, 0.1))
-    d0, summary, _ = _unpack(cases[i])
+    d0, summary, _ = unpack_case(cases[i])
     result = analyses[i] if analyses is not None else case_analysis(cases[i])
     alpha, b, L_tilde = _key(summary)
     k, S = np.asarray(result["psd"]["k"])[1:], np.asarray(result["psd"]["S"])[1:]
@@ -579,9 +589,8 @@ def fig8_psd_d0(cases, analyses=None):
                 va="bottom", color=color, fontsize=11)
     ax.plot([], [], ls="", label=rf"tail exponent $\alpha^*$ = {alpha_star:.2f}")
     ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{\tilde d_0\tilde d_0}$ ($R_q^{*2}\,\lambda_0$)")
-    ax.set_title(rf"$\alpha$ = {alpha:g}, b = {b:g}, $\tilde L$ = {L_tilde:.3g}", fontsize=10,
-                 pad=18)
-    ax.legend(loc="lower left", fontsize=9)
+    ax.legend(loc="lower left", fontsize=9,
+              title=rf"$\alpha$ = {alpha:g}, b = {b:g}, $\tilde L$ = {L_tilde:.3g}")
     return fig, {"alpha": alpha, "b": b, "L_tilde": L_tilde, "k": k, "S": S,
                  "model": model, "kl_star": kl, "S0_star": S0, "ks_tilde": ks,
                  "alpha_star": alpha_star, "sidedness": "one-sided",
@@ -591,7 +600,7 @@ def fig8_psd_d0(cases, analyses=None):
 def _spectral_points(cases, analyses, index):
     points = []
     for i in index:
-        summary, result = _unpack(cases[i])[1], analyses[i]
+        summary, result = unpack_case(cases[i])[1], analyses[i]
         spectral = result["spectral"]
         point = dict(zip(("alpha", "b", "L_tilde"), _key(summary)))
         point["delta_z"] = summary["delta_z"]
@@ -624,7 +633,7 @@ def fig9_kl_star(cases, analyses=None):
     index = _psd_cases(cases, "Fig. 9", needed=2)
     analyses = _analyses(cases, analyses)
     points = _spectral_points(cases, analyses, index)
-    summaries = [_unpack(cases[i])[1] for i in index]
+    summaries = [unpack_case(cases[i])[1] for i in index]
     f1 = [p["law_kl_star_f1"] for p in points]
     fig = Figure(figsize=(6.8, 4.6), layout="constrained")
     ax = fig.subplots()
@@ -655,7 +664,7 @@ def fig10_spectral(cases, analyses=None):
     index = _psd_cases(cases, "Fig. 10", needed=2)
     analyses = _analyses(cases, analyses)
     points = _spectral_points(cases, analyses, index)
-    summaries = [_unpack(cases[i])[1] for i in index]
+    summaries = [unpack_case(cases[i])[1] for i in index]
     fig = Figure(figsize=(10.0, 4.4), layout="constrained")
     ax_d, ax_l = fig.subplots(1, 2)
     delta = np.linspace(0, 1, 101)
@@ -732,7 +741,7 @@ def make_figures(cases, out_dir, formats=("png",), device=None):
     """
     cases = list(cases)
     formats = tuple(dict.fromkeys(("png", *formats)))
-    analyses = [case_analysis(c) for c in cases]
+    analyses = analyses_of(cases)
     makers = {
         "fig1": fig1_contact,
         "fig2": lambda: fig2_psd(cases),

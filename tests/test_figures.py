@@ -1,0 +1,184 @@
+"""Figures and report from a tiny campaign made here (8 runs of 2 draws, L_tilde 6 and 10)."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from clrough import __version__, analysis
+from clrough.evt import EulerCharacteristic, MaxGaussian, preumont
+from clrough.figures import fig5_trace, make_figures
+from clrough.model import Model
+from clrough.report import write_report
+from clrough.results import theory
+from clrough.simulate import simulate
+from clrough.surface import WhiteNoise
+
+FIGURES = [f"fig{i}" for i in range(1, 11)]
+
+
+@pytest.fixture(scope="session")
+def campaign(device):
+    """Every (alpha, b, L_tilde) of alpha in {3.2, 4}, b in {0.3, 0.46}, L_tilde in {6, 10}."""
+    runs = [simulate(Model.from_dimensionless(a, b, L), draws=2, seed=11, device=device)
+            for a in (3.2, 4.0) for b in (0.3, 0.46) for L in (6.0, 10.0)]
+    return [(run.d0, run.summary) for run in runs]
+
+
+@pytest.fixture(scope="session")
+def rendered(campaign, device, tmp_path_factory):
+    out = tmp_path_factory.mktemp("figures")
+    results = make_figures(campaign, out, formats=("png", "pdf"), device=device)
+    return out, results, write_report(campaign, results, out)
+
+
+def _data(out, name):
+    return json.loads((out / f"{name}.json").read_text())
+
+
+def _analysis(case):
+    """The analysis of a case, called as ``clrough analyze`` does (results.analyze_run)."""
+    d0, summary = case
+    p, dU = summary["params"], summary["grid"]["dU"]
+    return analysis.analyze(d0, dU, ks_tilde=1 / (12 * dU), b=p["b"], L_tilde=p["L_tilde"],
+                            delta_z=summary["delta_z"])
+
+
+def _find(campaign, point):
+    """The case whose (alpha, b, L_tilde) are the point's."""
+    (case,) = [c for c in campaign if all(c[1]["params"][k] == point[k]
+                                          for k in ("alpha", "b", "L_tilde"))]
+    return case
+
+
+def test_every_figure_renders(rendered):
+    """All ten figures, as PNG (magic bytes) and PDF, each with its non-empty JSON data."""
+    out, results, _ = rendered
+    assert list(results) == FIGURES
+    for name in FIGURES:
+        assert results[name] == out / f"{name}.png"
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (out / f"{name}.pdf").read_bytes()[:5] == b"%PDF-"
+        assert _data(out, name)
+
+
+def test_fig6_data_are_the_analysis_pdfs(rendered, campaign):
+    """Fig. 6: the smallest and largest L_tilde of one (alpha, b); the histograms are the
+    analysis' pooled pdfs, the dashed and dotted curves EVT + 1/2 and the Euler characteristic."""
+    data = _data(rendered[0], "fig6")
+    sizes = data["sizes"]
+    assert [s["L_tilde"] for s in sizes] == pytest.approx([6.0, 10.0])
+    for size in sizes:
+        case = _find(campaign, {"alpha": data["alpha"], "b": data["b"], **size})
+        pdf = _analysis(case)["pdf"]
+        for key in ("centres", "density", "error"):
+            assert size[key] == pdf[key]
+        x = np.asarray(size["x"])
+        assert size["N"] == case[1]["N"]
+        np.testing.assert_allclose(size["evt_half_pdf"], MaxGaussian(size["N"], 0.5).pdf(x),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(size["ec_pdf"], EulerCharacteristic(size["L_tilde"]).pdf(x),
+                                   rtol=1e-12)
+
+
+def test_fig7_data_are_the_summaries(rendered, campaign):
+    """Fig. 7: one point per run, mean/std/skew and their spreads from its summary; the lines
+    are EVT, EVT + 1/2 and Preumont at the campaign's smallest and largest delta_z."""
+    data = _data(rendered[0], "fig7")
+    assert len(data["points"]) == len(campaign)
+    for point in data["points"]:
+        summary = _find(campaign, point)[1]
+        assert point["N"] == summary["N"] and point["delta_z"] == summary["delta_z"]
+        for k in ("mean", "std", "skew"):
+            assert point[k] == summary[k]["value"]
+            assert point[f"{k}_spread"] == summary[k]["spread"]
+    N, lines = np.asarray(data["N"]), data["lines"]
+    assert N.min() < min(p["N"] for p in data["points"])
+    assert N.max() > max(p["N"] for p in data["points"])
+    for j in (0, len(N) - 1):
+        evt = MaxGaussian(N[j])
+        assert lines["EVT"]["mean"][j] == pytest.approx(evt.mean(), rel=1e-12)
+        assert lines["EVT+1/2"]["mean"][j] == pytest.approx(evt.mean() + 0.5, rel=1e-12)
+        assert lines["EVT"]["skew"][j] == pytest.approx(evt.skew(), rel=1e-12)
+    deltas = [s["delta_z"] for _, s in campaign]
+    assert sorted(float(d) for d in lines["Preumont"]) == pytest.approx(
+        [min(deltas), max(deltas)], rel=1e-3)
+    delta = max(deltas)
+    (row,) = [v for d, v in lines["Preumont"].items() if float(d) == pytest.approx(delta, 1e-3)]
+    assert row["mean"][-1] == pytest.approx(preumont(N[-1], delta)[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("figure", ["fig9", "fig10"])
+def test_fig9_fig10_data_are_the_analysis(rendered, campaign, figure):
+    """Figs. 9 and 10: kl* (both zeroth-moment ties), delta*, lambda0* and their spreads from
+    the analysis of each run; f1, the delta* law and f2 at the run's parameters."""
+    points = _data(rendered[0], figure)["points"]
+    assert len(points) == len(campaign)
+    for point in points:
+        case = _find(campaign, point)
+        spectral = _analysis(case)["spectral"]
+        for name in ("kl_star_variance", "kl_star_paper", "delta_star", "lambda0_star"):
+            assert point[name] == spectral[name]["value"]
+            assert point[f"{name}_spread"] == spectral[name]["spread"]
+        delta_z = case[1]["delta_z"]
+        assert point["law_kl_star_f1"] == pytest.approx(analysis.f1(point["b"], point["L_tilde"]))
+        assert point["law_delta_star"] == pytest.approx(analysis.delta_star_law(delta_z))
+        assert point["law_lambda0_star_f2"] == pytest.approx(
+            analysis.f2(delta_z, point["L_tilde"]))
+
+
+def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_path):
+    """One run: Figs. 6, 9, 10 name what they lack, the seven others render. White noise only:
+    every run-based figure names the PSD model; Figs. 1-4 still render."""
+    one = make_figures(campaign[:1], tmp_path / "one", device=device)
+    assert "two slider sizes" in one["fig6"]["missing"]
+    assert "(3.2, 0.3, 6)" in one["fig6"]["missing"]
+    for name in ("fig9", "fig10"):
+        assert "at least 2 run(s) of the PSD model" in one[name]["missing"]
+    for name in sorted(set(FIGURES) - {"fig6", "fig9", "fig10"}):
+        assert (tmp_path / "one" / f"{name}.png").stat().st_size > 0, name
+    assert not (tmp_path / "one" / "fig6.png").exists()
+
+    white = simulate(WhiteNoise(8), draws=2, seed=1, device=device)
+    only_white = make_figures([(white.d0, white.summary)], tmp_path / "white", device=device)
+    for name in FIGURES[4:]:
+        assert "PSD model" in only_white[name]["missing"], name
+    for name in FIGURES[:4]:
+        assert (tmp_path / "white" / f"{name}.png").stat().st_size > 0, name
+    page = write_report([(white.d0, white.summary)], only_white, tmp_path / "white").read_text()
+    assert "not drawn" in page and "white noise, Ls = 8" in page
+
+
+def test_fig5_marks_contact_changes(campaign):
+    """With contacts, Fig. 5 lists the positions where the contact point changes."""
+    d0, summary = campaign[-1]
+    contacts = np.zeros(d0.shape + (2,), np.int32)
+    contacts[0, 100:, 0] = 3
+    contacts[0, 150:, 1] = 5
+    _, data = fig5_trace([(d0, summary, contacts)])
+    assert data["contact_changes"] == [100, 150]
+    assert fig5_trace([(d0, summary)])[1]["contact_changes"] is None
+
+
+def test_report_is_self_contained_with_the_tables(rendered, campaign):
+    """report.html embeds every figure as base64 PNG, links to nothing, and holds each run's
+    simulated moments, the EVT + 1/2, Preumont and Euler-characteristic values with their
+    relative errors, and the device, FFT backend, scan method and version."""
+    page = rendered[2].read_text()
+    sources = re.findall(r'src="([^"]*)"', page)
+    assert len(sources) == len(FIGURES)
+    assert all(s.startswith("data:image/png;base64,") for s in sources)
+    assert not re.search(r"href\s*=|url\(|@import", page)
+    for _, summary in campaign:
+        measured = {k: summary[k]["value"] for k in ("mean", "std", "skew")}
+        assert f"{measured['mean']:.4f} &plusmn;" in page
+        for name in ("EVT+1/2", "Preumont", "Euler characteristic"):
+            row = theory(summary)[name]
+            for k in measured:
+                assert f"<td>{row[k]:.4f}</td>" in page
+                assert f"{100 * (row[k] - measured[k]) / abs(measured[k]):+.2f} %" in page
+    summary = campaign[0][1]
+    for text in (summary["device"]["name"], summary["fft_backend"], summary["scan_method"],
+                 __version__):
+        assert text in page
