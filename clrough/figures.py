@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.ticker import NullFormatter
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from . import analysis
 from .evt import GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, preumont, preumont_kappas
@@ -41,29 +41,31 @@ D0_LABEL = r"$\tilde d_0 = d_0/R_q^*$"
 K_LABEL = r"$\tilde k$ (cycles per $\lambda_0$)"
 
 CAPTIONS = {
-    "fig1": "(a) Single-point contact of two 1-D centred Gaussian white noises: the track Z1 "
-            "and the slider Z2 (facing down) touch at one point; d0 is measured between their "
+    "fig1": "(a) Single-point contact of two 1-D centred Gaussian white noises: the track Z₁ "
+            "and the slider Z₂ (facing down) touch at one point; d₀ is measured between their "
             "mean lines. (b) The pdfs of both processes. Heights in Rq, abscissa in grid steps.",
-    "fig2": "Radial PSD of the topographies with kL, kl, ks, the plateau S0 and the slope "
-            "-alpha marked (units Rq = 1, lambda0 = 1).",
-    "fig3": "Example topographies for several (alpha, b); in-plane size in lambda0, grey scale "
-            "in Rq (all panels the same size in lambda0).",
-    "fig4": "Spectral bandwidth delta_z against alpha for several b (closed form, kL -> 0), "
-            "with the campaign's cases (kL = 1/L).",
-    "fig5": "Separation at single-point contact d0(u) for one draw; inset: zoom on the cusps "
+    "fig2": "Radial PSD of the topographies with k_L, k_l, k_s, the plateau S₀ and the slope "
+            "−α marked (units Rq = 1, λ₀ = 1).",
+    "fig3": "Example topographies for several (α, b), all panels the same size in λ₀; "
+            "grey scale in Rq.",
+    "fig4": "Spectral bandwidth δz against α for several b (closed form, k_L → 0), with the "
+            "campaign's cases (k_L = 1/L).",
+    "fig5": "Separation at single-point contact d̃₀(ũ) for one draw; inset: zoom on the cusps "
             "(contact-point changes marked when the run recorded them).",
-    "fig6": "pdfs of d0 for two slider sizes of the same (alpha, b): simulation (markers, "
-            "Poisson errors), EVT + 1/2 (dashed) and the Euler-characteristic prediction "
+    "fig6": "pdfs of d̃₀ for two slider sizes of the same (α, b): simulation (markers, "
+            "counting errors), EVT + ½ (dashed) and the Euler-characteristic prediction "
             "(dotted).",
-    "fig7": "Mean, standard deviation and skewness of d0 against N for every case; error bars "
+    "fig7": "Mean, standard deviation and skewness of d̃₀ against N for every run; error bars "
             "are the standard deviation over draws; marker size grows as b decreases, lighter "
-            "grey is lower alpha. Lines: EVT, EVT + 1/2, Preumont (the campaign's extreme "
-            "delta_z), the Gumbel skewness and the Euler characteristic.",
-    "fig8": "One-sided PSD of d0(u) with the fitted plateau + k^-4 model (zeroth moment tied "
-            "to the variance) and the topographies' highest wavenumber ks.",
-    "fig9": "Simulated kl* against the paper's f1(b, L); solid line: equality.",
-    "fig10": "(a) delta* against delta_z with the paper's law 0.38 delta_z^2 + 0.58. "
-             "(b) lambda0* against the paper's f2(delta_z, L); solid line: equality.",
+            "grey is lower α. Lines: EVT, EVT + ½, Preumont (the campaign's smallest and "
+            "largest δz), the Gumbel skewness and the Euler characteristic.",
+    "fig8": "One-sided PSD of d̃₀(ũ) with the fitted plateau + k̃⁻⁴ model (zeroth moment tied "
+            "to the variance) and the topographies' highest wavenumber k̃s.",
+    "fig9": "Simulated k̃l* against the paper's f₁(b, L̃): filled markers with the zeroth "
+            "moment tied to the variance, open markers with the paper's literal S₀*; solid "
+            "line: equality.",
+    "fig10": "(a) δ* against δz with the paper's law 0.38 δz² + 0.58. "
+             "(b) λ̃₀* against the paper's f₂(δz, L̃); solid line: equality.",
 }
 
 
@@ -156,6 +158,21 @@ def _scatter(ax, x, y, yerr, summaries, filled=True):
     face = greys if filled else "none"
     edge = "black" if filled else greys
     ax.scatter(x, y, s=sizes, c=face, edgecolors=edge, linewidths=0.8, zorder=3)
+
+
+def _log_ticks(axis, lo, hi):
+    """Labels at 1, 2, 5 x 10**n on a log axis spanning less than three decades."""
+    if hi / lo < 1e3:
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(_power_label))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _power_label(x, _):
+    """``m x 10^e`` (``10^e`` when m = 1), for log-axis tick labels."""
+    mantissa, exponent = f"{x:.0e}".split("e")
+    power = f"10^{{{int(exponent)}}}"
+    return f"${power}$" if mantissa == "1" else rf"${mantissa}\times{power}$"
 
 
 def _outside_legend(ax, **kw):
@@ -545,7 +562,7 @@ def fig7_moments(cases):
         _scatter(ax, Ns, [p[moment] for p in points], [p[f"{moment}_spread"] for p in points],
                  summaries)
         ax.set(xscale="log", ylabel=MOMENT_LABELS[moment])
-        ax.xaxis.set_minor_formatter(NullFormatter())
+        _log_ticks(ax.xaxis, N[0], N[-1])
         _outside_legend(ax, fontsize=8)
     axes[-1].set_xlabel(r"$N = (4/\pi)\,\tilde L^2$")
     fig.legend(handles=_style_handles(summaries), loc="outside lower center", ncols=8,

@@ -28,6 +28,7 @@ table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: right; }
 th:first-child, td:first-child { text-align: left; }
 thead th { background: #eee; }
+tbody th { text-align: left; font-weight: normal; vertical-align: top; background: #f7f7f7; }
 figure { margin: 1.5em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #444; }
@@ -93,20 +94,27 @@ def comparison_rows(summary):
     return rows
 
 
-def summary_table(summary):
-    """HTML table: simulation (value &plusmn; spread over draws) against each theory."""
-    header = ["", "mean (R<sub>q</sub>*)", "std (R<sub>q</sub>*)", "skewness",
+def summary_table(summaries):
+    """One HTML table, four rows per run: simulation (value &plusmn; spread over draws), then
+    EVT + 1/2, Preumont and the Euler characteristic with their relative errors."""
+    header = ["run", "", "mean (R<sub>q</sub>*)", "std (R<sub>q</sub>*)", "skewness",
               "&Delta; mean", "&Delta; std", "&Delta; skewness"]
-    rows = []
-    for name, values, errors in comparison_rows(summary):
-        if name == "simulation":
-            cells = [f"{values[k]:.4f} &plusmn; {summary[k]['spread']:.2g}" for k in MOMENTS]
-            cells += ["", "", ""]
-        else:
-            cells = [f"{values[k]:.4f}" for k in MOMENTS]
-            cells += [f"{100 * errors[k]:+.2f} %" for k in MOMENTS]
-        rows.append([_esc(name), *cells])
-    return _table(header, rows)
+    head = "".join(f"<th>{h}</th>" for h in header)
+    body = []
+    for i, summary in enumerate(summaries):
+        rows = comparison_rows(summary)
+        for j, (name, values, errors) in enumerate(rows):
+            if name == "simulation":
+                cells = [f"{values[k]:.4f} &plusmn; {summary[k]['spread']:.2g}"
+                         for k in MOMENTS] + ["", "", ""]
+            else:
+                cells = [f"{values[k]:.4f}" for k in MOMENTS]
+                cells += [f"{100 * errors[k]:+.2f} %" for k in MOMENTS]
+            first = (f'<th rowspan="{len(rows)}">{i}: {_label(summary)}<br>'
+                     f"N = {summary['N']:.6g}</th>") if j == 0 else ""
+            body.append("<tr>" + first + "".join(f"<td>{c}</td>" for c in [_esc(name), *cells])
+                        + "</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
 def provenance_table(summaries):
@@ -152,9 +160,7 @@ def report_html(cases, fig_results):
         "&Delta;: relative error (theory &minus; simulation)/|simulation|. Preumont's skewness "
         "is Gumbel's.</p>",
     ]
-    for i, s in enumerate(summaries):
-        parts += [f"<h3>{i}: {_label(s)} (N = {s['N']:.6g})</h3>", summary_table(s)]
-    parts += ["<h2>Figures</h2>"]
+    parts += [summary_table(summaries), "<h2>Figures</h2>"]
     parts += [_figure_html(name, result) for name, result in fig_results.items()]
     parts += ["<h2>Provenance</h2>", provenance_table(summaries), "</body></html>"]
     return "\n".join(parts)
