@@ -51,7 +51,8 @@ CAPTIONS = {
     "fig4": "Spectral bandwidth δz against α for several b (closed form, k_L → 0), with the "
             "campaign's cases (k_L = 1/L).",
     "fig5": "Separation at single-point contact d̃₀(ũ) for one draw; inset: zoom on the cusps "
-            "(contact-point changes marked when the run recorded them).",
+            "(where the run recorded contact points, the jumps of the contact point to another "
+            "asperity are marked).",
     "fig6": "pdfs of d̃₀ for two slider sizes of the same (α, b): simulation (markers, "
             "counting errors), EVT + ½ (dashed) and the Euler-characteristic prediction "
             "(dotted).",
@@ -371,17 +372,27 @@ def _pick(cases, index, target):
     return min(index, key=distance)
 
 
-def _contact_changes(contacts, draw):
-    """Positions p at which the contact point differs from the one at p - 1."""
-    c = np.asarray(contacts[draw])
-    return np.flatnonzero(np.any(np.diff(c, axis=0) != 0, axis=1)) + 1
+def contact_jumps(contacts, min_jump):
+    """Positions p where the contact point jumps from p - 1 by more than ``min_jump``.
+
+    Parameters
+    ----------
+    contacts : int array (positions, 2)
+        Slider (i, j) of the contact point at each position.
+    min_jump : float
+        Grid steps. While the slider rides one asperity the contact point moves by at most
+        about one step per position; a switch to another asperity (a cusp of d0) jumps far.
+    """
+    step = np.hypot(*np.diff(np.asarray(contacts, float), axis=0).T)
+    return np.flatnonzero(step > min_jump) + 1
 
 
 def fig5_trace(cases, draw=0, zoom_width=4.0):
     """Fig. 5: a d0_tilde(u_tilde) trace with an inset zoomed on the cusps.
 
     The case closest to the paper's (alpha = 4, b = 0.46) with the largest L_tilde is drawn;
-    when it carries ``contacts``, the positions where the contact point changes are marked.
+    when it carries ``contacts``, the positions where the contact point jumps to another
+    asperity (by more than ``max(2, lambda0/4)`` grid steps; see ``contact_jumps``) are marked.
 
     Parameters
     ----------
@@ -394,7 +405,7 @@ def fig5_trace(cases, draw=0, zoom_width=4.0):
     Returns
     -------
     Figure, dict
-        Data: ``u`` (lambda0), ``d0`` (Rq*), the zoom window and the contact changes.
+        Data: ``u`` (lambda0), ``d0`` (Rq*), the zoom window and the contact jumps.
     """
     index = _psd_cases(cases, "Fig. 5")
     i = _pick(cases, index, (4.0, 0.46))
@@ -405,7 +416,8 @@ def fig5_trace(cases, draw=0, zoom_width=4.0):
     width = min(zoom_width, u[-1] / 5)
     lo = u[-1] / 2 - width / 2
     window = (u >= lo) & (u <= lo + width)
-    changes = None if contacts is None else _contact_changes(contacts, draw)
+    min_jump = max(2.0, 0.25 / summary["grid"]["dU"])
+    jumps = None if contacts is None else contact_jumps(contacts[draw], min_jump)
     fig = Figure(figsize=(7.5, 4.2), layout="constrained")
     ax = fig.subplots()
     ax.plot(u, trace, color="black", lw=0.7)
@@ -415,16 +427,19 @@ def fig5_trace(cases, draw=0, zoom_width=4.0):
            title=rf"$\alpha$ = {alpha:g}, b = {b:g}, $\tilde L$ = {L_tilde:.3g}, draw {draw}")
     inset = ax.inset_axes((0.25, 0.56, 0.5, 0.4))
     inset.plot(u[window], trace[window], color="black", lw=1, marker=".", ms=2)
-    if changes is not None:
-        shown = changes[window[changes]]
+    if jumps is not None:
+        shown = jumps[window[jumps]]
         inset.plot(u[shown], trace[shown], ls="", marker="v", color="tab:red", ms=5,
-                   label="contact point changes")
+                   label=r"contact jumps > $\lambda_0/4$")
+        low, high = trace[window].min(), trace[window].max()
+        inset.set_ylim(low - 0.05 * (high - low), high + 0.35 * (high - low))
         inset.legend(loc="upper right", fontsize=7)
     inset.tick_params(labelsize=7)
     ax.indicate_inset_zoom(inset, edgecolor="0.4")
     data = {"alpha": alpha, "b": b, "L_tilde": L_tilde, "draw": draw, "u": u, "d0": trace,
             "zoom": [float(lo), float(lo + width)],
-            "contact_changes": None if changes is None else changes.tolist(),
+            "contact_jumps": None if jumps is None else jumps.tolist(),
+            "min_jump_steps": min_jump,
             "units": "u in lambda0, d0 in Rq*"}
     return fig, data
 

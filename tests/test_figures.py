@@ -150,15 +150,18 @@ def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_pat
     assert "not drawn" in page and "white noise, Ls = 8" in page
 
 
-def test_fig5_marks_contact_changes(campaign):
-    """With contacts, Fig. 5 lists the positions where the contact point changes."""
+def test_fig5_marks_contact_jumps(campaign):
+    """With contacts, Fig. 5 lists the positions where the contact point jumps to another
+    asperity; the one-step drift of a contact riding one asperity is not a jump."""
     d0, summary = campaign[-1]
     contacts = np.zeros(d0.shape + (2,), np.int32)
-    contacts[0, 100:, 0] = 3
-    contacts[0, 150:, 1] = 5
+    contacts[0, :, 0] = np.arange(d0.shape[1]) % 7  # drifts by one step, jumps back by 6
+    contacts[0, 150:, 1] = 10
     _, data = fig5_trace([(d0, summary, contacts)])
-    assert data["contact_changes"] == [100, 150]
-    assert fig5_trace([(d0, summary)])[1]["contact_changes"] is None
+    assert 3.0 <= data["min_jump_steps"] < 6
+    expected = sorted({*range(7, d0.shape[1], 7), 150})
+    assert data["contact_jumps"] == expected
+    assert fig5_trace([(d0, summary)])[1]["contact_jumps"] is None
 
 
 def test_report_is_self_contained_with_the_tables(rendered, campaign):
