@@ -67,30 +67,43 @@ class SurfaceGenerator:
         self.white = isinstance(model, WhiteNoise)
         self.fft = None if self.white else make_backend(device, fft)
         program = device.program("spectrum")
-        self._fill_spectrum = cl.Kernel(program, "fill_spectrum")
+        self._fill_spectrum = cl.Kernel(program, "fill_spectrum")  # one Kernel each: reused
         self._fill_white = cl.Kernel(program, "fill_white")
 
     @property
     def fft_name(self):
         return "none (white noise)" if self.white else self.fft.name
 
-    def spectrum(self, shape, seed, draw, surface):
-        """Half spectrum (device, complex64, ``(ny, nx//2 + 1)``) of surface ``shape=(ny, nx)``."""
+    def columns(self, shape):
+        """Spectrum columns the FFT backend needs: the band |kx| <= ks if it is band-limited."""
         ny, nx = shape
+        full = nx // 2 + 1
+        if not self.fft.band_limited:
+            return full
+        # kx = ix / (nx dx) <= ks; two spare columns absorb float32 rounding of |k| <= ks
+        return min(full, int(nx * self.model.grid.dx * self.model.psd.ks) + 3)
+
+    def spectrum(self, shape, seed, draw, surface, ncols=None):
+        """Half spectrum (device, complex64, ``(ny, ncols)``; default ``nx//2 + 1``)."""
+        ny, nx = shape
+        ncols = nx // 2 + 1 if ncols is None else ncols
         psd, dx = self.model.psd, self.model.grid.dx
-        out = cl_array.empty(self.device.queue, (ny, nx // 2 + 1), np.complex64)
+        out = cl_array.empty(self.device.queue, (ny, ncols), np.complex64)
         f32 = np.float32
         self._fill_spectrum(
-            self.device.queue, (nx // 2 + 1, ny), None, out.data,
-            np.int32(nx), np.int32(ny), f32(dx), f32(psd.S0), f32(psd.kL), f32(psd.kl),
-            f32(psd.ks), f32(psd.alpha), *split_seed(seed), np.uint32(draw), np.uint32(surface))
+            self.device.queue, (ncols, ny), None, out.data,
+            np.int32(nx), np.int32(ny), np.int32(ncols), f32(dx), f32(psd.S0), f32(psd.kL),
+            f32(psd.kl), f32(psd.ks), f32(psd.alpha), *split_seed(seed), np.uint32(draw),
+            np.uint32(surface))
         return out
 
     def heights(self, shape, seed, draw, surface):
         """Heights (device, float32, ``shape = (ny, nx)``, x contiguous), height units."""
-        if self.white:
-            return self._white(shape, seed, draw, surface)
-        return self.fft.irfft2(self.spectrum(shape, seed, draw, surface), tuple(shape))
+        return self.stream(shape, seed, draw, surface).rows(0, shape[0])
+
+    def stream(self, shape, seed, draw, surface):
+        """The surface as a :class:`Stream` of row slabs (see there)."""
+        return Stream(self, tuple(shape), seed, draw, surface)
 
     def slider(self, seed, draw):
         return self.heights(self.model.grid.slider_shape, seed, draw, SLIDER)
@@ -98,13 +111,47 @@ class SurfaceGenerator:
     def track(self, seed, draw):
         return self.heights(self.model.grid.track_shape, seed, draw, TRACK)
 
-    def _white(self, shape, seed, draw, surface):
-        ny, nx = shape
-        out = cl_array.empty(self.device.queue, shape, np.float32)
-        self._fill_white(self.device.queue, (nx, ny), None, out.data,
-                                np.int32(nx), np.int32(ny), *split_seed(seed),
-                                np.uint32(draw), np.uint32(surface))
+    def white_rows(self, nx, y0, y1, seed, draw, surface):
+        """Rows y0 .. y1 - 1 of a white-noise surface (device, float32)."""
+        out = cl_array.empty(self.device.queue, (y1 - y0, nx), np.float32)
+        self._fill_white(self.device.queue, (nx, y1 - y0), None, out.data,
+                         np.int32(nx), np.int32(y0), np.int32(y1), *split_seed(seed),
+                         np.uint32(draw), np.uint32(surface))
         return out
+
+
+class Stream:
+    """One surface, produced in slabs of rows ``[y0, y1)`` (device float32 arrays).
+
+    With the host FFT backend only the band-limited spectrum columns are transformed along y
+    (complex64, ``ny x ~nx/12``, held on the host), and each slab is then transformed along
+    x: the whole surface is never held. Device backends transform the whole surface once.
+    White noise is drawn slab by slab.
+    """
+
+    def __init__(self, generator, shape, seed, draw, surface):
+        self.generator, self.shape = generator, shape
+        self.key = (seed, draw, surface)
+        self._columns = self._whole = None
+        if generator.white:
+            return
+        fft = generator.fft
+        spectrum = generator.spectrum(shape, *self.key, ncols=generator.columns(shape))
+        if fft.band_limited:
+            self._columns = fft.along_y(spectrum.get(generator.device.queue))
+        else:
+            self._whole = fft.irfft2(spectrum, shape)
+
+    def rows(self, y0, y1):
+        """Heights of rows ``y0 .. y1 - 1`` (device, float32, ``(y1 - y0, nx)``)."""
+        gen, (ny, nx) = self.generator, self.shape
+        if not 0 <= y0 < y1 <= ny:
+            raise ParameterError("rows", f"a range within [0, {ny}]", (y0, y1))
+        if gen.white:
+            return gen.white_rows(nx, y0, y1, *self.key)
+        if self._whole is not None:
+            return self._whole if (y0, y1) == (0, ny) else self._whole[y0:y1].copy()
+        return cl_array.to_device(gen.device.queue, gen.fft.rows(self._columns, nx, y0, y1))
 
 
 # --- numpy twins -------------------------------------------------------------------------

@@ -18,22 +18,24 @@ inline float psd(float k, float S0, float kL, float kl, float ks, float alpha)
     return k < kl ? S0 : S0 * pow(kl / k, alpha);
 }
 
-// Half spectrum F[iy, kx], kx = 0 .. nx/2 (the layout of an inverse real FFT along x), of an
-// ny x nx surface with grid step dx; the inverse transform normalised by 1/(nx ny) gives z.
+// Half spectrum F[iy, kx], kx = 0 .. ncols - 1, of an ny x nx surface with grid step dx: with
+// ncols = nx/2 + 1 the layout of an inverse real FFT along x, whose inverse normalised by
+// 1/(nx ny) gives z. A smaller ncols keeps only the band-limited columns (|kx| <= ks is a
+// sixth of the axis): the values do not depend on ncols.
 // The amplitude is the paper's Eq. (A), A = sqrt(nx ny S(|k|) / dx^2), with
 // k = (kx / (nx dx), ky / (ny dx)) in cycles per length. Phases are uniform in [0, 2 pi).
 // Hermitian symmetry: in the columns kx = 0 and kx = nx/2 both members of a pair (ky, -ky)
 // are stored, so the member with ky < 0 takes minus the phase of its partner. Self-conjugate
 // modes (k = 0 and Nyquist corners) are set to zero: the PSD vanishes there (kL > 0, ks is a
 // sixth of Nyquist).
-__kernel void fill_spectrum(__global float2 *F, const int nx, const int ny, const float dx,
+__kernel void fill_spectrum(__global float2 *F, const int nx, const int ny, const int ncols,
+                            const float dx,
                             const float S0, const float kL, const float kl, const float ks,
                             const float alpha, const uint seed_lo, const uint seed_hi,
                             const uint draw, const uint surface)
 {
     const int ix = get_global_id(0), iy = get_global_id(1);
-    const int nxh = nx / 2 + 1;
-    if (ix >= nxh || iy >= ny) return;
+    if (ix >= ncols || iy >= ny) return;
 
     const int ky = (2 * iy <= ny) ? iy : iy - ny;
     const float kx_c = ix / (nx * dx), ky_c = ky / (ny * dx);
@@ -52,20 +54,21 @@ __kernel void fill_spectrum(__global float2 *F, const int nx, const int ny, cons
         const float A = sqrt((float)nx * (float)ny * S) / dx;
         value = (float2)(A * cos(phase), A * sin(phase));
     }
-    F[(size_t)iy * nxh + ix] = value;
+    F[(size_t)iy * ncols + ix] = value;
 }
 
-// iid standard Gaussian heights z[j, i] by Box-Muller on one Philox draw per point.
-__kernel void fill_white(__global float *z, const int nx, const int ny,
+// iid standard Gaussian heights by Box-Muller on one Philox draw per point: rows y0 .. y1 - 1
+// of the surface, z[j - y0, i].
+__kernel void fill_white(__global float *z, const int nx, const int y0, const int y1,
                          const uint seed_lo, const uint seed_hi,
                          const uint draw, const uint surface)
 {
-    const int i = get_global_id(0), j = get_global_id(1);
-    if (i >= nx || j >= ny) return;
+    const int i = get_global_id(0), j = y0 + get_global_id(1);
+    if (i >= nx || j >= y1) return;
     philox4x32_ctr_t ctr = {{(uint)i, (uint)j, draw, surface | 0x80000000u}};
     philox4x32_key_t key = {{seed_lo, seed_hi}};
     const philox4x32_ctr_t r = philox4x32(ctr, key);
     const float u1 = 1.0f - unit_float(r.v[0]);  // in (0, 1]: log is finite
     const float u2 = unit_float(r.v[1]);
-    z[(size_t)j * nx + i] = sqrt(-2.0f * log(u1)) * cos(TWO_PI_F * u2);
+    z[(size_t)(j - y0) * nx + i] = sqrt(-2.0f * log(u1)) * cos(TWO_PI_F * u2);
 }

@@ -3,8 +3,11 @@
 A backend is built for a :class:`clrough.device.Device` and has
 
 - ``name``: ``"scipy"``, ``"vkfft"`` or ``"clfft"``;
+- ``band_limited``: whether ``irfft2`` takes spectra with fewer than ``nx//2 + 1`` columns
+  (the missing ones are zero); only the host backend does, and it also streams rows
+  (``along_y``, ``rows``);
 - ``irfft2(spectrum, shape)``: from the half spectrum (device array, complex64, shape
-  ``(ny, nx//2 + 1)``) to the real field (device array, float32, shape ``(ny, nx)``),
+  ``(ny, ncols)``) to the real field (device array, float32, shape ``(ny, nx)``),
   normalised by ``1/(nx*ny)`` like ``numpy.fft.irfft2``.
 """
 

@@ -24,6 +24,7 @@ class ClFFT:
     """
 
     name = "clfft"
+    band_limited = False
 
     def __init__(self, device):
         self.device = device

@@ -9,6 +9,7 @@ class VkFFT:
     """Out-of-place complex-to-real inverse transform, one cached plan per shape."""
 
     name = "vkfft"
+    band_limited = False
 
     def __init__(self, device):
         self.device = device
