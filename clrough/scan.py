@@ -20,7 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 import pyopencl as cl
 import pyopencl.array as cl_array
-from pyopencl import cltypes
 from pyopencl.reduction import ReductionKernel
 
 from .errors import ParameterError
@@ -29,7 +28,6 @@ METHODS = ("pruned", "brute")
 WORK_GROUP = 32
 SPAN = WORK_GROUP * 16  # positions per work-group: WG work-items x float16
 MAX_ABS_HEIGHT = 1e38  # keeps every difference finite (kernels/scan.cl)
-SURVIVOR = cltypes.uint2  # (position in batch, tile)
 
 
 def check_shapes(track_shape, slider_shape):
@@ -71,9 +69,8 @@ def band_layout(npos, Ls, compute_units):
 
 
 FINE = (8, 8)       # (p, q): columns and rows of a fine tile, slider points
-COARSE = (8, 8)     # (KP, KQ): fine tiles per coarse tile along x and y
-BATCH = 4096        # positions per batch of the pruned scan
-MAX_SURVIVORS = 1 << 24  # per level and batch; beyond it (ties nearly everywhere): brute
+COARSE = (4, 4)     # (KP, KQ): fine tiles per coarse tile along x and y
+RUN = 256           # consecutive positions per work-item of the pruned scan (a multiple of 16)
 
 
 @dataclass(frozen=True)
@@ -113,8 +110,9 @@ class Scanner:
         hold the maximum.
     fine, coarse : (int, int), optional
         Pruned scan only: fine tile (p, q) in slider points, coarse tile in fine tiles.
-    batch : int, optional
-        Pruned scan only: positions per batch of kernel launches.
+    run : int, optional
+        Pruned scan only: consecutive positions per work-item (multiple of 16); each
+        position's search is seeded with the contacts of the 16 before it in the run.
 
     Attributes
     ----------
@@ -127,12 +125,17 @@ class Scanner:
         Work of the last call: exact pairs, tile bounds and survivors per level, method used.
     """
 
-    def __init__(self, device, method="pruned", fine=FINE, coarse=COARSE, batch=BATCH):
+    def __init__(self, device, method="pruned", fine=FINE, coarse=COARSE, run=RUN):
         if method not in METHODS:
             raise ParameterError("--scan", f"one of {', '.join(METHODS)}", method)
         self.device = device
         self.method = method
-        self.fine, self.coarse, self.batch = tuple(fine), tuple(coarse), int(batch)
+        self.fine, self.coarse, self.run = tuple(fine), tuple(coarse), int(run)
+        # CPU: one work-item per work-group, so runs spread over the cores (PoCL would put a
+        # small global size in one work-group); GPU: the driver's choice.
+        self._local = None if device.is_gpu else (1,)
+        if self.run < 16 or self.run % 16:
+            raise ParameterError("run", "a positive multiple of 16", run)
         self.program = device.program("scan", WG=WORK_GROUP)
         self._count_out_of_range = ReductionKernel(
             device.context, np.int64, neutral="0", reduce_expr="a+b",
@@ -143,10 +146,8 @@ class Scanner:
         if method == "pruned":
             bounds = device.program("bounds")
             self._k = {name: cl.Kernel(bounds, name) for name in (
-                "slider_fine_tiles", "slider_coarse_tiles", "column_extreme", "sliding_max",
-                "coarse_pass", "fine_lower", "fine_filter", "exact_tiles", "contact_tiles",
-                "finish")}
-        self._buffers = {}
+                "slider_fine_tiles", "slider_coarse_tiles", "column_max", "column_min",
+                "sliding_max", "bb_scan")}
         self.pairs_evaluated = 0
         self.brute_pairs_total = 0
         self.last_stats = {}
@@ -160,10 +161,8 @@ class Scanner:
             if self._count_out_of_range(z).get():
                 raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
                                      " (it holds NaN, inf or larger values)")
-        result = self._pruned(track, slider, npos) if self.method == "pruned" else None
-        if result is None:  # brute asked for, or ties too many to prune
-            result = self._brute(track, slider, npos)
-        d0, at, stats = result
+        run = self._pruned if self.method == "pruned" else self._brute
+        d0, at, stats = run(track, slider, npos)
         self.last_stats = stats
         self.pairs_evaluated += stats["exact_pairs"]
         self.brute_pairs_total += self.pairs(track.shape, slider.shape)
@@ -195,14 +194,6 @@ class Scanner:
 
     # --- pruned ---------------------------------------------------------------------------
 
-    def _buffer(self, name, count, dtype):
-        """A reusable device array of at least ``count`` elements of ``dtype`` (grown)."""
-        buf = self._buffers.get(name)
-        if buf is None or buf.size < count or buf.dtype != dtype:
-            buf = cl_array.empty(self.device.queue, (max(int(count), 1),), dtype)
-            self._buffers[name] = buf
-        return buf
-
     def _tables(self, track, slider, tiles):
         """Per-draw tables (device): tile minima and anchors of the slider, column minima of
         the slider and column maxima of the track per fine row block, and the coarse sliding
@@ -225,91 +216,43 @@ class Scanner:
         k["slider_coarse_tiles"](queue, (ncx, ncy), None, t["smin_f"].data, t["anchor_f"].data,
                                  i32(nfx), i32(nfy), i32(tiles.KP), i32(tiles.KQ), i32(ncx),
                                  i32(ncy), t["smin_c"].data, t["anchor_c"].data)
-        extreme = k["column_extreme"]
-        extreme(queue, (Ls, nfy), None, slider.data, i32(Ls), i32(Ls), i32(tiles.q), i32(-1),
-                t["scol"].data)
-        extreme(queue, (nx, nfy), None, track.data, i32(nx), i32(Ls), i32(tiles.q), i32(1),
-                t["tcol"].data)
-        extreme(queue, (nx, ncy), None, t["tcol"].data, i32(nx), i32(nfy), i32(tiles.KQ),
-                i32(1), t["tcol_c"].data)
+        def vec(n):  # work-items of 16 columns
+            return -(-n // 16)
+        k["column_min"](queue, (vec(Ls), nfy), None, slider.data, i32(Ls), i32(Ls),
+                        i32(tiles.q), t["scol"].data)
+        k["column_max"](queue, (vec(nx), nfy), None, track.data, i32(nx), i32(Ls),
+                        i32(tiles.q), t["tcol"].data)
+        k["column_max"](queue, (vec(nx), ncy), None, t["tcol"].data, i32(nx), i32(nfy),
+                        i32(tiles.KQ), t["tcol_c"].data)
         k["sliding_max"](queue, (-(-nx // tiles.P), ncy), None, t["tcol_c"].data, i32(nx),
                          i32(ncy), i32(tiles.P), t["wc"].data)
         return t
 
     def _pruned(self, track, slider, npos):
-        """The pruned scan: device d0, contacts and the work done, or None when the survivors
-        of a batch exceed MAX_SURVIVORS (then brute force is cheaper anyway)."""
-        queue, k = self.device.queue, self._k
+        """Branch and bound over tiles (kernels/bounds.cl): device d0, contacts and work."""
+        queue = self.device.queue
         Ls, nx = slider.shape[0], track.shape[1]
         tiles = Tiles(Ls, *self.fine, *self.coarse)
         (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
         t = self._tables(track, slider, tiles)
-        B = min(self.batch, npos)
-        lbkey, d0key, ckey = (self._buffer(n, B, np.uint32) for n in ("lbkey", "d0key", "ckey"))
-        n_pairs = self._buffer("n_pairs", 1, np.uint32)
         d0 = cl_array.empty(queue, (npos,), np.float32)
         at = cl_array.empty(queue, (npos, 2), np.int32)
-        i32, u32 = np.int32, np.uint32
-        fine_args = (i32(nfx), i32(nfy), i32(ncx), i32(tiles.KP), i32(tiles.KQ))
-        stats = {"method": "pruned", "exact_pairs": 0, "coarse_bounds": npos * ncx * ncy,
-                 "coarse_survivors": 0, "fine_bounds": 0, "fine_survivors": 0,
-                 "tiles": {"fine": [tiles.p, tiles.q], "coarse": [tiles.P, tiles.KQ * tiles.q]}}
-        for u0 in range(0, npos, B):
-            nb = min(B, npos - u0)
-
-            def coarse(cap, s1, count):
-                k["coarse_pass"](queue, (nb,), None, track.data, i32(nx), t["wc"].data,
-                                 t["smin_c"].data, t["anchor_c"].data, i32(ncx), i32(ncy),
-                                 i32(tiles.P), i32(u0), i32(nb), lbkey.data, d0key.data,
-                                 ckey.data, s1.data, count.data, u32(cap))
-            n1, s1 = self._survivors(coarse, "s1", 8 * B)
-            if n1 is None:
-                return None
-            sub = tiles.KP * tiles.KQ
-            k["fine_lower"](queue, (sub, n1), None, track.data, i32(nx), t["smin_f"].data,
-                            t["anchor_f"].data, *fine_args, i32(u0), s1.data, u32(n1),
-                            lbkey.data)
-
-            def fine(cap, s2, count):
-                k["fine_filter"](queue, (sub, n1), None, t["tcol"].data, i32(nx),
-                                 t["scol"].data, i32(Ls), i32(tiles.p), *fine_args, i32(u0),
-                                 s1.data, u32(n1), lbkey.data, s2.data, count.data, u32(cap))
-            n2, s2 = self._survivors(fine, "s2", 8 * B)
-            if n2 is None:
-                return None
-            n_pairs.fill(0)
-            tile_max = self._buffer("tile_max", n2, np.float32)
-            tile_at = self._buffer("tile_at", n2, np.uint32)
-            k["exact_tiles"](queue, (n2,), None, track.data, i32(nx), slider.data, i32(Ls),
-                             i32(tiles.p), i32(tiles.q), i32(nfx), i32(u0), s2.data, u32(n2),
-                             tile_max.data, tile_at.data, d0key.data, n_pairs.data)
-            k["contact_tiles"](queue, (n2,), None, s2.data, u32(n2), tile_max.data,
-                               tile_at.data, d0key.data, ckey.data)
-            k["finish"](queue, (nb,), None, d0key.data, ckey.data, i32(Ls), i32(u0), i32(nb),
-                        d0.data, at.data)
-            stats["exact_pairs"] += int(n_pairs.get()[0])
-            stats["coarse_survivors"] += n1
-            stats["fine_bounds"] += n1 * sub
-            stats["fine_survivors"] += n2
+        run = self.run
+        items = -(-npos // run)
+        work = cl_array.empty(queue, (items, 3), np.uint64)
+        i32 = np.int32
+        self._k["bb_scan"](
+            queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), t["wc"].data,
+            t["smin_c"].data, t["anchor_c"].data, i32(ncx), i32(ncy), t["tcol"].data,
+            t["scol"].data, i32(tiles.p), i32(tiles.q), i32(nfx), i32(nfy), i32(tiles.KP),
+            i32(tiles.KQ), i32(npos), i32(run), d0.data, at.data, work.data)
+        pairs, coarse_visits, fine_visits = (int(x) for x in work.get().sum(axis=0))
+        stats = {"method": "pruned", "exact_pairs": pairs,
+                 "coarse_bounds": npos * ncx * ncy, "coarse_visits": coarse_visits,
+                 "fine_bounds": coarse_visits * tiles.KP * tiles.KQ, "fine_visits": fine_visits,
+                 "tiles": {"fine": [tiles.p, tiles.q],
+                           "coarse": [tiles.P, tiles.KQ * tiles.q]}}
         return d0, at, stats
-
-    def _survivors(self, launch, name, initial):
-        """Run ``launch(cap, buffer, counter)``, a kernel appending (position, tile) survivors;
-        rerun it with a larger buffer if it overflowed. Returns (count, buffer), or
-        (None, None) when the count exceeds MAX_SURVIVORS."""
-        count = self._buffer(name + "_count", 1, np.uint32)
-        cap = initial
-        while True:
-            buf = self._buffer(name, cap, SURVIVOR)
-            count.fill(0)
-            launch(buf.size, buf, count)
-            n = int(count.get()[0])
-            if n <= buf.size:
-                return n, buf
-            if n > MAX_SURVIVORS:
-                return None, None
-            cap = n
-
 
 def scan(track, slider, method="pruned", device=None, contacts=False):
     """d0 of host arrays ``track`` (Ls, nx) and ``slider`` (Ls, Ls) on an OpenCL device.

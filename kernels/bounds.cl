@@ -23,28 +23,7 @@
 //   fine tile:   max over the tile's columns i of (track column maximum over the fine row
 //                block at i + u) - (slider column minimum over that block at i): p loads,
 //                tighter than one rectangle, and only paid for coarse survivors.
-// Lower bound. Each tile's anchor, the point of its slider minimum, gives one exact pair at
-// every u; the maximum of exact pairs is <= d0[u]. A tile survives when its bound >= the
-// lower bound (ties kept), so every pair equal to d0[u] lies in a surviving fine tile, and
-// the exact maximum over survivors is d0[u] and its smallest (j, i) is the contact.
-//
-// Reductions across work-items use 32-bit atomics only (core OpenCL 1.1): atomic_max on an
-// order-preserving uint image of the float (key_of), then atomic_min on j * Ls + i among the
-// tiles whose exact maximum equals d0. Orders of work-items do not matter: max and min are
-// exact and the tie rule is a total order.
-
-// Order-preserving uint image of a finite float; -0 is mapped to +0 first (they compare
-// equal, and brute and reference return +0). Key 0 lies below every finite float.
-inline uint key_of(float v)
-{
-    const uint b = as_uint(v + 0.0f);
-    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-}
-
-inline float value_of(uint k)
-{
-    return as_float((k & 0x80000000u) ? (k & 0x7FFFFFFFu) : ~k);
-}
+// Search: bb_scan below, a branch and bound per position (why it is exact: see there).
 
 // --- per draw: tiles of the slider, column extremes of both surfaces ----------------------
 
@@ -85,20 +64,32 @@ __kernel void slider_coarse_tiles(__global const float *smin_f, __global const i
     anchor_c[C * ncx + A] = at;
 }
 
-// out[c, x] = max (sign = 1) or min (sign = -1) of z[j, x] over rows j of block c.
-__kernel void column_extreme(__global const float *z, const int nx, const int ny,
-                             const int rows, const int sign, __global float *out)
-{
-    const int x = get_global_id(0), c = get_global_id(1);
-    if (x >= nx || c * rows >= ny) return;
-    const int j1 = min(c * rows + rows, ny);
-    float m = z[(size_t)c * rows * nx + x];
-    for (int j = c * rows + 1; j < j1; ++j) {
-        const float v = z[(size_t)j * nx + x];
-        m = sign > 0 ? max(m, v) : min(m, v);
-    }
-    out[(size_t)c * nx + x] = m;
+// out[c, x] = max (column_max) or min (column_min) of z[j, x] over rows j of block c
+// (rows c rows .. c rows + rows - 1, clipped at ny). A work-item does VW = 16 columns as one
+// float16 (one AVX-512 register; the scalar tail handles nx not a multiple of 16).
+#define COLUMN_EXTREME(NAME, OP)                                                            \
+__kernel void NAME(__global const float *z, const int nx, const int ny, const int rows,     \
+                   __global float *out)                                                   \
+{                                                                                         \
+    const int x0 = get_global_id(0) * 16, c = get_global_id(1);                           \
+    if (x0 >= nx || c * rows >= ny) return;                                               \
+    const int j0 = c * rows, j1 = min(j0 + rows, ny);                                     \
+    if (x0 + 16 <= nx) {                                                                  \
+        float16 m = vload16(0, z + (size_t)j0 * nx + x0);                                 \
+        for (int j = j0 + 1; j < j1; ++j)                                                 \
+            m = OP(m, vload16(0, z + (size_t)j * nx + x0));                               \
+        vstore16(m, 0, out + (size_t)c * nx + x0);                                        \
+    } else {                                                                              \
+        for (int x = x0; x < nx; ++x) {                                                   \
+            float m = z[(size_t)j0 * nx + x];                                             \
+            for (int j = j0 + 1; j < j1; ++j)                                             \
+                m = OP(m, z[(size_t)j * nx + x]);                                         \
+            out[(size_t)c * nx + x] = m;                                                  \
+        }                                                                                 \
+    }                                                                                     \
 }
+COLUMN_EXTREME(column_max, max)
+COLUMN_EXTREME(column_min, min)
 
 // Sliding maximum along rows (van Herk / Gil-Werman, O(1) per element):
 //     out[r, v] = max a[r, v .. min(v + w, n) - 1].
@@ -126,140 +117,138 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
     }
 }
 
-// --- per batch of positions u0 .. u0 + nb - 1 (index ul = u - u0) -------------------------
+// --- the branch-and-bound scan ---------------------------------------------------------
+//
+// A work-item owns a run of `run` consecutive positions and walks it in groups of 16 (one
+// float16 of positions: the coarse bounds of 16 consecutive u are one contiguous load).
+// Per position it keeps the best exact pair found so far, (best, at = j * Ls + i); a pair
+// replaces it if greater, or equal with a smaller at, so the final (best, at) is d0 and the
+// contact whatever the order of visits. best is always an exact pair, hence <= d0, and a
+// tile is visited when its bound >= best (ties kept): every pair equal to d0 is visited.
+//   seed:   the group's best starts from exact pairs: at the previous group's contacts (the
+//           same slider point, and the same track point, at u: d0 is smooth in u on
+//           correlated surfaces, so this is already close to d0), or, for the run's first
+//           group, at every coarse anchor (the tile's slider minimum);
+//   coarse: one bound per (position, coarse tile), 16 positions at a time; lanes whose
+//           bound reaches their best descend (rare, per lane);
+//   fine:   bounds of the coarse tile's fine tiles, then the exact pairs of fine tiles whose
+//           bound reaches best.
+// No atomics, no lists: each position's result is computed by one work-item, so it is
+// deterministic. Work counters per work-item: exact pairs, coarse and fine tiles visited.
 
-// Coarse level, one work-item per position: lower bound from the coarse anchors, then append
-// every coarse tile whose bound reaches it to s1 as (ul, tile). Also resets the batch's keys.
-__kernel void coarse_pass(__global const float *track, const int nx,
-                          __global const float *wc, __global const float *smin_c,
-                          __global const int2 *anchor_c, const int ncx, const int ncy,
-                          const int P, const int u0, const int nb,
-                          __global uint *lbkey, __global uint *d0key, __global uint *ckey,
-                          __global uint2 *s1, volatile __global uint *s1_count, const uint cap)
+inline void consider(float v, uint at, float *best, uint *best_at)
 {
-    const int ul = get_global_id(0);
-    if (ul >= nb) return;
-    const int u = u0 + ul, ntiles = ncx * ncy;
-    float lb = -FLT_MAX;
-    for (int t = 0; t < ntiles; ++t) {
-        const int2 at = anchor_c[t];
-        lb = max(lb, track[(size_t)at.x * nx + at.y + u] - smin_c[t]);
-    }
-    lbkey[ul] = key_of(lb);
-    d0key[ul] = 0u;
-    ckey[ul] = 0xFFFFFFFFu;
-    for (int C = 0; C < ncy; ++C) {
-        __global const float *w = wc + (size_t)C * nx + u;
-        for (int A = 0; A < ncx; ++A)
-            if (w[A * P] - smin_c[C * ncx + A] >= lb) {
-                const uint k = atomic_inc(s1_count);
-                if (k < cap) s1[k] = (uint2)(ul, C * ncx + A);
-            }
+    if (v > *best || (v == *best && at < *best_at)) {
+        *best = v;
+        *best_at = at;
     }
 }
 
-// Fine tile number sub (0 .. KP KQ - 1) of coarse survivor k, as a fine tile index, or -1.
-inline int fine_of(uint2 item, int sub, int ncx, int KP, int KQ, int nfx, int nfy)
+// The pair of slider point (j, i) at position u, if i is a slider column.
+inline void consider_point(__global const float *track, int nx, __global const float *slider,
+                           int Ls, int u, int j, int i, float *best, uint *best_at)
 {
-    const int A = item.y % ncx, C = item.y / ncx;
-    const int a = A * KP + sub % KP, c = C * KQ + sub / KP;
-    return (a < nfx && c < nfy) ? c * nfx + a : -1;
+    if (i >= 0 && i < Ls)
+        consider(track[(size_t)j * nx + i + u] - slider[(size_t)j * Ls + i],
+                 (uint)j * Ls + i, best, best_at);
 }
 
-// Fine anchors of the coarse survivors raise the lower bound (exact pairs).
-__kernel void fine_lower(__global const float *track, const int nx,
-                         __global const float *smin_f, __global const int2 *anchor_f,
-                         const int nfx, const int nfy, const int ncx, const int KP,
-                         const int KQ, const int u0,
-                         __global const uint2 *s1, const uint n1, __global uint *lbkey)
+__kernel void bb_scan(__global const float *track, const int nx,
+                      __global const float *slider, const int Ls,
+                      __global const float *wc, __global const float *smin_c,
+                      __global const int2 *anchor_c, const int ncx, const int ncy,
+                      __global const float *tcol, __global const float *scol,
+                      const int p, const int q, const int nfx, const int nfy,
+                      const int KP, const int KQ, const int npos, const int run,
+                      __global float *d0, __global int *contact, __global ulong *work)
 {
-    const int sub = get_global_id(0);
-    const uint k = get_global_id(1);
-    if (k >= n1 || sub >= KP * KQ) return;
-    const uint2 item = s1[k];
-    const int f = fine_of(item, sub, ncx, KP, KQ, nfx, nfy);
-    if (f < 0) return;
-    const int2 at = anchor_f[f];
-    const float v = track[(size_t)at.x * nx + at.y + u0 + item.x] - smin_f[f];
-    atomic_max(lbkey + item.x, key_of(v));
-}
-
-// Fine bounds of the coarse survivors' fine tiles; append survivors to s2 as (ul, fine tile).
-__kernel void fine_filter(__global const float *tmax_f, const int nx,
-                          __global const float *smin_cols, const int Ls, const int p,
-                          const int nfx, const int nfy, const int ncx, const int KP,
-                          const int KQ, const int u0,
-                          __global const uint2 *s1, const uint n1, __global const uint *lbkey,
-                          __global uint2 *s2, volatile __global uint *s2_count, const uint cap)
-{
-    const int sub = get_global_id(0);
-    const uint k = get_global_id(1);
-    if (k >= n1 || sub >= KP * KQ) return;
-    const uint2 item = s1[k];
-    const int f = fine_of(item, sub, ncx, KP, KQ, nfx, nfy);
-    if (f < 0) return;
-    const int a = f % nfx, c = f / nfx, i0 = a * p, i1 = min(i0 + p, Ls);
-    __global const float *t = tmax_f + (size_t)c * nx + u0 + item.x;
-    __global const float *s = smin_cols + (size_t)c * Ls;
-    float bound = -FLT_MAX;
-    for (int i = i0; i < i1; ++i)
-        bound = max(bound, t[i] - s[i]);
-    if (bound >= value_of(lbkey[item.x])) {
-        const uint n = atomic_inc(s2_count);
-        if (n < cap) s2[n] = (uint2)(item.x, f);
-    }
-}
-
-// Exact maximum of each surviving fine tile and its first (j, i) in (j, i) order;
-// d0key[ul] = max over the tiles. pairs counts the pairs evaluated.
-__kernel void exact_tiles(__global const float *track, const int nx,
-                          __global const float *slider, const int Ls, const int p,
-                          const int q, const int nfx, const int u0,
-                          __global const uint2 *s2, const uint n2,
-                          __global float *tile_max, __global uint *tile_at,
-                          __global uint *d0key, volatile __global uint *pairs)
-{
-    const uint k = get_global_id(0);
-    if (k >= n2) return;
-    const uint2 item = s2[k];
-    const int a = item.y % nfx, c = item.y / nfx, u = u0 + item.x;
-    const int i0 = a * p, i1 = min(i0 + p, Ls), j0 = c * q, j1 = min(j0 + q, Ls);
-    float best = -FLT_MAX;
-    uint at = 0u;
-    for (int j = j0; j < j1; ++j) {
-        __global const float *t = track + (size_t)j * nx + u;
-        __global const float *s = slider + (size_t)j * Ls;
-        for (int i = i0; i < i1; ++i) {
-            const float v = t[i] - s[i];
-            if (v > best) { best = v; at = (uint)j * Ls + i; }
+    const int g = get_global_id(0);
+    const int ubeg = g * run;
+    if (ubeg >= npos) return;
+    const int uend = min(ubeg + run, npos), P = KP * p;
+    float best[16];
+    uint best_at[16], prev_at[16];
+    int prev_n = 0, prev_u0 = 0;
+    ulong pairs = 0, coarse_visits = 0, fine_visits = 0;
+    for (int u0 = ubeg; u0 < uend; u0 += 16) {
+        const int nl = min(16, uend - u0);
+        for (int v = 0; v < 16; ++v) {
+            best[v] = -FLT_MAX;
+            best_at[v] = 0xFFFFFFFFu;
         }
+        // seed
+        for (int v = 0; v < nl; ++v) {
+            const int u = u0 + v;
+            if (prev_n == 0) {
+                for (int t = 0; t < ncx * ncy; ++t)
+                    consider_point(track, nx, slider, Ls, u, anchor_c[t].x, anchor_c[t].y,
+                                   best + v, best_at + v);
+            }
+            for (int n = 0; n < prev_n; ++n) {
+                const int j = prev_at[n] / Ls, i = prev_at[n] % Ls, un = prev_u0 + n;
+                consider_point(track, nx, slider, Ls, u, j, i, best + v, best_at + v);
+                consider_point(track, nx, slider, Ls, u, j, i + un - u, best + v, best_at + v);
+            }
+        }
+        // coarse tiles, 16 positions at a time (lanes past nl never pass: best = +inf-like)
+        for (int v = nl; v < 16; ++v) best[v] = FLT_MAX;
+        float16 lb = vload16(0, best);
+        for (int C = 0; C < ncy; ++C) {
+            const int c0 = C * KQ, c1 = min(c0 + KQ, nfy);
+            for (int A = 0; A < ncx; ++A) {
+                __global const float *w = wc + (size_t)C * nx + A * P + u0;
+                float16 b;
+                if (nl == 16) {
+                    b = vload16(0, w);
+                } else {  // the last group: do not read past the last position
+                    float tmp[16];
+                    for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? w[v] : -FLT_MAX;
+                    b = vload16(0, tmp);
+                }
+                b -= (float16)(smin_c[C * ncx + A]);
+                if (!any(isgreaterequal(b, lb))) continue;
+                float bs[16];
+                vstore16(b, 0, bs);
+                const int a0 = A * KP, a1 = min(a0 + KP, nfx);
+                for (int v = 0; v < nl; ++v) {
+                    if (!(bs[v] >= best[v])) continue;
+                    ++coarse_visits;
+                    const int u = u0 + v;
+                    for (int c = c0; c < c1; ++c) {
+                        __global const float *tc = tcol + (size_t)c * nx + u;
+                        __global const float *sc = scol + (size_t)c * Ls;
+                        const int j0 = c * q, j1 = min(j0 + q, Ls);
+                        for (int a = a0; a < a1; ++a) {
+                            const int i0 = a * p, i1 = min(i0 + p, Ls);
+                            float fb = -FLT_MAX;
+                            for (int i = i0; i < i1; ++i)
+                                fb = max(fb, tc[i] - sc[i]);
+                            if (!(fb >= best[v])) continue;
+                            ++fine_visits;
+                            pairs += (ulong)(i1 - i0) * (j1 - j0);
+                            for (int j = j0; j < j1; ++j) {
+                                __global const float *t = track + (size_t)j * nx + u;
+                                __global const float *s = slider + (size_t)j * Ls;
+                                for (int i = i0; i < i1; ++i)
+                                    consider(t[i] - s[i], (uint)j * Ls + i, best + v,
+                                             best_at + v);
+                            }
+                        }
+                    }
+                }
+                lb = vload16(0, best);
+            }
+        }
+        for (int v = 0; v < nl; ++v) {
+            d0[u0 + v] = best[v] + 0.0f;
+            contact[2 * (u0 + v)] = (int)(best_at[v] % (uint)Ls);
+            contact[2 * (u0 + v) + 1] = (int)(best_at[v] / (uint)Ls);
+            prev_at[v] = best_at[v];
+        }
+        prev_n = nl;
+        prev_u0 = u0;
     }
-    tile_max[k] = best;
-    tile_at[k] = at;
-    atomic_max(d0key + item.x, key_of(best));
-    atomic_add(pairs, (uint)((i1 - i0) * (j1 - j0)));
-}
-
-// Contact: the smallest j * Ls + i among tiles whose maximum equals d0.
-__kernel void contact_tiles(__global const uint2 *s2, const uint n2,
-                            __global const float *tile_max, __global const uint *tile_at,
-                            __global const uint *d0key, __global uint *ckey)
-{
-    const uint k = get_global_id(0);
-    if (k >= n2) return;
-    const uint ul = s2[k].x;
-    if (tile_max[k] == value_of(d0key[ul]))
-        atomic_min(ckey + ul, tile_at[k]);
-}
-
-// d0 and contact (i, j) of the batch's positions.
-__kernel void finish(__global const uint *d0key, __global const uint *ckey, const int Ls,
-                     const int u0, const int nb, __global float *d0, __global int *contact)
-{
-    const int ul = get_global_id(0);
-    if (ul >= nb) return;
-    const uint c = ckey[ul];
-    d0[u0 + ul] = value_of(d0key[ul]);
-    contact[2 * (u0 + ul)] = (int)(c % (uint)Ls);
-    contact[2 * (u0 + ul) + 1] = (int)(c / (uint)Ls);
+    work[3 * g] = pairs;
+    work[3 * g + 1] = coarse_visits;
+    work[3 * g + 2] = fine_visits;
 }

@@ -4,7 +4,7 @@ import pytest
 
 from clrough.errors import ParameterError
 from clrough.model import Model
-from clrough.scan import Scanner, scan, scan_reference
+from clrough.scan import METHODS, Scanner, scan, scan_reference
 from clrough.surface import SurfaceGenerator, WhiteNoise
 
 RNG = np.random.default_rng(20261213)
@@ -16,10 +16,23 @@ SHAPES = [(1, 1), (1, 7), (2, 3), (3, 15), (13, 67), (31, 31), (64, 575), (100, 
 
 
 def assert_scan_exact(device, track, slider):
-    d0 = scan(track, slider, device=device)
-    ref = scan_reference(track, slider)
-    assert d0.dtype == np.float32
-    assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32))
+    """Every method equals the numpy reference bit for bit, d0 and contact points."""
+    ref, ref_at = scan_reference(track, slider, contacts=True)
+    for method in METHODS:
+        d0, at = scan(track, slider, method, device=device, contacts=True)
+        assert d0.dtype == np.float32 and at.dtype == np.int32
+        assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32)), method
+        assert np.array_equal(at, ref_at), method
+
+
+def assert_scanner_exact(device, track, slider, **options):
+    """Both methods on device arrays equal the reference (d0 and contacts)."""
+    ref, ref_at = scan_reference(track.get(), slider.get(), contacts=True)
+    for method in METHODS:
+        kw = options if method == "pruned" else {}
+        d0, at = Scanner(device, method, **kw)(track, slider, contacts=True)
+        assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32)), method
+        assert np.array_equal(at, ref_at), method
 
 
 @pytest.mark.parametrize("Ls, nx", SHAPES)
@@ -63,13 +76,68 @@ def test_kernel_equals_reference_on_white_noise(device):
                           scan_reference(track.get(), slider.get()))
 
 
+@pytest.mark.parametrize("alpha, b, L", [(4.0, 0.46, 12), (3.2, 0.46, 8), (3.6, 0.1, 10),
+                                         (3.0, 1.0, 6), (4.0, 0.05, 14), (3.0, 0.3, 4)])
+def test_pruned_equals_brute_on_correlated_surfaces(device, alpha, b, L):
+    gen = SurfaceGenerator(device, Model.from_dimensionless(alpha, b, L))
+    assert_scanner_exact(device, gen.track(3, 1), gen.slider(3, 1))
+
+
+@pytest.mark.parametrize("fine, coarse, run", [((8, 8), (4, 4), 256), ((3, 5), (2, 3), 16),
+                                               ((1, 1), (1, 1), 32), ((16, 4), (3, 1), 48)])
+def test_pruned_tilings_all_equal(device, fine, coarse, run):
+    # tile sizes that do not divide Ls, degenerate 1 x 1 tiles, runs ending mid-group
+    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 5))
+    assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
+                         run=run)
+
+
+def test_pruned_white_noise_contacts(device):
+    gen = SurfaceGenerator(device, WhiteNoise(37))
+    assert_scanner_exact(device, gen.track(5, 0), gen.slider(5, 0))
+
+
+@pytest.mark.parametrize("Ls, nx", [(1, 1), (1, 40), (2, 2), (2, 9), (3, 3), (3, 13)])
+@pytest.mark.parametrize("field", ["constant", "random"])
+def test_tiny_sliders(device, Ls, nx, field):
+    track = (np.full((Ls, nx), -2.0) if field == "constant"
+             else RNG.standard_normal((Ls, nx))).astype(np.float32)
+    slider = (np.full((Ls, Ls), 0.5) if field == "constant"
+              else RNG.standard_normal((Ls, Ls))).astype(np.float32)
+    assert_scan_exact(device, track, slider)
+
+
+def test_signed_zero_is_plus_zero(device):
+    # -0 - (+0) = -0 everywhere: d0 is returned as +0 by every method
+    track = np.full((4, 20), -0.0, np.float32)
+    slider = np.zeros((4, 4), np.float32)
+    assert_scan_exact(device, track, slider)
+    assert not np.signbit(scan(track, slider, device=device)).any()
+
+
+def test_work_counters(device):
+    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 12))
+    track, slider = gen.track(0, 0), gen.slider(0, 0)
+    pruned, brute = Scanner(device, "pruned"), Scanner(device, "brute")
+    pruned(track, slider), brute(track, slider)
+    full = brute.pairs(track.shape, slider.shape)
+    assert brute.pairs_evaluated == full == pruned.brute_pairs_total
+    assert 0 < pruned.pairs_evaluated < full / 10
+    assert pruned.last_stats["method"] == "pruned"
+
+
+def test_default_method_is_pruned(device):
+    assert Scanner(device).method == "pruned"
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 3e38])
 @pytest.mark.parametrize("where", ["track", "slider"])
-def test_non_finite_input_is_refused(device, bad, where):
+@pytest.mark.parametrize("method", METHODS)
+def test_non_finite_input_is_refused(device, bad, where, method):
     arrays = {"track": np.zeros((5, 20), np.float32), "slider": np.zeros((5, 5), np.float32)}
     arrays[where][2, 3] = bad
     with pytest.raises(ParameterError) as err:
-        scan(arrays["track"], arrays["slider"], device=device)
+        scan(arrays["track"], arrays["slider"], method, device=device)
     assert err.value.name == where
 
 
