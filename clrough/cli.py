@@ -88,6 +88,20 @@ def _collect(args):
     print(f"wrote {collect(args.dir)}")
 
 
+def _figures(args):
+    from .device import Device
+    from .figures import make_figures
+    from .report import write_report
+    from .results import load_cases
+    cases = load_cases(args.dir)
+    formats = [f.strip() for f in args.format.split(",") if f.strip()]
+    results = make_figures(cases, args.out, formats=formats, device=Device(args.device))
+    for name, result in results.items():
+        if isinstance(result, dict):
+            print(f"{name}: not drawn: {result['missing']}", file=sys.stderr)
+    print(f"wrote {write_report(cases, results, args.out)}")
+
+
 def parser():
     p = argparse.ArgumentParser(prog="clrough", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -140,6 +154,13 @@ def parser():
     c = sub.add_parser("collect", help="rebuild DIR/summary.csv from a campaign store")
     c.add_argument("dir")
     c.set_defaults(run=_collect)
+
+    f = sub.add_parser("figures", help="the paper's figures and report.html from a run or store")
+    f.add_argument("dir", help="a campaign store or a `clrough simulate` folder")
+    f.add_argument("--out", required=True, help="folder for the figures and report.html")
+    f.add_argument("--format", default="png", help="comma-separated: png, pdf, svg")
+    f.add_argument("--device", help="device for Fig. 3's example topographies")
+    f.set_defaults(run=_figures)
     return p
 
 

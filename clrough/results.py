@@ -1,6 +1,7 @@
 """Reading a run folder (``d0.npy`` + ``summary.json``) and writing its ``analysis.json``."""
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,34 @@ def load_run(path):
     if d0.dtype != np.float32 or d0.shape != (draws, positions) or not np.isfinite(d0).all():
         raise ParameterError("d0.npy", allowed, str(path / "d0.npy"))
     return d0, summary
+
+
+def load_contacts(path, d0):
+    """The run's contact points (int32 (draws, positions, 2)) if it recorded them, else None."""
+    path = Path(path) / "contacts.npy"
+    if not path.exists():
+        return None
+    try:
+        contacts = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise ParameterError("contacts.npy", "an int32 array as written by clrough simulate",
+                             str(path)) from exc
+    if contacts.shape != (*d0.shape, 2):
+        raise ParameterError("contacts.npy", f"of shape {(*d0.shape, 2)}", str(path))
+    return contacts
+
+
+def load_cases(path):
+    """``[(d0, summary, contacts), ...]`` of a campaign store or of one run folder."""
+    from .store import cases
+    path = Path(path)
+    if (path / "draws").is_dir():
+        found, corrupt = cases(path)
+        for reason in corrupt:
+            print(f"clrough: {reason}; left out", file=sys.stderr)
+        return [(d0, summary, None) for d0, summary in found]
+    d0, summary = load_run(path)
+    return [(d0, summary, load_contacts(path, d0))]
 
 
 def theory(summary):

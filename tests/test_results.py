@@ -77,3 +77,15 @@ def test_evt_cli_table(capsys):
     assert float(evt_row.split()[1]) == pytest.approx(MaxGaussian(2423).mean(), abs=1e-4)
     for name in ("EVT+1/2", "Gumbel", "Preumont", "Euler characteristic"):
         assert name in out
+
+
+def test_figures_cli_on_a_single_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2",
+                 "--quiet", "--out", str(out)]) == 0
+    figs = tmp_path / "figs"
+    assert main(["figures", str(out), "--out", str(figs), "--format", "png"]) == 0
+    err = capsys.readouterr().err
+    assert "fig6: not drawn" in err and "two slider sizes" in err
+    assert (figs / "report.html").stat().st_size > 0
+    assert (figs / "fig7.png").stat().st_size > 0 and (figs / "fig7.json").exists()
