@@ -32,6 +32,7 @@ class Run:
     d0: np.ndarray
     summary: dict
     surfaces: list = field(default_factory=list)
+    contacts: np.ndarray = None  # int32 (draws, positions, 2): slider indices (i, j) of d0
 
     def write(self, out):
         """Write ``d0.npy``, surfaces if kept, then ``summary.json`` last, each atomically."""
@@ -41,6 +42,8 @@ class Run:
             save_npy(out / f"slider_{draw:04d}.npy", slider)
             save_npy(out / f"track_{draw:04d}.npy", track)
         save_npy(out / "d0.npy", self.d0)
+        if self.contacts is not None:
+            save_npy(out / "contacts.npy", self.contacts)
         save_json(out / "summary.json", self.summary)
 
 
@@ -75,6 +78,7 @@ def simulate(model, draws=1, seed=0, device=None, fft=None, scan="brute",
     rq_star = np.sqrt(2.0) * (1.0 if isinstance(model, WhiteNoise) else model.psd.Rq)
 
     d0 = np.empty((draws, grid.positions), np.float32)
+    contacts = np.empty((draws, grid.positions, 2), np.int32)
     surfaces, timings = [], {"generate_s": 0.0, "scan_s": 0.0}
     start = time.perf_counter()
     for draw in tqdm(range(draws), desc="draws", unit="draw", disable=not progress):
@@ -82,7 +86,8 @@ def simulate(model, draws=1, seed=0, device=None, fft=None, scan="brute",
         slider, track = generator.slider(seed, draw), generator.track(seed, draw)
         device.queue.finish()
         t1 = time.perf_counter()
-        d0[draw] = scanner(track, slider) / np.float32(rq_star)
+        d0_draw, contacts[draw] = scanner(track, slider, contacts=True)
+        d0[draw] = d0_draw / np.float32(rq_star)
         timings["generate_s"] += t1 - t0
         timings["scan_s"] += time.perf_counter() - t1
         if keep_surfaces:
@@ -90,7 +95,7 @@ def simulate(model, draws=1, seed=0, device=None, fft=None, scan="brute",
     timings["total_s"] = time.perf_counter() - start
     summary = _summary(model, draws, seed, d0, device, generator.fft_name, scanner, plan,
                        timings)
-    return Run(d0=d0, summary=summary, surfaces=surfaces)
+    return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts)
 
 
 def _params(model, draws, seed):
@@ -110,7 +115,6 @@ def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
     stats = moments(d0)
     per_draw = [dict(zip(stats["per_draw"], values))
                 for values in zip(*stats["per_draw"].values())]
-    pairs = draws * scanner.pairs(grid.track_shape, grid.slider_shape)
     return {
         "schema_version": SCHEMA_VERSION,
         "version": __version__,
@@ -124,7 +128,8 @@ def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
         "device": device.info,
         "fft_backend": fft_name,
         "scan_method": scanner.method,
-        "scan_pairs": int(pairs),
+        "scan_pairs": int(scanner.pairs_evaluated),
+        "scan_pairs_fraction": scanner.pairs_evaluated / scanner.brute_pairs_total,
         "memory_plan": plan.as_dict(),
         "timings": timings,
     }
