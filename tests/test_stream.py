@@ -1,0 +1,43 @@
+import numpy as np
+import pytest
+
+from clrough.model import Model
+from clrough.surface import (SLIDER, TRACK, SurfaceGenerator, WhiteNoise, heights_reference)
+
+# L_tilde 8 (Ls = 97, a prime: track 97 x 485) and 11.3 (Ls = 137, prime), b = 0.46 and 0.1
+CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]
+
+
+@pytest.mark.parametrize("alpha, b, L", CASES)
+@pytest.mark.parametrize("surface", [SLIDER, TRACK])
+def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface):
+    model = Model.from_dimensionless(alpha, b, L)
+    gen = SurfaceGenerator(device, model)
+    shape = model.grid.slider_shape if surface == SLIDER else model.grid.track_shape
+    whole = gen.heights(shape, 3, 1, surface).get()
+    stream = gen.stream(shape, 3, 1, surface)
+    for rows in (1, 7, 64):
+        slabs = [stream.rows(y0, min(y0 + rows, shape[0])).get()
+                 for y0 in range(0, shape[0], rows)]
+        assert np.array_equal(np.concatenate(slabs), whole)
+    # and the band-limited two-pass transform equals numpy's full irfft2 in float64
+    assert np.abs(whole - heights_reference(model, shape, 3, 1, surface)).max() < 2e-5
+
+
+def test_band_holds_every_non_zero_column(device):
+    """The kept columns include every mode with |k| <= ks: the rest of the spectrum is zero."""
+    model = Model.from_dimensionless(3.2, 0.46, 10)
+    gen = SurfaceGenerator(device, model)
+    shape = model.grid.track_shape
+    full = gen.spectrum(shape, 0, 0, TRACK).get()
+    ncols = gen.columns(shape)
+    assert ncols < shape[1] // 2 + 1
+    assert not full[:, ncols:].any()
+    assert np.array_equal(gen.spectrum(shape, 0, 0, TRACK, ncols=ncols).get(), full[:, :ncols])
+
+
+def test_white_noise_slabs(device):
+    gen = SurfaceGenerator(device, WhiteNoise(30))
+    stream = gen.stream((30, 150), 2, 0, TRACK)
+    assert np.array_equal(np.concatenate([stream.rows(0, 11).get(), stream.rows(11, 30).get()]),
+                          gen.track(2, 0).get())
