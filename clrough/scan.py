@@ -1,6 +1,8 @@
 """The separation at single-point contact, ``d0[u] = max_ij track[j, i+u] - slider[j, i]``.
 
-Heights in any unit, float32; positions u = 0 ... track_nx - Ls (one grid step each).
+Heights in any unit, float32; positions u = 0 ... track_nx - Ls (one grid step each). The
+slider is ``(ny, Ls)``: the whole square slider, or a slab of its rows scanned against the
+same rows of the track (:class:`SlabMax` combines slabs exactly).
 The contact point of position u is the slider point (i, j) of the maximum; among ties, the
 smallest j, then the smallest i (the first in the slider's row-major order). d0 = -0 is
 returned as +0.
@@ -32,9 +34,9 @@ MAX_ABS_HEIGHT = 1e38  # keeps every difference finite (kernels/scan.cl)
 
 def check_shapes(track_shape, slider_shape):
     """Validate a (track, slider) pair of shapes; return the number of positions."""
+    if len(slider_shape) != 2 or min(slider_shape) < 1:
+        raise ParameterError("slider", "a non-empty 2-D array (rows, Ls)", slider_shape)
     (ny_t, nx_t), (ny_s, nx_s) = track_shape, slider_shape
-    if ny_s != nx_s or ny_s < 1:
-        raise ParameterError("slider", "a non-empty square array (Ls, Ls)", slider_shape)
     if ny_t != ny_s or nx_t < nx_s:
         raise ParameterError("track", f"of shape ({ny_s}, >= {nx_s})", track_shape)
     return nx_t - nx_s + 1
@@ -49,7 +51,7 @@ def scan_reference(track, slider, contacts=False):
     track = np.asarray(track, dtype=np.float32)
     slider = np.asarray(slider, dtype=np.float32)
     npos = check_shapes(track.shape, slider.shape)
-    Ls = slider.shape[0]
+    Ls = slider.shape[1]
     d0 = np.empty(npos, np.float32)
     at = np.empty((npos, 2), np.int32)
     for u in range(npos):
@@ -75,10 +77,11 @@ RUN = 256           # consecutive positions per work-item of the pruned scan (a 
 
 @dataclass(frozen=True)
 class Tiles:
-    """Tiling of an (Ls, Ls) slider: fine tiles of p x q points, coarse tiles of KP x KQ fine
-    tiles. Edge tiles are smaller when Ls is not a multiple; counts are along (x, y)."""
+    """Tiling of an (ny, Ls) slider: fine tiles of p x q points, coarse tiles of KP x KQ fine
+    tiles. Edge tiles are smaller when Ls or ny is not a multiple; counts are along (x, y)."""
 
     Ls: int
+    ny: int
     p: int = FINE[0]
     q: int = FINE[1]
     KP: int = COARSE[0]
@@ -86,7 +89,7 @@ class Tiles:
 
     @property
     def fine(self):
-        return -(-self.Ls // self.p), -(-self.Ls // self.q)
+        return -(-self.Ls // self.p), -(-self.ny // self.q)
 
     @property
     def coarse(self):
@@ -153,44 +156,53 @@ class Scanner:
         self.last_stats = {}
 
     def __call__(self, track, slider, contacts=False):
-        """d0 (host float32, one per position) of device arrays ``track`` (Ls, nx) and
-        ``slider`` (Ls, Ls); with ``contacts=True`` also the contact points, host int32
+        """d0 (host float32, one per position) of device arrays ``track`` (ny, nx) and
+        ``slider`` (ny, Ls); with ``contacts=True`` also the contact points, host int32
         ``(positions, 2)`` = slider indices (i, j)."""
+        slabs = SlabMax(self, check_shapes(track.shape, slider.shape))
+        slabs.add(track, slider, 0)
+        return (slabs.d0, slabs.contacts) if contacts else slabs.d0
+
+    def scan_slab(self, track, slider, prior):
+        """Device (d0, contacts) of one slab, seeded by ``prior`` (host float32 per position):
+        valid where ``d0 > prior``, the rows' own maximum and contact (slab row indices)."""
         npos = check_shapes(track.shape, slider.shape)
         for name, z in (("track", track), ("slider", slider)):
             if self._count_out_of_range(z).get():
                 raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
                                      " (it holds NaN, inf or larger values)")
-        run = self._pruned if self.method == "pruned" else self._brute
-        d0, at, stats = run(track, slider, npos)
+        if self.method == "pruned":
+            d0, at, stats = self._pruned(track, slider, npos, prior)
+        else:
+            d0, at, stats = self._brute(track, slider, npos)
         self.last_stats = stats
         self.pairs_evaluated += stats["exact_pairs"]
         self.brute_pairs_total += self.pairs(track.shape, slider.shape)
-        return (d0.get(), at.get()) if contacts else d0.get()
+        return d0.get(), at.get()
 
     def pairs(self, track_shape, slider_shape):
-        """Subtract-and-max pairs of a brute-force scan: positions * Ls**2."""
-        return check_shapes(track_shape, slider_shape) * slider_shape[0] ** 2
+        """Subtract-and-max pairs of a brute-force scan: positions * ny * Ls."""
+        return check_shapes(track_shape, slider_shape) * slider_shape[0] * slider_shape[1]
 
     # --- brute force ----------------------------------------------------------------------
 
     def _brute(self, track, slider, npos):
         """Every pair (kernels/scan.cl): device d0, contacts and the work done."""
-        Ls, track_nx = slider.shape[0], track.shape[1]
-        blocks, bands, rows_per_band = band_layout(npos, Ls, self.device.cl_device.max_compute_units)
+        (ny, Ls), track_nx = slider.shape, track.shape[1]
+        blocks, bands, rows_per_band = band_layout(npos, ny, self.device.cl_device.max_compute_units)
         queue = self.device.queue
         partial = cl_array.empty(queue, (bands, npos), np.float32)
         partial_row = cl_array.empty(queue, (bands, npos), np.int32)
         self._scan_brute(
             queue, (blocks * WORK_GROUP, bands), (WORK_GROUP, 1),
-            track.data, np.int32(track_nx), slider.data, np.int32(Ls),
+            track.data, np.int32(track_nx), slider.data, np.int32(Ls), np.int32(ny),
             np.int32(npos), np.int32(rows_per_band), partial.data, partial_row.data)
         d0 = cl_array.empty(queue, (npos,), np.float32)
         at = cl_array.empty(queue, (npos, 2), np.int32)
         self._reduce_bands(queue, (npos,), None, partial.data, partial_row.data,
                            np.int32(bands), np.int32(npos), track.data, np.int32(track_nx),
                            slider.data, np.int32(Ls), d0.data, at.data)
-        return d0, at, {"method": "brute", "exact_pairs": npos * Ls * Ls}
+        return d0, at, {"method": "brute", "exact_pairs": npos * ny * Ls}
 
     # --- pruned ---------------------------------------------------------------------------
 
@@ -199,7 +211,7 @@ class Scanner:
         the slider and column maxima of the track per fine row block, and the coarse sliding
         maximum ``wc`` (coarse row blocks x track columns)."""
         queue, k = self.device.queue, self._k
-        Ls, nx = slider.shape[0], track.shape[1]
+        (ny, Ls), nx = slider.shape, track.shape[1]
         (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
         i32 = np.int32
         t = {"smin_f": cl_array.empty(queue, (nfy * nfx,), np.float32),
@@ -210,7 +222,7 @@ class Scanner:
              "tcol": cl_array.empty(queue, (nfy, nx), np.float32),
              "tcol_c": cl_array.empty(queue, (ncy, nx), np.float32),
              "wc": cl_array.empty(queue, (ncy, nx), np.float32)}
-        k["slider_fine_tiles"](queue, (nfx, nfy), None, slider.data, i32(Ls), i32(tiles.p),
+        k["slider_fine_tiles"](queue, (nfx, nfy), None, slider.data, i32(Ls), i32(ny), i32(tiles.p),
                                i32(tiles.q), i32(nfx), i32(nfy), t["smin_f"].data,
                                t["anchor_f"].data)
         k["slider_coarse_tiles"](queue, (ncx, ncy), None, t["smin_f"].data, t["anchor_f"].data,
@@ -218,9 +230,9 @@ class Scanner:
                                  i32(ncy), t["smin_c"].data, t["anchor_c"].data)
         def vec(n):  # work-items of 16 columns
             return -(-n // 16)
-        k["column_min"](queue, (vec(Ls), nfy), None, slider.data, i32(Ls), i32(Ls),
+        k["column_min"](queue, (vec(Ls), nfy), None, slider.data, i32(Ls), i32(ny),
                         i32(tiles.q), t["scol"].data)
-        k["column_max"](queue, (vec(nx), nfy), None, track.data, i32(nx), i32(Ls),
+        k["column_max"](queue, (vec(nx), nfy), None, track.data, i32(nx), i32(ny),
                         i32(tiles.q), t["tcol"].data)
         k["column_max"](queue, (vec(nx), ncy), None, t["tcol"].data, i32(nx), i32(nfy),
                         i32(tiles.KQ), t["tcol_c"].data)
@@ -228,11 +240,12 @@ class Scanner:
                          i32(ncy), i32(tiles.P), t["wc"].data)
         return t
 
-    def _pruned(self, track, slider, npos):
+    def _pruned(self, track, slider, npos, prior):
         """Branch and bound over tiles (kernels/bounds.cl): device d0, contacts and work."""
         queue = self.device.queue
-        Ls, nx = slider.shape[0], track.shape[1]
-        tiles = Tiles(Ls, *self.fine, *self.coarse)
+        (ny, Ls), nx = slider.shape, track.shape[1]
+        tiles = Tiles(Ls, ny, *self.fine, *self.coarse)
+        prior = cl_array.to_device(queue, np.ascontiguousarray(prior, np.float32))
         (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
         t = self._tables(track, slider, tiles)
         d0 = cl_array.empty(queue, (npos,), np.float32)
@@ -242,7 +255,8 @@ class Scanner:
         work = cl_array.empty(queue, (items, 3), np.uint64)
         i32 = np.int32
         self._k["bb_scan"](
-            queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), t["wc"].data,
+            queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), i32(ny),
+            prior.data, t["wc"].data,
             t["smin_c"].data, t["anchor_c"].data, i32(ncx), i32(ncy), t["tcol"].data,
             t["scol"].data, i32(tiles.p), i32(tiles.q), i32(nfx), i32(nfy), i32(tiles.KP),
             i32(tiles.KQ), i32(npos), i32(run), d0.data, at.data, work.data)
@@ -254,8 +268,29 @@ class Scanner:
                            "coarse": [tiles.P, tiles.KQ * tiles.q]}}
         return d0, at, stats
 
+class SlabMax:
+    """d0 and contacts over slabs of rows, combined exactly.
+
+    Slabs are added in increasing row order; a slab's pair replaces the running result only
+    if strictly greater, so ties keep the smaller j, as in one scan of the whole slider.
+    """
+
+    def __init__(self, scanner, npos):
+        self.scanner = scanner
+        self.d0 = np.full(npos, -np.finfo(np.float32).max, np.float32)
+        self.contacts = np.zeros((npos, 2), np.int32)
+
+    def add(self, track, slider, y0):
+        """Scan rows ``y0 .. y0 + ny - 1``: device ``track`` (ny, nx), ``slider`` (ny, Ls)."""
+        d0, at = self.scanner.scan_slab(track, slider, self.d0)
+        better = d0 > self.d0
+        at[:, 1] += y0
+        self.d0[better] = d0[better]
+        self.contacts[better] = at[better]
+
+
 def scan(track, slider, method="pruned", device=None, contacts=False):
-    """d0 of host arrays ``track`` (Ls, nx) and ``slider`` (Ls, Ls) on an OpenCL device.
+    """d0 of host arrays ``track`` (ny, nx) and ``slider`` (ny, Ls) on an OpenCL device.
 
     ``device`` is a :class:`~clrough.device.Device` (default: ``Device()``). With
     ``contacts=True`` returns ``(d0, contacts)``, contacts int32 ``(positions, 2)`` = (i, j).

@@ -2,9 +2,10 @@
 // the same contact point as scan_brute (kernels/scan.cl), evaluating exactly only the slider
 // tiles that can hold the maximum.
 //
-// Tiles. The slider is cut into fine tiles of p x q points (columns x rows) and coarse tiles
-// of KP x KQ fine tiles; edge tiles are smaller when Ls is not a multiple. Fine row block c
-// is rows [c q, min(c q + q, Ls)), coarse row block C rows [C KQ q, ...).
+// Tiles. The slider (ny rows of Ls points: the whole slider, or a slab of its rows) is cut
+// into fine tiles of p x q points (columns x rows) and coarse tiles of KP x KQ fine tiles;
+// edge tiles are smaller when Ls or ny is not a multiple. Fine row block c is rows
+// [c q, min(c q + q, ny)), coarse row block C rows [C KQ q, ...).
 //
 // Bounds (upper). For a pair (j, i) of a tile at position u: track[j, i + u] <= T and
 // slider[j, i] >= S, where T, S are a maximum of the track and a minimum of the slider over
@@ -28,13 +29,13 @@
 // --- per draw: tiles of the slider, column extremes of both surfaces ----------------------
 
 // Fine tile (a, c): minimum of the slider and its anchor (j, i), the first point holding it.
-__kernel void slider_fine_tiles(__global const float *slider, const int Ls, const int p,
-                                const int q, const int nfx, const int nfy,
+__kernel void slider_fine_tiles(__global const float *slider, const int Ls, const int ny,
+                                const int p, const int q, const int nfx, const int nfy,
                                 __global float *smin, __global int2 *anchor)
 {
     const int a = get_global_id(0), c = get_global_id(1);
     if (a >= nfx || c >= nfy) return;
-    const int i0 = a * p, i1 = min(i0 + p, Ls), j0 = c * q, j1 = min(j0 + q, Ls);
+    const int i0 = a * p, i1 = min(i0 + p, Ls), j0 = c * q, j1 = min(j0 + q, ny);
     float m = slider[(size_t)j0 * Ls + i0];
     int2 at = (int2)(j0, i0);
     for (int j = j0; j < j1; ++j)
@@ -125,6 +126,10 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 // replaces it if greater, or equal with a smaller at, so the final (best, at) is d0 and the
 // contact whatever the order of visits. best is always an exact pair, hence <= d0, and a
 // tile is visited when its bound >= best (ties kept): every pair equal to d0 is visited.
+// Slabs: best starts from prior[u], the maximum of the slabs of smaller rows (-FLT_MAX for
+// the first), with at = 0 so that a pair equal to it does not replace it (the earlier slab's
+// contact has the smaller j). The result beats the prior only if d0[u] > prior[u]; the host
+// keeps the prior otherwise. No real pair is -FLT_MAX (|z| <= 1e38).
 //   seed:   the group's best starts from exact pairs: at the previous group's contacts (the
 //           same slider point, and the same track point, at u: d0 is smooth in u on
 //           correlated surfaces, so this is already close to d0), or, for the run's first
@@ -154,7 +159,8 @@ inline void consider_point(__global const float *track, int nx, __global const f
 }
 
 __kernel void bb_scan(__global const float *track, const int nx,
-                      __global const float *slider, const int Ls,
+                      __global const float *slider, const int Ls, const int ny,
+                      __global const float *prior,
                       __global const float *wc, __global const float *smin_c,
                       __global const int2 *anchor_c, const int ncx, const int ncy,
                       __global const float *tcol, __global const float *scol,
@@ -173,8 +179,8 @@ __kernel void bb_scan(__global const float *track, const int nx,
     for (int u0 = ubeg; u0 < uend; u0 += 16) {
         const int nl = min(16, uend - u0);
         for (int v = 0; v < 16; ++v) {
-            best[v] = -FLT_MAX;
-            best_at[v] = 0xFFFFFFFFu;
+            best[v] = v < nl ? prior[u0 + v] : -FLT_MAX;
+            best_at[v] = 0;
         }
         // seed
         for (int v = 0; v < nl; ++v) {
@@ -217,7 +223,7 @@ __kernel void bb_scan(__global const float *track, const int nx,
                     for (int c = c0; c < c1; ++c) {
                         __global const float *tc = tcol + (size_t)c * nx + u;
                         __global const float *sc = scol + (size_t)c * Ls;
-                        const int j0 = c * q, j1 = min(j0 + q, Ls);
+                        const int j0 = c * q, j1 = min(j0 + q, ny);
                         for (int a = a0; a < a1; ++a) {
                             const int i0 = a * p, i1 = min(i0 + p, Ls);
                             float fb = -FLT_MAX;

@@ -34,7 +34,7 @@
 
 __kernel __attribute__((reqd_work_group_size(WG, 1, 1)))
 void scan_brute(__global const float *track, const int track_nx,
-                __global const float *slider, const int Ls,
+                __global const float *slider, const int Ls, const int ny,
                 const int npos, const int rows_per_band,
                 __global float *partial, __global int *partial_row)
 {
@@ -44,7 +44,7 @@ void scan_brute(__global const float *track, const int track_nx,
     const int u0 = get_group_id(0) * SPAN;
     const int band = get_group_id(1);
     const int j0 = band * rows_per_band;
-    const int j1 = min(j0 + rows_per_band, Ls);
+    const int j1 = min(j0 + rows_per_band, ny);
 
     float16 b0 = (float16)(-FLT_MAX), b1 = b0, b2 = b0, b3 = b0;
     float16 before = b0;      // running maximum before the current row

@@ -4,7 +4,7 @@ import pytest
 
 from clrough.errors import ParameterError
 from clrough.model import Model
-from clrough.scan import METHODS, Scanner, scan, scan_reference
+from clrough.scan import METHODS, Scanner, SlabMax, scan, scan_reference
 from clrough.surface import SurfaceGenerator, WhiteNoise
 
 RNG = np.random.default_rng(20261213)
@@ -141,8 +141,8 @@ def test_non_finite_input_is_refused(device, bad, where, method):
     assert err.value.name == where
 
 
-@pytest.mark.parametrize("track_shape, slider_shape", [((5, 20), (5, 4)), ((4, 20), (5, 5)),
-                                                       ((5, 4), (5, 5))])
+@pytest.mark.parametrize("track_shape, slider_shape", [((5, 20), (5, 0)), ((4, 20), (5, 5)),
+                                                       ((5, 4), (5, 5)), ((0, 20), (0, 5))])
 def test_bad_shapes_are_refused(device, track_shape, slider_shape):
     with pytest.raises(ParameterError):
         scan(np.zeros(track_shape, np.float32), np.zeros(slider_shape, np.float32), device=device)
@@ -152,3 +152,32 @@ def test_unknown_method_is_refused(device):
     with pytest.raises(ParameterError) as err:
         Scanner(device, "magic")
     assert err.value.name == "--scan"
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("rows", [1, 5, 16, 33])
+def test_slabs_of_rows_combine_to_the_whole_scan(device, method, rows):
+    """Scanning row slabs with SlabMax gives the whole scan's d0 and contacts, bit for bit,
+    ties included (integer heights: many exact ties across slabs)."""
+    Ls, nx = 40, 170
+    for track, slider in [(RNG.standard_normal((Ls, nx)), RNG.standard_normal((Ls, Ls))),
+                          (RNG.integers(-2, 3, (Ls, nx)), RNG.integers(-2, 3, (Ls, Ls)))]:
+        track, slider = track.astype(np.float32), slider.astype(np.float32)
+        ref_d0, ref_at = scan_reference(track, slider, contacts=True)
+        scanner = Scanner(device, method)
+        slabs = SlabMax(scanner, nx - Ls + 1)
+        for y0 in range(0, Ls, rows):
+            put = [cl_array.to_device(device.queue, np.ascontiguousarray(a[y0:y0 + rows]))
+                   for a in (track, slider)]
+            slabs.add(*put, y0)
+        assert np.array_equal(slabs.d0.view(np.uint32), ref_d0.view(np.uint32))
+        assert np.array_equal(slabs.contacts, ref_at)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_rectangular_slider(device, method):
+    track = RNG.standard_normal((9, 120)).astype(np.float32)
+    slider = RNG.standard_normal((9, 31)).astype(np.float32)
+    d0, at = scan(track, slider, method=method, device=device, contacts=True)
+    ref_d0, ref_at = scan_reference(track, slider, contacts=True)
+    assert np.array_equal(d0, ref_d0) and np.array_equal(at, ref_at)
