@@ -123,7 +123,8 @@ def parser():
     s.add_argument("--device", help="index or name substring (default: $CLROUGH_DEVICE, "
                    "else a GPU, else the CPU); see `clrough devices`")
     s.add_argument("--fft", help="scipy, vkfft or clfft (default per device type)")
-    s.add_argument("--scan", default="brute", help="scan method (brute)")
+    s.add_argument("--scan", default="pruned", help="scan method: pruned (default) or brute;"
+                   " both exact and identical")
     s.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (.npy)")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")

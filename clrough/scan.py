@@ -180,6 +180,18 @@ class Scanner:
         self.brute_pairs_total += self.pairs(track.shape, slider.shape)
         return d0.get(), at.get()
 
+    def device_bytes(self, ny, Ls, nx):
+        """Device memory (bytes) of the buffers one slab of ``ny`` rows needs."""
+        npos = nx - Ls + 1
+        per_position = npos * 4 * 4  # d0, contacts (2), prior
+        if self.method == "brute":
+            _, bands, _ = band_layout(npos, ny, self.device.cl_device.max_compute_units)
+            return per_position + bands * npos * 8
+        tiles = Tiles(Ls, ny, *self.fine, *self.coarse)
+        (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
+        return (per_position + (nfy * nx + 2 * ncy * nx + nfy * Ls) * 4
+                + (nfx * nfy + ncx * ncy) * 12 + -(-npos // self.run) * 24)
+
     def pairs(self, track_shape, slider_shape):
         """Subtract-and-max pairs of a brute-force scan: positions * ny * Ls."""
         return check_shapes(track_shape, slider_shape) * slider_shape[0] * slider_shape[1]

@@ -3,7 +3,9 @@
 The results contract, read by analysis, campaigns and figures:
 
 - ``d0.npy``: float32 d0_tilde = d0 / (sqrt(2) Rq), shape (draws, positions);
-- ``summary.json``: parameters, grid, statistics, device, FFT backend, scan method, timings.
+- ``contacts.npy``: int32 slider indices (i, j) of the contact point, (draws, positions, 2);
+- ``summary.json``: parameters, grid, statistics, device, FFT backend, scan method and the
+  pairs it evaluated, memory plan, timings.
 """
 
 import time
@@ -18,9 +20,9 @@ from .analysis import moments
 from .device import Device
 from .errors import ParameterError
 from .io import save_json, save_npy
-from .plan import check_fits, make_plan
-from .scan import Scanner
-from .surface import SurfaceGenerator, WhiteNoise
+from .plan import make_plan
+from .scan import Scanner, SlabMax
+from .surface import SLIDER, TRACK, SurfaceGenerator, WhiteNoise
 
 SCHEMA_VERSION = 1
 
@@ -47,55 +49,94 @@ class Run:
         save_json(out / "summary.json", self.summary)
 
 
-def simulate(model, draws=1, seed=0, device=None, fft=None, scan="brute",
-             progress=False, keep_surfaces=False):
-    """Simulate ``draws`` independent (slider, track) pairs of ``model``.
+class Simulation:
+    """A planned run: device, generator, scanner and memory plan, ready to simulate draws.
+
+    Building it checks every parameter and the memory plan (``clrough.plan``), and refuses a
+    case that cannot fit before anything large is allocated.
 
     Parameters
     ----------
     model : clrough.model.Model or clrough.surface.WhiteNoise
     draws : int
         Number of independent draws, >= 1.
-    seed : int
-        Seed of every surface: draw k uses (seed, k).
     device : clrough.device.Device or str, optional
         A device or its spec (see :func:`clrough.device.find_device`).
     fft, scan : str, optional
-        FFT backend and scan method names.
-    progress : bool
-        Show a progress bar over draws.
+        FFT backend and scan method names (default: per device type, and ``pruned``).
+    max_memory : float, optional
+        Memory budget in bytes (default: 80 % of what is available).
     keep_surfaces : bool
         Keep each draw's (slider, track) heights (host float32) in ``Run.surfaces``.
     """
-    if not (isinstance(draws, (int, np.integer)) and draws >= 1):
-        raise ParameterError("draws", "an integer >= 1", draws)
-    device = device if isinstance(device, Device) else Device(device)
-    grid = model.grid
-    generator = SurfaceGenerator(device, model, fft)
-    scanner = Scanner(device, scan)
-    plan = make_plan(grid, draws, generator.fft_name, device.info["compute_units"])
-    check_fits(plan, device)
-    rq_star = np.sqrt(2.0) * (1.0 if isinstance(model, WhiteNoise) else model.psd.Rq)
 
-    d0 = np.empty((draws, grid.positions), np.float32)
-    contacts = np.empty((draws, grid.positions, 2), np.int32)
-    surfaces, timings = [], {"generate_s": 0.0, "scan_s": 0.0}
-    start = time.perf_counter()
-    for draw in tqdm(range(draws), desc="draws", unit="draw", disable=not progress):
+    def __init__(self, model, draws=1, device=None, fft=None, scan="pruned", max_memory=None,
+                 keep_surfaces=False):
+        if not (isinstance(draws, (int, np.integer)) and draws >= 1):
+            raise ParameterError("draws", "an integer >= 1", draws)
+        self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
+        self.device = device if isinstance(device, Device) else Device(device)
+        self.generator = SurfaceGenerator(self.device, model, fft)
+        self.scanner = Scanner(self.device, scan)
+        grid = model.grid
+        kept = (draws * 4 * (grid.slider_shape[0] * grid.slider_shape[1]
+                             + grid.track_shape[0] * grid.track_shape[1])
+                if keep_surfaces else 0)
+        self.plan = make_plan(
+            grid, self.draws, self.generator.columns,
+            self.generator.white or self.generator.fft.band_limited, self.device,
+            lambda rows: self.scanner.device_bytes(rows, grid.Ls, grid.track_shape[1]),
+            max_memory=max_memory, extra_host_bytes=kept)
+
+    def run(self, seed=0, progress=False):
+        """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""
+        grid = self.model.grid
+        d0 = np.empty((self.draws, grid.positions), np.float32)
+        contacts = np.empty((self.draws, grid.positions, 2), np.int32)
+        surfaces, timings = [], {"generate_s": 0.0, "scan_s": 0.0}
+        start = time.perf_counter()
+        for draw in tqdm(range(self.draws), desc="draws", unit="draw", disable=not progress):
+            d0[draw], contacts[draw], kept = self.draw(seed, draw, timings)
+            if kept:
+                surfaces.append(kept)
+        timings["total_s"] = time.perf_counter() - start
+        summary = _summary(self.model, self.draws, seed, d0, self.device,
+                           self.generator.fft_name, self.scanner, self.plan, timings)
+        return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts)
+
+    def draw(self, seed, draw, timings):
+        """d0_tilde (float32), contacts (int32 (positions, 2)) and, if kept, the surfaces of
+        one draw, generated and scanned slab by slab; adds its times to ``timings``."""
+        grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
-        slider, track = generator.slider(seed, draw), generator.track(seed, draw)
-        device.queue.finish()
-        t1 = time.perf_counter()
-        d0_draw, contacts[draw] = scanner(track, slider, contacts=True)
-        d0[draw] = d0_draw / np.float32(rq_star)
-        timings["generate_s"] += t1 - t0
-        timings["scan_s"] += time.perf_counter() - t1
-        if keep_surfaces:
-            surfaces.append((slider.get(), track.get()))
-    timings["total_s"] = time.perf_counter() - start
-    summary = _summary(model, draws, seed, d0, device, generator.fft_name, scanner, plan,
-                       timings)
-    return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts)
+        slider = gen.stream(grid.slider_shape, seed, draw, SLIDER)
+        track = gen.stream(grid.track_shape, seed, draw, TRACK)
+        timings["generate_s"] += time.perf_counter() - t0
+        slabs = SlabMax(self.scanner, grid.positions)
+        kept = []
+        for y0, y1 in self.plan.slabs:
+            t0 = time.perf_counter()
+            rows = slider.rows(y0, y1), track.rows(y0, y1)
+            queue.finish()
+            t1 = time.perf_counter()
+            slabs.add(rows[1], rows[0], y0)
+            timings["generate_s"] += t1 - t0
+            timings["scan_s"] += time.perf_counter() - t1
+            if self.keep_surfaces:
+                kept.append([r.get() for r in rows])
+        rq_star = np.float32(np.sqrt(2.0) * (1.0 if gen.white else self.model.psd.Rq))
+        surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
+        return slabs.d0 / rq_star, slabs.contacts, surfaces
+
+
+def simulate(model, draws=1, seed=0, device=None, fft=None, scan="pruned", progress=False,
+             keep_surfaces=False, max_memory=None):
+    """Simulate ``draws`` independent (slider, track) pairs of ``model``: a :class:`Run`.
+
+    Draw k uses the surfaces (seed, k). See :class:`Simulation` for the other parameters.
+    """
+    return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces).run(
+        seed, progress)
 
 
 def _params(model, draws, seed):

@@ -78,6 +78,8 @@ class SurfaceGenerator:
         """Spectrum columns the FFT backend needs: the band |kx| <= ks if it is band-limited."""
         ny, nx = shape
         full = nx // 2 + 1
+        if self.white:
+            return 0  # no spectrum: heights are drawn directly
         if not self.fft.band_limited:
             return full
         # kx = ix / (nx dx) <= ks; two spare columns absorb float32 rounding of |k| <= ks

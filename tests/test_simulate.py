@@ -26,7 +26,7 @@ def test_summary_contract(device):
     assert s["std"]["value"] == pytest.approx(run.d0.std(axis=1).mean(), rel=1e-5)
     assert s["std"]["spread"] == pytest.approx(run.d0.std(axis=1).std(ddof=1), rel=1e-4)
     assert s["device"]["name"] == device.info["name"]
-    assert s["fft_backend"] == "scipy" and s["scan_method"] == "brute"
+    assert s["fft_backend"] == "scipy" and s["scan_method"] == "pruned"
     assert set(s["timings"]) == {"generate_s", "scan_s", "total_s"}
     assert not np.array_equal(run.d0[0], run.d0[1])
     again = simulate(model, draws=3, seed=5, device=device)
