@@ -29,11 +29,33 @@ def _model(args):
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=args.kL_factor)
 
 
+def _memory(text):
+    """Bytes from '12G', '800M', '2.5GiB' or a plain number of bytes."""
+    units = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+    t = text.strip().upper().removesuffix("IB").removesuffix("B")
+    unit = t[-1] if t and t[-1] in units else ""
+    try:
+        value = float(t[:-1] if unit else t) * units[unit]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: a size such as 12G or 800M") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be > 0")
+    return value
+
+
 def _simulate(args):
-    from .simulate import simulate
-    run = simulate(_model(args), draws=args.draws, seed=args.seed, device=args.device,
-                   fft=args.fft, scan=args.scan, progress=not args.quiet,
-                   keep_surfaces=args.save_surfaces)
+    from .simulate import Simulation
+    if args.out is None and not args.dry_run:
+        raise ParameterError("--out", "given (the output folder), unless --dry-run")
+    sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
+                     scan=args.scan, max_memory=args.max_memory,
+                     keep_surfaces=args.save_surfaces)
+    if args.dry_run:
+        print(sim.plan.describe(sim.model.grid))
+        print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
+              f"scan {sim.scanner.method}; nothing computed or written")
+        return
+    run = sim.run(seed=args.seed, progress=not args.quiet)
     run.write(args.out)
     if not args.quiet:
         s = run.summary
@@ -119,7 +141,7 @@ def parser():
     s.add_argument("--Ls", type=int, help="slider side in points (--model white)")
     s.add_argument("--draws", type=int, default=15)
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--out", help="output folder (required unless --dry-run)")
     s.add_argument("--device", help="index or name substring (default: $CLROUGH_DEVICE, "
                    "else a GPU, else the CPU); see `clrough devices`")
     s.add_argument("--fft", help="scipy, vkfft or clfft (default per device type)")
@@ -127,6 +149,10 @@ def parser():
                    " both exact and identical")
     s.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (.npy)")
+    s.add_argument("--max-memory", type=_memory,
+                   help="memory budget, e.g. 12G (default: 80%% of the memory available)")
+    s.add_argument("--dry-run", action="store_true",
+                   help="print the plan (grid, slabs, estimated peak memory) and exit")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     s.set_defaults(run=_simulate)
 

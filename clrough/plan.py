@@ -7,10 +7,10 @@ plan picks the tallest slab that keeps the estimated peak within the memory budg
 Estimated peak host memory (bytes), with ``S = ny * ncols * 8`` the band-limited spectrum of
 a surface (``ncols ~ nx/12``) and ``r`` the slab rows:
 
-- generation of a track: ``3 S_track + S_slider`` (spectrum on the device, its host copy,
-  the transform along y);
+- generation of a track: ``2 S_track + S_slider`` (the spectrum on the device and its host
+  copy, transformed along y in place; the slider's columns);
 - scanning a slab: ``S_track + S_slider + 2 r (nx + Ls) 4`` (the kept columns, the slab on
-  the host and on the device) plus the scan's own buffers;
+  the host while it is transformed along x and on the device) plus the scan's buffers;
 - plus the results of all draws and the process as it stands (``baseline``).
 
 On a CPU device the OpenCL buffers are host memory and count there too. Device backends
@@ -96,7 +96,7 @@ def make_plan(grid, draws, columns, band_limited, device, scan_bytes, max_memory
     def peak(rows):
         slab = rows * (nx + Ls) * FLOAT32
         device_bytes = scan_bytes(rows) + slab + (0 if band_limited else s_track + nx * Ls * 4)
-        host = 3 * s_track + s_slider if band_limited else 0
+        host = 2 * s_track + s_slider if band_limited else 0
         host = max(host, (s_track + s_slider if band_limited else 0) + slab)
         host += results + baseline + (device_bytes if shared else 0)
         return int(host), int(device_bytes)

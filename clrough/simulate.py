@@ -116,14 +116,15 @@ class Simulation:
         kept = []
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
-            rows = slider.rows(y0, y1), track.rows(y0, y1)
+            slider_rows, track_rows = slider.rows(y0, y1), track.rows(y0, y1)
             queue.finish()
             t1 = time.perf_counter()
-            slabs.add(rows[1], rows[0], y0)
+            slabs.add(track_rows, slider_rows, y0)
             timings["generate_s"] += t1 - t0
             timings["scan_s"] += time.perf_counter() - t1
             if self.keep_surfaces:
-                kept.append([r.get() for r in rows])
+                kept.append((slider_rows.get(), track_rows.get()))
+            del slider_rows, track_rows  # the next slab replaces these buffers, not joins them
         rq_star = np.float32(np.sqrt(2.0) * (1.0 if gen.white else self.model.psd.Rq))
         surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
         return slabs.d0 / rq_star, slabs.contacts, surfaces

@@ -140,7 +140,9 @@ class Stream:
         fft = generator.fft
         spectrum = generator.spectrum(shape, *self.key, ncols=generator.columns(shape))
         if fft.band_limited:
-            self._columns = fft.along_y(spectrum.get(generator.device.queue))
+            host = spectrum.get(generator.device.queue)
+            del spectrum  # free the device copy before the (in-place) transform along y
+            self._columns = fft.along_y(host)
         else:
             self._whole = fft.irfft2(spectrum, shape)
 
