@@ -220,7 +220,8 @@ def run_task(task, root, device_spec=None):
                                      kL_factor=task["kL_factor"])
     seed = task_seed(task)
     run = simulate(model, draws=1, seed=seed, device=device, fft=task["fft"], scan=task["scan"])
-    Store(root).write(task, run.d0[0], {"summary": run.summary, "task_seed": seed})
+    Store(root).write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
+                      contacts=run.contacts[0])
     return run.summary["timings"]
 
 

@@ -55,7 +55,7 @@ def load_cases(path):
         found, corrupt = cases(path)
         for reason in corrupt:
             print(f"clrough: {reason}; left out", file=sys.stderr)
-        return [(d0, summary, None) for d0, summary in found]
+        return found
     d0, summary = load_run(path)
     return [(d0, summary, load_contacts(path, d0))]
 

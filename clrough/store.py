@@ -111,18 +111,19 @@ def case_key(task):
 
 
 def cases(root):
-    """The store's cases, as ``(d0, summary)`` pairs like :func:`clrough.results.load_run`.
+    """The store's cases, as ``(d0, summary, contacts)`` like a run folder's.
 
-    ``d0`` stacks the finished draws of a case (in draw order); ``summary`` is the first
-    draw's, with ``params.draws``, ``per_draw``, ``mean``, ``std``, ``skew`` and ``timings``
-    recomputed over all of them, and ``draw_indices`` and ``task_seeds`` added.
-    Returns ``(cases, corrupt)``.
+    ``d0`` stacks the finished draws of a case (in draw order), ``contacts`` their contact
+    points (None if a draw lacks them); ``summary`` is the first draw's, with
+    ``params.draws``, ``per_draw``, ``mean``, ``std``, ``skew`` and ``timings`` recomputed over
+    all of them, and ``draw_indices`` and ``task_seeds`` added. Returns ``(cases, corrupt)``.
     """
     from .analysis import moments
     draws, corrupt = Store(root).contents()
     groups = {}
-    for d0, _, meta in draws:
-        groups.setdefault(case_key(meta["task"]), []).append((meta["task"]["draw"], d0, meta))
+    for d0, contacts, meta in draws:
+        groups.setdefault(case_key(meta["task"]), []).append(
+            (meta["task"]["draw"], d0, meta, contacts))
     out = []
     for key in sorted(groups):
         members = sorted(groups[key], key=lambda m: m[0])
@@ -137,7 +138,9 @@ def cases(root):
                               for k in summary["timings"]}
         summary["draw_indices"] = [m[0] for m in members]
         summary["task_seeds"] = [m[2]["task_seed"] for m in members]
-        out.append((d0, summary))
+        contacts = ([m[3] for m in members] if all(m[3] is not None for m in members)
+                    else None)
+        out.append((d0, summary, None if contacts is None else np.stack(contacts)))
     return out, corrupt
 
 
@@ -183,7 +186,7 @@ def collect(root):
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
     writer.writeheader()
-    for d0, summary in found:
+    for d0, summary, _ in found:
         writer.writerow({k: f"{v:.10g}" if isinstance(v, float) else v
                          for k, v in summary_row(d0, summary).items()})
     path = Path(root) / "summary.csv"

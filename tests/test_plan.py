@@ -1,0 +1,58 @@
+import json
+import resource
+import subprocess
+import sys
+
+import pytest
+
+from clrough.cli import main
+
+CASE = ["--alpha", "4", "--b", "0.46", "--draws", "1", "--quiet"]
+
+
+def run_child(args):
+    """`clrough simulate` in a fresh process: (exit code, stderr, its peak RSS in bytes)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    proc = subprocess.run([sys.executable, "-m", "clrough.cli", "simulate", *CASE, *args],
+                          capture_output=True, text=True)
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    # ru_maxrss of children is the largest child so far: run the big cases after small ones
+    assert peak >= before
+    return proc.returncode, proc.stderr, peak * 1024
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("extra", [[], ["--max-memory", "0.6G"]])
+def test_plan_estimates_the_peak_within_25_percent(tmp_path, extra):
+    """L_tilde = 300 (a 3652 x 18260 track) in one slab, then in slabs of a 0.6 GiB budget."""
+    out = tmp_path / "run"
+    code, err, peak = run_child(["--L", "300", "--out", str(out), *extra])
+    assert code == 0, err
+    plan = json.loads((out / "summary.json").read_text())["memory_plan"]
+    assert (plan["slabs"] == 1) == (not extra)
+    assert plan["host_bytes"] == pytest.approx(peak, rel=0.25)
+
+
+def test_case_beyond_the_budget_is_refused_before_allocating(tmp_path):
+    out = tmp_path / "run"
+    code, err, peak = run_child(["--L", "2778", "--max-memory", "2G", "--out", str(out)])
+    assert code == 2
+    assert err.strip().startswith("clrough: error: invalid L_tilde") and "GiB" in err
+    assert len(err.strip().splitlines()) == 1
+    assert peak < 1.0 * 2**30  # the track alone would be 21 GiB
+    assert not out.exists()
+
+
+def test_dry_run_prints_the_plan_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", *CASE, "--L", "1389", "--dry-run", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "16909 x 84545" in text and "slabs" in text and "GiB" in text
+    assert not out.exists()
+
+
+def test_bad_memory_budget(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate", *CASE, "--L", "20", "--max-memory", "lots", "--dry-run"])
+    assert exc.value.code == 2
+    assert "--max-memory" in capsys.readouterr().err
