@@ -72,13 +72,15 @@ def band_layout(npos, Ls, compute_units):
 
 FINE = (8, 8)       # (p, q): columns and rows of a fine tile, slider points
 COARSE = (4, 4)     # (KP, KQ): fine tiles per coarse tile along x and y
+SUPER = (4, 4)      # (KS, KT): coarse tiles per super tile along x and y
 RUN = 256           # consecutive positions per work-item of the pruned scan (a multiple of 16)
 
 
 @dataclass(frozen=True)
 class Tiles:
     """Tiling of an (ny, Ls) slider: fine tiles of p x q points, coarse tiles of KP x KQ fine
-    tiles. Edge tiles are smaller when Ls or ny is not a multiple; counts are along (x, y)."""
+    tiles, super tiles of KS x KT coarse tiles. Edge tiles are smaller when Ls or ny is not a
+    multiple; counts are along (x, y)."""
 
     Ls: int
     ny: int
@@ -86,6 +88,8 @@ class Tiles:
     q: int = FINE[1]
     KP: int = COARSE[0]
     KQ: int = COARSE[1]
+    KS: int = SUPER[0]
+    KT: int = SUPER[1]
 
     @property
     def fine(self):
@@ -97,9 +101,19 @@ class Tiles:
         return -(-nfx // self.KP), -(-nfy // self.KQ)
 
     @property
+    def super(self):
+        ncx, ncy = self.coarse
+        return -(-ncx // self.KS), -(-ncy // self.KT)
+
+    @property
     def P(self):
         """Width of a coarse tile, slider points (its sliding-maximum window)."""
         return self.KP * self.p
+
+    @property
+    def PS(self):
+        """Width of a super tile, slider points (its sliding-maximum window)."""
+        return self.KS * self.P
 
 
 class Scanner:
@@ -111,8 +125,9 @@ class Scanner:
     method : {"pruned", "brute"}
         Both are exact and give identical results; ``pruned`` skips the tiles that cannot
         hold the maximum.
-    fine, coarse : (int, int), optional
-        Pruned scan only: fine tile (p, q) in slider points, coarse tile in fine tiles.
+    fine, coarse, super : (int, int), optional
+        Pruned scan only: fine tile (p, q) in slider points, coarse tile in fine tiles, super
+        tile in coarse tiles.
     run : int, optional
         Pruned scan only: consecutive positions per work-item (multiple of 16); each
         position's search is seeded with the contacts of the 16 before it in the run.
@@ -128,12 +143,14 @@ class Scanner:
         Work of the last call: exact pairs, tile bounds and survivors per level, method used.
     """
 
-    def __init__(self, device, method="pruned", fine=FINE, coarse=COARSE, run=RUN):
+    def __init__(self, device, method="pruned", fine=FINE, coarse=COARSE, run=RUN,
+                 super=SUPER):
         if method not in METHODS:
             raise ParameterError("--scan", f"one of {', '.join(METHODS)}", method)
         self.device = device
         self.method = method
         self.fine, self.coarse, self.run = tuple(fine), tuple(coarse), int(run)
+        self.super = tuple(super)
         # CPU: one work-item per work-group, so runs spread over the cores (PoCL would put a
         # small global size in one work-group); GPU: the driver's choice.
         self._local = None if device.is_gpu else (1,)
@@ -187,10 +204,13 @@ class Scanner:
         if self.method == "brute":
             _, bands, _ = band_layout(npos, ny, self.device.cl_device.max_compute_units)
             return per_position + bands * npos * 8
-        tiles = Tiles(Ls, ny, *self.fine, *self.coarse)
-        (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
-        return (per_position + (nfy * nx + 2 * ncy * nx + nfy * Ls) * 4
-                + (nfx * nfy + ncx * ncy) * 12 + -(-npos // self.run) * 24)
+        tiles = self._tiles(ny, Ls)
+        (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
+        return (per_position + (nfy * nx + 2 * ncy * nx + 2 * nsy * nx + nfy * Ls) * 4
+                + (nfx * nfy + ncx * ncy + nsx * nsy) * 12 + -(-npos // self.run) * 40)
+
+    def _tiles(self, ny, Ls):
+        return Tiles(Ls, ny, *self.fine, *self.coarse, *self.super)
 
     def pairs(self, track_shape, slider_shape):
         """Subtract-and-max pairs of a brute-force scan: positions * ny * Ls."""
@@ -220,11 +240,12 @@ class Scanner:
 
     def _tables(self, track, slider, tiles):
         """Per-draw tables (device): tile minima and anchors of the slider, column minima of
-        the slider and column maxima of the track per fine row block, and the coarse sliding
-        maximum ``wc`` (coarse row blocks x track columns)."""
+        the slider and column maxima of the track per fine row block, and the coarse and super
+        sliding maxima ``wc`` (coarse row blocks x track columns) and ``ws`` (super row
+        blocks x track columns)."""
         queue, k = self.device.queue, self._k
         (ny, Ls), nx = slider.shape, track.shape[1]
-        (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
+        (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
         i32 = np.int32
         t = {"smin_f": cl_array.empty(queue, (nfy * nfx,), np.float32),
              "anchor_f": cl_array.empty(queue, (nfy * nfx, 2), np.int32),
@@ -233,13 +254,20 @@ class Scanner:
              "scol": cl_array.empty(queue, (nfy, Ls), np.float32),
              "tcol": cl_array.empty(queue, (nfy, nx), np.float32),
              "tcol_c": cl_array.empty(queue, (ncy, nx), np.float32),
-             "wc": cl_array.empty(queue, (ncy, nx), np.float32)}
+             "wc": cl_array.empty(queue, (ncy, nx), np.float32),
+             "smin_s": cl_array.empty(queue, (nsy * nsx,), np.float32),
+             "anchor_s": cl_array.empty(queue, (nsy * nsx, 2), np.int32),
+             "tcol_s": cl_array.empty(queue, (nsy, nx), np.float32),
+             "ws": cl_array.empty(queue, (nsy, nx), np.float32)}
         k["slider_fine_tiles"](queue, (nfx, nfy), None, slider.data, i32(Ls), i32(ny), i32(tiles.p),
                                i32(tiles.q), i32(nfx), i32(nfy), t["smin_f"].data,
                                t["anchor_f"].data)
         k["slider_coarse_tiles"](queue, (ncx, ncy), None, t["smin_f"].data, t["anchor_f"].data,
                                  i32(nfx), i32(nfy), i32(tiles.KP), i32(tiles.KQ), i32(ncx),
                                  i32(ncy), t["smin_c"].data, t["anchor_c"].data)
+        k["slider_coarse_tiles"](queue, (nsx, nsy), None, t["smin_c"].data, t["anchor_c"].data,
+                                 i32(ncx), i32(ncy), i32(tiles.KS), i32(tiles.KT), i32(nsx),
+                                 i32(nsy), t["smin_s"].data, t["anchor_s"].data)
         def vec(n):  # work-items of 16 columns
             return -(-n // 16)
         k["column_min"](queue, (vec(Ls), nfy), None, slider.data, i32(Ls), i32(ny),
@@ -250,34 +278,42 @@ class Scanner:
                         i32(tiles.KQ), t["tcol_c"].data)
         k["sliding_max"](queue, (-(-nx // tiles.P), ncy), None, t["tcol_c"].data, i32(nx),
                          i32(ncy), i32(tiles.P), t["wc"].data)
+        k["column_max"](queue, (vec(nx), nsy), None, t["tcol_c"].data, i32(nx), i32(ncy),
+                        i32(tiles.KT), t["tcol_s"].data)
+        k["sliding_max"](queue, (-(-nx // tiles.PS), nsy), None, t["tcol_s"].data, i32(nx),
+                         i32(nsy), i32(tiles.PS), t["ws"].data)
         return t
 
     def _pruned(self, track, slider, npos, prior):
         """Branch and bound over tiles (kernels/bounds.cl): device d0, contacts and work."""
         queue = self.device.queue
         (ny, Ls), nx = slider.shape, track.shape[1]
-        tiles = Tiles(Ls, ny, *self.fine, *self.coarse)
+        tiles = self._tiles(ny, Ls)
         prior = cl_array.to_device(queue, np.ascontiguousarray(prior, np.float32))
-        (nfx, nfy), (ncx, ncy) = tiles.fine, tiles.coarse
+        (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
         t = self._tables(track, slider, tiles)
         d0 = cl_array.empty(queue, (npos,), np.float32)
         at = cl_array.empty(queue, (npos, 2), np.int32)
         run = self.run
         items = -(-npos // run)
-        work = cl_array.empty(queue, (items, 3), np.uint64)
+        work = cl_array.empty(queue, (items, 5), np.uint64)
         i32 = np.int32
         self._k["bb_scan"](
             queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), i32(ny),
-            prior.data, t["wc"].data,
-            t["smin_c"].data, t["anchor_c"].data, i32(ncx), i32(ncy), t["tcol"].data,
+            prior.data, t["ws"].data, t["smin_s"].data, t["anchor_s"].data, i32(nsx), i32(nsy),
+            i32(tiles.KS), i32(tiles.KT), t["wc"].data, t["smin_c"].data, i32(ncx), i32(ncy),
+            t["tcol"].data,
             t["scol"].data, i32(tiles.p), i32(tiles.q), i32(nfx), i32(nfy), i32(tiles.KP),
             i32(tiles.KQ), i32(npos), i32(run), d0.data, at.data, work.data)
-        pairs, coarse_visits, fine_visits = (int(x) for x in work.get().sum(axis=0))
+        pairs, coarse_visits, fine_visits, super_visits, coarse_bounds = (
+            int(x) for x in work.get().sum(axis=0))
         stats = {"method": "pruned", "exact_pairs": pairs,
-                 "coarse_bounds": npos * ncx * ncy, "coarse_visits": coarse_visits,
+                 "super_bounds": npos * nsx * nsy, "super_visits": super_visits,
+                 "coarse_bounds": coarse_bounds, "coarse_visits": coarse_visits,
                  "fine_bounds": coarse_visits * tiles.KP * tiles.KQ, "fine_visits": fine_visits,
                  "tiles": {"fine": [tiles.p, tiles.q],
-                           "coarse": [tiles.P, tiles.KQ * tiles.q]}}
+                           "coarse": [tiles.P, tiles.KQ * tiles.q],
+                           "super": [tiles.PS, tiles.KT * tiles.KQ * tiles.q]}}
         return d0, at, stats
 
 class SlabMax:

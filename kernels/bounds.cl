@@ -26,6 +26,27 @@
 //                tighter than one rectangle, and only paid for coarse survivors.
 // Search: bb_scan below, a branch and bound per position (why it is exact: see there).
 
+// Vector helpers. The pocl-binary-distribution build calls vload16, vstore16, any, max and
+// isgreaterequal out of line (a function call per use in the hot loops); these are plain
+// language operations that the compiler inlines. LOAD16/STORE16: 16 floats at any 4-byte
+// aligned address (an unaligned vector load on x86). MAXV is max for non-NaN operands
+// (there are none here). ANY16: any lane of a comparison result set.
+typedef float floatu16 __attribute__((ext_vector_type(16), aligned(4)));
+typedef int intu16 __attribute__((ext_vector_type(16), aligned(4)));
+#define LOAD16(p) (*(const floatu16 *)(p))
+#define GLOAD16(p) (*(__global const floatu16 *)(p))
+#define STORE16(v, p) (*(floatu16 *)(p) = (v))
+#define GSTORE16(v, p) (*(__global floatu16 *)(p) = (v))
+#define MAXV(a, b) ((a) > (b) ? (a) : (b))
+#define MINV(a, b) ((a) < (b) ? (a) : (b))
+inline int any16(int16 m)
+{
+    const int8 a = m.lo | m.hi;
+    const int4 b = a.lo | a.hi;
+    const int2 c = b.lo | b.hi;
+    return (c.x | c.y) != 0;
+}
+
 // --- per draw: tiles of the slider, column extremes of both surfaces ----------------------
 
 // Fine tile (a, c): minimum of the slider and its anchor (j, i), the first point holding it.
@@ -76,10 +97,10 @@ __kernel void NAME(__global const float *z, const int nx, const int ny, const in
     if (x0 >= nx || c * rows >= ny) return;                                               \
     const int j0 = c * rows, j1 = min(j0 + rows, ny);                                     \
     if (x0 + 16 <= nx) {                                                                  \
-        float16 m = vload16(0, z + (size_t)j0 * nx + x0);                                 \
+        float16 m = GLOAD16(z + (size_t)j0 * nx + x0);                                    \
         for (int j = j0 + 1; j < j1; ++j)                                                 \
-            m = OP(m, vload16(0, z + (size_t)j * nx + x0));                               \
-        vstore16(m, 0, out + (size_t)c * nx + x0);                                        \
+            m = OP(m, GLOAD16(z + (size_t)j * nx + x0));                                  \
+        GSTORE16(m, out + (size_t)c * nx + x0);                                           \
     } else {                                                                              \
         for (int x = x0; x < nx; ++x) {                                                   \
             float m = z[(size_t)j0 * nx + x];                                             \
@@ -89,8 +110,8 @@ __kernel void NAME(__global const float *z, const int nx, const int ny, const in
         }                                                                                 \
     }                                                                                     \
 }
-COLUMN_EXTREME(column_max, max)
-COLUMN_EXTREME(column_min, min)
+COLUMN_EXTREME(column_max, MAXV)
+COLUMN_EXTREME(column_min, MINV)
 
 // Sliding maximum along rows (van Herk / Gil-Werman, O(1) per element):
 //     out[r, v] = max a[r, v .. min(v + w, n) - 1].
@@ -107,14 +128,14 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
     const int v1 = min(v0 + w, n);
     float m = -FLT_MAX;
     for (int v = v1 - 1; v >= v0; --v) {
-        m = max(m, row[v]);
+        m = MAXV(m, row[v]);
         dst[v] = m;
     }
     float pre = -FLT_MAX;
     for (int v = v0 + 1; v < v1; ++v) {
         const int x = v + w - 1;  // runs through segment k + 1 in order
-        if (x < n) pre = max(pre, row[x]);
-        dst[v] = max(dst[v], pre);
+        if (x < n) pre = MAXV(pre, row[x]);
+        dst[v] = MAXV(dst[v], pre);
     }
 }
 
@@ -158,11 +179,29 @@ inline void consider_point(__global const float *track, int nx, __global const f
                  (uint)j * Ls + i, best, best_at);
 }
 
+// Every pair of the fine tile with corner (j0, i0) at position u; returns their number.
+inline ulong exact_tile(__global const float *track, int nx, __global const float *slider,
+                        int Ls, int ny, int u, int j0, int i0, int p, int q, float *best,
+                        uint *best_at)
+{
+    const int i1 = min(i0 + p, Ls), j1 = min(j0 + q, ny);
+    for (int j = j0; j < j1; ++j) {
+        __global const float *t = track + (size_t)j * nx + u;
+        __global const float *s = slider + (size_t)j * Ls;
+        for (int i = i0; i < i1; ++i)
+            consider(t[i] - s[i], (uint)j * Ls + i, best, best_at);
+    }
+    return (ulong)(i1 - i0) * (j1 - j0);
+}
+
 __kernel void bb_scan(__global const float *track, const int nx,
                       __global const float *slider, const int Ls, const int ny,
                       __global const float *prior,
+                      __global const float *ws, __global const float *smin_s,
+                      __global const int2 *anchor_s, const int nsx, const int nsy,
+                      const int KS, const int KT,
                       __global const float *wc, __global const float *smin_c,
-                      __global const int2 *anchor_c, const int ncx, const int ncy,
+                      const int ncx, const int ncy,
                       __global const float *tcol, __global const float *scol,
                       const int p, const int q, const int nfx, const int nfy,
                       const int KP, const int KQ, const int npos, const int run,
@@ -171,11 +210,11 @@ __kernel void bb_scan(__global const float *track, const int nx,
     const int g = get_global_id(0);
     const int ubeg = g * run;
     if (ubeg >= npos) return;
-    const int uend = min(ubeg + run, npos), P = KP * p;
+    const int uend = min(ubeg + run, npos), P = KP * p, PS = KS * P;
     float best[16];
     uint best_at[16], prev_at[16];
     int prev_n = 0, prev_u0 = 0;
-    ulong pairs = 0, coarse_visits = 0, fine_visits = 0;
+    ulong pairs = 0, coarse_visits = 0, fine_visits = 0, super_visits = 0, coarse_bounds = 0;
     for (int u0 = ubeg; u0 < uend; u0 += 16) {
         const int nl = min(16, uend - u0);
         for (int v = 0; v < 16; ++v) {
@@ -186,8 +225,8 @@ __kernel void bb_scan(__global const float *track, const int nx,
         for (int v = 0; v < nl; ++v) {
             const int u = u0 + v;
             if (prev_n == 0) {
-                for (int t = 0; t < ncx * ncy; ++t)
-                    consider_point(track, nx, slider, Ls, u, anchor_c[t].x, anchor_c[t].y,
+                for (int t = 0; t < nsx * nsy; ++t)
+                    consider_point(track, nx, slider, Ls, u, anchor_s[t].x, anchor_s[t].y,
                                    best + v, best_at + v);
             }
             for (int n = 0; n < prev_n; ++n) {
@@ -196,53 +235,105 @@ __kernel void bb_scan(__global const float *track, const int nx,
                 consider_point(track, nx, slider, Ls, u, j, i + un - u, best + v, best_at + v);
             }
         }
-        // coarse tiles, 16 positions at a time (lanes past nl never pass: best = +inf-like)
+        // super tiles, then their coarse tiles, 16 positions at a time (lanes past nl never
+        // pass: best = FLT_MAX, bounds -FLT_MAX)
         for (int v = nl; v < 16; ++v) best[v] = FLT_MAX;
-        float16 lb = vload16(0, best);
-        for (int C = 0; C < ncy; ++C) {
-            const int c0 = C * KQ, c1 = min(c0 + KQ, nfy);
-            for (int A = 0; A < ncx; ++A) {
-                __global const float *w = wc + (size_t)C * nx + A * P + u0;
+        float16 lb = LOAD16(best);
+        for (int CS = 0; CS < nsy; ++CS) {
+            const int C0 = CS * KT, C1 = min(C0 + KT, ncy);
+            for (int AS = 0; AS < nsx; ++AS) {
+                __global const float *w = ws + (size_t)CS * nx + AS * PS + u0;
                 float16 b;
                 if (nl == 16) {
-                    b = vload16(0, w);
-                } else {  // the last group: do not read past the last position
+                    b = GLOAD16(w);
+                } else {
                     float tmp[16];
                     for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? w[v] : -FLT_MAX;
-                    b = vload16(0, tmp);
+                    b = LOAD16(tmp);
                 }
-                b -= (float16)(smin_c[C * ncx + A]);
-                if (!any(isgreaterequal(b, lb))) continue;
-                float bs[16];
-                vstore16(b, 0, bs);
-                const int a0 = A * KP, a1 = min(a0 + KP, nfx);
-                for (int v = 0; v < nl; ++v) {
-                    if (!(bs[v] >= best[v])) continue;
-                    ++coarse_visits;
-                    const int u = u0 + v;
-                    for (int c = c0; c < c1; ++c) {
-                        __global const float *tc = tcol + (size_t)c * nx + u;
-                        __global const float *sc = scol + (size_t)c * Ls;
-                        const int j0 = c * q, j1 = min(j0 + q, ny);
-                        for (int a = a0; a < a1; ++a) {
-                            const int i0 = a * p, i1 = min(i0 + p, Ls);
-                            float fb = -FLT_MAX;
-                            for (int i = i0; i < i1; ++i)
-                                fb = max(fb, tc[i] - sc[i]);
-                            if (!(fb >= best[v])) continue;
-                            ++fine_visits;
-                            pairs += (ulong)(i1 - i0) * (j1 - j0);
-                            for (int j = j0; j < j1; ++j) {
-                                __global const float *t = track + (size_t)j * nx + u;
-                                __global const float *s = slider + (size_t)j * Ls;
-                                for (int i = i0; i < i1; ++i)
-                                    consider(t[i] - s[i], (uint)j * Ls + i, best + v,
-                                             best_at + v);
+                b -= (float16)(smin_s[CS * nsx + AS]);
+                const int16 pass = b >= lb;
+                if (!any16(pass)) continue;
+#if BB_STOP == 1
+                continue;
+#endif
+                int lanes[16];
+                *(intu16 *)lanes = pass;
+                for (int v = 0; v < nl; ++v) super_visits += lanes[v] != 0;
+                const int A0 = AS * KS, A1 = min(A0 + KS, ncx);
+                coarse_bounds += (ulong)nl * (C1 - C0) * (A1 - A0);
+                for (int C = C0; C < C1; ++C) {
+                    const int c0 = C * KQ, c1 = min(c0 + KQ, nfy);
+                    for (int A = A0; A < A1; ++A) {
+                        __global const float *wq = wc + (size_t)C * nx + A * P + u0;
+                        float16 bc;
+                        if (nl == 16) {
+                            bc = GLOAD16(wq);
+                        } else {  // the last group: do not read past the last position
+                            float tmp[16];
+                            for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? wq[v] : -FLT_MAX;
+                            bc = LOAD16(tmp);
+                        }
+                        bc -= (float16)(smin_c[C * ncx + A]);
+                        if (!any16(bc >= lb)) continue;
+#if BB_STOP == 2
+                        continue;
+#endif
+                        float bs[16];
+                        STORE16(bc, bs);
+                        const int a0 = A * KP, a1 = min(a0 + KP, nfx);
+                        for (int v = 0; v < nl; ++v) coarse_visits += bs[v] >= best[v];
+                        if (nl == 16) {
+                            // fine bounds of all 16 lanes at once: column i of the tile at
+                            // positions u0 .. u0 + 15 is one contiguous load of tcol
+                            for (int c = c0; c < c1; ++c) {
+                                __global const float *tc = tcol + (size_t)c * nx + u0;
+                                __global const float *sc = scol + (size_t)c * Ls;
+                                for (int a = a0; a < a1; ++a) {
+                                    const int i0 = a * p, i1 = min(i0 + p, Ls);
+                                    float16 fb = (float16)(-FLT_MAX);
+                                    for (int i = i0; i < i1; ++i)
+                                        fb = MAXV(fb, GLOAD16(tc + i) - (float16)(sc[i]));
+                                    if (!any16(fb >= lb)) continue;
+#if BB_STOP == 3
+                                    continue;
+#endif
+                                    float fs[16];
+                                    STORE16(fb, fs);
+                                    for (int v = 0; v < 16; ++v) {
+                                        if (!(fs[v] >= best[v])) continue;
+                                        ++fine_visits;
+                                        pairs += exact_tile(track, nx, slider, Ls, ny, u0 + v,
+                                                            c * q, a * p, p, q, best + v,
+                                                            best_at + v);
+                                    }
+                                    lb = LOAD16(best);
+                                }
+                            }
+                        } else {  // the last group of the scan: lane by lane
+                            for (int v = 0; v < nl; ++v) {
+                                if (!(bs[v] >= best[v])) continue;
+                                const int u = u0 + v;
+                                for (int c = c0; c < c1; ++c) {
+                                    __global const float *tc = tcol + (size_t)c * nx + u;
+                                    __global const float *sc = scol + (size_t)c * Ls;
+                                    for (int a = a0; a < a1; ++a) {
+                                        const int i0 = a * p, i1 = min(i0 + p, Ls);
+                                        float fb = -FLT_MAX;
+                                        for (int i = i0; i < i1; ++i)
+                                            fb = MAXV(fb, tc[i] - sc[i]);
+                                        if (!(fb >= best[v])) continue;
+                                        ++fine_visits;
+                                        pairs += exact_tile(track, nx, slider, Ls, ny, u,
+                                                            c * q, a * p, p, q, best + v,
+                                                            best_at + v);
+                                    }
+                                }
                             }
                         }
+                        lb = LOAD16(best);
                     }
                 }
-                lb = vload16(0, best);
             }
         }
         for (int v = 0; v < nl; ++v) {
@@ -254,7 +345,9 @@ __kernel void bb_scan(__global const float *track, const int nx,
         prev_n = nl;
         prev_u0 = u0;
     }
-    work[3 * g] = pairs;
-    work[3 * g + 1] = coarse_visits;
-    work[3 * g + 2] = fine_visits;
+    work[5 * g] = pairs;
+    work[5 * g + 1] = coarse_visits;
+    work[5 * g + 2] = fine_visits;
+    work[5 * g + 3] = super_visits;
+    work[5 * g + 4] = coarse_bounds;
 }

@@ -92,6 +92,37 @@ def test_pruned_tilings_all_equal(device, fine, coarse, run):
                          run=run)
 
 
+@pytest.mark.parametrize("fine, coarse, sup, run", [((8, 8), (4, 4), (4, 4), 256),
+                                                    ((3, 5), (2, 3), (3, 2), 16),
+                                                    ((1, 1), (1, 1), (1, 1), 32),
+                                                    ((2, 3), (1, 2), (5, 1), 48),
+                                                    ((4, 4), (2, 2), (2, 2), 64)])
+def test_pruned_super_tilings_all_equal(device, fine, coarse, sup, run):
+    # super tiles that do not divide the coarse tile counts, 1 x 1 at every level
+    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 5))
+    assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
+                         super=sup, run=run)
+
+
+@pytest.mark.parametrize("sup", [(1, 1), (2, 2), (3, 5)])
+@pytest.mark.parametrize("rows", [1, 7, 40])
+def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
+    """Super tiles with slabs of rows (prior from SlabMax) and integer heights (ties)."""
+    Ls, nx = 40, 250
+    for track, slider in [(RNG.standard_normal((Ls, nx)), RNG.standard_normal((Ls, Ls))),
+                          (RNG.integers(-2, 3, (Ls, nx)), RNG.integers(-2, 3, (Ls, Ls)))]:
+        track, slider = track.astype(np.float32), slider.astype(np.float32)
+        ref_d0, ref_at = scan_reference(track, slider, contacts=True)
+        slabs = SlabMax(Scanner(device, "pruned", fine=(4, 4), coarse=(2, 2), super=sup,
+                                run=32), nx - Ls + 1)
+        for y0 in range(0, Ls, rows):
+            put = [cl_array.to_device(device.queue, np.ascontiguousarray(a[y0:y0 + rows]))
+                   for a in (track, slider)]
+            slabs.add(*put, y0)
+        assert np.array_equal(slabs.d0.view(np.uint32), ref_d0.view(np.uint32))
+        assert np.array_equal(slabs.contacts, ref_at)
+
+
 def test_pruned_white_noise_contacts(device):
     gen = SurfaceGenerator(device, WhiteNoise(37))
     assert_scanner_exact(device, gen.track(5, 0), gen.slider(5, 0))
