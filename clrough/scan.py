@@ -206,7 +206,7 @@ class Scanner:
             return per_position + bands * npos * 8
         tiles = self._tiles(ny, Ls)
         (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
-        return (per_position + (nfy * nx + 2 * ncy * nx + 2 * nsy * nx + nfy * Ls) * 4
+        return (per_position + (nfy * nx + 2 * ncy * nx + 2 * nsy * nx + (nfy + ncy) * Ls) * 4
                 + (nfx * nfy + ncx * ncy + nsx * nsy) * 12 + -(-npos // self.run) * 40)
 
     def _tiles(self, ny, Ls):
@@ -254,6 +254,7 @@ class Scanner:
              "scol": cl_array.empty(queue, (nfy, Ls), np.float32),
              "tcol": cl_array.empty(queue, (nfy, nx), np.float32),
              "tcol_c": cl_array.empty(queue, (ncy, nx), np.float32),
+             "scol_c": cl_array.empty(queue, (ncy, Ls), np.float32),
              "wc": cl_array.empty(queue, (ncy, nx), np.float32),
              "smin_s": cl_array.empty(queue, (nsy * nsx,), np.float32),
              "anchor_s": cl_array.empty(queue, (nsy * nsx, 2), np.int32),
@@ -272,6 +273,8 @@ class Scanner:
             return -(-n // 16)
         k["column_min"](queue, (vec(Ls), nfy), None, slider.data, i32(Ls), i32(ny),
                         i32(tiles.q), t["scol"].data)
+        k["column_min"](queue, (vec(Ls), ncy), None, slider.data, i32(Ls), i32(ny),
+                        i32(tiles.KQ * tiles.q), t["scol_c"].data)
         k["column_max"](queue, (vec(nx), nfy), None, track.data, i32(nx), i32(ny),
                         i32(tiles.q), t["tcol"].data)
         k["column_max"](queue, (vec(nx), ncy), None, t["tcol"].data, i32(nx), i32(nfy),
@@ -302,7 +305,7 @@ class Scanner:
             queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), i32(ny),
             prior.data, t["ws"].data, t["smin_s"].data, t["anchor_s"].data, i32(nsx), i32(nsy),
             i32(tiles.KS), i32(tiles.KT), t["wc"].data, t["smin_c"].data, i32(ncx), i32(ncy),
-            t["tcol"].data,
+            t["tcol_c"].data, t["scol_c"].data, t["tcol"].data,
             t["scol"].data, i32(tiles.p), i32(tiles.q), i32(nfx), i32(nfy), i32(tiles.KP),
             i32(tiles.KQ), i32(npos), i32(run), d0.data, at.data, work.data)
         pairs, coarse_visits, fine_visits, super_visits, coarse_bounds = (

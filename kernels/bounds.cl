@@ -202,6 +202,7 @@ __kernel void bb_scan(__global const float *track, const int nx,
                       const int KS, const int KT,
                       __global const float *wc, __global const float *smin_c,
                       const int ncx, const int ncy,
+                      __global const float *tcol_c, __global const float *scol_c,
                       __global const float *tcol, __global const float *scol,
                       const int p, const int q, const int nfx, const int nfy,
                       const int KP, const int KQ, const int npos, const int run,
@@ -282,8 +283,22 @@ __kernel void bb_scan(__global const float *track, const int nx,
                         float bs[16];
                         STORE16(bc, bs);
                         const int a0 = A * KP, a1 = min(a0 + KP, nfx);
-                        for (int v = 0; v < nl; ++v) coarse_visits += bs[v] >= best[v];
                         if (nl == 16) {
+                            // column bound of the coarse tile: track column maxima minus
+                            // slider column minima over the coarse row block
+                            {
+                                __global const float *tc = tcol_c + (size_t)C * nx + u0;
+                                __global const float *sc = scol_c + (size_t)C * Ls;
+                                const int i1 = min((A + 1) * P, Ls);
+                                float16 cb = (float16)(-FLT_MAX);
+                                for (int i = A * P; i < i1; ++i)
+                                    cb = MAXV(cb, GLOAD16(tc + i) - (float16)(sc[i]));
+                                const int16 m = cb >= lb;
+                                if (!any16(m)) continue;
+                                int lanes[16];
+                                *(intu16 *)lanes = m;
+                                for (int v = 0; v < 16; ++v) coarse_visits += lanes[v] != 0;
+                            }
                             // fine bounds of all 16 lanes at once: column i of the tile at
                             // positions u0 .. u0 + 15 is one contiguous load of tcol
                             for (int c = c0; c < c1; ++c) {
@@ -313,6 +328,7 @@ __kernel void bb_scan(__global const float *track, const int nx,
                         } else {  // the last group of the scan: lane by lane
                             for (int v = 0; v < nl; ++v) {
                                 if (!(bs[v] >= best[v])) continue;
+                                ++coarse_visits;
                                 const int u = u0 + v;
                                 for (int c = c0; c < c1; ++c) {
                                     __global const float *tc = tcol + (size_t)c * nx + u;
