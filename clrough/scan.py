@@ -260,31 +260,38 @@ class Scanner:
              "anchor_s": cl_array.empty(queue, (nsy * nsx, 2), np.int32),
              "tcol_s": cl_array.empty(queue, (nsy, nx), np.float32),
              "ws": cl_array.empty(queue, (nsy, nx), np.float32)}
-        k["slider_fine_tiles"](queue, (nfx, nfy), None, slider.data, i32(Ls), i32(ny), i32(tiles.p),
-                               i32(tiles.q), i32(nfx), i32(nfy), t["smin_f"].data,
-                               t["anchor_f"].data)
-        k["slider_coarse_tiles"](queue, (ncx, ncy), None, t["smin_f"].data, t["anchor_f"].data,
-                                 i32(nfx), i32(nfy), i32(tiles.KP), i32(tiles.KQ), i32(ncx),
-                                 i32(ncy), t["smin_c"].data, t["anchor_c"].data)
-        k["slider_coarse_tiles"](queue, (nsx, nsy), None, t["smin_c"].data, t["anchor_c"].data,
-                                 i32(ncx), i32(ncy), i32(tiles.KS), i32(tiles.KT), i32(nsx),
-                                 i32(nsy), t["smin_s"].data, t["anchor_s"].data)
+        def launch(name, size, *args):
+            # CPU: a fixed work-group shape, so PoCL builds each kernel once, not once per
+            # slab shape (~0.5 s each); the kernels ignore the work-items past their range
+            local = None if self.device.is_gpu else (16, 1)
+            if local:
+                size = (-(-size[0] // 16) * 16, size[1])
+            k[name](queue, size, local, *args)
+        launch("slider_fine_tiles", (nfx, nfy), slider.data, i32(Ls), i32(ny), i32(tiles.p),
+               i32(tiles.q), i32(nfx), i32(nfy), t["smin_f"].data, t["anchor_f"].data)
+        launch("slider_coarse_tiles", (ncx, ncy), t["smin_f"].data, t["anchor_f"].data,
+               i32(nfx), i32(nfy), i32(tiles.KP), i32(tiles.KQ), i32(ncx), i32(ncy),
+               t["smin_c"].data, t["anchor_c"].data)
+        launch("slider_coarse_tiles", (nsx, nsy), t["smin_c"].data, t["anchor_c"].data,
+               i32(ncx), i32(ncy), i32(tiles.KS), i32(tiles.KT), i32(nsx), i32(nsy),
+               t["smin_s"].data, t["anchor_s"].data)
+
         def vec(n):  # work-items of 16 columns
             return -(-n // 16)
-        k["column_min"](queue, (vec(Ls), nfy), None, slider.data, i32(Ls), i32(ny),
-                        i32(tiles.q), t["scol"].data)
-        k["column_min"](queue, (vec(Ls), ncy), None, slider.data, i32(Ls), i32(ny),
-                        i32(tiles.KQ * tiles.q), t["scol_c"].data)
-        k["column_max"](queue, (vec(nx), nfy), None, track.data, i32(nx), i32(ny),
-                        i32(tiles.q), t["tcol"].data)
-        k["column_max"](queue, (vec(nx), ncy), None, t["tcol"].data, i32(nx), i32(nfy),
-                        i32(tiles.KQ), t["tcol_c"].data)
-        k["sliding_max"](queue, (-(-nx // tiles.P), ncy), None, t["tcol_c"].data, i32(nx),
-                         i32(ncy), i32(tiles.P), t["wc"].data)
-        k["column_max"](queue, (vec(nx), nsy), None, t["tcol_c"].data, i32(nx), i32(ncy),
-                        i32(tiles.KT), t["tcol_s"].data)
-        k["sliding_max"](queue, (-(-nx // tiles.PS), nsy), None, t["tcol_s"].data, i32(nx),
-                         i32(nsy), i32(tiles.PS), t["ws"].data)
+        launch("column_min", (vec(Ls), nfy), slider.data, i32(Ls), i32(ny), i32(tiles.q),
+               t["scol"].data)
+        launch("column_min", (vec(Ls), ncy), slider.data, i32(Ls), i32(ny),
+               i32(tiles.KQ * tiles.q), t["scol_c"].data)
+        launch("column_max", (vec(nx), nfy), track.data, i32(nx), i32(ny), i32(tiles.q),
+               t["tcol"].data)
+        launch("column_max", (vec(nx), ncy), t["tcol"].data, i32(nx), i32(nfy), i32(tiles.KQ),
+               t["tcol_c"].data)
+        launch("sliding_max", (-(-nx // tiles.P), ncy), t["tcol_c"].data, i32(nx), i32(ncy),
+               i32(tiles.P), t["wc"].data)
+        launch("column_max", (vec(nx), nsy), t["tcol_c"].data, i32(nx), i32(ncy),
+               i32(tiles.KT), t["tcol_s"].data)
+        launch("sliding_max", (-(-nx // tiles.PS), nsy), t["tcol_s"].data, i32(nx), i32(nsy),
+               i32(tiles.PS), t["ws"].data)
         return t
 
     def _pruned(self, track, slider, npos, prior):
