@@ -1,7 +1,7 @@
 """Pruned against brute-force scan: wall time, work fraction, speed-up and efficiency.
 
     python bench/scan.py [--device SPEC] [--L 44 327 1389] [--brute-positions 4096]
-                         [--check-positions 64] [--max-memory 11G]
+                         [--check-positions 512] [--max-memory 11G]
 
 For alpha = 4, b = 0.46 (the paper's Fig. 5 family) at each L_tilde: brute-force pairs/s and
 its ratio to the device's subtract+max limit (bench/throughput.py's micro-kernel); pruned wall
@@ -185,8 +185,9 @@ def main():
     p.add_argument("--L", type=float, nargs="+", default=[44, 327, LARGEST])
     p.add_argument("--brute-positions", type=int, default=4096,
                    help="time brute force on at most this many positions, then extrapolate")
-    p.add_argument("--check-positions", type=int, default=64,
-                   help="streamed cases: brute force on this many positions, to check")
+    p.add_argument("--check-positions", type=int, default=512,
+                   help="streamed cases: brute force on this many positions (one full 512-"
+                        "position block), to check and for a direct rate")
     p.add_argument("--max-memory", default="11G",
                    help="streamed cases: memory budget of the slab plan (default 11G)")
     p.add_argument("--stream-from", type=float, default=float("inf"),
