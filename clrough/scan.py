@@ -11,8 +11,9 @@ Two exact methods give the same d0 and contacts, bit for bit:
 
 - ``brute`` (``kernels/scan.cl``): every one of the ``positions * Ls**2`` pairs;
 - ``pruned`` (``kernels/bounds.cl``, the default): upper bounds of the pairs of slider tiles
-  (coarse tiles, then fine tiles inside the coarse survivors) against a lower bound made of
-  exact pairs; only tiles whose bound reaches it (ties kept) are evaluated exactly.
+  (super tiles, their strips, coarse tiles, then fine tiles inside the survivors) against a
+  lower bound made of exact pairs; only tiles whose bound reaches it (ties kept) are
+  evaluated exactly.
 
 :func:`scan_reference` is the plain numpy twin that every fast path is tested against.
 """
@@ -206,8 +207,9 @@ class Scanner:
             return per_position + bands * npos * 8
         tiles = self._tiles(ny, Ls)
         (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
-        return (per_position + (nfy * nx + 2 * ncy * nx + 2 * nsy * nx + (nfy + ncy) * Ls) * 4
-                + (nfx * nfy + ncx * ncy + nsx * nsy) * 12 + -(-npos // self.run) * 40)
+        return (per_position + (nfy * nx + 2 * ncy * nx + 3 * nsy * nx + (nfy + ncy) * Ls) * 4
+                + (nfx * nfy + ncx * ncy + nsx * nsy + ncx * nsy) * 12
+                + -(-npos // self.run) * 40)
 
     def _tiles(self, ny, Ls):
         return Tiles(Ls, ny, *self.fine, *self.coarse, *self.super)
@@ -259,7 +261,10 @@ class Scanner:
              "smin_s": cl_array.empty(queue, (nsy * nsx,), np.float32),
              "anchor_s": cl_array.empty(queue, (nsy * nsx, 2), np.int32),
              "tcol_s": cl_array.empty(queue, (nsy, nx), np.float32),
-             "ws": cl_array.empty(queue, (nsy, nx), np.float32)}
+             "ws": cl_array.empty(queue, (nsy, nx), np.float32),
+             "smin_st": cl_array.empty(queue, (nsy * ncx,), np.float32),
+             "anchor_st": cl_array.empty(queue, (nsy * ncx, 2), np.int32),
+             "wst": cl_array.empty(queue, (nsy, nx), np.float32)}
         def launch(name, size, *args):
             # CPU: a fixed work-group shape, so PoCL builds each kernel once, not once per
             # slab shape (~0.5 s each); the kernels ignore the work-items past their range
@@ -275,6 +280,10 @@ class Scanner:
         launch("slider_coarse_tiles", (nsx, nsy), t["smin_c"].data, t["anchor_c"].data,
                i32(ncx), i32(ncy), i32(tiles.KS), i32(tiles.KT), i32(nsx), i32(nsy),
                t["smin_s"].data, t["anchor_s"].data)
+
+        launch("slider_coarse_tiles", (ncx, nsy), t["smin_c"].data, t["anchor_c"].data,
+               i32(ncx), i32(ncy), i32(1), i32(tiles.KT), i32(ncx), i32(nsy),
+               t["smin_st"].data, t["anchor_st"].data)
 
         def vec(n):  # work-items of 16 columns
             return -(-n // 16)
@@ -292,6 +301,8 @@ class Scanner:
                i32(tiles.KT), t["tcol_s"].data)
         launch("sliding_max", (-(-nx // tiles.PS), nsy), t["tcol_s"].data, i32(nx), i32(nsy),
                i32(tiles.PS), t["ws"].data)
+        launch("sliding_max", (-(-nx // tiles.P), nsy), t["tcol_s"].data, i32(nx), i32(nsy),
+               i32(tiles.P), t["wst"].data)
         return t
 
     def _pruned(self, track, slider, npos, prior):
@@ -311,7 +322,7 @@ class Scanner:
         self._k["bb_scan"](
             queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), i32(ny),
             prior.data, t["ws"].data, t["smin_s"].data, t["anchor_s"].data, i32(nsx), i32(nsy),
-            i32(tiles.KS), i32(tiles.KT), t["wc"].data, t["smin_c"].data, i32(ncx), i32(ncy),
+            i32(tiles.KS), i32(tiles.KT), t["wst"].data, t["smin_st"].data, t["wc"].data, t["smin_c"].data, i32(ncx), i32(ncy),
             t["tcol_c"].data, t["scol_c"].data, t["tcol"].data,
             t["scol"].data, i32(tiles.p), i32(tiles.q), i32(nfx), i32(nfy), i32(tiles.KP),
             i32(tiles.KQ), i32(npos), i32(run), d0.data, at.data, work.data)

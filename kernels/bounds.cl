@@ -21,6 +21,12 @@
 //   coarse tile: T = sliding maximum, over the tile's P = KP p columns shifted by u, of the
 //                track's column maxima over the coarse row block (wc); S = the tile's minimum.
 //                One load and one subtraction per (position, tile).
+//   super tile:  KS x KT coarse tiles, the same rectangle bound (ws: window PS = KS P, column
+//                maxima over the super row block); its strips (the super row block x one
+//                coarse column of tiles: wst, window P) bound their KT coarse tiles.
+//   coarse column bound: max over the coarse tile's columns i of (track column maximum over
+//                the coarse row block at i + u) - (slider column minimum there at i), 16
+//                positions at a time, before its fine tiles.
 //   fine tile:   max over the tile's columns i of (track column maximum over the fine row
 //                block at i + u) - (slider column minimum over that block at i): p loads,
 //                tighter than one rectangle, and only paid for coarse survivors.
@@ -200,6 +206,7 @@ __kernel void bb_scan(__global const float *track, const int nx,
                       __global const float *ws, __global const float *smin_s,
                       __global const int2 *anchor_s, const int nsx, const int nsy,
                       const int KS, const int KT,
+                      __global const float *wst, __global const float *smin_st,
                       __global const float *wc, __global const float *smin_c,
                       const int ncx, const int ncy,
                       __global const float *tcol_c, __global const float *scol_c,
@@ -262,10 +269,16 @@ __kernel void bb_scan(__global const float *track, const int nx,
                 *(intu16 *)lanes = pass;
                 for (int v = 0; v < nl; ++v) super_visits += lanes[v] != 0;
                 const int A0 = AS * KS, A1 = min(A0 + KS, ncx);
-                coarse_bounds += (ulong)nl * (C1 - C0) * (A1 - A0);
+                for (int A = A0; A < A1; ++A) {
+                    // strip: the super row block x coarse column A (contains its coarse tiles)
+                    if (nl == 16) {
+                        const float16 bst = GLOAD16(wst + (size_t)CS * nx + A * P + u0)
+                                            - (float16)(smin_st[CS * ncx + A]);
+                        if (!any16(bst >= lb)) continue;
+                    }
+                    coarse_bounds += (ulong)nl * (C1 - C0);
                 for (int C = C0; C < C1; ++C) {
                     const int c0 = C * KQ, c1 = min(c0 + KQ, nfy);
-                    for (int A = A0; A < A1; ++A) {
                         __global const float *wq = wc + (size_t)C * nx + A * P + u0;
                         float16 bc;
                         if (nl == 16) {
