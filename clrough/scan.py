@@ -129,6 +129,9 @@ class Scanner:
     fine, coarse, super : (int, int), optional
         Pruned scan only: fine tile (p, q) in slider points, coarse tile in fine tiles, super
         tile in coarse tiles.
+    strips : bool, optional
+        Pruned scan only: bound each super tile's strips (its rows x one coarse column of
+        tiles) before their coarse tiles.
     run : int, optional
         Pruned scan only: consecutive positions per work-item (multiple of 16); each
         position's search is seeded with the contacts of the 16 before it in the run.
@@ -145,7 +148,7 @@ class Scanner:
     """
 
     def __init__(self, device, method="pruned", fine=FINE, coarse=COARSE, run=RUN,
-                 super=SUPER):
+                 super=SUPER, strips=True):
         if method not in METHODS:
             raise ParameterError("--scan", f"one of {', '.join(METHODS)}", method)
         self.device = device
@@ -165,7 +168,7 @@ class Scanner:
         self._scan_brute = cl.Kernel(self.program, "scan_brute")
         self._reduce_bands = cl.Kernel(self.program, "reduce_bands")
         if method == "pruned":
-            bounds = device.program("bounds")
+            bounds = device.program("bounds", STRIPS=int(strips))
             self._k = {name: cl.Kernel(bounds, name) for name in (
                 "slider_fine_tiles", "slider_coarse_tiles", "column_max", "column_min",
                 "sliding_max", "bb_scan")}

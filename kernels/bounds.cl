@@ -271,7 +271,10 @@ __kernel void bb_scan(__global const float *track, const int nx,
                 const int A0 = AS * KS, A1 = min(A0 + KS, ncx);
                 for (int A = A0; A < A1; ++A) {
                     // strip: the super row block x coarse column A (contains its coarse tiles)
-                    if (nl == 16) {
+#ifndef STRIPS
+#define STRIPS 1
+#endif
+                    if (STRIPS && nl == 16) {
                         const float16 bst = GLOAD16(wst + (size_t)CS * nx + A * P + u0)
                                             - (float16)(smin_st[CS * ncx + A]);
                         if (!any16(bst >= lb)) continue;

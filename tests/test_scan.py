@@ -123,6 +123,13 @@ def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
         assert np.array_equal(slabs.contacts, ref_at)
 
 
+@pytest.mark.parametrize("strips", [True, False])
+def test_pruned_with_and_without_strips(device, strips):
+    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 8))
+    assert_scanner_exact(device, gen.track(1, 3), gen.slider(1, 3), fine=(4, 4),
+                         coarse=(2, 2), super=(2, 3), strips=strips)
+
+
 def test_pruned_white_noise_contacts(device):
     gen = SurfaceGenerator(device, WhiteNoise(37))
     assert_scanner_exact(device, gen.track(5, 0), gen.slider(5, 0))
