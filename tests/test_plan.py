@@ -1,5 +1,4 @@
 import json
-import resource
 import subprocess
 import sys
 
@@ -10,15 +9,22 @@ from clrough.cli import main
 CASE = ["--alpha", "4", "--b", "0.46", "--draws", "1", "--quiet"]
 
 
+CHILD = """
+import resource, sys
+from clrough.cli import main
+code = main(sys.argv[1:])
+print("MAXRSS", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+sys.exit(code)
+"""
+
+
 def run_child(args):
-    """`clrough simulate` in a fresh process: (exit code, stderr, its peak RSS in bytes)."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    proc = subprocess.run([sys.executable, "-m", "clrough.cli", "simulate", *CASE, *args],
+    """`clrough simulate` in a fresh process: (exit code, stderr, its own peak RSS, bytes)."""
+    proc = subprocess.run([sys.executable, "-c", CHILD, "simulate", *CASE, *args],
                           capture_output=True, text=True)
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    # ru_maxrss of children is the largest child so far: run the big cases after small ones
-    assert peak >= before
-    return proc.returncode, proc.stderr, peak * 1024
+    lines = proc.stderr.strip().splitlines()
+    peak = int(lines[-1].split()[1]) * 1024  # Linux reports kilobytes
+    return proc.returncode, "\n".join(lines[:-1]), peak
 
 
 @pytest.mark.slow
