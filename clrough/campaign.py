@@ -4,7 +4,7 @@ A campaign file (TOML)::
 
     draws = 3              # draws per case, >= 1
     seed = 0               # campaign seed
-    # fft = "scipy"        # optional: FFT backend; scan = "brute": scan method
+    # fft = "scipy"        # optional: FFT backend; scan = "brute" (default "pruned")
     # kL_factor = 1.0      # optional: kL = kL_factor / L
 
     [constraints]          # optional; cases that break one are skipped
@@ -54,7 +54,7 @@ class Campaign:
     draws: int
     seed: int
     fft: str = None
-    scan: str = "brute"
+    scan: str = "pruned"
     kL_factor: float = 1.0
 
     def tasks(self):
@@ -98,7 +98,7 @@ def parse_campaign(spec, name="campaign"):
     kL_factor = spec.get("kL_factor", 1.0)
     if not isinstance(kL_factor, (int, float)) or kL_factor < 0:
         raise ParameterError(f"{name}: kL_factor", "a number >= 0", kL_factor)
-    fft, scan = spec.get("fft"), spec.get("scan", "brute")
+    fft, scan = spec.get("fft"), spec.get("scan", "pruned")
     if fft is not None and fft not in BACKENDS:
         raise ParameterError(f"{name}: fft", f"one of {BACKENDS}", fft)
     if scan not in METHODS:

@@ -28,9 +28,13 @@ from .io import write_bytes
 RESULT_VERSION = 1  # bump when a code change alters the d0 a task produces
 
 
+NOT_RESULT_AFFECTING = ("scan",)  # both scan methods give the same d0, bit for bit
+
+
 def task_key(task):
     """Content hash (hex, 24 characters) of a task's result-affecting fields."""
-    blob = json.dumps({**task, "result_version": RESULT_VERSION}, sort_keys=True)
+    fields = {k: v for k, v in task.items() if k not in NOT_RESULT_AFFECTING}
+    blob = json.dumps({**fields, "result_version": RESULT_VERSION}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 

@@ -179,3 +179,13 @@ def test_external_scheduler_and_worker(tmp_path, reference):
         for p in (worker, scheduler):
             p.terminate()
             p.wait(timeout=30)
+
+
+def test_scan_method_does_not_change_the_store_key():
+    """Both scan methods give the same d0 bit for bit: a draw is stored once for either."""
+    spec = {"draws": 1, "grid": [{"alpha": 4.0, "b": 0.46, "L_tilde": 10}]}
+    pruned = parse_campaign(spec).tasks()
+    brute = parse_campaign({**spec, "scan": "brute"}).tasks()
+    assert pruned[0]["scan"] == "pruned" and brute[0]["scan"] == "brute"
+    assert task_key(pruned[0]) == task_key(brute[0])
+    assert task_key(pruned[0]) != task_key({**pruned[0], "fft": "vkfft"})
