@@ -137,14 +137,15 @@ def _style_handles(summaries):
     """Legend handles of the grey levels (alpha) and marker sizes (b) of ``summaries``."""
     sizes, greys = _styles(summaries)
     handles, seen = [], set()
+    # rounded: b = kl/ks recomputed from the model carries float noise (0.46 vs 0.4600...01)
     for s, grey in sorted(zip(summaries, greys), key=lambda t: t[0]["params"]["alpha"]):
-        a = s["params"]["alpha"]
+        a = round(s["params"]["alpha"], 9)
         if ("a", a) not in seen:
             seen.add(("a", a))
             handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc=grey, mec="black",
                                   label=rf"$\alpha$ = {a:g}"))
     for s, size in sorted(zip(summaries, sizes), key=lambda t: t[0]["params"]["b"]):
-        b = s["params"]["b"]
+        b = round(s["params"]["b"], 9)
         if ("b", b) not in seen:
             seen.add(("b", b))
             handles.append(Line2D([], [], ls="", marker="o", ms=math.sqrt(size), mfc="white",
