@@ -111,9 +111,13 @@ def make_plan(grid, draws, columns, band_limited, device, scan_bytes, max_memory
             slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
             return Plan(slab_rows=rows, slabs=slabs, host_bytes=host, device_bytes=dev,
                         baseline_bytes=baseline, budget_bytes=budget)
-    host, dev = peak(candidates[-1])
-    where = "host" if host > budget else "device"
-    need = host if where == "host" else dev
-    have = budget if where == "host" else device.info["global_mem_bytes"]
-    raise ParameterError("L_tilde", f"small enough for {where} memory: needs "
-                         f"{need / GiB:.1f} GiB, {have / GiB:.1f} GiB allowed", None)
+    rows = candidates[-1]
+    host, dev = peak(rows)
+    if host > budget:
+        what, need, have = "host memory", host, budget
+    elif not shared and dev > device.info["global_mem_bytes"]:
+        what, need, have = "device memory", dev, device.info["global_mem_bytes"]
+    else:
+        what, need, have = "one device buffer", largest(rows), device.info["max_alloc_bytes"]
+    raise ParameterError("L_tilde", f"small enough for {what}: needs {need / GiB:.1f} GiB, "
+                         f"{have / GiB:.1f} GiB allowed", None)
