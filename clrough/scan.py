@@ -185,7 +185,7 @@ class Scanner:
         return (slabs.d0, slabs.contacts) if contacts else slabs.d0
 
     def scan_slab(self, track, slider, prior):
-        """Device (d0, contacts) of one slab, seeded by ``prior`` (host float32 per position):
+        """Host (d0, contacts) of one slab, seeded by ``prior`` (host float32 per position):
         valid where ``d0 > prior``, the rows' own maximum and contact (slab row indices)."""
         npos = check_shapes(track.shape, slider.shape)
         for name, z in (("track", track), ("slider", slider)):
