@@ -24,6 +24,22 @@ def assert_scan_exact(device, track, slider):
         assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32)), method
         assert np.array_equal(at, ref_at), method
 
+def assert_slabs_exact(device, scanner, Ls, nx, rows):
+    """Slabs of ``rows`` rows combined by SlabMax equal the numpy reference, d0 bits and
+    contacts, on Gaussian and on integer heights (exact ties across slabs)."""
+    for track, slider in [(RNG.standard_normal((Ls, nx)), RNG.standard_normal((Ls, Ls))),
+                          (RNG.integers(-2, 3, (Ls, nx)), RNG.integers(-2, 3, (Ls, Ls)))]:
+        track, slider = track.astype(np.float32), slider.astype(np.float32)
+        ref_d0, ref_at = scan_reference(track, slider, contacts=True)
+        slabs = SlabMax(scanner, nx - Ls + 1)
+        for y0 in range(0, Ls, rows):
+            put = [cl_array.to_device(device.queue, np.ascontiguousarray(a[y0:y0 + rows]))
+                   for a in (track, slider)]
+            slabs.add(*put, y0)
+        assert np.array_equal(slabs.d0.view(np.uint32), ref_d0.view(np.uint32))
+        assert np.array_equal(slabs.contacts, ref_at)
+
+
 
 def assert_scanner_exact(device, track, slider, **options):
     """Both methods on device arrays equal the reference (d0 and contacts)."""
@@ -108,19 +124,8 @@ def test_pruned_super_tilings_all_equal(device, fine, coarse, sup, run):
 @pytest.mark.parametrize("rows", [1, 7, 40])
 def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
     """Super tiles with slabs of rows (prior from SlabMax) and integer heights (ties)."""
-    Ls, nx = 40, 250
-    for track, slider in [(RNG.standard_normal((Ls, nx)), RNG.standard_normal((Ls, Ls))),
-                          (RNG.integers(-2, 3, (Ls, nx)), RNG.integers(-2, 3, (Ls, Ls)))]:
-        track, slider = track.astype(np.float32), slider.astype(np.float32)
-        ref_d0, ref_at = scan_reference(track, slider, contacts=True)
-        slabs = SlabMax(Scanner(device, "pruned", fine=(4, 4), coarse=(2, 2), super=sup,
-                                run=32), nx - Ls + 1)
-        for y0 in range(0, Ls, rows):
-            put = [cl_array.to_device(device.queue, np.ascontiguousarray(a[y0:y0 + rows]))
-                   for a in (track, slider)]
-            slabs.add(*put, y0)
-        assert np.array_equal(slabs.d0.view(np.uint32), ref_d0.view(np.uint32))
-        assert np.array_equal(slabs.contacts, ref_at)
+    scanner = Scanner(device, "pruned", fine=(4, 4), coarse=(2, 2), super=sup, run=32)
+    assert_slabs_exact(device, scanner, 40, 250, rows)
 
 
 @pytest.mark.parametrize("strips", [True, False])
@@ -197,19 +202,7 @@ def test_unknown_method_is_refused(device):
 def test_slabs_of_rows_combine_to_the_whole_scan(device, method, rows):
     """Scanning row slabs with SlabMax gives the whole scan's d0 and contacts, bit for bit,
     ties included (integer heights: many exact ties across slabs)."""
-    Ls, nx = 40, 170
-    for track, slider in [(RNG.standard_normal((Ls, nx)), RNG.standard_normal((Ls, Ls))),
-                          (RNG.integers(-2, 3, (Ls, nx)), RNG.integers(-2, 3, (Ls, Ls)))]:
-        track, slider = track.astype(np.float32), slider.astype(np.float32)
-        ref_d0, ref_at = scan_reference(track, slider, contacts=True)
-        scanner = Scanner(device, method)
-        slabs = SlabMax(scanner, nx - Ls + 1)
-        for y0 in range(0, Ls, rows):
-            put = [cl_array.to_device(device.queue, np.ascontiguousarray(a[y0:y0 + rows]))
-                   for a in (track, slider)]
-            slabs.add(*put, y0)
-        assert np.array_equal(slabs.d0.view(np.uint32), ref_d0.view(np.uint32))
-        assert np.array_equal(slabs.contacts, ref_at)
+    assert_slabs_exact(device, Scanner(device, method), 40, 170, rows)
 
 
 @pytest.mark.parametrize("method", METHODS)

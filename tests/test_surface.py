@@ -1,5 +1,4 @@
 import numpy as np
-import pyopencl as cl
 import pytest
 import scipy.stats
 
