@@ -43,6 +43,15 @@ def check_shapes(track_shape, slider_shape):
     return nx_t - nx_s + 1
 
 
+def refuse_out_of_range(counts):
+    """Raise ParameterError naming the input (slider, track) with a nonzero count of heights
+    that are NaN, infinite or beyond MAX_ABS_HEIGHT."""
+    for name, count in zip(("slider", "track"), counts):
+        if count:
+            raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
+                                 " (it holds NaN, inf or larger values)")
+
+
 def scan_reference(track, slider, contacts=False):
     """Numpy twin: d0 for every position (float32, ``track_nx - Ls + 1`` values).
 
@@ -73,8 +82,9 @@ def band_layout(npos, Ls, compute_units):
 
 FINE = (8, 8)       # (p, q): columns and rows of a fine tile, slider points
 COARSE = (4, 4)     # (KP, KQ): fine tiles per coarse tile along x and y
-SUPER = (4, 4)      # (KS, KT): coarse tiles per super tile along x and y
+SUPER = (8, 8)      # (KS, KT): coarse tiles per super tile along x and y
 RUN = 256           # consecutive positions per work-item of the pruned scan (a multiple of 16)
+COLUMN_CHUNK = 1024  # columns per work-item of the column passes
 
 
 @dataclass(frozen=True)
@@ -168,10 +178,12 @@ class Scanner:
         self._scan_brute = cl.Kernel(self.program, "scan_brute")
         self._reduce_bands = cl.Kernel(self.program, "reduce_bands")
         if method == "pruned":
-            bounds = device.program("bounds", STRIPS=int(strips))
+            bounds = device.program("bounds", STRIPS=int(strips),
+                                    MAX_ABS_HEIGHT=f"{MAX_ABS_HEIGHT:.0e}f",
+                                    CHUNK=COLUMN_CHUNK)
             self._k = {name: cl.Kernel(bounds, name) for name in (
-                "slider_fine_tiles", "slider_coarse_tiles", "column_max", "column_min",
-                "sliding_max", "bb_scan")}
+                "column_max", "column_min", "segment_min", "super_anchors", "sliding_max",
+                "bb_scan")}
         self.pairs_evaluated = 0
         self.brute_pairs_total = 0
         self.last_stats = {}
@@ -188,13 +200,10 @@ class Scanner:
         """Host (d0, contacts) of one slab, seeded by ``prior`` (host float32 per position):
         valid where ``d0 > prior``, the rows' own maximum and contact (slab row indices)."""
         npos = check_shapes(track.shape, slider.shape)
-        for name, z in (("track", track), ("slider", slider)):
-            if self._count_out_of_range(z).get():
-                raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
-                                     " (it holds NaN, inf or larger values)")
         if self.method == "pruned":
             d0, at, stats = self._pruned(track, slider, npos, prior)
         else:
+            refuse_out_of_range([self._count_out_of_range(z).get() for z in (slider, track)])
             d0, at, stats = self._brute(track, slider, npos)
         self.last_stats = stats
         self.pairs_evaluated += stats["exact_pairs"]
@@ -209,9 +218,9 @@ class Scanner:
             _, bands, _ = band_layout(npos, ny, self.device.cl_device.max_compute_units)
             return per_position + bands * npos * 8
         tiles = self._tiles(ny, Ls)
-        (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
+        (_, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
         return (per_position + (nfy * nx + 2 * ncy * nx + 3 * nsy * nx + (nfy + ncy) * Ls) * 4
-                + (nfx * nfy + ncx * ncy + nsx * nsy + ncx * nsy) * 12
+                + (ncx * ncy + ncx * nsy) * 4 + nsx * nsy * 12
                 + -(-npos // self.run) * 40)
 
     def _tiles(self, ny, Ls):
@@ -243,31 +252,24 @@ class Scanner:
 
     # --- pruned ---------------------------------------------------------------------------
 
-    def _tables(self, track, slider, tiles):
-        """Per-draw tables (device): tile minima and anchors of the slider, column minima of
-        the slider and column maxima of the track per fine row block, and the coarse and super
-        sliding maxima ``wc`` (coarse row blocks x track columns) and ``ws`` (super row
-        blocks x track columns)."""
+    def _tables(self, track, slider, tiles, bad):
+        """Per-draw tables (device): column minima of the slider and column maxima of the
+        track per fine and coarse row block, the coarse tiles' minima and their minima per
+        super row block (strips) and per super tile, the super tiles' anchors, and the
+        sliding maxima ``wc`` (coarse row blocks x track columns, window P), ``ws`` and
+        ``wst`` (super row blocks, windows PS and P). Counts the out-of-range heights of
+        (slider, track) into device int32 ``bad``."""
         queue, k = self.device.queue, self._k
         (ny, Ls), nx = slider.shape, track.shape[1]
-        (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
+        (_, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
         i32 = np.int32
-        t = {"smin_f": cl_array.empty(queue, (nfy * nfx,), np.float32),
-             "anchor_f": cl_array.empty(queue, (nfy * nfx, 2), np.int32),
-             "smin_c": cl_array.empty(queue, (ncy * ncx,), np.float32),
-             "anchor_c": cl_array.empty(queue, (ncy * ncx, 2), np.int32),
-             "scol": cl_array.empty(queue, (nfy, Ls), np.float32),
-             "tcol": cl_array.empty(queue, (nfy, nx), np.float32),
-             "tcol_c": cl_array.empty(queue, (ncy, nx), np.float32),
-             "scol_c": cl_array.empty(queue, (ncy, Ls), np.float32),
-             "wc": cl_array.empty(queue, (ncy, nx), np.float32),
-             "smin_s": cl_array.empty(queue, (nsy * nsx,), np.float32),
-             "anchor_s": cl_array.empty(queue, (nsy * nsx, 2), np.int32),
-             "tcol_s": cl_array.empty(queue, (nsy, nx), np.float32),
-             "ws": cl_array.empty(queue, (nsy, nx), np.float32),
-             "smin_st": cl_array.empty(queue, (nsy * ncx,), np.float32),
-             "anchor_st": cl_array.empty(queue, (nsy * ncx, 2), np.int32),
-             "wst": cl_array.empty(queue, (nsy, nx), np.float32)}
+        shapes = {"scol": (nfy, Ls), "scol_c": (ncy, Ls), "tcol": (nfy, nx),
+                  "tcol_c": (ncy, nx), "tcol_s": (nsy, nx), "wc": (ncy, nx), "ws": (nsy, nx),
+                  "wst": (nsy, nx), "smin_c": (ncy, ncx), "smin_st": (nsy, ncx),
+                  "smin_s": (nsy, nsx)}
+        t = {name: cl_array.empty(queue, shape, np.float32) for name, shape in shapes.items()}
+        t["anchor_s"] = cl_array.empty(queue, (nsy * nsx, 2), np.int32)
+
         def launch(name, size, *args):
             # CPU: a fixed work-group shape, so PoCL builds each kernel once, not once per
             # slab shape (~0.5 s each); the kernels ignore the work-items past their range
@@ -275,37 +277,38 @@ class Scanner:
             if local:
                 size = (-(-size[0] // 16) * 16, size[1])
             k[name](queue, size, local, *args)
-        launch("slider_fine_tiles", (nfx, nfy), slider.data, i32(Ls), i32(ny), i32(tiles.p),
-               i32(tiles.q), i32(nfx), i32(nfy), t["smin_f"].data, t["anchor_f"].data)
-        launch("slider_coarse_tiles", (ncx, ncy), t["smin_f"].data, t["anchor_f"].data,
-               i32(nfx), i32(nfy), i32(tiles.KP), i32(tiles.KQ), i32(ncx), i32(ncy),
-               t["smin_c"].data, t["anchor_c"].data)
-        launch("slider_coarse_tiles", (nsx, nsy), t["smin_c"].data, t["anchor_c"].data,
-               i32(ncx), i32(ncy), i32(tiles.KS), i32(tiles.KT), i32(nsx), i32(nsy),
-               t["smin_s"].data, t["anchor_s"].data)
 
-        launch("slider_coarse_tiles", (ncx, nsy), t["smin_c"].data, t["anchor_c"].data,
-               i32(ncx), i32(ncy), i32(1), i32(tiles.KT), i32(ncx), i32(nsy),
-               t["smin_st"].data, t["anchor_st"].data)
+        def column(name, z, rows, out, which):  # z's extreme per block of rows
+            nr, n = z.shape
+            launch(name, (-(-n // COLUMN_CHUNK), -(-nr // rows)), z.data, i32(n), i32(nr),
+                   i32(rows), t[out].data, bad.data, i32(which))
 
-        def vec(n):  # work-items of 16 columns
-            return -(-n // 16)
-        launch("column_min", (vec(Ls), nfy), slider.data, i32(Ls), i32(ny), i32(tiles.q),
-               t["scol"].data)
-        launch("column_min", (vec(Ls), ncy), slider.data, i32(Ls), i32(ny),
-               i32(tiles.KQ * tiles.q), t["scol_c"].data)
-        launch("column_max", (vec(nx), nfy), track.data, i32(nx), i32(ny), i32(tiles.q),
-               t["tcol"].data)
-        launch("column_max", (vec(nx), ncy), t["tcol"].data, i32(nx), i32(nfy), i32(tiles.KQ),
-               t["tcol_c"].data)
-        launch("sliding_max", (-(-nx // tiles.P), ncy), t["tcol_c"].data, i32(nx), i32(ncy),
-               i32(tiles.P), t["wc"].data)
-        launch("column_max", (vec(nx), nsy), t["tcol_c"].data, i32(nx), i32(ncy),
-               i32(tiles.KT), t["tcol_s"].data)
-        launch("sliding_max", (-(-nx // tiles.PS), nsy), t["tcol_s"].data, i32(nx), i32(nsy),
-               i32(tiles.PS), t["ws"].data)
-        launch("sliding_max", (-(-nx // tiles.P), nsy), t["tcol_s"].data, i32(nx), i32(nsy),
-               i32(tiles.P), t["wst"].data)
+        def segments(z, w, out):  # z's minimum per segment of w columns
+            nr, n = z.shape
+            launch("segment_min", (-(-n // w), nr), z.data, i32(n), i32(nr), i32(w),
+                   t[out].data)
+
+        def sliding(z, w, out):
+            nr, n = z.shape
+            launch("sliding_max", (-(-n // w), nr), z.data, i32(n), i32(nr), i32(w),
+                   t[out].data)
+
+        # the first pass over each surface counts its out-of-range heights: bad[0] slider,
+        # bad[1] track; the passes over derived tables count into bad[1] (they add nothing)
+        column("column_min", slider, tiles.q, "scol", 0)
+        column("column_min", t["scol"], tiles.KQ, "scol_c", 0)
+        segments(t["scol_c"], tiles.P, "smin_c")
+        column("column_min", t["smin_c"], tiles.KT, "smin_st", 0)
+        segments(t["smin_st"], tiles.KS, "smin_s")
+        launch("super_anchors", (nsx, nsy), slider.data, i32(Ls), i32(ny), t["smin_c"].data,
+               i32(ncx), i32(ncy), t["smin_s"].data, i32(nsx), i32(nsy), i32(tiles.KS),
+               i32(tiles.KT), i32(tiles.P), i32(tiles.KQ * tiles.q), t["anchor_s"].data)
+        column("column_max", track, tiles.q, "tcol", 1)
+        column("column_max", t["tcol"], tiles.KQ, "tcol_c", 1)
+        column("column_max", t["tcol_c"], tiles.KT, "tcol_s", 1)
+        sliding(t["tcol_c"], tiles.P, "wc")
+        sliding(t["tcol_s"], tiles.PS, "ws")
+        sliding(t["tcol_s"], tiles.P, "wst")
         return t
 
     def _pruned(self, track, slider, npos, prior):
@@ -315,7 +318,9 @@ class Scanner:
         tiles = self._tiles(ny, Ls)
         prior = cl_array.to_device(queue, np.ascontiguousarray(prior, np.float32))
         (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
-        t = self._tables(track, slider, tiles)
+        bad = cl_array.zeros(queue, (2,), np.int32)
+        t = self._tables(track, slider, tiles, bad)
+        refuse_out_of_range(bad.get())
         d0 = cl_array.empty(queue, (npos,), np.float32)
         at = cl_array.empty(queue, (npos, 2), np.int32)
         run = self.run

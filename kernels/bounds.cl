@@ -3,8 +3,8 @@
 // tiles that can hold the maximum.
 //
 // Tiles. The slider (ny rows of Ls points: the whole slider, or a slab of its rows) is cut
-// into fine tiles of p x q points (columns x rows) and coarse tiles of KP x KQ fine tiles;
-// edge tiles are smaller when Ls or ny is not a multiple. Fine row block c is rows
+// into fine tiles of p x q points (columns x rows), coarse tiles of KP x KQ fine tiles and
+// super tiles of KS x KT coarse tiles; edge tiles are smaller when Ls or ny is not a multiple. Fine row block c is rows
 // [c q, min(c q + q, ny)), coarse row block C rows [C KQ q, ...).
 //
 // Bounds (upper). For a pair (j, i) of a tile at position u: track[j, i + u] <= T and
@@ -16,8 +16,9 @@
 // rounded float32 operation in both paths: build without -cl-fast-relaxed-math,
 // -cl-unsafe-math-optimizations, -cl-finite-math-only (they license reassociation and
 // approximation) and without -cl-mad-enable; there is no multiply in any bound or pair for
-// FMA contraction to fuse with. max/min are exact. Heights are finite with |z| <= 1e38
-// (checked by the host), so no difference overflows or is NaN.
+// FMA contraction to fuse with. max/min are exact. Heights are finite with |z| <=
+// MAX_ABS_HEIGHT = 1e38 (checked in the column passes below), so no difference overflows or
+// is NaN.
 //   coarse tile: T = sliding maximum, over the tile's P = KP p columns shifted by u, of the
 //                track's column maxima over the coarse row block (wc); S = the tile's minimum.
 //                One load and one subtraction per (position, tile).
@@ -53,71 +54,79 @@ inline int any16(int16 m)
     return (c.x | c.y) != 0;
 }
 
-// --- per draw: tiles of the slider, column extremes of both surfaces ----------------------
-
-// Fine tile (a, c): minimum of the slider and its anchor (j, i), the first point holding it.
-__kernel void slider_fine_tiles(__global const float *slider, const int Ls, const int ny,
-                                const int p, const int q, const int nfx, const int nfy,
-                                __global float *smin, __global int2 *anchor)
-{
-    const int a = get_global_id(0), c = get_global_id(1);
-    if (a >= nfx || c >= nfy) return;
-    const int i0 = a * p, i1 = min(i0 + p, Ls), j0 = c * q, j1 = min(j0 + q, ny);
-    float m = slider[(size_t)j0 * Ls + i0];
-    int2 at = (int2)(j0, i0);
-    for (int j = j0; j < j1; ++j)
-        for (int i = i0; i < i1; ++i) {
-            const float s = slider[(size_t)j * Ls + i];
-            if (s < m) { m = s; at = (int2)(j, i); }
-        }
-    smin[c * nfx + a] = m;
-    anchor[c * nfx + a] = at;
-}
-
-// Coarse tile (A, C): minimum and anchor over its fine tiles.
-__kernel void slider_coarse_tiles(__global const float *smin_f, __global const int2 *anchor_f,
-                                  const int nfx, const int nfy, const int KP, const int KQ,
-                                  const int ncx, const int ncy,
-                                  __global float *smin_c, __global int2 *anchor_c)
-{
-    const int A = get_global_id(0), C = get_global_id(1);
-    if (A >= ncx || C >= ncy) return;
-    const int a0 = A * KP, a1 = min(a0 + KP, nfx), c0 = C * KQ, c1 = min(c0 + KQ, nfy);
-    float m = smin_f[c0 * nfx + a0];
-    int2 at = anchor_f[c0 * nfx + a0];
-    for (int c = c0; c < c1; ++c)
-        for (int a = a0; a < a1; ++a)
-            if (smin_f[c * nfx + a] < m) { m = smin_f[c * nfx + a]; at = anchor_f[c * nfx + a]; }
-    smin_c[C * ncx + A] = m;
-    anchor_c[C * ncx + A] = at;
-}
+// --- per draw: column extremes of both surfaces, tile minima of the slider --------------
 
 // out[c, x] = max (column_max) or min (column_min) of z[j, x] over rows j of block c
-// (rows c rows .. c rows + rows - 1, clipped at ny). A work-item does VW = 16 columns as one
-// float16 (one AVX-512 register; the scalar tail handles nx not a multiple of 16).
+// (rows c rows .. c rows + rows - 1, clipped at ny). A work-item does CHUNK (set by the host)
+// consecutive columns of one block, row after row: long contiguous reads, and its slice of
+// out stays in the L1 cache.
+// The first pass over each input surface also counts its heights that are NaN, infinite or
+// beyond MAX_ABS_HEIGHT into bad[which] (one atomic per offending work-item): the host's
+// input check costs no extra pass over the surfaces.
+// OUT_OF_RANGE is also true for NaN (every comparison with a NaN is false).
+#define OUT_OF_RANGE(v) (!(MAXV((v), -(v)) <= MAX_ABS_HEIGHT))
 #define COLUMN_EXTREME(NAME, OP)                                                            \
 __kernel void NAME(__global const float *z, const int nx, const int ny, const int rows,     \
-                   __global float *out)                                                   \
+                   __global float *out, __global int *bad, const int which)               \
 {                                                                                         \
-    const int x0 = get_global_id(0) * 16, c = get_global_id(1);                           \
+    const int x0 = get_global_id(0) * CHUNK, c = get_global_id(1);                        \
     if (x0 >= nx || c * rows >= ny) return;                                               \
-    const int j0 = c * rows, j1 = min(j0 + rows, ny);                                     \
-    if (x0 + 16 <= nx) {                                                                  \
-        float16 m = GLOAD16(z + (size_t)j0 * nx + x0);                                    \
-        for (int j = j0 + 1; j < j1; ++j)                                                 \
-            m = OP(m, GLOAD16(z + (size_t)j * nx + x0));                                  \
-        GSTORE16(m, out + (size_t)c * nx + x0);                                           \
-    } else {                                                                              \
-        for (int x = x0; x < nx; ++x) {                                                   \
-            float m = z[(size_t)j0 * nx + x];                                             \
-            for (int j = j0 + 1; j < j1; ++j)                                             \
-                m = OP(m, z[(size_t)j * nx + x]);                                         \
-            out[(size_t)c * nx + x] = m;                                                  \
+    const int j0 = c * rows, j1 = min(j0 + rows, ny), x1 = min(x0 + CHUNK, nx);           \
+    __global float *o = out + (size_t)c * nx;                                             \
+    int16 flag = 0;                                                                       \
+    int flag1 = 0;                                                                        \
+    for (int j = j0; j < j1; ++j) {                                                       \
+        __global const float *row = z + (size_t)j * nx;                                   \
+        int x = x0;                                                                       \
+        for (; x + 16 <= x1; x += 16) {                                                   \
+            const float16 v = GLOAD16(row + x);                                           \
+            flag |= OUT_OF_RANGE(v);                                                      \
+            GSTORE16(j == j0 ? v : OP(GLOAD16(o + x), v), o + x);                         \
+        }                                                                                 \
+        for (; x < x1; ++x) {                                                             \
+            flag1 |= OUT_OF_RANGE(row[x]);                                                \
+            o[x] = j == j0 ? row[x] : OP(o[x], row[x]);                                   \
         }                                                                                 \
     }                                                                                     \
+    if (flag1 || any16(flag)) atomic_inc(bad + which);                                    \
 }
 COLUMN_EXTREME(column_max, MAXV)
 COLUMN_EXTREME(column_min, MINV)
+
+// out[r, k] = min a[r, k w .. min(k w + w, n) - 1]: tile minima from column minima.
+__kernel void segment_min(__global const float *a, const int n, const int nrows, const int w,
+                          __global float *out)
+{
+    const int k = get_global_id(0), r = get_global_id(1), nseg = (n + w - 1) / w;
+    if (k >= nseg || r >= nrows) return;
+    __global const float *row = a + (size_t)r * n;
+    float m = row[k * w];
+    for (int x = k * w + 1; x < min(k * w + w, n); ++x) m = MINV(m, row[x]);
+    out[(size_t)r * nseg + k] = m;
+}
+
+// Anchor of super tile (AS, CS): a slider point (j, i) holding its minimum smin_s, the first
+// in row-major order within the first coarse tile (in row-major order of tiles) holding it.
+// It seeds the search with a likely contact (kernels' bb_scan).
+__kernel void super_anchors(__global const float *slider, const int Ls, const int ny,
+                            __global const float *smin_c, const int ncx, const int ncy,
+                            __global const float *smin_s, const int nsx, const int nsy,
+                            const int KS, const int KT, const int P, const int Q,
+                            __global int2 *anchor_s)
+{
+    const int AS = get_global_id(0), CS = get_global_id(1);
+    if (AS >= nsx || CS >= nsy) return;
+    const float m = smin_s[CS * nsx + AS];
+    int A = -1, C = -1;
+    for (int c = CS * KT; c < min(CS * KT + KT, ncy) && A < 0; ++c)
+        for (int a = AS * KS; a < min(AS * KS + KS, ncx) && A < 0; ++a)
+            if (smin_c[c * ncx + a] == m) { A = a; C = c; }
+    int2 at = (int2)(C * Q, A * P);
+    for (int j = min(C * Q + Q, ny) - 1; j >= C * Q; --j)
+        for (int i = min(A * P + P, Ls) - 1; i >= A * P; --i)
+            if (slider[(size_t)j * Ls + i] == m) at = (int2)(j, i);
+    anchor_s[CS * nsx + AS] = at;
+}
 
 // Sliding maximum along rows (van Herk / Gil-Werman, O(1) per element):
 //     out[r, v] = max a[r, v .. min(v + w, n) - 1].
@@ -148,7 +157,7 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 // --- the branch-and-bound scan ---------------------------------------------------------
 //
 // A work-item owns a run of `run` consecutive positions and walks it in groups of 16 (one
-// float16 of positions: the coarse bounds of 16 consecutive u are one contiguous load).
+// float16 of positions: the bounds of one tile at 16 consecutive u are one contiguous load).
 // Per position it keeps the best exact pair found so far, (best, at = j * Ls + i); a pair
 // replaces it if greater, or equal with a smaller at, so the final (best, at) is d0 and the
 // contact whatever the order of visits. best is always an exact pair, hence <= d0, and a
@@ -156,17 +165,20 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 // Slabs: best starts from prior[u], the maximum of the slabs of smaller rows (-FLT_MAX for
 // the first), with at = 0 so that a pair equal to it does not replace it (the earlier slab's
 // contact has the smaller j). The result beats the prior only if d0[u] > prior[u]; the host
-// keeps the prior otherwise. No real pair is -FLT_MAX (|z| <= 1e38).
+// keeps the prior otherwise. No real pair is -FLT_MAX (|z| <= MAX_ABS_HEIGHT).
 //   seed:   the group's best starts from exact pairs: at the previous group's contacts (the
 //           same slider point, and the same track point, at u: d0 is smooth in u on
 //           correlated surfaces, so this is already close to d0), or, for the run's first
-//           group, at every coarse anchor (the tile's slider minimum);
-//   coarse: one bound per (position, coarse tile), 16 positions at a time; lanes whose
-//           bound reaches their best descend (rare, per lane);
-//   fine:   bounds of the coarse tile's fine tiles, then the exact pairs of fine tiles whose
-//           bound reaches best.
+//           group, at every super-tile anchor (the tile's slider minimum);
+//   super:  one bound per (position, super tile); the tiles that some lane reaches are found
+//           32 at a time without a branch per tile, so their loads overlap (most fail, and a
+//           branch per tile stalls on each load);
+//   strip, coarse: the same rectangle bounds inside a surviving super tile;
+//   column: the coarse tile's column bound, then its fine tiles' bounds, then the exact
+//           pairs of fine tiles whose bound reaches best.
 // No atomics, no lists: each position's result is computed by one work-item, so it is
-// deterministic. Work counters per work-item: exact pairs, coarse and fine tiles visited.
+// deterministic. Work counters per work-item (cnt): see below.
+enum { PAIRS, COARSE_VISITS, FINE_VISITS, SUPER_VISITS, COARSE_BOUNDS, COUNTERS };
 
 inline void consider(float v, uint at, float *best, uint *best_at)
 {
@@ -200,6 +212,80 @@ inline ulong exact_tile(__global const float *track, int nx, __global const floa
     return (ulong)(i1 - i0) * (j1 - j0);
 }
 
+// Rectangle bounds of one tile at the group's positions: w[v] - s for its nl positions,
+// -FLT_MAX past them (the last group reads nothing past the last position).
+inline float16 bound16(__global const float *w, int nl, float s)
+{
+    if (nl == 16) return GLOAD16(w) - (float16)(s);
+    float tmp[16];
+    for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? w[v] - s : -FLT_MAX;
+    return LOAD16(tmp);
+}
+
+inline ulong lanes_set(int16 m)
+{
+    int lanes[16];
+    *(intu16 *)lanes = m;
+    ulong n = 0;
+    for (int v = 0; v < 16; ++v) n += lanes[v] != 0;
+    return n;
+}
+
+// Max over columns i in [i0, i1) of tc[i + v] - sc[i], lanes v < nl (-FLT_MAX past them):
+// the column bound of a tile, tc and sc its row block's track maxima (from u0) and slider
+// minima.
+inline float16 column_bound16(__global const float *tc, __global const float *sc, int i0,
+                              int i1, int nl)
+{
+    float16 b = (float16)(-FLT_MAX);
+    if (nl == 16) {
+        for (int i = i0; i < i1; ++i) b = MAXV(b, GLOAD16(tc + i) - (float16)(sc[i]));
+        return b;
+    }
+    float tmp[16];
+    for (int v = 0; v < 16; ++v) {
+        float m = -FLT_MAX;
+        if (v < nl)
+            for (int i = i0; i < i1; ++i) m = MAXV(m, tc[i + v] - sc[i]);
+        tmp[v] = m;
+    }
+    return LOAD16(tmp);
+}
+
+// Coarse tile (A, C) at positions u0 .. u0 + nl - 1: its column bound, then its fine tiles'
+// bounds, then the exact pairs of the fine tiles whose bound reaches best.
+inline void coarse_tile(__global const float *track, int nx, __global const float *slider,
+                        int Ls, int ny, __global const float *tcol_c,
+                        __global const float *scol_c, __global const float *tcol,
+                        __global const float *scol, int p, int q, int nfx, int nfy, int KP,
+                        int KQ, int A, int C, int u0, int nl, float *best, uint *best_at,
+                        float16 *lb, ulong *cnt)
+{
+    const int P = KP * p;
+    const int16 m = column_bound16(tcol_c + (size_t)C * nx + u0, scol_c + (size_t)C * Ls,
+                                   A * P, min((A + 1) * P, Ls), nl) >= *lb;
+    if (!any16(m)) return;
+    cnt[COARSE_VISITS] += lanes_set(m);
+    const int a1 = min((A + 1) * KP, nfx), c1 = min((C + 1) * KQ, nfy);
+    for (int c = C * KQ; c < c1; ++c) {
+        __global const float *tc = tcol + (size_t)c * nx + u0;
+        __global const float *sc = scol + (size_t)c * Ls;
+        for (int a = A * KP; a < a1; ++a) {
+            const float16 fb = column_bound16(tc, sc, a * p, min(a * p + p, Ls), nl);
+            if (!any16(fb >= *lb)) continue;
+            float fs[16];
+            STORE16(fb, fs);
+            for (int v = 0; v < nl; ++v) {
+                if (!(fs[v] >= best[v])) continue;
+                ++cnt[FINE_VISITS];
+                cnt[PAIRS] += exact_tile(track, nx, slider, Ls, ny, u0 + v, c * q, a * p, p,
+                                         q, best + v, best_at + v);
+            }
+            *lb = LOAD16(best);
+        }
+    }
+}
+
 __kernel void bb_scan(__global const float *track, const int nx,
                       __global const float *slider, const int Ls, const int ny,
                       __global const float *prior,
@@ -222,7 +308,7 @@ __kernel void bb_scan(__global const float *track, const int nx,
     float best[16];
     uint best_at[16], prev_at[16];
     int prev_n = 0, prev_u0 = 0;
-    ulong pairs = 0, coarse_visits = 0, fine_visits = 0, super_visits = 0, coarse_bounds = 0;
+    ulong cnt[COUNTERS] = {0};
     for (int u0 = ubeg; u0 < uend; u0 += 16) {
         const int nl = min(16, uend - u0);
         for (int v = 0; v < 16; ++v) {
@@ -243,127 +329,36 @@ __kernel void bb_scan(__global const float *track, const int nx,
                 consider_point(track, nx, slider, Ls, u, j, i + un - u, best + v, best_at + v);
             }
         }
-        // super tiles, then their coarse tiles, 16 positions at a time (lanes past nl never
-        // pass: best = FLT_MAX, bounds -FLT_MAX)
+        // lanes past nl never pass: best = FLT_MAX, bounds -FLT_MAX
         for (int v = nl; v < 16; ++v) best[v] = FLT_MAX;
         float16 lb = LOAD16(best);
         for (int CS = 0; CS < nsy; ++CS) {
-            const int C0 = CS * KT, C1 = min(C0 + KT, ncy);
-            for (int AS = 0; AS < nsx; ++AS) {
-                __global const float *w = ws + (size_t)CS * nx + AS * PS + u0;
-                float16 b;
-                if (nl == 16) {
-                    b = GLOAD16(w);
-                } else {
-                    float tmp[16];
-                    for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? w[v] : -FLT_MAX;
-                    b = LOAD16(tmp);
-                }
-                b -= (float16)(smin_s[CS * nsx + AS]);
-                const int16 pass = b >= lb;
-                if (!any16(pass)) continue;
-#if BB_STOP == 1
-                continue;
-#endif
-                int lanes[16];
-                *(intu16 *)lanes = pass;
-                for (int v = 0; v < nl; ++v) super_visits += lanes[v] != 0;
-                const int A0 = AS * KS, A1 = min(A0 + KS, ncx);
-                for (int A = A0; A < A1; ++A) {
-                    // strip: the super row block x coarse column A (contains its coarse tiles)
-#ifndef STRIPS
-#define STRIPS 1
-#endif
-                    if (STRIPS && nl == 16) {
-                        const float16 bst = GLOAD16(wst + (size_t)CS * nx + A * P + u0)
-                                            - (float16)(smin_st[CS * ncx + A]);
-                        if (!any16(bst >= lb)) continue;
-                    }
-                    coarse_bounds += (ulong)nl * (C1 - C0);
-                for (int C = C0; C < C1; ++C) {
-                    const int c0 = C * KQ, c1 = min(c0 + KQ, nfy);
-                        __global const float *wq = wc + (size_t)C * nx + A * P + u0;
-                        float16 bc;
-                        if (nl == 16) {
-                            bc = GLOAD16(wq);
-                        } else {  // the last group: do not read past the last position
-                            float tmp[16];
-                            for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? wq[v] : -FLT_MAX;
-                            bc = LOAD16(tmp);
+            __global const float *wrow = ws + (size_t)CS * nx + u0;
+            __global const float *srow = smin_s + CS * nsx;
+            const int C1 = min((CS + 1) * KT, ncy);
+            for (int AS0 = 0; AS0 < nsx; AS0 += 32) {
+                uint hits = 0;
+                for (int k = 0; k < min(32, nsx - AS0); ++k)
+                    hits |= (uint)any16(bound16(wrow + (AS0 + k) * PS, nl, srow[AS0 + k])
+                                        >= lb) << k;
+                for (; hits; hits &= hits - 1) {
+                    const int AS = AS0 + 31 - clz(hits & -hits);
+                    const int16 pass = bound16(wrow + AS * PS, nl, srow[AS]) >= lb;
+                    if (!any16(pass)) continue;  // best has risen since
+                    cnt[SUPER_VISITS] += lanes_set(pass);
+                    for (int A = AS * KS; A < min((AS + 1) * KS, ncx); ++A) {
+                        if (STRIPS && !any16(bound16(wst + (size_t)CS * nx + A * P + u0, nl,
+                                                     smin_st[CS * ncx + A]) >= lb))
+                            continue;
+                        cnt[COARSE_BOUNDS] += (ulong)nl * (C1 - CS * KT);
+                        for (int C = CS * KT; C < C1; ++C) {
+                            if (!any16(bound16(wc + (size_t)C * nx + A * P + u0, nl,
+                                               smin_c[C * ncx + A]) >= lb))
+                                continue;
+                            coarse_tile(track, nx, slider, Ls, ny, tcol_c, scol_c, tcol,
+                                        scol, p, q, nfx, nfy, KP, KQ, A, C, u0, nl, best,
+                                        best_at, &lb, cnt);
                         }
-                        bc -= (float16)(smin_c[C * ncx + A]);
-                        if (!any16(bc >= lb)) continue;
-#if BB_STOP == 2
-                        continue;
-#endif
-                        float bs[16];
-                        STORE16(bc, bs);
-                        const int a0 = A * KP, a1 = min(a0 + KP, nfx);
-                        if (nl == 16) {
-                            // column bound of the coarse tile: track column maxima minus
-                            // slider column minima over the coarse row block
-                            {
-                                __global const float *tc = tcol_c + (size_t)C * nx + u0;
-                                __global const float *sc = scol_c + (size_t)C * Ls;
-                                const int i1 = min((A + 1) * P, Ls);
-                                float16 cb = (float16)(-FLT_MAX);
-                                for (int i = A * P; i < i1; ++i)
-                                    cb = MAXV(cb, GLOAD16(tc + i) - (float16)(sc[i]));
-                                const int16 m = cb >= lb;
-                                if (!any16(m)) continue;
-                                int lanes[16];
-                                *(intu16 *)lanes = m;
-                                for (int v = 0; v < 16; ++v) coarse_visits += lanes[v] != 0;
-                            }
-                            // fine bounds of all 16 lanes at once: column i of the tile at
-                            // positions u0 .. u0 + 15 is one contiguous load of tcol
-                            for (int c = c0; c < c1; ++c) {
-                                __global const float *tc = tcol + (size_t)c * nx + u0;
-                                __global const float *sc = scol + (size_t)c * Ls;
-                                for (int a = a0; a < a1; ++a) {
-                                    const int i0 = a * p, i1 = min(i0 + p, Ls);
-                                    float16 fb = (float16)(-FLT_MAX);
-                                    for (int i = i0; i < i1; ++i)
-                                        fb = MAXV(fb, GLOAD16(tc + i) - (float16)(sc[i]));
-                                    if (!any16(fb >= lb)) continue;
-#if BB_STOP == 3
-                                    continue;
-#endif
-                                    float fs[16];
-                                    STORE16(fb, fs);
-                                    for (int v = 0; v < 16; ++v) {
-                                        if (!(fs[v] >= best[v])) continue;
-                                        ++fine_visits;
-                                        pairs += exact_tile(track, nx, slider, Ls, ny, u0 + v,
-                                                            c * q, a * p, p, q, best + v,
-                                                            best_at + v);
-                                    }
-                                    lb = LOAD16(best);
-                                }
-                            }
-                        } else {  // the last group of the scan: lane by lane
-                            for (int v = 0; v < nl; ++v) {
-                                if (!(bs[v] >= best[v])) continue;
-                                ++coarse_visits;
-                                const int u = u0 + v;
-                                for (int c = c0; c < c1; ++c) {
-                                    __global const float *tc = tcol + (size_t)c * nx + u;
-                                    __global const float *sc = scol + (size_t)c * Ls;
-                                    for (int a = a0; a < a1; ++a) {
-                                        const int i0 = a * p, i1 = min(i0 + p, Ls);
-                                        float fb = -FLT_MAX;
-                                        for (int i = i0; i < i1; ++i)
-                                            fb = MAXV(fb, tc[i] - sc[i]);
-                                        if (!(fb >= best[v])) continue;
-                                        ++fine_visits;
-                                        pairs += exact_tile(track, nx, slider, Ls, ny, u,
-                                                            c * q, a * p, p, q, best + v,
-                                                            best_at + v);
-                                    }
-                                }
-                            }
-                        }
-                        lb = LOAD16(best);
                     }
                 }
             }
@@ -377,9 +372,5 @@ __kernel void bb_scan(__global const float *track, const int nx,
         prev_n = nl;
         prev_u0 = u0;
     }
-    work[5 * g] = pairs;
-    work[5 * g + 1] = coarse_visits;
-    work[5 * g + 2] = fine_visits;
-    work[5 * g + 3] = super_visits;
-    work[5 * g + 4] = coarse_bounds;
+    for (int k = 0; k < COUNTERS; ++k) work[COUNTERS * g + k] = cnt[k];
 }
