@@ -175,10 +175,13 @@ def test_default_method_is_pruned(device):
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 3e38])
 @pytest.mark.parametrize("where", ["track", "slider"])
+@pytest.mark.parametrize("at", [(2, 3), (-1, -1)], ids=["vector", "tail"])
 @pytest.mark.parametrize("method", METHODS)
-def test_non_finite_input_is_refused(device, bad, where, method):
-    arrays = {"track": np.zeros((5, 20), np.float32), "slider": np.zeros((5, 5), np.float32)}
-    arrays[where][2, 3] = bad
+def test_non_finite_input_is_refused(device, bad, where, at, method):
+    # 1100 track columns: more than one column chunk of the pruned column passes, and a
+    # scalar tail after the float16 loads (the last point)
+    arrays = {"track": np.zeros((9, 1100), np.float32), "slider": np.zeros((9, 41), np.float32)}
+    arrays[where][at] = bad
     with pytest.raises(ParameterError) as err:
         scan(arrays["track"], arrays["slider"], method, device=device)
     assert err.value.name == where
