@@ -168,8 +168,9 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 // keeps the prior otherwise. No real pair is -FLT_MAX (|z| <= MAX_ABS_HEIGHT).
 //   seed:   the group's best starts from exact pairs: at the previous group's contacts (the
 //           same slider point, and the same track point, at u: d0 is smooth in u on
-//           correlated surfaces, so this is already close to d0), or, for the run's first
-//           group, at every super-tile anchor (the tile's slider minimum);
+//           correlated surfaces, so this is already close to d0); the run's first group
+//           takes for them the best, at its first position, of the super tiles' anchors
+//           (each tile's slider minimum: a likely contact);
 //   super:  one bound per (position, super tile); the tiles that some lane reaches are found
 //           32 at a time without a branch per tile, so their loads overlap (most fail, and a
 //           branch per tile stalls on each load);
@@ -315,14 +316,18 @@ __kernel void bb_scan(__global const float *track, const int nx,
             best[v] = v < nl ? prior[u0 + v] : -FLT_MAX;
             best_at[v] = 0;
         }
-        // seed
+        // seed: the run's first group takes the best super anchor at u0 for the previous
+        // group's contacts
+        if (prev_n == 0) {
+            for (int t = 0; t < nsx * nsy; ++t)
+                consider_point(track, nx, slider, Ls, u0, anchor_s[t].x, anchor_s[t].y, best,
+                               best_at);
+            prev_n = 1;
+            prev_u0 = u0;
+            prev_at[0] = best_at[0];
+        }
         for (int v = 0; v < nl; ++v) {
             const int u = u0 + v;
-            if (prev_n == 0) {
-                for (int t = 0; t < nsx * nsy; ++t)
-                    consider_point(track, nx, slider, Ls, u, anchor_s[t].x, anchor_s[t].y,
-                                   best + v, best_at + v);
-            }
             for (int n = 0; n < prev_n; ++n) {
                 const int j = prev_at[n] / Ls, i = prev_at[n] % Ls, un = prev_u0 + n;
                 consider_point(track, nx, slider, Ls, u, j, i, best + v, best_at + v);
