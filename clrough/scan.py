@@ -294,7 +294,8 @@ class Scanner:
                    t[out].data)
 
         # the first pass over each surface counts its out-of-range heights: bad[0] slider,
-        # bad[1] track; the passes over derived tables count into bad[1] (they add nothing)
+        # bad[1] track; the passes over tables derived from it count into the same slot
+        # (they add nothing)
         column("column_min", slider, tiles.q, "scol", 0)
         column("column_min", t["scol"], tiles.KQ, "scol_c", 0)
         segments(t["scol_c"], tiles.P, "smin_c")
