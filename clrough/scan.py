@@ -187,6 +187,7 @@ class Scanner:
         self.pairs_evaluated = 0
         self.brute_pairs_total = 0
         self.last_stats = {}
+        self._buffers = {}
 
     def __call__(self, track, slider, contacts=False):
         """d0 (host float32, one per position) of device arrays ``track`` (ny, nx) and
@@ -223,6 +224,18 @@ class Scanner:
                 + (ncx * ncy + ncx * nsy) * 4 + nsx * nsy * 12
                 + -(-npos // self.run) * 40)
 
+    def _array(self, name, shape, dtype):
+        """Device array for the scan's buffer ``name``, on the buffer of the last call when it
+        is large enough: later slabs and draws reuse memory instead of touching fresh pages
+        (``device_bytes`` of the largest slab stays allocated while the Scanner lives)."""
+        nbytes = max(1, int(np.prod(shape)) * np.dtype(dtype).itemsize)
+        buffer = self._buffers.get(name)
+        if buffer is None or buffer.size < nbytes:
+            self._buffers[name] = None  # free the old one first
+            buffer = self._buffers[name] = cl.Buffer(self.device.context,
+                                                     cl.mem_flags.READ_WRITE, nbytes)
+        return cl_array.Array(self.device.queue, shape, dtype, data=buffer)
+
     def _tiles(self, ny, Ls):
         return Tiles(Ls, ny, *self.fine, *self.coarse, *self.super)
 
@@ -237,14 +250,14 @@ class Scanner:
         (ny, Ls), track_nx = slider.shape, track.shape[1]
         blocks, bands, rows_per_band = band_layout(npos, ny, self.device.cl_device.max_compute_units)
         queue = self.device.queue
-        partial = cl_array.empty(queue, (bands, npos), np.float32)
-        partial_row = cl_array.empty(queue, (bands, npos), np.int32)
+        partial = self._array("partial", (bands, npos), np.float32)
+        partial_row = self._array("partial_row", (bands, npos), np.int32)
         self._scan_brute(
             queue, (blocks * WORK_GROUP, bands), (WORK_GROUP, 1),
             track.data, np.int32(track_nx), slider.data, np.int32(Ls), np.int32(ny),
             np.int32(npos), np.int32(rows_per_band), partial.data, partial_row.data)
-        d0 = cl_array.empty(queue, (npos,), np.float32)
-        at = cl_array.empty(queue, (npos, 2), np.int32)
+        d0 = self._array("d0", (npos,), np.float32)
+        at = self._array("contacts", (npos, 2), np.int32)
         self._reduce_bands(queue, (npos,), None, partial.data, partial_row.data,
                            np.int32(bands), np.int32(npos), track.data, np.int32(track_nx),
                            slider.data, np.int32(Ls), d0.data, at.data)
@@ -267,8 +280,8 @@ class Scanner:
                   "tcol_c": (ncy, nx), "tcol_s": (nsy, nx), "wc": (ncy, nx), "ws": (nsy, nx),
                   "wst": (nsy, nx), "smin_c": (ncy, ncx), "smin_st": (nsy, ncx),
                   "smin_s": (nsy, nsx)}
-        t = {name: cl_array.empty(queue, shape, np.float32) for name, shape in shapes.items()}
-        t["anchor_s"] = cl_array.empty(queue, (nsy * nsx, 2), np.int32)
+        t = {name: self._array(name, shape, np.float32) for name, shape in shapes.items()}
+        t["anchor_s"] = self._array("anchor_s", (nsy * nsx, 2), np.int32)
 
         def launch(name, size, *args):
             # CPU: a fixed work-group shape, so PoCL builds each kernel once, not once per
@@ -317,16 +330,18 @@ class Scanner:
         queue = self.device.queue
         (ny, Ls), nx = slider.shape, track.shape[1]
         tiles = self._tiles(ny, Ls)
-        prior = cl_array.to_device(queue, np.ascontiguousarray(prior, np.float32))
+        prior_host = np.ascontiguousarray(prior, np.float32)
+        prior = self._array("prior", prior_host.shape, np.float32)
+        prior.set(prior_host)
         (nfx, nfy), (ncx, ncy), (nsx, nsy) = tiles.fine, tiles.coarse, tiles.super
         bad = cl_array.zeros(queue, (2,), np.int32)
         t = self._tables(track, slider, tiles, bad)
         refuse_out_of_range(bad.get())
-        d0 = cl_array.empty(queue, (npos,), np.float32)
-        at = cl_array.empty(queue, (npos, 2), np.int32)
+        d0 = self._array("d0", (npos,), np.float32)
+        at = self._array("contacts", (npos, 2), np.int32)
         run = self.run
         items = -(-npos // run)
-        work = cl_array.empty(queue, (items, 5), np.uint64)
+        work = self._array("work", (items, 5), np.uint64)
         i32 = np.int32
         self._k["bb_scan"](
             queue, (items,), self._local, track.data, i32(nx), slider.data, i32(Ls), i32(ny),
