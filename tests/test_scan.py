@@ -40,7 +40,6 @@ def assert_slabs_exact(device, scanner, Ls, nx, rows):
         assert np.array_equal(slabs.contacts, ref_at)
 
 
-
 def assert_scanner_exact(device, track, slider, **options):
     """Both methods on device arrays equal the reference (d0 and contacts)."""
     ref, ref_at = scan_reference(track.get(), slider.get(), contacts=True)
@@ -167,6 +166,20 @@ def test_work_counters(device):
     assert brute.pairs_evaluated == full == pruned.brute_pairs_total
     assert 0 < pruned.pairs_evaluated < full / 10
     assert pruned.last_stats["method"] == "pruned"
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_one_scanner_for_changing_shapes(device, method):
+    """A Scanner reuses its buffers: scans that grow, shrink and grow again all stay exact."""
+    scanner = Scanner(device, method)
+    for Ls, nx in [(60, 400), (9, 30), (130, 500), (60, 400)]:
+        track = RNG.standard_normal((Ls, nx)).astype(np.float32)
+        slider = RNG.standard_normal((Ls, Ls)).astype(np.float32)
+        ref, ref_at = scan_reference(track, slider, contacts=True)
+        put = [cl_array.to_device(device.queue, a) for a in (track, slider)]
+        d0, at = scanner(*put, contacts=True)
+        assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32))
+        assert np.array_equal(at, ref_at)
 
 
 def test_default_method_is_pruned(device):
