@@ -149,8 +149,8 @@ class Scanner:
     Attributes
     ----------
     pairs_evaluated : int
-        Exact subtract-and-max pairs evaluated by all calls (the pruned scan also computes
-        one exact anchor pair per tile bound, counted in ``last_stats``).
+        Exact subtract-and-max pairs evaluated by all calls (for the pruned scan, the pairs
+        of the tiles it visits and those that seed its search).
     brute_pairs_total : int
         The pairs brute force would have evaluated for the same calls.
     last_stats : dict

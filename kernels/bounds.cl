@@ -178,7 +178,9 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 //   column: the coarse tile's column bound, then its fine tiles' bounds, then the exact
 //           pairs of fine tiles whose bound reaches best.
 // No atomics, no lists: each position's result is computed by one work-item, so it is
-// deterministic. Work counters per work-item (cnt): see below.
+// deterministic. Work counters per work-item (cnt): exact pairs (seeds included), lanes
+// passing a coarse column bound, fine tiles evaluated exactly (per lane), lanes passing a
+// super-tile bound, lanes whose coarse rectangle bound was computed.
 enum { PAIRS, COARSE_VISITS, FINE_VISITS, SUPER_VISITS, COARSE_BOUNDS, COUNTERS };
 
 inline void consider(float v, uint at, float *best, uint *best_at)
@@ -189,13 +191,15 @@ inline void consider(float v, uint at, float *best, uint *best_at)
     }
 }
 
-// The pair of slider point (j, i) at position u, if i is a slider column.
-inline void consider_point(__global const float *track, int nx, __global const float *slider,
-                           int Ls, int u, int j, int i, float *best, uint *best_at)
+// The pair of slider point (j, i) at position u, if i is a slider column; returns the
+// number of pairs evaluated (0 or 1).
+inline int consider_point(__global const float *track, int nx, __global const float *slider,
+                          int Ls, int u, int j, int i, float *best, uint *best_at)
 {
-    if (i >= 0 && i < Ls)
-        consider(track[(size_t)j * nx + i + u] - slider[(size_t)j * Ls + i],
-                 (uint)j * Ls + i, best, best_at);
+    if (i < 0 || i >= Ls) return 0;
+    consider(track[(size_t)j * nx + i + u] - slider[(size_t)j * Ls + i], (uint)j * Ls + i,
+             best, best_at);
+    return 1;
 }
 
 // Every pair of the fine tile with corner (j0, i0) at position u; returns their number.
@@ -320,8 +324,8 @@ __kernel void bb_scan(__global const float *track, const int nx,
         // group's contacts
         if (prev_n == 0) {
             for (int t = 0; t < nsx * nsy; ++t)
-                consider_point(track, nx, slider, Ls, u0, anchor_s[t].x, anchor_s[t].y, best,
-                               best_at);
+                cnt[PAIRS] += consider_point(track, nx, slider, Ls, u0, anchor_s[t].x,
+                                             anchor_s[t].y, best, best_at);
             prev_n = 1;
             prev_u0 = u0;
             prev_at[0] = best_at[0];
@@ -330,8 +334,10 @@ __kernel void bb_scan(__global const float *track, const int nx,
             const int u = u0 + v;
             for (int n = 0; n < prev_n; ++n) {
                 const int j = prev_at[n] / Ls, i = prev_at[n] % Ls, un = prev_u0 + n;
-                consider_point(track, nx, slider, Ls, u, j, i, best + v, best_at + v);
-                consider_point(track, nx, slider, Ls, u, j, i + un - u, best + v, best_at + v);
+                cnt[PAIRS] += consider_point(track, nx, slider, Ls, u, j, i, best + v,
+                                             best_at + v)
+                              + consider_point(track, nx, slider, Ls, u, j, i + un - u,
+                                               best + v, best_at + v);
             }
         }
         // lanes past nl never pass: best = FLT_MAX, bounds -FLT_MAX
