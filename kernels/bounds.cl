@@ -107,7 +107,7 @@ __kernel void segment_min(__global const float *a, const int n, const int nrows,
 
 // Anchor of super tile (AS, CS): a slider point (j, i) holding its minimum smin_s, the first
 // in row-major order within the first coarse tile (in row-major order of tiles) holding it.
-// It seeds the search with a likely contact (kernels' bb_scan).
+// It seeds the search with a likely contact (bb_scan below).
 __kernel void super_anchors(__global const float *slider, const int Ls, const int ny,
                             __global const float *smin_c, const int ncx, const int ncy,
                             __global const float *smin_s, const int nsx, const int nsy,
