@@ -203,7 +203,7 @@ class Scanner:
         npos = check_shapes(track.shape, slider.shape)
         if self.method == "pruned":
             d0, at, stats = self._pruned(track, slider, npos, prior)
-        else:
+        else:  # the pruned scan checks its inputs in its own first passes over them
             refuse_out_of_range([self._count_out_of_range(z).get() for z in (slider, track)])
             d0, at, stats = self._brute(track, slider, npos)
         self.last_stats = stats
