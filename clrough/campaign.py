@@ -8,7 +8,7 @@ A campaign file (TOML)::
     # kL_factor = 1.0      # optional: kL = kL_factor / L
 
     [constraints]          # optional; cases that break one are skipped
-    max_Ls = 17000         # slider points per side must stay below this (the paper's limit)
+    max_Ls = 17000         # L/dx_max, dx_max = 1/(12 ks), must stay below this (the paper's limit)
 
     [[grid]]               # one or more grids; each is the product of its three axes
     alpha = [3.2, 4.0]                                      # a list of values ...
@@ -122,7 +122,7 @@ def parse_campaign(spec, name="campaign"):
                 cases.append(case)
         if not any(case in cases for case in grid_cases):
             raise ParameterError(where, "a grid with at least one case meeting the constraints"
-                                 f" (kL < kl, Ls < max_Ls={max_Ls}); none does")
+                                 f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does")
     return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), draws=draws,
                     seed=seed, fft=fft, scan=scan, kL_factor=float(kL_factor))
 
@@ -173,10 +173,10 @@ def _violation(case, kL_factor, max_Ls):
     from .model import Model
     alpha, b, L = case
     try:
-        Ls = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor).grid.Ls
+        points = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor).L_over_dx_max
     except ParameterError as exc:
         return str(exc)
-    return None if Ls < max_Ls else f"Ls={Ls} >= max_Ls={max_Ls}"
+    return None if points < max_Ls else f"L/dx_max={points:.0f} >= max_Ls={max_Ls}"
 
 
 # --- running on Dask ------------------------------------------------------------------------

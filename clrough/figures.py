@@ -105,7 +105,7 @@ def case_analysis(case):
     """:func:`clrough.analysis.analyze` of a case, with the call of ``analyze_run``."""
     d0, summary, _ = unpack_case(case)
     params, grid = summary["params"], summary["grid"]
-    return analysis.analyze(d0, grid["dU"], ks_tilde=1.0 / (12 * grid["dU"]),
+    return analysis.analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"],
                             b=params.get("b"), L_tilde=params.get("L_tilde"),
                             delta_z=summary.get("delta_z"))
 
@@ -609,7 +609,7 @@ def fig8_psd_d0(cases, analyses=None):
     sigma2 = float(np.mean(np.asarray(d0, float).var(axis=1)))
     S0 = float(analysis.plateau_level(kl, sigma2))
     model = analysis.model_psd(k, kl, S0)
-    ks = 1.0 / (12 * summary["grid"]["dU"])
+    ks = summary["grid"]["ks_tilde"]
     alpha_star = result["spectral"]["alpha_star"]["value"]
     fig = Figure(figsize=(6.4, 4.2), layout="constrained")
     ax = fig.subplots()

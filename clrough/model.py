@@ -3,10 +3,13 @@
 Conventions (see ``docs/conventions.md``): wavenumbers in cycles per unit length,
 ``k = 1/wavelength``; radial moments ``M_i = 2*pi * int k**(i+1) S(k) dk``;
 ``Rq = sqrt(M0)``, ``lambda0 = sqrt(M0/M2)/2``, ``delta_z = sqrt(1 - M1**2/(M0*M2))``.
-The PSD is zero below ``kL`` (default ``1/L``) and above ``ks``; the grid step is
-``dx = 1/(12*ks)``.
+The PSD is zero below ``kL`` (default ``1/L``) and above ``ks``. The grid (:meth:`Model.grid`):
+``Ls`` is the smallest FFT-friendly count (prime factors <= ``FFT_SMOOTH_BOUND``) at or above
+``L/dx_max`` with ``dx_max = 1/(12*ks)``, and ``dx = L/Ls``: the slider is exactly ``L`` wide,
+so its fundamental ``1/L`` is ``kL`` itself.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,8 +17,37 @@ from scipy.optimize import brentq
 
 from .errors import ParameterError
 
-POINTS_PER_SHORTEST_WAVELENGTH = 12
+POINTS_PER_SHORTEST_WAVELENGTH = 12  # at least: dx <= 1/(12 ks)
 TRACK_FACTOR = 5
+FFT_SMOOTH_BOUND = 5  # largest prime factor of a grid count (bench/fftlen.py)
+GRID_RULE = (f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH_BOUND}, "
+             "dx = L/Ls, dx_max = 1/(12 ks); modes kL <= |k| <= ks decided on lattice indices")
+MAX_LS = 2**26  # slider points per side: 5 Ls track columns stay within int32 indices
+
+
+def smooth_ceil(n, bound=FFT_SMOOTH_BOUND):
+    """The smallest integer ``>= n`` whose prime factors are all ``<= bound`` (2 <= bound <= 13).
+
+    Enumerates the products of the odd primes' powers below the next power of two, each
+    completed by a power of two: ``O(log(n)**(primes - 1))`` steps, no search over integers.
+    """
+    n = max(1, int(n))
+    primes = [p for p in (3, 5, 7, 11, 13) if p <= bound]
+    best = 1 << (n - 1).bit_length()  # a power of two is always smooth
+
+    def search(value, i):
+        nonlocal best
+        if i == len(primes):
+            while value < n:
+                value *= 2
+            best = min(best, value)
+            return
+        while value < best:
+            search(value, i + 1)
+            value *= primes[i]
+
+    search(1, 0)
+    return best
 
 
 def _power_integral(a, b, p):
@@ -60,10 +92,13 @@ class PSD:
     def __call__(self, k):
         """S(k) for radial wavenumbers k (cycles per length), length**4."""
         k = np.asarray(k, dtype=float)
+        return np.where((k >= self.kL) & (k <= self.ks), self.level(k), 0.0)
+
+    def level(self, k):
+        """S(k) without the band limits: ``S0`` below ``kl``, ``S0 (kl/k)**alpha`` above."""
+        k = np.asarray(k, dtype=float)
         with np.errstate(divide="ignore"):
-            tail = self.S0 * (self.kl / k) ** self.alpha
-        s = np.where(k < self.kl, self.S0, tail)
-        return np.where((k >= self.kL) & (k <= self.ks), s, 0.0)
+            return np.where(k < self.kl, self.S0, self.S0 * (self.kl / k) ** self.alpha)
 
     def moment(self, i):
         """Radial moment ``M_i = 2*pi int k**(i+1) S(k) dk`` in closed form.
@@ -118,12 +153,19 @@ class PSD:
 class Grid:
     """Sizes of the discretised slider and track (points), and the grid step ``dx`` (length).
 
-    Arrays are stored ``[y, x]`` with x, the sliding direction, contiguous.
+    Arrays are stored ``[y, x]`` with x, the sliding direction, contiguous. The slider's side
+    is ``L = Ls * dx``: both surfaces are periodic over the spectral lattice of their own
+    shape, ``k = (mx / (nx dx), my / (ny dx))`` in cycles per length.
     """
 
     Ls: int
     dx: float
     track_factor: int = TRACK_FACTOR
+
+    @property
+    def L(self):
+        """Slider side ``Ls * dx``, length units."""
+        return self.Ls * self.dx
 
     @property
     def slider_shape(self):
@@ -137,6 +179,49 @@ class Grid:
     def positions(self):
         """Number of slider positions u = 0 ... (track_factor - 1) * Ls."""
         return (self.track_factor - 1) * self.Ls + 1
+
+
+@dataclass(frozen=True)
+class LatticeBand:
+    """The modes of an ``ny x nx`` surface that lie in the PSD's band ``kL <= |k| <= ks``.
+
+    Mode ``(mx, my)`` has ``k = (mx/(nx dx), my/(ny dx))``. With ``g = gcd(nx, ny)``,
+    ``q = (mx wx)**2 + (my wy)**2`` (``wx = ny/g``, ``wy = nx/g``) is the integer
+    ``|k|**2 (nx ny dx/g)**2``; a mode is in the band when ``q_lo <= q <= q_hi``. The bounds
+    are rounded outward by a relative 1e-9, so a mode meant to sit on kL or ks (the slider's
+    fundamental ``1/L`` above all) is never lost to floating-point rounding; lattice values
+    of ``q`` are integers, far apart compared with that margin.
+    """
+
+    wx: int
+    wy: int
+    q_lo: int
+    q_hi: int
+
+    MARGIN = 1e-9
+
+    @classmethod
+    def of(cls, psd, shape, dx):
+        """The band of ``psd`` on a surface of ``shape = (ny, nx)`` with grid step ``dx``."""
+        ny, nx = shape
+        g = math.gcd(nx, ny)
+        scale = nx * ny * dx / g  # length: q = (|k| scale)**2
+        band = cls(wx=ny // g, wy=nx // g,
+                   q_lo=math.ceil((psd.kL * scale) ** 2 * (1 - cls.MARGIN)),
+                   q_hi=math.floor((psd.ks * scale) ** 2 * (1 + cls.MARGIN)))
+        if (nx // 2 * band.wx) ** 2 + (ny // 2 * band.wy) ** 2 >= 2**63:
+            raise ParameterError("shape", "small enough for 64-bit lattice indices", shape)
+        return band
+
+    @property
+    def columns(self):
+        """Half-spectrum columns that hold the band: ``mx <= sqrt(q_hi)/wx``, plus ``mx = 0``."""
+        return math.isqrt(self.q_hi) // self.wx + 1
+
+    def contains(self, mx, my):
+        """Whether modes ``(mx, my)`` (integer arrays) are in the band."""
+        q = (np.asarray(mx, np.int64) * self.wx) ** 2 + (np.asarray(my, np.int64) * self.wy) ** 2
+        return (q >= self.q_lo) & (q <= self.q_hi)
 
 
 @dataclass(frozen=True)
@@ -196,10 +281,39 @@ class Model:
         return 4 / np.pi * self.L_tilde**2
 
     @property
+    def L_over_dx_max(self):
+        """``L / dx_max`` with ``dx_max = 1/(12 ks)``: the paper's points per side (a float)."""
+        return self.L * POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks
+
+    @property
     def grid(self):
-        """The grid: ``dx = 1/(12 ks)`` and ``Ls = round(L/dx)`` points per slider side."""
-        dx = 1.0 / (POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks)
-        return Grid(Ls=max(1, int(round(self.L / dx))), dx=dx, track_factor=self.track_factor)
+        """The grid: ``Ls`` the smallest smooth count ``>= L/dx_max`` and ``dx = L/Ls``.
+
+        ``dx <= 1/(12 ks)`` (at least twelve points per shortest wavelength) and the slider is
+        exactly ``L`` wide, so its fundamental modes ``|k| = 1/L`` lie on the lattice at
+        ``kL`` (default ``1/L``); every FFT length (``Ls``, ``track_factor * Ls``) has prime
+        factors ``<= FFT_SMOOTH_BOUND`` when ``track_factor`` has.
+        """
+        points = self.L_over_dx_max
+        if not points <= MAX_LS:
+            raise ParameterError("L_tilde", f"small enough for at most {MAX_LS} points per side "
+                                 f"(L/dx = {points:.4g})", self.L_tilde)
+        # a hair of tolerance: L/dx_max = 500.0000000001 from rounding still needs 500 points
+        Ls = smooth_ceil(math.ceil(points * (1 - 1e-12)))
+        return Grid(Ls=Ls, dx=self.L / Ls, track_factor=self.track_factor)
+
+    def grid_record(self):
+        """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""
+        grid, lambda0 = self.grid, self.psd.lambda0
+        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
+                "positions": grid.positions, "dx": grid.dx, "dU": grid.dx / lambda0,
+                "L": grid.L, "dx_max": 1 / (POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks),
+                "L_over_dx_max": self.L_over_dx_max, "ks_tilde": self.psd.ks * lambda0,
+                "rule": GRID_RULE}
+
+    def band(self, shape):
+        """The :class:`LatticeBand` of this model's PSD on a surface of ``shape`` (its grid)."""
+        return LatticeBand.of(self.psd, shape, self.grid.dx)
 
 
 def _smallest_L_tilde(alpha, b, kL_factor):

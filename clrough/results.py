@@ -75,7 +75,7 @@ def analyze_run(path):
     """
     d0, summary = load_run(path)
     params, grid = summary["params"], summary["grid"]
-    result = analyze(d0, grid["dU"], ks_tilde=1.0 / (12 * grid["dU"]), b=params.get("b"),
+    result = analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"], b=params.get("b"),
                      L_tilde=params.get("L_tilde"), delta_z=summary.get("delta_z"))
     measured = {k: result["moments"][k]["value"] for k in ("mean", "std", "skew")}
     result["theory"] = theory(summary)

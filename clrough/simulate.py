@@ -152,8 +152,6 @@ def _params(model, draws, seed):
 
 
 def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
-    grid = model.grid
-    lambda0 = 1.0 if isinstance(model, WhiteNoise) else model.psd.lambda0
     stats = moments(d0)
     per_draw = [dict(zip(stats["per_draw"], values))
                 for values in zip(*stats["per_draw"].values())]
@@ -161,8 +159,7 @@ def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
         "schema_version": SCHEMA_VERSION,
         "version": __version__,
         "params": _params(model, draws, seed),
-        "grid": {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
-                 "dx": grid.dx, "positions": grid.positions, "dU": grid.dx / lambda0},
+        "grid": model.grid_record(),
         "N": float(model.N),
         "delta_z": None if isinstance(model, WhiteNoise) else float(model.psd.delta_z),
         "per_draw": per_draw,

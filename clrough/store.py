@@ -25,7 +25,7 @@ import numpy as np
 from .errors import ParameterError
 from .io import write_bytes
 
-RESULT_VERSION = 1  # bump when a code change alters the d0 a task produces
+RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: smooth grid, dx = L/Ls)
 
 
 NOT_RESULT_AFFECTING = ("scan",)  # both scan methods give the same d0, bit for bit
@@ -162,7 +162,7 @@ def summary_row(d0, summary):
     from .results import theory
     params, grid = summary["params"], summary["grid"]
     th = theory(summary)
-    spectral = analyze(d0, grid["dU"], ks_tilde=1 / (12 * grid["dU"]))["spectral"]
+    spectral = analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"])["spectral"]
     row = {"alpha": params["alpha"], "b": params["b"], "L_tilde": params["L_tilde"],
            "N": summary["N"], "delta_z": summary["delta_z"], "draws": params["draws"]}
     for k in ("mean", "std", "skew"):

@@ -42,6 +42,13 @@ class WhiteNoise:
     def N(self):
         return float(self.Ls) ** 2
 
+    def grid_record(self):
+        """The grid as recorded in ``summary.json`` (lengths in grid steps)."""
+        grid = self.grid
+        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
+                "positions": grid.positions, "dx": 1.0, "dU": 1.0, "L": float(grid.Ls),
+                "ks_tilde": 1 / 12, "rule": "white noise: Ls given, dx = 1"}
+
 
 def split_seed(seed):
     """The Philox key (two 32-bit words) of a seed in [0, 2**64)."""
@@ -82,21 +89,20 @@ class SurfaceGenerator:
             return 0  # no spectrum: heights are drawn directly
         if not self.fft.band_limited:
             return full
-        # kx = ix / (nx dx) <= ks; two spare columns absorb float32 rounding of |k| <= ks
-        return min(full, int(nx * self.model.grid.dx * self.model.psd.ks) + 3)
+        return min(full, self.model.band(shape).columns)
 
     def spectrum(self, shape, seed, draw, surface, ncols=None):
         """Half spectrum (device, complex64, ``(ny, ncols)``; default ``nx//2 + 1``)."""
         ny, nx = shape
         ncols = nx // 2 + 1 if ncols is None else ncols
-        psd, dx = self.model.psd, self.model.grid.dx
+        psd, dx, band = self.model.psd, self.model.grid.dx, self.model.band(shape)
         out = cl_array.empty(self.device.queue, (ny, ncols), np.complex64)
-        f32 = np.float32
+        f32, i64 = np.float32, np.int64
         self._fill_spectrum(
             self.device.queue, (ncols, ny), None, out.data,
-            np.int32(nx), np.int32(ny), np.int32(ncols), f32(dx), f32(psd.S0), f32(psd.kL),
-            f32(psd.kl), f32(psd.ks), f32(psd.alpha), *split_seed(seed), np.uint32(draw),
-            np.uint32(surface))
+            np.int32(nx), np.int32(ny), np.int32(ncols), f32(dx), f32(psd.S0), f32(psd.kl),
+            f32(psd.alpha), i64(band.wx), i64(band.wy), i64(band.q_lo), i64(band.q_hi),
+            *split_seed(seed), np.uint32(draw), np.uint32(surface))
         return out
 
     def heights(self, shape, seed, draw, surface):
@@ -192,7 +198,8 @@ def spectrum_reference(model, shape, seed, draw, surface):
     ix = np.arange(nx // 2 + 1)[None, :]
     iy = np.arange(ny)[:, None]
     ky = np.where(2 * iy <= ny, iy, iy - ny)
-    S = psd(np.hypot(ix / (nx * dx), ky / (ny * dx)))
+    in_band = model.band(shape).contains(ix, ky)
+    S = np.where(in_band, psd.level(np.hypot(ix / (nx * dx), ky / (ny * dx))), 0.0)
     own_column = (ix == 0) | (2 * ix == nx)
     self_conjugate = own_column & ((ky == 0) | (2 * ky == ny))
     sign = np.where(own_column & (ky < 0), -1, 1)

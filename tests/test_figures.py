@@ -40,9 +40,9 @@ def _data(out, name):
 def _analysis(case):
     """The analysis of a case, called as ``clrough analyze`` does (results.analyze_run)."""
     d0, summary = case
-    p, dU = summary["params"], summary["grid"]["dU"]
-    return analysis.analyze(d0, dU, ks_tilde=1 / (12 * dU), b=p["b"], L_tilde=p["L_tilde"],
-                            delta_z=summary["delta_z"])
+    p, grid = summary["params"], summary["grid"]
+    return analysis.analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"], b=p["b"],
+                            L_tilde=p["L_tilde"], delta_z=summary["delta_z"])
 
 
 def _find(campaign, point):

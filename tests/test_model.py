@@ -47,7 +47,8 @@ def test_dimensionless_units(alpha, b, L_tilde):
 def test_physics_md_checkpoints():
     m = Model.from_dimensionless(4.0, 0.46, 1389)
     assert m.psd.lambda0 * m.psd.ks == pytest.approx(1.0145, abs=1e-4)
-    assert m.grid.Ls == 16909
+    assert round(m.L_over_dx_max) == 16909  # the paper's count at dx = 1/(12 ks)
+    assert m.grid.Ls == 17280 and m.grid.L == pytest.approx(1389, rel=1e-14)  # 2**7 3**3 5
     assert Model.from_dimensionless(3.2, 0.46, 44).psd.delta_z == pytest.approx(0.41, abs=0.005)
     assert Model.from_dimensionless(3.2, 0.46, 44).N == pytest.approx(4 / np.pi * 44**2)
 

@@ -53,7 +53,7 @@ def test_dry_run_prints_the_plan_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["simulate", *CASE, "--L", "1389", "--dry-run", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "16909 x 84545" in text and "slabs" in text and "GiB" in text
+    assert "17280 x 86400" in text and "slabs" in text and "GiB" in text
     assert not out.exists()
 
 

@@ -4,16 +4,20 @@ import pytest
 from clrough.model import Model
 from clrough.surface import (SLIDER, TRACK, SurfaceGenerator, WhiteNoise, heights_reference)
 
-# L_tilde 8 (Ls = 97, a prime: track 97 x 485) and 11.3 (Ls = 137, prime), b = 0.46 and 0.1
+# L_tilde 8 (Ls = 96), 11.3 (Ls = 288) and 9 (Ls = 80), b = 0.46, 0.1 and 1
 CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]
 
 
 @pytest.mark.parametrize("alpha, b, L", CASES)
-@pytest.mark.parametrize("surface", [SLIDER, TRACK])
+@pytest.mark.parametrize("surface", [SLIDER, TRACK, "prime"])
 def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface):
+    """Slabs of the grid's surfaces, and of a surface of prime sides (97 x 487), equal the
+    whole surface; any shape streams, not only the grid's smooth ones."""
     model = Model.from_dimensionless(alpha, b, L)
     gen = SurfaceGenerator(device, model)
-    shape = model.grid.slider_shape if surface == SLIDER else model.grid.track_shape
+    shape = {SLIDER: model.grid.slider_shape, TRACK: model.grid.track_shape,
+             "prime": (97, 487)}[surface]
+    surface = SLIDER if surface == "prime" else surface
     whole = gen.heights(shape, 3, 1, surface).get()
     stream = gen.stream(shape, 3, 1, surface)
     for rows in (1, 7, 64):
