@@ -197,6 +197,7 @@ class LatticeBand:
     wy: int
     q_lo: int
     q_hi: int
+    scale: float  # nx ny dx / g, length: q = (|k| scale)**2
 
     MARGIN = 1e-9
 
@@ -205,10 +206,10 @@ class LatticeBand:
         """The band of ``psd`` on a surface of ``shape = (ny, nx)`` with grid step ``dx``."""
         ny, nx = shape
         g = math.gcd(nx, ny)
-        scale = nx * ny * dx / g  # length: q = (|k| scale)**2
+        scale = nx * ny * dx / g
         band = cls(wx=ny // g, wy=nx // g,
                    q_lo=math.ceil((psd.kL * scale) ** 2 * (1 - cls.MARGIN)),
-                   q_hi=math.floor((psd.ks * scale) ** 2 * (1 + cls.MARGIN)))
+                   q_hi=math.floor((psd.ks * scale) ** 2 * (1 + cls.MARGIN)), scale=scale)
         if (nx // 2 * band.wx) ** 2 + (ny // 2 * band.wy) ** 2 >= 2**63:
             raise ParameterError("shape", "small enough for 64-bit lattice indices", shape)
         return band
@@ -217,6 +218,11 @@ class LatticeBand:
     def columns(self):
         """Half-spectrum columns that hold the band: ``mx <= sqrt(q_hi)/wx``, plus ``mx = 0``."""
         return math.isqrt(self.q_hi) // self.wx + 1
+
+    @property
+    def rows(self):
+        """Largest ``|my|`` in the band: ``sqrt(q_hi)/wy``."""
+        return math.isqrt(self.q_hi) // self.wy
 
     def contains(self, mx, my):
         """Whether modes ``(mx, my)`` (integer arrays) are in the band."""

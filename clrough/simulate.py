@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyopencl.array as cl_array
 from tqdm import tqdm
 
 from . import __version__
@@ -75,6 +76,7 @@ class Simulation:
         if not (isinstance(draws, (int, np.integer)) and draws >= 1):
             raise ParameterError("draws", "an integer >= 1", draws)
         self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
+        self._slabs = None
         self.device = device if isinstance(device, Device) else Device(device)
         self.generator = SurfaceGenerator(self.device, model, fft)
         self.scanner = Scanner(self.device, scan)
@@ -83,8 +85,9 @@ class Simulation:
                              + grid.track_shape[0] * grid.track_shape[1])
                 if keep_surfaces else 0)
         self.plan = make_plan(
-            grid, self.draws, self.generator.columns,
-            self.generator.white or self.generator.fft.band_limited, self.device,
+            grid, self.draws,
+            [self.generator.stream_bytes(s) for s in (grid.slider_shape, grid.track_shape)],
+            self.generator.streamed, self.device,
             lambda rows: self.scanner.device_bytes(rows, grid.Ls, grid.track_shape[1]),
             max_memory=max_memory, extra_host_bytes=kept)
 
@@ -109,14 +112,16 @@ class Simulation:
         one draw, generated and scanned slab by slab; adds its times to ``timings``."""
         grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
-        slider = gen.stream(grid.slider_shape, seed, draw, SLIDER)
-        track = gen.stream(grid.track_shape, seed, draw, TRACK)
+        slider = gen.stream(grid.slider_shape, seed, draw, SLIDER, reuse=True)
+        track = gen.stream(grid.track_shape, seed, draw, TRACK, reuse=True)
         timings["generate_s"] += time.perf_counter() - t0
         slabs = SlabMax(self.scanner, grid.positions)
         kept = []
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
-            slider_rows, track_rows = slider.rows(y0, y1), track.rows(y0, y1)
+            slider_rows, track_rows = (
+                stream.rows(y0, y1, out=None if slab is None else slab[:y1 - y0])
+                for stream, slab in zip((slider, track), self._slab_buffers()))
             queue.finish()
             t1 = time.perf_counter()
             slabs.add(track_rows, slider_rows, y0)
@@ -124,10 +129,21 @@ class Simulation:
             timings["scan_s"] += time.perf_counter() - t1
             if self.keep_surfaces:
                 kept.append((slider_rows.get(), track_rows.get()))
-            del slider_rows, track_rows  # the next slab replaces these buffers, not joins them
         rq_star = np.float32(np.sqrt(2.0) * (1.0 if gen.white else self.model.psd.Rq))
         surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
         return slabs.d0 / rq_star, slabs.contacts, surfaces
+
+
+    def _slab_buffers(self):
+        """Device arrays of one slab of slider and track rows, made once and reused (None,
+        None when the surfaces come whole)."""
+        if not self.generator.streamed:
+            return None, None
+        if self._slabs is None:
+            rows, grid, queue = self.plan.slab_rows, self.model.grid, self.device.queue
+            self._slabs = tuple(cl_array.empty(queue, (rows, shape[1]), np.float32)
+                                for shape in (grid.slider_shape, grid.track_shape))
+        return self._slabs
 
 
 def simulate(model, draws=1, seed=0, device=None, fft=None, scan="pruned", progress=False,

@@ -17,6 +17,7 @@ from .fft import make_backend
 from .model import TRACK_FACTOR, Grid
 
 SLIDER, TRACK = 0, 1
+FLOAT32, COMPLEX64 = 4, 8  # bytes
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,9 @@ def split_seed(seed):
 class SurfaceGenerator:
     """Topographies of a :class:`~clrough.model.Model` (or :class:`WhiteNoise`) on a device.
 
+    Streams made with ``reuse=True`` (:meth:`stream`) share one set of buffers per shape
+    across draws: fresh pages are slow to touch, and a draw at L~ = 1389 needs gigabytes.
+
     Parameters
     ----------
     device : clrough.device.Device
@@ -76,6 +80,7 @@ class SurfaceGenerator:
         program = device.program("spectrum")
         self._fill_spectrum = cl.Kernel(program, "fill_spectrum")  # one Kernel each: reused
         self._fill_white = cl.Kernel(program, "fill_white")
+        self._workspaces = {}  # shape -> _Workspace of the streams made with reuse=True
 
     @property
     def fft_name(self):
@@ -91,17 +96,55 @@ class SurfaceGenerator:
             return full
         return min(full, self.model.band(shape).columns)
 
-    def spectrum(self, shape, seed, draw, surface, ncols=None):
-        """Half spectrum (device, complex64, ``(ny, ncols)``; default ``nx//2 + 1``)."""
+    def band_rows(self, shape):
+        """``(pos_rows, rows)`` of the spectrum rows that hold the band ``|ky| <= ks``.
+
+        The rows ``ky = 0 .. pos_rows - 1``, then ``ky = pos_rows - rows .. -1`` (see
+        ``kernels/spectrum.cl``); all ``ny`` rows when the band reaches past half of them.
+        """
+        ny = shape[0]
+        top = self.model.band(shape).rows
+        return (ny // 2 + 1, ny) if 2 * top + 1 >= ny else (top + 1, 2 * top + 1)
+
+    @property
+    def streamed(self):
+        """Whether surfaces come in slabs of rows (host FFT, white noise), else whole."""
+        return self.white or self.fft.band_limited
+
+    def stream_bytes(self, shape):
+        """``(host, device, largest device buffer)`` bytes a stream of ``shape`` holds.
+
+        Streamed: the kept columns (host) and the band of the spectrum (device); the slab's
+        rows belong to the caller. Whole: the spectrum and the surface on the device.
+        """
+        ny, nx = shape
+        if self.white:
+            return 0, 0, 0
+        if self.fft.band_limited:
+            ncols = self.columns(shape)
+            band = self.band_rows(shape)[1] * ncols * COMPLEX64
+            return ny * ncols * COMPLEX64, band, band
+        spectrum, heights = ny * (nx // 2 + 1) * COMPLEX64, ny * nx * FLOAT32
+        return 0, spectrum + heights, max(spectrum, heights)
+
+    def spectrum(self, shape, seed, draw, surface, ncols=None, rows=None, out=None):
+        """Half spectrum (device, complex64, ``(rows, ncols)``; default ``(ny, nx//2 + 1)``).
+
+        ``rows = (pos_rows, rows)`` as :meth:`band_rows` gives; ``out`` a device array of
+        that shape to fill instead of a new one.
+        """
         ny, nx = shape
         ncols = nx // 2 + 1 if ncols is None else ncols
+        pos_rows, nrows = (ny // 2 + 1, ny) if rows is None else rows
         psd, dx, band = self.model.psd, self.model.grid.dx, self.model.band(shape)
-        out = cl_array.empty(self.device.queue, (ny, ncols), np.complex64)
-        f32, i64 = np.float32, np.int64
+        if out is None:
+            out = cl_array.empty(self.device.queue, (nrows, ncols), np.complex64)
+        f32, i32, i64 = np.float32, np.int32, np.int64
         self._fill_spectrum(
-            self.device.queue, (ncols, ny), None, out.data,
-            np.int32(nx), np.int32(ny), np.int32(ncols), f32(dx), f32(psd.S0), f32(psd.kl),
-            f32(psd.alpha), i64(band.wx), i64(band.wy), i64(band.q_lo), i64(band.q_hi),
+            self.device.queue, (ncols, nrows), None, out.data,
+            i32(nx), i32(ny), i32(ncols), i32(pos_rows), i32(nrows),
+            f32(np.sqrt(nx * ny * psd.S0) / dx), f32(psd.kl**2), f32(1 / band.scale**2),
+            f32(psd.alpha / 4), i64(band.wx), i64(band.wy), i64(band.q_lo), i64(band.q_hi),
             *split_seed(seed), np.uint32(draw), np.uint32(surface))
         return out
 
@@ -109,9 +152,18 @@ class SurfaceGenerator:
         """Heights (device, float32, ``shape = (ny, nx)``, x contiguous), height units."""
         return self.stream(shape, seed, draw, surface).rows(0, shape[0])
 
-    def stream(self, shape, seed, draw, surface):
-        """The surface as a :class:`Stream` of row slabs (see there)."""
-        return Stream(self, tuple(shape), seed, draw, surface)
+    def stream(self, shape, seed, draw, surface, reuse=False):
+        """The surface as a :class:`Stream` of row slabs (see there).
+
+        With ``reuse=True`` the stream takes this generator's buffers for ``shape``, and an
+        earlier stream of that shape made so can no longer be read (it raises).
+        """
+        shape = tuple(shape)
+        workspace = None
+        if reuse:
+            workspace = self._workspaces.setdefault(shape, _Workspace())
+            workspace.owner = object()
+        return Stream(self, shape, seed, draw, surface, workspace)
 
     def slider(self, seed, draw):
         return self.heights(self.model.grid.slider_shape, seed, draw, SLIDER)
@@ -119,49 +171,105 @@ class SurfaceGenerator:
     def track(self, seed, draw):
         return self.heights(self.model.grid.track_shape, seed, draw, TRACK)
 
-    def white_rows(self, nx, y0, y1, seed, draw, surface):
-        """Rows y0 .. y1 - 1 of a white-noise surface (device, float32)."""
-        out = cl_array.empty(self.device.queue, (y1 - y0, nx), np.float32)
+    def white_rows(self, nx, y0, y1, seed, draw, surface, out=None):
+        """Rows y0 .. y1 - 1 of a white-noise surface (device, float32), into ``out`` if given."""
+        if out is None:
+            out = cl_array.empty(self.device.queue, (y1 - y0, nx), np.float32)
         self._fill_white(self.device.queue, (nx, y1 - y0), None, out.data,
                          np.int32(nx), np.int32(y0), np.int32(y1), *split_seed(seed),
                          np.uint32(draw), np.uint32(surface))
         return out
 
 
+class _Workspace:
+    """Buffers of one surface shape, kept across draws: the band of the spectrum on the
+    device, the kept columns on the host, and which stream owns them now."""
+
+    def __init__(self):
+        self.band = self.columns = self.owner = None
+
+    def array(self, name, make, shape, dtype):
+        """The buffer ``name``, made by ``make(shape, dtype)`` unless it has that shape already."""
+        current = getattr(self, name)
+        if current is None or current.shape != shape:
+            setattr(self, name, None)  # free the old one before making the new one
+            setattr(self, name, make(shape, dtype))
+        return getattr(self, name)
+
+
 class Stream:
     """One surface, produced in slabs of rows ``[y0, y1)`` (device float32 arrays).
 
-    With the host FFT backend only the band-limited spectrum columns are transformed along y
-    (complex64, ``ny x ~nx/12``, held on the host), and each slab is then transformed along
-    x: the whole surface is never held. Device backends transform the whole surface once.
-    White noise is drawn slab by slab.
+    With the host FFT backend only the band-limited spectrum (columns ``|kx| <= ks``, rows
+    ``|ky| <= ks``) is filled on the device; its columns are transformed along y on the host
+    (complex64, ``ny x ~nx/12``), and each slab is then transformed along x straight into the
+    slab's device array (mapped): the whole surface is never held. Device backends
+    transform the whole surface once. White noise is drawn slab by slab.
     """
 
-    def __init__(self, generator, shape, seed, draw, surface):
+    def __init__(self, generator, shape, seed, draw, surface, workspace=None):
         self.generator, self.shape = generator, shape
         self.key = (seed, draw, surface)
+        self._workspace = workspace
+        self._owner = None if workspace is None else workspace.owner
         self._columns = self._whole = None
         if generator.white:
             return
         fft = generator.fft
-        spectrum = generator.spectrum(shape, *self.key, ncols=generator.columns(shape))
         if fft.band_limited:
-            host = spectrum.get(generator.device.queue)
-            del spectrum  # free the device copy before the (in-place) transform along y
-            self._columns = fft.along_y(host)
+            self._columns = fft.along_y(self._band_columns())
         else:
-            self._whole = fft.irfft2(spectrum, shape)
+            self._whole = fft.irfft2(generator.spectrum(shape, *self.key), shape)
 
-    def rows(self, y0, y1):
-        """Heights of rows ``y0 .. y1 - 1`` (device, float32, ``(y1 - y0, nx)``)."""
-        gen, (ny, nx) = self.generator, self.shape
+    def _band_columns(self):
+        """The kept spectrum columns on the host, every row, zero outside the band's rows."""
+        gen, (ny, nx), queue = self.generator, self.shape, self.generator.device.queue
+        ncols = gen.columns(self.shape)
+        pos_rows, nrows = gen.band_rows(self.shape)
+        if self._workspace is None:
+            band = gen.spectrum(self.shape, *self.key, ncols=ncols, rows=(pos_rows, nrows))
+            columns = np.empty((ny, ncols), np.complex64)
+        else:
+            band = self._workspace.array(
+                "band", lambda s, t: cl_array.empty(queue, s, t), (nrows, ncols), np.complex64)
+            columns = self._workspace.array("columns", np.empty, (ny, ncols), np.complex64)
+            gen.spectrum(self.shape, *self.key, ncols=ncols, rows=(pos_rows, nrows), out=band)
+        negative = nrows - pos_rows
+        cl.enqueue_copy(queue, columns[:pos_rows], band.data)
+        if negative:
+            cl.enqueue_copy(queue, columns[ny - negative:], band.data,
+                            src_offset=pos_rows * ncols * COMPLEX64)
+        columns[pos_rows:ny - negative] = 0
+        return columns
+
+    def rows(self, y0, y1, out=None):
+        """Heights of rows ``y0 .. y1 - 1`` (device, float32, ``(y1 - y0, nx)``).
+
+        ``out``: a device array of that shape to write into (else a new one).
+        """
+        gen, (ny, nx), queue = self.generator, self.shape, self.generator.device.queue
         if not 0 <= y0 < y1 <= ny:
             raise ParameterError("rows", f"a range within [0, {ny}]", (y0, y1))
+        if self._workspace is not None and self._workspace.owner is not self._owner:
+            raise RuntimeError("this stream's buffers were taken by a newer stream")
+        if out is not None and out.shape != (y1 - y0, nx):
+            raise ParameterError("out", f"a device array of shape {(y1 - y0, nx)}", out.shape)
         if gen.white:
-            return gen.white_rows(nx, y0, y1, *self.key)
+            return gen.white_rows(nx, y0, y1, *self.key, out=out)
         if self._whole is not None:
-            return self._whole if (y0, y1) == (0, ny) else self._whole[y0:y1].copy()
-        return cl_array.to_device(gen.device.queue, gen.fft.rows(self._columns, nx, y0, y1))
+            if out is None:
+                return self._whole if (y0, y1) == (0, ny) else self._whole[y0:y1].copy()
+            cl.enqueue_copy(queue, out.data, self._whole.data, byte_count=out.nbytes,
+                            src_offset=y0 * nx * FLOAT32)
+            return out
+        out = cl_array.empty(queue, (y1 - y0, nx), np.float32) if out is None else out
+        heights, _ = cl.enqueue_map_buffer(queue, out.data, cl.map_flags.WRITE_INVALIDATE_REGION,
+                                           0, out.shape, np.float32)
+        try:  # on a CPU device the mapped buffer is the device memory itself: no copy
+            gen.fft.rows(self._columns, nx, y0, y1, out=heights)
+        finally:
+            heights.base.release(queue)
+        return out
 
 
 # --- numpy twins -------------------------------------------------------------------------

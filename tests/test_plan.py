@@ -28,9 +28,9 @@ def run_child(args):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("extra", [[], ["--max-memory", "0.6G"]])
+@pytest.mark.parametrize("extra", [[], ["--max-memory", "0.35G"]])
 def test_plan_estimates_the_peak_within_25_percent(tmp_path, extra):
-    """L_tilde = 300 (a 3652 x 18260 track) in one slab, then in slabs of a 0.6 GiB budget."""
+    """L_tilde = 300 (a 3750 x 18750 track) in one slab, then in slabs of a 0.35 GiB budget."""
     out = tmp_path / "run"
     code, err, peak = run_child(["--L", "300", "--out", str(out), *extra])
     assert code == 0, err

@@ -56,7 +56,7 @@ def test_cli_run_and_saved_surfaces_recompute_d0(tmp_path):
     (["--alpha", "3", "--b", "0.46", "--L", "20", "--draws", "0"], "draws"),
     (["--alpha", "3", "--b", "0.46", "--L", "20", "--device", "no-such-device"], "--device"),
     (["--alpha", "3", "--b", "0.46", "--L", "20", "--fft", "fftw"], "--fft"),
-    (["--alpha", "3", "--b", "0.46", "--L", "5000"], "L_tilde"),  # ~1 TB: refused up front
+    (["--alpha", "3", "--b", "0.46", "--L", "50000"], "L_tilde"),  # ~1 TB: refused up front
     (["--model", "white"], "--Ls"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, capsys, args, name):

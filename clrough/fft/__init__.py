@@ -1,14 +1,17 @@
 """Inverse real 2-D FFT backends behind one small interface.
 
-A backend is built for a :class:`clrough.device.Device` and has
+A backend is built for a :class:`clrough.device.Device` and has ``name`` (``"scipy"``,
+``"vkfft"`` or ``"clfft"``) and ``band_limited``, which says which of two forms it takes:
 
-- ``name``: ``"scipy"``, ``"vkfft"`` or ``"clfft"``;
-- ``band_limited``: whether ``irfft2`` takes spectra with fewer than ``nx//2 + 1`` columns
-  (the missing ones are zero); only the host backend does, and it also streams rows
-  (``along_y``, ``rows``);
-- ``irfft2(spectrum, shape)``: from the half spectrum (device array, complex64, shape
-  ``(ny, ncols)``) to the real field (device array, float32, shape ``(ny, nx)``),
-  normalised by ``1/(nx*ny)`` like ``numpy.fft.irfft2``.
+- band-limited (the host backend): ``along_y(columns)``, the inverse FFT along y of the
+  kept spectrum columns (host, complex64, ``(ny, ncols)``, the missing columns are zero),
+  then ``rows(columns, nx, y0, y1, out)``, the heights of rows ``y0 .. y1 - 1``: surfaces are
+  streamed in slabs of rows;
+- whole (device backends): ``irfft2(spectrum, shape)``, from the half spectrum (device
+  array, complex64, ``(ny, nx//2 + 1)``) to the real field (device array, float32,
+  ``(ny, nx)``).
+
+Both are normalised by ``1/(nx*ny)`` like ``numpy.fft.irfft2``.
 """
 
 from ..errors import ParameterError

@@ -1,19 +1,26 @@
-"""Host backend: ``scipy.fft`` in single precision with worker threads (always there).
+"""Host backend: pocketfft (``scipy.fft``, ``numpy.fft``) in single precision (always there).
 
 It takes band-limited spectra (fewer columns than ``nx//2 + 1``: the others are zero) and
 transforms in two passes, along y over the stored columns, then along x row by row, so the
-heights can be produced in slabs of rows without holding the whole surface.
+heights can be produced in slabs of rows without holding the whole surface. The row pass
+writes straight into the caller's array (``numpy.fft.irfft(out=...)``, the same pocketfft as
+``scipy.fft``), chunks of rows shared among threads: no copy of the heights is made.
 """
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-import pyopencl.array as cl_array
 import scipy.fft
+
+from ..errors import ParameterError
+
+# Rows per transform along x: a few MiB, so each thread's work stays in cache-sized pieces.
+CHUNK_BYTES = 8 << 20
 
 
 class HostFFT:
-    """Copies the spectrum to the host, transforms with scipy, copies the heights back."""
+    """Inverse transforms on the host, with ``workers`` threads (default: every core)."""
 
     name = "scipy"
     band_limited = True
@@ -21,16 +28,27 @@ class HostFFT:
     def __init__(self, device, workers=None):
         self.device = device
         self.workers = workers or os.cpu_count()
-
-    def irfft2(self, spectrum, shape):
-        columns = self.along_y(spectrum.get(self.device.queue))
-        return cl_array.to_device(self.device.queue, self.rows(columns, shape[1], 0, shape[0]))
+        self._pool = ThreadPoolExecutor(self.workers)
 
     def along_y(self, spectrum):
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""
         return scipy.fft.ifft(spectrum, axis=0, workers=self.workers, overwrite_x=True)
 
-    def rows(self, columns, nx, y0, y1):
-        """Second pass: rows y0 .. y1 - 1 of the heights (float32, x contiguous), 1/nx."""
-        z = scipy.fft.irfft(columns[y0:y1], n=nx, axis=1, workers=self.workers)
-        return np.ascontiguousarray(z, dtype=np.float32)
+    def rows(self, columns, nx, y0, y1, out=None):
+        """Second pass: rows y0 .. y1 - 1 of the heights (float32 ``(y1 - y0, nx)``), 1/nx.
+
+        ``out``: a float32 array of that shape (e.g. a mapped device buffer) to write into.
+        """
+        if out is None:
+            out = np.empty((y1 - y0, nx), np.float32)
+        if out.shape != (y1 - y0, nx) or out.dtype != np.float32:
+            raise ParameterError("out", f"a float32 array of shape {(y1 - y0, nx)}", out.shape)
+        chunk = max(1, CHUNK_BYTES // (nx * 4))
+
+        def transform(c0):
+            c1 = min(c0 + chunk, y1)
+            np.fft.irfft(columns[c0:c1], n=nx, axis=1, out=out[c0 - y0:c1 - y0])
+
+        for _ in self._pool.map(transform, range(y0, y1, chunk)):
+            pass  # re-raises a worker's exception here
+        return out

@@ -1,0 +1,102 @@
+"""Generation throughput against a bare scipy.fft of the same shapes, in one process.
+
+    python bench/generation.py [--L 327 1389] [--draws 2] [--max-memory 12G] [--device SPEC]
+
+For each L~ (alpha = 4, b = 0.46) a Simulation generates and scans ``draws`` draws after one
+warm-up draw (fresh pages are slow to touch on these virtual machines: the warm-up pays for
+them, as any draw after the first of a run does). Its generation time (spectral fill, the two
+transform passes, copies into the slab buffers) is compared with the bare transforms of the
+same band-limited data: the inverse FFT along y of the kept columns of both surfaces, in
+place, and the inverse real FFT of every row along x in the same chunks of rows, timed the
+same way (best of ``draws`` after a warm-up). Saves bench/results/generation-<device>.json.
+"""
+
+import argparse
+import time
+
+import numpy as np
+import scipy.fft
+
+from common import save
+from clrough.cli import _memory as parse_bytes
+from clrough.device import Device
+from clrough.model import Model
+from clrough.simulate import Simulation
+from clrough.fft.host import CHUNK_BYTES
+
+ALPHA, B = 4.0, 0.46
+
+
+def bare_scipy(sim, repeat):
+    """Best seconds of the bare transforms of both surfaces' band-limited data."""
+    gen, grid, workers = sim.generator, sim.model.grid, sim.generator.fft.workers
+    rng = np.random.default_rng(0)
+    data = []
+    for shape in (grid.slider_shape, grid.track_shape):
+        columns = rng.standard_normal((shape[0], gen.columns(shape), 2), np.float32)
+        data.append((shape, columns.view(np.complex64)[..., 0]))
+
+    def run():
+        for (ny, nx), columns in data:
+            columns = scipy.fft.ifft(columns, axis=0, workers=workers, overwrite_x=True)
+            chunk = max(1, CHUNK_BYTES // (nx * 4))
+            for y0 in range(0, ny, chunk):  # scipy's threads, a fresh output each chunk
+                scipy.fft.irfft(columns[y0:y0 + chunk], n=nx, axis=1, workers=workers)
+
+    run()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def generation(sim, draws):
+    """Best generation and scan seconds of one draw, after a warm-up draw."""
+    timings = {"generate_s": 0.0, "scan_s": 0.0}
+    sim.draw(0, 0, timings)
+    best = {"generate_s": np.inf, "scan_s": np.inf}
+    for draw in range(1, draws + 1):
+        timings = {"generate_s": 0.0, "scan_s": 0.0}
+        sim.draw(0, draw, timings)
+        best = {k: min(best[k], timings[k]) for k in best}
+    return best
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--L", type=float, nargs="+", default=[327, 1389])
+    p.add_argument("--draws", type=int, default=2)
+    p.add_argument("--max-memory", type=parse_bytes, default=parse_bytes("12G"))
+    p.add_argument("--device")
+    args = p.parse_args()
+    device = Device(args.device)
+    rows = []
+    for L in args.L:
+        model = Model.from_dimensionless(ALPHA, B, L)
+        sim = Simulation(model, draws=1, device=device, fft="scipy", max_memory=args.max_memory)
+        best = generation(sim, args.draws)
+        bare = bare_scipy(sim, args.draws)
+        grid = model.grid
+        track_points = grid.track_shape[0] * grid.track_shape[1]
+        row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": grid.Ls,
+               "track_shape": list(grid.track_shape), "slabs": len(sim.plan.slabs),
+               "slab_rows": sim.plan.slab_rows, "generate_s": best["generate_s"],
+               "scan_s": best["scan_s"], "bare_scipy_s": bare,
+               "generate_ns_per_track_point": best["generate_s"] / track_points * 1e9,
+               "bare_ns_per_track_point": bare / track_points * 1e9,
+               "generation_over_bare": best["generate_s"] / bare}
+        rows.append(row)
+        print(f"L~={L:g} Ls={grid.Ls} ({row['slabs']} slabs of {row['slab_rows']} rows): "
+              f"generation {best['generate_s']:.2f} s "
+              f"({row['generate_ns_per_track_point']:.2f} ns per track point), bare scipy.fft "
+              f"{bare:.2f} s ({row['bare_ns_per_track_point']:.2f} ns) -> "
+              f"{row['generation_over_bare']:.2f}x; scan {best['scan_s']:.2f} s", flush=True)
+        del sim
+    save("generation", device, {"draws": args.draws, "max_memory": args.max_memory,
+                                "cases": rows})
+
+
+if __name__ == "__main__":
+    main()
