@@ -1,14 +1,14 @@
 """Generation throughput against a bare scipy.fft of the same shapes, in one process.
 
-    python bench/generation.py [--L 327 1389] [--draws 2] [--max-memory 12G] [--device SPEC]
+    python bench/generation.py [--L 327 1389] [--repeat 6] [--max-memory 12G] [--device SPEC]
 
-For each L~ (alpha = 4, b = 0.46) a Simulation generates and scans ``draws`` draws after one
-warm-up draw (fresh pages are slow to touch on these virtual machines: the warm-up pays for
-them, as any draw after the first of a run does). Its generation time (spectral fill, the two
-transform passes, copies into the slab buffers) is compared with the bare transforms of the
-same band-limited data: the inverse FFT along y of the kept columns of both surfaces, in
-place, and the inverse real FFT of every row along x in the same chunks of rows, timed the
-same way (best of ``draws`` after a warm-up). Saves bench/results/generation-<device>.json.
+For each L~ (alpha = 4, b = 0.46) a Simulation generates and scans draws after one warm-up
+draw (fresh pages are slow to touch on these virtual machines: the warm-up pays for them, as
+any draw after the first of a run does). Its generation time (spectral fill, the two
+transform passes into the slab buffers) is compared with the bare transforms of the same
+band-limited data: the inverse FFT along y of the kept columns of both surfaces, in place,
+and the inverse real FFT of every row along x in chunks of rows. Both are timed alternately,
+best of ``repeat``. Saves bench/results/generation-<device>.json.
 """
 
 import argparse
@@ -27,8 +27,8 @@ from clrough.fft.host import CHUNK_BYTES
 ALPHA, B = 4.0, 0.46
 
 
-def bare_scipy(sim, repeat):
-    """Best seconds of the bare transforms of both surfaces' band-limited data."""
+def bare_transforms(sim):
+    """The bare transforms of both surfaces' band-limited data, as a function to time."""
     gen, grid, workers = sim.generator, sim.model.grid, sim.generator.fft.workers
     rng = np.random.default_rng(0)
     data = []
@@ -42,24 +42,22 @@ def bare_scipy(sim, repeat):
             chunk = max(1, CHUNK_BYTES // (nx * 4))
             for y0 in range(0, ny, chunk):  # scipy's threads, a fresh output each chunk
                 scipy.fft.irfft(columns[y0:y0 + chunk], n=nx, axis=1, workers=workers)
-
-    run()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    return run
 
 
-def generation(sim, draws):
-    """Best generation and scan seconds of one draw, after a warm-up draw."""
-    timings = {"generate_s": 0.0, "scan_s": 0.0}
-    sim.draw(0, 0, timings)
-    best = {"generate_s": np.inf, "scan_s": np.inf}
-    for draw in range(1, draws + 1):
+def best_times(sim, repeat):
+    """Best generation, scan and bare-transform seconds of one draw, timed alternately
+    ``repeat`` times after a warm-up of each (timings here swing by tens of per cent)."""
+    bare = bare_transforms(sim)
+    sim.draw(0, 0, {"generate_s": 0.0, "scan_s": 0.0})
+    bare()
+    best = {"generate_s": np.inf, "scan_s": np.inf, "bare_s": np.inf}
+    for draw in range(1, repeat + 1):
         timings = {"generate_s": 0.0, "scan_s": 0.0}
         sim.draw(0, draw, timings)
+        t0 = time.perf_counter()
+        bare()
+        timings["bare_s"] = time.perf_counter() - t0
         best = {k: min(best[k], timings[k]) for k in best}
     return best
 
@@ -67,7 +65,8 @@ def generation(sim, draws):
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--L", type=float, nargs="+", default=[327, 1389])
-    p.add_argument("--draws", type=int, default=2)
+    p.add_argument("--repeat", type=int, default=6,
+                   help="timed draws per case (half of them, at least 2, for L~ >= 1000)")
     p.add_argument("--max-memory", type=parse_bytes, default=parse_bytes("12G"))
     p.add_argument("--device")
     args = p.parse_args()
@@ -76,8 +75,8 @@ def main():
     for L in args.L:
         model = Model.from_dimensionless(ALPHA, B, L)
         sim = Simulation(model, draws=1, device=device, fft="scipy", max_memory=args.max_memory)
-        best = generation(sim, args.draws)
-        bare = bare_scipy(sim, args.draws)
+        best = best_times(sim, args.repeat if L < 1000 else max(2, args.repeat // 2))
+        bare = best["bare_s"]
         grid = model.grid
         track_points = grid.track_shape[0] * grid.track_shape[1]
         row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": grid.Ls,
@@ -94,7 +93,7 @@ def main():
               f"{bare:.2f} s ({row['bare_ns_per_track_point']:.2f} ns) -> "
               f"{row['generation_over_bare']:.2f}x; scan {best['scan_s']:.2f} s", flush=True)
         del sim
-    save("generation", device, {"draws": args.draws, "max_memory": args.max_memory,
+    save("generation", device, {"repeat": args.repeat, "max_memory": args.max_memory,
                                 "cases": rows})
 
 

@@ -122,19 +122,20 @@ def test_mean_d0_is_smooth_across_a_grid_step(device):
     Bound 0.006: the smooth drift over dL~ = 0.04 (~0.0012, from d<d0~>/dL~ ~ 0.03 near 20),
     plus the lattice-sampling jitter of a 3 % finer dx (max over grid points falls short of the
     continuous max by ~c dx**2, ~0.5 % of <d0~> at 12 points per wavelength, so ~0.002), plus
-    four standard errors of the paired mean (~0.0006 each at 120 draws). Dropping the slider's
-    fundamental modes (as the old rounding did, here with kL just above 1/L) moves it by
-    ~0.01, which this bound catches.
+    four standard errors of the paired mean (~0.0005 each at 120 draws). Dropping the slider's
+    fundamental modes (as the old rounding did, here with kL just above 1/L) removes ~0.8 % of
+    the variance: <d0~> falls, by several standard errors.
     """
     def means(L, kL_factor=1.0):
         run = simulate(Model.from_dimensionless(4.0, 0.46, L, kL_factor=kL_factor),
                        draws=120, seed=21, device=device)
         return run.d0.mean(axis=1, dtype=np.float64)
 
+    def paired(diff):
+        return diff.mean(), diff.std(ddof=1) / np.sqrt(diff.size)
+
     base = means(20.0)
-    neighbour = means(20.04) - base
-    dropped = means(20.0, kL_factor=1.0001) - base
-    se = neighbour.std(ddof=1) / np.sqrt(neighbour.size)
-    assert se < 0.0015
-    assert abs(neighbour.mean()) < 0.006
-    assert abs(dropped.mean()) > 0.006
+    step, se = paired(means(20.04) - base)
+    assert se < 0.0015 and abs(step) < 0.006
+    dropped, se = paired(means(20.0, kL_factor=1.0001) - base)
+    assert dropped < -3 * se
