@@ -1,11 +1,11 @@
-"""The paper's largest case and past it: one full draw (generation and scan) per size.
+"""The paper's largest case and past it: one full draw (generation and scan) per size and budget.
 
-    python bench/large.py [--L 1389 2778] [--max-memory 11G] [--device SPEC]
+    python bench/large.py [--L 1389 2778] [--max-memory 12G 8G] [--device SPEC]
 
-Each draw runs as ``clrough simulate`` under ``/usr/bin/time -v`` (peak RSS, wall time). In
-the same run, a bare ``scipy.fft`` transform of the same band-limited data (the inverse
-along y of the kept columns, then the row transforms along x, slab by slab) gives the
-reference for the generation throughput. Saves bench/results/large-<device>.json.
+Each draw runs as ``clrough simulate`` under ``/usr/bin/time -v`` (peak RSS, wall time), after
+one unrecorded warm-up run of the first case (on these virtual machines memory that no
+process has touched since boot is several times slower to touch). The generation throughput
+against bare transforms is bench/generation.py's. Saves bench/results/large-<device>.json.
 """
 
 import argparse
@@ -14,16 +14,11 @@ import re
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
-
-import numpy as np
-import scipy.fft
 
 from common import save
 from clrough.device import Device
 from clrough.model import Model
-from clrough.surface import SurfaceGenerator
 
 ALPHA, B = 4.0, 0.46
 
@@ -47,53 +42,36 @@ def run_draw(L, max_memory, device):
     return summary, rss_kb * 1024, seconds
 
 
-def bare_scipy(model, generator, slab_rows):
-    """Seconds of the bare scipy.fft transforms of both surfaces' band-limited data."""
-    rng = np.random.default_rng(0)
-    total = 0.0
-    for shape in (model.grid.slider_shape, model.grid.track_shape):
-        ny, nx = shape
-        data = np.empty((ny, generator.columns(shape)), np.complex64)
-        data.real, data.imag = rng.standard_normal(data.shape), rng.standard_normal(data.shape)
-        t0 = time.perf_counter()
-        scipy.fft.ifft(data, axis=0, workers=-1, overwrite_x=True)
-        for y0 in range(0, ny, slab_rows):
-            scipy.fft.irfft(data[y0:y0 + slab_rows], n=nx, axis=1, workers=-1)
-        total += time.perf_counter() - t0
-        del data
-    return total
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--L", type=float, nargs="+", default=[1389, 2778])
-    p.add_argument("--max-memory", default="11G")
+    p.add_argument("--max-memory", nargs="+", default=["12G", "8G"])
     p.add_argument("--device")
     args = p.parse_args()
     device = Device(args.device)
+    run_draw(args.L[0], args.max_memory[0], args.device)  # warm-up, not recorded
     rows = []
     for L in args.L:
-        model = Model.from_dimensionless(ALPHA, B, L)
-        summary, rss, wall = run_draw(L, args.max_memory, args.device)
-        plan, t = summary["memory_plan"], summary["timings"]
-        slab_rows = plan["slab_rows"]
-        bare = bare_scipy(model, SurfaceGenerator(device, model, "scipy"), slab_rows)
-        row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": model.grid.Ls,
-               "track_shape": summary["grid"]["track_shape"], "positions": model.grid.positions,
-               "peak_rss_bytes": rss, "planned_host_bytes": plan["host_bytes"],
-               "plan_error": plan["host_bytes"] / rss - 1, "slabs": plan["slabs"],
-               "slab_rows": slab_rows, "wall_s": wall, **t,
-               "bare_scipy_generation_s": bare, "generation_over_bare": t["generate_s"] / bare,
-               "scan_method": summary["scan_method"],
-               "scan_pairs_fraction": summary["scan_pairs_fraction"],
-               "fft_backend": summary["fft_backend"]}
-        rows.append(row)
-        print(f"L~={L:g} Ls={row['Ls']}: wall {wall:.0f} s (generation {t['generate_s']:.1f} s,"
-              f" scan {t['scan_s']:.1f} s), peak RSS {rss / 2**30:.2f} GiB (planned "
-              f"{plan['host_bytes'] / 2**30:.2f}), {plan['slabs']} slabs; bare scipy.fft "
-              f"{bare:.1f} s -> generation/bare {row['generation_over_bare']:.2f}; pruned "
-              f"fraction {row['scan_pairs_fraction']:.2e}", flush=True)
-    save("large", device, {"max_memory": args.max_memory, "cases": rows})
+        for budget in args.max_memory:
+            model = Model.from_dimensionless(ALPHA, B, L)
+            summary, rss, wall = run_draw(L, budget, args.device)
+            plan, t = summary["memory_plan"], summary["timings"]
+            row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": model.grid.Ls,
+                   "track_shape": summary["grid"]["track_shape"],
+                   "positions": model.grid.positions, "max_memory": budget,
+                   "peak_rss_bytes": rss, "planned_host_bytes": plan["host_bytes"],
+                   "plan_error": plan["host_bytes"] / rss - 1, "slabs": plan["slabs"],
+                   "slab_rows": plan["slab_rows"], "wall_s": wall, **t,
+                   "scan_method": summary["scan_method"],
+                   "scan_pairs_fraction": summary["scan_pairs_fraction"],
+                   "fft_backend": summary["fft_backend"], "mean": summary["mean"]["value"]}
+            rows.append(row)
+            print(f"L~={L:g} Ls={row['Ls']} --max-memory {budget}: wall {wall:.1f} s "
+                  f"(generation {t['generate_s']:.1f} s, scan {t['scan_s']:.1f} s), peak RSS "
+                  f"{rss / 2**30:.2f} GiB (planned {plan['host_bytes'] / 2**30:.2f}), "
+                  f"{plan['slabs']} slabs of {plan['slab_rows']} rows; pruned fraction "
+                  f"{row['scan_pairs_fraction']:.2e}; mean d0~ {row['mean']:.6f}", flush=True)
+    save("large", device, {"cases": rows})
 
 
 if __name__ == "__main__":

@@ -183,6 +183,7 @@ def _violation(case, kL_factor, max_Ls):
 
 ENV_WORKER_DEVICES = "CLROUGH_WORKER_DEVICES"
 _WORKER_DEVICES = {}  # one Device (context + compiled programs) per worker process
+_WORKER_SIMULATION = {}  # the last case's Simulation: its buffers serve the case's next draws
 
 
 def worker_devices():
@@ -212,17 +213,28 @@ def _device_for_this_worker(spec):
 
 def run_task(task, root, device_spec=None):
     """Simulate one draw of a case on this worker's device and store it; returns its timings."""
-    from .model import Model
-    from .simulate import simulate
     from .store import Store
-    device = _device_for_this_worker(device_spec)
-    model = Model.from_dimensionless(task["alpha"], task["b"], task["L_tilde"],
-                                     kL_factor=task["kL_factor"])
     seed = task_seed(task)
-    run = simulate(model, draws=1, seed=seed, device=device, fft=task["fft"], scan=task["scan"])
+    run = _simulation_for(task, _device_for_this_worker(device_spec)).run(seed)
     Store(root).write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
                       contacts=run.contacts[0])
     return run.summary["timings"]
+
+
+def _simulation_for(task, device):
+    """A one-draw Simulation of the task's case, the worker's last one if it is the same case
+    (fresh pages are slow to touch: reused buffers make a case's later draws faster)."""
+    from .model import Model
+    from .simulate import Simulation
+    key = (task["alpha"], task["b"], task["L_tilde"], task["kL_factor"], task["fft"],
+           task["scan"], device)
+    if key not in _WORKER_SIMULATION:
+        _WORKER_SIMULATION.clear()  # free the last case's buffers before planning this one
+        model = Model.from_dimensionless(task["alpha"], task["b"], task["L_tilde"],
+                                         kL_factor=task["kL_factor"])
+        _WORKER_SIMULATION[key] = Simulation(model, draws=1, device=device, fft=task["fft"],
+                                             scan=task["scan"])
+    return _WORKER_SIMULATION[key]
 
 
 @dataclass

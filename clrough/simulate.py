@@ -97,14 +97,18 @@ class Simulation:
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
         surfaces, timings = [], {"generate_s": 0.0, "scan_s": 0.0}
+        counted = self.scanner.pairs_evaluated, self.scanner.brute_pairs_total
         start = time.perf_counter()
         for draw in tqdm(range(self.draws), desc="draws", unit="draw", disable=not progress):
             d0[draw], contacts[draw], kept = self.draw(seed, draw, timings)
             if kept:
                 surfaces.append(kept)
         timings["total_s"] = time.perf_counter() - start
+        pairs = (self.scanner.pairs_evaluated - counted[0],
+                 self.scanner.brute_pairs_total - counted[1])  # this run's: run() may repeat
         summary = _summary(self.model, self.draws, seed, d0, self.device,
-                           self.generator.fft_name, self.scanner, self.plan, timings)
+                           self.generator.fft_name, self.scanner.method, pairs, self.plan,
+                           timings)
         return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts)
 
     def draw(self, seed, draw, timings):
@@ -167,7 +171,7 @@ def _params(model, draws, seed):
             "lambda0": psd.lambda0}
 
 
-def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
+def _summary(model, draws, seed, d0, device, fft_name, scan_method, pairs, plan, timings):
     stats = moments(d0)
     per_draw = [dict(zip(stats["per_draw"], values))
                 for values in zip(*stats["per_draw"].values())]
@@ -182,9 +186,9 @@ def _summary(model, draws, seed, d0, device, fft_name, scanner, plan, timings):
         **{k: stats[k] for k in ("mean", "std", "skew")},
         "device": device.info,
         "fft_backend": fft_name,
-        "scan_method": scanner.method,
-        "scan_pairs": int(scanner.pairs_evaluated),
-        "scan_pairs_fraction": scanner.pairs_evaluated / scanner.brute_pairs_total,
+        "scan_method": scan_method,
+        "scan_pairs": int(pairs[0]),
+        "scan_pairs_fraction": pairs[0] / pairs[1],
         "memory_plan": plan.as_dict(),
         "timings": timings,
     }

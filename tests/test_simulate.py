@@ -104,3 +104,18 @@ def test_physics_matches_preumont(device):
     assert s["mean"]["value"] == pytest.approx(mean, rel=0.03)
     assert s["std"]["value"] == pytest.approx(std, rel=0.10)
     assert s["skew"]["value"] > 0
+
+
+def test_a_simulation_runs_again_with_the_same_buffers(device):
+    """Run twice (as a campaign worker does for a case's draws): each run's output and pair
+    count are its own, equal to a fresh Simulation's."""
+    from clrough.simulate import Simulation
+    model = Model.from_dimensionless(4.0, 0.46, 12)
+    sim = Simulation(model, draws=2, device=device)
+    first, again = sim.run(seed=5), sim.run(seed=5)
+    other = sim.run(seed=6)
+    fresh = Simulation(model, draws=2, device=device).run(seed=6)
+    assert np.array_equal(first.d0, again.d0) and np.array_equal(first.contacts, again.contacts)
+    assert first.summary["scan_pairs"] == again.summary["scan_pairs"]
+    assert np.array_equal(other.d0, fresh.d0)
+    assert other.summary["scan_pairs"] == fresh.summary["scan_pairs"]
