@@ -18,7 +18,7 @@ import numpy as np
 import scipy.fft
 
 from common import save
-from clrough.cli import _memory as parse_bytes
+from clrough.cli import parse_memory
 from clrough.device import Device
 from clrough.model import Model
 from clrough.simulate import Simulation
@@ -67,7 +67,7 @@ def main():
     p.add_argument("--L", type=float, nargs="+", default=[327, 1389])
     p.add_argument("--repeat", type=int, default=6,
                    help="timed draws per case (half of them, at least 2, for L~ >= 1000)")
-    p.add_argument("--max-memory", type=parse_bytes, default=parse_bytes("12G"))
+    p.add_argument("--max-memory", type=parse_memory, default=parse_memory("12G"))
     p.add_argument("--device")
     args = p.parse_args()
     device = Device(args.device)

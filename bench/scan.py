@@ -194,8 +194,8 @@ def main():
                    help="stream the cases of L_tilde >= this even if they fit in one piece")
     args = p.parse_args()
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1]))
-    from clrough.cli import _memory
-    max_memory = _memory(args.max_memory)
+    from clrough.cli import parse_memory
+    max_memory = parse_memory(args.max_memory)
     device = Device(args.device)
     micro = micro_pairs_per_s(device)
     print(f"device: {device.info['platform']}: {device.info['name']}")

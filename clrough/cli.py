@@ -29,7 +29,7 @@ def _model(args):
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=args.kL_factor)
 
 
-def _memory(text):
+def parse_memory(text):
     """Bytes from '12G', '800M', '2.5GiB' or a plain number of bytes."""
     units = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
     t = text.strip().upper().removesuffix("IB").removesuffix("B")
@@ -149,7 +149,7 @@ def parser():
                    " both exact and identical")
     s.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (.npy)")
-    s.add_argument("--max-memory", type=_memory,
+    s.add_argument("--max-memory", type=parse_memory,
                    help="memory budget, e.g. 12G (default: 80%% of the memory available)")
     s.add_argument("--dry-run", action="store_true",
                    help="print the plan (grid, slabs, estimated peak memory) and exit")

@@ -80,7 +80,8 @@ def make_plan(grid, draws, surfaces, streamed, device, scan_bytes, max_memory=No
         Budget in bytes; default 80 % of the memory available now (host and, for a GPU,
         device memory each).
     extra_host_bytes : int
-        Host memory kept for the whole run besides the results (e.g. saved surfaces).
+        Host memory kept for the whole run besides the results (e.g. saved surfaces, the
+        transforms' working memory).
     """
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss

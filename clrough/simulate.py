@@ -89,7 +89,7 @@ class Simulation:
             [self.generator.stream_bytes(s) for s in (grid.slider_shape, grid.track_shape)],
             self.generator.streamed, self.device,
             lambda rows: self.scanner.device_bytes(rows, grid.Ls, grid.track_shape[1]),
-            max_memory=max_memory, extra_host_bytes=kept)
+            max_memory=max_memory, extra_host_bytes=kept + self.generator.scratch_bytes)
 
     def run(self, seed=0, progress=False):
         """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""

@@ -97,16 +97,25 @@ class Store:
         return "done"
 
     def contents(self):
-        """``(draws, corrupt)``: every readable stored draw as ``(d0, contacts, meta)`` in key
-        order, and the reasons of the files that are not whole (never used)."""
+        """``(draws, rejected)``: every readable stored draw of this result version as
+        ``(d0, contacts, meta)`` in key order, and the reasons of the files that are not whole
+        or were written by another result version (never used: results of another grid or
+        code must not mix with these)."""
         if not self.draws.is_dir():
             raise ParameterError("DIR", "a campaign store (a folder with draws/)", str(self.root))
         draws, corrupt = [], []
         for path in sorted(self.draws.glob("*.npz")):
             try:
-                draws.append(self.read(path))
+                draw = self.read(path)
             except CorruptResult as exc:
                 corrupt.append(str(exc))
+                continue
+            version = draw[2].get("result_version")
+            if version != RESULT_VERSION:
+                corrupt.append(f"{path}: stale, result version {version} (this clrough writes "
+                               f"{RESULT_VERSION})")
+                continue
+            draws.append(draw)
         return draws, corrupt
 
 

@@ -111,6 +111,11 @@ class SurfaceGenerator:
         """Whether surfaces come in slabs of rows (host FFT, white noise), else whole."""
         return self.white or self.fft.band_limited
 
+    @property
+    def scratch_bytes(self):
+        """Host bytes of the transforms' working memory while a slab is made."""
+        return self.fft.scratch_bytes if self.streamed and not self.white else 0
+
     def stream_bytes(self, shape):
         """``(host, device, largest device buffer)`` bytes a stream of ``shape`` holds.
 

@@ -127,6 +127,27 @@ def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, capsys
     assert stored(root) == stored(reference)
 
 
+def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypatch, capsys):
+    """A store filled by an older clrough (another grid) is recomputed, not merged: its draws
+    are reported as stale and left out of the cases and summary.csv."""
+    import clrough.store as store
+    from clrough.store import cases
+    root = tmp_path / "store"
+    old = [Store(reference).read(p) for p in sorted(Store(reference).draws.glob("*.npz"))]
+    with monkeypatch.context() as patch:  # what the previous result version wrote
+        patch.setattr(store, "RESULT_VERSION", store.RESULT_VERSION - 1)
+        for d0, contacts, meta in old:
+            Store(root).write(meta["task"], d0, {"summary": meta["summary"],
+                                                 "task_seed": meta["task_seed"]}, contacts)
+    found, rejected = cases(root)
+    assert found == [] and len(rejected) == 12 and all("stale" in r for r in rejected)
+    report = sweep(load_campaign(write(tmp_path, SMALL)), root, workers=1, progress=False)
+    assert report.skipped_done == 0 and report.failures == []
+    found, rejected = cases(root)
+    assert [c[1]["params"]["draws"] for c in found] == [3] * 4 and len(rejected) == 12
+    assert "stale" in capsys.readouterr().err  # collect names what it left out
+
+
 def _sweep_command(campaign, out, *extra):
     return [sys.executable, "-m", "clrough.cli", "sweep", str(campaign), "--out", str(out),
             "--quiet", *extra]

@@ -30,6 +30,11 @@ class HostFFT:
         self.workers = workers or os.cpu_count()
         self._pool = ThreadPoolExecutor(self.workers)
 
+    @property
+    def scratch_bytes(self):
+        """Host bytes the row pass holds at once: each thread's chunk, zero-padded input."""
+        return 2 * self.workers * CHUNK_BYTES
+
     def along_y(self, spectrum):
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""
         return scipy.fft.ifft(spectrum, axis=0, workers=self.workers, overwrite_x=True)
