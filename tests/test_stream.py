@@ -45,3 +45,19 @@ def test_white_noise_slabs(device):
     stream = gen.stream((30, 150), 2, 0, TRACK)
     assert np.array_equal(np.concatenate([stream.rows(0, 11).get(), stream.rows(11, 30).get()]),
                           gen.track(2, 0).get())
+
+
+def test_interleaved_streams_of_several_shapes(device):
+    """Slabs of three shapes made in turn by one generator (its row pass keeps padded buffers
+    for two widths at a time) equal each surface made alone."""
+    model = Model.from_dimensionless(4.0, 0.46, 8.0)
+    gen = SurfaceGenerator(device, model)
+    shapes = [(96, 96), (96, 480), (96, 131)]
+    streams = [gen.stream(shape, 4, 0, TRACK, reuse=True) for shape in shapes]
+    slabs = {shape: [] for shape in shapes}
+    for y0 in range(0, 96, 40):
+        for shape, stream in zip(shapes, streams):
+            slabs[shape].append(stream.rows(y0, min(y0 + 40, 96)).get())
+    for shape in shapes:
+        alone = SurfaceGenerator(device, model).heights(shape, 4, 0, TRACK).get()
+        assert np.array_equal(np.concatenate(slabs[shape]), alone)

@@ -4,10 +4,13 @@ It takes band-limited spectra (fewer columns than ``nx//2 + 1``: the others are 
 transforms in two passes, along y over the stored columns, then along x row by row, so the
 heights can be produced in slabs of rows without holding the whole surface. The row pass
 writes straight into the caller's array (``numpy.fft.irfft(out=...)``, the same pocketfft as
-``scipy.fft``), chunks of rows shared among threads: no copy of the heights is made.
+``scipy.fft``), chunks of rows shared among threads: no copy of the heights is made. Each
+thread copies its chunk's columns into a zero-padded buffer of its own, made once: padding a
+fresh array inside every call costs more than the transform itself.
 """
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -17,6 +20,7 @@ from ..errors import ParameterError
 
 # Rows per transform along x: a few MiB, so each thread's work stays in cache-sized pieces.
 CHUNK_BYTES = 8 << 20
+PADDED_SHAPES = 2  # padded buffers each thread keeps: the slider's and the track's rows
 
 
 class HostFFT:
@@ -29,11 +33,13 @@ class HostFFT:
         self.device = device
         self.workers = workers or os.cpu_count()
         self._pool = ThreadPoolExecutor(self.workers)
+        self._local = threading.local()  # each thread's zero-padded input, per nx
 
     @property
     def scratch_bytes(self):
-        """Host bytes the row pass holds at once: each thread's chunk, zero-padded input."""
-        return 2 * self.workers * CHUNK_BYTES
+        """Host bytes the row pass keeps: each thread's zero-padded inputs (complex64, about
+        ``2 CHUNK_BYTES`` each)."""
+        return 2 * PADDED_SHAPES * self.workers * CHUNK_BYTES
 
     def along_y(self, spectrum):
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""
@@ -49,11 +55,23 @@ class HostFFT:
         if out.shape != (y1 - y0, nx) or out.dtype != np.float32:
             raise ParameterError("out", f"a float32 array of shape {(y1 - y0, nx)}", out.shape)
         chunk = max(1, CHUNK_BYTES // (nx * 4))
+        ncols = columns.shape[1]
 
         def transform(c0):
             c1 = min(c0 + chunk, y1)
-            np.fft.irfft(columns[c0:c1], n=nx, axis=1, out=out[c0 - y0:c1 - y0])
+            padded = self._padded(chunk, nx)[:c1 - c0]
+            padded[:, :ncols] = columns[c0:c1]  # the other columns stay zero
+            np.fft.irfft(padded, n=nx, axis=1, out=out[c0 - y0:c1 - y0])
 
         for _ in self._pool.map(transform, range(y0, y1, chunk)):
             pass  # re-raises a worker's exception here
         return out
+
+    def _padded(self, rows, nx):
+        """This thread's zero-filled ``(rows, nx//2 + 1)`` complex64 input buffer."""
+        buffers = self._local.__dict__.setdefault("padded", {})
+        if nx not in buffers:
+            if len(buffers) == PADDED_SHAPES:
+                del buffers[next(iter(buffers))]  # the oldest
+            buffers[nx] = np.zeros((rows, nx // 2 + 1), np.complex64)
+        return buffers[nx]
