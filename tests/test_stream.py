@@ -38,6 +38,21 @@ def test_band_holds_every_non_zero_column(device):
     assert ncols < shape[1] // 2 + 1
     assert not full[:, ncols:].any()
     assert np.array_equal(gen.spectrum(shape, 0, 0, TRACK, ncols=ncols).get(), full[:, :ncols])
+    # and the band's rows, ky = 0 .. K then -K .. -1: the other rows are zero
+    pos, rows = gen.band_rows(shape)
+    band = gen.spectrum(shape, 0, 0, TRACK, ncols=ncols, rows=(pos, rows)).get()
+    neg = rows - pos
+    assert rows < shape[0] and not full[pos:shape[0] - neg].any()
+    assert np.array_equal(band, np.concatenate([full[:pos, :ncols], full[shape[0] - neg:, :ncols]]))
+
+
+def test_a_stream_whose_buffers_were_taken_refuses_to_read(device):
+    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 8.0))
+    old = gen.stream((96, 96), 1, 0, SLIDER, reuse=True)
+    new = gen.stream((96, 96), 1, 1, SLIDER, reuse=True)
+    with pytest.raises(RuntimeError, match="taken by a newer stream"):
+        old.rows(0, 10)
+    assert np.array_equal(new.rows(0, 96).get(), gen.heights((96, 96), 1, 1, SLIDER).get())
 
 
 def test_white_noise_slabs(device):

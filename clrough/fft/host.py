@@ -1,12 +1,12 @@
-"""Host backend: pocketfft (``scipy.fft``, ``numpy.fft``) in single precision (always there).
+"""Host backend: ``scipy.fft`` (pocketfft) in single precision, with threads (always there).
 
 It takes band-limited spectra (fewer columns than ``nx//2 + 1``: the others are zero) and
 transforms in two passes, along y over the stored columns, then along x row by row, so the
 heights can be produced in slabs of rows without holding the whole surface. The row pass
-writes straight into the caller's array (``numpy.fft.irfft(out=...)``, the same pocketfft as
-``scipy.fft``), chunks of rows shared among threads: no copy of the heights is made. Each
-thread copies its chunk's columns into a zero-padded buffer of its own, made once: padding a
-fresh array inside every call costs more than the transform itself.
+shares chunks of rows among threads and writes them into the caller's array (a mapped device
+buffer: on a CPU device the device memory itself). Each thread copies its chunk's columns
+into a zero-padded buffer of its own, made once: padding a fresh array inside every call
+(``irfft(x, n=nx)``) costs more than the transform itself.
 """
 
 import os
@@ -61,7 +61,7 @@ class HostFFT:
             c1 = min(c0 + chunk, y1)
             padded = self._padded(chunk, nx)[:c1 - c0]
             padded[:, :ncols] = columns[c0:c1]  # the other columns stay zero
-            np.fft.irfft(padded, n=nx, axis=1, out=out[c0 - y0:c1 - y0])
+            out[c0 - y0:c1 - y0] = scipy.fft.irfft(padded, n=nx, axis=1, workers=1)
 
         for _ in self._pool.map(transform, range(y0, y1, chunk)):
             pass  # re-raises a worker's exception here
