@@ -44,7 +44,7 @@ def parse_memory(text):
 
 
 def _simulate(args):
-    from .simulate import Simulation
+    from .simulate import Simulation, check_run_folder
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
     sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
@@ -55,8 +55,9 @@ def _simulate(args):
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
               f"scan {sim.scanner.method}; nothing computed or written")
         return
+    check_run_folder(args.out, sim.params(args.seed), args.overwrite)  # before any work
     run = sim.run(seed=args.seed, progress=not args.quiet)
-    run.write(args.out)
+    run.write(args.out, overwrite=args.overwrite)
     if not args.quiet:
         s = run.summary
         print(f"{args.out}: {s['params']['draws']} draws, N = {s['N']:.6g}, "
@@ -141,7 +142,10 @@ def parser():
     s.add_argument("--Ls", type=int, help="slider side in points (--model white)")
     s.add_argument("--draws", type=int, default=15)
     s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--out", help="output folder (required unless --dry-run)")
+    s.add_argument("--out", help="output folder (required unless --dry-run): new, empty, or "
+                   "a run of the same parameters, which it replaces whole")
+    s.add_argument("--overwrite", action="store_true",
+                   help="replace a run folder of other parameters given as --out")
     s.add_argument("--device", help="index or name substring (default: $CLROUGH_DEVICE, "
                    "else a GPU, else the CPU); see `clrough devices`")
     s.add_argument("--fft", help="scipy, vkfft or clfft (default per device type)")

@@ -9,14 +9,18 @@ import numpy as np
 from .analysis import analyze
 from .errors import ParameterError
 from .evt import format_table, predictions
-from .io import save_json
+from .io import save_json, verify_folder
 
-RUN_HINT = "a folder written by `clrough simulate` (with summary.json and d0.npy)"
+RUN_HINT = ("a folder written by `clrough simulate` (with summary.json, d0.npy and "
+            "manifest.json)")
 
 
 def load_run(path):
     """``(d0, summary)`` of a run folder; a clear ParameterError if it is not a complete run."""
     path = Path(path)
+    if not path.is_dir():
+        raise ParameterError("DIR", RUN_HINT, str(path))
+    verify_folder(path, ["summary.json", "d0.npy", "contacts.npy"])
     try:
         summary = json.loads((path / "summary.json").read_text())
     except (OSError, json.JSONDecodeError) as exc:

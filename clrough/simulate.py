@@ -8,6 +8,7 @@ The results contract, read by analysis, campaigns and figures:
   pairs it evaluated, memory plan, timings.
 """
 
+import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,7 +21,7 @@ from . import __version__
 from .analysis import moments
 from .device import Device
 from .errors import ParameterError
-from .io import save_json, save_npy
+from .io import MANIFEST, write_folder
 from .plan import make_plan
 from .scan import Scanner, SlabMax
 from .surface import SLIDER, TRACK, SurfaceGenerator, WhiteNoise
@@ -37,17 +38,45 @@ class Run:
     surfaces: list = field(default_factory=list)
     contacts: np.ndarray = None  # int32 (draws, positions, 2): slider indices (i, j) of d0
 
-    def write(self, out):
-        """Write ``d0.npy``, surfaces if kept, then ``summary.json`` last, each atomically."""
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        for draw, (slider, track) in enumerate(self.surfaces):
-            save_npy(out / f"slider_{draw:04d}.npy", slider)
-            save_npy(out / f"track_{draw:04d}.npy", track)
-        save_npy(out / "d0.npy", self.d0)
+    def write(self, out, overwrite=False):
+        """Write the run folder ``out`` whole (``clrough.io.write_folder``): ``d0.npy``,
+        ``contacts.npy``, surfaces if kept, ``summary.json`` and their ``manifest.json``.
+
+        An existing ``out`` is replaced only as :func:`check_run_folder` allows.
+        """
+        check_run_folder(out, self.summary["params"], overwrite)
+        files = {"d0.npy": self.d0, "summary.json": self.summary}
         if self.contacts is not None:
-            save_npy(out / "contacts.npy", self.contacts)
-        save_json(out / "summary.json", self.summary)
+            files["contacts.npy"] = self.contacts
+        for draw, (slider, track) in enumerate(self.surfaces):
+            files[f"slider_{draw:04d}.npy"], files[f"track_{draw:04d}.npy"] = slider, track
+        write_folder(out, files)
+
+
+def check_run_folder(out, params, overwrite=False):
+    """Refuse (ParameterError) to write a run of ``params`` to ``out`` where that would lose
+    data: ``out`` must be new, empty, or a run folder of the same parameters (of any, with
+    ``overwrite``). Call it before computing, so a refusal costs nothing."""
+    out = Path(out)
+    if str(out).strip() in ("", "."):
+        raise ParameterError("--out", "a folder path other than the current folder", str(out))
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ParameterError("--out", "a folder (this is a file)", str(out))
+    if not any(out.iterdir()):
+        return
+    try:
+        old = json.loads((out / "summary.json").read_text())["params"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        if (out / MANIFEST).exists():
+            old = None  # a damaged run folder: replace it only when asked to
+        else:
+            raise ParameterError("--out", "a new or empty folder, or a run folder (this one "
+                                 "holds other files)", str(out)) from exc
+    if old != json.loads(json.dumps(params)) and not overwrite:
+        raise ParameterError("--out", "a new folder, or a run of the same parameters (this "
+                             "one holds another run: --overwrite replaces it)", str(out))
 
 
 class Simulation:
@@ -90,6 +119,10 @@ class Simulation:
             self.generator.streamed, self.device,
             lambda rows: self.scanner.device_bytes(rows, grid.Ls, grid.track_shape[1]),
             max_memory=max_memory, extra_host_bytes=kept + self.generator.scratch_bytes)
+
+    def params(self, seed):
+        """The ``params`` that a run of ``seed`` records in ``summary.json``."""
+        return _params(self.model, self.draws, seed)
 
     def run(self, seed=0, progress=False):
         """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""
