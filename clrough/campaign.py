@@ -4,7 +4,8 @@ A campaign file (TOML)::
 
     draws = 3              # draws per case, >= 1
     seed = 0               # campaign seed
-    # fft = "scipy"        # optional: FFT backend; scan = "brute" (default "pruned")
+    # fft = "vkfft"        # optional: FFT backend (default "scipy", on every worker: the
+    #                      #   same bits wherever a draw runs); scan = "brute" (default "pruned")
     # kL_factor = 1.0      # optional: kL = kL_factor / L
 
     [constraints]          # optional; cases that break one are skipped
@@ -53,7 +54,7 @@ class Campaign:
     skipped: tuple        # ((alpha, b, L_tilde, reason), ...)
     draws: int
     seed: int
-    fft: str = None
+    fft: str = "scipy"
     scan: str = "pruned"
     kL_factor: float = 1.0
 
@@ -98,8 +99,8 @@ def parse_campaign(spec, name="campaign"):
     kL_factor = spec.get("kL_factor", 1.0)
     if not isinstance(kL_factor, (int, float)) or kL_factor < 0:
         raise ParameterError(f"{name}: kL_factor", "a number >= 0", kL_factor)
-    fft, scan = spec.get("fft"), spec.get("scan", "pruned")
-    if fft is not None and fft not in BACKENDS:
+    fft, scan = spec.get("fft", "scipy"), spec.get("scan", "pruned")
+    if fft not in BACKENDS:
         raise ParameterError(f"{name}: fft", f"one of {BACKENDS}", fft)
     if scan not in METHODS:
         raise ParameterError(f"{name}: scan", f"one of {METHODS}", scan)
@@ -269,6 +270,7 @@ def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=Tru
     store = Store(out)
     store.root.mkdir(parents=True, exist_ok=True)
     tasks = campaign.tasks()
+    store.scope(campaign.name, tasks)
     todo, recomputed = [], []
     for task in tasks:
         status = store.status(task)

@@ -4,6 +4,8 @@ Layout of a store folder::
 
     draws/<key>.npz   d0 (float32, positions), contacts (int32, positions x 2) if any, and
                       meta (JSON: task, per-draw statistics, device, timings, checksum)
+    campaign.json     the tasks of the campaign last swept into the store: readers return
+                      exactly their draws, and report the other files as foreign
     summary.csv       one row per (alpha, b, L_tilde), rebuilt from draws/ by collect()
     failures.log      tasks that failed, with their cause
 
@@ -25,6 +27,7 @@ import numpy as np
 from .errors import ParameterError
 from .io import write_bytes
 
+CAMPAIGN = "campaign.json"  # the tasks whose draws the store holds
 RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: smooth grid, dx = L/Ls)
 
 
@@ -59,6 +62,22 @@ class Store:
     def path(self, task):
         return self.draws / f"{task_key(task)}.npz"
 
+    def scope(self, name, tasks):
+        """Record the campaign whose draws this store holds (``campaign.json``): readers
+        return exactly its tasks' draws and report every other file."""
+        write_bytes(self.root / CAMPAIGN, json.dumps({"campaign": name, "tasks": tasks},
+                                                     indent=1).encode())
+
+    def tasks(self):
+        """The recorded campaign's tasks, or None for a store without ``campaign.json``."""
+        try:
+            return json.loads((self.root / CAMPAIGN).read_text())["tasks"]
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ParameterError(CAMPAIGN, "as `clrough sweep` writes it", str(self.root)) \
+                from exc
+
     def write(self, task, d0, meta, contacts=None):
         """Store one finished draw atomically."""
         self.draws.mkdir(parents=True, exist_ok=True)
@@ -71,8 +90,9 @@ class Store:
         np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
         write_bytes(self.path(task), buffer.getvalue())
 
-    def read(self, path):
-        """``(d0, contacts or None, meta)`` of a stored draw; CorruptResult if it is not whole."""
+    def read(self, path, task=None):
+        """``(d0, contacts or None, meta)`` of a stored draw; CorruptResult if it is not whole
+        (or, given the ``task`` it should hold, if it holds another)."""
         try:
             with np.load(path, allow_pickle=False) as f:
                 meta = json.loads(str(f["meta"]))
@@ -83,6 +103,8 @@ class Store:
         arrays = [d0] if contacts is None else [d0, contacts]
         if meta.get("checksum") != _checksum(*arrays) or Path(path).stem != meta.get("key"):
             raise CorruptResult(f"{path}: checksum or key mismatch")
+        if task is not None and (meta.get("task") != task or meta["key"] != task_key(task)):
+            raise CorruptResult(f"{path}: holds another task than its name says")
         return d0, contacts, meta
 
     def status(self, task):
@@ -91,29 +113,36 @@ class Store:
         if not path.exists():
             return "missing"
         try:
-            self.read(path)
+            self.read(path, task)
         except CorruptResult as exc:
             return f"corrupt: {exc}"
         return "done"
 
     def contents(self):
-        """``(draws, rejected)``: every readable stored draw of this result version as
-        ``(d0, contacts, meta)`` in key order, and the reasons of the files that are not whole
-        or were written by another result version (never used: results of another grid or
-        code must not mix with these)."""
+        """``(draws, rejected)``: every readable stored draw of this result version, and of
+        the store's campaign when it has one (``campaign.json``), as ``(d0, contacts, meta)``
+        in key order; and the reasons of the other files: not whole, of another result
+        version, or of no task of the campaign (never used: they must not mix with these)."""
         if not self.draws.is_dir():
             raise ParameterError("DIR", "a campaign store (a folder with draws/)", str(self.root))
+        tasks = self.tasks()
+        expected = None if tasks is None else {task_key(t): t for t in tasks}
         draws, corrupt = [], []
         for path in sorted(self.draws.glob("*.npz")):
             try:
                 draw = self.read(path)
+                version = draw[2].get("result_version")
+                if version != RESULT_VERSION:
+                    corrupt.append(f"{path}: stale, result version {version} (this clrough "
+                                   f"writes {RESULT_VERSION})")
+                    continue
+                if expected is not None and path.stem not in expected:
+                    corrupt.append(f"{path}: foreign, not a task of this store's campaign")
+                    continue
+                if expected is not None and draw[2].get("task") != expected[path.stem]:
+                    raise CorruptResult(f"{path}: holds another task than its name says")
             except CorruptResult as exc:
                 corrupt.append(str(exc))
-                continue
-            version = draw[2].get("result_version")
-            if version != RESULT_VERSION:
-                corrupt.append(f"{path}: stale, result version {version} (this clrough writes "
-                               f"{RESULT_VERSION})")
                 continue
             draws.append(draw)
         return draws, corrupt

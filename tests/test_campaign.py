@@ -148,6 +148,40 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     assert "stale" in capsys.readouterr().err  # collect names what it left out
 
 
+@pytest.mark.parametrize("change", [("seed = 4", "seed = 5"), ("draws = 3", "draws = 3\nkL_factor = 1.2")])
+def test_a_store_returns_only_its_campaigns_draws(tmp_path, reference, change):
+    """Another campaign swept into the same store (another seed, another kL factor): its
+    cases hold exactly its own draws; the first campaign's files are reported as foreign."""
+    import shutil
+
+    from clrough.store import cases
+    root = tmp_path / "store"
+    shutil.copytree(reference, root)
+    other = load_campaign(write(tmp_path, SMALL.replace(*change)))
+    report = sweep(other, root, workers=1, progress=False)
+    assert report.skipped_done == 0 and report.failures == []
+    found, rejected = cases(root)
+    assert len(found) == 4 and len(rejected) == 12 and all("foreign" in r for r in rejected)
+    wanted = {tuple(sorted(t.items())) for t in other.tasks()}
+    for d0, summary, _ in found:
+        assert summary["draw_indices"] == [0, 1, 2] and d0.shape[0] == 3
+    stored_tasks = {tuple(sorted(m[2]["task"].items())) for m in Store(root).contents()[0]}
+    assert stored_tasks == wanted
+
+
+def test_a_file_under_another_tasks_name_is_not_used(tmp_path, reference):
+    import shutil
+
+    from clrough.store import cases
+    root = tmp_path / "store"
+    shutil.copytree(reference, root)
+    first, second = sorted((root / "draws").glob("*.npz"))[:2]
+    first.write_bytes(second.read_bytes())  # the key inside no longer matches the name
+    found, rejected = cases(root)
+    assert len(rejected) == 1 and first.name in rejected[0]
+    assert sum(d0.shape[0] for d0, _, _ in found) == 11
+
+
 def _sweep_command(campaign, out, *extra):
     return [sys.executable, "-m", "clrough.cli", "sweep", str(campaign), "--out", str(out),
             "--quiet", *extra]

@@ -32,12 +32,14 @@ def run_child(args):
 def test_plan_estimates_the_peak_within_25_percent(tmp_path, extra):
     """L_tilde = 300 (a 3750 x 18750 track) in one slab, then in slabs of a 0.35 GiB budget.
 
-    Run twice, the second measured: the first run on a machine also holds the OpenCL
-    compiler's memory (PoCL builds and caches the kernels: ~0.13 GiB here), which the plan
-    does not count.
+    Measured after warm-up runs: the first runs on a machine also hold the OpenCL compiler's
+    memory (PoCL builds and caches the programs, then each kernel for the launch shapes a
+    plan brings: ~0.15 GiB here), which the plan does not count. The first warm-up has no
+    budget (a cold compile alone can exceed 0.35 GiB), the second the measured one's.
     """
     out = tmp_path / "run"
-    run_child(["--L", "300", "--out", str(tmp_path / "warm-up"), *extra])
+    for i, args in enumerate([[], extra]):
+        run_child(["--L", "300", "--out", str(tmp_path / f"warm-up-{i}"), *args])
     code, err, peak = run_child(["--L", "300", "--out", str(out), *extra])
     assert code == 0, err
     plan = json.loads((out / "summary.json").read_text())["memory_plan"]
