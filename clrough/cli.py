@@ -112,13 +112,12 @@ def _collect(args):
 
 
 def _figures(args):
-    from .device import Device
     from .figures import make_figures
     from .report import write_report
     from .results import load_cases
     cases = load_cases(args.dir)
     formats = [f.strip() for f in args.format.split(",") if f.strip()]
-    results = make_figures(cases, args.out, formats=formats, device=Device(args.device))
+    results = make_figures(cases, args.out, formats=formats, device=args.device)
     for name, result in results.items():
         if isinstance(result, dict):
             print(f"{name}: not drawn: {result['missing']}", file=sys.stderr)

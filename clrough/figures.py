@@ -293,8 +293,9 @@ def fig3_topographies(shapes=FIG3_SHAPES, L_tilde=10.0, seed=0, device=None, max
         Side of every panel, lambda0.
     seed : int
         Seed of the surfaces (draw 0, the slider).
-    device : clrough.device.Device, optional
-        Default ``Device()``.
+    device : clrough.device.Device or str, optional
+        A device or its spec (default ``Device()``). Without any OpenCL platform the figure
+        is not drawn (MissingInput); a spec that names no device is an error.
     max_points : int
         The heights are shown (and saved) every ``ceil(Ls/max_points)`` points.
 
@@ -303,9 +304,14 @@ def fig3_topographies(shapes=FIG3_SHAPES, L_tilde=10.0, seed=0, device=None, max
     Figure, dict
         Data: per panel ``alpha, b, x`` (lambda0) and ``z`` (Rq, ``[y, x]``, 3 decimals).
     """
-    from .device import Device
+    from .device import Device, NoPlatformError
     from .surface import SurfaceGenerator
-    device = Device() if device is None else device
+    if not isinstance(device, Device):
+        try:
+            device = Device(device)
+        except NoPlatformError as exc:
+            raise MissingInput(f"its topographies are generated on an OpenCL device: {exc}") \
+                from exc
     panels = []
     for alpha, b in shapes:
         model = Model.from_dimensionless(alpha, b, L_tilde)
@@ -764,8 +770,8 @@ def make_figures(cases, out_dir, formats=("png",), device=None):
     out_dir : path
     formats : sequence of str
         Image formats (matplotlib names). PNG is always written too: the report embeds it.
-    device : clrough.device.Device, optional
-        For Fig. 3's topographies.
+    device : clrough.device.Device or str, optional
+        For Fig. 3's topographies, made only then: the other figures need no OpenCL.
 
     Returns
     -------

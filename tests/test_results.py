@@ -89,3 +89,18 @@ def test_figures_cli_on_a_single_run(tmp_path, capsys):
     assert "fig6: not drawn" in err and "two slider sizes" in err
     assert (figs / "report.html").stat().st_size > 0
     assert (figs / "fig7.png").stat().st_size > 0 and (figs / "fig7.json").exists()
+
+
+def test_figures_from_stored_data_need_no_opencl(tmp_path, capsys, monkeypatch):
+    """Without any OpenCL platform, `figures` still draws every figure of stored data; only
+    Fig. 3 (topographies generated on a device) says why it is not drawn."""
+    import pyopencl as cl
+    out = tmp_path / "run"
+    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2",
+                 "--quiet", "--out", str(out)]) == 0
+    monkeypatch.setattr(cl, "get_platforms", lambda: [])
+    figs = tmp_path / "figs"
+    assert main(["figures", str(out), "--out", str(figs), "--format", "png"]) == 0
+    err = capsys.readouterr().err
+    assert "fig3: not drawn" in err and "OpenCL" in err
+    assert (figs / "fig7.png").stat().st_size > 0 and (figs / "report.html").exists()
