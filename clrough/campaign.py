@@ -213,13 +213,22 @@ def _device_for_this_worker(spec):
 
 
 def run_task(task, root, device_spec=None):
-    """Simulate one draw of a case on this worker's device and store it; returns its timings."""
+    """Simulate one draw of a case on this worker's device and store it, unless another
+    sweep holds its claim; returns ``"computed"``, ``"done"`` or ``"claimed"``."""
     from .store import Store
-    seed = task_seed(task)
-    run = _simulation_for(task, _device_for_this_worker(device_spec)).run(seed)
-    Store(root).write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
-                      contacts=run.contacts[0])
-    return run.summary["timings"]
+    store = Store(root)
+    if not store.claim(task):
+        return "claimed"
+    try:
+        if store.status(task) == "done":  # finished by another sweep since this one looked
+            return "done"
+        seed = task_seed(task)
+        run = _simulation_for(task, _device_for_this_worker(device_spec)).run(seed)
+        store.write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
+                    contacts=run.contacts[0])
+        return "computed"
+    finally:
+        store.release(task)
 
 
 def _simulation_for(task, device):
@@ -245,6 +254,8 @@ class SweepReport:
     recomputed: list
     failures: list
     seconds: float
+    computed: int = 0
+    claimed: int = 0  # left to another sweep that was computing them
 
 
 def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=True):
@@ -280,7 +291,7 @@ def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=Tru
         if status != "done":
             todo.append(task)
     start = time.perf_counter()
-    failures = []
+    failures, outcomes = [], []
     if todo:
         if scheduler:
             cluster, client = None, Client(scheduler)
@@ -301,6 +312,8 @@ def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=Tru
                 if future.status == "error":
                     failures.append((futures[future], repr(future.exception())))
                     _log_failure(store.root, *failures[-1])
+                else:
+                    outcomes.append(future.result())
                 bar.update()
             bar.close()
         finally:
@@ -310,7 +323,8 @@ def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=Tru
     collect(store.root)
     return SweepReport(total=len(tasks), skipped_done=len(tasks) - len(todo),
                        recomputed=recomputed, failures=failures,
-                       seconds=time.perf_counter() - start)
+                       seconds=time.perf_counter() - start,
+                       computed=outcomes.count("computed"), claimed=outcomes.count("claimed"))
 
 
 def _log_failure(root, task, cause):

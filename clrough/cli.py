@@ -99,8 +99,12 @@ def _sweep(args):
     report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
                    device=args.device, progress=not args.quiet)
     print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases, "
-          f"{report.skipped_done} already stored, {len(report.recomputed)} recomputed, "
-          f"{len(report.failures)} failed, {report.seconds:.1f} s")
+          f"{report.skipped_done} already stored, {report.computed} computed "
+          f"({len(report.recomputed)} of them recomputed), {len(report.failures)} failed, "
+          f"{report.seconds:.1f} s")
+    if report.claimed:
+        print(f"{report.claimed} draws left to another sweep computing them: run `clrough "
+              f"collect {args.out}` when it ends", file=sys.stderr)
     for task, cause in report.failures:
         print(f"failed: {task}: {cause}", file=sys.stderr)
     return 1 if report.failures else 0

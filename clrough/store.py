@@ -8,6 +8,8 @@ Layout of a store folder::
                       exactly their draws, and report the other files as foreign
     summary.csv       one row per (alpha, b, L_tilde), rebuilt from draws/ by collect()
     failures.log      tasks that failed, with their cause
+    draws/<key>.claim a draw being computed (host, pid, time): a second sweep on the store
+                      leaves it to the first; a claim whose process is gone is taken over
 
 ``key`` hashes the task's parameters, seed, draw and ``RESULT_VERSION``: a change of code that
 changes results bumps ``RESULT_VERSION``, so old files are never mistaken for new ones. Each
@@ -19,6 +21,9 @@ corrupt and recomputed, never used.
 import hashlib
 import io
 import json
+import os
+import socket
+import time
 import zipfile
 from pathlib import Path
 
@@ -28,6 +33,7 @@ from .errors import ParameterError
 from .io import write_bytes
 
 CAMPAIGN = "campaign.json"  # the tasks whose draws the store holds
+CLAIM_STALE_S = 24 * 3600  # a claim made on another host is taken over after this long
 RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: smooth grid, dx = L/Ls)
 
 
@@ -107,6 +113,37 @@ class Store:
             raise CorruptResult(f"{path}: holds another task than its name says")
         return d0, contacts, meta
 
+    def claim(self, task):
+        """Claim ``task`` for this process: True, or False if a live process holds it.
+
+        The claim file is made whole under a temporary name and linked into place, which
+        fails if it exists: of two sweeps, one claims. A claim is stale when its process is
+        gone (same host) or older than ``CLAIM_STALE_S`` (another host); then it is taken.
+        """
+        path = self.path(task).with_suffix(".claim")
+        self.draws.mkdir(parents=True, exist_ok=True)
+        mine = path.with_name(f".{path.name}.{socket.gethostname()}-{os.getpid()}")
+        mine.write_text(json.dumps({"host": socket.gethostname(), "pid": os.getpid(),
+                                    "time": time.time()}))
+        try:
+            for _ in range(2):
+                try:
+                    os.link(mine, path)
+                    return True
+                except FileExistsError:
+                    if not _stale(path):
+                        return False
+                    path.unlink(missing_ok=True)
+            return False
+        finally:
+            mine.unlink()
+
+    def release(self, task):
+        """Remove this process's claim of ``task``."""
+        path = self.path(task).with_suffix(".claim")
+        if _holder(path) == (socket.gethostname(), os.getpid()):
+            path.unlink(missing_ok=True)
+
     def status(self, task):
         """``"done"``, ``"missing"`` or ``"corrupt: <why>"`` for a task."""
         path = self.path(task)
@@ -146,6 +183,35 @@ class Store:
                 continue
             draws.append(draw)
         return draws, corrupt
+
+
+def _holder(path):
+    """``(host, pid)`` of a claim file, or None if it is gone or unreadable."""
+    try:
+        claim = json.loads(path.read_text())
+        return claim["host"], claim["pid"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _stale(path):
+    """Whether the claim at ``path`` is left by a process that is gone."""
+    try:
+        claim = json.loads(path.read_text())
+        host, pid, made = claim["host"], int(claim["pid"]), float(claim["time"])
+    except FileNotFoundError:
+        return True
+    except (OSError, ValueError, KeyError, TypeError):
+        return True  # written whole before linking: unreadable means damaged
+    if host != socket.gethostname():
+        return time.time() - made > CLAIM_STALE_S
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    return False
 
 
 def case_key(task):

@@ -182,6 +182,55 @@ def test_a_file_under_another_tasks_name_is_not_used(tmp_path, reference):
     assert sum(d0.shape[0] for d0, _, _ in found) == 11
 
 
+def _claim(root, task, pid):
+    import json
+    import socket
+    path = Store(root).path(task).with_suffix(".claim")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"host": socket.gethostname(), "pid": pid, "time": time.time()}))
+    return path
+
+
+def test_a_draw_claimed_by_a_live_sweep_is_left_to_it(tmp_path):
+    root = tmp_path / "store"
+    campaign = load_campaign(write(tmp_path, SMALL))
+    held = _claim(root, campaign.tasks()[5], os.getpid())  # this process is alive
+    report = sweep(campaign, root, workers=1, progress=False)
+    assert (report.computed, report.claimed) == (11, 1) and held.exists()
+    held.unlink()  # the other sweep "ends" without it
+    report = sweep(campaign, root, workers=1, progress=False)
+    assert (report.skipped_done, report.computed, report.claimed) == (11, 1, 0)
+    assert not list((root / "draws").glob("*.claim"))
+
+
+def test_a_claim_left_by_a_dead_process_is_taken_over(tmp_path, reference):
+    root = tmp_path / "store"
+    campaign = load_campaign(write(tmp_path, SMALL))
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    _claim(root, campaign.tasks()[0], dead.pid)
+    report = sweep(campaign, root, workers=1, progress=False)
+    assert (report.computed, report.claimed) == (12, 0)
+    assert stored(root) == stored(reference)
+
+
+@pytest.mark.slow
+def test_two_concurrent_sweeps_compute_each_draw_once(tmp_path):
+    """Two sweeps of one campaign on one store, started together: every draw is computed by
+    one of them (their counts add up to the tasks), and the store is whole."""
+    text = SMALL.replace("draws = 3", "draws = 12")
+    campaign = write(tmp_path, text)
+    out = tmp_path / "store"
+    procs = [subprocess.Popen(_sweep_command(campaign, out, "--workers", "1"),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    outputs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), outputs
+    computed = [int(o.split(" computed")[0].rsplit(" ", 1)[1]) for o, _ in outputs]
+    assert sum(computed) == 48
+    assert len(Store(out).contents()[0]) == 48 and not list((out / "draws").glob("*.claim"))
+
+
 def _sweep_command(campaign, out, *extra):
     return [sys.executable, "-m", "clrough.cli", "sweep", str(campaign), "--out", str(out),
             "--quiet", *extra]
