@@ -29,6 +29,17 @@ def _model(args):
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=args.kL_factor)
 
 
+def _case(text):
+    """``(alpha, b, L_tilde)`` from 'ALPHA,B,L'."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"{text!r}: three numbers ALPHA,B,L_TILDE")
+    return values
+
+
 def parse_memory(text):
     """Bytes from '12G', '800M', '2.5GiB' or a plain number of bytes."""
     units = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -81,14 +92,14 @@ def _evt(args):
 
 def _analyze(args):
     from .results import analyze_run, comparison_table
-    result = analyze_run(args.dir)
+    result = analyze_run(args.dir, args.case)
     spectral = result["spectral"]
     print(comparison_table(result))
     print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"
                                    for k, v in spectral.items()))
     if result["laws"]:
         print("paper's laws: " + ", ".join(f"{k} {v:.4g}" for k, v in result["laws"].items()))
-    print(f"wrote {args.dir}/analysis.json")
+    print(f"wrote {result['written_to']}")
 
 
 def _sweep(args):
@@ -171,8 +182,11 @@ def parser():
     e.add_argument("--b", type=float)
     e.set_defaults(run=_evt)
 
-    a = sub.add_parser("analyze", help="statistics, spectra and theories of a run folder")
-    a.add_argument("dir", help="a folder written by `clrough simulate`")
+    a = sub.add_parser("analyze", help="statistics, spectra and theories of a run folder, or "
+                       "of one case of a campaign store")
+    a.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
+    a.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE of the store's case to analyse "
+                   "(needless if it holds one)")
     a.set_defaults(run=_analyze)
 
     w = sub.add_parser("sweep", help="run a campaign on Dask into a results store")

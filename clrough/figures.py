@@ -102,12 +102,10 @@ def _key(summary):
 
 
 def case_analysis(case):
-    """:func:`clrough.analysis.analyze` of a case, with the call of ``analyze_run``."""
+    """The analysis of a case, as ``clrough analyze`` makes it (``results.analyze_summary``)."""
+    from .results import analyze_summary
     d0, summary, _ = unpack_case(case)
-    params, grid = summary["params"], summary["grid"]
-    return analysis.analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"],
-                            b=params.get("b"), L_tilde=params.get("L_tilde"),
-                            delta_z=summary.get("delta_z"))
+    return analyze_summary(d0, summary)
 
 
 def analyses_of(cases):

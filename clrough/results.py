@@ -71,13 +71,54 @@ def theory(summary):
                        L_tilde=params.get("L_tilde"))
 
 
-def analyze_run(path):
-    """Analyse a run folder, write ``analysis.json`` there atomically, return its content.
+def analyze_run(path, case=None):
+    """Analyse a run folder, or one case of a campaign store; write its analysis atomically
+    (``analysis.json`` in the run folder, ``analysis/<case>.json`` in the store) and return
+    its content.
 
+    ``case``: ``(alpha, b, L_tilde)`` of the store's case (needless if it holds only one).
     Adds to :func:`clrough.analysis.analyze` each theory's prediction and its relative
     difference ``(theory - simulation)/|simulation|`` from the measured mean, std, skew.
     """
-    d0, summary = load_run(path)
+    path = Path(path)
+    if (path / "draws").is_dir():
+        d0, summary = store_case(path, case)
+        target = path / "analysis" / "alpha{:g}-b{:g}-L{:g}.json".format(*_case_of(summary))
+        target.parent.mkdir(exist_ok=True)
+    else:
+        if case is not None:
+            raise ParameterError("--case", "given only for a campaign store", case)
+        d0, summary = load_run(path)
+        target = path / "analysis.json"
+    result = analyze_summary(d0, summary)
+    save_json(target, result)
+    result["written_to"] = str(target)
+    return result
+
+
+def _case_of(summary):
+    p = summary["params"]
+    return p["alpha"], p["b"], p["L_tilde"]
+
+
+def store_case(path, case=None):
+    """``(d0, summary)`` of the case ``(alpha, b, L_tilde)`` of the store at ``path``."""
+    found = [(d0, summary) for d0, summary, _ in load_cases(path)]
+    cases = sorted(_case_of(s) for _, s in found)
+    listed = "; ".join("{:g},{:g},{:g}".format(*c) for c in cases)
+    if case is None:
+        if len(found) != 1:
+            raise ParameterError("--case", f"one of the store's cases ALPHA,B,L: {listed}")
+        return found[0]
+    hits = [f for f in found if np.allclose(_case_of(f[1]), case, rtol=1e-9, atol=0)]
+    if len(hits) != 1:
+        raise ParameterError("--case", f"one of the store's cases: {listed}",
+                             ",".join(f"{v:g}" for v in case))
+    return hits[0]
+
+
+def analyze_summary(d0, summary):
+    """:func:`clrough.analysis.analyze` of a run's or case's traces, with the theories."""
     params, grid = summary["params"], summary["grid"]
     result = analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"], b=params.get("b"),
                      L_tilde=params.get("L_tilde"), delta_z=summary.get("delta_z"))
@@ -88,7 +129,6 @@ def analyze_run(path):
         for name, row in result["theory"].items()}
     result["run"] = {k: summary[k] for k in ("params", "N", "delta_z", "device", "fft_backend",
                                              "scan_method", "version")}
-    save_json(Path(path) / "analysis.json", result)
     return result
 
 

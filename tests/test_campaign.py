@@ -231,6 +231,22 @@ def test_two_concurrent_sweeps_compute_each_draw_once(tmp_path):
     assert len(Store(out).contents()[0]) == 48 and not list((out / "draws").glob("*.claim"))
 
 
+def test_analyze_one_case_of_a_store(tmp_path, reference, capsys):
+    import json
+    import shutil
+    root = tmp_path / "store"
+    shutil.copytree(reference, root)
+    assert main(["analyze", str(root)]) == 2  # four cases: which one?
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--case" in err and "3.5,0.46,6" in err
+    assert main(["analyze", str(root), "--case", "3.5,0.46,6"]) == 0
+    assert "EVT+1/2" in capsys.readouterr().out
+    result = json.loads((root / "analysis" / "alpha3.5-b0.46-L6.json").read_text())
+    assert result["run"]["params"]["draws"] == 3 and result["run"]["params"]["alpha"] == 3.5
+    assert main(["analyze", str(root), "--case", "3.5,0.46,7"]) == 2
+    assert "invalid --case" in capsys.readouterr().err
+
+
 def _sweep_command(campaign, out, *extra):
     return [sys.executable, "-m", "clrough.cli", "sweep", str(campaign), "--out", str(out),
             "--quiet", *extra]
