@@ -121,6 +121,11 @@ def _sweep(args):
     return 1 if report.failures else 0
 
 
+def _export(args):
+    from .export import export
+    print(f"wrote {export(args.dir, args.out, args.case)}")
+
+
 def _collect(args):
     from .store import collect
     print(f"wrote {collect(args.dir)}")
@@ -188,6 +193,14 @@ def parser():
     a.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE of the store's case to analyse "
                    "(needless if it holds one)")
     a.set_defaults(run=_analyze)
+
+    x = sub.add_parser("export", help="a run folder, or one case of a store, as netCDF "
+                       "(xarray: dims draw, u)")
+    x.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
+    x.add_argument("--out", required=True, help="the netCDF file to write (.nc)")
+    x.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE of the store's case "
+                   "(needless if it holds one)")
+    x.set_defaults(run=_export)
 
     w = sub.add_parser("sweep", help="run a campaign on Dask into a results store")
     w.add_argument("campaign", help="a campaign TOML file, or a built-in: paper, paper-small")

@@ -82,7 +82,7 @@ def analyze_run(path, case=None):
     """
     path = Path(path)
     if (path / "draws").is_dir():
-        d0, summary = store_case(path, case)
+        d0, summary, _ = store_case(path, case)
         target = path / "analysis" / "alpha{:g}-b{:g}-L{:g}.json".format(*_case_of(summary))
         target.parent.mkdir(exist_ok=True)
     else:
@@ -102,9 +102,10 @@ def _case_of(summary):
 
 
 def store_case(path, case=None):
-    """``(d0, summary)`` of the case ``(alpha, b, L_tilde)`` of the store at ``path``."""
-    found = [(d0, summary) for d0, summary, _ in load_cases(path)]
-    cases = sorted(_case_of(s) for _, s in found)
+    """``(d0, summary, contacts)`` of the case ``(alpha, b, L_tilde)`` of the store at
+    ``path``."""
+    found = load_cases(path)
+    cases = sorted(_case_of(s) for _, s, _ in found)
     listed = "; ".join("{:g},{:g},{:g}".format(*c) for c in cases)
     if case is None:
         if len(found) != 1:

@@ -1,0 +1,87 @@
+"""Runs and campaign cases as labelled xarray datasets, and as netCDF files.
+
+A dataset holds ``d0`` (d0/(sqrt(2) Rq), dimensionless) over dims ``draw`` and ``u``
+(u/lambda0, dimensionless), the contact point's slider indices ``contact_i``, ``contact_j``
+when recorded, and the run's parameters, grid and provenance as attributes (netCDF allows
+numbers and strings only: lists and tables are stored as JSON text, integers past 32 bits
+as decimal text).
+"""
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+
+
+def _xarray():
+    try:
+        import xarray
+    except ImportError as exc:
+        raise ParameterError("export", "xarray installed: pip install 'clrough[xarray]'") \
+            from exc
+    return xarray
+
+
+def to_dataset(d0, summary, contacts=None):
+    """The ``xarray.Dataset`` of a run's (or a store case's) traces and summary."""
+    xr = _xarray()
+    grid = summary["grid"]
+    draws = summary.get("draw_indices", list(range(d0.shape[0])))
+    coords = {
+        "draw": ("draw", np.asarray(draws, np.int32), {"long_name": "draw index"}),
+        "u": ("u", np.arange(d0.shape[1]) * grid["dU"],
+              {"long_name": "slider position u/lambda0", "units": "1"}),
+    }
+    variables = {"d0": (("draw", "u"), d0, {"long_name": "separation d0/(sqrt(2) Rq)",
+                                             "units": "1"})}
+    if contacts is not None:
+        for axis, name in enumerate(("contact_i", "contact_j")):
+            variables[name] = (("draw", "u"), contacts[..., axis].astype(np.int32),
+                               {"long_name": f"slider {'xy'[axis]} index of the contact point"})
+    return xr.Dataset(variables, coords=coords, attrs=_attributes(summary))
+
+
+def _attributes(summary):
+    """The summary flattened to netCDF attributes: ``params_alpha``, ``grid_dx``, ..."""
+    out = {}
+    for key, value in summary.items():
+        items = value.items() if key in ("params", "grid") else [(None, value)]
+        for sub, v in items:
+            name = key if sub is None else f"{key}_{sub}"
+            if isinstance(v, bool) or v is None or isinstance(v, (list, dict)):
+                v = json.dumps(v)
+            elif isinstance(v, int) and not -2**31 <= v < 2**31:
+                v = str(v)  # netCDF-3 integers are 32-bit: 64-bit seeds go as text
+            out[name] = v
+    return out
+
+
+def export(path, out, case=None):
+    """Write the run folder (or one case of the store) at ``path`` to the netCDF file ``out``.
+
+    ``case``: ``(alpha, b, L_tilde)`` of a store's case (needless if it holds only one).
+    Written under a temporary name and renamed when complete.
+    """
+    from .results import load_contacts, load_run, store_case
+    path, out = Path(path), Path(out)
+    if out.suffix != ".nc":
+        raise ParameterError("--out", "a file name ending in .nc", str(out))
+    if (path / "draws").is_dir():
+        d0, summary, contacts = store_case(path, case)
+    else:
+        if case is not None:
+            raise ParameterError("--case", "given only for a campaign store", case)
+        d0, summary = load_run(path)
+        contacts = load_contacts(path, d0)
+    dataset = to_dataset(d0, summary, contacts)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    try:
+        dataset.to_netcdf(tmp)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out

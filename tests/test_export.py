@@ -1,0 +1,48 @@
+"""Runs and store cases exported to netCDF open as labelled xarray datasets."""
+
+import numpy as np
+import pytest
+
+from clrough.cli import main
+from clrough.results import load_contacts, load_run
+
+xr = pytest.importorskip("xarray")
+
+
+def test_a_run_as_netcdf(tmp_path):
+    run = tmp_path / "run"
+    assert main(["simulate", "--alpha", "3.2", "--b", "0.46", "--L", "8", "--draws", "3",
+                 "--seed", "4", "--quiet", "--out", str(run)]) == 0
+    assert main(["export", str(run), "--out", str(tmp_path / "run.nc")]) == 0
+    d0, summary = load_run(run)
+    with xr.open_dataset(tmp_path / "run.nc") as ds:
+        assert ds["d0"].dims == ("draw", "u") and ds["d0"].attrs["units"] == "1"
+        assert np.array_equal(ds["d0"].values, d0)  # float32 kept bit for bit
+        contacts = load_contacts(run, d0)
+        assert np.array_equal(ds["contact_i"].values, contacts[..., 0])
+        assert ds["u"].values[1] == pytest.approx(summary["grid"]["dU"])
+        assert ds.attrs["params_alpha"] == 3.2 and ds.attrs["params_seed"] == 4
+        assert ds.attrs["fft_backend"] == summary["fft_backend"]
+        mean = float(ds["d0"].mean())
+    assert mean == pytest.approx(summary["mean"]["value"], rel=1e-6)
+    assert not list(tmp_path.glob(".run.nc.tmp-*"))
+
+
+def test_a_store_case_as_netcdf(tmp_path, capsys):
+    from clrough.campaign import parse_campaign, sweep
+    campaign = parse_campaign({"draws": 3, "seed": 4, "grid": [
+        {"alpha": [3.5, 4.0], "b": 0.46, "L_tilde": [6, 10]}]})
+    root = tmp_path / "store"
+    sweep(campaign, root, workers=1, progress=False)
+    out = tmp_path / "case.nc"
+    assert main(["export", str(root), "--out", str(out)]) == 2  # four cases: which one?
+    assert "--case" in capsys.readouterr().err
+    assert main(["export", str(root), "--out", str(out), "--case", "4,0.46,10"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["draw"] == 3 and list(ds["draw"].values) == [0, 1, 2]
+        assert ds.attrs["params_alpha"] == 4.0 and ds.attrs["params_L_tilde"] == 10.0
+
+
+def test_export_refuses_a_bad_target(tmp_path, capsys):
+    assert main(["export", str(tmp_path), "--out", str(tmp_path / "x.csv")]) == 2
+    assert "invalid --out" in capsys.readouterr().err
