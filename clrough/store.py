@@ -211,7 +211,10 @@ def _stale(path):
         return True
     except PermissionError:
         return False
-    return False
+    try:  # a killed process whose parent died too may linger as a zombie: it is gone
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except (OSError, IndexError):
+        return False
 
 
 def case_key(task):

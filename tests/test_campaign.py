@@ -203,13 +203,20 @@ def test_a_draw_claimed_by_a_live_sweep_is_left_to_it(tmp_path):
     assert not list((root / "draws").glob("*.claim"))
 
 
-def test_a_claim_left_by_a_dead_process_is_taken_over(tmp_path, reference):
+@pytest.mark.parametrize("reaped", [True, False])
+def test_a_claim_left_by_a_dead_process_is_taken_over(tmp_path, reference, reaped):
+    """Its process is gone, or a zombie (killed, its parent killed too, not yet reaped)."""
     root = tmp_path / "store"
     campaign = load_campaign(write(tmp_path, SMALL))
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
+    if reaped:
+        dead.wait()
+    else:
+        while Path(f"/proc/{dead.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+            time.sleep(0.01)
     _claim(root, campaign.tasks()[0], dead.pid)
     report = sweep(campaign, root, workers=1, progress=False)
+    dead.wait()
     assert (report.computed, report.claimed) == (12, 0)
     assert stored(root) == stored(reference)
 

@@ -9,11 +9,15 @@ from clrough.cli import main
 CASE = ["--alpha", "4", "--b", "0.46", "--draws", "1", "--quiet"]
 
 
+# The child's own peak: VmHWM of its address space. (ru_maxrss would not do: Linux keeps it
+# across exec, so a child forked from a large pytest process reports the parent's size.)
 CHILD = """
-import resource, sys
+import re, sys
+from pathlib import Path
 from clrough.cli import main
 code = main(sys.argv[1:])
-print("MAXRSS", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+status = Path("/proc/self/status").read_text()
+print("MAXRSS", re.search(r"VmHWM:\\s+(\\d+) kB", status)[1], file=sys.stderr)
 sys.exit(code)
 """
 
