@@ -9,7 +9,7 @@ time, fraction of the brute-force pairs it evaluates exactly, and the speed-up m
 same run. Above --brute-positions positions, brute force is timed on the first that many
 positions only and extrapolated linearly (its cost is exactly proportional to positions); the
 output says so. Both methods are checked equal (d0 bits and contacts) where both ran.
-Cases too large to generate in one piece (L_tilde = 1389: Ls = 16909) are generated and
+Cases too large to generate in one piece (L_tilde = 1389: Ls = 17280) are generated and
 scanned in row slabs exactly as the simulator does (Simulation's memory plan, SurfaceGenerator
 streams, SlabMax), and the pruned time is the sum over slabs of the scan alone. Brute force is
 far too slow there (~10^3 s): its time is ESTIMATED as the brute pairs/s measured on the
@@ -38,7 +38,7 @@ from clrough.simulate import Simulation
 from clrough.surface import SLIDER, TRACK, SurfaceGenerator
 
 ALPHA, B = 4.0, 0.46
-LARGEST = 1389  # the paper's largest case: Ls = 16909, 67637 positions
+LARGEST = 1389  # the paper's largest case: Ls = 17280, 69121 positions
 
 
 def timed(fn):
@@ -163,7 +163,7 @@ def case(device, L, brute_positions, micro):
 
 
 def estimate_largest(rows):
-    """Pruned time at Ls = 16909 from the measured trend of seconds per position."""
+    """Pruned time at the largest case from the measured trend of seconds per position."""
     done = [r for r in rows if "pruned_s" in r]
     if len(done) < 2:
         return None
