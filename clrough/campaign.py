@@ -277,7 +277,8 @@ def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=Tru
     from distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
-    from .store import Store, collect, task_key
+    from .results import collect
+    from .store import Store, task_key
     store = Store(out)
     store.root.mkdir(parents=True, exist_ok=True)
     tasks = campaign.tasks()

@@ -127,15 +127,15 @@ def _export(args):
 
 
 def _collect(args):
-    from .store import collect
+    from .results import collect
     print(f"wrote {collect(args.dir)}")
 
 
 def _figures(args):
     from .figures import make_figures
     from .report import write_report
-    from .results import load_cases
-    cases = load_cases(args.dir)
+    from .results import load_cases, store_case
+    cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
     formats = [f.strip() for f in args.format.split(",") if f.strip()]
     results = make_figures(cases, args.out, formats=formats, device=args.device)
     for name, result in results.items():
@@ -221,6 +221,7 @@ def parser():
     f.add_argument("--out", required=True, help="folder for the figures and report.html")
     f.add_argument("--format", default="png", help="comma-separated: png, pdf, svg")
     f.add_argument("--device", help="device for Fig. 3's example topographies")
+    f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE: only this case of the store")
     f.set_defaults(run=_figures)
     return p
 

@@ -25,23 +25,21 @@ def _xarray():
     return xarray
 
 
-def to_dataset(d0, summary, contacts=None):
-    """The ``xarray.Dataset`` of a run's (or a store case's) traces and summary."""
+def to_dataset(case):
+    """The ``xarray.Dataset`` of a :class:`clrough.case.Case`."""
     xr = _xarray()
-    grid = summary["grid"]
-    draws = summary.get("draw_indices", list(range(d0.shape[0])))
+    draws = case.summary.get("draw_indices", list(range(case.draws)))
     coords = {
         "draw": ("draw", np.asarray(draws, np.int32), {"long_name": "draw index"}),
-        "u": ("u", np.arange(d0.shape[1]) * grid["dU"],
-              {"long_name": "slider position u/lambda0", "units": "1"}),
+        "u": ("u", case.u, {"long_name": "slider position u/lambda0", "units": "1"}),
     }
-    variables = {"d0": (("draw", "u"), d0, {"long_name": "separation d0/(sqrt(2) Rq)",
-                                             "units": "1"})}
-    if contacts is not None:
+    variables = {"d0": (("draw", "u"), case.d0, {"long_name": "separation d0/(sqrt(2) Rq)",
+                                                  "units": "1"})}
+    if case.contacts is not None:
         for axis, name in enumerate(("contact_i", "contact_j")):
-            variables[name] = (("draw", "u"), contacts[..., axis].astype(np.int32),
+            variables[name] = (("draw", "u"), case.contacts[..., axis].astype(np.int32),
                                {"long_name": f"slider {'xy'[axis]} index of the contact point"})
-    return xr.Dataset(variables, coords=coords, attrs=_attributes(summary))
+    return xr.Dataset(variables, coords=coords, attrs=_attributes(case.summary))
 
 
 def _attributes(summary):
@@ -65,18 +63,18 @@ def export(path, out, case=None):
     ``case``: ``(alpha, b, L_tilde)`` of a store's case (needless if it holds only one).
     Written under a temporary name and renamed when complete.
     """
-    from .results import load_contacts, load_run, store_case
+    from .case import Case
+    from .results import store_case
     path, out = Path(path), Path(out)
     if out.suffix != ".nc":
         raise ParameterError("--out", "a file name ending in .nc", str(out))
     if (path / "draws").is_dir():
-        d0, summary, contacts = store_case(path, case)
+        found = store_case(path, case)
     else:
         if case is not None:
             raise ParameterError("--case", "given only for a campaign store", case)
-        d0, summary = load_run(path)
-        contacts = load_contacts(path, d0)
-    dataset = to_dataset(d0, summary, contacts)
+        found = Case.read(path)
+    dataset = to_dataset(found)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:

@@ -1,10 +1,9 @@
 r"""The paper's figures from a campaign of runs, each with the data it plots.
 
-A *case* is what :func:`clrough.results.load_run` returns, ``(d0, summary)``, optionally with a
-third member ``contacts`` (int32 ``(draws, positions, 2)``, slider ``(i, j)`` of the contact
-point); a *campaign* is a list of cases. Units: ``d0_tilde`` in ``Rq* = sqrt(2) Rq``,
-``u_tilde`` and ``L_tilde`` in ``lambda0``, ``k_tilde`` in cycles per ``lambda0``; the model
-topographies in ``Rq = 1``, ``lambda0 = 1``.
+A *case* is a :class:`clrough.case.Case` (a run folder's, or a case of a store: its d0_tilde
+traces, contact points and summary); a *campaign* is a list of cases. Units: ``d0_tilde`` in
+``Rq* = sqrt(2) Rq``, ``u_tilde`` and ``L_tilde`` in ``lambda0``, ``k_tilde`` in cycles per
+``lambda0``; the model topographies in ``Rq = 1``, ``lambda0 = 1``.
 
 Every ``figN_*`` function returns ``(Figure, data)``: a :class:`matplotlib.figure.Figure`
 (no pyplot, no global state; rendered by Agg) and the JSON-serialisable data it plots. A
@@ -23,9 +22,11 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from . import analysis
+from .case import MOMENTS
 from .evt import GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, preumont, preumont_kappas
 from .io import save_json, write_bytes
 from .model import PSD, Model
+from .results import analyze_case
 
 DPI = 150
 EVT_STYLE = {"color": "black", "ls": "-", "lw": 1.3}
@@ -76,51 +77,33 @@ class MissingInput(ValueError):
 
 # --- cases ------------------------------------------------------------------------------
 
-def unpack_case(case):
-    """``(d0, summary, contacts or None)`` of a case of two or three members."""
-    d0, summary, *rest = case
-    return d0, summary, rest[0] if rest else None
-
-
-def _is_psd(case):
-    return unpack_case(case)[1]["params"].get("model", "psd") == "psd"
-
-
 def _psd_cases(cases, figure, needed=1):
     """Indices of the PSD-model cases, or MissingInput if fewer than ``needed``."""
-    index = [i for i, case in enumerate(cases) if _is_psd(case)]
+    index = [i for i, case in enumerate(cases) if case.is_psd]
     if len(index) < needed:
         raise MissingInput(f"{figure} needs at least {needed} run(s) of the PSD model "
                            f"(alpha, b, L_tilde); the campaign has {len(index)}")
     return index
 
 
-def _key(summary):
-    """``(alpha, b, L_tilde)`` of a PSD-model run."""
-    p = summary["params"]
-    return float(p["alpha"]), float(p["b"]), float(p["L_tilde"])
-
-
 def case_analysis(case):
-    """The analysis of a case, as ``clrough analyze`` makes it (``results.analyze_summary``)."""
-    from .results import analyze_summary
-    d0, summary, _ = unpack_case(case)
-    return analyze_summary(d0, summary)
+    """The analysis of a case, as ``clrough analyze`` makes it (``results.analyze_case``)."""
+    return analyze_case(case)
 
 
 def analyses_of(cases):
     """``case_analysis`` of each PSD-model case, None for the others (white noise)."""
-    return [case_analysis(c) if _is_psd(c) else None for c in cases]
+    return [case_analysis(c) if c.is_psd else None for c in cases]
 
 
 def _analyses(cases, analyses):
     return analyses_of(cases) if analyses is None else analyses
 
 
-def _styles(summaries):
+def _styles(cases):
     """Marker area (grows as b decreases) and grey level (lighter for lower alpha) per run."""
-    alphas = np.array([s["params"]["alpha"] for s in summaries], float)
-    bs = np.array([s["params"]["b"] for s in summaries], float)
+    alphas = np.array([c.alpha for c in cases], float)
+    bs = np.array([c.b for c in cases], float)
 
     def unit(x):
         span = x.max() - x.min()
@@ -131,19 +114,18 @@ def _styles(summaries):
     return sizes, greys
 
 
-def _style_handles(summaries):
-    """Legend handles of the grey levels (alpha) and marker sizes (b) of ``summaries``."""
-    sizes, greys = _styles(summaries)
+def _style_handles(cases):
+    """Legend handles of the grey levels (alpha) and marker sizes (b) of ``cases``."""
+    sizes, greys = _styles(cases)
     handles, seen = [], set()
-    # rounded: b = kl/ks recomputed from the model carries float noise (0.46 vs 0.4600...01)
-    for s, grey in sorted(zip(summaries, greys), key=lambda t: t[0]["params"]["alpha"]):
-        a = round(s["params"]["alpha"], 9)
+    for c, grey in sorted(zip(cases, greys), key=lambda t: t[0].alpha):
+        a = c.alpha
         if ("a", a) not in seen:
             seen.add(("a", a))
             handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc=grey, mec="black",
                                   label=rf"$\alpha$ = {a:g}"))
-    for s, size in sorted(zip(summaries, sizes), key=lambda t: t[0]["params"]["b"]):
-        b = round(s["params"]["b"], 9)
+    for c, size in sorted(zip(cases, sizes), key=lambda t: t[0].b):
+        b = c.b
         if ("b", b) not in seen:
             seen.add(("b", b))
             handles.append(Line2D([], [], ls="", marker="o", ms=math.sqrt(size), mfc="white",
@@ -151,9 +133,9 @@ def _style_handles(summaries):
     return handles
 
 
-def _scatter(ax, x, y, yerr, summaries, filled=True):
+def _scatter(ax, x, y, yerr, cases, filled=True):
     """Campaign points with error bars, sized by b and grey by alpha."""
-    sizes, greys = _styles(summaries)
+    sizes, greys = _styles(cases)
     ax.errorbar(x, y, yerr=yerr, fmt="none", ecolor="0.3", elinewidth=0.8, capsize=2, zorder=2)
     face = greys if filled else "none"
     edge = "black" if filled else greys
@@ -234,8 +216,8 @@ def fig1_contact(n=40, seed=3):
 def _model_of(cases, default=(3.2, 0.46, 44.0)):
     """The first PSD-model case's (alpha, b, L_tilde), or the paper's Fig. 6 case."""
     for case in cases:
-        if _is_psd(case):
-            return _key(unpack_case(case)[1])
+        if case.is_psd:
+            return case.key
     return default
 
 
@@ -357,8 +339,8 @@ def fig4_bandwidth(cases=(), b_values=FIG4_B, alphas=np.linspace(2.5, 5.0, 101))
     ax = fig.subplots()
     for (name, values), grey in zip(curves.items(), np.linspace(0.0, 0.65, len(curves))):
         ax.plot(alphas, values, color=str(grey), lw=1.6, label=f"b = {name}")
-    points = [{"alpha": a, "b": b, "L_tilde": L, "delta_z": s["delta_z"]}
-              for s in (unpack_case(c)[1] for c in cases if _is_psd(c)) for a, b, L in [_key(s)]]
+    points = [{"alpha": c.alpha, "b": c.b, "L_tilde": c.L_tilde, "delta_z": c.delta_z}
+              for c in cases if c.is_psd]
     if points:
         ax.plot([p["alpha"] for p in points], [p["delta_z"] for p in points], ls="", marker="o",
                 mfc="none", mec="tab:red", label=r"campaign ($k_L = 1/L$)")
@@ -372,7 +354,7 @@ def fig4_bandwidth(cases=(), b_values=FIG4_B, alphas=np.linspace(2.5, 5.0, 101))
 def _pick(cases, index, target):
     """Index of the case closest to ``target = (alpha, b)``, the largest L_tilde first."""
     def distance(i):
-        a, b, L = _key(unpack_case(cases[i])[1])
+        a, b, L = cases[i].key
         return (round(abs(a - target[0]) + abs(b - target[1]), 9), -L)
     return min(index, key=distance)
 
@@ -414,14 +396,13 @@ def fig5_trace(cases, draw=0, zoom_width=4.0):
     """
     index = _psd_cases(cases, "Fig. 5")
     i = _pick(cases, index, (4.0, 0.46))
-    d0, summary, contacts = unpack_case(cases[i])
-    alpha, b, L_tilde = _key(summary)
-    trace = np.asarray(d0[draw], float)
-    u = np.arange(trace.size) * summary["grid"]["dU"]
+    case = cases[i]
+    alpha, b, L_tilde = case.key
+    trace, u, contacts = np.asarray(case.d0[draw], float), case.u, case.contacts
     width = min(zoom_width, u[-1] / 5)
     lo = u[-1] / 2 - width / 2
     window = (u >= lo) & (u <= lo + width)
-    min_jump = max(2.0, 0.25 / summary["grid"]["dU"])
+    min_jump = max(2.0, 0.25 / case.dU)
     jumps = None if contacts is None else contact_jumps(contacts[draw], min_jump)
     fig = Figure(figsize=(7.5, 4.2), layout="constrained")
     ax = fig.subplots()
@@ -453,7 +434,7 @@ def _two_sizes(cases, index):
     """Indices of the smallest and largest L_tilde of one (alpha, b), nearest (3.2, 0.46)."""
     groups = {}
     for i in index:
-        a, b, L = _key(unpack_case(cases[i])[1])
+        a, b, L = cases[i].key
         groups.setdefault((a, b), []).append((L, i))
     usable = {k: v for k, v in groups.items() if len({L for L, _ in v}) >= 2}
     if not usable:
@@ -487,10 +468,8 @@ def fig6_pdfs(cases, analyses=None):
     ax = fig.subplots()
     sizes = []
     for i, color in zip(pair, SIZE_COLORS):
-        summary = unpack_case(cases[i])[1]
         pdf = (analyses[i] if analyses is not None else case_analysis(cases[i]))["pdf"]
-        _, _, L_tilde = _key(summary)
-        N = summary["N"]
+        L_tilde, N = cases[i].L_tilde, cases[i].N
         c = np.asarray(pdf["centres"])
         x = np.linspace(c[0] - 0.5, c[-1] + 0.5, 400)
         evt = MaxGaussian(N, offset=0.5).pdf(x)
@@ -505,14 +484,13 @@ def fig6_pdfs(cases, analyses=None):
     handles += [Line2D([], [], color="black", ls="--", label=r"EVT + $\frac{1}{2}$"),
                 Line2D([], [], color="black", ls=":", lw=1.6, label="Euler characteristic")]
     ax.set(xlabel=r"$\tilde d_0$ ($R_q^*$)", ylabel=r"pdf (1/$R_q^*$)", ylim=(0, None))
-    alpha, b, _ = _key(unpack_case(cases[pair[0]])[1])
+    alpha, b, _ = cases[pair[0]].key
     ax.set_title(rf"$\alpha$ = {alpha:g}, b = {b:g}", fontsize=10)
     _outside_legend(ax, handles=handles)
     return fig, {"alpha": alpha, "b": b, "sizes": sizes,
                  "units": "d0 in Rq*, pdf in 1/Rq*"}
 
 
-MOMENTS = ("mean", "std", "skew")
 MOMENT_LABELS = {"mean": r"$\langle\tilde d_0\rangle$ ($R_q^*$)",
                  "std": r"$\sigma_{\tilde d_0}$ ($R_q^*$)", "skew": r"$sk_{\tilde d_0}$"}
 
@@ -552,7 +530,7 @@ def _draw_theory(ax, moment, N, lines):
 def fig7_moments(cases):
     """Fig. 7: mean, std and skewness of d0_tilde against N, with every theory.
 
-    Points are the summaries' ``value`` (mean over draws) with error bars ``spread``
+    Points are the cases' ``value`` (mean over draws) with error bars ``spread``
     (standard deviation over draws).
 
     Parameters
@@ -566,11 +544,10 @@ def fig7_moments(cases):
         Data: ``points`` (alpha, b, L_tilde, N, delta_z and each moment with its spread) and
         the theory ``lines`` over ``N``.
     """
-    summaries = [unpack_case(cases[i])[1] for i in _psd_cases(cases, "Fig. 7")]
-    points = [{**dict(zip(("alpha", "b", "L_tilde"), _key(s))), "N": s["N"],
-               "delta_z": s["delta_z"],
-               **{k: s[k]["value"] for k in MOMENTS},
-               **{f"{k}_spread": s[k]["spread"] for k in MOMENTS}} for s in summaries]
+    chosen = [cases[i] for i in _psd_cases(cases, "Fig. 7")]
+    points = [{**dict(zip(("alpha", "b", "L_tilde"), c.key)), "N": c.N, "delta_z": c.delta_z,
+               **{k: c.value(k) for k in MOMENTS},
+               **{f"{k}_spread": c.spread(k) for k in MOMENTS}} for c in chosen]
     Ns = np.array([p["N"] for p in points])
     N = np.geomspace(Ns.min() / 2, Ns.max() * 2, 40)
     deltas = [p["delta_z"] for p in points]
@@ -580,12 +557,12 @@ def fig7_moments(cases):
     for ax, moment in zip(axes, MOMENTS):
         _draw_theory(ax, moment, N, lines)
         _scatter(ax, Ns, [p[moment] for p in points], [p[f"{moment}_spread"] for p in points],
-                 summaries)
+                 chosen)
         ax.set(xscale="log", ylabel=MOMENT_LABELS[moment])
         _log_ticks(ax.xaxis, N[0], N[-1])
         _outside_legend(ax, fontsize=8)
     axes[-1].set_xlabel(r"$N = (4/\pi)\,\tilde L^2$")
-    fig.legend(handles=_style_handles(summaries), loc="outside lower center", ncols=8,
+    fig.legend(handles=_style_handles(chosen), loc="outside lower center", ncols=8,
                fontsize=8, frameon=False)
     return fig, {"points": points, "N": N, "lines": lines,
                  "units": "mean and std in Rq*, skewness dimensionless"}
@@ -605,15 +582,15 @@ def fig8_psd_d0(cases, analyses=None):
     """
     index = _psd_cases(cases, "Fig. 8")
     i = _pick(cases, index, (3.6, 0.1))
-    d0, summary, _ = unpack_case(cases[i])
-    result = analyses[i] if analyses is not None else case_analysis(cases[i])
-    alpha, b, L_tilde = _key(summary)
+    case = cases[i]
+    result = analyses[i] if analyses is not None else case_analysis(case)
+    alpha, b, L_tilde = case.key
     k, S = np.asarray(result["psd"]["k"])[1:], np.asarray(result["psd"]["S"])[1:]
     kl = result["spectral"]["kl_star_variance"]["value"]
-    sigma2 = float(np.mean(np.asarray(d0, float).var(axis=1)))
+    sigma2 = float(np.mean(np.asarray(case.d0, float).var(axis=1)))
     S0 = float(analysis.plateau_level(kl, sigma2))
     model = analysis.model_psd(k, kl, S0)
-    ks = summary["grid"]["ks_tilde"]
+    ks = case.ks_tilde
     alpha_star = result["spectral"]["alpha_star"]["value"]
     fig = Figure(figsize=(6.4, 4.2), layout="constrained")
     ax = fig.subplots()
@@ -637,10 +614,10 @@ def fig8_psd_d0(cases, analyses=None):
 def _spectral_points(cases, analyses, index):
     points = []
     for i in index:
-        summary, result = unpack_case(cases[i])[1], analyses[i]
+        case, result = cases[i], analyses[i]
         spectral = result["spectral"]
-        point = dict(zip(("alpha", "b", "L_tilde"), _key(summary)))
-        point["delta_z"] = summary["delta_z"]
+        point = dict(zip(("alpha", "b", "L_tilde"), case.key))
+        point["delta_z"] = case.delta_z
         for name in ("kl_star_variance", "kl_star_paper", "delta_star", "lambda0_star"):
             point[name], point[f"{name}_spread"] = (spectral[name]["value"],
                                                     spectral[name]["spread"])
@@ -670,13 +647,13 @@ def fig9_kl_star(cases, analyses=None):
     index = _psd_cases(cases, "Fig. 9", needed=2)
     analyses = _analyses(cases, analyses)
     points = _spectral_points(cases, analyses, index)
-    summaries = [unpack_case(cases[i])[1] for i in index]
+    chosen = [cases[i] for i in index]
     f1 = [p["law_kl_star_f1"] for p in points]
     fig = Figure(figsize=(6.8, 4.6), layout="constrained")
     ax = fig.subplots()
     for name, filled in (("kl_star_variance", True), ("kl_star_paper", False)):
         _scatter(ax, f1, [p[name] for p in points], [p[f"{name}_spread"] for p in points],
-                 summaries, filled=filled)
+                 chosen, filled=filled)
     _equality(ax, f1 + [p[n] for p in points for n in ("kl_star_variance", "kl_star_paper")])
     ax.set(xlabel=r"$f_1(b, \tilde L)$ (cycles per $\lambda_0$)",
            ylabel=r"simulated $\tilde k_l^*$ (cycles per $\lambda_0$)")
@@ -685,7 +662,7 @@ def fig9_kl_star(cases, analyses=None):
                       label="zeroth moment = variance"),
                Line2D([], [], ls="", marker="o", mfc="none", mec="0.4",
                       label="paper's literal $S_0^*$")]
-    _outside_legend(ax, handles=handles + _style_handles(summaries), fontsize=8)
+    _outside_legend(ax, handles=handles + _style_handles(chosen), fontsize=8)
     return fig, {"points": points, "units": "cycles per lambda0"}
 
 
@@ -701,24 +678,24 @@ def fig10_spectral(cases, analyses=None):
     index = _psd_cases(cases, "Fig. 10", needed=2)
     analyses = _analyses(cases, analyses)
     points = _spectral_points(cases, analyses, index)
-    summaries = [unpack_case(cases[i])[1] for i in index]
+    chosen = [cases[i] for i in index]
     fig = Figure(figsize=(10.0, 4.4), layout="constrained")
     ax_d, ax_l = fig.subplots(1, 2)
     delta = np.linspace(0, 1, 101)
     law = analysis.delta_star_law(delta)
     ax_d.plot(delta, law, label=r"$0.38\,\delta_z^2 + 0.58$", **LAW_STYLE)
     _scatter(ax_d, [p["delta_z"] for p in points], [p["delta_star"] for p in points],
-             [p["delta_star_spread"] for p in points], summaries)
+             [p["delta_star_spread"] for p in points], chosen)
     ax_d.set(xlabel=r"$\delta_z$", ylabel=r"$\delta^*$", xlim=(0, 1), title="(a)")
     ax_d.legend(loc="upper left", fontsize=9)
     f2 = [p["law_lambda0_star_f2"] for p in points]
     _equality(ax_l, f2 + [p["lambda0_star"] for p in points])
     _scatter(ax_l, f2, [p["lambda0_star"] for p in points],
-             [p["lambda0_star_spread"] for p in points], summaries)
+             [p["lambda0_star_spread"] for p in points], chosen)
     ax_l.set(xlabel=r"$f_2(\delta_z, \tilde L)$ ($\lambda_0$)",
              ylabel=r"$\tilde\lambda_0^*$ ($\lambda_0$)", title="(b)")
     ax_l.legend(loc="upper left", fontsize=9)
-    fig.legend(handles=_style_handles(summaries), loc="outside right center", fontsize=8,
+    fig.legend(handles=_style_handles(chosen), loc="outside right center", fontsize=8,
                frameon=False)
     return fig, {"points": points, "law_delta_z": delta, "law_delta_star": law,
                  "units": "lambda0* in lambda0, delta dimensionless"}
@@ -764,7 +741,7 @@ def make_figures(cases, out_dir, formats=("png",), device=None):
     Parameters
     ----------
     cases : list of cases
-        ``(d0, summary)`` or ``(d0, summary, contacts)``, as ``clrough.results.load_run``.
+        :class:`clrough.case.Case` objects (``clrough.results.load_cases``).
     out_dir : path
     formats : sequence of str
         Image formats (matplotlib names). PNG is always written too: the report embeds it.

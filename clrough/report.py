@@ -14,12 +14,12 @@ import html
 from pathlib import Path
 
 from . import __version__
-from .figures import CAPTIONS, unpack_case
+from .case import MOMENTS
+from .figures import CAPTIONS
 from .io import write_bytes
-from .results import theory
+from .results import relative_difference, theory
 
 THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic")
-MOMENTS = ("mean", "std", "skew")
 
 STYLE = """
 body { font-family: sans-serif; max-width: 70em; margin: 2em auto; padding: 0 1em;
@@ -54,77 +54,76 @@ def _table(header, rows):
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def _label(summary):
+def _label(case):
     """A run's name: (alpha, b, L_tilde) or the white-noise slider side."""
-    p = summary["params"]
-    if p.get("model", "psd") == "white":
-        return f"white noise, Ls = {p['Ls']}"
-    return f"&alpha; = {p['alpha']:g}, b = {p['b']:g}, L&#771; = {p['L_tilde']:.4g}"
+    if not case.is_psd:
+        return f"white noise, Ls = {case.params['Ls']}"
+    return f"&alpha; = {case.alpha:g}, b = {case.b:g}, L&#771; = {case.L_tilde:.4g}"
 
 
-def parameters_table(summaries):
+def parameters_table(cases):
     """HTML table of every run's parameters."""
     header = ["run", "model", "N", "&delta;<sub>z</sub>", "draws", "seed", "k<sub>L</sub> "
               "(1/&lambda;<sub>0</sub>)", "slider (points)", "positions", "&Delta;u&#771; "
               "(&lambda;<sub>0</sub>)"]
     rows = []
-    for i, s in enumerate(summaries):
-        p, g = s["params"], s["grid"]
-        rows.append([f"{i}: {_label(s)}", _esc(p.get("model", "psd")), _fmt(s["N"], 6),
-                     _fmt(s.get("delta_z")), _fmt(p["draws"]), _fmt(p["seed"]),
+    for i, c in enumerate(cases):
+        p, g = c.params, c.grid
+        rows.append([f"{i}: {_label(c)}", _esc(p.get("model", "psd")), _fmt(c.N, 6),
+                     _fmt(c.delta_z), _fmt(c.draws), _fmt(p["seed"]),
                      _fmt(p.get("kL")), " &times; ".join(str(int(n)) for n in g["slider_shape"]),
                      _fmt(g["positions"]), _fmt(g["dU"])])
     return _table(header, rows)
 
 
-def comparison_rows(summary):
+def comparison_rows(case):
     """``[(name, {moment: value}, {moment: relative error or None})]``, simulation first.
 
     Relative errors are ``(theory - simulation)/|simulation|``, as ``clrough analyze``.
     """
-    measured = {k: summary[k]["value"] for k in MOMENTS}
-    predicted = theory(summary)
+    measured = {k: case.value(k) for k in MOMENTS}
+    predicted = theory(case)
     rows = [("simulation", measured, {k: None for k in MOMENTS})]
     for name in THEORIES:
         row = predicted.get(name)
         if row is None:
             continue
-        rows.append((name, {k: row[k] for k in MOMENTS},
-                     {k: (row[k] - measured[k]) / abs(measured[k]) for k in MOMENTS}))
+        rows.append((name, {k: row[k] for k in MOMENTS}, relative_difference(row, measured)))
     return rows
 
 
-def summary_table(summaries):
+def summary_table(cases):
     """One HTML table, four rows per run: simulation (value &plusmn; spread over draws), then
     EVT + 1/2, Preumont and the Euler characteristic with their relative errors."""
     header = ["run", "", "mean (R<sub>q</sub>*)", "std (R<sub>q</sub>*)", "skewness",
               "&Delta; mean", "&Delta; std", "&Delta; skewness"]
     head = "".join(f"<th>{h}</th>" for h in header)
     body = []
-    for i, summary in enumerate(summaries):
-        rows = comparison_rows(summary)
+    for i, case in enumerate(cases):
+        rows = comparison_rows(case)
         for j, (name, values, errors) in enumerate(rows):
             if name == "simulation":
-                cells = [f"{values[k]:.4f} &plusmn; {summary[k]['spread']:.2g}"
+                cells = [f"{values[k]:.4f} &plusmn; {case.spread(k):.2g}"
                          for k in MOMENTS] + ["", "", ""]
             else:
                 cells = [f"{values[k]:.4f}" for k in MOMENTS]
                 cells += [f"{100 * errors[k]:+.2f} %" for k in MOMENTS]
-            first = (f'<th rowspan="{len(rows)}">{i}: {_label(summary)}<br>'
-                     f"N = {summary['N']:.6g}</th>") if j == 0 else ""
+            first = (f'<th rowspan="{len(rows)}">{i}: {_label(case)}<br>'
+                     f"N = {case.N:.6g}</th>") if j == 0 else ""
             body.append("<tr>" + first + "".join(f"<td>{c}</td>" for c in [_esc(name), *cells])
                         + "</tr>")
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
-def provenance_table(summaries):
+def provenance_table(cases):
     """HTML table of the device, FFT backend, scan method and clrough version of each run."""
     header = ["run", "device", "FFT backend", "scan method", "clrough version"]
     rows = []
-    for i, s in enumerate(summaries):
+    for i, c in enumerate(cases):
+        s = c.summary
         d = s.get("device", {})
         device = f"{d.get('platform', '?')}: {d.get('name', '?')} [{d.get('type', '?')}]"
-        rows.append([f"{i}: {_label(s)}", _esc(device), _esc(s.get("fft_backend")),
+        rows.append([f"{i}: {_label(c)}", _esc(device), _esc(s.get("fft_backend")),
                      _esc(s.get("scan_method")), _esc(s.get("version"))])
     return _table(header, rows)
 
@@ -144,25 +143,24 @@ def _figure_html(name, result):
 
 def report_html(cases, fig_results):
     """The report page as a string (see the module docstring)."""
-    summaries = [unpack_case(case)[1] for case in cases]
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         "<title>clrough report</title>", f"<style>{STYLE}</style></head><body>",
         "<h1>Separation at single-point contact: simulation and theory</h1>",
-        f"<p>Written {now} by clrough {_esc(__version__)} from {len(summaries)} run(s). "
+        f"<p>Written {now} by clrough {_esc(__version__)} from {len(cases)} run(s). "
         "d&#771;<sub>0</sub> = d<sub>0</sub>/(&radic;2 R<sub>q</sub>) in R<sub>q</sub>*, "
         "u&#771; in &lambda;<sub>0</sub>, k&#771; in cycles per &lambda;<sub>0</sub>; "
         "N = (4/&pi;) L&#771;&sup2;.</p>",
-        "<h2>Runs</h2>", parameters_table(summaries),
+        "<h2>Runs</h2>", parameters_table(cases),
         "<h2>Statistics of d&#771;<sub>0</sub> against the theories</h2>",
         "<p>Simulation: mean over draws &plusmn; standard deviation over draws. "
         "&Delta;: relative error (theory &minus; simulation)/|simulation|. Preumont's skewness "
         "is Gumbel's.</p>",
     ]
-    parts += [summary_table(summaries), "<h2>Figures</h2>"]
+    parts += [summary_table(cases), "<h2>Figures</h2>"]
     parts += [_figure_html(name, result) for name, result in fig_results.items()]
-    parts += ["<h2>Provenance</h2>", provenance_table(summaries), "</body></html>"]
+    parts += ["<h2>Provenance</h2>", provenance_table(cases), "</body></html>"]
     return "\n".join(parts)
 
 
@@ -172,7 +170,7 @@ def write_report(cases, fig_results, out_dir):
     Parameters
     ----------
     cases : list of cases
-        ``(d0, summary)`` or ``(d0, summary, contacts)``.
+        :class:`clrough.case.Case` objects.
     fig_results : dict
         As returned by :func:`clrough.figures.make_figures`: ``{name: PNG path}`` or
         ``{name: {"missing": reason}}``.

@@ -1,139 +1,145 @@
-"""Reading a run folder (``d0.npy`` + ``summary.json``) and writing its ``analysis.json``."""
+"""Cases of run folders and stores, their analysis against the theories: ``analysis.json``
+of a case, ``summary.csv`` of a store."""
 
-import json
+import csv
+import io
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from .analysis import analyze
+from .case import MOMENTS, Case
 from .errors import ParameterError
 from .evt import format_table, predictions
-from .io import save_json, verify_folder
-
-RUN_HINT = ("a folder written by `clrough simulate` (with summary.json, d0.npy and "
-            "manifest.json)")
+from .io import save_json, write_bytes
+from .store import cases
 
 
-def load_run(path):
-    """``(d0, summary)`` of a run folder; a clear ParameterError if it is not a complete run."""
-    path = Path(path)
-    if not path.is_dir():
-        raise ParameterError("DIR", RUN_HINT, str(path))
-    verify_folder(path, ["summary.json", "d0.npy", "contacts.npy"])
-    try:
-        summary = json.loads((path / "summary.json").read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ParameterError("DIR", RUN_HINT, str(path)) from exc
-    draws, positions = summary["params"]["draws"], summary["grid"]["positions"]
-    allowed = f"a float32 array of shape ({draws}, {positions}) as summary.json says"
-    try:
-        d0 = np.load(path / "d0.npy", allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise ParameterError("d0.npy", allowed, str(path / "d0.npy")) from exc
-    if d0.dtype != np.float32 or d0.shape != (draws, positions) or not np.isfinite(d0).all():
-        raise ParameterError("d0.npy", allowed, str(path / "d0.npy"))
-    return d0, summary
-
-
-def load_contacts(path, d0):
-    """The run's contact points (int32 (draws, positions, 2)) if it recorded them, else None."""
-    path = Path(path) / "contacts.npy"
-    if not path.exists():
-        return None
-    try:
-        contacts = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise ParameterError("contacts.npy", "an int32 array as written by clrough simulate",
-                             str(path)) from exc
-    if contacts.shape != (*d0.shape, 2):
-        raise ParameterError("contacts.npy", f"of shape {(*d0.shape, 2)}", str(path))
-    return contacts
-
-
-def load_cases(path):
-    """``[(d0, summary, contacts), ...]`` of a campaign store or of one run folder."""
-    from .store import cases
+def load_cases(path: str | Path) -> list[Case]:
+    """The cases of a campaign store (files it cannot use reported on stderr), or the one
+    case of a run folder."""
     path = Path(path)
     if (path / "draws").is_dir():
-        found, corrupt = cases(path)
-        for reason in corrupt:
+        found, rejected = cases(path)
+        for reason in rejected:
             print(f"clrough: {reason}; left out", file=sys.stderr)
         return found
-    d0, summary = load_run(path)
-    return [(d0, summary, load_contacts(path, d0))]
+    return [Case.read(path)]
 
 
-def theory(summary):
-    """Every theory's (mean, std, skew) for the run's N, delta_z and L_tilde."""
-    params = summary["params"]
-    return predictions(N=summary["N"], delta=summary.get("delta_z"),
-                       L_tilde=params.get("L_tilde"))
-
-
-def analyze_run(path, case=None):
-    """Analyse a run folder, or one case of a campaign store; write its analysis atomically
-    (``analysis.json`` in the run folder, ``analysis/<case>.json`` in the store) and return
-    its content.
-
-    ``case``: ``(alpha, b, L_tilde)`` of the store's case (needless if it holds only one).
-    Adds to :func:`clrough.analysis.analyze` each theory's prediction and its relative
-    difference ``(theory - simulation)/|simulation|`` from the measured mean, std, skew.
-    """
-    path = Path(path)
-    if (path / "draws").is_dir():
-        d0, summary, _ = store_case(path, case)
-        target = path / "analysis" / "alpha{:g}-b{:g}-L{:g}.json".format(*_case_of(summary))
-        target.parent.mkdir(exist_ok=True)
-    else:
-        if case is not None:
-            raise ParameterError("--case", "given only for a campaign store", case)
-        d0, summary = load_run(path)
-        target = path / "analysis.json"
-    result = analyze_summary(d0, summary)
-    save_json(target, result)
-    result["written_to"] = str(target)
-    return result
-
-
-def _case_of(summary):
-    p = summary["params"]
-    return p["alpha"], p["b"], p["L_tilde"]
-
-
-def store_case(path, case=None):
-    """``(d0, summary, contacts)`` of the case ``(alpha, b, L_tilde)`` of the store at
-    ``path``."""
+def store_case(path: str | Path, key: tuple | None = None) -> Case:
+    """The case ``key = (alpha, b, L_tilde)`` of the store at ``path`` (needless if it holds
+    only one)."""
     found = load_cases(path)
-    cases = sorted(_case_of(s) for _, s, _ in found)
-    listed = "; ".join("{:g},{:g},{:g}".format(*c) for c in cases)
-    if case is None:
+    listed = "; ".join("{:g},{:g},{:g}".format(*c.key) for c in sorted(found, key=_key))
+    if key is None:
         if len(found) != 1:
             raise ParameterError("--case", f"one of the store's cases ALPHA,B,L: {listed}")
         return found[0]
-    hits = [f for f in found if np.allclose(_case_of(f[1]), case, rtol=1e-9, atol=0)]
+    hits = [c for c in found if np.allclose(c.key, key, rtol=1e-9, atol=0)]
     if len(hits) != 1:
         raise ParameterError("--case", f"one of the store's cases: {listed}",
-                             ",".join(f"{v:g}" for v in case))
+                             ",".join(f"{v:g}" for v in key))
     return hits[0]
 
 
-def analyze_summary(d0, summary):
-    """:func:`clrough.analysis.analyze` of a run's or case's traces, with the theories."""
-    params, grid = summary["params"], summary["grid"]
-    result = analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"], b=params.get("b"),
-                     L_tilde=params.get("L_tilde"), delta_z=summary.get("delta_z"))
-    measured = {k: result["moments"][k]["value"] for k in ("mean", "std", "skew")}
-    result["theory"] = theory(summary)
-    result["relative_difference"] = {
-        name: {k: (row[k] - measured[k]) / abs(measured[k]) for k in measured}
-        for name, row in result["theory"].items()}
-    result["run"] = {k: summary[k] for k in ("params", "N", "delta_z", "device", "fft_backend",
-                                             "scan_method", "version")}
+def _key(case):
+    return case.key
+
+
+def theory(case: Case) -> dict:
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
+    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.params.get("L_tilde"))
+
+
+def relative_difference(predicted: dict, measured: dict) -> dict:
+    """``(theory - simulation)/|simulation|`` of each moment the simulation measured."""
+    return {k: (predicted[k] - measured[k]) / abs(measured[k]) for k in measured}
+
+
+def analyze_case(case: Case) -> dict:
+    """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
+    relative difference ``(theory - simulation)/|simulation|`` from the measured moments."""
+    result = analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.params.get("b"),
+                     L_tilde=case.params.get("L_tilde"), delta_z=case.delta_z)
+    measured = {k: result["moments"][k]["value"] for k in MOMENTS}
+    result["theory"] = theory(case)
+    result["relative_difference"] = {name: relative_difference(row, measured)
+                                     for name, row in result["theory"].items()}
+    result["run"] = {k: case.summary[k] for k in ("params", "N", "delta_z", "device",
+                                                  "fft_backend", "scan_method", "version")}
     return result
 
 
-def comparison_table(result):
+def analyze_run(path: str | Path, key: tuple | None = None) -> dict:
+    """Analyse a run folder, or one case of a campaign store; write its analysis atomically
+    (``analysis.json`` in the run folder, ``analysis/<case>.json`` in the store) and return
+    its content, with ``written_to``.
+
+    ``key``: ``(alpha, b, L_tilde)`` of the store's case (needless if it holds only one).
+    """
+    path = Path(path)
+    if (path / "draws").is_dir():
+        case = store_case(path, key)
+        target = path / "analysis" / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
+        target.parent.mkdir(exist_ok=True)
+    else:
+        if key is not None:
+            raise ParameterError("--case", "given only for a campaign store", key)
+        case = Case.read(path)
+        target = path / "analysis.json"
+    result = analyze_case(case)
+    save_json(target, result)
+    return {**result, "written_to": str(target)}
+
+
+def comparison_table(result: dict) -> str:
     """The simulation against every theory, as text."""
-    measured = {k: result["moments"][k]["value"] for k in ("mean", "std", "skew")}
+    measured = {k: result["moments"][k]["value"] for k in MOMENTS}
     return format_table(result["theory"], measured)
+
+
+SUMMARY_COLUMNS = [
+    "alpha", "b", "L_tilde", "N", "delta_z", "draws",
+    "mean", "mean_spread", "std", "std_spread", "skew", "skew_spread",
+    "evt_half_mean", "evt_half_std", "evt_half_skew", "preumont_mean", "preumont_std",
+    "euler_mean", "euler_std", "euler_skew",
+    "alpha_star", "kl_star", "lambda0_star", "delta_star"]
+
+
+def summary_row(case: Case) -> dict:
+    """One summary.csv row of a case: statistics, theories and spectral parameters."""
+    result = analyze_case(case)
+    th, spectral = result["theory"], result["spectral"]
+    row = {"alpha": case.alpha, "b": case.b, "L_tilde": case.L_tilde, "N": case.N,
+           "delta_z": case.delta_z, "draws": case.draws}
+    for k in MOMENTS:
+        row[k], row[f"{k}_spread"] = case.value(k), case.spread(k)
+        row[f"evt_half_{k}"] = th["EVT+1/2"][k]
+        row[f"euler_{k}"] = th["Euler characteristic"][k]
+    row["preumont_mean"], row["preumont_std"] = th["Preumont"]["mean"], th["Preumont"]["std"]
+    row.update({"alpha_star": spectral["alpha_star"]["value"],
+                "kl_star": spectral["kl_star_variance"]["value"],
+                "lambda0_star": spectral["lambda0_star"]["value"],
+                "delta_star": spectral["delta_star"]["value"]})
+    return row
+
+
+def collect(root: str | Path) -> Path:
+    """Rebuild ``summary.csv`` of the store at ``root`` from its draws; returns its path.
+
+    Files it cannot use are reported on stderr and left out.
+    """
+    found, rejected = cases(root)
+    for reason in rejected:
+        print(f"clrough: {reason}; left out of summary.csv", file=sys.stderr)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for case in found:
+        writer.writerow({k: f"{v:.10g}" if isinstance(v, float) else v
+                         for k, v in summary_row(case).items()})
+    path = Path(root) / "summary.csv"
+    write_bytes(path, buffer.getvalue().encode())
+    return path

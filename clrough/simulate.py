@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from . import __version__
 from .analysis import moments
+from .case import Case
 from .device import Device
 from .errors import ParameterError
 from .io import MANIFEST, write_folder
@@ -37,6 +38,11 @@ class Run:
     summary: dict
     surfaces: list = field(default_factory=list)
     contacts: np.ndarray = None  # int32 (draws, positions, 2): slider indices (i, j) of d0
+
+    @property
+    def case(self):
+        """The run as a :class:`clrough.case.Case`: what ``Case.read`` gives of its folder."""
+        return Case(d0=self.d0, summary=self.summary, contacts=self.contacts)
 
     def write(self, out, overwrite=False):
         """Write the run folder ``out`` whole (``clrough.io.write_folder``): ``d0.npy``,

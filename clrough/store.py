@@ -6,7 +6,7 @@ Layout of a store folder::
                       meta (JSON: task, per-draw statistics, device, timings, checksum)
     campaign.json     the tasks of the campaign last swept into the store: readers return
                       exactly their draws, and report the other files as foreign
-    summary.csv       one row per (alpha, b, L_tilde), rebuilt from draws/ by collect()
+    summary.csv       one row per (alpha, b, L_tilde), rebuilt by clrough.results.collect()
     failures.log      tasks that failed, with their cause
     draws/<key>.claim a draw being computed (host, pid, time): a second sweep on the store
                       leaves it to the first; a claim whose process is gone is taken over
@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .analysis import moments
+from .case import MOMENTS, Case
 from .errors import ParameterError
 from .io import write_bytes
 
@@ -222,84 +224,35 @@ def case_key(task):
 
 
 def cases(root):
-    """The store's cases, as ``(d0, summary, contacts)`` like a run folder's.
+    """``(cases, rejected)``: the store's cases (:class:`clrough.case.Case`), and the reasons
+    of the files left out (see :meth:`Store.contents`).
 
-    ``d0`` stacks the finished draws of a case (in draw order), ``contacts`` their contact
-    points (None if a draw lacks them); ``summary`` is the first draw's, with
-    ``params.draws``, ``per_draw``, ``mean``, ``std``, ``skew`` and ``timings`` recomputed over
-    all of them, and ``draw_indices`` and ``task_seeds`` added. Returns ``(cases, corrupt)``.
+    A case stacks its finished draws in draw order (contacts None if a draw lacks them); its
+    summary is the first draw's, with ``params.draws``, ``per_draw``, ``mean``, ``std``,
+    ``skew`` and ``timings`` recomputed over all of them, and ``draw_indices`` and
+    ``task_seeds`` added.
     """
-    from .analysis import moments
-    draws, corrupt = Store(root).contents()
+    draws, rejected = Store(root).contents()
     groups = {}
     for d0, contacts, meta in draws:
         groups.setdefault(case_key(meta["task"]), []).append(
             (meta["task"]["draw"], d0, meta, contacts))
-    out = []
-    for key in sorted(groups):
-        members = sorted(groups[key], key=lambda m: m[0])
-        d0 = np.stack([m[1] for m in members])
-        summary = json.loads(json.dumps(members[0][2]["summary"]))
-        stats = moments(d0)
-        summary["params"]["draws"] = len(members)
-        summary["per_draw"] = [dict(zip(stats["per_draw"], v))
-                               for v in zip(*stats["per_draw"].values())]
-        summary.update({k: stats[k] for k in ("mean", "std", "skew")})
-        summary["timings"] = {k: sum(m[2]["summary"]["timings"][k] for m in members)
-                              for k in summary["timings"]}
-        summary["draw_indices"] = [m[0] for m in members]
-        summary["task_seeds"] = [m[2]["task_seed"] for m in members]
-        contacts = ([m[3] for m in members] if all(m[3] is not None for m in members)
-                    else None)
-        out.append((d0, summary, None if contacts is None else np.stack(contacts)))
-    return out, corrupt
+    return [_case(sorted(groups[key], key=lambda m: m[0])) for key in sorted(groups)], rejected
 
 
-SUMMARY_COLUMNS = [
-    "alpha", "b", "L_tilde", "N", "delta_z", "draws",
-    "mean", "mean_spread", "std", "std_spread", "skew", "skew_spread",
-    "evt_half_mean", "evt_half_std", "evt_half_skew", "preumont_mean", "preumont_std",
-    "euler_mean", "euler_std", "euler_skew",
-    "alpha_star", "kl_star", "lambda0_star", "delta_star"]
-
-
-def summary_row(d0, summary):
-    """One summary.csv row of a case: statistics, theories and spectral parameters."""
-    from .analysis import analyze
-    from .results import theory
-    params, grid = summary["params"], summary["grid"]
-    th = theory(summary)
-    spectral = analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"])["spectral"]
-    row = {"alpha": params["alpha"], "b": params["b"], "L_tilde": params["L_tilde"],
-           "N": summary["N"], "delta_z": summary["delta_z"], "draws": params["draws"]}
-    for k in ("mean", "std", "skew"):
-        row[k], row[f"{k}_spread"] = summary[k]["value"], summary[k]["spread"]
-        row[f"evt_half_{k}"] = th["EVT+1/2"][k]
-        row[f"euler_{k}"] = th["Euler characteristic"][k]
-    row["preumont_mean"], row["preumont_std"] = th["Preumont"]["mean"], th["Preumont"]["std"]
-    row.update({"alpha_star": spectral["alpha_star"]["value"],
-                "kl_star": spectral["kl_star_variance"]["value"],
-                "lambda0_star": spectral["lambda0_star"]["value"],
-                "delta_star": spectral["delta_star"]["value"]})
-    return row
-
-
-def collect(root):
-    """Rebuild ``summary.csv`` of the store at ``root`` from its draws; returns its path.
-
-    Corrupt files are reported on stderr and left out.
-    """
-    import csv
-    import sys
-    found, corrupt = cases(root)
-    for reason in corrupt:
-        print(f"clrough: {reason}; left out of summary.csv", file=sys.stderr)
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for d0, summary, _ in found:
-        writer.writerow({k: f"{v:.10g}" if isinstance(v, float) else v
-                         for k, v in summary_row(d0, summary).items()})
-    path = Path(root) / "summary.csv"
-    write_bytes(path, buffer.getvalue().encode())
-    return path
+def _case(members):
+    """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order."""
+    d0 = np.stack([m[1] for m in members])
+    summary = json.loads(json.dumps(members[0][2]["summary"]))
+    stats = moments(d0)
+    summary["params"]["draws"] = len(members)
+    summary["per_draw"] = [dict(zip(stats["per_draw"], v))
+                           for v in zip(*stats["per_draw"].values())]
+    summary.update({k: stats[k] for k in MOMENTS})
+    summary["timings"] = {k: sum(m[2]["summary"]["timings"][k] for m in members)
+                          for k in summary["timings"]}
+    summary["draw_indices"] = [m[0] for m in members]
+    summary["task_seeds"] = [m[2]["task_seed"] for m in members]
+    contacts = [m[3] for m in members]
+    return Case(d0=d0, summary=summary,
+                contacts=None if any(c is None for c in contacts) else np.stack(contacts))

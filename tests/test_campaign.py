@@ -1,3 +1,4 @@
+import json
 import os
 import signal
 import socket
@@ -144,7 +145,7 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     report = sweep(load_campaign(write(tmp_path, SMALL)), root, workers=1, progress=False)
     assert report.skipped_done == 0 and report.failures == []
     found, rejected = cases(root)
-    assert [c[1]["params"]["draws"] for c in found] == [3] * 4 and len(rejected) == 12
+    assert [c.draws for c in found] == [3] * 4 and len(rejected) == 12
     assert "stale" in capsys.readouterr().err  # collect names what it left out
 
 
@@ -163,8 +164,8 @@ def test_a_store_returns_only_its_campaigns_draws(tmp_path, reference, change):
     found, rejected = cases(root)
     assert len(found) == 4 and len(rejected) == 12 and all("foreign" in r for r in rejected)
     wanted = {tuple(sorted(t.items())) for t in other.tasks()}
-    for d0, summary, _ in found:
-        assert summary["draw_indices"] == [0, 1, 2] and d0.shape[0] == 3
+    for case in found:
+        assert case.summary["draw_indices"] == [0, 1, 2] and case.draws == 3
     stored_tasks = {tuple(sorted(m[2]["task"].items())) for m in Store(root).contents()[0]}
     assert stored_tasks == wanted
 
@@ -179,11 +180,10 @@ def test_a_file_under_another_tasks_name_is_not_used(tmp_path, reference):
     first.write_bytes(second.read_bytes())  # the key inside no longer matches the name
     found, rejected = cases(root)
     assert len(rejected) == 1 and first.name in rejected[0]
-    assert sum(d0.shape[0] for d0, _, _ in found) == 11
+    assert sum(case.draws for case in found) == 11
 
 
 def _claim(root, task, pid):
-    import json
     import socket
     path = Store(root).path(task).with_suffix(".claim")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -239,7 +239,6 @@ def test_two_concurrent_sweeps_compute_each_draw_once(tmp_path):
 
 
 def test_analyze_one_case_of_a_store(tmp_path, reference, capsys):
-    import json
     import shutil
     root = tmp_path / "store"
     shutil.copytree(reference, root)
@@ -252,6 +251,14 @@ def test_analyze_one_case_of_a_store(tmp_path, reference, capsys):
     assert result["run"]["params"]["draws"] == 3 and result["run"]["params"]["alpha"] == 3.5
     assert main(["analyze", str(root), "--case", "3.5,0.46,7"]) == 2
     assert "invalid --case" in capsys.readouterr().err
+
+
+def test_figures_of_one_case_of_a_store(tmp_path, reference, capsys):
+    figs = tmp_path / "figs"
+    assert main(["figures", str(reference), "--out", str(figs), "--case", "4,0.46,10"]) == 0
+    fig7 = json.loads((figs / "fig7.json").read_text())
+    assert [(p["alpha"], p["b"], p["L_tilde"]) for p in fig7["points"]] == [(4.0, 0.46, 10.0)]
+    assert "fig6: not drawn" in capsys.readouterr().err  # one case has one slider size
 
 
 def _sweep_command(campaign, out, *extra):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from clrough.cli import main
-from clrough.results import load_contacts, load_run
+from clrough.case import Case
 
 xr = pytest.importorskip("xarray")
 
@@ -14,17 +14,16 @@ def test_a_run_as_netcdf(tmp_path):
     assert main(["simulate", "--alpha", "3.2", "--b", "0.46", "--L", "8", "--draws", "3",
                  "--seed", "4", "--quiet", "--out", str(run)]) == 0
     assert main(["export", str(run), "--out", str(tmp_path / "run.nc")]) == 0
-    d0, summary = load_run(run)
+    case = Case.read(run)
     with xr.open_dataset(tmp_path / "run.nc") as ds:
         assert ds["d0"].dims == ("draw", "u") and ds["d0"].attrs["units"] == "1"
-        assert np.array_equal(ds["d0"].values, d0)  # float32 kept bit for bit
-        contacts = load_contacts(run, d0)
-        assert np.array_equal(ds["contact_i"].values, contacts[..., 0])
-        assert ds["u"].values[1] == pytest.approx(summary["grid"]["dU"])
+        assert np.array_equal(ds["d0"].values, case.d0)  # float32 kept bit for bit
+        assert np.array_equal(ds["contact_i"].values, case.contacts[..., 0])
+        assert np.array_equal(ds["u"].values, case.u) and case.u[1] == case.dU
         assert ds.attrs["params_alpha"] == 3.2 and ds.attrs["params_seed"] == 4
-        assert ds.attrs["fft_backend"] == summary["fft_backend"]
+        assert ds.attrs["fft_backend"] == case.summary["fft_backend"]
         mean = float(ds["d0"].mean())
-    assert mean == pytest.approx(summary["mean"]["value"], rel=1e-6)
+    assert mean == pytest.approx(case.value("mean"), rel=1e-6)
     assert not list(tmp_path.glob(".run.nc.tmp-*"))
 
 

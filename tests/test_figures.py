@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from clrough import __version__, analysis
+from clrough.case import Case
 from clrough.evt import EulerCharacteristic, MaxGaussian, preumont
 from clrough.figures import fig5_trace, make_figures
 from clrough.model import Model
@@ -23,7 +24,7 @@ def campaign(device):
     """Every (alpha, b, L_tilde) of alpha in {3.2, 4}, b in {0.3, 0.46}, L_tilde in {6, 10}."""
     runs = [simulate(Model.from_dimensionless(a, b, L), draws=2, seed=11, device=device)
             for a in (3.2, 4.0) for b in (0.3, 0.46) for L in (6.0, 10.0)]
-    return [(run.d0, run.summary) for run in runs]
+    return [run.case for run in runs]
 
 
 @pytest.fixture(scope="session")
@@ -38,17 +39,15 @@ def _data(out, name):
 
 
 def _analysis(case):
-    """The analysis of a case, called as ``clrough analyze`` does (results.analyze_run)."""
-    d0, summary = case
-    p, grid = summary["params"], summary["grid"]
-    return analysis.analyze(d0, grid["dU"], ks_tilde=grid["ks_tilde"], b=p["b"],
-                            L_tilde=p["L_tilde"], delta_z=summary["delta_z"])
+    """The analysis of a case, called here directly (not through clrough.results)."""
+    return analysis.analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.b,
+                            L_tilde=case.L_tilde, delta_z=case.delta_z)
 
 
 def _find(campaign, point):
     """The case whose (alpha, b, L_tilde) are the point's."""
-    (case,) = [c for c in campaign if all(c[1]["params"][k] == point[k]
-                                          for k in ("alpha", "b", "L_tilde"))]
+    (case,) = [c for c in campaign
+               if c.key == (point["alpha"], point["b"], point["L_tilde"])]
     return case
 
 
@@ -75,7 +74,7 @@ def test_fig6_data_are_the_analysis_pdfs(rendered, campaign):
         for key in ("centres", "density", "error"):
             assert size[key] == pdf[key]
         x = np.asarray(size["x"])
-        assert size["N"] == case[1]["N"]
+        assert size["N"] == case.N
         np.testing.assert_allclose(size["evt_half_pdf"], MaxGaussian(size["N"], 0.5).pdf(x),
                                    rtol=1e-12)
         np.testing.assert_allclose(size["ec_pdf"], EulerCharacteristic(size["L_tilde"]).pdf(x),
@@ -88,7 +87,7 @@ def test_fig7_data_are_the_summaries(rendered, campaign):
     data = _data(rendered[0], "fig7")
     assert len(data["points"]) == len(campaign)
     for point in data["points"]:
-        summary = _find(campaign, point)[1]
+        summary = _find(campaign, point).summary
         assert point["N"] == summary["N"] and point["delta_z"] == summary["delta_z"]
         for k in ("mean", "std", "skew"):
             assert point[k] == summary[k]["value"]
@@ -101,7 +100,7 @@ def test_fig7_data_are_the_summaries(rendered, campaign):
         assert lines["EVT"]["mean"][j] == pytest.approx(evt.mean(), rel=1e-12)
         assert lines["EVT+1/2"]["mean"][j] == pytest.approx(evt.mean() + 0.5, rel=1e-12)
         assert lines["EVT"]["skew"][j] == pytest.approx(evt.skew(), rel=1e-12)
-    deltas = [s["delta_z"] for _, s in campaign]
+    deltas = [c.delta_z for c in campaign]
     assert sorted(float(d) for d in lines["Preumont"]) == pytest.approx(
         [min(deltas), max(deltas)], rel=1e-3)
     delta = max(deltas)
@@ -121,7 +120,7 @@ def test_fig9_fig10_data_are_the_analysis(rendered, campaign, figure):
         for name in ("kl_star_variance", "kl_star_paper", "delta_star", "lambda0_star"):
             assert point[name] == spectral[name]["value"]
             assert point[f"{name}_spread"] == spectral[name]["spread"]
-        delta_z = case[1]["delta_z"]
+        delta_z = case.delta_z
         assert point["law_kl_star_f1"] == pytest.approx(analysis.f1(point["b"], point["L_tilde"]))
         assert point["law_delta_star"] == pytest.approx(analysis.delta_star_law(delta_z))
         assert point["law_lambda0_star_f2"] == pytest.approx(
@@ -141,27 +140,28 @@ def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_pat
     assert not (tmp_path / "one" / "fig6.png").exists()
 
     white = simulate(WhiteNoise(8), draws=2, seed=1, device=device)
-    only_white = make_figures([(white.d0, white.summary)], tmp_path / "white", device=device)
+    only_white = make_figures([white.case], tmp_path / "white", device=device)
     for name in FIGURES[4:]:
         assert "PSD model" in only_white[name]["missing"], name
     for name in FIGURES[:4]:
         assert (tmp_path / "white" / f"{name}.png").stat().st_size > 0, name
-    page = write_report([(white.d0, white.summary)], only_white, tmp_path / "white").read_text()
+    page = write_report([white.case], only_white, tmp_path / "white").read_text()
     assert "not drawn" in page and "white noise, Ls = 8" in page
 
 
 def test_fig5_marks_contact_jumps(campaign):
     """With contacts, Fig. 5 lists the positions where the contact point jumps to another
     asperity; the one-step drift of a contact riding one asperity is not a jump."""
-    d0, summary = campaign[-1]
+    case = campaign[-1]
+    d0 = case.d0
     contacts = np.zeros(d0.shape + (2,), np.int32)
     contacts[0, :, 0] = np.arange(d0.shape[1]) % 7  # drifts by one step, jumps back by 6
     contacts[0, 150:, 1] = 10
-    _, data = fig5_trace([(d0, summary, contacts)])
+    _, data = fig5_trace([Case(d0, case.summary, contacts)])
     assert 3.0 <= data["min_jump_steps"] < 6
     expected = sorted({*range(7, d0.shape[1], 7), 150})
     assert data["contact_jumps"] == expected
-    assert fig5_trace([(d0, summary)])[1]["contact_jumps"] is None
+    assert fig5_trace([Case(d0, case.summary)])[1]["contact_jumps"] is None
 
 
 def test_report_is_self_contained_with_the_tables(rendered, campaign):
@@ -173,15 +173,15 @@ def test_report_is_self_contained_with_the_tables(rendered, campaign):
     assert len(sources) == len(FIGURES)
     assert all(s.startswith("data:image/png;base64,") for s in sources)
     assert not re.search(r"href\s*=|url\(|@import", page)
-    for _, summary in campaign:
-        measured = {k: summary[k]["value"] for k in ("mean", "std", "skew")}
+    for case in campaign:
+        measured = {k: case.value(k) for k in ("mean", "std", "skew")}
         assert f"{measured['mean']:.4f} &plusmn;" in page
         for name in ("EVT+1/2", "Preumont", "Euler characteristic"):
-            row = theory(summary)[name]
+            row = theory(case)[name]
             for k in measured:
                 assert f"<td>{row[k]:.4f}</td>" in page
                 assert f"{100 * (row[k] - measured[k]) / abs(measured[k]):+.2f} %" in page
-    summary = campaign[0][1]
+    summary = campaign[0].summary
     for text in (summary["device"]["name"], summary["fft_backend"], summary["scan_method"],
                  __version__):
         assert text in page

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from clrough.cli import main
-from clrough.results import load_run
+from clrough.case import Case
 
 CASE = ["simulate", "--alpha", "4", "--b", "0.46", "--L", "6", "--draws", "2", "--quiet"]
 
@@ -62,8 +62,8 @@ def test_a_run_of_other_parameters_is_kept_unless_overwrite(tmp_path, capsys):
     # the old analysis and surfaces went with the old run
     assert sorted(p.name for p in out.iterdir()) == ["contacts.npy", "d0.npy", "manifest.json",
                                                      "summary.json"]
-    d0, summary = load_run(out)
-    assert summary["params"]["seed"] == 7 and d0.shape == (2, summary["grid"]["positions"])
+    case = Case.read(out)
+    assert case.params["seed"] == 7 and case.d0.shape == (2, case.grid["positions"])
 
 
 def test_the_same_run_again_replaces_it(tmp_path):

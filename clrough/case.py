@@ -1,0 +1,139 @@
+"""The results contract: one value type for a case, whether a run folder or a case of a store.
+
+A :class:`Case` holds the d0_tilde traces with their u_tilde coordinate, the contact points
+when recorded, and the summary (parameters, grid, statistics, provenance) as
+``clrough simulate`` writes it in ``summary.json``. Analysis, figures, report, CSV, export and
+CLI read cases through its properties, not through the summary's JSON paths.
+"""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+from .io import verify_folder
+
+MOMENTS = ("mean", "std", "skew")
+RUN_HINT = ("a folder written by `clrough simulate` (with summary.json, d0.npy and "
+            "manifest.json)")
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """One case's traces and summary.
+
+    Parameters
+    ----------
+    d0 : numpy.ndarray
+        float32 ``(draws, positions)``: d0 / (sqrt(2) Rq) at each ``u`` (see there).
+    summary : dict
+        The ``summary.json`` content (for a store's case, recomputed over its draws).
+    contacts : numpy.ndarray or None
+        int32 ``(draws, positions, 2)``: slider indices (i, j) of each contact point.
+    """
+
+    d0: np.ndarray
+    summary: dict
+    contacts: np.ndarray | None = None
+
+    @classmethod
+    def read(cls, path: str | Path) -> "Case":
+        """The case of a run folder, its files checked against ``manifest.json``."""
+        path = Path(path)
+        if not path.is_dir():
+            raise ParameterError("DIR", RUN_HINT, str(path))
+        verify_folder(path, ["summary.json", "d0.npy", "contacts.npy"])
+        try:
+            summary = json.loads((path / "summary.json").read_text())
+            shape = (summary["params"]["draws"], summary["grid"]["positions"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ParameterError("DIR", RUN_HINT, str(path)) from exc
+        d0 = _load(path / "d0.npy", f"a float32 array of shape {shape} as summary.json says")
+        if d0.dtype != np.float32 or d0.shape != shape or not np.isfinite(d0).all():
+            raise ParameterError("d0.npy", f"a float32 array of shape {shape}, finite",
+                                 str(path / "d0.npy"))
+        contacts = None
+        if (path / "contacts.npy").exists():
+            contacts = _load(path / "contacts.npy", "an int32 array as clrough simulate writes")
+            if contacts.shape != (*shape, 2):
+                raise ParameterError("contacts.npy", f"of shape {(*shape, 2)}",
+                                     str(path / "contacts.npy"))
+        return cls(d0=d0, summary=summary, contacts=contacts)
+
+    @property
+    def params(self) -> dict:
+        return self.summary["params"]
+
+    @property
+    def grid(self) -> dict:
+        return self.summary["grid"]
+
+    @property
+    def is_psd(self) -> bool:
+        """Whether the case is of the PSD model (else white noise)."""
+        return self.params.get("model", "psd") == "psd"
+
+    @property
+    def key(self) -> tuple[float, float, float]:
+        """``(alpha, b, L_tilde)``, to 12 significant digits: lambda0 = 1 is solved to
+        ~1e-15, so L_tilde = L/lambda0 carries float noise (8.000000000000002)."""
+        return tuple(float(f"{self.params[k]:.12g}") for k in ("alpha", "b", "L_tilde"))
+
+    @property
+    def alpha(self) -> float:
+        return self.key[0]
+
+    @property
+    def b(self) -> float:
+        return self.key[1]
+
+    @property
+    def L_tilde(self) -> float:
+        """Slider side in lambda0."""
+        return self.key[2]
+
+    @property
+    def N(self) -> float:
+        """The paper's number of independent patches."""
+        return float(self.summary["N"])
+
+    @property
+    def delta_z(self) -> float | None:
+        """Spectral bandwidth of the topographies (None for white noise)."""
+        return self.summary.get("delta_z")
+
+    @property
+    def dU(self) -> float:
+        """Step of u_tilde between positions, lambda0."""
+        return float(self.grid["dU"])
+
+    @property
+    def ks_tilde(self) -> float:
+        """Highest wavenumber of the topographies, cycles per lambda0."""
+        return float(self.grid["ks_tilde"])
+
+    @property
+    def u(self) -> np.ndarray:
+        """u_tilde of each position, lambda0."""
+        return np.arange(self.d0.shape[1]) * self.dU
+
+    @property
+    def draws(self) -> int:
+        return self.d0.shape[0]
+
+    def value(self, moment: str) -> float:
+        """``mean``, ``std`` or ``skew`` of d0_tilde: the mean over draws of each draw's."""
+        return float(self.summary[moment]["value"])
+
+    def spread(self, moment: str) -> float:
+        """The standard deviation over draws of ``value(moment)``."""
+        return float(self.summary[moment]["spread"])
+
+
+def _load(path, allowed):
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise ParameterError(path.name, allowed, str(path)) from exc
