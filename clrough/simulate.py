@@ -1,11 +1,13 @@
 """One run: several draws of (slider, track), their d0 traces, and the run's summary.
 
-The results contract, read by analysis, campaigns and figures:
+A run folder, written whole by :meth:`Run.write` and read by :meth:`clrough.case.Case.read`:
 
 - ``d0.npy``: float32 d0_tilde = d0 / (sqrt(2) Rq), shape (draws, positions);
 - ``contacts.npy``: int32 slider indices (i, j) of the contact point, (draws, positions, 2);
 - ``summary.json``: parameters, grid, statistics, device, FFT backend, scan method and the
-  pairs it evaluated, memory plan, timings.
+  pairs it evaluated, memory plan, timings;
+- ``slider_XXXX.npy``, ``track_XXXX.npy`` with ``--save-surfaces``;
+- ``manifest.json``: the SHA-256 of each of those files.
 """
 
 import json
