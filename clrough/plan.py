@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import psutil
 
 from .errors import ParameterError
+from .surface import FLOAT32
 
 GiB = 2.0**30
-FLOAT32, COMPLEX64 = 4, 8
 MIN_SLAB_ROWS = 64
 SLAB_BYTES = 512 << 20  # both surfaces' rows of one slab, float32
 SAFE_FRACTION = 0.8  # of the memory available when the run starts

@@ -45,13 +45,9 @@ class HostFFT:
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""
         return scipy.fft.ifft(spectrum, axis=0, workers=self.workers, overwrite_x=True)
 
-    def rows(self, columns, nx, y0, y1, out=None):
-        """Second pass: rows y0 .. y1 - 1 of the heights (float32 ``(y1 - y0, nx)``), 1/nx.
-
-        ``out``: a float32 array of that shape (e.g. a mapped device buffer) to write into.
-        """
-        if out is None:
-            out = np.empty((y1 - y0, nx), np.float32)
+    def rows(self, columns, nx, y0, y1, out):
+        """Second pass: rows y0 .. y1 - 1 of the heights, 1/nx, written into ``out`` (a
+        float32 ``(y1 - y0, nx)`` array, e.g. a mapped device buffer); returns it."""
         if out.shape != (y1 - y0, nx) or out.dtype != np.float32:
             raise ParameterError("out", f"a float32 array of shape {(y1 - y0, nx)}", out.shape)
         chunk = max(1, CHUNK_BYTES // (nx * 4))
