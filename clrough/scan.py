@@ -26,6 +26,7 @@ import pyopencl.array as cl_array
 from pyopencl.reduction import ReductionKernel
 
 from .errors import ParameterError
+from .memory import Footprint
 
 METHODS = ("pruned", "brute")
 WORK_GROUP = 32
@@ -210,6 +211,10 @@ class Scanner:
         self.pairs_evaluated += stats["exact_pairs"]
         self.brute_pairs_total += self.pairs(track.shape, slider.shape)
         return d0.get(), at.get()
+
+    def footprint(self, grid, rows):
+        """Memory of the scan's buffers for a slab of ``rows`` rows of ``grid``."""
+        return Footprint(device=self.device_bytes(rows, grid.Ls, grid.track_shape[1]))
 
     def device_bytes(self, ny, Ls, nx):
         """Device memory (bytes) of the buffers one slab of ``ny`` rows needs."""
