@@ -33,7 +33,7 @@ from common import best_of, save
 from throughput import micro_pairs_per_s
 from clrough.device import Device
 from clrough.model import Model
-from clrough.scan import Scanner, SlabMax
+from clrough.scan import SlabMax, make_scanner
 from clrough.simulate import Simulation
 from clrough.surface import SLIDER, TRACK, SurfaceGenerator
 
@@ -47,15 +47,10 @@ def timed(fn):
     return out, time.perf_counter() - t0
 
 
-def stats_row(stats, brute_pairs):
-    """The pruned work counters of a result row."""
-    return {"pruned_exact_pairs": stats["exact_pairs"],
-            "pruned_fraction": stats["exact_pairs"] / brute_pairs,
-            "pruned_super_bounds": stats["super_bounds"],
-            "pruned_super_visits": stats["super_visits"],
-            "pruned_coarse_bounds": stats["coarse_bounds"],
-            "pruned_coarse_visits": stats["coarse_visits"],
-            "pruned_fine_visits": stats["fine_visits"], "tiles": stats["tiles"]}
+def stats_row(work, tiling):
+    """The pruned scan's work record (a ``clrough.scan.Work``) as result-row fields."""
+    return {"pruned_exact_pairs": work.exact_pairs, "pruned_fraction": work.fraction,
+            **{f"pruned_{k}": v for k, v in work.tiles.items()}, "tiles": tiling.as_dict()}
 
 
 def first_columns(device, rows, ncols):
@@ -74,25 +69,19 @@ def case_streamed(device, L, check_positions, max_memory, brute_rate):
     npos, Ls = grid.positions, grid.Ls
     sim = Simulation(model, 1, device, scan="pruned", max_memory=max_memory)
     gen, queue, pruned = sim.generator, device.queue, sim.scanner
-    brute = Scanner(device, "brute")
+    brute = make_scanner(device, "brute")
     m = min(npos, check_positions)
     warm = [cl_array.to_device(queue, np.zeros(shape, np.float32)) for shape in ((40, 300), (40, 40))]
     pruned(*warm), brute(*warm)  # kernels built and compiled before the timing
-    pruned.pairs_evaluated = pruned.brute_pairs_total = 0
     slider, track = (gen.stream(shape, 0, 0, which) for shape, which in
                      ((grid.slider_shape, SLIDER), (grid.track_shape, TRACK)))
     slabs, checks = SlabMax(pruned, npos), SlabMax(brute, m)
     pruned_s = brute_s = 0.0
-    work = {}
     for y0, y1 in sim.plan.slabs:
         slider_rows, track_rows = slider.rows(y0, y1), track.rows(y0, y1)
         queue.finish()
         (_, t) = timed(lambda: slabs.add(track_rows, slider_rows, y0))
         pruned_s += t
-        for key, value in pruned.last_stats.items():
-            if isinstance(value, int):
-                work[key] = work.get(key, 0) + value
-        work["tiles"] = pruned.last_stats["tiles"]
         sub = first_columns(device, track_rows, Ls + m - 1)
         queue.finish()
         (_, t) = timed(lambda: checks.add(sub, slider_rows, y0))
@@ -115,7 +104,7 @@ def case_streamed(device, L, check_positions, max_memory, brute_rate):
         "brute_check_positions": m, "brute_check_s": brute_s,
         "brute_check_pairs_per_s": m * Ls * Ls / brute_s,
         "brute_s_from_check_rate": brute_pairs / (m * Ls * Ls / brute_s),
-        "pruned_s": pruned_s, **stats_row(work, brute_pairs),
+        "pruned_s": pruned_s, **stats_row(slabs.work, pruned.tiling),
         "identical": bool(same), "identical_positions": m,
     }
     row["speedup"] = row["brute_s"] / pruned_s if row["brute_s"] else None
@@ -135,16 +124,17 @@ def case(device, L, brute_positions, micro):
     track, slider = gen.track(0, 0), gen.slider(0, 0)
     device.queue.finish()
     npos, Ls = grid.positions, grid.Ls
-    pruned = Scanner(device, "pruned")
-    (d0, at), _ = timed(lambda: pruned(track, slider, contacts=True))  # warm-up and result
+    pruned = make_scanner(device, "pruned")
+    result, _ = timed(lambda: pruned(track, slider))  # warm-up and result
+    d0, at = result.d0, result.contacts
     pruned_s = best_of(lambda: pruned(track, slider), repeat=2)
-    stats = pruned.last_stats
 
     m = min(npos, brute_positions)
     sub = track if m == npos else cl_array.to_device(
         device.queue, np.ascontiguousarray(track.get()[:, :Ls + m - 1]))
-    brute = Scanner(device, "brute")
-    (db, ab), _ = timed(lambda: brute(sub, slider, contacts=True))
+    brute = make_scanner(device, "brute")
+    check, _ = timed(lambda: brute(sub, slider))
+    db, ab = check.d0, check.contacts
     brute_s = best_of(lambda: brute(sub, slider), repeat=3 if m * Ls * Ls < 1e10 else 1)
     same = (np.array_equal(db.view(np.uint32), d0[:m].view(np.uint32))
             and np.array_equal(ab, at[:m]))
@@ -156,7 +146,7 @@ def case(device, L, brute_positions, micro):
         "brute_timed_positions": m, "brute_extrapolated": m < npos,
         "brute_s": brute_full_s, "brute_pairs_per_s": m * Ls * Ls / brute_s,
         "brute_over_micro": m * Ls * Ls / brute_s / micro,
-        "pruned_s": pruned_s, **stats_row(stats, brute_pairs),
+        "pruned_s": pruned_s, **stats_row(result.work, pruned.tiling),
         "speedup": brute_full_s / pruned_s,
         "identical": bool(same), "identical_positions": m,
     }

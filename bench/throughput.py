@@ -14,7 +14,7 @@ from common import best_of, save
 from clrough.device import Device
 from clrough.fft import available_backends
 from clrough.model import Model
-from clrough.scan import Scanner, scan_reference
+from clrough.scan import make_scanner, scan_reference
 from clrough.surface import SurfaceGenerator
 
 ALPHA, B = 3.2, 0.46
@@ -45,8 +45,8 @@ def generation(device, model, fft):
 def scan_rates(device, model, numpy_reference):
     gen = SurfaceGenerator(device, model)
     track, slider = gen.track(0, 0), gen.slider(0, 0)
-    scanner = Scanner(device, "brute")
-    pairs = scanner.pairs(track.shape, slider.shape)
+    scanner = make_scanner(device, "brute")
+    pairs = (track.shape[1] - slider.shape[1] + 1) * slider.shape[0] * slider.shape[1]
     out = {"pairs": int(pairs), "brute_pairs_per_s": pairs / best_of(lambda: scanner(track, slider))}
     if numpy_reference:
         t, s = track.get(), slider.get()

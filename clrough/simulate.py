@@ -26,7 +26,7 @@ from .device import Device
 from .errors import ParameterError
 from .io import MANIFEST, write_folder
 from .plan import make_plan
-from .scan import Scanner, SlabMax
+from .scan import ScanResult, SlabMax, Work, make_scanner
 from .surface import SLIDER, TRACK, SurfaceGenerator, WhiteNoise
 
 SCHEMA_VERSION = 1
@@ -116,7 +116,7 @@ class Simulation:
         self._slabs = None
         self.device = device if isinstance(device, Device) else Device(device)
         self.generator = SurfaceGenerator(self.device, model, fft)
-        self.scanner = Scanner(self.device, scan)
+        self.scanner = make_scanner(self.device, scan)
         grid = model.grid
         kept = (draws * 4 * (grid.slider_shape[0] * grid.slider_shape[1]
                              + grid.track_shape[0] * grid.track_shape[1])
@@ -125,7 +125,7 @@ class Simulation:
             grid, self.draws,
             [self.generator.stream_bytes(s) for s in (grid.slider_shape, grid.track_shape)],
             self.generator.streamed, self.device,
-            lambda rows: self.scanner.device_bytes(rows, grid.Ls, grid.track_shape[1]),
+            lambda rows: self.scanner.footprint(grid, rows).device,
             max_memory=max_memory, extra_host_bytes=kept + self.generator.scratch_bytes)
 
     def params(self, seed):
@@ -138,23 +138,23 @@ class Simulation:
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
         surfaces, timings = [], {"generate_s": 0.0, "scan_s": 0.0}
-        counted = self.scanner.pairs_evaluated, self.scanner.brute_pairs_total
+        work = Work()
         start = time.perf_counter()
         for draw in tqdm(range(self.draws), desc="draws", unit="draw", disable=not progress):
-            d0[draw], contacts[draw], kept = self.draw(seed, draw, timings)
+            result, kept = self.draw(seed, draw, timings)
+            d0[draw], contacts[draw], work = result.d0, result.contacts, work + result.work
             if kept:
                 surfaces.append(kept)
         timings["total_s"] = time.perf_counter() - start
-        pairs = (self.scanner.pairs_evaluated - counted[0],
-                 self.scanner.brute_pairs_total - counted[1])  # this run's: run() may repeat
         summary = _summary(self.model, self.draws, seed, d0, self.device,
-                           self.generator.fft_name, self.scanner.method, pairs, self.plan,
+                           self.generator.fft_name, self.scanner.method, work, self.plan,
                            timings)
         return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts)
 
-    def draw(self, seed, draw, timings):
-        """d0_tilde (float32), contacts (int32 (positions, 2)) and, if kept, the surfaces of
-        one draw, generated and scanned slab by slab; adds its times to ``timings``."""
+    def draw(self, seed: int, draw: int, timings: dict) -> tuple[ScanResult, tuple | None]:
+        """One draw, generated and scanned slab by slab: its scan result (d0_tilde float32,
+        contacts int32 (positions, 2), work) and, if kept, its (slider, track) heights; adds
+        its times to ``timings``."""
         grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
         slider = gen.stream(grid.slider_shape, seed, draw, SLIDER, reuse=True)
@@ -176,7 +176,7 @@ class Simulation:
                 kept.append((slider_rows.get(), track_rows.get()))
         rq_star = np.float32(np.sqrt(2.0) * (1.0 if gen.white else self.model.psd.Rq))
         surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
-        return slabs.d0 / rq_star, slabs.contacts, surfaces
+        return ScanResult(slabs.d0 / rq_star, slabs.contacts, slabs.work), surfaces
 
 
     def _slab_buffers(self):
@@ -212,7 +212,7 @@ def _params(model, draws, seed):
             "lambda0": psd.lambda0}
 
 
-def _summary(model, draws, seed, d0, device, fft_name, scan_method, pairs, plan, timings):
+def _summary(model, draws, seed, d0, device, fft_name, scan_method, work, plan, timings):
     stats = moments(d0)
     per_draw = [dict(zip(stats["per_draw"], values))
                 for values in zip(*stats["per_draw"].values())]
@@ -228,8 +228,8 @@ def _summary(model, draws, seed, d0, device, fft_name, scan_method, pairs, plan,
         "device": device.info,
         "fft_backend": fft_name,
         "scan_method": scan_method,
-        "scan_pairs": int(pairs[0]),
-        "scan_pairs_fraction": pairs[0] / pairs[1],
+        "scan_pairs": work.exact_pairs,
+        "scan_pairs_fraction": work.fraction,
         "memory_plan": plan.as_dict(),
         "timings": timings,
     }

@@ -4,8 +4,11 @@
 //
 // Tiles. The slider (ny rows of Ls points: the whole slider, or a slab of its rows) is cut
 // into fine tiles of p x q points (columns x rows), coarse tiles of KP x KQ fine tiles and
-// super tiles of KS x KT coarse tiles; edge tiles are smaller when Ls or ny is not a multiple. Fine row block c is rows
-// [c q, min(c q + q, ny)), coarse row block C rows [C KQ q, ...).
+// super tiles of KS x KT coarse tiles; edge tiles are smaller when Ls or ny is not a
+// multiple. Fine row block c is rows [c q, min(c q + q, ny)), coarse row block C rows
+// [C KQ q, ...). The host (clrough/scan/pruned.py, Tiling) sets the sizes at build time:
+// p, q = FINE_X, FINE_Y; KP, KQ = COARSE_X, COARSE_Y; KS, KT = SUPER_X, SUPER_Y; and RUN,
+// the positions per work-item of bb_scan.
 //
 // Bounds (upper). For a pair (j, i) of a tile at position u: track[j, i + u] <= T and
 // slider[j, i] >= S, where T, S are a maximum of the track and a minimum of the slider over
@@ -111,9 +114,9 @@ __kernel void segment_min(__global const float *a, const int n, const int nrows,
 __kernel void super_anchors(__global const float *slider, const int Ls, const int ny,
                             __global const float *smin_c, const int ncx, const int ncy,
                             __global const float *smin_s, const int nsx, const int nsy,
-                            const int KS, const int KT, const int P, const int Q,
                             __global int2 *anchor_s)
 {
+    const int KS = SUPER_X, KT = SUPER_Y, P = COARSE_X * FINE_X, Q = COARSE_Y * FINE_Y;
     const int AS = get_global_id(0), CS = get_global_id(1);
     if (AS >= nsx || CS >= nsy) return;
     const float m = smin_s[CS * nsx + AS];
@@ -296,16 +299,16 @@ __kernel void bb_scan(__global const float *track, const int nx,
                       __global const float *prior,
                       __global const float *ws, __global const float *smin_s,
                       __global const int2 *anchor_s, const int nsx, const int nsy,
-                      const int KS, const int KT,
                       __global const float *wst, __global const float *smin_st,
                       __global const float *wc, __global const float *smin_c,
                       const int ncx, const int ncy,
                       __global const float *tcol_c, __global const float *scol_c,
                       __global const float *tcol, __global const float *scol,
-                      const int p, const int q, const int nfx, const int nfy,
-                      const int KP, const int KQ, const int npos, const int run,
+                      const int nfx, const int nfy, const int npos,
                       __global float *d0, __global int *contact, __global ulong *work)
 {
+    const int p = FINE_X, q = FINE_Y, KP = COARSE_X, KQ = COARSE_Y, KS = SUPER_X, KT = SUPER_Y;
+    const int run = RUN;
     const int g = get_global_id(0);
     const int ubeg = g * run;
     if (ubeg >= npos) return;

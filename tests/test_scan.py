@@ -4,7 +4,7 @@ import pytest
 
 from clrough.errors import ParameterError
 from clrough.model import Model
-from clrough.scan import METHODS, Scanner, SlabMax, scan, scan_reference
+from clrough.scan import METHODS, SlabMax, Tiling, Work, make_scanner, scan, scan_reference
 from clrough.surface import SurfaceGenerator, WhiteNoise
 
 RNG = np.random.default_rng(20261213)
@@ -45,9 +45,9 @@ def assert_scanner_exact(device, track, slider, **options):
     ref, ref_at = scan_reference(track.get(), slider.get(), contacts=True)
     for method in METHODS:
         kw = options if method == "pruned" else {}
-        d0, at = Scanner(device, method, **kw)(track, slider, contacts=True)
-        assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32)), method
-        assert np.array_equal(at, ref_at), method
+        result = make_scanner(device, method, **kw)(track, slider)
+        assert np.array_equal(result.d0.view(np.uint32), ref.view(np.uint32)), method
+        assert np.array_equal(result.contacts, ref_at), method
 
 
 @pytest.mark.parametrize("Ls, nx", SHAPES)
@@ -79,7 +79,7 @@ def test_kernel_equals_reference_on_generated_surfaces(device):
     model = Model.from_dimensionless(4.0, 0.46, 12)
     gen = SurfaceGenerator(device, model)
     track, slider = gen.track(9, 0), gen.slider(9, 0)
-    d0 = Scanner(device)(track, slider)
+    d0 = make_scanner(device)(track, slider).d0
     assert np.array_equal(d0, scan_reference(track.get(), slider.get()))
 
 
@@ -87,7 +87,7 @@ def test_kernel_equals_reference_on_white_noise(device):
     w = WhiteNoise(50)
     gen = SurfaceGenerator(device, w)
     track, slider = gen.track(1, 0), gen.slider(1, 0)
-    assert np.array_equal(Scanner(device)(track, slider),
+    assert np.array_equal(make_scanner(device)(track, slider).d0,
                           scan_reference(track.get(), slider.get()))
 
 
@@ -116,14 +116,14 @@ def test_pruned_super_tilings_all_equal(device, fine, coarse, sup, run):
     # super tiles that do not divide the coarse tile counts, 1 x 1 at every level
     gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 5))
     assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
-                         super=sup, run=run)
+                         super_tile=sup, run=run)
 
 
 @pytest.mark.parametrize("sup", [(1, 1), (2, 2), (3, 5)])
 @pytest.mark.parametrize("rows", [1, 7, 40])
 def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
     """Super tiles with slabs of rows (prior from SlabMax) and integer heights (ties)."""
-    scanner = Scanner(device, "pruned", fine=(4, 4), coarse=(2, 2), super=sup, run=32)
+    scanner = make_scanner(device, "pruned", fine=(4, 4), coarse=(2, 2), super_tile=sup, run=32)
     assert_slabs_exact(device, scanner, 40, 250, rows)
 
 
@@ -131,7 +131,7 @@ def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
 def test_pruned_with_and_without_strips(device, strips):
     gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 8))
     assert_scanner_exact(device, gen.track(1, 3), gen.slider(1, 3), fine=(4, 4),
-                         coarse=(2, 2), super=(2, 3), strips=strips)
+                         coarse=(2, 2), super_tile=(2, 3), strips=strips)
 
 
 def test_pruned_white_noise_contacts(device):
@@ -157,33 +157,60 @@ def test_signed_zero_is_plus_zero(device):
     assert not np.signbit(scan(track, slider, device=device)).any()
 
 
-def test_work_counters(device):
+def test_work_records(device):
+    """Each call returns its own work: brute force evaluates every pair, the pruned scan a
+    small part of them; slabs add up to one scan's pair count."""
     gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 12))
     track, slider = gen.track(0, 0), gen.slider(0, 0)
-    pruned, brute = Scanner(device, "pruned"), Scanner(device, "brute")
-    pruned(track, slider), brute(track, slider)
-    full = brute.pairs(track.shape, slider.shape)
-    assert brute.pairs_evaluated == full == pruned.brute_pairs_total
-    assert 0 < pruned.pairs_evaluated < full / 10
-    assert pruned.last_stats["method"] == "pruned"
+    pruned, brute = make_scanner(device, "pruned"), make_scanner(device, "brute")
+    full = (track.shape[1] - slider.shape[1] + 1) * slider.shape[0] * slider.shape[1]
+    first, second = pruned(track, slider).work, pruned(track, slider).work
+    assert first == second  # nothing carried over between calls
+    assert brute(track, slider).work == Work(full, full, {})
+    assert first.brute_pairs == full and 0 < first.exact_pairs < full / 10
+    assert first.tiles["super_bounds"] >= first.tiles["super_visits"] > 0
+    slabs = SlabMax(brute, track.shape[1] - slider.shape[1] + 1)
+    for y0 in (0, 20):
+        slabs.add(track[y0:y0 + 20].copy(), slider[y0:y0 + 20].copy(), y0)
+    assert slabs.work.exact_pairs == slabs.work.brute_pairs == full * 40 // slider.shape[0]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("rows", [5, 37])
+def test_footprint_is_what_the_scan_allocates(device, method, rows):
+    """The memory a strategy states for the plan equals the device buffers it holds after
+    scanning a slab of that many rows (the pruned tables' shapes feed both)."""
+    grid = WhiteNoise(37).grid
+    gen = SurfaceGenerator(device, WhiteNoise(37))
+    scanner = make_scanner(device, method)
+    scanner(gen.track(0, 0)[:rows].copy(), gen.slider(0, 0)[:rows].copy())
+    assert scanner.footprint(grid, rows).device == scanner.buffers.nbytes
+
+
+@pytest.mark.parametrize("fields", [{"fine": (0, 8)}, {"coarse": (2,)}, {"super_tile": (1.5, 2)},
+                                    {"run": 24}, {"run": 0}])
+def test_bad_tilings_are_refused(fields):
+    with pytest.raises(ParameterError) as err:
+        Tiling(**fields)
+    assert err.value.name == next(iter(fields))
 
 
 @pytest.mark.parametrize("method", METHODS)
 def test_one_scanner_for_changing_shapes(device, method):
-    """A Scanner reuses its buffers: scans that grow, shrink and grow again all stay exact."""
-    scanner = Scanner(device, method)
+    """A scanner reuses its buffers: scans that grow, shrink and grow again all stay exact."""
+    scanner = make_scanner(device, method)
     for Ls, nx in [(60, 400), (9, 30), (130, 500), (60, 400)]:
         track = RNG.standard_normal((Ls, nx)).astype(np.float32)
         slider = RNG.standard_normal((Ls, Ls)).astype(np.float32)
         ref, ref_at = scan_reference(track, slider, contacts=True)
         put = [cl_array.to_device(device.queue, a) for a in (track, slider)]
-        d0, at = scanner(*put, contacts=True)
-        assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32))
-        assert np.array_equal(at, ref_at)
+        result = scanner(*put)
+        assert np.array_equal(result.d0.view(np.uint32), ref.view(np.uint32))
+        assert np.array_equal(result.contacts, ref_at)
 
 
 def test_default_method_is_pruned(device):
-    assert Scanner(device).method == "pruned"
+    assert make_scanner(device).method == "pruned"
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 3e38])
@@ -209,7 +236,7 @@ def test_bad_shapes_are_refused(device, track_shape, slider_shape):
 
 def test_unknown_method_is_refused(device):
     with pytest.raises(ParameterError) as err:
-        Scanner(device, "magic")
+        make_scanner(device, "magic")
     assert err.value.name == "--scan"
 
 
@@ -218,7 +245,7 @@ def test_unknown_method_is_refused(device):
 def test_slabs_of_rows_combine_to_the_whole_scan(device, method, rows):
     """Scanning row slabs with SlabMax gives the whole scan's d0 and contacts, bit for bit,
     ties included (integer heights: many exact ties across slabs)."""
-    assert_slabs_exact(device, Scanner(device, method), 40, 170, rows)
+    assert_slabs_exact(device, make_scanner(device, method), 40, 170, rows)
 
 
 @pytest.mark.parametrize("method", METHODS)
