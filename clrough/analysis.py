@@ -17,16 +17,20 @@ draws of the window-weighted mean square ``sum(w**2 (x - xbar)**2) / sum(w**2)``
 mean-removed segments (``PSDEstimate.mean_square``).
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import signal, stats
 from scipy.optimize import minimize_scalar
 
 from .errors import ParameterError
 
 
-def _check_d0(d0):
+def _check_d0(d0: ArrayLike) -> np.ndarray:
     d0 = np.asarray(d0, dtype=float)
     if d0.ndim == 1:
         d0 = d0[None, :]
@@ -36,13 +40,13 @@ def _check_d0(d0):
     return d0
 
 
-def _over_draws(values):
+def _over_draws(values: ArrayLike) -> dict[str, float]:
     values = np.asarray(values, dtype=float)
     spread = values.std(ddof=1) if values.size > 1 else 0.0
     return {"value": float(values.mean()), "spread": float(spread)}
 
 
-def moments(d0):
+def moments(d0: ArrayLike) -> dict:
     """Mean, standard deviation and skewness of ``d0_tilde``, per draw and over draws.
 
     Parameters
@@ -65,7 +69,8 @@ def moments(d0):
     return out
 
 
-def pooled_pdf(d0, bins=60):
+def pooled_pdf(d0: ArrayLike,
+               bins: int | ArrayLike = 60) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Histogram density of all draws pooled, with Poisson counting errors.
 
     Parameters
@@ -115,7 +120,7 @@ class PSDEstimate:
     nperseg: int
 
 
-def psd(d0, dU, nperseg=None):
+def psd(d0: ArrayLike, dU: float, nperseg: int | None = None) -> PSDEstimate:
     """Welch estimate of the one-sided PSD of ``d0_tilde(u_tilde)``, averaged over draws.
 
     Parameters
@@ -144,7 +149,7 @@ def psd(d0, dU, nperseg=None):
                        mean_square=_windowed_mean_square(d0, nperseg), nperseg=nperseg)
 
 
-def _windowed_mean_square(d0, nperseg):
+def _windowed_mean_square(d0: np.ndarray, nperseg: int) -> float:
     """Average over draws and Welch segments of ``sum(w**2 (x - xbar)**2) / sum(w**2)``."""
     w = signal.get_window("hann", nperseg)
     step = nperseg - nperseg // 2
@@ -154,7 +159,7 @@ def _windowed_mean_square(d0, nperseg):
     return float(np.mean(np.sum(w**2 * seg**2, axis=-1)) / np.sum(w**2))
 
 
-def _fit_range(k, k_min, k_max):
+def _fit_range(k: np.ndarray, k_min: float, k_max: float | None) -> np.ndarray:
     k_max = 0.5 * k[-1] if k_max is None else k_max
     sel = (k >= k_min) & (k <= k_max) & (k > 0)
     if sel.sum() < 3:
@@ -162,7 +167,8 @@ def _fit_range(k, k_min, k_max):
     return sel
 
 
-def fit_tail_exponent(k, S, k_min, k_max=None):
+def fit_tail_exponent(k: ArrayLike, S: ArrayLike, k_min: float,
+                      k_max: float | None = None) -> float:
     """Exponent ``alpha*`` of the PSD tail ``S ~ k**-alpha*`` by least squares in log-log.
 
     Parameters
@@ -187,13 +193,14 @@ def fit_tail_exponent(k, S, k_min, k_max=None):
     return float(-slope)
 
 
-def model_psd(k, kl_star, S0_star):
+def model_psd(k: ArrayLike, kl_star: float, S0_star: float) -> np.ndarray | float:
     """The paper's Eq. k-4: ``S0*`` below ``kl*``, ``S0* (kl*/k)**4`` above."""
     k = np.abs(np.asarray(k, dtype=float))
     return S0_star * np.where(k < kl_star, 1.0, (kl_star / np.maximum(k, kl_star)) ** 4)
 
 
-def plateau_level(kl_star, sigma2, mean=None, variant="variance"):
+def plateau_level(kl_star: float, sigma2: float, mean: float | None = None,
+                  variant: Literal["variance", "paper"] = "variance") -> float:
     """One-sided plateau ``2 S0*`` of the model tied to the signal's zeroth moment.
 
     ``"variance"``: two-sided zeroth moment ``(8/3) S0* kl* = sigma2`` -> one-sided level
@@ -210,7 +217,9 @@ def plateau_level(kl_star, sigma2, mean=None, variant="variance"):
     raise ParameterError("variant", "'variance' or 'paper'", variant)
 
 
-def fit_kl_star(k, S, sigma2, mean=None, variant="variance", k_max=None):
+def fit_kl_star(k: ArrayLike, S: ArrayLike, sigma2: float, mean: float | None = None,
+                variant: Literal["variance", "paper"] = "variance",
+                k_max: float | None = None) -> tuple[float, float]:
     """Fit the crossover ``kl*`` of Eq. k-4 to a one-sided PSD under the zeroth-moment constraint.
 
     Minimises ``sum (log S - log model)**2`` over ``0 < k <= k_max`` (one parameter, bounded
@@ -237,7 +246,7 @@ def fit_kl_star(k, S, sigma2, mean=None, variant="variance", k_max=None):
     sel = _fit_range(k, 0.0, k_max)
     kk, logS = k[sel], np.log(S[sel])
 
-    def cost(log_kl):
+    def cost(log_kl: float) -> float:
         kl = np.exp(log_kl)
         return np.sum((logS - np.log(model_psd(kk, kl, plateau_level(kl, sigma2, mean, variant))))
                       ** 2)
@@ -248,7 +257,7 @@ def fit_kl_star(k, S, sigma2, mean=None, variant="variance", k_max=None):
     return kl, float(plateau_level(kl, sigma2, mean, variant))
 
 
-def spectral_moments(k, S):
+def spectral_moments(k: ArrayLike, S: ArrayLike) -> dict[str, float]:
     """Moments, central wavelength and bandwidth of a one-sided PSD on a uniform grid.
 
     ``m_i = int_{-oo}^{oo} |k|**i S2 dk = int_0^oo k**i S dk`` by the Riemann sum
@@ -274,22 +283,23 @@ def spectral_moments(k, S):
             "delta_star": float(np.sqrt(max(0.0, 1.0 - m1**2 / (m0 * m2))))}
 
 
-def f1(b, L_tilde):
+def f1(b: ArrayLike, L_tilde: ArrayLike) -> np.ndarray | float:
     """Paper's Eq. f1: ``kl* ~ (5.18e-5 / b**1.54 + 0.0584) L_tilde**0.0892`` (cycles/lambda0)."""
     return (5.18e-5 / np.asarray(b, float) ** 1.54 + 0.0584) * np.asarray(L_tilde, float) ** 0.0892
 
 
-def delta_star_law(delta_z):
+def delta_star_law(delta_z: ArrayLike) -> np.ndarray | float:
     """Paper's Eq. deltatilde: ``delta* ~ 0.38 delta_z**2 + 0.58``."""
     return 0.38 * np.asarray(delta_z, float) ** 2 + 0.58
 
 
-def f2(delta_z, L_tilde):
+def f2(delta_z: ArrayLike, L_tilde: ArrayLike) -> np.ndarray | float:
     """Paper's Eq. lambdatilde: ``lambda0* ~ -0.178 delta_z + 1.50 / L_tilde**0.0685`` (lambda0)."""
     return -0.178 * np.asarray(delta_z, float) + 1.50 / np.asarray(L_tilde, float) ** 0.0685
 
 
-def _spectral_fits(k, S, ks_tilde, sigma2, mean):
+def _spectral_fits(k: np.ndarray, S: np.ndarray, ks_tilde: float, sigma2: float,
+                   mean: float) -> dict[str, float]:
     out = {"alpha_star": fit_tail_exponent(k, S, ks_tilde)}
     for variant in ("variance", "paper"):
         out[f"kl_star_{variant}"] = fit_kl_star(k, S, sigma2, mean, variant)[0]
@@ -297,7 +307,9 @@ def _spectral_fits(k, S, ks_tilde, sigma2, mean):
     return out
 
 
-def analyze(d0, dU, ks_tilde, b=None, L_tilde=None, delta_z=None, bins=60, nperseg=None):
+def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
+            L_tilde: float | None = None, delta_z: float | None = None,
+            bins: int | ArrayLike = 60, nperseg: int | None = None) -> dict:
     """All statistics of a set of ``d0_tilde`` traces, as a JSON-serialisable dict.
 
     Parameters
@@ -347,7 +359,7 @@ def analyze(d0, dU, ks_tilde, b=None, L_tilde=None, delta_z=None, bins=60, npers
     }
 
 
-def _laws(b, L_tilde, delta_z):
+def _laws(b: float | None, L_tilde: float | None, delta_z: float | None) -> dict[str, float]:
     laws = {}
     if b is not None and L_tilde is not None:
         laws["kl_star_f1"] = float(f1(b, L_tilde))

@@ -23,6 +23,8 @@ seed ``task_seed(task)`` with draw index 0, so ``clrough simulate --seed <task_s
 --draws 1`` reproduces it alone.
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
 import os
@@ -31,12 +33,17 @@ import tomllib
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import ParameterError
 from .fft import BACKENDS
 from .scan import METHODS
+
+if TYPE_CHECKING:
+    from .device import Device
+    from .simulate import Simulation
 
 TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "constraints", "grid"}
 CONSTRAINT_KEYS = {"max_Ls"}
@@ -50,28 +57,28 @@ class Campaign:
     """An expanded campaign: its cases, draws per case and settings."""
 
     name: str
-    cases: tuple          # ((alpha, b, L_tilde), ...)
-    skipped: tuple        # ((alpha, b, L_tilde, reason), ...)
+    cases: tuple[tuple[float, float, float], ...]  # (alpha, b, L_tilde)
+    skipped: tuple[tuple[float, float, float, str], ...]  # (alpha, b, L_tilde, reason)
     draws: int
     seed: int
     fft: str = "scipy"
     scan: str = "pruned"
     kL_factor: float = 1.0
 
-    def tasks(self):
+    def tasks(self) -> list[dict]:
         """One dict per (case, draw), in the campaign's deterministic order."""
         return [{"alpha": a, "b": b, "L_tilde": L, "draw": d, "seed": self.seed,
                  "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan}
                 for a, b, L in self.cases for d in range(self.draws)]
 
 
-def task_seed(task):
+def task_seed(task: dict) -> int:
     """The 64-bit seed of one task's surfaces, from the campaign seed, case and draw."""
     blob = json.dumps([task["seed"], task["alpha"], task["b"], task["L_tilde"], task["draw"]])
     return int.from_bytes(hashlib.sha256(blob.encode()).digest()[:8], "little")
 
 
-def load_campaign(source):
+def load_campaign(source: str | Path) -> Campaign:
     """A :class:`Campaign` from a TOML file path or a built-in name (``paper``, ``paper-small``)."""
     if str(source) in BUILTIN:
         text, name = (files("clrough.campaigns") / f"{source}.toml").read_text(), str(source)
@@ -88,7 +95,7 @@ def load_campaign(source):
     return parse_campaign(spec, name)
 
 
-def parse_campaign(spec, name="campaign"):
+def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     """Validate a campaign dict (from TOML) and expand its grids; errors name the key."""
     _no_unknown(spec, TOP_KEYS, name)
     constraints = spec.get("constraints", {})
@@ -128,7 +135,7 @@ def parse_campaign(spec, name="campaign"):
                     seed=seed, fft=fft, scan=scan, kL_factor=float(kL_factor))
 
 
-def _no_unknown(table, allowed, where):
+def _no_unknown(table: object, allowed: set[str], where: str) -> None:
     if not isinstance(table, dict):
         raise ParameterError(where, "a table")
     unknown = sorted(set(table) - allowed)
@@ -137,13 +144,13 @@ def _no_unknown(table, allowed, where):
                              f"one of the known keys {sorted(allowed)} (unknown key)")
 
 
-def _integer(value, where, minimum):
+def _integer(value: object, where: str, minimum: int) -> int:
     if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
         raise ParameterError(where, f"an integer >= {minimum}", value)
     return value
 
 
-def _axis(grid, axis, where):
+def _axis(grid: dict, axis: str, where: str) -> list[float]:
     """The values of one axis: a number, a list of numbers, or {start, stop, num, spacing}."""
     key = f"{where}.{axis}"
     if axis not in grid:
@@ -169,7 +176,7 @@ def _axis(grid, axis, where):
     raise ParameterError(key, "a number, a list of numbers, or {start, stop, num}", value)
 
 
-def _violation(case, kL_factor, max_Ls):
+def _violation(case: tuple[float, float, float], kL_factor: float, max_Ls: int) -> str | None:
     """Why a case breaks the constraints, or None."""
     from .model import Model
     alpha, b, L = case
@@ -183,11 +190,13 @@ def _violation(case, kL_factor, max_Ls):
 # --- running on Dask ------------------------------------------------------------------------
 
 ENV_WORKER_DEVICES = "CLROUGH_WORKER_DEVICES"
-_WORKER_DEVICES = {}  # one Device (context + compiled programs) per worker process
-_WORKER_SIMULATION = {}  # the last case's Simulation: its buffers serve the case's next draws
+# one Device (context + compiled programs) per worker process
+_WORKER_DEVICES: dict[str | None, Device] = {}
+# the last case's Simulation: its buffers serve the case's next draws
+_WORKER_SIMULATION: dict[tuple, Simulation] = {}
 
 
-def worker_devices():
+def worker_devices() -> list[str]:
     """Device specs for an embedded cluster: one worker per GPU, one for the CPU device."""
     import pyopencl as cl
 
@@ -198,7 +207,7 @@ def worker_devices():
     return gpus + cpus[:1]
 
 
-def _device_for_this_worker(spec):
+def _device_for_this_worker(spec: str | None) -> Device:
     from distributed import get_worker
 
     from .device import Device
@@ -212,7 +221,7 @@ def _device_for_this_worker(spec):
     return _WORKER_DEVICES[spec]
 
 
-def run_task(task, root, device_spec=None):
+def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> str:
     """Simulate one draw of a case on this worker's device and store it, unless another
     sweep holds its claim; returns ``"computed"``, ``"done"`` or ``"claimed"``."""
     from .store import Store
@@ -231,7 +240,7 @@ def run_task(task, root, device_spec=None):
         store.release(task)
 
 
-def _simulation_for(task, device):
+def _simulation_for(task: dict, device: Device) -> Simulation:
     """A one-draw Simulation of the task's case, the worker's last one if it is the same case
     (fresh pages are slow to touch: reused buffers make a case's later draws faster)."""
     from .model import Model
@@ -249,16 +258,21 @@ def _simulation_for(task, device):
 
 @dataclass
 class SweepReport:
+    """What a :func:`sweep` did: draws in all, already stored, recomputed (their causes),
+    failed (``(task, cause)``), computed, left to another sweep; wall time, s."""
+
     total: int
     skipped_done: int
-    recomputed: list
-    failures: list
+    recomputed: list[str]
+    failures: list[tuple[dict, str]]
     seconds: float
     computed: int = 0
     claimed: int = 0  # left to another sweep that was computing them
 
 
-def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=True):
+def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
+          workers: int | None = None, device: str | None = None,
+          progress: bool = True) -> SweepReport:
     """Run every unfinished task of ``campaign`` into the store at ``out``; rebuild summary.csv.
 
     Parameters
@@ -328,6 +342,6 @@ def sweep(campaign, out, scheduler=None, workers=None, device=None, progress=Tru
                        computed=outcomes.count("computed"), claimed=outcomes.count("claimed"))
 
 
-def _log_failure(root, task, cause):
+def _log_failure(root: str | Path, task: dict, cause: str) -> None:
     with open(Path(root) / "failures.log", "a") as f:
         f.write(json.dumps({"task": task, "cause": cause}) + "\n")

@@ -6,6 +6,8 @@ when recorded, and the summary (parameters, grid, statistics, provenance) as
 CLI read cases through its properties, not through the summary's JSON paths.
 """
 
+from __future__ import annotations
+
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +41,7 @@ class Case:
     contacts: np.ndarray | None = None
 
     @classmethod
-    def read(cls, path: str | Path) -> "Case":
+    def read(cls, path: str | Path) -> Case:
         """The case of a run folder, its files checked against ``manifest.json``."""
         path = Path(path)
         if not path.is_dir():
@@ -64,10 +66,12 @@ class Case:
 
     @property
     def params(self) -> dict:
+        """``summary["params"]``: the run's parameters."""
         return self.summary["params"]
 
     @property
     def grid(self) -> dict:
+        """``summary["grid"]``: the grid record."""
         return self.summary["grid"]
 
     @property
@@ -83,10 +87,12 @@ class Case:
 
     @property
     def alpha(self) -> float:
+        """Slope of the PSD tail."""
         return self.key[0]
 
     @property
     def b(self) -> float:
+        """``kl/ks``."""
         return self.key[1]
 
     @property
@@ -121,6 +127,7 @@ class Case:
 
     @property
     def draws(self) -> int:
+        """Number of draws (traces)."""
         return self.d0.shape[0]
 
     def value(self, moment: str) -> float:
@@ -132,7 +139,7 @@ class Case:
         return float(self.summary[moment]["spread"])
 
 
-def _load(path, allowed):
+def _load(path: Path, allowed: str) -> np.ndarray:
     try:
         return np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:

@@ -1,5 +1,7 @@
 """Command line: a thin shell over the Python API. Bad input exits with code 2 and one line."""
 
+from __future__ import annotations
+
 import argparse
 import sys
 
@@ -29,7 +31,7 @@ def _model(args):
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=args.kL_factor)
 
 
-def _case(text):
+def _case(text: str) -> tuple[float, float, float]:
     """``(alpha, b, L_tilde)`` from 'ALPHA,B,L'."""
     try:
         values = tuple(float(v) for v in text.split(","))
@@ -40,7 +42,7 @@ def _case(text):
     return values
 
 
-def parse_memory(text):
+def parse_memory(text: str) -> float:
     """Bytes from '12G', '800M', '2.5GiB' or a plain number of bytes."""
     units = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
     t = text.strip().upper().removesuffix("IB").removesuffix("B")
@@ -144,7 +146,7 @@ def _figures(args):
     print(f"wrote {write_report(cases, results, args.out)}")
 
 
-def parser():
+def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clrough", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -226,7 +228,7 @@ def parser():
     return p
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     from .device import NoPlatformError
     args = parser().parse_args(argv)
     try:

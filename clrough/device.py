@@ -4,6 +4,8 @@ Kernels are the ``.cl`` files of the installed ``clrough.kernels`` package. They
 without any fast-math option: the scan must round exactly as IEEE float32 does.
 """
 
+from __future__ import annotations
+
 import os
 from functools import cached_property
 from importlib.resources import files
@@ -22,7 +24,7 @@ class NoPlatformError(RuntimeError):
     """No OpenCL platform is installed."""
 
 
-def all_devices():
+def all_devices() -> list[cl.Device]:
     """Every OpenCL device, in platform then device order (the order of ``clrough devices``)."""
     try:
         platforms = cl.get_platforms()
@@ -34,7 +36,7 @@ def all_devices():
     return devices
 
 
-def describe(device):
+def describe(device: cl.Device) -> dict:
     """A JSON-able description of an OpenCL device."""
     return {
         "name": device.name.strip(),
@@ -49,7 +51,7 @@ def describe(device):
     }
 
 
-def find_device(spec=None):
+def find_device(spec: str | int | None = None) -> cl.Device:
     """The OpenCL device named by ``spec``, ``$CLROUGH_DEVICE``, or the default.
 
     Parameters
@@ -79,24 +81,26 @@ def find_device(spec=None):
 class Device:
     """One OpenCL device with its context, in-order queue and cache of built programs."""
 
-    def __init__(self, spec=None):
+    def __init__(self, spec: str | int | None = None) -> None:
         self.cl_device = find_device(spec)
         self.context = cl.Context([self.cl_device])
         self.queue = cl.CommandQueue(self.context)
-        self._programs = {}
+        self._programs: dict[tuple, cl.Program] = {}
 
     @cached_property
-    def info(self):
+    def info(self) -> dict:
+        """:func:`describe` of the device."""
         return describe(self.cl_device)
 
     @property
-    def is_gpu(self):
+    def is_gpu(self) -> bool:
+        """Whether the device is a GPU."""
         return bool(self.cl_device.type & cl.device_type.GPU)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"Device({self.info['platform']}: {self.info['name']})"
 
-    def program(self, name, **defines):
+    def program(self, name: str, **defines: object) -> cl.Program:
         """The built program ``kernels/<name>.cl``, with ``-D KEY=VALUE`` for each define."""
         key = (name, tuple(sorted(defines.items())))
         if key not in self._programs:
@@ -107,6 +111,6 @@ class Device:
         return self._programs[key]
 
 
-def _pyopencl_include_dir():
+def _pyopencl_include_dir() -> str:
     """Where pyopencl keeps its OpenCL headers (random123 among them)."""
     return str(files("pyopencl") / "cl")

@@ -1,5 +1,7 @@
 """The one exception type for bad input: it names the parameter and what is allowed."""
 
+from __future__ import annotations
+
 
 class ParameterError(ValueError):
     """A parameter outside its allowed range.
@@ -14,7 +16,7 @@ class ParameterError(ValueError):
         The offending value.
     """
 
-    def __init__(self, name, allowed, value=None):
+    def __init__(self, name: str, allowed: str, value: object = None) -> None:
         self.name = name
         self.allowed = allowed
         self.value = value

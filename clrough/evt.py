@@ -76,7 +76,13 @@ quantiles; the neglected tail mass is below ``1e-28`` and the results are accura
 ``1e-10`` relative (skewness ``1e-9`` absolute).
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import stats
 from scipy.integrate import quad
 from scipy.optimize import brentq
@@ -94,13 +100,13 @@ _TAIL = 1e-30
 _BREAKS = (1e-6, 0.5, 1.0 - 1e-6)
 
 
-def _check_N(N):
+def _check_N(N: float) -> float:
     if not (np.isscalar(N) and np.isfinite(N) and N >= 1):
         raise ParameterError("N", "a finite number >= 1", N)
     return float(N)
 
 
-def _log_minus_log_ndtr(y):
+def _log_minus_log_ndtr(y: ArrayLike) -> np.ndarray:
     """``log(-log Phi(y))``, accurate also where ``1 - Phi(y)`` underflows ``log_ndtr``."""
     y = np.asarray(y, dtype=float)
     log_q = log_ndtr(-np.abs(y))  # log of the smaller tail, Phi(-|y|)
@@ -110,59 +116,63 @@ def _log_minus_log_ndtr(y):
         return np.where(y > 0, upper, np.log(-log_ndtr(y)))
 
 
-def _rng(random_state):
+def _rng(random_state: int | np.random.Generator | None) -> np.random.Generator:
     return np.random.default_rng(random_state)
 
 
-class _Frozen:
-    """Shared API of the frozen distributions: moments by quadrature, shift by ``offset``.
+class _Distribution:
+    """Base of the distributions of ``d0_tilde``, their parameters fixed at construction.
 
-    Subclasses define ``_logpdf``, ``_logcdf``, ``_logsf``, ``_ppf``, ``_isf`` on the
-    unshifted variable ``y = x - offset``; ``pdf`` is the density of the continuous part
-    (``_atom`` holds a possible point mass at the lower end, included in the moments).
+    Like ``scipy.stats``' ``rv_continuous``, public methods over overridable hooks: subclasses
+    define ``_logpdf``, ``_logcdf``, ``_logsf``, ``_ppf``, ``_isf`` (and may override
+    ``_lower_bound``) on the unshifted variable ``y = x - offset``; this base shifts by
+    ``offset`` and computes the moments by quadrature. ``pdf`` is the density of the
+    continuous part (``_atom`` holds a possible point mass at the lower end, included in the
+    moments). Elementwise methods take any array-like; a scalar gives a 0-d array or a scalar.
     """
 
-    offset = 0.0
-    _atom = (0.0, 0.0)  # (location, probability) of a point mass at the lower end, if any
+    offset: float = 0.0
+    _atom: tuple[float, float] = (0.0, 0.0)  # (location, probability) of a lower-end point mass
 
-    def pdf(self, x):
+    def pdf(self, x: ArrayLike) -> np.ndarray | float:
         """Probability density at ``x`` (units of Rq*)."""
         return np.exp(self.logpdf(x))
 
-    def logpdf(self, x):
+    def logpdf(self, x: ArrayLike) -> np.ndarray | float:
         """Natural log of the density at ``x``."""
         return self._logpdf(np.asarray(x, dtype=float) - self.offset)
 
-    def cdf(self, x):
+    def cdf(self, x: ArrayLike) -> np.ndarray | float:
         """``P(X <= x)``."""
         return np.exp(self.logcdf(x))
 
-    def logcdf(self, x):
+    def logcdf(self, x: ArrayLike) -> np.ndarray | float:
         """``log P(X <= x)``."""
         return self._logcdf(np.asarray(x, dtype=float) - self.offset)
 
-    def sf(self, x):
+    def sf(self, x: ArrayLike) -> np.ndarray | float:
         """``P(X > x)``, accurate in the upper tail."""
         return np.exp(self.logsf(x))
 
-    def logsf(self, x):
+    def logsf(self, x: ArrayLike) -> np.ndarray | float:
         """``log P(X > x)``."""
         return self._logsf(np.asarray(x, dtype=float) - self.offset)
 
-    def ppf(self, q):
+    def ppf(self, q: ArrayLike) -> np.ndarray | float:
         """Quantile: ``x`` with ``cdf(x) = q``, ``q`` in [0, 1]."""
         return self._ppf(np.asarray(q, dtype=float)) + self.offset
 
-    def isf(self, p):
+    def isf(self, p: ArrayLike) -> np.ndarray | float:
         """Inverse survival function: ``x`` with ``sf(x) = p``, accurate for small ``p``."""
         return self._isf(np.asarray(p, dtype=float)) + self.offset
 
-    def rvs(self, size=None, random_state=None):
+    def rvs(self, size: int | tuple[int, ...] | None = None,
+            random_state: int | np.random.Generator | None = None) -> np.ndarray | float:
         """Exact inverse-cdf samples; ``random_state`` is a seed or a ``numpy`` Generator."""
         u = _rng(random_state).random(size)
         return self.isf(u)
 
-    def _central_moments(self):
+    def _central_moments(self) -> tuple[float, float, float]:
         """(mean, variance, third central moment) of the unshifted variable, cached."""
         if not hasattr(self, "_cm"):
             lo, hi = float(self._ppf(_TAIL)), float(self._isf(_TAIL))
@@ -170,7 +180,7 @@ class _Frozen:
             pts = [float(self._ppf(q)) for q in _BREAKS]
             width = pts[2] - pts[0]
 
-            def integral(f, order):
+            def integral(f: Callable[[np.ndarray], np.ndarray], order: int) -> float:
                 pdf = lambda y: np.exp(self._logpdf(y)) * f(y)  # noqa: E731
                 return quad(pdf, lo, hi, points=pts, limit=400,
                             epsabs=1e-13 * width**order, epsrel=1e-12)[0]
@@ -182,37 +192,37 @@ class _Frozen:
             self._cm = (mean, var, mu3)
         return self._cm
 
-    def _lower_bound(self):
+    def _lower_bound(self) -> float:
         return -np.inf
 
-    def mean(self):
+    def mean(self) -> float:
         """Mean (units of Rq*), offset included."""
         return self._central_moments()[0] + self.offset
 
-    def var(self):
+    def var(self) -> float:
         """Variance (units of Rq***2)."""
         return self._central_moments()[1]
 
-    def std(self):
+    def std(self) -> float:
         """Standard deviation (units of Rq*)."""
         return np.sqrt(self.var())
 
-    def skew(self):
+    def skew(self) -> float:
         """Skewness ``mu3 / sigma**3`` (dimensionless)."""
         _, var, mu3 = self._central_moments()
         return mu3 / var**1.5
 
-    def stats(self, moments="mvs"):
+    def stats(self, moments: str = "mvs") -> tuple[float, ...]:
         """Tuple of the requested moments, as ``scipy.stats``: letters of ``"mvs"``."""
         table = {"m": self.mean, "v": self.var, "s": self.skew}
         return tuple(table[c]() for c in moments)
 
-    def summary(self):
+    def summary(self) -> dict[str, float]:
         """``{"mean", "std", "skew"}`` as plain floats."""
         return {"mean": float(self.mean()), "std": float(self.std()), "skew": float(self.skew())}
 
 
-class MaxGaussian(_Frozen):
+class MaxGaussian(_Distribution):
     """Maximum of ``N`` iid standard Gaussians, shifted by ``offset`` (the paper's EVT).
 
     ``cdf(x) = Phi(x - offset)**N``, ``pdf(x) = N phi(y) Phi(y)**(N-1)`` with ``y = x - offset``.
@@ -233,28 +243,28 @@ class MaxGaussian(_Frozen):
     docstring for the accuracy of the moments.
     """
 
-    def __init__(self, N, offset=0.0):
+    def __init__(self, N: float, offset: float = 0.0) -> None:
         self.N = _check_N(N)
         self.offset = float(offset)
 
-    def _logcdf(self, y):
+    def _logcdf(self, y: np.ndarray) -> np.ndarray:
         return self.N * log_ndtr(y)
 
-    def _logpdf(self, y):
+    def _logpdf(self, y: np.ndarray) -> np.ndarray:
         return np.log(self.N) + stats.norm.logpdf(y) + (self.N - 1.0) * log_ndtr(y)
 
-    def _logsf(self, y):
+    def _logsf(self, y: np.ndarray) -> np.ndarray:
         # sf = 1 - exp(-t), t = -N log Phi(y), from log t so the far tail does not underflow
         log_t = np.log(self.N) + _log_minus_log_ndtr(y)
         t = np.exp(log_t)
         with np.errstate(divide="ignore"):
             return np.where(log_t < -20, log_t - t / 2, np.log(-np.expm1(-t)))
 
-    def _ppf(self, q):
+    def _ppf(self, q: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore"):
             return ndtri_exp(np.log(q) / self.N)
 
-    def _isf(self, p):
+    def _isf(self, p: np.ndarray) -> np.ndarray:
         # inverse of _logsf: log t = log(-log1p(-p)), then -log Phi(y) = t/N
         p = np.asarray(p, dtype=float)
         with np.errstate(divide="ignore"):
@@ -263,13 +273,14 @@ class MaxGaussian(_Frozen):
         e = np.exp(ell)
         return np.where(ell < -20, -ndtri_exp(ell - e / 2), ndtri_exp(-e))
 
-    def rvs(self, size=None, random_state=None):
+    def rvs(self, size: int | tuple[int, ...] | None = None,
+            random_state: int | np.random.Generator | None = None) -> np.ndarray | float:
         """Exact samples: ``ndtri_exp(-E/N)`` with ``E`` standard exponential (``U = e**-E``)."""
         e = _rng(random_state).standard_exponential(size)
         return ndtri_exp(-e / self.N) + self.offset
 
 
-def gumbel_normalisation(N):
+def gumbel_normalisation(N: float) -> tuple[float, float]:
     """Normalising constants of the Gaussian maximum, ``(a_N, b_N)``.
 
     ``b_N = sqrt(2 ln N) - (ln ln N + ln 4 pi) / (2 sqrt(2 ln N))``, ``a_N = 1/sqrt(2 ln N)``
@@ -292,7 +303,7 @@ def gumbel_normalisation(N):
     return 1.0 / s, s - (np.log(np.log(N)) + np.log(4.0 * np.pi)) / (2.0 * s)
 
 
-def gumbel_limit(N, offset=0.0):
+def gumbel_limit(N: float, offset: float = 0.0) -> stats.distributions.rv_frozen:
     """The Gumbel limit of ``MaxGaussian(N)``: ``scipy.stats.gumbel_r(b_N + offset, a_N)``.
 
     Parameters
@@ -310,7 +321,7 @@ def gumbel_limit(N, offset=0.0):
     return stats.gumbel_r(loc=b_N + offset, scale=a_N)
 
 
-def preumont_kappas(delta):
+def preumont_kappas(delta: float) -> tuple[float, float]:
     """Preumont's ``(kappa_u, kappa_alpha)`` for a spectral bandwidth ``delta`` in (0, 1].
 
     ``kappa_u = 1.5 (1 - exp(-1.8 delta))``, ``kappa_alpha = 7 delta`` for ``delta < 0.5``;
@@ -324,7 +335,7 @@ def preumont_kappas(delta):
     return 0.94, 4.05
 
 
-def preumont(N, delta):
+def preumont(N: float, delta: float) -> tuple[float, float]:
     """Preumont's semi-empirical mean and standard deviation of the maximum (Eqs. preumont1-2).
 
     ``mean = sqrt(2 ln(kappa_u N)) + gamma / sqrt(2 ln(kappa_alpha N))``,
@@ -354,7 +365,7 @@ def preumont(N, delta):
     return float(mean), float(np.pi / np.sqrt(6.0) / s_alpha)
 
 
-def N_from_L(L_tilde):
+def N_from_L(L_tilde: ArrayLike) -> np.ndarray | float:
     """The paper's number of independent points, ``N = (4/pi) L_tilde**2`` (Eq. EqN2).
 
     Parameters
@@ -368,7 +379,8 @@ def N_from_L(L_tilde):
     return 4.0 / np.pi * L_tilde**2
 
 
-def _bisect(f, target, lo, hi, increasing, n_iter=80):
+def _bisect(f: Callable[[np.ndarray], np.ndarray], target: ArrayLike, lo: float, hi: float,
+            increasing: bool, n_iter: int = 80) -> np.ndarray:
     """Vectorised bisection for ``f(y) = target`` on [lo, hi], ``f`` monotone."""
     target = np.asarray(target, dtype=float)
     a, b = np.full(target.shape, lo), np.full(target.shape, hi)
@@ -379,7 +391,7 @@ def _bisect(f, target, lo, hi, increasing, n_iter=80):
     return 0.5 * (a + b)
 
 
-class EulerCharacteristic(_Frozen):
+class EulerCharacteristic(_Distribution):
     """Expected-Euler-characteristic prediction of ``d0_tilde`` for a square slider.
 
     ``E chi(y) = Psi(y) + A exp(-y**2/2) + B y exp(-y**2/2)``, ``A = 2 L sqrt(lambda2)/(2 pi)``,
@@ -412,7 +424,8 @@ class EulerCharacteristic(_Frozen):
         Shift, units of Rq* (0: the heuristic has no empirical correction).
     """
 
-    def __init__(self, L, lambda2=LAMBDA2_TILDE, variant="poisson", offset=0.0):
+    def __init__(self, L: float, lambda2: float = LAMBDA2_TILDE,
+                 variant: Literal["ec", "poisson"] = "poisson", offset: float = 0.0) -> None:
         if not (np.isscalar(L) and np.isfinite(L) and L > 0):
             raise ParameterError("L_tilde", "a finite number > 0", L)
         if not (np.isscalar(lambda2) and np.isfinite(lambda2) and lambda2 > 0):
@@ -429,7 +442,8 @@ class EulerCharacteristic(_Frozen):
             self._atom = (self.y_plus, float(np.exp(-self.expected_ec(self.y_plus))))
 
     @classmethod
-    def from_moments(cls, M0, M2, L, variant="poisson"):
+    def from_moments(cls, M0: float, M2: float, L: float,
+                     variant: Literal["ec", "poisson"] = "poisson") -> EulerCharacteristic:
         """Prediction from the topographies' radial moments and the slider side.
 
         Parameters
@@ -446,16 +460,16 @@ class EulerCharacteristic(_Frozen):
             raise ParameterError("M0, M2", "> 0", (M0, M2))
         return cls(L, lambda2=(2.0 * np.pi) ** 2 * M2 / (2.0 * M0), variant=variant)
 
-    def expected_ec(self, y):
+    def expected_ec(self, y: ArrayLike) -> np.ndarray | float:
         """``E chi(A_y)`` of the excursion set above ``y`` (unshifted), dimensionless."""
         y = np.asarray(y, dtype=float)
         return ndtr(-y) + (self.A + self.B * y) * np.exp(-0.5 * y**2)
 
-    def _log_ec(self, y):
+    def _log_ec(self, y: np.ndarray) -> np.ndarray:
         # E chi = exp(-y**2/2) (erfcx(y/sqrt 2)/2 + A + B y): no underflow in the far tail
         return -0.5 * y**2 + np.log(0.5 * erfcx(y / np.sqrt(2.0)) + self.A + self.B * y)
 
-    def _threshold(self):
+    def _threshold(self) -> float:
         if self.expected_ec(self.y_plus) <= 1.0:  # only to rounding, for L_tilde < ~0.2
             return self.y_plus
         hi = self.y_plus + 1.0
@@ -464,10 +478,10 @@ class EulerCharacteristic(_Frozen):
         return brentq(lambda y: self.expected_ec(y) - 1.0, self.y_plus, hi,
                       xtol=1e-15, rtol=1e-15)
 
-    def _lower_bound(self):
+    def _lower_bound(self) -> float:
         return self.y1
 
-    def _logsf(self, y):
+    def _logsf(self, y: np.ndarray) -> np.ndarray:
         y = np.asarray(y, dtype=float)
         log_ec = self._log_ec(np.maximum(y, self.y1))
         if self.variant == "poisson":  # log(1 - exp(-x)) = log x + log((1 - e**-x)/x)
@@ -475,7 +489,7 @@ class EulerCharacteristic(_Frozen):
             log_ec = log_ec + np.log(-np.expm1(-x) / x)
         return np.where(y < self.y1, 0.0, np.minimum(log_ec, 0.0))
 
-    def _logcdf(self, y):
+    def _logcdf(self, y: np.ndarray) -> np.ndarray:
         y = np.asarray(y, dtype=float)
         with np.errstate(divide="ignore"):
             if self.variant == "poisson":
@@ -484,7 +498,7 @@ class EulerCharacteristic(_Frozen):
                 log_f = np.log(-np.expm1(self._logsf(y)))
             return np.where(y < self.y1, -np.inf, log_f)
 
-    def _logpdf(self, y):
+    def _logpdf(self, y: np.ndarray) -> np.ndarray:
         y = np.asarray(y, dtype=float)
         yc = np.maximum(y, self.y1)
         bracket = 1.0 / np.sqrt(2.0 * np.pi) + self.A * yc + self.B * (yc**2 - 1.0)
@@ -494,18 +508,19 @@ class EulerCharacteristic(_Frozen):
                 log_p = log_p - self.expected_ec(yc)
             return np.where(y < self.y1, -np.inf, log_p)
 
-    def _hi(self):
+    def _hi(self) -> float:
         return max(self.y1 + 1.0, np.sqrt(2.0 * np.log(self.B + self.A + 1.0) + 160.0)) + 2.0
 
-    def _ppf(self, q):
+    def _ppf(self, q: np.ndarray) -> np.ndarray:
         return _bisect(lambda y: np.exp(self._logcdf(y)), q, self.y1, self._hi(), True)
 
-    def _isf(self, p):
+    def _isf(self, p: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore"):
             return _bisect(self._logsf, np.log(p), self.y1, self._hi(), False)
 
 
-def predictions(N=None, delta=None, L_tilde=None):
+def predictions(N: float | None = None, delta: float | None = None,
+                L_tilde: float | None = None) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness of ``d0_tilde`` from every theory.
 
     Parameters
@@ -540,7 +555,8 @@ def predictions(N=None, delta=None, L_tilde=None):
     return out
 
 
-def format_table(predictions, simulation=None):
+def format_table(predictions: dict[str, dict[str, float]],
+                 simulation: dict[str, float] | None = None) -> str:
     """Plain-text table of predictions, optionally with relative differences to a simulation.
 
     Parameters

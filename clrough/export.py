@@ -7,16 +7,25 @@ numbers and strings only: lists and tables are stored as JSON text, integers pas
 as decimal text).
 """
 
+from __future__ import annotations
+
 import json
 import os
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import ParameterError
 
+if TYPE_CHECKING:
+    import xarray
 
-def _xarray():
+    from .case import Case
+
+
+def _xarray() -> ModuleType:
     try:
         import xarray
     except ImportError as exc:
@@ -25,7 +34,7 @@ def _xarray():
     return xarray
 
 
-def to_dataset(case):
+def to_dataset(case: Case) -> xarray.Dataset:
     """The ``xarray.Dataset`` of a :class:`clrough.case.Case`."""
     xr = _xarray()
     draws = case.summary.get("draw_indices", list(range(case.draws)))
@@ -42,7 +51,7 @@ def to_dataset(case):
     return xr.Dataset(variables, coords=coords, attrs=_attributes(case.summary))
 
 
-def _attributes(summary):
+def _attributes(summary: dict) -> dict[str, str | int | float]:
     """The summary flattened to netCDF attributes: ``params_alpha``, ``grid_dx``, ..."""
     out = {}
     for key, value in summary.items():
@@ -57,7 +66,8 @@ def _attributes(summary):
     return out
 
 
-def export(path, out, case=None):
+def export(path: str | Path, out: str | Path,
+           case: tuple[float, float, float] | None = None) -> Path:
     """Write the run folder (or one case of the store) at ``path`` to the netCDF file ``out``.
 
     ``case``: ``(alpha, b, L_tilde)`` of a store's case (needless if it holds only one).

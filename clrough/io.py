@@ -6,11 +6,15 @@ swapped in for the old folder. A crash at any point leaves the old folder, the n
 none; never a mix. Readers check the manifest (:func:`verify_folder`).
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
 import os
 import shutil
+from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +23,7 @@ from .errors import ParameterError
 MANIFEST = "manifest.json"
 
 
-def write_bytes(path, data):
+def write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temporary name in the same folder, fsync, rename)."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
@@ -33,11 +37,12 @@ def write_bytes(path, data):
         tmp.unlink(missing_ok=True)
 
 
-def save_json(path, obj):
+def save_json(path: str | Path, obj: Any) -> None:
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
     write_bytes(path, json_bytes(obj))
 
 
-def write_folder(path, files):
+def write_folder(path: str | Path, files: Mapping[str, Any]) -> None:
     """Write ``files`` and their manifest as the folder ``path``, replacing it whole.
 
     ``files``: {name: numpy array (saved as ``.npy``) or a JSON-able object}. One writer per
@@ -74,11 +79,12 @@ def write_folder(path, files):
             shutil.rmtree(tmp)
 
 
-def json_bytes(obj):
+def json_bytes(obj: Any) -> bytes:
+    """``obj`` as indented JSON text with a final newline, UTF-8."""
     return (json.dumps(obj, indent=2) + "\n").encode()
 
 
-def verify_folder(path, names):
+def verify_folder(path: str | Path, names: Iterable[str]) -> None:
     """Check files ``names`` of folder ``path`` against its manifest (ParameterError if not)."""
     path = Path(path)
     try:
@@ -98,7 +104,7 @@ def verify_folder(path, names):
                                  f"{MANIFEST})", str(path / name))
 
 
-def _sha256(path):
+def _sha256(path: str | Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 24), b""):
@@ -106,7 +112,7 @@ def _sha256(path):
     return digest.hexdigest()
 
 
-def _fsync_folder(path):
+def _fsync_folder(path: str | Path) -> None:
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)

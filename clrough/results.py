@@ -1,6 +1,8 @@
 """Cases of run folders and stores, their analysis against the theories: ``analysis.json``
 of a case, ``summary.csv`` of a store."""
 
+from __future__ import annotations
+
 import csv
 import io
 import sys
@@ -28,7 +30,7 @@ def load_cases(path: str | Path) -> list[Case]:
     return [Case.read(path)]
 
 
-def store_case(path: str | Path, key: tuple | None = None) -> Case:
+def store_case(path: str | Path, key: tuple[float, float, float] | None = None) -> Case:
     """The case ``key = (alpha, b, L_tilde)`` of the store at ``path`` (needless if it holds
     only one)."""
     found = load_cases(path)
@@ -44,16 +46,17 @@ def store_case(path: str | Path, key: tuple | None = None) -> Case:
     return hits[0]
 
 
-def _key(case):
+def _key(case: Case) -> tuple[float, float, float]:
     return case.key
 
 
-def theory(case: Case) -> dict:
+def theory(case: Case) -> dict[str, dict[str, float]]:
     """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
     return predictions(N=case.N, delta=case.delta_z, L_tilde=case.params.get("L_tilde"))
 
 
-def relative_difference(predicted: dict, measured: dict) -> dict:
+def relative_difference(predicted: dict[str, float],
+                        measured: dict[str, float]) -> dict[str, float]:
     """``(theory - simulation)/|simulation|`` of each moment the simulation measured."""
     return {k: (predicted[k] - measured[k]) / abs(measured[k]) for k in measured}
 
@@ -72,7 +75,7 @@ def analyze_case(case: Case) -> dict:
     return result
 
 
-def analyze_run(path: str | Path, key: tuple | None = None) -> dict:
+def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None) -> dict:
     """Analyse a run folder, or one case of a campaign store; write its analysis atomically
     (``analysis.json`` in the run folder, ``analysis/<case>.json`` in the store) and return
     its content, with ``written_to``.

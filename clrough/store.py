@@ -18,6 +18,8 @@ file or none; a file that is truncated or whose checksum does not match is repor
 corrupt and recomputed, never used.
 """
 
+from __future__ import annotations
+
 import hashlib
 import io
 import json
@@ -28,6 +30,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .analysis import moments
 from .case import MOMENTS, Case
@@ -42,14 +45,14 @@ RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: 
 NOT_RESULT_AFFECTING = ("scan",)  # both scan methods give the same d0, bit for bit
 
 
-def task_key(task):
+def task_key(task: dict) -> str:
     """Content hash (hex, 24 characters) of a task's result-affecting fields."""
     fields = {k: v for k, v in task.items() if k not in NOT_RESULT_AFFECTING}
     blob = json.dumps({**fields, "result_version": RESULT_VERSION}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
-def _checksum(*arrays):
+def _checksum(*arrays: np.ndarray) -> str:
     h = hashlib.sha256()
     for a in arrays:
         h.update(np.ascontiguousarray(a).tobytes())
@@ -63,20 +66,21 @@ class CorruptResult(Exception):
 class Store:
     """The results of a campaign in folder ``root``."""
 
-    def __init__(self, root):
+    def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
         self.draws = self.root / "draws"
 
-    def path(self, task):
+    def path(self, task: dict) -> Path:
+        """The file of ``task``'s draw, ``draws/<key>.npz`` (whether or not it exists)."""
         return self.draws / f"{task_key(task)}.npz"
 
-    def scope(self, name, tasks):
+    def scope(self, name: str, tasks: list[dict]) -> None:
         """Record the campaign whose draws this store holds (``campaign.json``): readers
         return exactly its tasks' draws and report every other file."""
         write_bytes(self.root / CAMPAIGN, json.dumps({"campaign": name, "tasks": tasks},
                                                      indent=1).encode())
 
-    def tasks(self):
+    def tasks(self) -> list[dict] | None:
         """The recorded campaign's tasks, or None for a store without ``campaign.json``."""
         try:
             return json.loads((self.root / CAMPAIGN).read_text())["tasks"]
@@ -86,7 +90,8 @@ class Store:
             raise ParameterError(CAMPAIGN, "as `clrough sweep` writes it", str(self.root)) \
                 from exc
 
-    def write(self, task, d0, meta, contacts=None):
+    def write(self, task: dict, d0: ArrayLike, meta: dict,
+              contacts: ArrayLike | None = None) -> None:
         """Store one finished draw atomically."""
         self.draws.mkdir(parents=True, exist_ok=True)
         arrays = {"d0": np.asarray(d0, np.float32)}
@@ -98,7 +103,8 @@ class Store:
         np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
         write_bytes(self.path(task), buffer.getvalue())
 
-    def read(self, path, task=None):
+    def read(self, path: str | Path,
+             task: dict | None = None) -> tuple[np.ndarray, np.ndarray | None, dict]:
         """``(d0, contacts or None, meta)`` of a stored draw; CorruptResult if it is not whole
         (or, given the ``task`` it should hold, if it holds another)."""
         try:
@@ -115,7 +121,7 @@ class Store:
             raise CorruptResult(f"{path}: holds another task than its name says")
         return d0, contacts, meta
 
-    def claim(self, task):
+    def claim(self, task: dict) -> bool:
         """Claim ``task`` for this process: True, or False if a live process holds it.
 
         The claim file is made whole under a temporary name and linked into place, which
@@ -140,13 +146,13 @@ class Store:
         finally:
             mine.unlink()
 
-    def release(self, task):
+    def release(self, task: dict) -> None:
         """Remove this process's claim of ``task``."""
         path = self.path(task).with_suffix(".claim")
         if _holder(path) == (socket.gethostname(), os.getpid()):
             path.unlink(missing_ok=True)
 
-    def status(self, task):
+    def status(self, task: dict) -> str:
         """``"done"``, ``"missing"`` or ``"corrupt: <why>"`` for a task."""
         path = self.path(task)
         if not path.exists():
@@ -157,7 +163,7 @@ class Store:
             return f"corrupt: {exc}"
         return "done"
 
-    def contents(self):
+    def contents(self) -> tuple[list[tuple[np.ndarray, np.ndarray | None, dict]], list[str]]:
         """``(draws, rejected)``: every readable stored draw of this result version, and of
         the store's campaign when it has one (``campaign.json``), as ``(d0, contacts, meta)``
         in key order; and the reasons of the other files: not whole, of another result
@@ -187,7 +193,7 @@ class Store:
         return draws, corrupt
 
 
-def _holder(path):
+def _holder(path: Path) -> tuple[str, int] | None:
     """``(host, pid)`` of a claim file, or None if it is gone or unreadable."""
     try:
         claim = json.loads(path.read_text())
@@ -196,7 +202,7 @@ def _holder(path):
         return None
 
 
-def _stale(path):
+def _stale(path: Path) -> bool:
     """Whether the claim at ``path`` is left by a process that is gone."""
     try:
         claim = json.loads(path.read_text())
@@ -219,11 +225,12 @@ def _stale(path):
         return False
 
 
-def case_key(task):
+def case_key(task: dict) -> tuple[float, float, float]:
+    """``(alpha, b, L_tilde)`` of a task: the case it is a draw of."""
     return (task["alpha"], task["b"], task["L_tilde"])
 
 
-def cases(root):
+def cases(root: str | Path) -> tuple[list[Case], list[str]]:
     """``(cases, rejected)``: the store's cases (:class:`clrough.case.Case`), and the reasons
     of the files left out (see :meth:`Store.contents`).
 
@@ -240,7 +247,7 @@ def cases(root):
     return [_case(sorted(groups[key], key=lambda m: m[0])) for key in sorted(groups)], rejected
 
 
-def _case(members):
+def _case(members: list[tuple[int, np.ndarray, dict, np.ndarray | None]]) -> Case:
     """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order."""
     d0 = np.stack([m[1] for m in members])
     summary = json.loads(json.dumps(members[0][2]["summary"]))

@@ -92,7 +92,8 @@ def test_device_from_environment(monkeypatch, device):
 def test_physics_matches_preumont(device):
     """alpha = 3.2, b = 0.46, L_tilde = 44, 15 draws (the paper's Fig. 6 case).
 
-    Preumont's expressions (docs/conventions.md) with delta = delta_z: mean within 3 %, std within 10 %.
+    Preumont's expressions (docs/conventions.md, "Theory") with delta = delta_z: mean within 3 %,
+    std within 10 %.
     Sampling: the spread over 15 draws is ~1 % of the mean and ~10 % of the std, so the
     standard errors of the 15-draw averages are ~0.3 % and ~3 %.
     """
