@@ -15,7 +15,7 @@ from pathlib import Path
 
 from . import __version__
 from .case import MOMENTS
-from .figures import CAPTIONS
+from .figures import FIGURES
 from .io import write_bytes
 from .results import relative_difference, theory
 
@@ -129,7 +129,7 @@ def provenance_table(cases):
 
 
 def _figure_html(name, result):
-    caption = _esc(CAPTIONS.get(name, ""))
+    caption = _esc(FIGURES[name].caption)
     title = f"Fig. {name.removeprefix('fig')}"
     if isinstance(result, dict):
         return (f'<p class="missing"><b>{title}</b> not drawn: '

@@ -1,7 +1,11 @@
 """Figures and report from a tiny campaign made here (8 runs of 2 draws, L_tilde 6 and 10)."""
 
+import html
+import inspect
 import json
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -9,7 +13,7 @@ import pytest
 from clrough import __version__, analysis
 from clrough.case import Case
 from clrough.evt import EulerCharacteristic, MaxGaussian, preumont
-from clrough.figures import fig5_trace, make_figures
+from clrough.figures import fig5_trace, make_figures, registry
 from clrough.model import Model
 from clrough.report import write_report
 from clrough.results import theory
@@ -60,6 +64,33 @@ def test_every_figure_renders(rendered):
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (out / f"{name}.pdf").read_bytes()[:5] == b"%PDF-"
         assert _data(out, name)
+
+
+def test_registry_holds_every_figure_with_a_caption():
+    """The registry lists the ten figures in order, each with a caption and a maker that takes
+    the inputs it names, all among those make_figures supplies."""
+    assert list(registry.FIGURES) == FIGURES
+    for name, spec in registry.FIGURES.items():
+        assert spec.name == name and spec.caption.strip()
+        assert set(spec.needs) <= set(registry.INPUTS)
+        assert set(spec.needs) <= set(inspect.signature(spec.maker).parameters)
+
+
+def test_report_shows_the_registry_figures_and_captions(rendered):
+    """report.html shows the registry's figures, in its order, each with its caption."""
+    page = rendered[2].read_text()
+    caption = r"<figcaption><b>Fig\. (\d+)\.</b> (.*?) Data: fig\1\.json\.</figcaption>"
+    shown = re.findall(caption, page)
+    assert [f"fig{n}" for n, _ in shown] == list(registry.FIGURES)
+    assert [c for _, c in shown] == [html.escape(s.caption) for s in registry.FIGURES.values()]
+
+
+def test_importing_figures_and_report_loads_no_opencl():
+    """Only Fig. 3 needs OpenCL, and imports it when made: the figures of stored data and the
+    report import without pyopencl."""
+    code = ("import sys, clrough.figures, clrough.report; "
+            "assert 'pyopencl' not in sys.modules, 'pyopencl imported'")
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_fig6_data_are_the_analysis_pdfs(rendered, campaign):

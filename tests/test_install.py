@@ -18,7 +18,7 @@ def test_wheel_works_outside_the_source_tree(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
                     str(site), str(wheel)], check=True)
     script = (
-        "import clrough, numpy as np\n"
+        "import clrough, clrough.figures, numpy as np\n"
         "from clrough.scan import scan, scan_reference\n"
         "t = np.random.default_rng(0).standard_normal((7, 40)).astype(np.float32)\n"
         "s = t[:, :7].copy()\n"
