@@ -12,6 +12,9 @@ Theories
     (Eq. EqN2). ``offset = 0.5`` is the paper's empirical ``+Rq*/2``.
 ``gumbel_limit(N)``
     The ``N -> oo`` Gumbel limit of the above.
+``OrderStatistic(N, k)``
+    The ``k``-th largest of the same ``N`` Gaussians (Poisson limit): the scale against which
+    the tilting slider's rest height is compared (``clrough.scan.tilt``).
 ``preumont(N, delta)``
     Preumont's semi-empirical mean and standard deviation (Eqs. preumont1-4).
 ``EulerCharacteristic(L)``
@@ -86,7 +89,8 @@ from numpy.typing import ArrayLike
 from scipy import stats
 from scipy.integrate import quad
 from scipy.optimize import brentq
-from scipy.special import erfcx, log_ndtr, ndtr, ndtri_exp, zeta
+from scipy.special import (erfcx, gammainc, gammaincc, gammainccinv, gammaincinv, gammaln,
+                           log_ndtr, ndtr, ndtri_exp, zeta)
 
 from .errors import ParameterError
 
@@ -278,6 +282,55 @@ class MaxGaussian(_Distribution):
         """Exact samples: ``ndtri_exp(-E/N)`` with ``E`` standard exponential (``U = e**-E``)."""
         e = _rng(random_state).standard_exponential(size)
         return ndtri_exp(-e / self.N) + self.offset
+
+
+class OrderStatistic(_Distribution):
+    """The ``k``-th largest of ``N`` iid standard Gaussians (``k = 1``: :class:`MaxGaussian`).
+
+    Poisson limit: the number of the ``N`` values above ``y`` is Poisson with mean
+    ``t(y) = -N log Phi(y)`` (``N (1 - Phi(y))`` in the tail), so ``cdf(y) = Q(k, t)`` and
+    ``sf(y) = P(k, t)``, the regularised incomplete gamma functions, and
+    ``pdf(y) = t**(k-1) exp(-t) / (k-1)! * N phi(y) / Phi(y)``. For ``k = 1`` this is
+    ``Phi(y)**N`` exactly. Units of Rq*, as the module.
+
+    Parameters
+    ----------
+    N : float
+        Number of independent points, ``N >= 1``.
+    k : int
+        Rank from the top, ``1 <= k``.
+    """
+
+    def __init__(self, N: float, k: int, offset: float = 0.0) -> None:
+        self.N = _check_N(N)
+        if not (isinstance(k, (int, np.integer)) and 1 <= k <= self.N):
+            raise ParameterError("k", f"an integer in [1, N = {self.N:g}]", k)
+        self.k = int(k)
+        self.offset = float(offset)
+
+    def _log_t(self, y: np.ndarray) -> np.ndarray:
+        return np.log(self.N) + _log_minus_log_ndtr(y)
+
+    def _logcdf(self, y: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return np.log(gammaincc(self.k, np.exp(self._log_t(y))))
+
+    def _logsf(self, y: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return np.log(gammainc(self.k, np.exp(self._log_t(y))))
+
+    def _logpdf(self, y: np.ndarray) -> np.ndarray:
+        log_t = self._log_t(y)
+        return ((self.k - 1) * log_t - np.exp(log_t) - gammaln(self.k) + np.log(self.N)
+                + stats.norm.logpdf(y) - log_ndtr(y))
+
+    def _ppf(self, q: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return ndtri_exp(-gammainccinv(self.k, q) / self.N)
+
+    def _isf(self, p: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return ndtri_exp(-gammaincinv(self.k, p) / self.N)
 
 
 def gumbel_normalisation(N: float) -> tuple[float, float]:

@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 
 from clrough.errors import ParameterError
 from clrough.evt import (GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, N_from_L,
-                         format_table, gumbel_limit, preumont, predictions)
+                         OrderStatistic, format_table, gumbel_limit, preumont, predictions)
 
 
 def _bootstrap_se(x, statistic, rng, n_boot=200):
@@ -262,3 +262,32 @@ def test_predictions_and_table():
     evt_row = next(line for line in text.splitlines() if line.startswith("EVT "))
     assert f"{100 * (p['EVT']['mean'] - 4.0) / 4.0:+.2f}" in evt_row
     assert N_from_L(44.0) == pytest.approx(4 / math.pi * 44.0**2)
+
+
+@pytest.mark.parametrize("N", [3.0, 100.0, 1e6])
+def test_first_order_statistic_is_the_maximum(N):
+    first, top = OrderStatistic(N, 1), MaxGaussian(N)
+    y = np.linspace(-1, 6, 15)
+    assert np.allclose(first.cdf(y), top.cdf(y), rtol=1e-12, atol=1e-300)
+    assert np.allclose(first.pdf(y), top.pdf(y), rtol=1e-10, atol=1e-300)
+    assert first.mean() == pytest.approx(top.mean(), rel=1e-10)
+
+
+@pytest.mark.parametrize("k", [2, 3, 5])
+def test_order_statistics_match_monte_carlo(k):
+    """Mean and std of the k-th largest of N = 2000 Gaussians within 4 standard errors of
+    10000 samples (the Poisson limit's own error is below 1e-3 here)."""
+    N, n = 2000, 10000
+    x = np.partition(np.random.default_rng(k).standard_normal((n, N)), N - k, axis=1)[:, N - k]
+    theory = OrderStatistic(N, k)
+    assert abs(x.mean() - theory.mean()) < 4 * x.std() / np.sqrt(n) + 1e-3
+    assert abs(x.std() - theory.std()) < 4 * x.std() / np.sqrt(2 * n) + 1e-3
+    q = np.array([0.1, 0.5, 0.9])
+    assert np.allclose(theory.cdf(theory.ppf(q)), q) and np.allclose(theory.sf(theory.isf(q)), q)
+
+
+@pytest.mark.parametrize("k", [0, 2.5, 11])
+def test_order_statistic_rank_is_checked(k):
+    with pytest.raises(ParameterError) as err:
+        OrderStatistic(10, k)
+    assert err.value.name == "k"
