@@ -1,4 +1,4 @@
-"""The PSD model of the topographies, its closed-form moments, and the simulation grid.
+"""The models of the topographies, the PSD's closed-form moments, and the simulation grid.
 
 Conventions (see ``docs/conventions.md``): wavenumbers in cycles per unit length,
 ``k = 1/wavelength``; radial moments ``M_i = 2*pi * int k**(i+1) S(k) dk``;
@@ -7,12 +7,20 @@ The PSD is zero below ``kL`` (default ``1/L``) and above ``ks``. The grid (:meth
 ``Ls`` is the smallest FFT-friendly count (prime factors <= ``FFT_SMOOTH_BOUND``) at or above
 ``L/dx_max`` with ``dx_max = 1/(12*ks)``, and ``dx = L/Ls``: the slider is exactly ``L`` wide,
 so its fundamental ``1/L`` is ``kL`` itself.
+
+Two models of both surfaces satisfy :class:`SurfaceModel`: :class:`Model` (Gaussian
+topographies of a PSD, the paper's) and :class:`WhiteNoise` (independent heights, the
+extreme-value limit).
 """
+
+from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from .errors import ParameterError
@@ -25,7 +33,7 @@ GRID_RULE = (f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH
 MAX_LS = 2**26  # slider points per side: 5 Ls track columns stay within int32 indices
 
 
-def smooth_ceil(n, bound=FFT_SMOOTH_BOUND):
+def smooth_ceil(n: int, bound: int = FFT_SMOOTH_BOUND) -> int:
     """The smallest integer ``>= n`` whose prime factors are all ``<= bound`` (2 <= bound <= 13).
 
     Enumerates the products of the odd primes' powers below the next power of two, each
@@ -35,7 +43,7 @@ def smooth_ceil(n, bound=FFT_SMOOTH_BOUND):
     primes = [p for p in (3, 5, 7, 11, 13) if p <= bound]
     best = 1 << (n - 1).bit_length()  # a power of two is always smooth
 
-    def search(value, i):
+    def search(value: int, i: int) -> None:
         nonlocal best
         if i == len(primes):
             while value < n:
@@ -50,7 +58,7 @@ def smooth_ceil(n, bound=FFT_SMOOTH_BOUND):
     return best
 
 
-def _power_integral(a, b, p):
+def _power_integral(a: float, b: float, p: float) -> float:
     """``int_a^b k**(p-1) dk`` for any real p, stable near and at p = 0 (the log case)."""
     log_ratio = np.log(b / a)
     x = p * log_ratio
@@ -78,7 +86,7 @@ class PSD:
     ks: float
     alpha: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not self.alpha > 2:
             raise ParameterError("alpha", "> 2", self.alpha)
         if not self.S0 > 0:
@@ -89,18 +97,18 @@ class PSD:
             raise ParameterError(
                 "kL", f"in [0, kl={self.kl:.6g}) so the PSD has a plateau (a larger slider)", self.kL)
 
-    def __call__(self, k):
+    def __call__(self, k: ArrayLike) -> np.ndarray:
         """S(k) for radial wavenumbers k (cycles per length), length**4."""
         k = np.asarray(k, dtype=float)
         return np.where((k >= self.kL) & (k <= self.ks), self.level(k), 0.0)
 
-    def level(self, k):
+    def level(self, k: ArrayLike) -> np.ndarray:
         """S(k) without the band limits: ``S0`` below ``kl``, ``S0 (kl/k)**alpha`` above."""
         k = np.asarray(k, dtype=float)
         with np.errstate(divide="ignore"):
             return np.where(k < self.kl, self.S0, self.S0 * (self.kl / k) ** self.alpha)
 
-    def moment(self, i):
+    def moment(self, i: int) -> float:
         """Radial moment ``M_i = 2*pi int k**(i+1) S(k) dk`` in closed form.
 
         The power-law integral is written as ``kl**p ln(ks/kl) expm1(x)/x`` with
@@ -113,38 +121,42 @@ class PSD:
         return 2 * np.pi * self.S0 * (plateau + tail)
 
     @property
-    def M0(self):
+    def M0(self) -> float:
+        """Zeroth moment, height**2."""
         return self.moment(0)
 
     @property
-    def M1(self):
+    def M1(self) -> float:
+        """First moment, height**2 per length."""
         return self.moment(1)
 
     @property
-    def M2(self):
+    def M2(self) -> float:
+        """Second moment, height**2 per length**2."""
         return self.moment(2)
 
     @property
-    def Rq(self):
+    def Rq(self) -> float:
         """rms height, height units."""
         return np.sqrt(self.M0)
 
     @property
-    def lambda0(self):
+    def lambda0(self) -> float:
         """Central wavelength ``sqrt(M0/M2)/2``, length units."""
         return 0.5 * np.sqrt(self.M0 / self.M2)
 
     @property
-    def delta_z(self):
+    def delta_z(self) -> float:
         """Spectral bandwidth ``sqrt(1 - M1**2/(M0 M2))``, in [0, 1]."""
         return np.sqrt(1 - self.M1**2 / (self.M0 * self.M2))
 
     @property
-    def b(self):
+    def b(self) -> float:
+        """``kl/ks``, in (0, 1]."""
         return self.kl / self.ks
 
     @property
-    def H(self):
+    def H(self) -> float:
         """Hurst exponent ``alpha/2 - 1``."""
         return self.alpha / 2 - 1
 
@@ -163,20 +175,22 @@ class Grid:
     track_factor: int = TRACK_FACTOR
 
     @property
-    def L(self):
+    def L(self) -> float:
         """Slider side ``Ls * dx``, length units."""
         return self.Ls * self.dx
 
     @property
-    def slider_shape(self):
+    def slider_shape(self) -> tuple[int, int]:
+        """``(Ls, Ls)`` points."""
         return (self.Ls, self.Ls)
 
     @property
-    def track_shape(self):
+    def track_shape(self) -> tuple[int, int]:
+        """``(Ls, track_factor * Ls)`` points."""
         return (self.Ls, self.track_factor * self.Ls)
 
     @property
-    def positions(self):
+    def positions(self) -> int:
         """Number of slider positions u = 0 ... (track_factor - 1) * Ls."""
         return (self.track_factor - 1) * self.Ls + 1
 
@@ -202,7 +216,7 @@ class LatticeBand:
     MARGIN = 1e-9
 
     @classmethod
-    def of(cls, psd, shape, dx):
+    def of(cls, psd: PSD, shape: tuple[int, int], dx: float) -> LatticeBand:
         """The band of ``psd`` on a surface of ``shape = (ny, nx)`` with grid step ``dx``."""
         ny, nx = shape
         g = math.gcd(nx, ny)
@@ -215,19 +229,53 @@ class LatticeBand:
         return band
 
     @property
-    def columns(self):
+    def columns(self) -> int:
         """Half-spectrum columns that hold the band: ``mx <= sqrt(q_hi)/wx``, plus ``mx = 0``."""
         return math.isqrt(self.q_hi) // self.wx + 1
 
     @property
-    def rows(self):
+    def rows(self) -> int:
         """Largest ``|my|`` in the band: ``sqrt(q_hi)/wy``."""
         return math.isqrt(self.q_hi) // self.wy
 
-    def contains(self, mx, my):
+    def contains(self, mx: ArrayLike, my: ArrayLike) -> np.ndarray:
         """Whether modes ``(mx, my)`` (integer arrays) are in the band."""
         q = (np.asarray(mx, np.int64) * self.wx) ** 2 + (np.asarray(my, np.int64) * self.wy) ** 2
         return (q >= self.q_lo) & (q <= self.q_hi)
+
+
+class SurfaceModel(Protocol):
+    """What a run needs of a model of both surfaces (slider and track, independent draws).
+
+    ``Rq`` (height units) and ``lambda0`` (length units) make the outputs dimensionless:
+    ``d0_tilde = d0/(sqrt(2) Rq)``, ``u_tilde = u/lambda0``.
+    """
+
+    @property
+    def grid(self) -> Grid:
+        """The slider's and the track's grid."""
+
+    @property
+    def N(self) -> float:
+        """The number of independent heights of the EVT, ``g(Y) = N p(Y) P(Y)**(N - 1)``."""
+
+    @property
+    def Rq(self) -> float:
+        """rms height, height units."""
+
+    @property
+    def lambda0(self) -> float:
+        """Central wavelength, length units."""
+
+    @property
+    def delta_z(self) -> float | None:
+        """Spectral bandwidth, in [0, 1]; None without a spectrum."""
+
+    def params(self, draws: int, seed: int) -> dict:
+        """The ``params`` that a run of ``draws`` draws of ``seed`` records in ``summary.json``."""
+
+    def grid_record(self) -> dict:
+        """The grid as recorded in ``summary.json``."""
 
 
 @dataclass(frozen=True)
@@ -239,7 +287,8 @@ class Model:
     track_factor: int = TRACK_FACTOR
 
     @classmethod
-    def from_physical(cls, S0, kl, ks, alpha, L, kL=None, track_factor=TRACK_FACTOR):
+    def from_physical(cls, S0: float, kl: float, ks: float, alpha: float, L: float,
+                      kL: float | None = None, track_factor: int = TRACK_FACTOR) -> Model:
         """Build from S0 (length**4), kl, ks (cycles/length), alpha and L (length).
 
         ``kL`` defaults to ``1/L``.
@@ -250,7 +299,8 @@ class Model:
         return cls(psd=psd, L=L, track_factor=track_factor)
 
     @classmethod
-    def from_dimensionless(cls, alpha, b, L_tilde, kL_factor=1.0, track_factor=TRACK_FACTOR):
+    def from_dimensionless(cls, alpha: float, b: float, L_tilde: float, kL_factor: float = 1.0,
+                           track_factor: int = TRACK_FACTOR) -> Model:
         """Build in the units Rq = 1, lambda0 = 1 from alpha, b = kl/ks and L_tilde = L/lambda0.
 
         ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
@@ -263,7 +313,7 @@ class Model:
             raise ParameterError("L_tilde", "> 0", L_tilde)
         kL = kL_factor / L_tilde
 
-        def lambda0_minus_one(ks):
+        def lambda0_minus_one(ks: float) -> float:
             return PSD(1.0, kL, b * ks, ks, alpha).lambda0 - 1.0
 
         ks_min = max(kL / b * (1 + 1e-12), 1e-6)
@@ -277,22 +327,37 @@ class Model:
         return cls(psd=psd, L=float(L_tilde), track_factor=track_factor)
 
     @property
-    def L_tilde(self):
+    def L_tilde(self) -> float:
         """Slider side in units of lambda0."""
         return self.L / self.psd.lambda0
 
     @property
-    def N(self):
+    def N(self) -> float:
         """The paper's number of independent patches, ``(4/pi) L_tilde**2``."""
         return 4 / np.pi * self.L_tilde**2
 
     @property
-    def L_over_dx_max(self):
+    def Rq(self) -> float:
+        """rms height of the PSD, height units."""
+        return self.psd.Rq
+
+    @property
+    def lambda0(self) -> float:
+        """Central wavelength of the PSD, length units."""
+        return self.psd.lambda0
+
+    @property
+    def delta_z(self) -> float:
+        """Spectral bandwidth of the PSD, in [0, 1]."""
+        return float(self.psd.delta_z)
+
+    @property
+    def L_over_dx_max(self) -> float:
         """``L / dx_max`` with ``dx_max = 1/(12 ks)``: the paper's points per side (a float)."""
         return self.L * POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks
 
     @property
-    def grid(self):
+    def grid(self) -> Grid:
         """The grid: ``Ls`` the smallest smooth count ``>= L/dx_max`` and ``dx = L/Ls``.
 
         ``dx <= 1/(12 ks)`` (at least twelve points per shortest wavelength) and the slider is
@@ -308,7 +373,15 @@ class Model:
         Ls = smooth_ceil(math.ceil(points * (1 - 1e-12)))
         return Grid(Ls=Ls, dx=self.L / Ls, track_factor=self.track_factor)
 
-    def grid_record(self):
+    def params(self, draws: int, seed: int) -> dict:
+        """The ``params`` of ``summary.json``: the case, seed and draws, and the PSD."""
+        psd = self.psd
+        return {"model": "psd", "alpha": psd.alpha, "b": psd.b, "L_tilde": self.L_tilde,
+                "track_factor": self.track_factor, "seed": seed, "draws": draws, "kL": psd.kL,
+                "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": self.L, "Rq": psd.Rq,
+                "lambda0": psd.lambda0}
+
+    def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""
         grid, lambda0 = self.grid, self.psd.lambda0
         return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
@@ -317,12 +390,55 @@ class Model:
                 "L_over_dx_max": self.L_over_dx_max, "ks_tilde": self.psd.ks * lambda0,
                 "rule": GRID_RULE}
 
-    def band(self, shape):
+    def band(self, shape: tuple[int, int]) -> LatticeBand:
         """The :class:`LatticeBand` of this model's PSD on a surface of ``shape`` (its grid)."""
         return LatticeBand.of(self.psd, shape, self.grid.dx)
 
 
-def _smallest_L_tilde(alpha, b, kL_factor):
+@dataclass(frozen=True)
+class WhiteNoise:
+    """Uncorrelated heights: each grid point an independent standard Gaussian (Rq = 1).
+
+    The extreme-value limit of the problem: d0 then follows EVT exactly with N = Ls**2.
+    ``Ls`` is the slider side in points; the grid step is 1, the unit of length, and so is
+    ``lambda0`` (positions ``u_tilde`` count grid steps). ``delta_z`` is None: no spectrum.
+    """
+
+    Ls: int
+    track_factor: int = TRACK_FACTOR
+
+    Rq = 1.0
+    lambda0 = 1.0
+    delta_z = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.Ls, (int, np.integer)) and self.Ls >= 1):
+            raise ParameterError("Ls", "an integer >= 1", self.Ls)
+
+    @property
+    def grid(self) -> Grid:
+        """``Ls`` points per side, ``dx = 1``."""
+        return Grid(Ls=int(self.Ls), dx=1.0, track_factor=self.track_factor)
+
+    @property
+    def N(self) -> float:
+        """``Ls**2``: every height of the slider is independent."""
+        return float(self.Ls) ** 2
+
+    def params(self, draws: int, seed: int) -> dict:
+        """The ``params`` of ``summary.json``: the slider side, seed and draws."""
+        return {"model": "white", "Ls": int(self.Ls), "track_factor": self.track_factor,
+                "seed": seed, "draws": draws}
+
+    def grid_record(self) -> dict:
+        """The grid as recorded in ``summary.json`` (lengths in grid steps)."""
+        grid = self.grid
+        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
+                "positions": grid.positions, "dx": 1.0, "dU": 1.0, "L": float(grid.Ls),
+                "ks_tilde": 1 / 12, "rule": "white noise: Ls given, dx = 1"}
+
+
+def _smallest_L_tilde(alpha: float, b: float, kL_factor: float) -> float:
     """The L_tilde at which kL reaches kl (the plateau vanishes), for the error message."""
     # With kl -> kL the PSD is a pure power law on [kL, kL/b], so lambda0 * kL is fixed.
     kl = 1.0 + 1e-9

@@ -7,25 +7,38 @@ if the estimated peak would pass the memory budget. Taller slabs gain nothing: t
 work is small, while fresh pages are slow to touch (L~ = 1389 on the 2-core VM, one draw:
 2 slabs of 14208 rows 26.7 s, 4 of 5504 rows 10.2 s, 54 of 320 rows 9.9 s).
 
-Estimated peak memory (bytes), every buffer made once and reused across slabs and draws:
+Estimated peak memory (bytes), every buffer made once and reused across slabs and draws: the
+sum of the :class:`~clrough.memory.Footprint` that each component of the run states for a slab
+of ``r`` rows, ``footprint(grid, r)``,
 
-- each surface's stream buffers, as :meth:`clrough.surface.SurfaceGenerator.stream_bytes`
-  states them (host backend: the kept columns on the host, ``ny x ~nx/12`` complex64, and
-  the band of the spectrum on the device, a sixth of that; device backends: the whole
-  spectrum and surface on the device);
-- the slab's rows of both surfaces on the device, ``r (nx + Ls) 4``, when streaming;
+- the surfaces' source (``clrough.surface``): with the host FFT the kept columns of both
+  surfaces on the host, ``ny x ~nx/12`` complex64 each, the row pass's working memory, and the
+  band of the spectrum on the device, a sixth of the columns; with a device FFT the whole
+  spectrum and surface on the device;
+- the slab's rows of both surfaces on the device, ``r (nx + Ls) 4``, when streaming
+  (``clrough.surface.SlabBuffers``);
 - the scan's buffers for a slab of ``r`` rows;
-- on the host: the results of all draws, and the process as it stands (``baseline``).
+- the results of all draws on the host, and the kept surfaces (:class:`Outputs`);
 
-On a CPU device the OpenCL buffers are host memory and count there too.
+plus the process as it stands (``baseline``). On a CPU device the OpenCL buffers are host
+memory and count there too.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import psutil
 
 from .errors import ParameterError
-from .surface import FLOAT32
+from .memory import FLOAT32, Footprint
+
+if TYPE_CHECKING:
+    from .device import Device
+    from .model import Grid
+    from .surface import Source
 
 GiB = 2.0**30
 MIN_SLAB_ROWS = 64
@@ -33,23 +46,48 @@ SLAB_BYTES = 512 << 20  # both surfaces' rows of one slab, float32
 SAFE_FRACTION = 0.8  # of the memory available when the run starts
 
 
+class Component(Protocol):
+    """A part of a run that holds memory while a slab is made and scanned."""
+
+    def footprint(self, grid: Grid, rows: int) -> Footprint:
+        """Its bytes for slabs of ``rows`` rows of ``grid``."""
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """What a run keeps on the host: d0 (float32) and the contact (2 int32) of every draw and
+    position, and with ``keep_surfaces`` both surfaces' heights (float32) of every draw."""
+
+    draws: int
+    keep_surfaces: bool = False
+
+    def footprint(self, grid: Grid, rows: int) -> Footprint:
+        """Host bytes of all draws' outputs (the same for any ``rows``)."""
+        traces = self.draws * grid.positions * (FLOAT32 + 2 * FLOAT32)
+        points = sum(ny * nx for ny, nx in (grid.slider_shape, grid.track_shape))
+        return Footprint(host=traces + (self.draws * FLOAT32 * points if self.keep_surfaces
+                                        else 0))
+
+
 @dataclass(frozen=True)
 class Plan:
-    """Slabs and estimated peak memory (bytes) of a run."""
+    """Slabs (``(y0, y1)`` row ranges) and estimated peak memory (bytes) of a run."""
 
     slab_rows: int
-    slabs: tuple
+    slabs: tuple[tuple[int, int], ...]
     host_bytes: int
     device_bytes: int
     baseline_bytes: int
     budget_bytes: int
 
-    def as_dict(self):
+    def as_dict(self) -> dict:
+        """The plan as ``summary.json`` records it."""
         return {"slab_rows": self.slab_rows, "slabs": len(self.slabs),
                 "host_bytes": self.host_bytes, "device_bytes": self.device_bytes,
                 "baseline_bytes": self.baseline_bytes, "budget_bytes": self.budget_bytes}
 
-    def describe(self, grid):
+    def describe(self, grid: Grid) -> str:
+        """The plan in words (``clrough simulate --dry-run``)."""
         return "\n".join([
             f"slider {grid.slider_shape[0]} x {grid.slider_shape[1]} points, track "
             f"{grid.track_shape[0]} x {grid.track_shape[1]}, {grid.positions} positions",
@@ -60,70 +98,65 @@ class Plan:
             " GiB"])
 
 
-def make_plan(grid, draws, surfaces, streamed, device, scan_bytes, max_memory=None,
-              extra_host_bytes=0):
+def make_plan(grid: Grid, source: Source, components: Sequence[Component], device: Device,
+              max_memory: float | None = None) -> Plan:
     """Plan a run; refuse it (ParameterError) if no slab height fits.
 
     Parameters
     ----------
     grid : clrough.model.Grid
-    draws : int
-    surfaces : sequence of (int, int, int)
-        For the slider and the track: host bytes, device bytes and largest device buffer of
-        its stream (``SurfaceGenerator.stream_bytes``).
-    streamed : bool
-        Whether the surfaces come in slabs of rows (else one slab of all rows).
+    source : clrough.surface.Source
+        The surfaces' source: its footprint, and whether it streams (``streamed``: slabs of
+        any height, else one slab of all rows).
+    components : sequence of Component
+        The run's other parts that hold memory (the slab buffers, the scanner, the outputs).
     device : clrough.device.Device
-    scan_bytes : callable
-        ``scan_bytes(rows)``: device bytes of the scan's buffers for a slab of ``rows``.
     max_memory : float, optional
         Budget in bytes; default 80 % of the memory available now (host and, for a GPU,
         device memory each).
-    extra_host_bytes : int
-        Host memory kept for the whole run besides the results (e.g. saved surfaces, the
-        transforms' working memory).
     """
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss
+    budget = _budget(max_memory)
+
+    def peak(rows: int) -> Footprint:
+        """Peak bytes of slabs of ``rows`` rows: host (with the baseline), device, largest."""
+        total = sum((c.footprint(grid, rows) for c in (source, *components)), Footprint())
+        host = total.host + baseline + (total.device if shared else 0)
+        return Footprint(host=int(host), device=int(total.device), largest=total.largest)
+
+    def fits(rows: int) -> bool:
+        need = peak(rows)
+        return (need.host <= budget and (shared or need.device <= device.info["global_mem_bytes"])
+                and need.largest <= device.info["max_alloc_bytes"])
+
+    Ls, nx = grid.Ls, grid.track_shape[1]
+    target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
+                 * MIN_SLAB_ROWS)
+    if source.streamed and not (target >= Ls and fits(Ls)):
+        rows = _tallest(lambda r: r <= target and fits(r), Ls)
+    else:
+        rows = Ls
+    if rows is None:
+        _refuse(peak(min(Ls, MIN_SLAB_ROWS)), budget, shared, device)
+    need = peak(rows)
+    slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
+    return Plan(slab_rows=rows, slabs=slabs, host_bytes=need.host, device_bytes=need.device,
+                baseline_bytes=baseline, budget_bytes=budget)
+
+
+def _budget(max_memory: float | None) -> int:
+    """The budget in bytes: ``max_memory``, at most the memory available now (its default is
+    ``SAFE_FRACTION`` of that)."""
     available = psutil.virtual_memory().available
     budget = int(max_memory if max_memory is not None else SAFE_FRACTION * available)
     if budget > available:
         raise ParameterError("--max-memory", f"at most the {available / GiB:.1f} GiB available",
                              f"{budget / GiB:.1f} GiB")
-    results = draws * grid.positions * (FLOAT32 + 2 * FLOAT32) + extra_host_bytes
-    Ls, nx = grid.Ls, grid.track_shape[1]
-    surface_host = sum(s[0] for s in surfaces)
-    surface_device = sum(s[1] for s in surfaces)
-    surface_largest = max(s[2] for s in surfaces)
-
-    def peak(rows):
-        slab = rows * (nx + Ls) * FLOAT32 if streamed else 0
-        device_bytes = scan_bytes(rows) + slab + surface_device
-        host = surface_host + results + baseline
-        return int(host + (device_bytes if shared else 0)), int(device_bytes)
-
-    def fits(rows):
-        host, dev = peak(rows)
-        largest = max(surface_largest, rows * nx * FLOAT32 if streamed else 0)
-        return (host <= budget and (shared or dev <= device.info["global_mem_bytes"])
-                and largest <= device.info["max_alloc_bytes"])
-
-    target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
-                 * MIN_SLAB_ROWS)
-    if not streamed or (target >= Ls and fits(Ls)):
-        rows = Ls
-    else:
-        rows = _tallest(lambda r: r <= target and fits(r), Ls)
-    if rows is None:
-        _refuse(peak(min(Ls, MIN_SLAB_ROWS)), budget, shared, device,
-                max(surface_largest, min(Ls, MIN_SLAB_ROWS) * nx * FLOAT32))
-    host, dev = peak(rows)
-    slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
-    return Plan(slab_rows=rows, slabs=slabs, host_bytes=host, device_bytes=dev,
-                baseline_bytes=baseline, budget_bytes=budget)
+    return budget
 
 
-def _tallest(fits, Ls):
+def _tallest(fits: Callable[[int], bool], Ls: int) -> int | None:
     """The largest multiple of MIN_SLAB_ROWS below Ls that fits (peaks grow with rows), or None."""
     lo, hi = 0, (Ls - 1) // MIN_SLAB_ROWS  # in units of MIN_SLAB_ROWS; 0 is "none"
     while lo < hi:
@@ -132,13 +165,13 @@ def _tallest(fits, Ls):
     return lo * MIN_SLAB_ROWS or None
 
 
-def _refuse(peak, budget, shared, device, largest):
-    host, dev = peak
-    if host > budget:
-        what, need, have = "host memory", host, budget
-    elif not shared and dev > device.info["global_mem_bytes"]:
-        what, need, have = "device memory", dev, device.info["global_mem_bytes"]
+def _refuse(need: Footprint, budget: int, shared: bool, device: Device) -> None:
+    """Raise the ParameterError that names the first limit ``need`` passes."""
+    if need.host > budget:
+        what, amount, have = "host memory", need.host, budget
+    elif not shared and need.device > device.info["global_mem_bytes"]:
+        what, amount, have = "device memory", need.device, device.info["global_mem_bytes"]
     else:
-        what, need, have = "one device buffer", largest, device.info["max_alloc_bytes"]
-    raise ParameterError("L_tilde", f"small enough for {what}: needs {need / GiB:.1f} GiB, "
+        what, amount, have = "one device buffer", need.largest, device.info["max_alloc_bytes"]
+    raise ParameterError("L_tilde", f"small enough for {what}: needs {amount / GiB:.1f} GiB, "
                          f"{have / GiB:.1f} GiB allowed", None)

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pyopencl.array as cl_array
 from tqdm import tqdm
 
 from . import __version__
@@ -25,9 +24,9 @@ from .case import Case
 from .device import Device
 from .errors import ParameterError
 from .io import MANIFEST, write_folder
-from .plan import make_plan
+from .plan import Outputs, make_plan
 from .scan import ScanResult, SlabMax, Work, make_scanner
-from .surface import SLIDER, TRACK, SurfaceGenerator, WhiteNoise
+from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator
 
 SCHEMA_VERSION = 1
 
@@ -95,7 +94,8 @@ class Simulation:
 
     Parameters
     ----------
-    model : clrough.model.Model or clrough.surface.WhiteNoise
+    model : clrough.model.SurfaceModel
+        :class:`~clrough.model.Model` or :class:`~clrough.model.WhiteNoise`.
     draws : int
         Number of independent draws, >= 1.
     device : clrough.device.Device or str, optional
@@ -113,24 +113,18 @@ class Simulation:
         if not (isinstance(draws, (int, np.integer)) and draws >= 1):
             raise ParameterError("draws", "an integer >= 1", draws)
         self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
-        self._slabs = None
         self.device = device if isinstance(device, Device) else Device(device)
         self.generator = SurfaceGenerator(self.device, model, fft)
         self.scanner = make_scanner(self.device, scan)
-        grid = model.grid
-        kept = (draws * 4 * (grid.slider_shape[0] * grid.slider_shape[1]
-                             + grid.track_shape[0] * grid.track_shape[1])
-                if keep_surfaces else 0)
+        self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
         self.plan = make_plan(
-            grid, self.draws,
-            [self.generator.stream_bytes(s) for s in (grid.slider_shape, grid.track_shape)],
-            self.generator.streamed, self.device,
-            lambda rows: self.scanner.footprint(grid, rows).device,
-            max_memory=max_memory, extra_host_bytes=kept + self.generator.scratch_bytes)
+            model.grid, self.generator,
+            [self.slab_buffers, self.scanner, Outputs(self.draws, keep_surfaces)], self.device,
+            max_memory)
 
     def params(self, seed):
         """The ``params`` that a run of ``seed`` records in ``summary.json``."""
-        return _params(self.model, self.draws, seed)
+        return self.model.params(self.draws, seed)
 
     def run(self, seed=0, progress=False):
         """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""
@@ -161,12 +155,13 @@ class Simulation:
         track = gen.stream(grid.track_shape, seed, draw, TRACK, reuse=True)
         timings["generate_s"] += time.perf_counter() - t0
         slabs = SlabMax(self.scanner, grid.positions)
+        buffers = self.slab_buffers.arrays(grid, self.plan.slab_rows)
         kept = []
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
             slider_rows, track_rows = (
                 stream.rows(y0, y1, out=None if slab is None else slab[:y1 - y0])
-                for stream, slab in zip((slider, track), self._slab_buffers()))
+                for stream, slab in zip((slider, track), buffers))
             queue.finish()
             t1 = time.perf_counter()
             slabs.add(track_rows, slider_rows, y0)
@@ -174,21 +169,9 @@ class Simulation:
             timings["scan_s"] += time.perf_counter() - t1
             if self.keep_surfaces:
                 kept.append((slider_rows.get(), track_rows.get()))
-        rq_star = np.float32(np.sqrt(2.0) * (1.0 if gen.white else self.model.psd.Rq))
+        rq_star = np.float32(np.sqrt(2.0) * self.model.Rq)
         surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
         return ScanResult(slabs.d0 / rq_star, slabs.contacts, slabs.work), surfaces
-
-
-    def _slab_buffers(self):
-        """Device arrays of one slab of slider and track rows, made once and reused (None,
-        None when the surfaces come whole)."""
-        if not self.generator.streamed:
-            return None, None
-        if self._slabs is None:
-            rows, grid, queue = self.plan.slab_rows, self.model.grid, self.device.queue
-            self._slabs = tuple(cl_array.empty(queue, (rows, shape[1]), np.float32)
-                                for shape in (grid.slider_shape, grid.track_shape))
-        return self._slabs
 
 
 def simulate(model, draws=1, seed=0, device=None, fft=None, scan="pruned", progress=False,
@@ -201,17 +184,6 @@ def simulate(model, draws=1, seed=0, device=None, fft=None, scan="pruned", progr
         seed, progress)
 
 
-def _params(model, draws, seed):
-    if isinstance(model, WhiteNoise):
-        return {"model": "white", "Ls": int(model.Ls), "track_factor": model.track_factor,
-                "seed": seed, "draws": draws}
-    psd = model.psd
-    return {"model": "psd", "alpha": psd.alpha, "b": psd.b, "L_tilde": model.L_tilde,
-            "track_factor": model.track_factor, "seed": seed, "draws": draws, "kL": psd.kL,
-            "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": model.L, "Rq": psd.Rq,
-            "lambda0": psd.lambda0}
-
-
 def _summary(model, draws, seed, d0, device, fft_name, scan_method, work, plan, timings):
     stats = moments(d0)
     per_draw = [dict(zip(stats["per_draw"], values))
@@ -219,10 +191,10 @@ def _summary(model, draws, seed, d0, device, fft_name, scan_method, work, plan, 
     return {
         "schema_version": SCHEMA_VERSION,
         "version": __version__,
-        "params": _params(model, draws, seed),
+        "params": model.params(draws, seed),
         "grid": model.grid_record(),
         "N": float(model.N),
-        "delta_z": None if isinstance(model, WhiteNoise) else float(model.psd.delta_z),
+        "delta_z": model.delta_z,
         "per_draw": per_draw,
         **{k: stats[k] for k in ("mean", "std", "skew")},
         "device": device.info,

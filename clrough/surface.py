@@ -1,12 +1,29 @@
 """Generation of the slider and track topographies on an OpenCL device.
 
 A surface is named by ``(seed, draw, surface)`` with ``surface`` 0 for the slider and 1 for
-the track. The spectrum kernel (``kernels/spectrum.cl``) fills the half spectrum with the
-paper's amplitudes (Eq. A) and Philox phases; an FFT backend (``clrough.fft``) transforms it.
-The numpy twins at the end of this module recompute the same values for tests.
+the track, and comes as a :class:`Stream` of slabs of rows from the source that
+:func:`SurfaceGenerator` picks for the model and the FFT backend (``clrough.fft``):
+
+- :class:`BandSource` (host backend): the spectrum kernel (``kernels/spectrum.cl``) fills only
+  the band ``|kx|, |ky| <= ks`` of the half spectrum, with the paper's amplitudes (Eq. A) and
+  Philox phases; its columns are transformed along y on the host (complex64,
+  ``ny x ~nx/12``), and each slab's rows along x straight into the slab's device array: the
+  whole surface is never held;
+- :class:`WholeSource` (device backends): the whole half spectrum is transformed once, and
+  the slabs are its rows;
+- :class:`WhiteSource` (:class:`~clrough.model.WhiteNoise`): independent heights drawn slab
+  by slab.
+
+Each source states the memory its streams hold as a :class:`~clrough.memory.Footprint`, as
+do the :class:`SlabBuffers` that a run's slabs are written into. The numpy twins at the end of
+this module recompute the same values for tests.
 """
 
-from dataclasses import dataclass
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyopencl as cl
@@ -14,129 +31,210 @@ import pyopencl.array as cl_array
 
 from .errors import ParameterError
 from .fft import make_backend
-from .model import TRACK_FACTOR, Grid
+from .memory import COMPLEX64, FLOAT32, Footprint
+from .model import WhiteNoise
+
+if TYPE_CHECKING:
+    from .device import Device
+    from .fft import Backend
+    from .fft.clfft import ClFFT
+    from .fft.host import HostFFT
+    from .fft.vkfft import VkFFT
+    from .model import Grid, Model, SurfaceModel
 
 SLIDER, TRACK = 0, 1
-FLOAT32, COMPLEX64 = 4, 8  # bytes
+Shape = tuple[int, int]  # (ny, nx) points
+Key = tuple[int, int, int]  # (seed, draw, surface)
 
 
-@dataclass(frozen=True)
-class WhiteNoise:
-    """Uncorrelated heights: each grid point an independent standard Gaussian (Rq = 1).
+def SurfaceGenerator(device: Device, model: SurfaceModel, fft: str | None = None) -> Source:
+    """The source of ``model``'s topographies on ``device``.
 
-    The extreme-value limit of the problem: d0 then follows EVT exactly with N = Ls**2.
-    ``Ls`` is the slider side in points; the grid step is 1 (arbitrary length unit).
+    Parameters
+    ----------
+    device : clrough.device.Device
+    model : clrough.model.SurfaceModel
+    fft : str, optional
+        FFT backend name (``scipy``, ``vkfft``, ``clfft``) of a :class:`~clrough.model.Model`;
+        default per device type. White noise has no transform.
     """
-
-    Ls: int
-    track_factor: int = TRACK_FACTOR
-
-    def __post_init__(self):
-        if not (isinstance(self.Ls, (int, np.integer)) and self.Ls >= 1):
-            raise ParameterError("Ls", "an integer >= 1", self.Ls)
-
-    @property
-    def grid(self):
-        return Grid(Ls=int(self.Ls), dx=1.0, track_factor=self.track_factor)
-
-    @property
-    def N(self):
-        return float(self.Ls) ** 2
-
-    def grid_record(self):
-        """The grid as recorded in ``summary.json`` (lengths in grid steps)."""
-        grid = self.grid
-        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
-                "positions": grid.positions, "dx": 1.0, "dU": 1.0, "L": float(grid.Ls),
-                "ks_tilde": 1 / 12, "rule": "white noise: Ls given, dx = 1"}
+    if isinstance(model, WhiteNoise):
+        return WhiteSource(device, model)
+    backend = make_backend(device, fft)
+    return (BandSource if backend.band_limited else WholeSource)(device, model, backend)
 
 
-def split_seed(seed):
+def split_seed(seed: int) -> tuple[np.uint32, np.uint32]:
     """The Philox key (two 32-bit words) of a seed in [0, 2**64)."""
     if not (isinstance(seed, (int, np.integer)) and 0 <= seed < 2**64):
         raise ParameterError("seed", "an integer in [0, 2**64)", seed)
     return np.uint32(seed & 0xFFFFFFFF), np.uint32(seed >> 32)
 
 
-class SurfaceGenerator:
-    """Topographies of a :class:`~clrough.model.Model` (or :class:`WhiteNoise`) on a device.
+class Source(ABC):
+    """Topographies of a model on a device, as streams (:class:`Stream`) of slabs of rows.
 
-    Streams made with ``reuse=True`` (:meth:`stream`) share one set of buffers per shape
-    across draws: fresh pages are slow to touch, and a draw at L~ = 1389 needs gigabytes.
+    Streams made with ``reuse=True`` (:meth:`stream`) share one workspace per shape across
+    draws: fresh pages are slow to touch, and a draw at L~ = 1389 needs gigabytes.
 
     Parameters
     ----------
     device : clrough.device.Device
-    model : clrough.model.Model or WhiteNoise
-    fft : str, optional
-        FFT backend name (``scipy``, ``vkfft``, ``clfft``); default per device type.
+    model : clrough.model.SurfaceModel
     """
 
-    def __init__(self, device, model, fft=None):
-        self.device = device
-        self.model = model
-        self.white = isinstance(model, WhiteNoise)
-        self.fft = None if self.white else make_backend(device, fft)
-        program = device.program("spectrum")
-        self._fill_spectrum = cl.Kernel(program, "fill_spectrum")  # one Kernel each: reused
-        self._fill_white = cl.Kernel(program, "fill_white")
-        self._workspaces = {}  # shape -> _Workspace of the streams made with reuse=True
+    streamed = True  # slabs are made row by row (else cut from the whole surface)
+
+    def __init__(self, device: Device, model: SurfaceModel) -> None:
+        self.device, self.model = device, model
+        self._workspaces: dict[Shape, _Workspace] = {}
 
     @property
-    def fft_name(self):
-        return "none (white noise)" if self.white else self.fft.name
+    @abstractmethod
+    def fft_name(self) -> str:
+        """The FFT backend's name, as ``summary.json`` records it."""
 
-    def columns(self, shape):
-        """Spectrum columns the FFT backend needs: the band |kx| <= ks if it is band-limited."""
-        ny, nx = shape
-        full = nx // 2 + 1
-        if self.white:
-            return 0  # no spectrum: heights are drawn directly
-        if not self.fft.band_limited:
-            return full
-        return min(full, self.model.band(shape).columns)
+    @abstractmethod
+    def stream_footprint(self, shape: Shape) -> Footprint:
+        """Memory (bytes) a stream of ``shape`` holds; the slabs' rows are the caller's."""
 
-    def band_rows(self, shape):
-        """``(pos_rows, rows)`` of the spectrum rows that hold the band ``|ky| <= ks``.
+    def footprint(self, grid: Grid, rows: int) -> Footprint:
+        """Memory of the slider's and the track's streams (the same for any slab of ``rows``)."""
+        return self.stream_footprint(grid.slider_shape) + self.stream_footprint(grid.track_shape)
 
-        The rows ``ky = 0 .. pos_rows - 1``, then ``ky = pos_rows - rows .. -1`` (see
-        ``kernels/spectrum.cl``); all ``ny`` rows when the band reaches past half of them.
+    def stream(self, shape: Shape, seed: int, draw: int, surface: int,
+               reuse: bool = False) -> Stream:
+        """The surface ``(seed, draw, surface)`` of ``shape`` as a :class:`Stream`.
+
+        With ``reuse=True`` the stream takes this source's workspace for ``shape``, and an
+        earlier stream of that shape made so can no longer be read (it raises).
         """
-        ny = shape[0]
-        top = self.model.band(shape).rows
-        return (ny // 2 + 1, ny) if 2 * top + 1 >= ny else (top + 1, 2 * top + 1)
+        shape = tuple(shape)
+        workspace = None
+        if reuse:
+            workspace = self._workspaces.setdefault(shape, _Workspace())
+            workspace.owner = object()
+        return Stream(self, shape, (seed, draw, surface), workspace)
 
-    @property
-    def streamed(self):
-        """Whether surfaces come in slabs of rows (host FFT, white noise), else whole."""
-        return self.white or self.fft.band_limited
+    def heights(self, shape: Shape, seed: int, draw: int, surface: int) -> cl_array.Array:
+        """Heights (device, float32, ``shape = (ny, nx)``, x contiguous), height units."""
+        return self.stream(shape, seed, draw, surface).rows(0, shape[0])
 
-    @property
-    def scratch_bytes(self):
-        """Host bytes of the transforms' working memory while a slab is made."""
-        return self.fft.scratch_bytes if self.streamed and not self.white else 0
+    def slider(self, seed: int, draw: int) -> cl_array.Array:
+        """The slider's heights of ``(seed, draw)``."""
+        return self.heights(self.model.grid.slider_shape, seed, draw, SLIDER)
 
-    def stream_bytes(self, shape):
-        """``(host, device, largest device buffer)`` bytes a stream of ``shape`` holds.
+    def track(self, seed: int, draw: int) -> cl_array.Array:
+        """The track's heights of ``(seed, draw)``."""
+        return self.heights(self.model.grid.track_shape, seed, draw, TRACK)
 
-        Streamed: the kept columns (host) and the band of the spectrum (device); the slab's
-        rows belong to the caller. Whole: the spectrum and the surface on the device.
+    def _begin(self, shape: Shape, key: Key, workspace: _Workspace | None) -> Any:
+        """What a stream holds between its slabs (computed once per surface): nothing here."""
+        return None
+
+    @abstractmethod
+    def _slab(self, stream: Stream, y0: int, y1: int,
+              out: cl_array.Array | None) -> cl_array.Array:
+        """Rows ``y0 .. y1 - 1`` of ``stream``, into ``out`` if given (checked by the stream)."""
+
+
+class Stream:
+    """One surface, produced in slabs of rows ``[y0, y1)`` (device float32 arrays).
+
+    ``held`` is what its source keeps between slabs: the transformed band's columns (host),
+    the whole surface (device), or nothing (white noise).
+    """
+
+    def __init__(self, source: Source, shape: Shape, key: Key,
+                 workspace: _Workspace | None = None) -> None:
+        self.source, self.shape, self.key = source, shape, key
+        self._workspace = workspace
+        self._owner = None if workspace is None else workspace.owner
+        self.held: Any = source._begin(shape, key, workspace)
+
+    def rows(self, y0: int, y1: int, out: cl_array.Array | None = None) -> cl_array.Array:
+        """Heights of rows ``y0 .. y1 - 1`` (device, float32, ``(y1 - y0, nx)``), height units.
+
+        ``out``: a device array of that shape to write into (else a new one).
         """
-        ny, nx = shape
-        if self.white:
-            return 0, 0, 0
-        if self.fft.band_limited:
-            ncols = self.columns(shape)
-            band = self.band_rows(shape)[1] * ncols * COMPLEX64
-            return ny * ncols * COMPLEX64, band, band
-        spectrum, heights = ny * (nx // 2 + 1) * COMPLEX64, ny * nx * FLOAT32
-        return 0, spectrum + heights, max(spectrum, heights)
+        ny, nx = self.shape
+        if not 0 <= y0 < y1 <= ny:
+            raise ParameterError("rows", f"a range within [0, {ny}]", (y0, y1))
+        if self._workspace is not None and self._workspace.owner is not self._owner:
+            raise RuntimeError("this stream's buffers were taken by a newer stream")
+        if out is not None and out.shape != (y1 - y0, nx):
+            raise ParameterError("out", f"a device array of shape {(y1 - y0, nx)}", out.shape)
+        return self.source._slab(self, y0, y1, out)
 
-    def spectrum(self, shape, seed, draw, surface, ncols=None, rows=None, out=None):
+
+class _Workspace:
+    """Buffers of one surface shape, kept across draws: the band of the spectrum on the
+    device, the kept columns on the host, and which stream owns them now."""
+
+    def __init__(self) -> None:
+        self.band: cl_array.Array | None = None
+        self.columns: np.ndarray | None = None
+        self.owner: object | None = None
+
+    def array(self, name: str, make: Callable, shape: Shape, dtype: type) -> Any:
+        """The buffer ``name``, made by ``make(shape, dtype)`` unless it has that shape already."""
+        current = getattr(self, name)
+        if current is None or current.shape != shape:
+            setattr(self, name, None)  # free the old one before making the new one
+            setattr(self, name, make(shape, dtype))
+        return getattr(self, name)
+
+
+class SlabBuffers:
+    """Device arrays (float32) of one slab of slider and track rows, made once and reused by
+    every slab and draw. Sources of whole surfaces need none: their one slab is the surface.
+    """
+
+    def __init__(self, device: Device, streamed: bool) -> None:
+        self.device, self.streamed = device, streamed
+        self._arrays: tuple[cl_array.Array, ...] | None = None
+
+    def footprint(self, grid: Grid, rows: int) -> Footprint:
+        """Both surfaces' rows of a slab of ``rows`` rows, ``rows (nx + Ls) 4`` bytes."""
+        if not self.streamed:
+            return Footprint()
+        nx = grid.track_shape[1]
+        return Footprint(device=rows * (nx + grid.Ls) * FLOAT32, largest=rows * nx * FLOAT32)
+
+    def arrays(self, grid: Grid, rows: int) -> tuple[cl_array.Array | None, ...]:
+        """The slider's and the track's arrays of ``rows`` rows (None, None if not streamed)."""
+        if not self.streamed:
+            return None, None
+        if self._arrays is None:
+            self._arrays = tuple(cl_array.empty(self.device.queue, (rows, shape[1]), np.float32)
+                                 for shape in (grid.slider_shape, grid.track_shape))
+        return self._arrays
+
+
+class SpectralSource(Source):
+    """Gaussian topographies of a PSD :class:`~clrough.model.Model`: the spectrum kernel and an
+    FFT backend ``fft`` (``clrough.fft``)."""
+
+    model: Model
+
+    def __init__(self, device: Device, model: Model, fft: Backend) -> None:
+        super().__init__(device, model)
+        self.fft = fft
+        self._fill_spectrum = cl.Kernel(device.program("spectrum"), "fill_spectrum")  # reused
+
+    @property
+    def fft_name(self) -> str:
+        """The backend's name."""
+        return self.fft.name
+
+    def spectrum(self, shape: Shape, seed: int, draw: int, surface: int,
+                 ncols: int | None = None, rows: tuple[int, int] | None = None,
+                 out: cl_array.Array | None = None) -> cl_array.Array:
         """Half spectrum (device, complex64, ``(rows, ncols)``; default ``(ny, nx//2 + 1)``).
 
-        ``rows = (pos_rows, rows)`` as :meth:`band_rows` gives; ``out`` a device array of
-        that shape to fill instead of a new one.
+        ``rows = (pos_rows, rows)`` as :meth:`BandSource.band_rows` gives; ``out`` a device
+        array of that shape to fill instead of a new one. An inverse FFT normalised by
+        ``1/(nx ny)`` makes it the heights.
         """
         ny, nx = shape
         ncols = nx // 2 + 1 if ncols is None else ncols
@@ -153,92 +251,50 @@ class SurfaceGenerator:
             *split_seed(seed), np.uint32(draw), np.uint32(surface))
         return out
 
-    def heights(self, shape, seed, draw, surface):
-        """Heights (device, float32, ``shape = (ny, nx)``, x contiguous), height units."""
-        return self.stream(shape, seed, draw, surface).rows(0, shape[0])
 
-    def stream(self, shape, seed, draw, surface, reuse=False):
-        """The surface as a :class:`Stream` of row slabs (see there).
-
-        With ``reuse=True`` the stream takes this generator's buffers for ``shape``, and an
-        earlier stream of that shape made so can no longer be read (it raises).
-        """
-        shape = tuple(shape)
-        workspace = None
-        if reuse:
-            workspace = self._workspaces.setdefault(shape, _Workspace())
-            workspace.owner = object()
-        return Stream(self, shape, seed, draw, surface, workspace)
-
-    def slider(self, seed, draw):
-        return self.heights(self.model.grid.slider_shape, seed, draw, SLIDER)
-
-    def track(self, seed, draw):
-        return self.heights(self.model.grid.track_shape, seed, draw, TRACK)
-
-    def white_rows(self, nx, y0, y1, seed, draw, surface, out=None):
-        """Rows y0 .. y1 - 1 of a white-noise surface (device, float32), into ``out`` if given."""
-        if out is None:
-            out = cl_array.empty(self.device.queue, (y1 - y0, nx), np.float32)
-        self._fill_white(self.device.queue, (nx, y1 - y0), None, out.data,
-                         np.int32(nx), np.int32(y0), np.int32(y1), *split_seed(seed),
-                         np.uint32(draw), np.uint32(surface))
-        return out
-
-
-class _Workspace:
-    """Buffers of one surface shape, kept across draws: the band of the spectrum on the
-    device, the kept columns on the host, and which stream owns them now."""
-
-    def __init__(self):
-        self.band = self.columns = self.owner = None
-
-    def array(self, name, make, shape, dtype):
-        """The buffer ``name``, made by ``make(shape, dtype)`` unless it has that shape already."""
-        current = getattr(self, name)
-        if current is None or current.shape != shape:
-            setattr(self, name, None)  # free the old one before making the new one
-            setattr(self, name, make(shape, dtype))
-        return getattr(self, name)
-
-
-class Stream:
-    """One surface, produced in slabs of rows ``[y0, y1)`` (device float32 arrays).
-
-    With the host FFT backend only the band-limited spectrum (columns ``|kx| <= ks``, rows
-    ``|ky| <= ks``) is filled on the device; its columns are transformed along y on the host
-    (complex64, ``ny x ~nx/12``), and each slab is then transformed along x straight into the
-    slab's device array (mapped): the whole surface is never held. Device backends
-    transform the whole surface once. White noise is drawn slab by slab.
+class BandSource(SpectralSource):
+    """The host FFT's form: only the band of the spectrum is filled (columns ``|kx| <= ks``,
+    rows ``|ky| <= ks``), transformed along y on the host once per surface, then each slab
+    along x into the slab's device array (mapped: on a CPU device the device memory itself).
     """
 
-    def __init__(self, generator, shape, seed, draw, surface, workspace=None):
-        self.generator, self.shape = generator, shape
-        self.key = (seed, draw, surface)
-        self._workspace = workspace
-        self._owner = None if workspace is None else workspace.owner
-        self._columns = self._whole = None
-        if generator.white:
-            return
-        fft = generator.fft
-        if fft.band_limited:
-            self._columns = fft.along_y(self._band_columns())
-        else:
-            self._whole = fft.irfft2(generator.spectrum(shape, *self.key), shape)
+    fft: HostFFT
 
-    def _band_columns(self):
+    def columns(self, shape: Shape) -> int:
+        """Spectrum columns that hold the band ``|kx| <= ks``."""
+        return min(shape[1] // 2 + 1, self.model.band(shape).columns)
+
+    def band_rows(self, shape: Shape) -> tuple[int, int]:
+        """``(pos_rows, rows)`` of the spectrum rows that hold the band ``|ky| <= ks``.
+
+        The rows ``ky = 0 .. pos_rows - 1``, then ``ky = pos_rows - rows .. -1`` (see
+        ``kernels/spectrum.cl``); all ``ny`` rows when the band reaches past half of them.
+        """
+        ny = shape[0]
+        top = self.model.band(shape).rows
+        return (ny // 2 + 1, ny) if 2 * top + 1 >= ny else (top + 1, 2 * top + 1)
+
+    def stream_footprint(self, shape: Shape) -> Footprint:
+        """The kept columns and the row pass's working memory (host), the band (device)."""
+        ncols = self.columns(shape)
+        band = self.band_rows(shape)[1] * ncols * COMPLEX64
+        return Footprint(host=shape[0] * ncols * COMPLEX64 + self.fft.scratch_bytes,
+                         device=band, largest=band)
+
+    def _begin(self, shape: Shape, key: Key, workspace: _Workspace | None) -> np.ndarray:
+        """The band's columns transformed along y (host, complex64, ``(ny, ncols)``)."""
+        workspace = _Workspace() if workspace is None else workspace  # its own, if not reused
+        return self.fft.along_y(self._band_columns(shape, key, workspace))
+
+    def _band_columns(self, shape: Shape, key: Key, workspace: _Workspace) -> np.ndarray:
         """The kept spectrum columns on the host, every row, zero outside the band's rows."""
-        gen, (ny, nx), queue = self.generator, self.shape, self.generator.device.queue
-        ncols = gen.columns(self.shape)
-        pos_rows, nrows = gen.band_rows(self.shape)
-        if self._workspace is None:
-            band = gen.spectrum(self.shape, *self.key, ncols=ncols, rows=(pos_rows, nrows))
-            columns = np.empty((ny, ncols), np.complex64)
-        else:
-            band = self._workspace.array(
-                "band", lambda s, t: cl_array.empty(queue, s, t), (nrows, ncols), np.complex64)
-            columns = self._workspace.array("columns", np.empty, (ny, ncols), np.complex64)
-            gen.spectrum(self.shape, *self.key, ncols=ncols, rows=(pos_rows, nrows), out=band)
+        ny, queue = shape[0], self.device.queue
+        ncols = self.columns(shape)
+        pos_rows, nrows = self.band_rows(shape)
+        band = workspace.array(
+            "band", lambda s, t: cl_array.empty(queue, s, t), (nrows, ncols), np.complex64)
+        columns = workspace.array("columns", np.empty, (ny, ncols), np.complex64)
+        self.spectrum(shape, *key, ncols=ncols, rows=(pos_rows, nrows), out=band)
         negative = nrows - pos_rows
         cl.enqueue_copy(queue, columns[:pos_rows], band.data)
         if negative:
@@ -247,33 +303,68 @@ class Stream:
         columns[pos_rows:ny - negative] = 0
         return columns
 
-    def rows(self, y0, y1, out=None):
-        """Heights of rows ``y0 .. y1 - 1`` (device, float32, ``(y1 - y0, nx)``).
-
-        ``out``: a device array of that shape to write into (else a new one).
-        """
-        gen, (ny, nx), queue = self.generator, self.shape, self.generator.device.queue
-        if not 0 <= y0 < y1 <= ny:
-            raise ParameterError("rows", f"a range within [0, {ny}]", (y0, y1))
-        if self._workspace is not None and self._workspace.owner is not self._owner:
-            raise RuntimeError("this stream's buffers were taken by a newer stream")
-        if out is not None and out.shape != (y1 - y0, nx):
-            raise ParameterError("out", f"a device array of shape {(y1 - y0, nx)}", out.shape)
-        if gen.white:
-            return gen.white_rows(nx, y0, y1, *self.key, out=out)
-        if self._whole is not None:
-            if out is None:
-                return self._whole if (y0, y1) == (0, ny) else self._whole[y0:y1].copy()
-            cl.enqueue_copy(queue, out.data, self._whole.data, byte_count=out.nbytes,
-                            src_offset=y0 * nx * FLOAT32)
-            return out
+    def _slab(self, stream: Stream, y0: int, y1: int,
+              out: cl_array.Array | None) -> cl_array.Array:
+        queue, nx = self.device.queue, stream.shape[1]
         out = cl_array.empty(queue, (y1 - y0, nx), np.float32) if out is None else out
         heights, _ = cl.enqueue_map_buffer(queue, out.data, cl.map_flags.WRITE_INVALIDATE_REGION,
                                            0, out.shape, np.float32)
         try:  # on a CPU device the mapped buffer is the device memory itself: no copy
-            gen.fft.rows(self._columns, nx, y0, y1, out=heights)
+            self.fft.rows(stream.held, nx, y0, y1, out=heights)
         finally:
             heights.base.release(queue)
+        return out
+
+
+class WholeSource(SpectralSource):
+    """The device FFTs' form: the whole half spectrum transformed at once on the device."""
+
+    fft: VkFFT | ClFFT
+    streamed = False
+
+    def stream_footprint(self, shape: Shape) -> Footprint:
+        """The half spectrum and the surface, both on the device."""
+        ny, nx = shape
+        spectrum, heights = ny * (nx // 2 + 1) * COMPLEX64, ny * nx * FLOAT32
+        return Footprint(device=spectrum + heights, largest=max(spectrum, heights))
+
+    def _begin(self, shape: Shape, key: Key, workspace: _Workspace | None) -> cl_array.Array:
+        """The whole surface (device, float32)."""
+        return self.fft.irfft2(self.spectrum(shape, *key), shape)
+
+    def _slab(self, stream: Stream, y0: int, y1: int,
+              out: cl_array.Array | None) -> cl_array.Array:
+        whole, (ny, nx) = stream.held, stream.shape
+        if out is None:
+            return whole if (y0, y1) == (0, ny) else whole[y0:y1].copy()
+        cl.enqueue_copy(self.device.queue, out.data, whole.data, byte_count=out.nbytes,
+                        src_offset=y0 * nx * FLOAT32)
+        return out
+
+
+class WhiteSource(Source):
+    """White noise (:class:`~clrough.model.WhiteNoise`): each slab's heights drawn directly."""
+
+    def __init__(self, device: Device, model: WhiteNoise) -> None:
+        super().__init__(device, model)
+        self._fill_white = cl.Kernel(device.program("spectrum"), "fill_white")
+
+    @property
+    def fft_name(self) -> str:
+        """None: the heights are drawn directly."""
+        return "none (white noise)"
+
+    def stream_footprint(self, shape: Shape) -> Footprint:
+        """Nothing: there is no spectrum."""
+        return Footprint()
+
+    def _slab(self, stream: Stream, y0: int, y1: int,
+              out: cl_array.Array | None) -> cl_array.Array:
+        queue, nx = self.device.queue, stream.shape[1]
+        out = cl_array.empty(queue, (y1 - y0, nx), np.float32) if out is None else out
+        seed, draw, surface = stream.key
+        self._fill_white(queue, (nx, y1 - y0), None, out.data, np.int32(nx), np.int32(y0),
+                         np.int32(y1), *split_seed(seed), np.uint32(draw), np.uint32(surface))
         return out
 
 
@@ -283,7 +374,7 @@ _PHILOX_M = (np.uint64(0xD2511F53), np.uint64(0xCD9E8D57))
 _PHILOX_W = (np.uint32(0x9E3779B9), np.uint32(0xBB67AE85))
 
 
-def philox4x32(counter, key, rounds=10):
+def philox4x32(counter: list, key: list, rounds: int = 10) -> list[np.ndarray]:
     """Philox4x32 (Salmon et al. 2011) on arrays: ``counter`` (4, ...) and ``key`` (2, ...) uint32."""
     c = [np.asarray(x, dtype=np.uint32) for x in counter]
     k = [np.asarray(x, dtype=np.uint32) for x in key]
@@ -300,11 +391,12 @@ def philox4x32(counter, key, rounds=10):
     return c
 
 
-def _unit(word):
+def _unit(word: np.ndarray) -> np.ndarray:
     return (word >> np.uint32(8)).astype(np.float64) * 2.0**-24
 
 
-def spectrum_reference(model, shape, seed, draw, surface):
+def spectrum_reference(model: Model, shape: Shape, seed: int, draw: int,
+                       surface: int) -> np.ndarray:
     """Numpy twin of ``fill_spectrum`` in float64 (complex128, ``(ny, nx//2 + 1)``)."""
     ny, nx = shape
     psd, dx = model.psd, model.grid.dx
@@ -326,14 +418,18 @@ def spectrum_reference(model, shape, seed, draw, surface):
     return np.where(self_conjugate, 0.0, A * np.exp(1j * phase))
 
 
-def heights_reference(model, shape, seed, draw, surface):
-    """Numpy twin of :meth:`SurfaceGenerator.heights` (float64)."""
-    ny, nx = shape
-    if isinstance(model, WhiteNoise):
-        i, j = np.meshgrid(np.arange(nx, dtype=np.uint32), np.arange(ny, dtype=np.uint32))
-        zeros = np.zeros_like(i)
-        r = philox4x32([i, j, zeros + np.uint32(draw), zeros + np.uint32(surface | 0x80000000)],
-                       [zeros + k for k in split_seed(seed)])
-        u1 = 1.0 - _unit(r[0])
-        return np.sqrt(-2 * np.log(u1)) * np.cos(2 * np.pi * _unit(r[1]))
+def heights_reference(model: Model, shape: Shape, seed: int, draw: int,
+                      surface: int) -> np.ndarray:
+    """Numpy twin of a :class:`SpectralSource`'s heights (float64, numpy's irfft2)."""
     return np.fft.irfft2(spectrum_reference(model, shape, seed, draw, surface), s=shape)
+
+
+def white_reference(shape: Shape, seed: int, draw: int, surface: int) -> np.ndarray:
+    """Numpy twin of ``fill_white`` (float64): Box-Muller on one Philox draw per point."""
+    ny, nx = shape
+    i, j = np.meshgrid(np.arange(nx, dtype=np.uint32), np.arange(ny, dtype=np.uint32))
+    zeros = np.zeros_like(i)
+    r = philox4x32([i, j, zeros + np.uint32(draw), zeros + np.uint32(surface | 0x80000000)],
+                   [zeros + k for k in split_seed(seed)])
+    u1 = 1.0 - _unit(r[0])
+    return np.sqrt(-2 * np.log(u1)) * np.cos(2 * np.pi * _unit(r[1]))

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from clrough.model import Model
-from clrough.surface import (SLIDER, TRACK, SurfaceGenerator, WhiteNoise, heights_reference)
+from clrough.model import Model, WhiteNoise
+from clrough.surface import SLIDER, TRACK, SurfaceGenerator, heights_reference
 
 # L_tilde 8 (Ls = 96), 11.3 (Ls = 288) and 9 (Ls = 80), b = 0.46, 0.1 and 1
 CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]

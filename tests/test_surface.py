@@ -4,9 +4,9 @@ import scipy.stats
 
 from clrough.device import Device, all_devices
 from clrough.fft import available_backends
-from clrough.model import Model
-from clrough.surface import (SLIDER, TRACK, SurfaceGenerator, WhiteNoise, heights_reference,
-                             philox4x32, spectrum_reference)
+from clrough.model import Model, WhiteNoise
+from clrough.surface import (SLIDER, TRACK, SurfaceGenerator, heights_reference, philox4x32,
+                             spectrum_reference, white_reference)
 
 MODEL = Model.from_dimensionless(3.2, 0.46, 20)
 
@@ -124,7 +124,7 @@ def test_heights_are_gaussian_and_draws_independent(device):
 def test_white_noise_is_iid_standard_gaussian(device):
     w = WhiteNoise(200)
     z = SurfaceGenerator(device, w).track(4, 1).get()
-    assert np.abs(z - heights_reference(w, w.grid.track_shape, 4, 1, TRACK)).max() < 1e-5
+    assert np.abs(z - white_reference(w.grid.track_shape, 4, 1, TRACK)).max() < 1e-5
     z = z.astype(np.float64).ravel()
     assert scipy.stats.kstest(z, "norm").pvalue > 1e-3
     assert abs(np.corrcoef(z[:-1], z[1:])[0, 1]) < 5 / np.sqrt(z.size)

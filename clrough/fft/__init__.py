@@ -14,12 +14,24 @@ A backend is built for a :class:`clrough.device.Device` and has ``name`` (``"sci
 Both are normalised by ``1/(nx*ny)`` like ``numpy.fft.irfft2``.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    from ..device import Device
+    from .clfft import ClFFT
+    from .host import HostFFT
+    from .vkfft import VkFFT
+
+    Backend = HostFFT | VkFFT | ClFFT
 
 BACKENDS = ("scipy", "vkfft", "clfft")
 
 
-def available_backends():
+def available_backends() -> list[str]:
     """Names of the backends whose library can be imported here."""
     names = ["scipy"]
     for name, module in (("vkfft", "pyvkfft.opencl"), ("clfft", "gpyfft")):
@@ -31,7 +43,7 @@ def available_backends():
     return names
 
 
-def default_backend_name(device):
+def default_backend_name(device: Device) -> str:
     """The measured default for the device type (README: "FFT backends").
 
     The host transform wins on CPU devices (scipy's pocketfft with threads beats the OpenCL
@@ -43,7 +55,7 @@ def default_backend_name(device):
     return "scipy"
 
 
-def make_backend(device, name=None):
+def make_backend(device: Device, name: str | None = None) -> Backend:
     """The backend ``name`` (default: :func:`default_backend_name`) for ``device``."""
     name = default_backend_name(device) if name is None else name
     if name not in BACKENDS:

@@ -9,18 +9,24 @@ into a zero-padded buffer of its own, made once: padding a fresh array inside ev
 (``irfft(x, n=nx)``) costs more than the transform itself.
 """
 
+from __future__ import annotations
+
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.fft
 
 from ..errors import ParameterError
 
+if TYPE_CHECKING:
+    from ..device import Device
+
 # Rows per transform along x: a few MiB, so each thread's work stays in cache-sized pieces.
 CHUNK_BYTES = 8 << 20
-PADDED_SHAPES = 2  # padded buffers each thread keeps: the slider's and the track's rows
+PADDED_SHAPES = 2  # row widths each thread keeps a padded buffer for: the slider's, the track's
 
 
 class HostFFT:
@@ -29,23 +35,23 @@ class HostFFT:
     name = "scipy"
     band_limited = True
 
-    def __init__(self, device, workers=None):
+    def __init__(self, device: Device, workers: int | None = None) -> None:
         self.device = device
         self.workers = workers or os.cpu_count()
         self._pool = ThreadPoolExecutor(self.workers)
         self._local = threading.local()  # each thread's zero-padded input, per nx
 
     @property
-    def scratch_bytes(self):
-        """Host bytes the row pass keeps: each thread's zero-padded inputs (complex64, about
-        ``2 CHUNK_BYTES`` each)."""
-        return 2 * PADDED_SHAPES * self.workers * CHUNK_BYTES
+    def scratch_bytes(self) -> int:
+        """Host bytes the row pass holds for one row width: each thread's zero-padded input
+        (complex64) and its transform's output, about ``CHUNK_BYTES`` each."""
+        return 2 * self.workers * CHUNK_BYTES
 
-    def along_y(self, spectrum):
+    def along_y(self, spectrum: np.ndarray) -> np.ndarray:
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""
         return scipy.fft.ifft(spectrum, axis=0, workers=self.workers, overwrite_x=True)
 
-    def rows(self, columns, nx, y0, y1, out):
+    def rows(self, columns: np.ndarray, nx: int, y0: int, y1: int, out: np.ndarray) -> np.ndarray:
         """Second pass: rows y0 .. y1 - 1 of the heights, 1/nx, written into ``out`` (a
         float32 ``(y1 - y0, nx)`` array, e.g. a mapped device buffer); returns it."""
         if out.shape != (y1 - y0, nx) or out.dtype != np.float32:
@@ -53,7 +59,7 @@ class HostFFT:
         chunk = max(1, CHUNK_BYTES // (nx * 4))
         ncols = columns.shape[1]
 
-        def transform(c0):
+        def transform(c0: int) -> None:
             c1 = min(c0 + chunk, y1)
             padded = self._padded(chunk, nx)[:c1 - c0]
             padded[:, :ncols] = columns[c0:c1]  # the other columns stay zero
@@ -63,7 +69,7 @@ class HostFFT:
             pass  # re-raises a worker's exception here
         return out
 
-    def _padded(self, rows, nx):
+    def _padded(self, rows: int, nx: int) -> np.ndarray:
         """This thread's zero-filled ``(rows, nx//2 + 1)`` complex64 input buffer."""
         buffers = self._local.__dict__.setdefault("padded", {})
         if nx not in buffers:

@@ -1,8 +1,15 @@
 """VkFFT backend through ``pyvkfft.opencl``: the transform stays on the device."""
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pyopencl.array as cl_array
 from pyvkfft.opencl import VkFFTApp
+
+if TYPE_CHECKING:
+    from ..device import Device
 
 
 class VkFFT:
@@ -11,11 +18,12 @@ class VkFFT:
     name = "vkfft"
     band_limited = False
 
-    def __init__(self, device):
+    def __init__(self, device: Device) -> None:
         self.device = device
         self._apps = {}
 
-    def irfft2(self, spectrum, shape):
+    def irfft2(self, spectrum: cl_array.Array, shape: tuple[int, int]) -> cl_array.Array:
+        """The real field (device, float32, ``shape``) of the half spectrum (device, complex64)."""
         if shape not in self._apps:
             # norm=1: the inverse is scaled by 1/size, as numpy's irfft2.
             self._apps[shape] = VkFFTApp(shape, np.float32, self.device.queue, ndim=2,
