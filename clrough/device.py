@@ -2,10 +2,15 @@
 
 Kernels are the ``.cl`` files of the installed ``clrough.kernels`` package. They are built
 without any fast-math option: the scan must round exactly as IEEE float32 does.
+
+The device is, in this order of precedence: the one named explicitly (``--device``), by
+``$CLROUGH_DEVICE``, by ``$PYOPENCL_CTX`` (pyopencl's ``PLATFORM[:DEVICE]``), else the first
+GPU, else the first device (see :func:`find_device`).
 """
 
 from __future__ import annotations
 
+import logging
 import os
 from functools import cached_property
 from importlib.resources import files
@@ -14,7 +19,10 @@ import pyopencl as cl
 
 from .errors import ParameterError
 
+log = logging.getLogger(__name__)
+
 ENV_DEVICE = "CLROUGH_DEVICE"
+ENV_PYOPENCL = "PYOPENCL_CTX"
 NO_PLATFORM_HINT = (
     "no OpenCL platform found: `pip install pocl-binary-distribution` gives a CPU device, "
     "or install your GPU vendor's OpenCL driver")
@@ -33,6 +41,8 @@ def all_devices() -> list[cl.Device]:
     devices = [d for p in platforms for d in p.get_devices()]
     if not devices:
         raise NoPlatformError(NO_PLATFORM_HINT)
+    log.debug("OpenCL platforms: %s", "; ".join(
+        f"{p.name.strip()}: {len(p.get_devices())} device(s)" for p in platforms))
     return devices
 
 
@@ -52,20 +62,45 @@ def describe(device: cl.Device) -> dict:
 
 
 def find_device(spec: str | int | None = None) -> cl.Device:
-    """The OpenCL device named by ``spec``, ``$CLROUGH_DEVICE``, or the default.
+    """The OpenCL device named by ``spec``, ``$CLROUGH_DEVICE`` or ``$PYOPENCL_CTX``, or the
+    default, in this order of precedence (an empty value counts as not given).
 
     Parameters
     ----------
     spec : str or int, optional
         An index into :func:`all_devices`, or a case-insensitive substring of
-        ``"platform: device"``. The default is the first GPU, else the first CPU device.
+        ``"platform: device"``; so is ``$CLROUGH_DEVICE``. ``$PYOPENCL_CTX`` is read as
+        pyopencl reads it: ``PLATFORM[:DEVICE]``, each an index or a name substring, ``"0:1"``
+        the second device of the first platform, ``"0"`` the first device of the first
+        platform. The default is the first GPU, else the first device.
+
+    Raises
+    ------
+    ParameterError
+        If the spec that applies names no device; the error names where it came from
+        (``--device``, ``$CLROUGH_DEVICE``, ``$PYOPENCL_CTX``) and lists the devices.
+    NoPlatformError
+        If no OpenCL platform is installed.
     """
     devices = all_devices()
-    spec = os.environ.get(ENV_DEVICE) if spec is None else spec
-    if spec is None or str(spec).strip() == "":
-        gpus = [d for d in devices if d.type & cl.device_type.GPU]
-        return (gpus or devices)[0]
-    spec = str(spec).strip()
+    for source, value in (("--device", spec), (f"${ENV_DEVICE}", os.environ.get(ENV_DEVICE)),
+                          (f"${ENV_PYOPENCL}", os.environ.get(ENV_PYOPENCL))):
+        value = "" if value is None else str(value).strip()
+        if value:
+            device = (_from_pyopencl_ctx(value) if source == f"${ENV_PYOPENCL}"
+                      else _from_spec(devices, value, source))
+            log.info("device %s: %s (from %s=%r)", device.platform.name.strip(),
+                     device.name.strip(), source, value)
+            return device
+    gpus = [d for d in devices if d.type & cl.device_type.GPU]
+    device = (gpus or devices)[0]
+    log.info("device %s: %s (the default: no --device, $%s or $%s)",
+             device.platform.name.strip(), device.name.strip(), ENV_DEVICE, ENV_PYOPENCL)
+    return device
+
+
+def _from_spec(devices: list[cl.Device], spec: str, source: str) -> cl.Device:
+    """The device of an index into ``devices`` or a substring of ``"platform: device"``."""
     if spec.isdigit():
         if int(spec) < len(devices):
             return devices[int(spec)]
@@ -75,7 +110,34 @@ def find_device(spec: str | int | None = None) -> cl.Device:
             return hits[0]
     names = "; ".join(f"{i}: {d.platform.name.strip()}: {d.name.strip()}"
                       for i, d in enumerate(devices))
-    raise ParameterError("--device", f"an index or a name substring of one of [{names}]", spec)
+    allowed = f"an index or a name substring of one of [{names}]"
+    if source != "--device":
+        allowed = f"as for --device: {allowed}"
+    raise ParameterError(source, allowed, spec)
+
+
+def _from_pyopencl_ctx(value: str) -> cl.Device:
+    """The device of a ``$PYOPENCL_CTX`` value, ``PLATFORM[:DEVICE]`` (indices or name
+    substrings; a missing or empty part is 0)."""
+    platforms = cl.get_platforms()
+    parts = value.split(":")
+    platform = _pick(platforms, parts[0]) if len(parts) <= 2 else None
+    device = None if platform is None else _pick(platform.get_devices(),
+                                                 parts[1] if len(parts) == 2 else "")
+    if device is not None:
+        return device
+    names = "; ".join(f"{p}:{d}: {pf.name.strip()}: {dev.name.strip()}"
+                      for p, pf in enumerate(platforms) for d, dev in enumerate(pf.get_devices()))
+    raise ParameterError(f"${ENV_PYOPENCL}", "PLATFORM[:DEVICE] (indices or name substrings) "
+                         f"naming one of [{names}]", value)
+
+
+def _pick(items: list, part: str) -> object | None:
+    """``items[part]`` if ``part`` is an index, else the first whose name contains it."""
+    part = part.strip()
+    if part.isdigit():
+        return items[int(part)] if int(part) < len(items) else None
+    return next((x for x in items if part.lower() in x.name.lower()), None)
 
 
 class Device:
@@ -101,14 +163,26 @@ class Device:
         return f"Device({self.info['platform']}: {self.info['name']})"
 
     def program(self, name: str, **defines: object) -> cl.Program:
-        """The built program ``kernels/<name>.cl``, with ``-D KEY=VALUE`` for each define."""
+        """The built program ``kernels/<name>.cl``, with ``-D KEY=VALUE`` for each define.
+
+        A line ``#include "FILE"`` naming a file of ``kernels/`` is replaced by its text
+        here, so the compiler (and its cache) always sees the whole source.
+        """
         key = (name, tuple(sorted(defines.items())))
         if key not in self._programs:
-            source = (files("clrough.kernels") / f"{name}.cl").read_text()
+            source = _kernel_source(f"{name}.cl")
             options = ["-I", _pyopencl_include_dir()]
             options += [f"-D{k}={v}" for k, v in sorted(defines.items())]
+            log.debug("building kernels/%s.cl %s", name, " ".join(options[2:]))
             self._programs[key] = cl.Program(self.context, source).build(options=options)
         return self._programs[key]
+
+
+def _kernel_source(filename: str) -> str:
+    """The text of ``kernels/<filename>`` with its local includes expanded."""
+    lines = (files("clrough.kernels") / filename).read_text().splitlines(keepends=True)
+    return "".join(_kernel_source(line.split('"')[1]) if line.startswith('#include "')
+                   else line for line in lines)
 
 
 def _pyopencl_include_dir() -> str:

@@ -36,26 +36,7 @@
 //                tighter than one rectangle, and only paid for coarse survivors.
 // Search: bb_scan below, a branch and bound per position (why it is exact: see there).
 
-// Vector helpers. The pocl-binary-distribution build calls vload16, vstore16, any, max and
-// isgreaterequal out of line (a function call per use in the hot loops); these are plain
-// language operations that the compiler inlines. LOAD16/STORE16: 16 floats at any 4-byte
-// aligned address (an unaligned vector load on x86). MAXV is max for non-NaN operands
-// (there are none here). ANY16: any lane of a comparison result set.
-typedef float floatu16 __attribute__((ext_vector_type(16), aligned(4)));
-typedef int intu16 __attribute__((ext_vector_type(16), aligned(4)));
-#define LOAD16(p) (*(const floatu16 *)(p))
-#define GLOAD16(p) (*(__global const floatu16 *)(p))
-#define STORE16(v, p) (*(floatu16 *)(p) = (v))
-#define GSTORE16(v, p) (*(__global floatu16 *)(p) = (v))
-#define MAXV(a, b) ((a) > (b) ? (a) : (b))
-#define MINV(a, b) ((a) < (b) ? (a) : (b))
-inline int any16(int16 m)
-{
-    const int8 a = m.lo | m.hi;
-    const int4 b = a.lo | a.hi;
-    const int2 c = b.lo | b.hi;
-    return (c.x | c.y) != 0;
-}
+#include "vec16.h"
 
 // --- per draw: column extremes of both surfaces, tile minima of the slider --------------
 
@@ -218,16 +199,6 @@ inline ulong exact_tile(__global const float *track, int nx, __global const floa
             consider(t[i] - s[i], (uint)j * Ls + i, best, best_at);
     }
     return (ulong)(i1 - i0) * (j1 - j0);
-}
-
-// Rectangle bounds of one tile at the group's positions: w[v] - s for its nl positions,
-// -FLT_MAX past them (the last group reads nothing past the last position).
-inline float16 bound16(__global const float *w, int nl, float s)
-{
-    if (nl == 16) return GLOAD16(w) - (float16)(s);
-    float tmp[16];
-    for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? w[v] - s : -FLT_MAX;
-    return LOAD16(tmp);
 }
 
 inline ulong lanes_set(int16 m)
