@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
-import sys
 import tomllib
 from dataclasses import dataclass
 from importlib.resources import files
@@ -50,6 +50,8 @@ CONSTRAINT_KEYS = {"max_Ls"}
 AXES = ("alpha", "b", "L_tilde")
 RANGE_KEYS = {"start", "stop", "num", "spacing"}
 BUILTIN = ("paper", "paper-small")
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -285,6 +287,11 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
         ``LocalCluster`` with :func:`worker_devices` workers (or ``workers`` of them).
     device : str, optional
         Device spec for every worker (default: each worker's own, see ``worker_devices``).
+    progress : bool
+        A progress bar on stderr (only if stderr is a terminal).
+
+    The embedded cluster's Dask logs are shown at this module's logging level if that is
+    INFO or DEBUG (``clrough -v``), else only its errors.
     """
     import time
 
@@ -302,27 +309,32 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
         status = store.status(task)
         if status.startswith("corrupt"):
             recomputed.append(status)
-            print(f"clrough: {status}; recomputing", file=sys.stderr)
+            log.warning("%s; recomputing", status)
         if status != "done":
             todo.append(task)
     start = time.perf_counter()
     failures, outcomes = [], []
+    log.info("%s: %d of %d draws to compute", campaign.name, len(todo), len(tasks))
     if todo:
         if scheduler:
             cluster, client = None, Client(scheduler)
+            log.info("scheduler %s", scheduler)
         else:
             specs = worker_devices() if device is None else [device]
             n = workers or len(specs)
+            level = log.getEffectiveLevel()
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    dashboard_address=None,
+                                   silence_logs=level if level <= logging.INFO else logging.ERROR,
                                    env={ENV_WORKER_DEVICES: ",".join(specs)})
             client = Client(cluster)
+            log.info("embedded cluster: %d workers, devices %s", n, ",".join(specs))
         try:
             futures = {client.submit(run_task, task, str(store.root.resolve()), device,
                                      key=f"clrough-draw-{task_key(task)}", retries=1): task
                        for task in todo}
             bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="draw",
-                       desc="sweep", disable=not progress)
+                       desc="sweep", disable=None if progress else True)
             for future in as_completed(futures):
                 if future.status == "error":
                     failures.append((futures[future], repr(future.exception())))

@@ -1,26 +1,40 @@
-"""Command line: a thin shell over the Python API. Bad input exits with code 2 and one line."""
+"""Command line: a thin shell over the Python API. Bad input exits with code 2 and one line.
+
+Messages go to stderr through :mod:`logging` (one logger per module): warnings and errors by
+default, ``-v`` adds info, ``-vv`` debug, ``-q`` leaves errors only (and no progress bars).
+"""
 
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
+from . import __version__
 from .errors import ParameterError
+
+log = logging.getLogger(__name__)
 
 
 def _devices(args):
-    from .device import all_devices, describe
+    from .device import all_devices, describe, find_device
     for index, device in enumerate(all_devices()):
         info = describe(device)
         print(f"{index}: {info['platform']}: {info['name']} [{info['type']}] "
               f"{info['compute_units']} compute units, "
               f"{info['global_mem_bytes'] / 2**30:.1f} GiB global, "
               f"{info['max_alloc_bytes'] / 2**30:.1f} GiB max buffer")
+    try:
+        find_device()  # logs (-v) which device a command without --device gets, and why
+    except ParameterError as exc:
+        log.warning("%s", exc)
 
 
 def _model(args):
     from .model import Model
-    from .surface import WhiteNoise
+    from .model import WhiteNoise
     if args.model == "white":
         if args.Ls is None:
             raise ParameterError("--Ls", "given with --model white (slider side in points)")
@@ -108,7 +122,7 @@ def _sweep(args):
     from .campaign import load_campaign, sweep
     campaign = load_campaign(args.campaign)
     for alpha, b, L, reason in campaign.skipped:
-        print(f"skipped alpha={alpha:g} b={b:g} L_tilde={L:g}: {reason}", file=sys.stderr)
+        log.warning("skipped alpha=%g b=%g L_tilde=%g: %s", alpha, b, L, reason)
     report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
                    device=args.device, progress=not args.quiet)
     print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases, "
@@ -116,10 +130,10 @@ def _sweep(args):
           f"({len(report.recomputed)} of them recomputed), {len(report.failures)} failed, "
           f"{report.seconds:.1f} s")
     if report.claimed:
-        print(f"{report.claimed} draws left to another sweep computing them: run `clrough "
-              f"collect {args.out}` when it ends", file=sys.stderr)
+        log.warning("%d draws left to another sweep computing them: run `clrough collect %s` "
+                    "when it ends", report.claimed, args.out)
     for task, cause in report.failures:
-        print(f"failed: {task}: {cause}", file=sys.stderr)
+        log.error("failed: %s: %s", task, cause)
     return 1 if report.failures else 0
 
 
@@ -142,100 +156,181 @@ def _figures(args):
     results = make_figures(cases, args.out, formats=formats, device=args.device)
     for name, result in results.items():
         if isinstance(result, dict):
-            print(f"{name}: not drawn: {result['missing']}", file=sys.stderr)
+            log.warning("%s: not drawn: %s", name, result["missing"])
     print(f"wrote {write_report(cases, results, args.out)}")
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Appends ``(default: X)`` to an option's help, unless the help already states its
+    default or it has none (None, or False for a flag)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default is None or action.default is False or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
+def _verbosity_options() -> argparse.ArgumentParser:
+    """``-v`` and ``-q``, accepted before the command and after it."""
+    common = argparse.ArgumentParser(add_help=False)
+    group = common.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                       help="more messages on stderr: -v info, -vv debug (default: warnings "
+                       "and errors)")
+    group.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                       help="errors only: no warnings, no progress bars, no summary line "
+                       "from simulate")
+    return common
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="clrough", description=__doc__)
+    """The ``clrough`` argument parser."""
+    from .fft import BACKENDS
+    from .scan import METHODS
+    common = _verbosity_options()
+    p = argparse.ArgumentParser(
+        prog="clrough", parents=[common], formatter_class=_HelpFormatter,
+        description="The normal motion of a rough slider sliding on a rough track, simulated "
+        "on any OpenCL device, with its extreme-value theory. Bad input exits with code 2 and "
+        "one line naming the parameter.",
+        epilog="The device of a command without --device: $CLROUGH_DEVICE (as --device), else "
+        "$PYOPENCL_CTX (PLATFORM[:DEVICE], pyopencl's syntax), else a GPU, else the first "
+        "device. `clrough COMMAND --help` for each command's options.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
-    sub.add_parser("devices", help="list OpenCL platforms and devices").set_defaults(run=_devices)
+    def command(name: str, text: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=text, description=text, parents=[common],
+                              formatter_class=_HelpFormatter)
 
-    s = sub.add_parser("simulate", help="simulate draws of a case; write d0.npy, summary.json")
+    command("devices", "list OpenCL platforms and devices").set_defaults(run=_devices)
+
+    s = command("simulate", "simulate draws of a case; write d0.npy, summary.json")
     s.add_argument("--model", choices=("psd", "white"), default="psd",
-                   help="the paper's PSD (default) or uncorrelated Gaussian heights")
-    s.add_argument("--alpha", type=float, help="PSD slope alpha (> 2)")
-    s.add_argument("--b", type=float, help="kl/ks, in (0, 1]")
-    s.add_argument("--L", type=float, help="slider side L_tilde = L/lambda0")
+                   help="the paper's PSD or uncorrelated Gaussian heights")
+    s.add_argument("--alpha", type=float, help="PSD slope alpha, > 2 (required with --model psd)")
+    s.add_argument("--b", type=float, help="kl/ks, in (0, 1] (required with --model psd)")
+    s.add_argument("--L", type=float, help="slider side L_tilde = L/lambda0 (required with "
+                   "--model psd)")
     s.add_argument("--kL-factor", type=float, default=1.0,
-                   help="lowest wavenumber kL = factor/L (cycles per length; default 1)")
-    s.add_argument("--Ls", type=int, help="slider side in points (--model white)")
-    s.add_argument("--draws", type=int, default=15)
-    s.add_argument("--seed", type=int, default=0)
+                   help="lowest wavenumber kL = factor/L (cycles per length)")
+    s.add_argument("--Ls", type=int, help="slider side in points (required with --model white)")
+    s.add_argument("--draws", type=int, default=15, help="independent draws")
+    s.add_argument("--seed", type=int, default=0, help="seed of the surfaces")
     s.add_argument("--out", help="output folder (required unless --dry-run): new, empty, or "
                    "a run of the same parameters, which it replaces whole")
     s.add_argument("--overwrite", action="store_true",
                    help="replace a run folder of other parameters given as --out")
-    s.add_argument("--device", help="index or name substring (default: $CLROUGH_DEVICE, "
-                   "else a GPU, else the CPU); see `clrough devices`")
-    s.add_argument("--fft", help="scipy, vkfft or clfft (default per device type)")
-    s.add_argument("--scan", default="pruned", help="scan method: pruned (default) or brute;"
-                   " both exact and identical")
+    s.add_argument("--device", help="index or name substring, see `clrough devices` (default: "
+                   "$CLROUGH_DEVICE, else $PYOPENCL_CTX as PLATFORM[:DEVICE], else a GPU, "
+                   "else the first device)")
+    s.add_argument("--fft", metavar="{" + ",".join(BACKENDS) + "}",
+                   help="FFT backend (default: vkfft on a GPU if installed, else scipy)")
+    s.add_argument("--scan", default="pruned", metavar="{" + ",".join(METHODS) + "}",
+                   help="scan method; all exact and identical")
     s.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (.npy)")
     s.add_argument("--max-memory", type=parse_memory,
                    help="memory budget, e.g. 12G (default: 80%% of the memory available)")
     s.add_argument("--dry-run", action="store_true",
                    help="print the plan (grid, slabs, estimated peak memory) and exit")
-    s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     s.set_defaults(run=_simulate)
 
-    e = sub.add_parser("evt", help="theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char.")
-    e.add_argument("--N", type=float, help="number of independent points (default (4/pi) L^2)")
-    e.add_argument("--delta", type=float, help="spectral bandwidth for Preumont, in [0, 1]")
-    e.add_argument("--L", type=float, help="L_tilde, for the Euler characteristic (and N)")
-    e.add_argument("--alpha", type=float, help="with --b and --L: delta = delta_z of the PSD")
-    e.add_argument("--b", type=float)
+    e = command("evt", "theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char.")
+    e.add_argument("--N", type=float, help="number of independent points (default: (4/pi) L^2)")
+    e.add_argument("--delta", type=float, help="spectral bandwidth for Preumont, in [0, 1] "
+                   "(default: delta_z of --alpha, --b, --L if given, else no Preumont row)")
+    e.add_argument("--L", type=float, help="L_tilde, for the Euler characteristic and N "
+                   "(default: none, no Euler-characteristic rows)")
+    e.add_argument("--alpha", type=float, help="PSD slope, with --b and --L: delta = delta_z "
+                   "(default: none)")
+    e.add_argument("--b", type=float, help="kl/ks, with --alpha (default: none)")
     e.set_defaults(run=_evt)
 
-    a = sub.add_parser("analyze", help="statistics, spectra and theories of a run folder, or "
-                       "of one case of a campaign store")
+    case = ("ALPHA,B,L_TILDE of the store's case (default: its only case; required if it "
+            "holds several)")
+    a = command("analyze", "statistics, spectra and theories of a run folder, or of one case "
+                "of a campaign store")
     a.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
-    a.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE of the store's case to analyse "
-                   "(needless if it holds one)")
+    a.add_argument("--case", type=_case, help=case)
     a.set_defaults(run=_analyze)
 
-    x = sub.add_parser("export", help="a run folder, or one case of a store, as netCDF "
-                       "(xarray: dims draw, u)")
+    x = command("export", "a run folder, or one case of a store, as netCDF (xarray: dims "
+                "draw, u)")
     x.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
-    x.add_argument("--out", required=True, help="the netCDF file to write (.nc)")
-    x.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE of the store's case "
-                   "(needless if it holds one)")
+    x.add_argument("--out", required=True, help="the netCDF file to write, .nc (required)")
+    x.add_argument("--case", type=_case, help=case)
     x.set_defaults(run=_export)
 
-    w = sub.add_parser("sweep", help="run a campaign on Dask into a results store")
+    w = command("sweep", "run a campaign on Dask into a results store")
     w.add_argument("campaign", help="a campaign TOML file, or a built-in: paper, paper-small")
-    w.add_argument("--out", required=True, help="the store folder (shared by all workers)")
-    w.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port)")
+    w.add_argument("--out", required=True, help="the store folder, shared by all workers "
+                   "(required)")
+    w.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://host:port "
+                   "(default: an embedded LocalCluster)")
     w.add_argument("--workers", type=int, help="workers of the embedded cluster "
                    "(default: one per GPU plus one for the CPU device)")
     w.add_argument("--device", help="the device every worker uses (default: per worker)")
-    w.add_argument("--quiet", action="store_true")
     w.set_defaults(run=_sweep)
 
-    c = sub.add_parser("collect", help="rebuild DIR/summary.csv from a campaign store")
-    c.add_argument("dir")
+    c = command("collect", "rebuild DIR/summary.csv from a campaign store")
+    c.add_argument("dir", help="the store folder")
     c.set_defaults(run=_collect)
 
-    f = sub.add_parser("figures", help="the paper's figures and report.html from a run or store")
+    f = command("figures", "the paper's figures and report.html from a run or store")
     f.add_argument("dir", help="a campaign store or a `clrough simulate` folder")
-    f.add_argument("--out", required=True, help="folder for the figures and report.html")
+    f.add_argument("--out", required=True, help="folder for the figures and report.html "
+                   "(required)")
     f.add_argument("--format", default="png", help="comma-separated: png, pdf, svg")
-    f.add_argument("--device", help="device for Fig. 3's example topographies")
-    f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE: only this case of the store")
+    f.add_argument("--device", help="device for Fig. 3's example topographies (default: as "
+                   "for simulate)")
+    f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE: only this case of the store "
+                   "(default: every case)")
     f.set_defaults(run=_figures)
     return p
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Writes to ``sys.stderr`` as it is when each record comes (a caller may replace it)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.stream = sys.stderr
+        super().emit(record)
+
+
+@contextmanager
+def _log_to_stderr(verbosity: int) -> Iterator[None]:
+    """While the block runs, the ``clrough`` loggers' records go to stderr (only there) from
+    WARNING, or INFO (``verbosity`` 1), DEBUG (2 or more), ERROR (-1)."""
+    level = (logging.ERROR if verbosity < 0
+             else max(logging.DEBUG, logging.WARNING - 10 * verbosity))
+    logger = logging.getLogger("clrough")
+    handler = _StderrHandler()
+    handler.setFormatter(logging.Formatter("%(name)s: %(levelname)s: %(message)s"))
+    saved = logger.level, logger.propagate
+    logger.setLevel(level)
+    logger.propagate = False
+    logger.addHandler(handler)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(saved[0])
+        logger.propagate = saved[1]
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
     from .device import NoPlatformError
     args = parser().parse_args(argv)
-    try:
-        return args.run(args) or 0
-    except (ParameterError, NoPlatformError) as exc:
-        print(f"clrough: error: {exc}", file=sys.stderr)
-        return 2
+    args.quiet = getattr(args, "quiet", False)
+    with _log_to_stderr(-1 if args.quiet else getattr(args, "verbose", 0)):
+        try:
+            return args.run(args) or 0
+        except (ParameterError, NoPlatformError) as exc:
+            print(f"clrough: error: {exc}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

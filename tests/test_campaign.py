@@ -116,7 +116,7 @@ def test_summary_csv_rows(reference):
     assert main(["collect", str(reference)]) == 0
 
 
-def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, capsys):
+def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, caplog):
     root = tmp_path / "store"
     campaign = load_campaign(write(tmp_path, SMALL))
     sweep(campaign, root, workers=1, progress=False)
@@ -124,7 +124,7 @@ def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, capsys
     victim.write_bytes(victim.read_bytes()[:500])
     report = sweep(campaign, root, workers=1, progress=False)
     assert len(report.recomputed) == 1 and victim.name in report.recomputed[0]
-    assert "recomputing" in capsys.readouterr().err
+    assert "recomputing" in caplog.text  # a warning of clrough.campaign
     assert stored(root) == stored(reference)
 
 

@@ -18,7 +18,7 @@ from clrough.model import Model
 from clrough.report import write_report
 from clrough.results import theory
 from clrough.simulate import simulate
-from clrough.surface import WhiteNoise
+from clrough.model import WhiteNoise
 
 FIGURES = [f"fig{i}" for i in range(1, 11)]
 

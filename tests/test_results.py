@@ -8,7 +8,7 @@ from clrough.cli import main
 from clrough.evt import MaxGaussian
 from clrough.model import Model
 from clrough.simulate import simulate
-from clrough.surface import WhiteNoise
+from clrough.model import WhiteNoise
 
 
 def test_white_noise_follows_evt_exactly(device):

@@ -5,7 +5,8 @@ import pytest
 from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import METHODS, SlabMax, Tiling, Work, make_scanner, scan, scan_reference
-from clrough.surface import SurfaceGenerator, WhiteNoise
+from clrough.model import WhiteNoise
+from clrough.surface import SurfaceGenerator
 
 RNG = np.random.default_rng(20261213)
 

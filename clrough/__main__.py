@@ -1,0 +1,8 @@
+"""``python -m clrough``: the ``clrough`` command."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
