@@ -56,14 +56,18 @@ class Component(Protocol):
 @dataclass(frozen=True)
 class Outputs:
     """What a run keeps on the host: d0 (float32) and the contact (2 int32) of every draw and
-    position, and with ``keep_surfaces`` both surfaces' heights (float32) of every draw."""
+    position; with ``tilt`` also the tilted slider's height, two angles (float32), three
+    supports (int32 pairs) and their count (int8); with ``keep_surfaces`` both surfaces'
+    heights (float32) of every draw."""
 
     draws: int
     keep_surfaces: bool = False
+    tilt: bool = False
 
     def footprint(self, grid: Grid, rows: int) -> Footprint:
         """Host bytes of all draws' outputs (the same for any ``rows``)."""
-        traces = self.draws * grid.positions * (FLOAT32 + 2 * FLOAT32)
+        per_position = 3 * FLOAT32 + (3 * FLOAT32 + 6 * FLOAT32 + 1 if self.tilt else 0)
+        traces = self.draws * grid.positions * per_position
         points = sum(ny * nx for ny, nx in (grid.slider_shape, grid.track_shape))
         return Footprint(host=traces + (self.draws * FLOAT32 * points if self.keep_surfaces
                                         else 0))
@@ -99,7 +103,7 @@ class Plan:
 
 
 def make_plan(grid: Grid, source: Source, components: Sequence[Component], device: Device,
-              max_memory: float | None = None) -> Plan:
+              max_memory: float | None = None, whole: bool = False) -> Plan:
     """Plan a run; refuse it (ParameterError) if no slab height fits.
 
     Parameters
@@ -114,6 +118,9 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     max_memory : float, optional
         Budget in bytes; default 80 % of the memory available now (host and, for a GPU,
         device memory each).
+    whole : bool
+        One slab of all rows, or a refusal (the tilting slider needs the whole slider at
+        once).
     """
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss
@@ -133,12 +140,13 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     Ls, nx = grid.Ls, grid.track_shape[1]
     target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
                  * MIN_SLAB_ROWS)
-    if source.streamed and not (target >= Ls and fits(Ls)):
+    sliced = source.streamed and not whole
+    if sliced and not (target >= Ls and fits(Ls)):
         rows = _tallest(lambda r: r <= target and fits(r), Ls)
     else:
-        rows = Ls
+        rows = Ls if fits(Ls) else None
     if rows is None:
-        _refuse(peak(min(Ls, MIN_SLAB_ROWS)), budget, shared, device)
+        _refuse(peak(min(Ls, MIN_SLAB_ROWS) if sliced else Ls), budget, shared, device)
     need = peak(rows)
     slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
     return Plan(slab_rows=rows, slabs=slabs, host_bytes=need.host, device_bytes=need.device,

@@ -44,7 +44,9 @@ def test_dimensionless_units(alpha, b, L_tilde):
     assert m.grid.positions == 4 * m.grid.Ls + 1
 
 
-def test_physics_md_checkpoints():
+# The worked example of docs/conventions.md, "The grid" (alpha = 4, b = 0.46, L_tilde = 1389),
+# and delta_z of the paper's Fig. 6 case.
+def test_conventions_checkpoints():
     m = Model.from_dimensionless(4.0, 0.46, 1389)
     assert m.psd.lambda0 * m.psd.ks == pytest.approx(1.0145, abs=1e-4)
     assert round(m.L_over_dx_max) == 16909  # the paper's count at dx = 1/(12 ks)

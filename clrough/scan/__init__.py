@@ -16,6 +16,10 @@ d0 and contacts, bit for bit:
   slider tiles against the best exact pair so far; only tiles whose bound reaches it (ties
   kept) are evaluated exactly.
 
+A slider free to tilt (``slider_dof = "tilt"``, :class:`TiltScan`, ``tilt.py``) rests on one
+to three points instead: its load point's height, by a linear program per position bounded by
+the pruned scan's tables.
+
 :func:`scan_reference` is the plain numpy twin that every fast path is tested against.
 """
 
@@ -31,21 +35,34 @@ from .base import MAX_ABS_HEIGHT, Scan, ScanResult, Work, check_shapes
 from .brute import BruteScan
 from .pruned import PrunedScan, Tables, Tiling
 from .reference import scan_reference
-from .slabs import SlabMax
+from .slabs import SlabMax, WholeSlab
+from .tilt import TiltResult, TiltScan, tilt_reference
 
 STRATEGIES: dict[str, type[Scan]] = {"pruned": PrunedScan, "brute": BruteScan}
 METHODS = tuple(STRATEGIES)
+SLIDER_DOFS = ("fixed", "tilt")  # the slider's degrees of freedom besides z
 
-__all__ = ["MAX_ABS_HEIGHT", "METHODS", "STRATEGIES", "BruteScan", "PrunedScan", "Scan",
-           "ScanResult", "SlabMax", "Tables", "Tiling", "Work", "check_shapes", "make_scanner",
-           "scan", "scan_reference"]
+__all__ = ["MAX_ABS_HEIGHT", "METHODS", "SLIDER_DOFS", "STRATEGIES", "BruteScan",
+           "PrunedScan", "Scan", "ScanResult", "SlabMax", "Tables", "TiltResult", "TiltScan",
+           "Tiling", "WholeSlab", "Work", "check_shapes", "make_scanner", "scan",
+           "scan_reference", "tilt_reference"]
 
 
-def make_scanner(device: Device, method: str = "pruned", **options) -> Scan:
-    """The scan strategy ``method`` (one of :data:`METHODS`) on ``device``; ``options`` go
-    to its class (for ``pruned``: a :class:`Tiling` or its fields)."""
+def make_scanner(device: Device, method: str = "pruned", slider_dof: str = "fixed",
+                 **options) -> Scan:
+    """The scan strategy on ``device``: ``method`` (one of :data:`METHODS`) for the fixed
+    slider, :class:`TiltScan` for ``slider_dof = "tilt"`` (its fixed d0 by the pruned scan);
+    ``options`` go to the class (``pruned``: a :class:`Tiling` or its fields; ``tilt``:
+    ``load_point``)."""
     if method not in STRATEGIES:
         raise ParameterError("--scan", f"one of {', '.join(METHODS)}", method)
+    if slider_dof not in SLIDER_DOFS:
+        raise ParameterError("--slider-dof", f"one of {', '.join(SLIDER_DOFS)}", slider_dof)
+    if slider_dof == "tilt":
+        if method != "pruned":
+            raise ParameterError("--scan", "pruned with --slider-dof tilt (its tables bound "
+                                 "the tilted search)", method)
+        return TiltScan(device, **options)
     return STRATEGIES[method](device, **options)
 
 

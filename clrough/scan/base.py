@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
+import dataclasses
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
@@ -76,6 +77,11 @@ class ScanResult:
     contacts: np.ndarray
     work: Work
 
+    def scaled(self, height: float, slope: float) -> ScanResult:
+        """The result with heights times ``height`` (slopes, which it has none of, times
+        ``slope``): e.g. in units of Rq*."""
+        return dataclasses.replace(self, d0=self.d0 * np.float32(height))
+
 
 class Buffers:
     """Device buffers by name, reused across calls while large enough: later slabs and draws
@@ -102,8 +108,10 @@ class Buffers:
 
 def typed_kernel(program: cl.Program, name: str, arg_types: str) -> cl.Kernel:
     """Kernel ``name`` with its scalar argument types declared once: ``arg_types`` has one
-    letter per argument, ``b`` a buffer, ``i`` int32, ``u`` uint32, ``l`` int64, ``f`` float32."""
-    kinds = {"b": None, "i": np.int32, "u": np.uint32, "l": np.int64, "f": np.float32}
+    letter per argument, ``b`` a buffer, ``i`` int32, ``u`` uint32, ``l`` int64, ``f`` float32,
+    ``d`` float64."""
+    kinds = {"b": None, "i": np.int32, "u": np.uint32, "l": np.int64, "f": np.float32,
+             "d": np.float64}
     kernel = cl.Kernel(program, name)
     kernel.set_scalar_arg_dtypes([kinds[c] for c in arg_types])
     return kernel
@@ -134,6 +142,11 @@ class Scan(ABC):
         d0, contacts, exact_pairs, tiles = self._scan(track, slider, npos, prior)
         work = Work(exact_pairs, npos * slider.shape[0] * slider.shape[1], tiles)
         return ScanResult(d0.get(), contacts.get(), work)
+
+    def slabs(self, npos: int):
+        """The accumulator of a draw's slabs of rows (:class:`~clrough.scan.SlabMax`)."""
+        from .slabs import SlabMax  # slabs.py builds on this module
+        return SlabMax(self, npos)
 
     def footprint(self, grid: Grid, rows: int) -> Footprint:
         """Memory of the scan's buffers for a slab of ``rows`` rows of ``grid``."""

@@ -189,15 +189,20 @@ class PrunedScan(Scan):
         nr, n = z.shape
         self._launch(kernel, (_cdiv(n, width), nr), z.data, n, nr, width, out.data)
 
+    def _table_arrays(self, ny, Ls, nx):
+        """The device arrays of the slab's :class:`Tables` (by name) and of its anchors, on
+        this scanner's buffers: after a scan of that shape they hold its tables."""
+        tables = Tables.of(self.tiling, ny, Ls, nx)
+        arrays = {name: self.buffers.array(name, shape, np.float32)
+                  for name, shape in tables.shapes.items()}
+        return arrays, self.buffers.array("anchors", (tables.anchors, 2), np.int32)
+
     def _tables(self, track, slider, bad):
         """The slab's :class:`Tables` on the device (and anchors). Counts the out-of-range
         heights of (slider, track) into device int32 ``bad``: the first pass over each
         surface counts them; passes over tables derived from it add nothing."""
         (ny, Ls), nx = slider.shape, track.shape[1]
-        tables = Tables.of(self.tiling, ny, Ls, nx)
-        t = {name: self.buffers.array(name, shape, np.float32)
-             for name, shape in tables.shapes.items()}
-        anchors = self.buffers.array("anchors", (tables.anchors, 2), np.int32)
+        t, anchors = self._table_arrays(ny, Ls, nx)
         tiling = self.tiling
         _, (ncx, ncy), (nsx, nsy) = tiling.counts(ny, Ls)
         (_, fine_y), (_, coarse_y), (super_x, super_y) = (tiling.fine, tiling.coarse,

@@ -34,3 +34,17 @@ class SlabMax:
     def result(self) -> ScanResult:
         """The slabs so far as one scan's result."""
         return ScanResult(self.d0, self.contacts, self.work)
+
+
+class WholeSlab:
+    """The accumulator of a strategy that scans the whole slider at once (the tilted
+    slider): one slab, rows 0 .. ny - 1."""
+
+    def __init__(self, scanner: Scan, npos: int):
+        self.scanner, self.npos = scanner, npos
+        self.result = None
+
+    def add(self, track: cl_array.Array, slider: cl_array.Array, y0: int) -> None:
+        if y0 != 0 or self.result is not None:
+            raise RuntimeError(f"{self.scanner.method}: the whole slider in one slab only")
+        self.result = self.scanner(track, slider)

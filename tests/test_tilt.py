@@ -1,0 +1,171 @@
+"""The tilting slider (clrough.scan.tilt): the kernel against the dense linear program, a
+brute force over triangles, and the properties of the rest position."""
+
+import itertools
+
+import numpy as np
+import pyopencl.array as cl_array
+import pytest
+
+from clrough.errors import ParameterError
+from clrough.model import Model
+from clrough.scan import scan_reference
+from clrough.scan.tilt import TOL_REL, TiltScan, load_point_indices, tilt_reference
+from clrough.surface import SurfaceGenerator
+
+RNG = np.random.default_rng(20261215)
+
+
+def tilt(device, track, slider, load_point=(0.5, 0.5)):
+    put = [cl_array.to_device(device.queue, np.ascontiguousarray(a, np.float32))
+           for a in (track, slider)]
+    return TiltScan(device, load_point)(*put)
+
+
+def flat_supports(result, Ls):
+    return [tuple(j * Ls + i for i, j in s if i >= 0) for s in result.supports]
+
+
+def assert_rest_position(track, slider, result, load_point):
+    """The plane is above every point (to tol), touches its supports, holds the load point
+    inside their hull, and the load point is no higher than the fixed slider's d0."""
+    ny, Ls = slider.shape
+    px, py = load_point_indices(load_point, ny, Ls)
+    tol = TOL_REL * float(np.abs(track).max() + np.abs(slider).max())
+    j, i = np.mgrid[:ny, :Ls]
+    for u in range(track.shape[1] - Ls + 1):
+        D = (track[:, u:u + Ls] - slider).astype(np.float64)
+        a, b = result.slopes[u]
+        P = result.d_tilt[u] + a * (i - px) + b * (j - py)
+        assert (D - P).max() <= 2 * tol, u
+        count = result.support_count[u]
+        sup = result.supports[u, :count]
+        assert 1 <= count <= 3 and (result.supports[u, count:] == -1).all()
+        assert np.allclose(D[sup[:, 1], sup[:, 0]], P[sup[:, 1], sup[:, 0]], atol=2 * tol)
+        assert result.d_tilt[u] <= float(result.d0[u]) + 2 * tol
+        # the load point is a convex combination of the supports
+        A = np.vstack([sup.T.astype(float), np.ones(count)])
+        w, *_ = np.linalg.lstsq(A, [px, py, 1.0], rcond=None)
+        assert np.allclose(A @ w, [px, py, 1.0], atol=1e-9) and (w > -1e-9).all()
+
+
+@pytest.mark.parametrize("ny, Ls, nx", [(2, 2, 5), (5, 5, 20), (12, 12, 40), (9, 31, 60),
+                                        (16, 7, 300), (20, 20, 80)])
+@pytest.mark.parametrize("load_point", [(0.5, 0.5), (0.3, 0.8), (1.0, 0.25)])
+def test_tilt_equals_the_dense_linear_program(device, ny, Ls, nx, load_point):
+    """Same height (to rounding) and same supports as HiGHS on the dense program, on
+    Gaussian heights; 16 x 7 x 300 spans several groups of 16 and runs of positions."""
+    track = RNG.standard_normal((ny, nx)).astype(np.float32)
+    slider = RNG.standard_normal((ny, Ls)).astype(np.float32)
+    result = tilt(device, track, slider, load_point)
+    ref = tilt_reference(track, slider, load_point)
+    scale = np.abs(track).max() + np.abs(slider).max()
+    assert np.abs(result.d_tilt - ref["d_tilt"]).max() <= 1e-7 * scale
+    assert flat_supports(result, Ls) == ref["supports"]
+    assert_rest_position(track, slider, result, load_point)
+
+
+def best_triangle(D, px, py):
+    """Brute force: the highest value at the load point over every point, segment and
+    triangle of slider points that holds it (the dual's basic solutions)."""
+    ny, Ls = D.shape
+    points = [(i, j) for j in range(ny) for i in range(Ls)]
+    best = -np.inf
+    for k in (1, 2, 3):
+        for combo in itertools.combinations(points, k):
+            A = np.vstack([np.array(combo, float).T, np.ones(k)])
+            w, *_ = np.linalg.lstsq(A, [px, py, 1.0], rcond=None)
+            if np.allclose(A @ w, [px, py, 1.0], atol=1e-12) and (w >= -1e-12).all():
+                best = max(best, sum(wk * D[j, i] for wk, (i, j) in zip(w, combo)))
+    return best
+
+
+@pytest.mark.parametrize("load_point", [(0.5, 0.5), (0.0, 0.0), (0.4, 1.0)])
+def test_tilt_equals_brute_force_over_triangles(device, load_point):
+    ny, Ls = 3, 4
+    track = RNG.standard_normal((ny, 10)).astype(np.float32)
+    slider = RNG.standard_normal((ny, Ls)).astype(np.float32)
+    result = tilt(device, track, slider, load_point)
+    px, py = load_point_indices(load_point, ny, Ls)
+    for u in range(7):
+        D = (track[:, u:u + Ls] - slider).astype(np.float64)
+        assert result.d_tilt[u] == pytest.approx(best_triangle(D, px, py), abs=1e-12)
+
+
+def test_load_point_at_a_corner_rests_on_that_point(device):
+    """Loaded at a corner point, the slider tilts away from every other point: it rests on
+    that point alone, at its own D."""
+    track = RNG.standard_normal((6, 30)).astype(np.float32)
+    slider = RNG.standard_normal((6, 6)).astype(np.float32)
+    result = tilt(device, track, slider, (0.0, 0.0))
+    assert (result.support_count == 1).all() and (result.supports[:, 0] == 0).all()
+    D00 = (track[0, :25] - slider[0, 0]).astype(np.float64)
+    assert np.array_equal(result.d_tilt, D00)
+
+
+def test_flat_surfaces_keep_the_starting_triangle(device):
+    """A flat D: every plane through it is a rest position; the answer is the level plane
+    and the starting corners of positive weight (the centre lies on their diagonal)."""
+    result = tilt(device, np.full((8, 30), 1.5), np.full((8, 8), 0.5))
+    assert (result.d_tilt == 1.0).all() and (result.slopes == 0).all()
+    assert (result.support_count == 2).all()
+    assert (result.supports[:, :2] == [[0, 0], [7, 7]]).all()
+
+
+def test_integer_heights_ties(device):
+    """Many exact ties (integer heights): the same height as the dense program, and a valid
+    rest position whatever supports the ties allow."""
+    track = RNG.integers(-3, 4, (10, 70)).astype(np.float32)
+    slider = RNG.integers(-3, 4, (10, 10)).astype(np.float32)
+    result = tilt(device, track, slider)
+    ref = tilt_reference(track, slider)
+    assert np.abs(result.d_tilt - ref["d_tilt"]).max() <= 1e-9
+    assert_rest_position(track, slider, result, (0.5, 0.5))
+
+
+def test_fixed_part_is_the_pruned_scan(device):
+    track = RNG.standard_normal((15, 90)).astype(np.float32)
+    slider = RNG.standard_normal((15, 15)).astype(np.float32)
+    result = tilt(device, track, slider)
+    ref_d0, ref_at = scan_reference(track, slider, contacts=True)
+    assert np.array_equal(result.d0.view(np.uint32), ref_d0.view(np.uint32))
+    assert np.array_equal(result.contacts, ref_at)
+
+
+def test_repeatable(device):
+    track = RNG.integers(-2, 3, (12, 200)).astype(np.float32)
+    slider = RNG.integers(-2, 3, (12, 12)).astype(np.float32)
+    first, second = tilt(device, track, slider), tilt(device, track, slider)
+    assert np.array_equal(first.d_tilt, second.d_tilt)
+    assert np.array_equal(first.supports, second.supports)
+
+
+@pytest.mark.slow
+def test_tilt_on_correlated_surfaces(device):
+    """Generated self-affine surfaces (L~ = 8, Ls = 96): the dense program on the first 60
+    positions, and the rest-position properties on all."""
+    model = Model.from_dimensionless(4.0, 0.46, 8)
+    gen = SurfaceGenerator(device, model)
+    track, slider = gen.track(2, 0), gen.slider(2, 0)
+    result = TiltScan(device)(track, slider)
+    t, s = track.get(), slider.get()
+    ref = tilt_reference(t[:, :model.grid.Ls + 59], s)
+    scale = np.abs(t).max() + np.abs(s).max()
+    assert np.abs(result.d_tilt[:60] - ref["d_tilt"]).max() <= 1e-7 * scale
+    assert flat_supports(result, model.grid.Ls)[:60] == ref["supports"]
+    assert_rest_position(t, s, result, (0.5, 0.5))
+    assert (result.d_tilt < result.d0).mean() > 0.9
+
+
+@pytest.mark.parametrize("shape", [(1, 5), (5, 1)])
+def test_tilt_needs_two_rows_and_columns(device, shape):
+    with pytest.raises(ParameterError) as err:
+        tilt(device, np.zeros((shape[0], 20)), np.zeros(shape))
+    assert err.value.name == "slider"
+
+
+@pytest.mark.parametrize("load_point", [(1.2, 0.5), (0.5, -0.1), (np.nan, 0.5)])
+def test_load_point_outside_the_slider_is_refused(device, load_point):
+    with pytest.raises(ParameterError) as err:
+        load_point_indices(load_point, 10, 10)
+    assert err.value.name == "--load-point"
