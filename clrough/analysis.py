@@ -359,6 +359,48 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
     }
 
 
+def analyze_tilt(d_tilt: ArrayLike, angles: ArrayLike, support_count: ArrayLike, dU: float,
+                 bins: int | ArrayLike = 60, nperseg: int | None = None) -> dict:
+    """Statistics of a tilted slider's traces, as a JSON-serialisable dict.
+
+    Parameters
+    ----------
+    d_tilt : array (draws, positions)
+        The load point's rest height, units of Rq*.
+    angles : array (draws, positions, 2)
+        Tilt slopes along x and y, units of Rq*/lambda0.
+    support_count : array (draws, positions)
+        Points the slider rests on (1, 2 or 3).
+    dU : float
+        Step of ``u_tilde`` (lambda0).
+
+    Returns
+    -------
+    dict
+        ``moments``, ``pdf`` and ``psd`` (k, S, m0..m2) of d_tilt as :func:`analyze` gives
+        them for d0; ``angles``: per axis ``x``/``y`` the moments over draws and the pooled
+        pdf; ``support_fractions``: the fraction of positions resting on 1, 2 and 3 points.
+    """
+    d_tilt = _check_d0(d_tilt)
+    centres, density, error = pooled_pdf(d_tilt, bins)
+    est = psd(d_tilt, dU, nperseg)
+    moms = spectral_moments(est.k, est.S)
+    angles = np.asarray(angles, dtype=float)
+    counts = np.bincount(np.asarray(support_count).ravel(), minlength=4)[1:4]
+    return {
+        "moments": moments(d_tilt),
+        "pdf": {"centres": centres.tolist(), "density": density.tolist(),
+                "error": error.tolist()},
+        "psd": {"k": est.k.tolist(), "S": est.S.tolist(), "dk": est.dk,
+                **{m: moms[m] for m in ("m0", "m1", "m2")}},
+        "angles": {axis: {"moments": moments(angles[..., n]),
+                          "pdf": dict(zip(("centres", "density", "error"),
+                                          (v.tolist() for v in pooled_pdf(angles[..., n], bins))))}
+                   for n, axis in enumerate("xy")},
+        "support_fractions": {str(k): float(c / counts.sum()) for k, c in zip((1, 2, 3), counts)},
+    }
+
+
 def _laws(b: float | None, L_tilde: float | None, delta_z: float | None) -> dict[str, float]:
     laws = {}
     if b is not None and L_tilde is not None:

@@ -18,6 +18,10 @@ from .errors import ParameterError
 from .io import verify_folder
 
 MOMENTS = ("mean", "std", "skew")
+TILT_FILES = {"d_tilt": ((), np.float32), "tilt_angles": ((2,), np.float32),
+              "supports": ((3, 2), np.int32), "support_count": ((), np.int8)}
+"""The tilted slider's arrays (``<name>.npy``): trailing shape after (draws, positions),
+dtype; see :mod:`clrough.simulate`."""
 RUN_HINT = ("a folder written by `clrough simulate` (with summary.json, d0.npy and "
             "manifest.json)")
 
@@ -34,11 +38,14 @@ class Case:
         The ``summary.json`` content (for a store's case, recomputed over its draws).
     contacts : numpy.ndarray or None
         int32 ``(draws, positions, 2)``: slider indices (i, j) of each contact point.
+    tilt : dict or None
+        With a slider free to tilt: its arrays by name (:data:`TILT_FILES`).
     """
 
     d0: np.ndarray
     summary: dict
     contacts: np.ndarray | None = None
+    tilt: dict[str, np.ndarray] | None = None
 
     @classmethod
     def read(cls, path: str | Path) -> Case:
@@ -46,7 +53,8 @@ class Case:
         path = Path(path)
         if not path.is_dir():
             raise ParameterError("DIR", RUN_HINT, str(path))
-        verify_folder(path, ["summary.json", "d0.npy", "contacts.npy"])
+        verify_folder(path, ["summary.json", "d0.npy", "contacts.npy",
+                             *(f"{name}.npy" for name in TILT_FILES)])
         try:
             summary = json.loads((path / "summary.json").read_text())
             shape = (summary["params"]["draws"], summary["grid"]["positions"])
@@ -62,7 +70,8 @@ class Case:
             if contacts.shape != (*shape, 2):
                 raise ParameterError("contacts.npy", f"of shape {(*shape, 2)}",
                                      str(path / "contacts.npy"))
-        return cls(d0=d0, summary=summary, contacts=contacts)
+        tilt = _read_tilt(path, shape) if "tilt" in summary else None
+        return cls(d0=d0, summary=summary, contacts=contacts, tilt=tilt)
 
     @property
     def params(self) -> dict:
@@ -126,6 +135,11 @@ class Case:
         return np.arange(self.d0.shape[1]) * self.dU
 
     @property
+    def slider_dof(self) -> str:
+        """``fixed`` (the paper's slider) or ``tilt``."""
+        return self.params.get("slider_dof", "fixed")
+
+    @property
     def draws(self) -> int:
         """Number of draws (traces)."""
         return self.d0.shape[0]
@@ -144,3 +158,16 @@ def _load(path: Path, allowed: str) -> np.ndarray:
         return np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:
         raise ParameterError(path.name, allowed, str(path)) from exc
+
+
+def _read_tilt(path: Path, shape: tuple[int, int]) -> dict[str, np.ndarray]:
+    """The tilted slider's arrays of a run folder, each checked for its shape and dtype."""
+    tilt = {}
+    for name, (tail, dtype) in TILT_FILES.items():
+        file = path / f"{name}.npy"
+        allowed = f"a {np.dtype(dtype).name} array of shape {(*shape, *tail)}"
+        array = _load(file, allowed)
+        if array.dtype != dtype or array.shape != (*shape, *tail):
+            raise ParameterError(file.name, allowed, str(file))
+        tilt[name] = array
+    return tilt

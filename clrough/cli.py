@@ -56,6 +56,17 @@ def _case(text: str) -> tuple[float, float, float]:
     return values
 
 
+def _load_point(text: str) -> tuple[float, float]:
+    """``(x, y)`` from 'X,Y'."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: two numbers X,Y in [0, 1]")
+    return values
+
+
 def parse_memory(text: str) -> float:
     """Bytes from '12G', '800M', '2.5GiB' or a plain number of bytes."""
     units = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -76,7 +87,8 @@ def _simulate(args):
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
     sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
                      scan=args.scan, max_memory=args.max_memory,
-                     keep_surfaces=args.save_surfaces)
+                     keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
+                     load_point=args.load_point)
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
@@ -92,6 +104,11 @@ def _simulate(args):
               f"skew {s['skew']['value']:.4f} (d0 / Rq*); device {s['device']['name']}, "
               f"fft {s['fft_backend']}, scan {s['scan_method']}, "
               f"{s['timings']['total_s']:.2f} s")
+        if "tilt" in s:
+            t = s["tilt"]
+            print(f"tilted slider: mean {t['mean']['value']:.4f} std {t['std']['value']:.4f} "
+                  f"skew {t['skew']['value']:.4f} (d_tilt / Rq*); resting on 1, 2, 3 points: "
+                  + ", ".join(f"{100 * f:.1f} %" for f in t["support_fractions"].values()))
 
 
 def _evt(args):
@@ -187,7 +204,7 @@ def _verbosity_options() -> argparse.ArgumentParser:
 def parser() -> argparse.ArgumentParser:
     """The ``clrough`` argument parser."""
     from .fft import BACKENDS
-    from .scan import METHODS
+    from .scan import METHODS, SLIDER_DOFS
     common = _verbosity_options()
     p = argparse.ArgumentParser(
         prog="clrough", parents=[common], formatter_class=_HelpFormatter,
@@ -229,6 +246,13 @@ def parser() -> argparse.ArgumentParser:
                    help="FFT backend (default: vkfft on a GPU if installed, else scipy)")
     s.add_argument("--scan", default="pruned", metavar="{" + ",".join(METHODS) + "}",
                    help="scan method; all exact and identical")
+    s.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
+                   help="fixed: the paper's slider (z only); tilt: also free to tilt, resting "
+                        "on 1-3 points (writes d_tilt.npy, tilt_angles.npy, supports.npy, "
+                        "support_count.npy)")
+    s.add_argument("--load-point", type=_load_point, default=(0.5, 0.5), metavar="X,Y",
+                   help="with --slider-dof tilt: the load point, fractions of the slider side "
+                        "from its corner (i, j) = (0, 0)")
     s.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (.npy)")
     s.add_argument("--max-memory", type=parse_memory,

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import analyze
+from .analysis import analyze, analyze_tilt
 from .case import MOMENTS, Case
 from .errors import ParameterError
-from .evt import format_table, predictions
+from .evt import OrderStatistic, format_table, predictions
 from .io import save_json, write_bytes
 from .store import cases
 
@@ -72,7 +72,26 @@ def analyze_case(case: Case) -> dict:
                                      for name, row in result["theory"].items()}
     result["run"] = {k: case.summary[k] for k in ("params", "N", "delta_z", "device",
                                                   "fft_backend", "scan_method", "version")}
+    if case.tilt is not None:
+        result["tilt"] = analyze_tilt_case(case)
     return result
+
+
+TILT_RANKS = (1, 2, 3)
+
+
+def analyze_tilt_case(case: Case) -> dict:
+    """:func:`clrough.analysis.analyze_tilt` of a tilted case, with the mean, std and skew
+    of the k-th highest of the case's N independent points (``OrderStatistic``, k = 1, 2, 3:
+    the scale an extreme-value argument offers for d_tilt) and their relative differences."""
+    tilt = analyze_tilt(case.tilt["d_tilt"], case.tilt["tilt_angles"],
+                        case.tilt["support_count"], case.dU)
+    measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
+    tilt["theory"] = {f"k = {k} highest": OrderStatistic(case.N, k).summary()
+                      for k in TILT_RANKS if k <= case.N}
+    tilt["relative_difference"] = {name: relative_difference(row, measured)
+                                   for name, row in tilt["theory"].items()}
+    return tilt
 
 
 def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None) -> dict:
@@ -98,9 +117,17 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None)
 
 
 def comparison_table(result: dict) -> str:
-    """The simulation against every theory, as text."""
+    """The simulation against every theory, as text (and the tilted slider against the top
+    order statistics, when the case has one)."""
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
-    return format_table(result["theory"], measured)
+    table = format_table(result["theory"], measured)
+    if "tilt" not in result:
+        return table
+    tilt = result["tilt"]
+    measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
+    fractions = ", ".join(f"{100 * f:.1f} %" for f in tilt["support_fractions"].values())
+    return (f"{table}\n\ntilted slider (d_tilt / Rq*; resting on 1, 2, 3 points: {fractions})\n"
+            + format_table(tilt["theory"], measured))
 
 
 SUMMARY_COLUMNS = [

@@ -4,11 +4,19 @@ A run folder, written whole by :meth:`Run.write` and read by :meth:`clrough.case
 
 - ``d0.npy``: float32 d0_tilde = d0 / (sqrt(2) Rq), shape (draws, positions);
 - ``contacts.npy``: int32 slider indices (i, j) of the contact point, (draws, positions, 2);
+- with a slider free to tilt (``slider_dof = "tilt"``, see :mod:`clrough.scan.tilt`):
+  ``d_tilt.npy`` (float32 (draws, positions): the load point's rest height over Rq*),
+  ``tilt_angles.npy`` (float32 (draws, positions, 2): the slopes along x and y in units of
+  Rq*/lambda0; times ``tilt.rq_star_over_lambda0`` of the summary they are radians),
+  ``supports.npy`` (int32 (draws, positions, 3, 2): slider indices (i, j) of the supporting
+  points, -1 past their count) and ``support_count.npy`` (int8 (draws, positions): 1 to 3);
 - ``summary.json``: parameters, grid, statistics, device, FFT backend, scan method and the
   pairs it evaluated, memory plan, timings;
 - ``slider_XXXX.npy``, ``track_XXXX.npy`` with ``--save-surfaces``;
 - ``manifest.json``: the SHA-256 of each of those files.
 """
+
+from __future__ import annotations
 
 import json
 import time
@@ -20,12 +28,14 @@ from tqdm import tqdm
 
 from . import __version__
 from .analysis import moments
-from .case import Case
+from .case import TILT_FILES, Case
 from .device import Device
 from .errors import ParameterError
 from .io import MANIFEST, write_folder
+from .model import SurfaceModel
 from .plan import Outputs, make_plan
-from .scan import ScanResult, SlabMax, Work, make_scanner
+from .scan import ScanResult, Work, make_scanner
+from .scan.tilt import CENTRE, TiltResult
 from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator
 
 SCHEMA_VERSION = 1
@@ -33,21 +43,27 @@ SCHEMA_VERSION = 1
 
 @dataclass
 class Run:
-    """The d0_tilde traces (float32, (draws, positions)) and the summary of a run."""
+    """The d0_tilde traces (float32, (draws, positions)) and the summary of a run.
+
+    ``tilt``: with a slider free to tilt, its arrays by file stem (``d_tilt``,
+    ``tilt_angles``, ``supports``, ``support_count``; see the module docstring).
+    """
 
     d0: np.ndarray
     summary: dict
     surfaces: list = field(default_factory=list)
-    contacts: np.ndarray = None  # int32 (draws, positions, 2): slider indices (i, j) of d0
+    contacts: np.ndarray | None = None  # int32 (draws, positions, 2): slider (i, j) of d0
+    tilt: dict[str, np.ndarray] | None = None
 
     @property
-    def case(self):
+    def case(self) -> Case:
         """The run as a :class:`clrough.case.Case`: what ``Case.read`` gives of its folder."""
-        return Case(d0=self.d0, summary=self.summary, contacts=self.contacts)
+        return Case(d0=self.d0, summary=self.summary, contacts=self.contacts, tilt=self.tilt)
 
-    def write(self, out, overwrite=False):
+    def write(self, out: str | Path, overwrite: bool = False) -> None:
         """Write the run folder ``out`` whole (``clrough.io.write_folder``): ``d0.npy``,
-        ``contacts.npy``, surfaces if kept, ``summary.json`` and their ``manifest.json``.
+        ``contacts.npy``, the tilt arrays, surfaces if kept, ``summary.json`` and their
+        ``manifest.json``.
 
         An existing ``out`` is replaced only as :func:`check_run_folder` allows.
         """
@@ -55,6 +71,8 @@ class Run:
         files = {"d0.npy": self.d0, "summary.json": self.summary}
         if self.contacts is not None:
             files["contacts.npy"] = self.contacts
+        for name, array in (self.tilt or {}).items():
+            files[f"{name}.npy"] = array
         for draw, (slider, track) in enumerate(self.surfaces):
             files[f"slider_{draw:04d}.npy"], files[f"track_{draw:04d}.npy"] = slider, track
         write_folder(out, files)
@@ -106,55 +124,70 @@ class Simulation:
         Memory budget in bytes (default: 80 % of what is available).
     keep_surfaces : bool
         Keep each draw's (slider, track) heights (host float32) in ``Run.surfaces``.
+    slider_dof : {"fixed", "tilt"}
+        The paper's slider (translation along z only), or one also free to tilt
+        (:mod:`clrough.scan.tilt`; the whole slider is scanned in one slab).
+    load_point : (float, float)
+        With ``tilt``: the load point as fractions of the slider's extent along (x, y).
     """
 
-    def __init__(self, model, draws=1, device=None, fft=None, scan="pruned", max_memory=None,
-                 keep_surfaces=False):
+    def __init__(self, model: SurfaceModel, draws: int = 1, device: Device | str | None = None,
+                 fft: str | None = None, scan: str = "pruned", max_memory: float | None = None,
+                 keep_surfaces: bool = False, slider_dof: str = "fixed",
+                 load_point: tuple[float, float] = CENTRE):
         if not (isinstance(draws, (int, np.integer)) and draws >= 1):
             raise ParameterError("draws", "an integer >= 1", draws)
         self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
         self.device = device if isinstance(device, Device) else Device(device)
+        self.tilt = slider_dof == "tilt"
+        options = {"load_point": load_point} if self.tilt else {}
+        self.scanner = make_scanner(self.device, scan, slider_dof, **options)
         self.generator = SurfaceGenerator(self.device, model, fft)
-        self.scanner = make_scanner(self.device, scan)
         self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
         self.plan = make_plan(
             model.grid, self.generator,
-            [self.slab_buffers, self.scanner, Outputs(self.draws, keep_surfaces)], self.device,
-            max_memory)
+            [self.slab_buffers, self.scanner, Outputs(self.draws, keep_surfaces, self.tilt)],
+            self.device, max_memory, whole=self.tilt)
 
-    def params(self, seed):
+    def params(self, seed: int) -> dict:
         """The ``params`` that a run of ``seed`` records in ``summary.json``."""
-        return self.model.params(self.draws, seed)
+        params = self.model.params(self.draws, seed)
+        if self.tilt:
+            params.update(slider_dof="tilt", load_point=list(self.scanner.load_point))
+        return params
 
-    def run(self, seed=0, progress=False):
+    def run(self, seed: int = 0, progress: bool = False) -> Run:
         """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""
         grid = self.model.grid
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
-        surfaces, timings = [], {"generate_s": 0.0, "scan_s": 0.0}
-        work = Work()
+        tilt = _tilt_arrays(self.draws, grid.positions) if self.tilt else None
+        surfaces, timings, work = [], {"generate_s": 0.0, "scan_s": 0.0}, Work()
         start = time.perf_counter()
-        for draw in tqdm(range(self.draws), desc="draws", unit="draw", disable=not progress):
+        for draw in tqdm(range(self.draws), desc="draws", unit="draw",
+                         disable=None if progress else True):
             result, kept = self.draw(seed, draw, timings)
             d0[draw], contacts[draw], work = result.d0, result.contacts, work + result.work
+            if tilt is not None:
+                for name, values in _tilt_outputs(result).items():
+                    tilt[name][draw] = values
             if kept:
                 surfaces.append(kept)
         timings["total_s"] = time.perf_counter() - start
-        summary = _summary(self.model, self.draws, seed, d0, self.device,
-                           self.generator.fft_name, self.scanner.method, work, self.plan,
-                           timings)
-        return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts)
+        summary = _summary(self, seed, d0, tilt, work, timings)
+        return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts, tilt=tilt)
 
     def draw(self, seed: int, draw: int, timings: dict) -> tuple[ScanResult, tuple | None]:
-        """One draw, generated and scanned slab by slab: its scan result (d0_tilde float32,
-        contacts int32 (positions, 2), work) and, if kept, its (slider, track) heights; adds
-        its times to ``timings``."""
+        """One draw, generated and scanned slab by slab: its scan result in units of Rq*
+        (d0_tilde float32, contacts int32 (positions, 2), work; tilted: also d_tilt and the
+        slopes in Rq*/lambda0) and, if kept, its (slider, track) heights; adds its times to
+        ``timings``."""
         grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
         slider = gen.stream(grid.slider_shape, seed, draw, SLIDER, reuse=True)
         track = gen.stream(grid.track_shape, seed, draw, TRACK, reuse=True)
         timings["generate_s"] += time.perf_counter() - t0
-        slabs = SlabMax(self.scanner, grid.positions)
+        slabs = self.scanner.slabs(grid.positions)
         buffers = self.slab_buffers.arrays(grid, self.plan.slab_rows)
         kept = []
         for y0, y1 in self.plan.slabs:
@@ -169,39 +202,72 @@ class Simulation:
             timings["scan_s"] += time.perf_counter() - t1
             if self.keep_surfaces:
                 kept.append((slider_rows.get(), track_rows.get()))
-        rq_star = np.float32(np.sqrt(2.0) * self.model.Rq)
+        rq_star = np.sqrt(2.0) * self.model.Rq
         surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
-        return ScanResult(slabs.d0 / rq_star, slabs.contacts, slabs.work), surfaces
+        # slopes per grid step in units of Rq*/lambda0
+        return slabs.result.in_units(rq_star, rq_star * grid.dx / self.model.lambda0), surfaces
 
 
-def simulate(model, draws=1, seed=0, device=None, fft=None, scan="pruned", progress=False,
-             keep_surfaces=False, max_memory=None):
+def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
+             device: Device | str | None = None, fft: str | None = None, scan: str = "pruned",
+             progress: bool = False, keep_surfaces: bool = False,
+             max_memory: float | None = None, slider_dof: str = "fixed",
+             load_point: tuple[float, float] = CENTRE) -> Run:
     """Simulate ``draws`` independent (slider, track) pairs of ``model``: a :class:`Run`.
 
     Draw k uses the surfaces (seed, k). See :class:`Simulation` for the other parameters.
     """
-    return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces).run(
-        seed, progress)
+    return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces, slider_dof,
+                      load_point).run(seed, progress)
 
 
-def _summary(model, draws, seed, d0, device, fft_name, scan_method, work, plan, timings):
+def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
+    return {name: np.empty((draws, positions, *tail), dtype)
+            for name, (tail, dtype) in TILT_FILES.items()}
+
+
+def _tilt_outputs(result: TiltResult) -> dict[str, np.ndarray]:
+    return {"d_tilt": result.d_tilt, "tilt_angles": result.slopes,
+            "supports": result.supports, "support_count": result.support_count}
+
+
+def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work: Work,
+             timings: dict) -> dict:
+    model = sim.model
     stats = moments(d0)
     per_draw = [dict(zip(stats["per_draw"], values))
                 for values in zip(*stats["per_draw"].values())]
-    return {
+    summary = {
         "schema_version": SCHEMA_VERSION,
         "version": __version__,
-        "params": model.params(draws, seed),
+        "params": sim.params(seed),
         "grid": model.grid_record(),
         "N": float(model.N),
         "delta_z": model.delta_z,
         "per_draw": per_draw,
         **{k: stats[k] for k in ("mean", "std", "skew")},
-        "device": device.info,
-        "fft_backend": fft_name,
-        "scan_method": scan_method,
+        "device": sim.device.info,
+        "fft_backend": sim.generator.fft_name,
+        "scan_method": sim.scanner.method,
         "scan_pairs": work.exact_pairs,
         "scan_pairs_fraction": work.fraction,
-        "memory_plan": plan.as_dict(),
+        "memory_plan": sim.plan.as_dict(),
         "timings": timings,
     }
+    if tilt is not None:
+        summary["tilt"] = _tilt_summary(tilt, np.sqrt(2.0) * model.Rq / model.lambda0)
+    return summary
+
+
+def _tilt_summary(tilt: dict[str, np.ndarray], rq_star_over_lambda0: float) -> dict:
+    """Statistics of the tilted slider: d_tilt_tilde's moments, the fractions of positions
+    resting on 1, 2 and 3 points, the angles' spread (Rq*/lambda0) and largest size (rad)."""
+    stats = moments(tilt["d_tilt"])
+    counts = np.bincount(tilt["support_count"].ravel(), minlength=4)[1:]
+    angles = tilt["tilt_angles"]
+    return {**{k: stats[k] for k in ("mean", "std", "skew")},
+            "support_fractions": {str(n): float(c / counts.sum()) for n, c in
+                                  zip((1, 2, 3), counts)},
+            "angle_std": [float(a) for a in angles.reshape(-1, 2).std(axis=0)],
+            "rq_star_over_lambda0": float(rq_star_over_lambda0),
+            "max_angle_rad": float(np.abs(angles).max() * rq_star_over_lambda0)}

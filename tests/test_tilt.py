@@ -169,3 +169,69 @@ def test_load_point_outside_the_slider_is_refused(device, load_point):
     with pytest.raises(ParameterError) as err:
         load_point_indices(load_point, 10, 10)
     assert err.value.name == "--load-point"
+
+
+# --- the tilted slider in runs ----------------------------------------------------------
+
+def test_tilted_run_folder_round_trip(device, tmp_path):
+    """A tilted run keeps the fixed run's d0 bit for bit, writes the tilt arrays, reads them
+    back unchanged, and `analyze` reports them against the top order statistics."""
+    from clrough.case import TILT_FILES, Case
+    from clrough.results import analyze_case
+    from clrough.simulate import simulate
+    model = Model.from_dimensionless(4.0, 0.46, 6)
+    fixed = simulate(model, draws=2, seed=4, device=device)
+    tilted = simulate(model, draws=2, seed=4, device=device, slider_dof="tilt")
+    assert np.array_equal(fixed.d0.view(np.uint32), tilted.d0.view(np.uint32))
+    assert (tilted.tilt["d_tilt"] <= tilted.d0 + 1e-6).all()
+    assert tilted.summary["params"]["slider_dof"] == "tilt"
+    tilted.write(tmp_path / "run")
+    case = Case.read(tmp_path / "run")
+    for name, (tail, dtype) in TILT_FILES.items():
+        assert case.tilt[name].dtype == dtype
+        assert np.array_equal(case.tilt[name], tilted.tilt[name])
+    result = analyze_case(case)
+    fractions = result["tilt"]["support_fractions"]
+    assert sum(fractions.values()) == pytest.approx(1.0) and fractions["3"] > 0.9
+    assert result["tilt"]["moments"]["mean"]["value"] < result["moments"]["mean"]["value"]
+    assert set(result["tilt"]["theory"]) == {"k = 1 highest", "k = 2 highest", "k = 3 highest"}
+
+
+def test_tilt_angles_are_the_plane_slopes_in_rq_star_per_lambda0(device):
+    """The saved angles are the plane's slopes in units of Rq*/lambda0, the saved height is
+    in units of Rq* (both recomputed from the kept surfaces), and max_angle_rad is the largest
+    slope per unit length."""
+    from clrough.simulate import simulate
+    model = Model.from_dimensionless(4.0, 0.46, 5)
+    run = simulate(model, draws=1, seed=1, device=device, slider_dof="tilt",
+                   keep_surfaces=True)
+    slider, track = run.surfaces[0]
+    raw = tilt(device, track, slider)
+    rq_star = np.sqrt(2) * model.Rq
+    unit = rq_star * model.grid.dx / model.lambda0
+    assert np.allclose(run.tilt["tilt_angles"][0], raw.slopes / unit, rtol=1e-6, atol=1e-7)
+    assert np.allclose(run.tilt["d_tilt"][0], raw.d_tilt / rq_star, rtol=1e-6)
+    summary = run.summary["tilt"]
+    assert summary["max_angle_rad"] == pytest.approx(
+        np.abs(raw.slopes).max() / model.grid.dx, rel=1e-5)
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["--slider-dof", "wobble"], "--slider-dof"),
+    (["--slider-dof", "tilt", "--scan", "brute"], "--scan"),
+    (["--slider-dof", "tilt", "--load-point", "2,0.5"], "--load-point"),
+])
+def test_tilt_options_are_checked(tmp_path, capsys, argv, name):
+    from clrough.cli import main
+    code = main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "5", "--draws", "1",
+                 "--out", str(tmp_path / "run"), *argv])
+    assert code == 2 and name in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_white_noise_tilts(device):
+    from clrough.model import WhiteNoise
+    from clrough.simulate import simulate
+    run = simulate(WhiteNoise(24), draws=1, device=device, slider_dof="tilt")
+    assert (run.tilt["support_count"] >= 1).all()
+    assert run.tilt["d_tilt"].mean() < run.d0.mean()

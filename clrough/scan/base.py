@@ -77,10 +77,10 @@ class ScanResult:
     contacts: np.ndarray
     work: Work
 
-    def scaled(self, height: float, slope: float) -> ScanResult:
-        """The result with heights times ``height`` (slopes, which it has none of, times
-        ``slope``): e.g. in units of Rq*."""
-        return dataclasses.replace(self, d0=self.d0 * np.float32(height))
+    def in_units(self, height: float, slope: float) -> ScanResult:
+        """The result with heights divided by ``height`` (float32 division, as the units of
+        Rq* have always been taken) and slopes, which it has none of, by ``slope``."""
+        return dataclasses.replace(self, d0=self.d0 / np.float32(height))
 
 
 class Buffers:

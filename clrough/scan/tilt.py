@@ -76,10 +76,10 @@ class TiltResult(ScanResult):
     support_count: np.ndarray = None
     tilt_work: dict = None
 
-    def scaled(self, height: float, slope: float) -> TiltResult:
-        """The result with heights times ``height`` and slopes times ``slope``."""
-        return dataclasses.replace(super().scaled(height, slope),
-                                   d_tilt=self.d_tilt * height, slopes=self.slopes * slope)
+    def in_units(self, height: float, slope: float) -> TiltResult:
+        """The result with heights divided by ``height`` and slopes by ``slope``."""
+        return dataclasses.replace(super().in_units(height, slope),
+                                   d_tilt=self.d_tilt / height, slopes=self.slopes / slope)
 
 
 def check_load_point(load_point) -> tuple[float, float]:
@@ -122,7 +122,7 @@ class TiltScan(PrunedScan):
         Tiles of the bounds (the pruned scan's default).
     """
 
-    method = "tilt"
+    method = "pruned"  # its d0; the tilted search is its own (summary: params.slider_dof)
 
     def __init__(self, device: Device, load_point: tuple[float, float] = CENTRE,
                  tiling: Tiling | None = None):
