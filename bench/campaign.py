@@ -33,7 +33,8 @@ def track_points(alpha, b, L):
 def measured_draws(root):
     """(track points, generate_s, scan_s) of every stored draw."""
     rows = []
-    for _, _, meta in Store(root).contents()[0]:
+    for draw in Store(root).contents()[0]:
+        meta = draw.meta
         t, task = meta["summary"]["timings"], meta["task"]
         rows.append((track_points(task["alpha"], task["b"], task["L_tilde"]),
                      t["generate_s"], t["scan_s"]))

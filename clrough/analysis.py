@@ -401,6 +401,21 @@ def analyze_tilt(d_tilt: ArrayLike, angles: ArrayLike, support_count: ArrayLike,
     }
 
 
+def tilt_summary(tilt: dict[str, np.ndarray], rq_star_over_lambda0: float) -> dict:
+    """The ``tilt`` record of ``summary.json``: d_tilt_tilde's moments (:func:`moments`), the
+    fractions of positions resting on 1, 2 and 3 points, the angles' standard deviation per
+    axis (Rq*/lambda0), the factor that makes them radians, and the largest angle (rad)."""
+    stats = moments(tilt["d_tilt"])
+    counts = np.bincount(np.asarray(tilt["support_count"]).ravel(), minlength=4)[1:4]
+    angles = np.asarray(tilt["tilt_angles"], dtype=float)
+    return {**{k: stats[k] for k in ("mean", "std", "skew")},
+            "support_fractions": {str(n): float(c / counts.sum())
+                                  for n, c in zip((1, 2, 3), counts)},
+            "angle_std": [float(a) for a in angles.reshape(-1, 2).std(axis=0)],
+            "rq_star_over_lambda0": float(rq_star_over_lambda0),
+            "max_angle_rad": float(np.abs(angles).max() * rq_star_over_lambda0)}
+
+
 def _laws(b: float | None, L_tilde: float | None, delta_z: float | None) -> dict[str, float]:
     laws = {}
     if b is not None and L_tilde is not None:

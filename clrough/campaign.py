@@ -39,17 +39,19 @@ import numpy as np
 
 from .errors import ParameterError
 from .fft import BACKENDS
-from .scan import METHODS
+from .scan import METHODS, SLIDER_DOFS
+from .scan.tilt import CENTRE, check_load_point
 
 if TYPE_CHECKING:
     from .device import Device
     from .simulate import Simulation
 
-TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "constraints", "grid"}
+TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
+            "constraints", "grid"}
 CONSTRAINT_KEYS = {"max_Ls"}
 AXES = ("alpha", "b", "L_tilde")
 RANGE_KEYS = {"start", "stop", "num", "spacing"}
-BUILTIN = ("paper", "paper-small")
+BUILTIN = ("paper", "paper-small", "paper-small-tilt")
 
 log = logging.getLogger(__name__)
 
@@ -66,11 +68,16 @@ class Campaign:
     fft: str = "scipy"
     scan: str = "pruned"
     kL_factor: float = 1.0
+    slider_dof: str = "fixed"
+    load_point: tuple[float, float] = CENTRE
 
     def tasks(self) -> list[dict]:
-        """One dict per (case, draw), in the campaign's deterministic order."""
+        """One dict per (case, draw), in the campaign's deterministic order (a tilted
+        campaign's tasks also name the slider's freedom and load point)."""
+        tilt = ({"slider_dof": "tilt", "load_point": list(self.load_point)}
+                if self.slider_dof == "tilt" else {})
         return [{"alpha": a, "b": b, "L_tilde": L, "draw": d, "seed": self.seed,
-                 "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan}
+                 "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt}
                 for a, b, L in self.cases for d in range(self.draws)]
 
 
@@ -113,6 +120,10 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
         raise ParameterError(f"{name}: fft", f"one of {BACKENDS}", fft)
     if scan not in METHODS:
         raise ParameterError(f"{name}: scan", f"one of {METHODS}", scan)
+    slider_dof = spec.get("slider_dof", "fixed")
+    if slider_dof not in SLIDER_DOFS:
+        raise ParameterError(f"{name}: slider_dof", f"one of {SLIDER_DOFS}", slider_dof)
+    load_point = check_load_point(spec.get("load_point", CENTRE), f"{name}: load_point")
     grids = spec.get("grid")
     if not isinstance(grids, list) or not grids:
         raise ParameterError(f"{name}: grid", "one or more [[grid]] tables with alpha, b, L_tilde")
@@ -134,7 +145,8 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
             raise ParameterError(where, "a grid with at least one case meeting the constraints"
                                  f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does")
     return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), draws=draws,
-                    seed=seed, fft=fft, scan=scan, kL_factor=float(kL_factor))
+                    seed=seed, fft=fft, scan=scan, kL_factor=float(kL_factor),
+                    slider_dof=slider_dof, load_point=load_point)
 
 
 def _no_unknown(table: object, allowed: set[str], where: str) -> None:
@@ -236,7 +248,8 @@ def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> st
         seed = task_seed(task)
         run = _simulation_for(task, _device_for_this_worker(device_spec)).run(seed)
         store.write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
-                    contacts=run.contacts[0])
+                    contacts=run.contacts[0],
+                    tilt=None if run.tilt is None else {k: v[0] for k, v in run.tilt.items()})
         return "computed"
     finally:
         store.release(task)
@@ -247,14 +260,16 @@ def _simulation_for(task: dict, device: Device) -> Simulation:
     (fresh pages are slow to touch: reused buffers make a case's later draws faster)."""
     from .model import Model
     from .simulate import Simulation
+    dof = task.get("slider_dof", "fixed"), tuple(task.get("load_point", CENTRE))
     key = (task["alpha"], task["b"], task["L_tilde"], task["kL_factor"], task["fft"],
-           task["scan"], device)
+           task["scan"], *dof, device)
     if key not in _WORKER_SIMULATION:
         _WORKER_SIMULATION.clear()  # free the last case's buffers before planning this one
         model = Model.from_dimensionless(task["alpha"], task["b"], task["L_tilde"],
                                          kL_factor=task["kL_factor"])
         _WORKER_SIMULATION[key] = Simulation(model, draws=1, device=device, fft=task["fft"],
-                                             scan=task["scan"])
+                                             scan=task["scan"], slider_dof=dof[0],
+                                             load_point=dof[1])
     return _WORKER_SIMULATION[key]
 
 

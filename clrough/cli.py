@@ -170,7 +170,8 @@ def _figures(args):
     from .results import load_cases, store_case
     cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
     formats = [f.strip() for f in args.format.split(",") if f.strip()]
-    results = make_figures(cases, args.out, formats=formats, device=args.device)
+    results = make_figures(cases, args.out, formats=formats, device=args.device,
+                           progress=not args.quiet)
     for name, result in results.items():
         if isinstance(result, dict):
             log.warning("%s: not drawn: %s", name, result["missing"])

@@ -27,7 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 from . import __version__
-from .analysis import moments
+from .analysis import moments, tilt_summary
 from .case import TILT_FILES, Case
 from .device import Device
 from .errors import ParameterError
@@ -255,19 +255,5 @@ def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work
         "timings": timings,
     }
     if tilt is not None:
-        summary["tilt"] = _tilt_summary(tilt, np.sqrt(2.0) * model.Rq / model.lambda0)
+        summary["tilt"] = tilt_summary(tilt, np.sqrt(2.0) * model.Rq / model.lambda0)
     return summary
-
-
-def _tilt_summary(tilt: dict[str, np.ndarray], rq_star_over_lambda0: float) -> dict:
-    """Statistics of the tilted slider: d_tilt_tilde's moments, the fractions of positions
-    resting on 1, 2 and 3 points, the angles' spread (Rq*/lambda0) and largest size (rad)."""
-    stats = moments(tilt["d_tilt"])
-    counts = np.bincount(tilt["support_count"].ravel(), minlength=4)[1:]
-    angles = tilt["tilt_angles"]
-    return {**{k: stats[k] for k in ("mean", "std", "skew")},
-            "support_fractions": {str(n): float(c / counts.sum()) for n, c in
-                                  zip((1, 2, 3), counts)},
-            "angle_std": [float(a) for a in angles.reshape(-1, 2).std(axis=0)],
-            "rq_star_over_lambda0": float(rq_star_over_lambda0),
-            "max_angle_rad": float(np.abs(angles).max() * rq_star_over_lambda0)}

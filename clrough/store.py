@@ -2,8 +2,9 @@
 
 Layout of a store folder::
 
-    draws/<key>.npz   d0 (float32, positions), contacts (int32, positions x 2) if any, and
-                      meta (JSON: task, per-draw statistics, device, timings, checksum)
+    draws/<key>.npz   d0 (float32, positions), contacts (int32, positions x 2) if any, the
+                      tilted slider's arrays if any (clrough.case.TILT_FILES), and meta
+                      (JSON: task, per-draw statistics, device, timings, checksum)
     campaign.json     the tasks of the campaign last swept into the store: readers return
                       exactly their draws, and report the other files as foreign
     summary.csv       one row per (alpha, b, L_tilde), rebuilt by clrough.results.collect()
@@ -28,12 +29,13 @@ import socket
 import time
 import zipfile
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .analysis import moments
-from .case import MOMENTS, Case
+from .analysis import moments, tilt_summary
+from .case import MOMENTS, TILT_FILES, Case
 from .errors import ParameterError
 from .io import write_bytes
 
@@ -57,6 +59,21 @@ def _checksum(*arrays: np.ndarray) -> str:
     for a in arrays:
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()
+
+
+class StoredDraw(NamedTuple):
+    """One stored draw: d0 (float32, positions), contacts (int32, positions x 2) or None,
+    meta, and the tilted slider's arrays (:data:`clrough.case.TILT_FILES`) or None."""
+
+    d0: np.ndarray
+    contacts: np.ndarray | None
+    meta: dict
+    tilt: dict[str, np.ndarray] | None = None
+
+    def arrays(self) -> list[np.ndarray]:
+        """Its arrays in the order of their checksum."""
+        return [self.d0, *([] if self.contacts is None else [self.contacts]),
+                *(self.tilt[name] for name in TILT_FILES if self.tilt)]
 
 
 class CorruptResult(Exception):
@@ -90,36 +107,39 @@ class Store:
             raise ParameterError(CAMPAIGN, "as `clrough sweep` writes it", str(self.root)) \
                 from exc
 
-    def write(self, task: dict, d0: ArrayLike, meta: dict,
-              contacts: ArrayLike | None = None) -> None:
-        """Store one finished draw atomically."""
+    def write(self, task: dict, d0: ArrayLike, meta: dict, contacts: ArrayLike | None = None,
+              tilt: dict[str, ArrayLike] | None = None) -> None:
+        """Store one finished draw atomically (``tilt``: the tilted slider's arrays)."""
         self.draws.mkdir(parents=True, exist_ok=True)
-        arrays = {"d0": np.asarray(d0, np.float32)}
-        if contacts is not None:
-            arrays["contacts"] = np.asarray(contacts, np.int32)
+        draw = StoredDraw(np.asarray(d0, np.float32),
+                          None if contacts is None else np.asarray(contacts, np.int32), meta,
+                          None if tilt is None else {name: np.asarray(tilt[name], dtype)
+                                                     for name, (_, dtype) in TILT_FILES.items()})
+        arrays = {"d0": draw.d0, **({} if draw.contacts is None else {"contacts": draw.contacts}),
+                  **(draw.tilt or {})}
         meta = {**meta, "task": task, "key": task_key(task), "result_version": RESULT_VERSION,
-                "checksum": _checksum(*arrays.values())}
+                "checksum": _checksum(*draw.arrays())}
         buffer = io.BytesIO()
         np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
         write_bytes(self.path(task), buffer.getvalue())
 
-    def read(self, path: str | Path,
-             task: dict | None = None) -> tuple[np.ndarray, np.ndarray | None, dict]:
-        """``(d0, contacts or None, meta)`` of a stored draw; CorruptResult if it is not whole
-        (or, given the ``task`` it should hold, if it holds another)."""
+    def read(self, path: str | Path, task: dict | None = None) -> StoredDraw:
+        """A stored draw; CorruptResult if it is not whole (or, given the ``task`` it should
+        hold, if it holds another)."""
         try:
             with np.load(path, allow_pickle=False) as f:
-                meta = json.loads(str(f["meta"]))
-                d0 = f["d0"]
-                contacts = f["contacts"] if "contacts" in f.files else None
+                tilt = ({name: f[name] for name in TILT_FILES}
+                        if all(name in f.files for name in TILT_FILES) else None)
+                draw = StoredDraw(f["d0"], f["contacts"] if "contacts" in f.files else None,
+                                  json.loads(str(f["meta"])), tilt)
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
             raise CorruptResult(f"{path}: unreadable ({exc})") from exc
-        arrays = [d0] if contacts is None else [d0, contacts]
-        if meta.get("checksum") != _checksum(*arrays) or Path(path).stem != meta.get("key"):
+        meta = draw.meta
+        if meta.get("checksum") != _checksum(*draw.arrays()) or Path(path).stem != meta.get("key"):
             raise CorruptResult(f"{path}: checksum or key mismatch")
         if task is not None and (meta.get("task") != task or meta["key"] != task_key(task)):
             raise CorruptResult(f"{path}: holds another task than its name says")
-        return d0, contacts, meta
+        return draw
 
     def claim(self, task: dict) -> bool:
         """Claim ``task`` for this process: True, or False if a live process holds it.
@@ -163,10 +183,9 @@ class Store:
             return f"corrupt: {exc}"
         return "done"
 
-    def contents(self) -> tuple[list[tuple[np.ndarray, np.ndarray | None, dict]], list[str]]:
+    def contents(self) -> tuple[list[StoredDraw], list[str]]:
         """``(draws, rejected)``: every readable stored draw of this result version, and of
-        the store's campaign when it has one (``campaign.json``), as ``(d0, contacts, meta)``
-        in key order; and the reasons of the other files: not whole, of another result
+        the store's campaign when it has one (``campaign.json``), in key order; and the reasons of the other files: not whole, of another result
         version, or of no task of the campaign (never used: they must not mix with these)."""
         if not self.draws.is_dir():
             raise ParameterError("DIR", "a campaign store (a folder with draws/)", str(self.root))
@@ -176,7 +195,7 @@ class Store:
         for path in sorted(self.draws.glob("*.npz")):
             try:
                 draw = self.read(path)
-                version = draw[2].get("result_version")
+                version = draw.meta.get("result_version")
                 if version != RESULT_VERSION:
                     corrupt.append(f"{path}: stale, result version {version} (this clrough "
                                    f"writes {RESULT_VERSION})")
@@ -184,7 +203,7 @@ class Store:
                 if expected is not None and path.stem not in expected:
                     corrupt.append(f"{path}: foreign, not a task of this store's campaign")
                     continue
-                if expected is not None and draw[2].get("task") != expected[path.stem]:
+                if expected is not None and draw.meta.get("task") != expected[path.stem]:
                     raise CorruptResult(f"{path}: holds another task than its name says")
             except CorruptResult as exc:
                 corrupt.append(str(exc))
@@ -241,25 +260,30 @@ def cases(root: str | Path) -> tuple[list[Case], list[str]]:
     """
     draws, rejected = Store(root).contents()
     groups = {}
-    for d0, contacts, meta in draws:
-        groups.setdefault(case_key(meta["task"]), []).append(
-            (meta["task"]["draw"], d0, meta, contacts))
-    return [_case(sorted(groups[key], key=lambda m: m[0])) for key in sorted(groups)], rejected
+    for draw in draws:
+        groups.setdefault(case_key(draw.meta["task"]), []).append(draw)
+    return [_case(sorted(groups[key], key=lambda d: d.meta["task"]["draw"]))
+            for key in sorted(groups)], rejected
 
 
-def _case(members: list[tuple[int, np.ndarray, dict, np.ndarray | None]]) -> Case:
+def _case(members: list[StoredDraw]) -> Case:
     """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order."""
-    d0 = np.stack([m[1] for m in members])
-    summary = json.loads(json.dumps(members[0][2]["summary"]))
+    d0 = np.stack([m.d0 for m in members])
+    first = members[0].meta["summary"]
+    summary = json.loads(json.dumps(first))
     stats = moments(d0)
     summary["params"]["draws"] = len(members)
     summary["per_draw"] = [dict(zip(stats["per_draw"], v))
                            for v in zip(*stats["per_draw"].values())]
     summary.update({k: stats[k] for k in MOMENTS})
-    summary["timings"] = {k: sum(m[2]["summary"]["timings"][k] for m in members)
+    summary["timings"] = {k: sum(m.meta["summary"]["timings"][k] for m in members)
                           for k in summary["timings"]}
-    summary["draw_indices"] = [m[0] for m in members]
-    summary["task_seeds"] = [m[2]["task_seed"] for m in members]
-    contacts = [m[3] for m in members]
-    return Case(d0=d0, summary=summary,
+    summary["draw_indices"] = [m.meta["task"]["draw"] for m in members]
+    summary["task_seeds"] = [m.meta["task_seed"] for m in members]
+    contacts = [m.contacts for m in members]
+    tilt = None
+    if all(m.tilt is not None for m in members):
+        tilt = {name: np.stack([m.tilt[name] for m in members]) for name in TILT_FILES}
+        summary["tilt"] = tilt_summary(tilt, first["tilt"]["rq_star_over_lambda0"])
+    return Case(d0=d0, summary=summary, tilt=tilt,
                 contacts=None if any(c is None for c in contacts) else np.stack(contacts))

@@ -137,9 +137,11 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     old = [Store(reference).read(p) for p in sorted(Store(reference).draws.glob("*.npz"))]
     with monkeypatch.context() as patch:  # what the previous result version wrote
         patch.setattr(store, "RESULT_VERSION", store.RESULT_VERSION - 1)
-        for d0, contacts, meta in old:
-            Store(root).write(meta["task"], d0, {"summary": meta["summary"],
-                                                 "task_seed": meta["task_seed"]}, contacts)
+        for draw in old:
+            meta = draw.meta
+            Store(root).write(meta["task"], draw.d0, {"summary": meta["summary"],
+                                                      "task_seed": meta["task_seed"]},
+                              draw.contacts)
     found, rejected = cases(root)
     assert found == [] and len(rejected) == 12 and all("stale" in r for r in rejected)
     report = sweep(load_campaign(write(tmp_path, SMALL)), root, workers=1, progress=False)
@@ -323,3 +325,31 @@ def test_scan_method_does_not_change_the_store_key():
     assert pruned[0]["scan"] == "pruned" and brute[0]["scan"] == "brute"
     assert task_key(pruned[0]) == task_key(brute[0])
     assert task_key(pruned[0]) != task_key({**pruned[0], "fft": "vkfft"})
+
+
+def test_tilted_campaign_stores_both_sliders(tmp_path, reference):
+    """A tilted campaign: the same fixed d0 as the fixed campaign's draws (same seeds), the
+    tilted slider's arrays in every stored draw and case, and fixed campaigns' task keys
+    unchanged (their tasks name no slider freedom)."""
+    from clrough.store import cases
+    tilted = load_campaign(write(tmp_path, 'slider_dof = "tilt"\n' + SMALL))
+    assert all(t["slider_dof"] == "tilt" for t in tilted.tasks())
+    assert "slider_dof" not in load_campaign(write(tmp_path, SMALL, "f.toml")).tasks()[0]
+    report = sweep(tilted, tmp_path / "store", workers=1, progress=False)
+    assert report.failures == [] and report.computed == 12
+    fixed_cases, _ = cases(reference)
+    tilted_cases, rejected = cases(tmp_path / "store")
+    assert rejected == []
+    for fixed, tilt in zip(fixed_cases, tilted_cases):
+        assert np.array_equal(fixed.d0.view(np.uint32), tilt.d0.view(np.uint32))
+        assert tilt.tilt["d_tilt"].shape == tilt.d0.shape
+        assert (tilt.tilt["d_tilt"] <= tilt.d0 + 1e-6).all()
+        assert tilt.summary["tilt"]["mean"]["value"] < tilt.value("mean")
+
+
+@pytest.mark.parametrize("line, key", [('slider_dof = "wobble"', "slider_dof"),
+                                       ("load_point = [0.5, 3]", "load_point")])
+def test_tilt_keys_are_checked(tmp_path, line, key):
+    with pytest.raises(ParameterError) as err:
+        load_campaign(write(tmp_path, line + "\n" + SMALL))
+    assert key in err.value.name

@@ -1,4 +1,5 @@
-"""The figures, in order: each one's name, caption, maker and the inputs its maker takes.
+"""The figures, in order: each one's name, caption, maker, the inputs its maker takes and its
+printed size (one column or two wide).
 
 :data:`FIGURES` is the one list of figures: :func:`clrough.figures.make_figures` renders it
 and :mod:`clrough.report` takes its captions.
@@ -15,6 +16,7 @@ from matplotlib.figure import Figure
 
 from .separation import fig5_trace, fig6_pdfs, fig7_moments
 from .spectral import fig8_psd_d0, fig9_kl_star, fig10_spectral
+from .style import Width, journal_style
 from .surfaces import fig1_contact, fig2_psd, fig3_topographies, fig4_bandwidth
 
 INPUTS = ("cases", "analyses", "device")
@@ -37,16 +39,24 @@ class FigureSpec:
         The keyword arguments ``maker`` takes, among :data:`INPUTS`: ``cases`` (the
         campaign), ``analyses`` (the analysis of each case), ``device`` (an OpenCL device or
         its spec).
+    width : {"single", "double"}
+        One journal column (3.4 in) or the page (7 in): multi-panel figures are double.
+    height : float
+        Inches.
     """
 
     name: str
     caption: str
     maker: Callable[..., tuple[Figure, dict]]
     needs: tuple[str, ...] = ()
+    width: Width = "single"
+    height: float = 2.6
 
     def make(self, inputs: Mapping[str, Any]) -> tuple[Figure, dict]:
-        """The figure and its data, ``maker`` called with the ``needs`` of ``inputs``."""
-        return self.maker(**{name: inputs[name] for name in self.needs})
+        """The figure and its data, ``maker`` called with the ``needs`` of ``inputs`` inside
+        :func:`~clrough.figures.style.journal_style` at this figure's size."""
+        with journal_style(self.width, self.height):
+            return self.maker(**{name: inputs[name] for name in self.needs})
 
 
 FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec in (
@@ -54,18 +64,18 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         "fig1",
         "(a) Single-point contact of two 1-D centred Gaussian white noises: the track Z₁ and "
         "the slider Z₂ (facing down) touch at one point; d₀ is measured between their mean "
-        "lines. (b) The pdfs of both processes. Heights in Rq, abscissa in grid steps.",
-        fig1_contact),
+        "lines. (b) The pdfs of both processes. Heights z/Rq; abscissa x/Δx, in grid steps.",
+        fig1_contact, width="double", height=2.4),
     FigureSpec(
         "fig2",
-        "Radial PSD of the topographies with k_L, k_l, k_s, the plateau S₀ and the slope −α "
-        "marked (units Rq = 1, λ₀ = 1).",
+        "Radial PSD of the topographies, S_zz/(Rq² λ₀²) against k̃ = kλ₀ (cycles per λ₀), "
+        "with k_L, k_l, k_s, the plateau S₀ and the slope −α marked.",
         fig2_psd, ("cases",)),
     FigureSpec(
         "fig3",
-        "Example topographies for several (α, b), all panels the same size in λ₀; grey scale "
-        "in Rq.",
-        fig3_topographies, ("device",)),
+        "Example topographies for several (α, b), all panels the same size in λ₀; grey scale: "
+        "height z/Rq.",
+        fig3_topographies, ("device",), width="double", height=2.1),
     FigureSpec(
         "fig4",
         "Spectral bandwidth δz against α for several b (closed form, k_L → 0), with the "
@@ -75,34 +85,37 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         "fig5",
         "Separation at single-point contact d̃₀(ũ) for one draw; inset: zoom on the cusps "
         "(where the run recorded contact points, the jumps of the contact point to another "
-        "asperity are marked).",
-        fig5_trace, ("cases",)),
+        "asperity are marked). d̃₀ = d₀/Rq* (Rq* = √2 Rq), ũ = u/λ₀.",
+        fig5_trace, ("cases",), width="double", height=2.6),
     FigureSpec(
         "fig6",
         "pdfs of d̃₀ for two slider sizes of the same (α, b): simulation (markers, counting "
-        "errors), EVT + ½ (dashed) and the Euler-characteristic prediction (dotted).",
-        fig6_pdfs, ("cases", "analyses")),
+        "errors), EVT + ½ (dashed) and the Euler-characteristic prediction (dotted); "
+        "d̃₀ = d₀/Rq*.",
+        fig6_pdfs, ("cases", "analyses"), height=2.6),
     FigureSpec(
         "fig7",
-        "Mean, standard deviation and skewness of d̃₀ against N for every run; error bars are "
-        "the standard deviation over draws; marker size grows as b decreases, lighter grey is "
-        "lower α. Lines: EVT, EVT + ½, Preumont (the campaign's smallest and largest δz), the "
-        "Gumbel skewness and the Euler characteristic.",
-        fig7_moments, ("cases",)),
+        "(a) Mean, (b) standard deviation and (c) skewness of d̃₀ (in Rq*) against N for "
+        "every run; error bars are the standard deviation over draws; marker size grows as b "
+        "decreases, lighter grey is lower α. Lines: EVT, EVT + ½ (which shifts the mean only), "
+        "Preumont (the campaign's smallest and largest δz), the Gumbel skewness and the Euler "
+        "characteristic.",
+        fig7_moments, ("cases",), width="double", height=2.8),
     FigureSpec(
         "fig8",
-        "One-sided PSD of d̃₀(ũ) with the fitted plateau + k̃⁻⁴ model (zeroth moment tied to "
-        "the variance) and the topographies' highest wavenumber k̃s.",
+        "One-sided PSD of d̃₀(ũ) against k̃ = kλ₀ (cycles per λ₀) with the fitted plateau + "
+        "k̃⁻⁴ model (zeroth moment tied to the variance) and the topographies' highest "
+        "wavenumber k̃s.",
         fig8_psd_d0, ("cases", "analyses")),
     FigureSpec(
         "fig9",
-        "Simulated k̃l* against the paper's f₁(b, L̃): filled markers with the zeroth moment "
-        "tied to the variance, open markers with the paper's literal S₀*; solid line: "
-        "equality.",
-        fig9_kl_star, ("cases", "analyses")),
+        "Simulated k̃l* against the paper's f₁(b, L̃), both in cycles per λ₀: filled markers "
+        "with the zeroth moment tied to the variance, open markers with the paper's literal "
+        "S₀*; solid line: equality.",
+        fig9_kl_star, ("cases", "analyses"), height=3.4),
     FigureSpec(
         "fig10",
         "(a) δ* against δz with the paper's law 0.38 δz² + 0.58. "
-        "(b) λ̃₀* against the paper's f₂(δz, L̃); solid line: equality.",
-        fig10_spectral, ("cases", "analyses")),
+        "(b) λ̃₀* = λ₀*/λ₀ against the paper's f₂(δz, L̃); solid line: equality.",
+        fig10_spectral, ("cases", "analyses"), width="double", height=2.6),
 )})

@@ -14,12 +14,15 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..io import save_json, write_bytes
-from .style import DPI
+from .style import DPI, journal_style
 
 
 def save_figure(fig: Figure, data: dict, out_dir: str | Path, name: str,
                 formats: Sequence[str] = ("png",)) -> dict[str, Path]:
-    """Write ``name.<format>`` for each format (at ``DPI``), and ``name.json`` (the data).
+    """Write ``name.<format>`` for each format, and ``name.json`` (the data).
+
+    Images are saved inside :func:`~clrough.figures.style.journal_style`: raster formats at
+    ``DPI`` (300), PDF and PostScript with TrueType (Type 42) fonts.
 
     Parameters
     ----------
@@ -43,7 +46,8 @@ def save_figure(fig: Figure, data: dict, out_dir: str | Path, name: str,
     paths = {}
     for fmt in formats:
         buffer = io.BytesIO()
-        fig.savefig(buffer, format=fmt, dpi=DPI)
+        with journal_style():
+            fig.savefig(buffer, format=fmt, dpi=DPI)
         paths[fmt] = out_dir / f"{name}.{fmt}"
         write_bytes(paths[fmt], buffer.getvalue())
     save_json(out_dir / f"{name}.json", _jsonable(data))

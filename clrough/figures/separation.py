@@ -17,8 +17,8 @@ from ..case import MOMENTS, Case
 from ..evt import GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, preumont, preumont_kappas
 from .select import analysis_at, pick, psd_cases, two_sizes
 from .style import (D0_LABEL, EC_STYLE, EVT_HALF_STYLE, EVT_STYLE, GUMBEL_STYLE, MOMENT_LABELS,
-                    PREUMONT_COLORS, SIZE_COLORS, U_LABEL, case_label, log_ticks,
-                    outside_legend, scatter, style_handles)
+                    PREUMONT_COLORS, SIZE_COLORS, U_LABEL, case_label, inside_legend, log_ticks,
+                    scatter, style_handles)
 
 
 def contact_jumps(contacts: np.ndarray, min_jump: float) -> np.ndarray:
@@ -65,9 +65,9 @@ def fig5_trace(cases: Sequence[Case], draw: int = 0,
     window = (u >= lo) & (u <= lo + width)
     min_jump = max(2.0, 0.25 / case.dU)
     jumps = None if case.contacts is None else contact_jumps(case.contacts[draw], min_jump)
-    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    fig = Figure(layout="constrained")
     ax = fig.subplots()
-    ax.plot(u, trace, color="black", lw=0.7)
+    ax.plot(u, trace, color="black", lw=0.6)
     span = trace.max() - trace.min()
     ax.set_ylim(trace.min() - 0.05 * span, trace.max() + 1.3 * span)
     ax.set(xlim=(0, u[-1]), xlabel=U_LABEL, ylabel=D0_LABEL,
@@ -85,15 +85,15 @@ def _draw_zoom(ax: Axes, u: np.ndarray, trace: np.ndarray, window: np.ndarray,
                jumps: np.ndarray | None) -> None:
     """The inset of Fig. 5: the trace over ``window`` (bool mask), with the contact jumps in it."""
     inset = ax.inset_axes((0.25, 0.56, 0.5, 0.4))
-    inset.plot(u[window], trace[window], color="black", lw=1, marker=".", ms=2)
+    inset.plot(u[window], trace[window], color="black", lw=0.7, marker=".", ms=1.5)
     if jumps is not None:
         shown = jumps[window[jumps]]
-        inset.plot(u[shown], trace[shown], ls="", marker="v", color="tab:red", ms=5,
-                   label=r"contact jumps > $\lambda_0/4$")
+        inset.plot(u[shown], trace[shown], ls="", marker="v", color="tab:red", mec="black",
+                   mew=0.3, ms=3.5, label=r"contact jumps > $\lambda_0/4$")
         low, high = trace[window].min(), trace[window].max()
         inset.set_ylim(low - 0.05 * (high - low), high + 0.35 * (high - low))
-        inset.legend(loc="upper right", fontsize=7)
-    inset.tick_params(labelsize=7)
+        inside_legend(inset, loc="upper right", fontsize=6)
+    inset.tick_params(labelsize=6)
     ax.indicate_inset_zoom(inset, edgecolor="0.4")
 
 
@@ -115,17 +115,17 @@ def fig6_pdfs(cases: Sequence[Case],
         grid ``x`` (Rq*) with ``evt_half_pdf`` and ``ec_pdf`` (1/Rq*).
     """
     pair = two_sizes(cases, psd_cases(cases, "Fig. 6"), (3.2, 0.46), "Fig. 6")
-    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    fig = Figure(layout="constrained")
     ax = fig.subplots()
     sizes = [_draw_size_pdf(ax, cases[i], analysis_at(cases, analyses, i)["pdf"], color)
              for i, color in zip(pair, SIZE_COLORS)]
     handles, _ = ax.get_legend_handles_labels()
     handles += [Line2D([], [], color="black", ls="--", label=r"EVT + $\frac{1}{2}$"),
-                Line2D([], [], color="black", ls=":", lw=1.6, label="Euler characteristic")]
-    ax.set(xlabel=r"$\tilde d_0$ ($R_q^*$)", ylabel=r"pdf (1/$R_q^*$)", ylim=(0, None))
+                Line2D([], [], color="black", ls=":", lw=1.2, label="Euler characteristic")]
+    ax.set(xlabel=D0_LABEL, ylabel=r"pdf of $\tilde d_0$", ylim=(0, None))
     alpha, b, _ = cases[pair[0]].key
-    ax.set_title(case_label(alpha, b), fontsize=10)
-    outside_legend(ax, handles=handles)
+    fig.legend(handles=handles, loc="outside upper center", ncols=2, frameon=False,
+               title=case_label(alpha, b))
     return fig, {"alpha": alpha, "b": b, "sizes": sizes,
                  "units": "d0 in Rq*, pdf in 1/Rq*"}
 
@@ -137,10 +137,11 @@ def _draw_size_pdf(ax: Axes, case: Case, pdf: dict, color: str) -> dict:
     x = np.linspace(c[0] - 0.5, c[-1] + 0.5, 400)
     evt = MaxGaussian(N, offset=0.5).pdf(x)
     ec = EulerCharacteristic(L_tilde).pdf(x)
-    ax.errorbar(c, pdf["density"], yerr=pdf["error"], fmt="o", ms=3.5, color=color,
-                elinewidth=0.8, capsize=0, label=rf"$\tilde L$ = {L_tilde:.3g} (N = {N:.4g})")
-    ax.plot(x, evt, color=color, ls="--", lw=1.3)
-    ax.plot(x, ec, color=color, ls=":", lw=1.6)
+    ax.errorbar(c, pdf["density"], yerr=pdf["error"], fmt="o", ms=3, color=color, mec="black",
+                mew=0.4, elinewidth=0.6, capsize=0, alpha=0.85,
+                label=rf"$\tilde L$ = {L_tilde:.3g} (N = {N:.4g})")
+    ax.plot(x, evt, color=color, ls="--", lw=1.0)
+    ax.plot(x, ec, color=color, ls=":", lw=1.2)
     return {"L_tilde": L_tilde, "N": N, **pdf, "x": x, "evt_half_pdf": evt, "ec_pdf": ec}
 
 
@@ -167,18 +168,20 @@ def fig7_moments(cases: Sequence[Case]) -> tuple[Figure, dict]:
     N = np.geomspace(Ns.min() / 2, Ns.max() * 2, 40)
     deltas = [p["delta_z"] for p in points]
     lines = _theory_lines(N, min(deltas), max(deltas))
-    fig = Figure(figsize=(7.5, 9.0), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for ax, moment in zip(axes, MOMENTS):
+    fig = Figure(layout="constrained")
+    axes = fig.subplots(1, 3, sharex=True)
+    theory = {}
+    for ax, moment, panel in zip(axes, MOMENTS, "abc"):
         _draw_theory(ax, moment, N, lines)
         scatter(ax, Ns, [p[moment] for p in points], [p[f"{moment}_spread"] for p in points],
                 chosen)
-        ax.set(xscale="log", ylabel=MOMENT_LABELS[moment])
+        ax.set(xscale="log", ylabel=MOMENT_LABELS[moment], title=f"({panel})",
+               xlabel=r"$N = (4/\pi)\,\tilde L^2$")
         log_ticks(ax.xaxis, N[0], N[-1])
-        outside_legend(ax, fontsize=8)
-    axes[-1].set_xlabel(r"$N = (4/\pi)\,\tilde L^2$")
-    fig.legend(handles=style_handles(chosen), loc="outside lower center", ncols=8,
-               fontsize=8, frameon=False)
+        theory.update(zip(*reversed(ax.get_legend_handles_labels())))
+    handles = list(theory.values()) + style_handles(chosen)
+    fig.legend(handles=handles, loc="outside lower center", ncols=-(-len(handles) // 2),
+               frameon=False, columnspacing=1.2)
     return fig, {"points": points, "N": N, "lines": lines,
                  "units": "mean and std in Rq*, skewness dimensionless"}
 
@@ -216,15 +219,14 @@ def _theory_lines(N: np.ndarray, delta_min: float, delta_max: float) -> dict:
 
 def _draw_theory(ax: Axes, moment: str, N: np.ndarray, lines: dict) -> None:
     """The theory ``lines`` of one moment of Fig. 7."""
-    label = "EVT" if moment == "mean" else r"EVT and EVT + $\frac{1}{2}$"
-    ax.plot(N, lines["EVT"][moment], label=label, **EVT_STYLE)
+    ax.plot(N, lines["EVT"][moment], label="EVT", **EVT_STYLE)
     if moment == "mean":
         ax.plot(N, lines["EVT+1/2"]["mean"], label=r"EVT + $\frac{1}{2}$", **EVT_HALF_STYLE)
     ax.plot(N, lines["Euler characteristic"][moment], label="Euler characteristic", **EC_STYLE)
     if moment == "skew":
-        ax.axhline(lines["Gumbel skewness"], label="Gumbel (and Preumont)", **GUMBEL_STYLE)
+        ax.axhline(lines["Gumbel skewness"], label="Gumbel (= Preumont)", **GUMBEL_STYLE)
         return
     for (delta, values), color in zip(lines["Preumont"].items(), PREUMONT_COLORS):
         y = np.array([np.nan if v is None else v for v in values[moment]])
-        ax.plot(N, y, color=color, ls="-.", lw=1.3,
+        ax.plot(N, y, color=color, ls="-.", lw=1.0,
                 label=rf"Preumont, $\delta_z$ = {float(delta):.2f}")

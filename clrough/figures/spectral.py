@@ -11,14 +11,15 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from .. import analysis
 from ..case import Case
 from .select import analysis_at, pick, psd_cases
-from .style import (EQUALITY_STYLE, K_LABEL, LAW_STYLE, case_label, mark_wavenumber,
-                    outside_legend, scatter, style_handles)
+from .style import (EQUALITY_STYLE, FACE_ALPHA, K_LABEL, LAW_STYLE, case_label, inside_legend,
+                    mark_wavenumber, scatter, style_handles)
 
 SPECTRAL_PARAMETERS = ("kl_star_variance", "kl_star_paper", "delta_star", "lambda0_star")
 
@@ -52,16 +53,16 @@ def fig8_psd_d0(cases: Sequence[Case],
     model = analysis.model_psd(k, kl, S0)
     ks = case.ks_tilde
     alpha_star = result["spectral"]["alpha_star"]["value"]
-    fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+    fig = Figure(layout="constrained")
     ax = fig.subplots()
-    ax.loglog(k, S, color="0.35", lw=0.9, label="simulation (Welch)")
-    ax.loglog(k, model, color="black", lw=1.6,
+    ax.loglog(k, S, color="0.45", lw=0.7, label="simulation (Welch)")
+    ax.loglog(k, model, color="black", lw=1.1,
               label=r"plateau + $\tilde k^{-4}$ fit")
     for value, name, color in ((kl, r"$\tilde k_l^*$", "black"), (ks, r"$\tilde k_s$", "tab:red")):
         mark_wavenumber(ax, value, name, color=color, label_color=color)
     ax.plot([], [], ls="", label=rf"tail exponent $\alpha^*$ = {alpha_star:.2f}")
-    ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{\tilde d_0\tilde d_0}$ ($R_q^{*2}\,\lambda_0$)")
-    ax.legend(loc="lower left", fontsize=9, title=case_label(alpha, b, L_tilde))
+    ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{\tilde d_0\tilde d_0}(\tilde k)$")
+    inside_legend(ax, loc="lower left", title=case_label(alpha, b, L_tilde))
     return fig, {"alpha": alpha, "b": b, "L_tilde": L_tilde, "k": k, "S": S,
                  "model": model, "kl_star": kl, "S0_star": S0, "ks_tilde": ks,
                  "alpha_star": alpha_star, "sidedness": "one-sided",
@@ -117,20 +118,20 @@ def fig9_kl_star(cases: Sequence[Case],
     """
     chosen, points = _spectral_points(cases, analyses, "Fig. 9")
     f1 = [p["law_kl_star_f1"] for p in points]
-    fig = Figure(figsize=(6.8, 4.6), layout="constrained")
+    fig = Figure(layout="constrained")
     ax = fig.subplots()
     for name, filled in (("kl_star_variance", True), ("kl_star_paper", False)):
         scatter(ax, f1, [p[name] for p in points], [p[f"{name}_spread"] for p in points],
                 chosen, filled=filled)
     _equality(ax, f1 + [p[n] for p in points for n in ("kl_star_variance", "kl_star_paper")])
-    ax.set(xlabel=r"$f_1(b, \tilde L)$ (cycles per $\lambda_0$)",
-           ylabel=r"simulated $\tilde k_l^*$ (cycles per $\lambda_0$)")
+    ax.set(xlabel=r"$f_1(b, \tilde L)$", ylabel=r"simulated $\tilde k_l^*$")
     handles = [Line2D([], [], **EQUALITY_STYLE, label="equality"),
-               Line2D([], [], ls="", marker="o", mfc="0.4", mec="black",
-                      label="zeroth moment = variance"),
-               Line2D([], [], ls="", marker="o", mfc="none", mec="0.4",
+               Line2D([], [], ls="", marker="o", ms=5, mfc=to_rgba("0.4", FACE_ALPHA),
+                      mec="black", mew=0.5, label="zeroth moment = variance"),
+               Line2D([], [], ls="", marker="o", ms=5, mfc="none", mec="0.4", mew=0.6,
                       label="paper's literal $S_0^*$")]
-    outside_legend(ax, handles=handles + style_handles(chosen), fontsize=8)
+    fig.legend(handles=handles + style_handles(chosen), loc="outside lower center", ncols=2,
+               frameon=False)
     return fig, {"points": points, "units": "cycles per lambda0"}
 
 
@@ -152,7 +153,7 @@ def fig10_spectral(cases: Sequence[Case],
         ``lambda0_star`` and ``law_lambda0_star_f2`` (lambda0), with spreads; the law curve.
     """
     chosen, points = _spectral_points(cases, analyses, "Fig. 10")
-    fig = Figure(figsize=(10.0, 4.4), layout="constrained")
+    fig = Figure(layout="constrained")
     ax_d, ax_l = fig.subplots(1, 2)
     delta = np.linspace(0, 1, 101)
     law = analysis.delta_star_law(delta)
@@ -160,15 +161,13 @@ def fig10_spectral(cases: Sequence[Case],
     scatter(ax_d, [p["delta_z"] for p in points], [p["delta_star"] for p in points],
             [p["delta_star_spread"] for p in points], chosen)
     ax_d.set(xlabel=r"$\delta_z$", ylabel=r"$\delta^*$", xlim=(0, 1), title="(a)")
-    ax_d.legend(loc="upper left", fontsize=9)
+    inside_legend(ax_d, loc="upper left")
     f2 = [p["law_lambda0_star_f2"] for p in points]
     _equality(ax_l, f2 + [p["lambda0_star"] for p in points])
     scatter(ax_l, f2, [p["lambda0_star"] for p in points],
             [p["lambda0_star_spread"] for p in points], chosen)
-    ax_l.set(xlabel=r"$f_2(\delta_z, \tilde L)$ ($\lambda_0$)",
-             ylabel=r"$\tilde\lambda_0^*$ ($\lambda_0$)", title="(b)")
-    ax_l.legend(loc="upper left", fontsize=9)
-    fig.legend(handles=style_handles(chosen), loc="outside right center", fontsize=8,
-               frameon=False)
+    ax_l.set(xlabel=r"$f_2(\delta_z, \tilde L)$", ylabel=r"$\tilde\lambda_0^*$", title="(b)")
+    inside_legend(ax_l, loc="upper left")
+    fig.legend(handles=style_handles(chosen), loc="outside right center", frameon=False)
     return fig, {"points": points, "law_delta_z": delta, "law_delta_star": law,
                  "units": "lambda0* in lambda0, delta dimensionless"}

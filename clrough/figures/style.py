@@ -1,16 +1,26 @@
-"""How the figures look: resolution, line styles, axis labels, legend and tick helpers.
+"""How the figures look: print style, line styles, axis labels, legend and tick helpers.
+
+Figures are drawn for a journal page: one column (:data:`WIDTHS` ``"single"``, 3.4 in) or
+two (``"double"``, 7 in) wide, 7-8 pt text, saved at 300 dpi with TrueType (Type 42) fonts
+in PDF and PostScript. These settings apply only inside :func:`journal_style`, never to the
+caller's ``matplotlib.rcParams``. Every quantity drawn is dimensionless (``d0_tilde`` in Rq*,
+lengths in lambda0, heights in Rq): axis labels name the scaling, never a unit.
 
 Campaign points share one encoding in every figure: marker area grows as b decreases, grey
-level lightens as alpha decreases (:func:`marker_styles`, :func:`style_handles`).
+level lightens as alpha decreases (:func:`marker_styles`, :func:`style_handles`); faces are
+semi-transparent with black edges, so that overlapping points stay apart.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from contextlib import AbstractContextManager
+from typing import Any, Literal
 
+import matplotlib as mpl
 import numpy as np
+from matplotlib.colors import to_rgba
 from matplotlib.axes import Axes
 from matplotlib.axis import Axis
 from matplotlib.legend import Legend
@@ -19,20 +29,60 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..case import Case
 
-DPI = 150
-EVT_STYLE = {"color": "black", "ls": "-", "lw": 1.3}
-EVT_HALF_STYLE = {"color": "black", "ls": "--", "lw": 1.3}
-EC_STYLE = {"color": "tab:red", "ls": "-", "lw": 1.5}
-GUMBEL_STYLE = {"color": "0.45", "ls": ":", "lw": 1.5}
+DPI = 300
+Width = Literal["single", "double"]
+WIDTHS: dict[str, float] = {"single": 3.4, "double": 7.0}
+"""Figure widths, inches: one journal column and the full page."""
+PRINT_RC: dict[str, Any] = {
+    "savefig.dpi": DPI, "pdf.fonttype": 42, "ps.fonttype": 42,
+    "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "xtick.labelsize": 7,
+    "ytick.labelsize": 7, "legend.fontsize": 7, "legend.title_fontsize": 7,
+    "axes.linewidth": 0.6, "lines.linewidth": 1.0, "lines.markersize": 4,
+    "xtick.major.width": 0.6, "ytick.major.width": 0.6, "xtick.minor.width": 0.4,
+    "ytick.minor.width": 0.4, "xtick.major.size": 3, "ytick.major.size": 3,
+    "xtick.minor.size": 1.5, "ytick.minor.size": 1.5, "patch.linewidth": 0.6,
+    "legend.framealpha": 0.85, "legend.edgecolor": "0.7", "legend.fancybox": False,
+    "legend.borderaxespad": 0.4, "legend.handlelength": 1.8, "legend.labelspacing": 0.3,
+    "axes.titlepad": 4, "figure.constrained_layout.h_pad": 0.02,
+    "figure.constrained_layout.w_pad": 0.02,
+}
+"""The print settings :func:`journal_style` applies."""
+FACE_ALPHA = 0.75
+EVT_STYLE = {"color": "black", "ls": "-", "lw": 1.0}
+EVT_HALF_STYLE = {"color": "black", "ls": "--", "lw": 1.0}
+EC_STYLE = {"color": "tab:red", "ls": "-", "lw": 1.1}
+GUMBEL_STYLE = {"color": "0.45", "ls": ":", "lw": 1.2}
 PREUMONT_COLORS = ("tab:blue", "tab:cyan")
-LAW_STYLE = {"color": "tab:red", "ls": "-", "lw": 1.3}
-EQUALITY_STYLE = {"color": "black", "ls": "-", "lw": 1.0}
+LAW_STYLE = {"color": "tab:red", "ls": "-", "lw": 1.0}
+EQUALITY_STYLE = {"color": "black", "ls": "-", "lw": 0.8}
 SIZE_COLORS = ("tab:blue", "tab:orange")
 U_LABEL = r"$\tilde u = u/\lambda_0$"
 D0_LABEL = r"$\tilde d_0 = d_0/R_q^*$"
-K_LABEL = r"$\tilde k$ (cycles per $\lambda_0$)"
-MOMENT_LABELS = {"mean": r"$\langle\tilde d_0\rangle$ ($R_q^*$)",
-                 "std": r"$\sigma_{\tilde d_0}$ ($R_q^*$)", "skew": r"$sk_{\tilde d_0}$"}
+K_LABEL = r"$\tilde k = k\,\lambda_0$"
+MOMENT_LABELS = {"mean": r"$\langle\tilde d_0\rangle$", "std": r"$\sigma_{\tilde d_0}$",
+                 "skew": r"$sk_{\tilde d_0}$"}
+
+
+def journal_style(width: Width | None = None,
+                  height: float | None = None) -> AbstractContextManager:
+    """A context in which figures are made and saved for print (:data:`PRINT_RC`).
+
+    Parameters
+    ----------
+    width : {"single", "double"}, optional
+        With ``height`` (inches), the size of the figures made in the context
+        (``figure.figsize``); unchanged if not given.
+    height : float, optional
+
+    Returns
+    -------
+    context manager
+        :func:`matplotlib.rc_context`: ``matplotlib.rcParams`` are restored on leaving it.
+    """
+    rc = dict(PRINT_RC)
+    if width is not None and height is not None:
+        rc["figure.figsize"] = (WIDTHS[width], height)
+    return mpl.rc_context(rc)
 
 
 def case_label(alpha: float, b: float, L_tilde: float | None = None) -> str:
@@ -45,7 +95,7 @@ def marker_styles(cases: Sequence[Case]) -> tuple[np.ndarray, list[str]]:
     """Marker area (points**2, grows as b decreases) and grey level (lighter for lower alpha)."""
     alphas = np.array([c.alpha for c in cases], float)
     bs = np.array([c.b for c in cases], float)
-    sizes = 25.0 + 95.0 * (1.0 - _unit(bs))
+    sizes = 10.0 + 30.0 * (1.0 - _unit(bs))
     greys = [str(round(0.7 * (1.0 - a), 3)) for a in _unit(alphas)]
     return sizes, greys
 
@@ -64,14 +114,14 @@ def style_handles(cases: Sequence[Case]) -> list[Line2D]:
         a = c.alpha
         if ("a", a) not in seen:
             seen.add(("a", a))
-            handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc=grey, mec="black",
-                                  label=rf"$\alpha$ = {a:g}"))
+            handles.append(Line2D([], [], ls="", marker="o", ms=5, mfc=to_rgba(grey, FACE_ALPHA),
+                                  mec="black", mew=0.5, label=rf"$\alpha$ = {a:g}"))
     for c, size in sorted(zip(cases, sizes), key=lambda t: t[0].b):
         b = c.b
         if ("b", b) not in seen:
             seen.add(("b", b))
             handles.append(Line2D([], [], ls="", marker="o", ms=math.sqrt(size), mfc="white",
-                                  mec="black", label=f"b = {b:g}"))
+                                  mec="black", mew=0.5, label=f"b = {b:g}"))
     return handles
 
 
@@ -79,21 +129,24 @@ def scatter(ax: Axes, x: Sequence[float], y: Sequence[float], yerr: Sequence[flo
             cases: Sequence[Case], filled: bool = True) -> None:
     """Campaign points with error bars ``yerr``, sized by b and grey by alpha.
 
-    ``filled=False`` draws open markers, their edges grey by alpha.
+    Filled faces are semi-transparent (:data:`FACE_ALPHA`) with black edges, so that points
+    drawn over each other stay apart; ``filled=False`` draws open markers, their edges grey
+    by alpha.
     """
     sizes, greys = marker_styles(cases)
-    ax.errorbar(x, y, yerr=yerr, fmt="none", ecolor="0.3", elinewidth=0.8, capsize=2, zorder=2)
-    face = greys if filled else "none"
+    ax.errorbar(x, y, yerr=yerr, fmt="none", ecolor="0.45", elinewidth=0.5, capsize=1.5,
+                capthick=0.5, zorder=2)
+    face = [to_rgba(g, FACE_ALPHA) for g in greys] if filled else "none"
     edge = "black" if filled else greys
-    ax.scatter(x, y, s=sizes, c=face, edgecolors=edge, linewidths=0.8, zorder=3)
+    ax.scatter(x, y, s=sizes, facecolors=face, edgecolors=edge, linewidths=0.6, zorder=3)
 
 
 def mark_wavenumber(ax: Axes, k: float, label: str, color: str = "0.5",
                     label_color: str = "black") -> None:
     """A dotted vertical line at wavenumber ``k`` with ``label`` just above the axes."""
-    ax.axvline(k, color=color, ls=":", lw=1)
+    ax.axvline(k, color=color, ls=":", lw=0.8)
     ax.text(k, 1.01, label, transform=ax.get_xaxis_transform(), ha="center", va="bottom",
-            color=label_color, fontsize=11)
+            color=label_color)
 
 
 def log_ticks(axis: Axis, lo: float, hi: float) -> None:
@@ -114,3 +167,10 @@ def _power_label(x: float, _) -> str:
 def outside_legend(ax: Axes, **kw: Any) -> Legend:
     """The legend of ``ax`` right of it, vertically centred, without a frame."""
     return ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False, **kw)
+
+
+def inside_legend(ax: Axes, loc: str = "best", **kw: Any) -> Legend:
+    """The legend of ``ax`` inside it at ``loc``, on a semi-opaque white frame over the data."""
+    legend = ax.legend(loc=loc, frameon=True, **kw)
+    legend.set_zorder(5)
+    return legend

@@ -1,7 +1,8 @@
 r"""Figs. 1-4: the surfaces and their spectra, from the models and theory alone (no runs).
 
 Heights in Rq, lengths in lambda0 (``Rq = 1``, ``lambda0 = 1``), wavenumbers in cycles per
-lambda0. Fig. 3 alone needs an OpenCL device, made on the call.
+lambda0. Fig. 3 alone needs an OpenCL device, made on the call. Figures take their size from
+``figure.figsize`` (:func:`~clrough.figures.style.journal_style`).
 """
 
 from __future__ import annotations
@@ -10,13 +11,14 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib import rcParams
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..case import Case
 from ..model import PSD, Model
 from .select import MissingInput, model_of
-from .style import K_LABEL, case_label, mark_wavenumber, outside_legend
+from .style import K_LABEL, case_label, inside_legend, mark_wavenumber
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -47,12 +49,12 @@ def fig1_contact(n: int = 40, seed: int = 3) -> tuple[Figure, dict]:
     z1, z2 = rng.standard_normal(n), rng.standard_normal(n)
     contact = int(np.argmax(z1 + z2))
     d0 = float(z1[contact] + z2[contact])
-    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    fig = Figure(layout="constrained")
     ax, axp = fig.subplots(1, 2, sharey=True, width_ratios=(3, 1))
     heights = (-4.0, d0 + 4.0)
     _draw_contact(ax, x, z1, z2, contact, heights)
     fig.legend(handles=ax.get_legend_handles_labels()[0], loc="outside lower center", ncols=3,
-               fontsize=9, frameon=False)
+               frameon=False)
     _draw_height_pdfs(axp, d0, heights)
     data = {"x": x, "z1": z1, "z2": z2, "d0": d0, "contact_index": contact,
             "units": "heights in Rq, x in grid steps", "seed": seed}
@@ -66,15 +68,16 @@ def _draw_contact(ax: Axes, x: np.ndarray, z1: np.ndarray, z2: np.ndarray, conta
     d0 = z1[contact] + z2[contact]
     ax.fill_between(x, z1, low, step="mid", color="0.8", label="track $Z_1$")
     ax.fill_between(x, d0 - z2, high, step="mid", color="0.55", label="slider $Z_2$")
-    ax.step(x, z1, where="mid", color="black", lw=1)
-    ax.step(x, d0 - z2, where="mid", color="black", lw=1)
+    ax.step(x, z1, where="mid", color="black", lw=0.7)
+    ax.step(x, d0 - z2, where="mid", color="black", lw=0.7)
     for level in (0.0, d0):
-        ax.axhline(level, color="black", ls="--", lw=0.8)
-    ax.plot(x[contact], z1[contact], "o", color="tab:red", ms=7, label="contact point")
+        ax.axhline(level, color="black", ls="--", lw=0.6)
+    ax.plot(x[contact], z1[contact], "o", color="tab:red", mec="black", mew=0.5, ms=5,
+            label="contact point")
     ax.annotate("", xy=(-3.5, d0), xytext=(-3.5, 0.0),
-                arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.5})
-    ax.text(-3.0, d0 / 2, "$d_0$", color="tab:red", va="center", fontsize=12)
-    ax.set(xlim=(-5, len(x)), ylim=heights, xlabel="x (grid steps)", ylabel="height ($R_q$)",
+                arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.0})
+    ax.text(-3.0, d0 / 2, "$d_0$", color="tab:red", va="center", fontsize=9)
+    ax.set(xlim=(-5, len(x)), ylim=heights, xlabel=r"$x/\Delta x$", ylabel=r"height $z/R_q$",
            title="(a) single-point contact")
 
 
@@ -85,8 +88,8 @@ def _draw_height_pdfs(ax: Axes, d0: float, heights: tuple[float, float]) -> None
     ax.plot(gauss, h, color="0.4", label="$Z_1$")
     ax.plot(np.exp(-0.5 * (h - d0) ** 2) / np.sqrt(2 * np.pi), h, color="black", ls="--",
             label="$Z_2$ (about $d_0$)")
-    ax.set(xlabel="pdf (1/$R_q$)", title="(b) pdfs", xlim=(0, 0.5))
-    ax.legend(loc="upper right", fontsize=8)
+    ax.set(xlabel="pdf", title="(b) pdfs", xlim=(0, 0.5))
+    inside_legend(ax, loc="upper right")
 
 
 def fig2_psd(cases: Sequence[Case] = ()) -> tuple[Figure, dict]:
@@ -106,19 +109,20 @@ def fig2_psd(cases: Sequence[Case] = ()) -> tuple[Figure, dict]:
     psd = Model.from_dimensionless(alpha, b, L_tilde).psd
     k = np.geomspace(psd.kL, psd.ks, 400)
     S = psd(k)
-    fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+    fig = Figure(layout="constrained")
     ax = fig.subplots()
-    ax.loglog(k, S, color="black", lw=1.8)
+    ax.loglog(k, S, color="black", lw=1.2)
     ax.set_xlim(psd.kL / 2, psd.ks * 2)
     ax.set_ylim(S.min() / 5, psd.S0 * 8)
     for value, name in ((psd.kL, r"$k_L$"), (psd.kl, r"$k_l$"), (psd.ks, r"$k_s$")):
         mark_wavenumber(ax, value, name)
     ax.text(np.sqrt(psd.kL * psd.kl), psd.S0 * 1.4, r"$\mathcal{S}_0$", ha="center",
-            va="bottom", fontsize=11)
+            va="bottom")
     mid = np.sqrt(psd.kl * psd.ks)
-    ax.text(mid * 1.15, psd(mid) * 1.5, rf"slope $-\alpha$ = $-{alpha:g}$", fontsize=10)
-    ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{zz}(\tilde k)$ ($R_q^2\,\lambda_0^2$)")
-    ax.set_title(case_label(alpha, b, L_tilde), fontsize=10, pad=18)
+    ax.text(mid * 1.2, psd(mid) / 4, f"slope\n" rf"$-\alpha$ = $-{alpha:g}$", ha="right",
+            va="top", multialignment="right")
+    ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{zz}\,/\,(R_q^2\lambda_0^2)$")
+    ax.set_title(case_label(alpha, b, L_tilde), pad=12)
     data = {"k": k, "S": S, "alpha": alpha, "b": b, "L_tilde": L_tilde, "kL": psd.kL,
             "kl": psd.kl, "ks": psd.ks, "S0": psd.S0,
             "units": "k in cycles per lambda0, S in Rq^2 lambda0^2"}
@@ -152,20 +156,22 @@ def fig3_topographies(shapes: Sequence[tuple[float, float]] = FIG3_SHAPES,
     device = _device(device)
     panels = [_topography(alpha, b, L_tilde, seed, device, max_points) for alpha, b in shapes]
     limit = max(np.abs(p["z"]).max() for p in panels)
-    cols = 2 if len(panels) > 1 else 1
+    cols = min(len(panels), 4)
     rows = -(-len(panels) // cols)
-    fig = Figure(figsize=(3.3 * cols + 1.0, 3.1 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    width, height = rcParams["figure.figsize"]
+    fig = Figure(figsize=(width, height * rows), layout="compressed")
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True).ravel()
     for ax, p in zip(axes, panels):
         extent = (0, p["x"][-1], 0, p["x"][-1])
         image = ax.imshow(p["z"], cmap="gray", origin="lower", extent=extent, vmin=-limit,
                           vmax=limit)
-        ax.set_title(rf"{case_label(p['alpha'], p['b'])} ($\delta_z$ = {p['delta_z']:.2f})",
-                     fontsize=9)
-        ax.set(xlabel=r"$x/\lambda_0$", ylabel=r"$y/\lambda_0$")
+        ax.set_title(f"{case_label(p['alpha'], p['b'])}\n" rf"$\delta_z$ = {p['delta_z']:.2f}")
+        ax.set(xlabel=r"$x/\lambda_0$")
+    for ax in axes[::cols]:
+        ax.set_ylabel(r"$y/\lambda_0$")
     for ax in axes[len(panels):]:
         ax.set_axis_off()
-    fig.colorbar(image, ax=axes.tolist(), label=r"height ($R_q$)", shrink=0.9)
+    fig.colorbar(image, ax=axes.tolist(), label=r"height $z/R_q$", aspect=15)
     return fig, {"L_tilde": L_tilde, "seed": seed, "panels": panels,
                  "units": "x in lambda0, z in Rq"}
 
@@ -221,15 +227,15 @@ def fig4_bandwidth(cases: Sequence[Case] = (), b_values: Sequence[float] = FIG4_
         Data: ``alpha``, ``{b: delta_z}`` curves and the campaign points.
     """
     curves = {f"{b:g}": [PSD(1.0, 0.0, b, 1.0, a).delta_z for a in alphas] for b in b_values}
-    fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+    fig = Figure(layout="constrained")
     ax = fig.subplots()
     for (name, values), grey in zip(curves.items(), np.linspace(0.0, 0.65, len(curves))):
-        ax.plot(alphas, values, color=str(grey), lw=1.6, label=f"b = {name}")
+        ax.plot(alphas, values, color=str(grey), lw=1.1, label=f"b = {name}")
     points = [{"alpha": c.alpha, "b": c.b, "L_tilde": c.L_tilde, "delta_z": c.delta_z}
               for c in cases if c.is_psd]
     if points:
         ax.plot([p["alpha"] for p in points], [p["delta_z"] for p in points], ls="", marker="o",
-                mfc="none", mec="tab:red", label=r"campaign ($k_L = 1/L$)")
+                ms=4, mfc="none", mec="tab:red", mew=0.8, label=r"campaign ($k_L = 1/L$)")
     ax.set(xlabel=r"$\alpha$", ylabel=r"$\delta_z$", ylim=(0, 1))
-    outside_legend(ax)
+    inside_legend(ax, loc="lower center", ncols=2)
     return fig, {"alpha": alphas, "delta_z": curves, "kL": 0.0, "campaign": points}

@@ -82,15 +82,15 @@ class TiltResult(ScanResult):
                                    d_tilt=self.d_tilt / height, slopes=self.slopes / slope)
 
 
-def check_load_point(load_point) -> tuple[float, float]:
-    """``(x, y)``: fractions of the slider's extent from its corner (i, j) = (0, 0)."""
+def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:
+    """``(x, y)``: fractions of the slider's extent from its corner (i, j) = (0, 0); a
+    ParameterError names the parameter ``name`` otherwise."""
     try:
         x, y = (float(v) for v in load_point)
     except (TypeError, ValueError):
         x = y = np.nan
     if not (0 <= x <= 1 and 0 <= y <= 1):
-        raise ParameterError("--load-point", "two fractions of the slider side in [0, 1]",
-                             load_point)
+        raise ParameterError(name, "two fractions of the slider side in [0, 1]", load_point)
     return x, y
 
 
