@@ -3,17 +3,22 @@
 import html
 import inspect
 import json
+import logging
 import re
 import subprocess
 import sys
 
+import matplotlib as mpl
 import numpy as np
 import pytest
+from PIL import Image
 
 from clrough import __version__, analysis
 from clrough.case import Case
 from clrough.evt import EulerCharacteristic, MaxGaussian, preumont
 from clrough.figures import fig5_trace, make_figures, registry
+from clrough.figures.select import analyses_of
+from clrough.figures.style import WIDTHS
 from clrough.model import Model
 from clrough.report import write_report
 from clrough.results import theory
@@ -64,6 +69,87 @@ def test_every_figure_renders(rendered):
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (out / f"{name}.pdf").read_bytes()[:5] == b"%PDF-"
         assert _data(out, name)
+
+
+@pytest.fixture(scope="module")
+def drawn(campaign, device):
+    """``{name: Figure}`` of every registry figure, made as make_figures makes them."""
+    inputs = {"cases": campaign, "analyses": analyses_of(campaign), "device": device}
+    return {name: spec.make(inputs)[0] for name, spec in registry.FIGURES.items()}
+
+
+def _rc():
+    """The rcParams but the backend (reading it may resolve and import one)."""
+    return {k: mpl.rcParams[k] for k in mpl.rcParams if k != "backend"}
+
+
+def test_images_are_300_dpi_at_column_widths_with_truetype_pdf_fonts(rendered):
+    """PNGs are 300 dpi and as large as the registry states, 3.4 or 7 in wide; PDFs embed
+    TrueType (Type 42) fonts, no Type 3."""
+    out = rendered[0]
+    for name, spec in registry.FIGURES.items():
+        image = Image.open(out / f"{name}.png")
+        assert image.info["dpi"] == pytest.approx((300, 300), abs=0.01), name
+        assert spec.width in ("single", "double")
+        assert image.size[0] / 300 == pytest.approx(WIDTHS[spec.width], abs=1 / 300), name
+        assert image.size[0] / 300 in (pytest.approx(3.4, abs=0.004),
+                                       pytest.approx(7.0, abs=0.004)), name
+        assert image.size[1] / 300 == pytest.approx(spec.height, abs=1 / 300), name
+        pdf = (out / f"{name}.pdf").read_bytes()
+        assert b"/Subtype /Type3" not in pdf and b"/FontType 3" not in pdf, name
+        assert b"/CIDFontType2" in pdf or b"/Subtype /TrueType" in pdf, name
+        assert b"/FontFile2" in pdf, name  # the TrueType program is embedded
+
+
+def test_multi_panel_figures_are_double_width(drawn):
+    """Figures of several panels (grid axes, not insets or colorbars) span both columns."""
+    for name, fig in drawn.items():
+        panels = [ax for ax in fig.axes if ax.get_subplotspec() is not None
+                  and ax.get_label() != "<colorbar>"]
+        if len(panels) > 1:
+            assert registry.FIGURES[name].width == "double", name
+    assert {n for n, s in registry.FIGURES.items() if s.width == "double"} >= {
+        "fig1", "fig3", "fig7", "fig10"}
+
+
+def _unit(label):
+    """The parenthesised text of ``label`` outside its mathtext, e.g. ``($R_q^*$)``, or None."""
+    match = re.search(r"\([^()]*\)|[()]", re.sub(r"\$[^$]*\$", "$", label))
+    return match and match.group()
+
+
+def test_dimensionless_axis_labels_carry_no_unit(drawn):
+    """Every quantity drawn is dimensionless (d0_tilde, u_tilde, k_tilde, L_tilde, alpha, b
+    and heights over Rq): no axis label, colorbars and insets included, has a unit in
+    parentheses such as (R_q*), (lambda_0) or (cycles per lambda_0); parentheses inside
+    mathtext (f_1(b, L), N = (4/pi) L^2) are formulas, not units."""
+    assert _unit(r"$\tilde d_0$ ($R_q^*$)") == "($)"
+    assert _unit(r"$\tilde k$ (cycles per $\lambda_0$)") == "(cycles per $)"
+    assert _unit("x (grid steps)") and _unit("pdf (1/$R_q$)")
+    assert not _unit(r"$f_1(b, \tilde L)$") and not _unit(r"$N = (4/\pi)\,\tilde L^2$")
+    labels = [(name, label) for name, fig in drawn.items() for parent in fig.axes
+              for ax in (parent, *parent.child_axes)
+              for label in (ax.get_xlabel(), ax.get_ylabel()) if label]
+    assert len(labels) >= 25
+    assert [(name, label) for name, label in labels if _unit(label)] == []
+
+
+def test_rcparams_are_unchanged_and_progress_is_logged(campaign, device, tmp_path, caplog,
+                                                       capsys):
+    """make_figures draws in its own style whatever the caller's rcParams (here Type 3 PDF
+    fonts, 72 dpi, 13 pt text) and leaves them as they were; it logs one INFO line per
+    figure and, stderr not being a terminal, shows no progress bar."""
+    with mpl.rc_context({"pdf.fonttype": 3, "savefig.dpi": 72, "font.size": 13}):
+        before = _rc()
+        with caplog.at_level(logging.INFO, logger="clrough.figures.batch"):
+            results = make_figures(campaign[:1], tmp_path, formats=("pdf",), device=device)
+        assert _rc() == before
+    assert b"/Subtype /Type3" not in (tmp_path / "fig2.pdf").read_bytes()
+    assert Image.open(tmp_path / "fig2.png").info["dpi"] == pytest.approx((300, 300), abs=0.01)
+    lines = [r.getMessage() for r in caplog.records if r.name == "clrough.figures.batch"]
+    assert [line.split(":")[0] for line in lines] == list(results) == FIGURES
+    assert "not drawn" in lines[5] and "wrote" in lines[0]
+    assert "figures" not in capsys.readouterr().err
 
 
 def test_registry_holds_every_figure_with_a_caption():

@@ -180,7 +180,8 @@ def fig7_moments(cases: Sequence[Case]) -> tuple[Figure, dict]:
         log_ticks(ax.xaxis, N[0], N[-1])
         theory.update(zip(*reversed(ax.get_legend_handles_labels())))
     handles = list(theory.values()) + style_handles(chosen)
-    fig.legend(handles=handles, loc="outside lower center", ncols=-(-len(handles) // 2),
+    rows = max(2, -(-len(handles) // 7))  # at most 7 columns fit the page
+    fig.legend(handles=handles, loc="outside lower center", ncols=-(-len(handles) // rows),
                frameon=False, columnspacing=1.2)
     return fig, {"points": points, "N": N, "lines": lines,
                  "units": "mean and std in Rq*, skewness dimensionless"}
