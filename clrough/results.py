@@ -13,7 +13,7 @@ import numpy as np
 from .analysis import analyze, analyze_tilt
 from .case import MOMENTS, Case
 from .errors import ParameterError
-from .evt import OrderStatistic, format_table, predictions
+from .evt import OrderStatistic, format_table, predictions, tilt_prediction
 from .io import save_json, write_bytes
 from .store import cases
 
@@ -83,12 +83,15 @@ TILT_RANKS = (1, 2, 3)
 def analyze_tilt_case(case: Case) -> dict:
     """:func:`clrough.analysis.analyze_tilt` of a tilted case, with the mean, std and skew
     of the k-th highest of the case's N independent points (``OrderStatistic``, k = 1, 2, 3:
-    the scale an extreme-value argument offers for d_tilt) and their relative differences."""
+    for scale) and the Poisson-limit prediction ``clrough.evt.tilt_prediction`` (with and
+    without the paper's +1/2), with their relative differences."""
     tilt = analyze_tilt(case.tilt["d_tilt"], case.tilt["tilt_angles"],
                         case.tilt["support_count"], case.dU)
     measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
-    tilt["theory"] = {f"k = {k} highest": OrderStatistic(case.N, k).summary()
-                      for k in TILT_RANKS if k <= case.N}
+    tilt["theory"] = {"EVT tilt": tilt_prediction(case.N),
+                      "EVT+1/2 tilt": tilt_prediction(case.N, offset=0.5),
+                      **{f"k = {k} highest": OrderStatistic(case.N, k).summary()
+                         for k in TILT_RANKS if k <= case.N}}
     tilt["relative_difference"] = {name: relative_difference(row, measured)
                                    for name, row in tilt["theory"].items()}
     return tilt

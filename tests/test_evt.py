@@ -9,8 +9,10 @@ from scipy import stats
 from scipy.optimize import brentq
 
 from clrough.errors import ParameterError
-from clrough.evt import (GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, N_from_L,
-                         OrderStatistic, format_table, gumbel_limit, preumont, predictions)
+from clrough.evt import (GUMBEL_SKEWNESS, TILT_GAP, TILT_STD, EulerCharacteristic, MaxGaussian,
+                         N_from_L, OrderStatistic, format_table, gumbel_limit,
+                         gumbel_normalisation, poisson_tilt_sample, preumont, predictions,
+                         tilt_prediction)
 
 
 def _bootstrap_se(x, statistic, rng, n_boot=200):
@@ -291,3 +293,27 @@ def test_order_statistic_rank_is_checked(k):
     with pytest.raises(ParameterError) as err:
         OrderStatistic(10, k)
     assert err.value.name == "k"
+
+
+@pytest.mark.slow
+def test_tilt_constants_are_the_poisson_limit():
+    """TILT_GAP and TILT_STD recomputed from 3000 fresh draws of the Poisson limit agree
+    within 4 standard errors (the constants' own errors, 0.003, are smaller)."""
+    highest, rest = poisson_tilt_sample(3000, random_state=7)
+    gap = highest - rest
+    assert abs(gap.mean() - TILT_GAP) < 4 * gap.std() / np.sqrt(gap.size)
+    assert abs(rest.std() - TILT_STD) < 4 * rest.std() / np.sqrt(2 * rest.size)
+    assert (gap >= 0).all()  # the rest height is never above the highest point
+
+
+def test_tilt_prediction_scale():
+    """The gap below the maximum is TILT_GAP times the top spacing, which tends to the
+    Gumbel scale a_N (slowly: within 3 % at N = 1e12)."""
+    for N in (1e3, 1e6):
+        p, top = tilt_prediction(N), MaxGaussian(N)
+        spacing = OrderStatistic(N, 1).mean() - OrderStatistic(N, 2).mean()
+        assert top.mean() - p["mean"] == pytest.approx(TILT_GAP * spacing)
+        assert p["std"] == pytest.approx(TILT_STD * spacing)
+    a_N, _ = gumbel_normalisation(1e12)
+    spacing = OrderStatistic(1e12, 1).mean() - OrderStatistic(1e12, 2).mean()
+    assert spacing / a_N == pytest.approx(1.0, rel=0.03)

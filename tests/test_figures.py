@@ -17,7 +17,7 @@ from clrough import __version__, analysis
 from clrough.case import Case
 from clrough.evt import EulerCharacteristic, MaxGaussian, preumont
 from clrough.figures import fig5_trace, make_figures, registry
-from clrough.figures.select import analyses_of
+from clrough.figures.select import MissingInput, analyses_of
 from clrough.figures.style import WIDTHS
 from clrough.model import Model
 from clrough.report import write_report
@@ -25,14 +25,17 @@ from clrough.results import theory
 from clrough.simulate import simulate
 from clrough.model import WhiteNoise
 
-FIGURES = [f"fig{i}" for i in range(1, 11)]
+FIGURES = [f"fig{i}" for i in range(1, 12)]
 
 
 @pytest.fixture(scope="session")
 def campaign(device):
-    """Every (alpha, b, L_tilde) of alpha in {3.2, 4}, b in {0.3, 0.46}, L_tilde in {6, 10}."""
+    """Every (alpha, b, L_tilde) of alpha in {3.2, 4}, b in {0.3, 0.46}, L_tilde in {6, 10},
+    and two with a slider free to tilt (L_tilde 5 and 8, alpha 4, b 0.46)."""
     runs = [simulate(Model.from_dimensionless(a, b, L), draws=2, seed=11, device=device)
             for a in (3.2, 4.0) for b in (0.3, 0.46) for L in (6.0, 10.0)]
+    runs += [simulate(Model.from_dimensionless(4.0, 0.46, L), draws=2, seed=11, device=device,
+                      slider_dof="tilt") for L in (5.0, 8.0)]
     return [run.case for run in runs]
 
 
@@ -245,21 +248,23 @@ def test_fig9_fig10_data_are_the_analysis(rendered, campaign, figure):
 
 
 def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_path):
-    """One run: Figs. 6, 9, 10 name what they lack, the seven others render. White noise only:
-    every run-based figure names the PSD model; Figs. 1-4 still render."""
+    """One fixed run: Figs. 6, 9, 10, 11 name what they lack, the seven others render. White
+    noise only: every run-based figure names what it lacks; Figs. 1-4 still render."""
     one = make_figures(campaign[:1], tmp_path / "one", device=device)
     assert "two slider sizes" in one["fig6"]["missing"]
     assert "(3.2, 0.3, 6)" in one["fig6"]["missing"]
     for name in ("fig9", "fig10"):
         assert "at least 2 run(s) of the PSD model" in one[name]["missing"]
-    for name in sorted(set(FIGURES) - {"fig6", "fig9", "fig10"}):
+    assert "free to tilt" in one["fig11"]["missing"]
+    for name in sorted(set(FIGURES) - {"fig6", "fig9", "fig10", "fig11"}):
         assert (tmp_path / "one" / f"{name}.png").stat().st_size > 0, name
     assert not (tmp_path / "one" / "fig6.png").exists()
 
     white = simulate(WhiteNoise(8), draws=2, seed=1, device=device)
     only_white = make_figures([white.case], tmp_path / "white", device=device)
-    for name in FIGURES[4:]:
+    for name in FIGURES[4:10]:
         assert "PSD model" in only_white[name]["missing"], name
+    assert "free to tilt" in only_white["fig11"]["missing"]
     for name in FIGURES[:4]:
         assert (tmp_path / "white" / f"{name}.png").stat().st_size > 0, name
     page = write_report([white.case], only_white, tmp_path / "white").read_text()
@@ -302,3 +307,21 @@ def test_report_is_self_contained_with_the_tables(rendered, campaign):
     for text in (summary["device"]["name"], summary["fft_backend"], summary["scan_method"],
                  __version__):
         assert text in page
+
+
+def test_fig11_tilt(rendered, campaign):
+    """Fig. 11 shows the largest tilted case of (4, 0.46) and one point per tilted case, each
+    the case's own means; without tilted cases it is not drawn, and says why."""
+    out, _, _ = rendered
+    data = _data(out, "fig11")
+    tilted = [c for c in campaign if c.tilt is not None]
+    assert data["pdf"]["case"] == [4.0, 0.46, 8.0]
+    assert len(data["points"]) == len(tilted)
+    for point in data["points"]:
+        case = _find(campaign, point)
+        assert point["mean_tilt"] == pytest.approx(float(case.tilt["d_tilt"].mean(axis=1).mean()),
+                                                   rel=1e-6)
+        assert point["mean_tilt"] < point["mean_d0"] == pytest.approx(case.value("mean"))
+    fixed_only = [c for c in campaign if c.tilt is None]
+    with pytest.raises(MissingInput, match="free to tilt"):
+        registry.FIGURES["fig11"].make({"cases": fixed_only})

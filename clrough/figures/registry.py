@@ -18,6 +18,7 @@ from .separation import fig5_trace, fig6_pdfs, fig7_moments
 from .spectral import fig8_psd_d0, fig9_kl_star, fig10_spectral
 from .style import Width, journal_style
 from .surfaces import fig1_contact, fig2_psd, fig3_topographies, fig4_bandwidth
+from .tilt import fig11_tilt
 
 INPUTS = ("cases", "analyses", "device")
 
@@ -118,4 +119,14 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         "(a) δ* against δz with the paper's law 0.38 δz² + 0.58. "
         "(b) λ̃₀* = λ₀*/λ₀ against the paper's f₂(δz, L̃); solid line: equality.",
         fig10_spectral, ("cases", "analyses"), width="double", height=2.6),
+    FigureSpec(
+        "fig11",
+        "New: a slider free to tilt (loaded at its centre) against the paper's fixed one, on "
+        "the same surfaces. (a) pdfs of d̃₀ and of the tilted slider's rest height d̃_tilt "
+        "(both over Rq*) for the largest case, with EVT + 1/2 and the mean of the Poisson-"
+        "limit prediction for the tilt (the maximum lowered by 0.912 times the spacing of the "
+        "top two of N), + 1/2. (b) Their means against N = (4/π)L̃² (bars: std over draws). "
+        "(c) The tilt angles' std over the topographies' rms slope (π/2 Rq*/λ₀) against L̃, "
+        "and the fraction of positions resting on three points.",
+        fig11_tilt, ("cases",), width="double", height=2.6),
 )})

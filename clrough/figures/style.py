@@ -164,11 +164,6 @@ def _power_label(x: float, _) -> str:
     return f"${power}$" if mantissa == "1" else rf"${mantissa}\times{power}$"
 
 
-def outside_legend(ax: Axes, **kw: Any) -> Legend:
-    """The legend of ``ax`` right of it, vertically centred, without a frame."""
-    return ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False, **kw)
-
-
 def inside_legend(ax: Axes, loc: str = "best", **kw: Any) -> Legend:
     """The legend of ``ax`` inside it at ``loc``, on a semi-opaque white frame over the data."""
     legend = ax.legend(loc=loc, frameon=True, **kw)
