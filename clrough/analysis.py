@@ -401,10 +401,16 @@ def analyze_tilt(d_tilt: ArrayLike, angles: ArrayLike, support_count: ArrayLike,
     }
 
 
+RMS_SLOPE = np.pi / 2
+"""rms slope of one topography along an axis, Rq*/lambda0: pi sqrt(2 M2) over
+Rq*/lambda0 = 2 sqrt(2 M2) (``lambda0 = sqrt(M0/M2)/2``, ``Rq* = sqrt(2 M0)``)."""
+
+
 def tilt_summary(tilt: dict[str, np.ndarray], rq_star_over_lambda0: float) -> dict:
     """The ``tilt`` record of ``summary.json``: d_tilt_tilde's moments (:func:`moments`), the
     fractions of positions resting on 1, 2 and 3 points, the angles' standard deviation per
-    axis (Rq*/lambda0), the factor that makes them radians, and the largest angle (rad)."""
+    axis (Rq*/lambda0) and over the topographies' rms slope per axis (``RMS_SLOPE``), the
+    largest angle over it, the factor that makes the angles radians and the largest (rad)."""
     stats = moments(tilt["d_tilt"])
     counts = np.bincount(np.asarray(tilt["support_count"]).ravel(), minlength=4)[1:4]
     angles = np.asarray(tilt["tilt_angles"], dtype=float)
@@ -412,6 +418,9 @@ def tilt_summary(tilt: dict[str, np.ndarray], rq_star_over_lambda0: float) -> di
             "support_fractions": {str(n): float(c / counts.sum())
                                   for n, c in zip((1, 2, 3), counts)},
             "angle_std": [float(a) for a in angles.reshape(-1, 2).std(axis=0)],
+            "angle_std_over_rms_slope": [float(a) / RMS_SLOPE
+                                         for a in angles.reshape(-1, 2).std(axis=0)],
+            "max_angle_over_rms_slope": float(np.abs(angles).max() / RMS_SLOPE),
             "rq_star_over_lambda0": float(rq_star_over_lambda0),
             "max_angle_rad": float(np.abs(angles).max() * rq_star_over_lambda0)}
 

@@ -194,7 +194,8 @@ def test_tilted_run_folder_round_trip(device, tmp_path):
     fractions = result["tilt"]["support_fractions"]
     assert sum(fractions.values()) == pytest.approx(1.0) and fractions["3"] > 0.9
     assert result["tilt"]["moments"]["mean"]["value"] < result["moments"]["mean"]["value"]
-    assert set(result["tilt"]["theory"]) == {"k = 1 highest", "k = 2 highest", "k = 3 highest"}
+    assert set(result["tilt"]["theory"]) == {"EVT tilt", "EVT+1/2 tilt", "k = 1 highest",
+                                             "k = 2 highest", "k = 3 highest"}
 
 
 def test_tilt_angles_are_the_plane_slopes_in_rq_star_per_lambda0(device):

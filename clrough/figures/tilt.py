@@ -11,13 +11,12 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..analysis import pooled_pdf
+from ..analysis import RMS_SLOPE, pooled_pdf
 from ..case import Case
 from ..evt import MaxGaussian, tilt_prediction
 from .select import MissingInput, pick
 from .style import EVT_HALF_STYLE, inside_legend, log_ticks
 
-RMS_SLOPE = np.pi / 2  # of one topography along an axis, Rq*/lambda0
 FIXED_COLOR, TILT_COLOR = "tab:blue", "tab:red"
 FAMILY = (4.0, 0.46)  # (alpha, b) of the case whose pdfs panel (a) shows, or the nearest
 
