@@ -237,12 +237,23 @@ inline void most_violated16(__global const float *track, int nx,
     for (int CS = 0; CS < nsy; ++CS) {
         const float ys0 = CS * QS - fy, ys1 = min(CS * QS + QS, ny) - 1 - fy;
         const float16 hs = h16 + lin_min16(b16, ys0, ys1);
+        uint hits = 0;
         for (int AS = 0; AS < nsx; ++AS) {
+            if (AS % 32 == 0) {  // the next 32 super tiles' tests, their loads overlapping
+                hits = 0;
+                for (int k = 0; k < min(32, nsx - AS); ++k) {
+                    const float x0 = (AS + k) * PS - fx, x1 = min((AS + k) * PS + PS, Ls) - 1 - fx;
+                    hits |= (uint)any16(bound16(ws + (size_t)CS * nx + (AS + k) * PS + u0, nl,
+                                                smin_s[CS * nsx + AS + k])
+                                        - (hs + lin_min16(a16, x0, x1)) > t16) << k;
+                }
+                cnt[1] += min(32, nsx - AS);
+            }
+            if (!(hits >> (AS % 32) & 1)) continue;
             const float xs0 = AS * PS - fx, xs1 = min(AS * PS + PS, Ls) - 1 - fx;
-            ++cnt[1];
             if (!any16(bound16(ws + (size_t)CS * nx + AS * PS + u0, nl, smin_s[CS * nsx + AS])
                        - (hs + lin_min16(a16, xs0, xs1)) > t16))
-                continue;
+                continue;  // the thresholds have risen since
             for (int A = AS * KS; A < min(AS * KS + KS, ncx); ++A) {
                 const float xc0 = A * P - fx, xc1 = min(A * P + P, Ls) - 1 - fx;
                 const float16 xmin = lin_min16(a16, xc0, xc1);
