@@ -325,3 +325,12 @@ def test_fig11_tilt(rendered, campaign):
     fixed_only = [c for c in campaign if c.tilt is None]
     with pytest.raises(MissingInput, match="free to tilt"):
         registry.FIGURES["fig11"].make({"cases": fixed_only})
+
+
+@pytest.mark.parametrize("formats", [("jpgx",), ("png", "")])
+def test_unknown_format_is_refused_before_drawing(campaign, tmp_path, formats):
+    from clrough.errors import ParameterError
+    with pytest.raises(ParameterError) as err:
+        make_figures(campaign, tmp_path / "figs", formats=formats)
+    assert err.value.name == "--format"
+    assert not (tmp_path / "figs").exists()

@@ -15,7 +15,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from ..case import Case
 from .registry import FIGURES
-from .save import save_figure
+from .save import check_formats, save_figure
 from .select import MissingInput, analyses_of
 
 if TYPE_CHECKING:
@@ -51,7 +51,7 @@ def make_figures(cases: Iterable[Case], out_dir: str | Path, formats: Sequence[s
         ``{"fig1": path of the PNG, ..., "figN": {"missing": reason}}`` in figure order.
     """
     cases = list(cases)
-    formats = tuple(dict.fromkeys(("png", *formats)))
+    formats = tuple(dict.fromkeys(("png", *check_formats(formats))))
     inputs = {"cases": cases, "analyses": analyses_of(cases), "device": device}
     results = {}
     bar = tqdm(FIGURES.items(), desc="figures", unit="figure", disable=None if progress else True)

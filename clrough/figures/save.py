@@ -11,10 +11,23 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from ..errors import ParameterError
 from ..io import save_json, write_bytes
 from .style import DPI, journal_style
+
+
+def check_formats(formats: Sequence[str]) -> tuple[str, ...]:
+    """The image formats, each one matplotlib writes (ParameterError naming ``--format``
+    otherwise): checked before any figure is drawn."""
+    supported = sorted(FigureCanvasAgg.get_supported_filetypes())
+    for fmt in formats:
+        if fmt not in supported:
+            raise ParameterError("--format", f"comma-separated formats among {', '.join(supported)}",
+                                 fmt)
+    return tuple(formats)
 
 
 def save_figure(fig: Figure, data: dict, out_dir: str | Path, name: str,
