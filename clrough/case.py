@@ -58,6 +58,7 @@ class Case:
         try:
             summary = json.loads((path / "summary.json").read_text())
             shape = (summary["params"]["draws"], summary["grid"]["positions"])
+            _check_summary(summary)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ParameterError("DIR", RUN_HINT, str(path)) from exc
         d0 = _load(path / "d0.npy", f"a float32 array of shape {shape} as summary.json says")
@@ -106,8 +107,21 @@ class Case:
 
     @property
     def L_tilde(self) -> float:
-        """Slider side in lambda0."""
+        """Slider side in lambda0 (of given surfaces: ``sqrt(Lx Ly)/lambda0``, from their
+        measured lambda0)."""
+        if self.is_measured:
+            return float(self.summary["measured"]["L_tilde"])
         return self.key[2]
+
+    @property
+    def is_measured(self) -> bool:
+        """Whether the case is of given (measured) surfaces (``clrough scan``)."""
+        return self.params.get("model") == "measured"
+
+    @property
+    def theory_L_tilde(self) -> float | None:
+        """``L_tilde`` where the case has one (PSD model, given surfaces), else None."""
+        return self.L_tilde if self.is_measured else self.params.get("L_tilde")
 
     @property
     def N(self) -> float:
@@ -151,6 +165,21 @@ class Case:
     def spread(self, moment: str) -> float:
         """The standard deviation over draws of ``value(moment)``."""
         return float(self.summary[moment]["spread"])
+
+
+def _check_summary(summary: dict) -> None:
+    """KeyError or TypeError unless ``summary`` has what every reader takes of it: params
+    (a table), the draws and positions (integers >= 1), the grid's dU and ks_tilde and N
+    (finite numbers > 0)."""
+    if not isinstance(summary.get("params"), dict) or not isinstance(summary["grid"], dict):
+        raise TypeError("params and grid must be tables")
+    for value in (summary["params"]["draws"], summary["grid"]["positions"]):
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise TypeError(f"{value!r}: not a count")
+    for value in (summary["grid"]["dU"], summary["grid"]["ks_tilde"], summary["N"]):
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                and np.isfinite(value) and value > 0):
+            raise TypeError(f"{value!r}: not a finite number > 0")
 
 
 def _load(path: Path, allowed: str) -> np.ndarray:

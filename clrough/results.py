@@ -52,7 +52,7 @@ def _key(case: Case) -> tuple[float, float, float]:
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
     """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
-    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.params.get("L_tilde"))
+    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
 
 
 def relative_difference(predicted: dict[str, float],
@@ -65,7 +65,7 @@ def analyze_case(case: Case) -> dict:
     """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
     relative difference ``(theory - simulation)/|simulation|`` from the measured moments."""
     result = analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.params.get("b"),
-                     L_tilde=case.params.get("L_tilde"), delta_z=case.delta_z)
+                     L_tilde=case.theory_L_tilde, delta_z=case.delta_z)
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
     result["theory"] = theory(case)
     result["relative_difference"] = {name: relative_difference(row, measured)
