@@ -29,6 +29,7 @@ from scipy.optimize import minimize_scalar
 
 from .errors import ParameterError
 
+MOMENTS_BLOCK_VALUES = 1 << 18  # d0 values per block of draws in :func:`moments` (2 MiB)
 
 def _check_d0(d0: ArrayLike) -> np.ndarray:
     d0 = np.asarray(d0, dtype=float)
@@ -62,8 +63,19 @@ def moments(d0: ArrayLike) -> dict:
         ``scipy.stats.skew(bias=True)`` = ``m3/m2**1.5``); ``value`` is their mean over draws,
         ``spread`` their standard deviation over draws (``ddof=1``; 0 for a single draw).
     """
-    d0 = _check_d0(d0)
-    per = {"mean": d0.mean(axis=1), "std": d0.std(axis=1), "skew": stats.skew(d0, axis=1)}
+    d0 = np.asarray(d0)
+    _check_d0(d0[:1] if d0.ndim == 2 else d0)
+    d0 = d0[None, :] if d0.ndim == 1 else d0
+    # blocks of draws in float64: the working memory stays ~MOMENTS_BLOCK_VALUES values
+    # whatever the draws (each draw's statistics are its own row's: the same numbers)
+    rows = max(1, MOMENTS_BLOCK_VALUES // d0.shape[1])
+    parts = {"mean": [], "std": [], "skew": []}
+    for i in range(0, max(len(d0), 1), rows):
+        block = _check_d0(d0[i:i + rows])  # float64, one block at a time
+        parts["mean"].append(block.mean(axis=1))
+        parts["std"].append(block.std(axis=1))
+        parts["skew"].append(stats.skew(block, axis=1))
+    per = {k: np.concatenate(v) for k, v in parts.items()}
     out = {"per_draw": {k: v.tolist() for k, v in per.items()}}
     out.update({k: _over_draws(v) for k, v in per.items()})
     return out

@@ -15,9 +15,14 @@ A campaign file (TOML)::
     alpha = [3.2, 4.0]                                      # a list of values ...
     b = 0.46                                                # ... one value ...
     L_tilde = {start = 10, stop = 20, num = 2, spacing = "log"}   # ... or a range
+    # (``L`` is accepted for ``L_tilde``, as the command line's ``--L``)
 
-Every case must have a plateau in its PSD (kL < kl): cases whose L_tilde is too small for
-that are skipped, like those past ``max_Ls``. Tasks come in a deterministic order: grids in
+Every value must lie in the model's domain (``clrough.model.check_alpha`` and the others:
+finite numbers, not booleans), or the file is refused naming its key. Every case must also
+have a plateau in its PSD (kL < kl): cases whose L_tilde is too small for that are skipped,
+like those past ``max_Ls``. A campaign holds at most ``MAX_CASES`` cases (counted from the
+axes' lengths before any is expanded) and ``MAX_TASKS`` draws in all; its file at most
+``MAX_FILE_BYTES``. Tasks come in a deterministic order: grids in
 file order, then alpha, b, L_tilde as listed, then draws. Task draw ``k`` of a case uses the
 seed ``task_seed(task)`` with draw index 0, so ``clrough simulate --seed <task_seed>
 --draws 1`` reproduces it alone.
@@ -26,8 +31,10 @@ seed ``task_seed(task)`` with draw index 0, so ``clrough simulate --seed <task_s
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import logging
+import math
 import os
 import tomllib
 from dataclasses import dataclass
@@ -39,10 +46,13 @@ import numpy as np
 
 from .errors import ParameterError
 from .fft import BACKENDS
+from .model import check_alpha, check_b, check_kL_factor, check_L_tilde
 from .scan import METHODS, SLIDER_DOFS
 from .scan.tilt import CENTRE, check_load_point
 
 if TYPE_CHECKING:
+    from distributed import Client
+
     from .device import Device
     from .simulate import Simulation
 
@@ -50,7 +60,11 @@ TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_poi
             "constraints", "grid"}
 CONSTRAINT_KEYS = {"max_Ls"}
 AXES = ("alpha", "b", "L_tilde")
+AXIS_ALIASES = {"L": "L_tilde"}  # the command line's spelling
 RANGE_KEYS = {"start", "stop", "num", "spacing"}
+MAX_CASES = 10_000  # cases of a campaign (the paper's: 190)
+MAX_TASKS = 100_000  # draws of a campaign in all, one Dask task each (the paper's: 2850)
+MAX_FILE_BYTES = 1 << 20  # a campaign file
 BUILTIN = ("paper", "paper-small", "paper-small-tilt")
 
 log = logging.getLogger(__name__)
@@ -89,18 +103,25 @@ def task_seed(task: dict) -> int:
 
 def load_campaign(source: str | Path) -> Campaign:
     """A :class:`Campaign` from a TOML file path or a built-in name (``paper``, ``paper-small``)."""
+    allowed = f"a TOML file (UTF-8, at most {MAX_FILE_BYTES >> 10} KiB) or one of {BUILTIN}"
     if str(source) in BUILTIN:
         text, name = (files("clrough.campaigns") / f"{source}.toml").read_text(), str(source)
     else:
+        name = str(source)
         try:
-            text, name = Path(source).read_text(), str(source)
-        except OSError as exc:
-            raise ParameterError("CAMPAIGN", f"a TOML file or one of {BUILTIN}", str(source)) \
-                from exc
+            if not Path(source).is_file():  # not a folder, nor /dev/zero
+                raise ParameterError("CAMPAIGN", allowed, name)
+            with open(source, "rb") as f:
+                data = f.read(MAX_FILE_BYTES + 1)
+            if len(data) > MAX_FILE_BYTES:
+                raise ParameterError("CAMPAIGN", allowed, name)
+            text = data.decode("utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError("CAMPAIGN", allowed, name) from exc
     try:
         spec = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(name, f"valid TOML ({exc})") from exc
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        raise ParameterError(name, f"valid TOML ({exc})") from None
     return parse_campaign(spec, name)
 
 
@@ -112,9 +133,9 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     draws = _integer(spec.get("draws", 15), f"{name}: draws", 1)
     seed = _integer(spec.get("seed", 0), f"{name}: seed", 0)
     max_Ls = _integer(constraints.get("max_Ls", 17000), f"{name}: constraints.max_Ls", 2)
-    kL_factor = spec.get("kL_factor", 1.0)
-    if not isinstance(kL_factor, (int, float)) or kL_factor < 0:
-        raise ParameterError(f"{name}: kL_factor", "a number >= 0", kL_factor)
+    kL_factor = check_kL_factor(spec.get("kL_factor", 1.0), f"{name}: kL_factor")
+    if draws > MAX_TASKS:
+        raise ParameterError(f"{name}: draws", f"an integer in [1, {MAX_TASKS}]", draws)
     fft, scan = spec.get("fft", "scipy"), spec.get("scan", "pruned")
     if fft not in BACKENDS:
         raise ParameterError(f"{name}: fft", f"one of {BACKENDS}", fft)
@@ -123,27 +144,44 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     slider_dof = spec.get("slider_dof", "fixed")
     if slider_dof not in SLIDER_DOFS:
         raise ParameterError(f"{name}: slider_dof", f"one of {SLIDER_DOFS}", slider_dof)
+    if "load_point" in spec and slider_dof != "tilt":
+        raise ParameterError(f"{name}: load_point", 'given only with slider_dof = "tilt"',
+                             spec["load_point"])
     load_point = check_load_point(spec.get("load_point", CENTRE), f"{name}: load_point")
     grids = spec.get("grid")
     if not isinstance(grids, list) or not grids:
         raise ParameterError(f"{name}: grid", "one or more [[grid]] tables with alpha, b, L_tilde")
-    cases, skipped = [], []
-    for g, grid in enumerate(grids):
-        where = f"{name}: grid[{g}]"
-        _no_unknown(grid, set(AXES), where)
-        axes = [_axis(grid, axis, where) for axis in AXES]
-        grid_cases = [(a, b, L) for a in axes[0] for b in axes[1] for L in axes[2]]
-        for case in grid_cases:
-            if case in cases or case in [s[:3] for s in skipped]:
-                continue
-            reason = _violation(case, kL_factor, max_Ls)
-            if reason:
-                skipped.append((*case, reason))
-            else:
-                cases.append(case)
-        if not any(case in cases for case in grid_cases):
+    wheres = [f"{name}: grid[{g}]" for g in range(len(grids))]
+    tables = [_grid_table(grid, where) for grid, where in zip(grids, wheres)]
+    counted = 0  # closed form: no axis is expanded before the campaign's size is known
+    for table, where in zip(tables, wheres):
+        counted += math.prod(_axis_length(table[axis], f"{where}.{axis}") for axis in AXES)
+        if counted > MAX_CASES:
+            raise ParameterError(f"{name}: grid", f"grids of at most {MAX_CASES} cases in all "
+                                 f"(up to {where.rsplit(': ', 1)[-1]}: {counted})")
+    cases, skipped, accepted, seen = [], [], set(), set()  # sets: no quadratic search
+    for table, where in zip(tables, wheres):
+        axes = [_axis(table, axis, where) for axis in AXES]
+        kept = 0
+        for case in itertools.product(*axes):
+            if case not in seen:  # duplicates run once
+                seen.add(case)
+                reason = _violation(case, kL_factor, max_Ls)
+                if reason:
+                    skipped.append((*case, reason))
+                else:
+                    cases.append(case)
+                    accepted.add(case)
+            kept += case in accepted
+        if not kept:
+            listed = set(itertools.product(*axes))
+            why = next((r for *case, r in reversed(skipped) if tuple(case) in listed), "")
             raise ParameterError(where, "a grid with at least one case meeting the constraints"
-                                 f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does")
+                                 f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does"
+                                 + (f" (one: {why})" if why else ""))
+    if len(cases) * draws > MAX_TASKS:
+        raise ParameterError(f"{name}: draws", f"at most {MAX_TASKS // len(cases)} for "
+                             f"{len(cases)} cases (at most {MAX_TASKS} draws in all)", draws)
     return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), draws=draws,
                     seed=seed, fft=fft, scan=scan, kL_factor=float(kL_factor),
                     slider_dof=slider_dof, load_point=load_point)
@@ -164,29 +202,60 @@ def _integer(value: object, where: str, minimum: int) -> int:
     return value
 
 
-def _axis(grid: dict, axis: str, where: str) -> list[float]:
-    """The values of one axis: a number, a list of numbers, or {start, stop, num, spacing}."""
-    key = f"{where}.{axis}"
-    if axis not in grid:
-        raise ParameterError(key, "given (a number, a list, or {start, stop, num})")
-    value = grid[axis]
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return [float(value)]
+CHECKS = {"alpha": check_alpha, "b": check_b, "L_tilde": check_L_tilde}  # the model's domain
+
+
+def _grid_table(grid: object, where: str) -> dict:
+    """A ``[[grid]]`` table with its axes under their names (``L`` read as ``L_tilde``)."""
+    _no_unknown(grid, set(AXES) | set(AXIS_ALIASES), where)
+    table = dict(grid)
+    for alias, axis in AXIS_ALIASES.items():
+        if alias in table:
+            if axis in table:
+                raise ParameterError(f"{where}.{alias}", f"given without {axis} (the same "
+                                     "axis)")
+            table[axis] = table.pop(alias)
+    for axis in AXES:
+        if axis not in table:
+            raise ParameterError(f"{where}.{axis}", "given (a number, a list, or "
+                                 "{start, stop, num})")
+    return table
+
+
+def _axis_length(value: object, key: str) -> int:
+    """How many values an axis lists, from its form alone (``num`` of a range)."""
     if isinstance(value, list):
-        if not value or not all(isinstance(v, (int, float)) for v in value):
-            raise ParameterError(key, "a non-empty list of numbers", value)
-        return [float(v) for v in value]
+        return len(value)
     if isinstance(value, dict):
         _no_unknown(value, RANGE_KEYS, key)
-        start, stop = value.get("start"), value.get("stop")
-        num = _integer(value.get("num", 0), f"{key}.num", 1)
+        return _integer(value.get("num", 0), f"{key}.num", 1)
+    return 1
+
+
+def _axis(grid: dict, axis: str, where: str) -> list[float]:
+    """The values of one axis, each in the model's domain: a number, a list of numbers, or
+    {start, stop, num, spacing} (its size checked by :func:`_axis_length` first)."""
+    key = f"{where}.{axis}"
+    value, check = grid[axis], CHECKS[axis]
+    if isinstance(value, list):
+        if not value:
+            raise ParameterError(key, "a non-empty list of numbers", value)
+        return [check(v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, dict):
+        num = _axis_length(value, key)
+        start = check(value.get("start"), f"{key}.start")
+        stop = check(value.get("stop"), f"{key}.stop")
         spacing = value.get("spacing", "linear")
-        if not all(isinstance(v, (int, float)) for v in (start, stop)) or start > stop:
-            raise ParameterError(key, "a range with numbers start <= stop (it is empty)", value)
-        if spacing not in ("linear", "log") or (spacing == "log" and start <= 0):
-            raise ParameterError(f"{key}.spacing", "linear, or log with start > 0", spacing)
+        if start > stop:
+            raise ParameterError(key, "a range with start <= stop (it is empty)", value)
+        if spacing not in ("linear", "log"):
+            raise ParameterError(f"{key}.spacing", "linear or log", spacing)
         points = (np.geomspace if spacing == "log" else np.linspace)(start, stop, num)
-        return [float(np.round(v, 10)) for v in points]
+        # rounded to 10 decimals for tidy keys, but for a tiny value that would round to 0
+        tidy = [float(np.round(v, 10)) for v in points]
+        return [check(t if t > 0 else float(v), key) for t, v in zip(tidy, points)]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return [check(value, key)]
     raise ParameterError(key, "a number, a list of numbers, or {start, stop, num}", value)
 
 
@@ -237,11 +306,17 @@ def _device_for_this_worker(spec: str | None) -> Device:
 
 def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> str:
     """Simulate one draw of a case on this worker's device and store it, unless another
-    sweep holds its claim; returns ``"computed"``, ``"done"`` or ``"claimed"``."""
+    sweep holds its claim; returns ``"computed"``, ``"done"`` or ``"claimed"``, or
+    ``"failed: <why>"`` for a refusal (bad input: a ParameterError, no OpenCL platform),
+    which would fail again: returned, not raised, so Dask neither retries nor logs it."""
+    from .device import NoPlatformError
     from .store import Store
     store = Store(root)
-    if not store.claim(task):
-        return "claimed"
+    try:
+        if not store.claim(task):
+            return "claimed"
+    except OSError as exc:  # the store is not writable from this worker
+        return f"failed: {store.draws}: {exc.strerror or exc}"
     try:
         if store.status(task) == "done":  # finished by another sweep since this one looked
             return "done"
@@ -251,8 +326,23 @@ def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> st
                     contacts=run.contacts[0],
                     tilt=None if run.tilt is None else {k: v[0] for k, v in run.tilt.items()})
         return "computed"
+    except (ParameterError, NoPlatformError) as exc:
+        return f"failed: {exc}"
     finally:
         store.release(task)
+
+
+def probe(device: str | None, fft: str, where: str = "fft") -> None:
+    """Refuse (ParameterError, NoPlatformError) what would fail every task of a sweep here:
+    a ``device`` spec that names no device (or no OpenCL platform at all), an FFT backend
+    that is not installed. Cheap: no context is made, no program built."""
+    from .device import find_device
+    from .fft import check_backend
+    if device is None:
+        worker_devices()  # NoPlatformError without a platform
+    else:
+        find_device(device)
+    check_backend(fft, where)
 
 
 def _simulation_for(task: dict, device: Device) -> Simulation:
@@ -287,6 +377,59 @@ class SweepReport:
     claimed: int = 0  # left to another sweep that was computing them
 
 
+SCHEDULER_TIMEOUT_S = 10  # to connect to a --scheduler
+
+
+def check_store_folder(out: str | Path) -> Path:
+    """``out`` as a Path if a store can be made or resumed there, else a ParameterError
+    naming ``--out``: a folder path where files can be written (a probe folder is made and
+    removed; :func:`clrough.io.check_output_path`), new, empty, or a store (``draws/`` or
+    ``campaign.json``)."""
+    from .io import check_output_path
+    from .store import CAMPAIGN
+    root = check_output_path(out, "--out", inside=True)
+    if root.is_dir() and any(root.iterdir()) and not (
+            (root / "draws").is_dir() or (root / CAMPAIGN).is_file()):
+        raise ParameterError("--out", "a new or empty folder, or a campaign store (this one "
+                             "holds other files)", str(out))
+    return root
+
+
+def check_workers(workers: object, scheduler: str | None) -> int | None:
+    """The embedded cluster's worker count (None: the default), or a ParameterError naming
+    ``--workers``: an integer in [1, 4 x cores], and only without ``--scheduler``."""
+    if workers is None:
+        return None
+    if scheduler:
+        raise ParameterError("--workers", "given only without --scheduler (a running "
+                             "cluster has its own workers)", workers)
+    most = 4 * (os.cpu_count() or 1)
+    if not (isinstance(workers, int) and not isinstance(workers, bool)
+            and 1 <= workers <= most):
+        raise ParameterError("--workers", f"an integer in [1, {most}]", workers)
+    return workers
+
+
+def connect(scheduler: str) -> Client:
+    """A Dask Client of the scheduler at ``scheduler``, or a ParameterError naming
+    ``--scheduler``: an address ``tcp://host:port`` where one answers within
+    ``SCHEDULER_TIMEOUT_S``."""
+    from distributed import Client
+    from distributed.comm.addressing import parse_address, parse_host_port
+    allowed = "the address of a running Dask scheduler, tcp://host:port"
+    try:
+        scheme, location = parse_address(scheduler)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except (ValueError, TypeError):
+        raise ParameterError("--scheduler", allowed, scheduler) from None
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ParameterError("--scheduler", f"{allowed} (none answered within "
+                             f"{SCHEDULER_TIMEOUT_S} s: {exc})", scheduler) from None
+
+
 def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
           workers: int | None = None, device: str | None = None,
           progress: bool = True) -> SweepReport:
@@ -305,6 +448,13 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
     progress : bool
         A progress bar on stderr (only if stderr is a terminal).
 
+    Before anything is written: the store folder (:func:`check_store_folder`), the workers
+    (:func:`check_workers`), the scheduler (:func:`connect`) and what every task needs
+    (:func:`probe`: here for the embedded cluster, on every worker of a running one) are
+    checked; a refusal is one ParameterError. A task refused on its worker (a case that does
+    not fit its memory) is a failure, not retried. ``failures.log`` lists the failures of the
+    last sweep only.
+
     The embedded cluster's Dask logs are shown at this module's logging level if that is
     INFO or DEBUG (``clrough -v``), else only its errors.
     """
@@ -313,28 +463,41 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
     from distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
+    from .io import WriteError
     from .results import collect
-    from .store import Store, task_key
-    store = Store(out)
-    store.root.mkdir(parents=True, exist_ok=True)
-    tasks = campaign.tasks()
-    store.scope(campaign.name, tasks)
-    todo, recomputed = [], []
-    for task in tasks:
-        status = store.status(task)
-        if status.startswith("corrupt"):
-            recomputed.append(status)
-            log.warning("%s; recomputing", status)
-        if status != "done":
-            todo.append(task)
-    start = time.perf_counter()
-    failures, outcomes = [], []
-    log.info("%s: %d of %d draws to compute", campaign.name, len(todo), len(tasks))
-    if todo:
-        if scheduler:
-            cluster, client = None, Client(scheduler)
-            log.info("scheduler %s", scheduler)
+    from .store import FAILURES, Store, task_key
+    root = check_store_folder(out)
+    workers = check_workers(workers, scheduler)
+    client = connect(scheduler) if scheduler else None
+    cluster = None
+    try:
+        if client is None:
+            probe(device, campaign.fft, f"{campaign.name}: fft")
         else:
+            for result in client.run(_probe_here, device, campaign.fft,
+                                     f"{campaign.name}: fft").values():
+                if result is not None:
+                    raise ParameterError(*result)
+        store = Store(root)  # nothing is written before this point
+        try:
+            store.draws.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise WriteError(store.draws, exc) from exc
+        tasks = campaign.tasks()
+        store.scope(campaign.name, tasks)
+        (store.root / FAILURES).unlink(missing_ok=True)  # the last sweep's
+        todo, recomputed = [], []
+        for task in tasks:
+            status = store.status(task)
+            if status.startswith("corrupt"):
+                recomputed.append(status)
+                log.warning("%s; recomputing", status)
+            if status != "done":
+                todo.append(task)
+        start = time.perf_counter()
+        failures, outcomes = [], []
+        log.info("%s: %d of %d draws to compute", campaign.name, len(todo), len(tasks))
+        if todo and client is None:
             specs = worker_devices() if device is None else [device]
             n = workers or len(specs)
             level = log.getEffectiveLevel()
@@ -344,24 +507,29 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
                                    env={ENV_WORKER_DEVICES: ",".join(specs)})
             client = Client(cluster)
             log.info("embedded cluster: %d workers, devices %s", n, ",".join(specs))
-        try:
+        elif todo:
+            log.info("scheduler %s", scheduler)
+        if todo:
             futures = {client.submit(run_task, task, str(store.root.resolve()), device,
                                      key=f"clrough-draw-{task_key(task)}", retries=1): task
                        for task in todo}
             bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="draw",
                        desc="sweep", disable=None if progress else True)
             for future in as_completed(futures):
-                if future.status == "error":
-                    failures.append((futures[future], repr(future.exception())))
+                outcome = ("failed: " + repr(future.exception()) if future.status == "error"
+                           else future.result())
+                if outcome.startswith("failed: "):
+                    failures.append((futures[future], outcome.removeprefix("failed: ")))
                     _log_failure(store.root, *failures[-1])
                 else:
-                    outcomes.append(future.result())
+                    outcomes.append(outcome)
                 bar.update()
             bar.close()
-        finally:
+    finally:
+        if client is not None:
             client.close()
-            if cluster is not None:
-                cluster.close()
+        if cluster is not None:
+            cluster.close()
     collect(store.root)
     return SweepReport(total=len(tasks), skipped_done=len(tasks) - len(todo),
                        recomputed=recomputed, failures=failures,
@@ -369,6 +537,22 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
                        computed=outcomes.count("computed"), claimed=outcomes.count("claimed"))
 
 
+def _probe_here(device: str | None, fft: str, where: str) -> tuple | None:
+    """:func:`probe` on a worker: None, or the refusal's (name, allowed, value)."""
+    from .device import NoPlatformError
+    try:
+        probe(device, fft, where)
+    except ParameterError as exc:
+        return exc.name, exc.allowed, exc.value
+    except NoPlatformError as exc:
+        return "--device", f"on a worker with an OpenCL platform ({exc})", None
+    return None
+
+
 def _log_failure(root: str | Path, task: dict, cause: str) -> None:
-    with open(Path(root) / "failures.log", "a") as f:
-        f.write(json.dumps({"task": task, "cause": cause}) + "\n")
+    from .store import FAILURES
+    try:
+        with open(Path(root) / FAILURES, "a") as f:
+            f.write(json.dumps({"task": task, "cause": cause}) + "\n")
+    except OSError as exc:
+        log.warning("%s: not written (%s)", Path(root) / FAILURES, exc.strerror or exc)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -35,14 +36,24 @@ def _devices(args):
 def _model(args):
     from .model import Model
     from .model import WhiteNoise
+    psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
+                "--kL-factor": args.kL_factor}
     if args.model == "white":
         if args.Ls is None:
             raise ParameterError("--Ls", "given with --model white (slider side in points)")
+        given = [name for name, value in psd_only.items() if value is not None]
+        if given:
+            raise ParameterError(given[0], "given only with --model psd (white noise has "
+                                 "no spectrum: its size is --Ls)")
         return WhiteNoise(args.Ls)
+    if args.Ls is not None:
+        raise ParameterError("--Ls", "given only with --model white (the PSD model's size "
+                             "is --L)")
     missing = [f"--{name}" for name in ("alpha", "b", "L") if getattr(args, name) is None]
     if missing:
         raise ParameterError(missing[0], "given with --model psd (with --alpha, --b, --L)")
-    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=args.kL_factor)
+    kL_factor = 1.0 if args.kL_factor is None else args.kL_factor
+    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor)
 
 
 def _case(text: str) -> tuple[float, float, float]:
@@ -76,8 +87,8 @@ def parse_memory(text: str) -> float:
         value = float(t[:-1] if unit else t) * units[unit]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: a size such as 12G or 800M") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be > 0")
+    if not (math.isfinite(value) and value > 0):  # nan, inf, 1e400
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite size > 0")
     return value
 
 
@@ -85,16 +96,22 @@ def _simulate(args):
     from .simulate import Simulation, check_run_folder
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
+    if args.load_point is not None and args.slider_dof != "tilt":
+        raise ParameterError("--load-point", "given only with --slider-dof tilt",
+                             ",".join(f"{v:g}" for v in args.load_point))
+    if args.out is not None:  # a path that cannot take the run: refused before any work
+        check_run_folder(args.out, None)
     sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
                      scan=args.scan, max_memory=args.max_memory,
                      keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
-                     load_point=args.load_point)
+                     load_point=args.load_point or (0.5, 0.5))
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
               f"scan {sim.scanner.method}; nothing computed or written")
         return
-    check_run_folder(args.out, sim.params(args.seed), args.overwrite)  # before any work
+    check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
+                     needed_bytes=sim.output_bytes)
     run = sim.run(seed=args.seed, progress=not args.quiet)
     run.write(args.out, overwrite=args.overwrite)
     if not args.quiet:
@@ -111,14 +128,39 @@ def _simulate(args):
                   + ", ".join(f"{100 * f:.1f} %" for f in t["support_fractions"].values()))
 
 
+def _scan_measured(args):
+    from .measured import scan_measured
+    from .topography import parse_region
+    run = scan_measured(
+        args.track, args.slider, out=args.out, overwrite=args.overwrite, device=args.device,
+        method=args.scan, slider_dof=args.slider_dof, load_point=args.load_point,
+        window=args.window, rq_star=args.rq_star, keep_surfaces=args.save_surfaces,
+        dx=args.dx, unit=args.unit, direction=args.direction, level_method=args.level,
+        track_region=parse_region(args.track_region, "--track-region"),
+        slider_region=parse_region(args.slider_region, "--slider-region"),
+        resample_method=args.resample, step=args.step)
+    if not args.quiet:
+        s, m = run.summary, run.summary["measured"]
+        print(f"{args.out}: {s['grid']['positions']} positions, N = {s['N']:.6g}, "
+              f"delta_z {s['delta_z']:.4f}, Rq* {m['Rq_star']:.4g} {m['unit']}, lambda0 "
+              f"{m['lambda0']:.4g} {m['unit']}; mean {s['mean']['value']:.4f} std "
+              f"{s['std']['value']:.4f} skew {s['skew']['value']:.4f} (d0 / Rq*)")
+
+
 def _evt(args):
     from .evt import format_table, predictions
     from .model import Model
     delta = args.delta
-    if args.L is not None and (args.alpha is None) != (args.b is None):
+    if (args.alpha is None) != (args.b is None):
         raise ParameterError("--alpha" if args.alpha is None else "--b",
                              "given together with --b / --alpha (to compute delta_z)")
-    if delta is None and args.alpha is not None and args.L is not None:
+    if args.alpha is not None:
+        if args.L is None:
+            raise ParameterError("--L", "given with --alpha and --b (delta_z depends on "
+                                 "L_tilde through kL = 1/L)")
+        if delta is not None:
+            raise ParameterError("--delta", "given only without --alpha and --b (they set "
+                                 "delta = delta_z)", delta)
         delta = Model.from_dimensionless(args.alpha, args.b, args.L).psd.delta_z
     print(format_table(predictions(N=args.N, delta=delta, L_tilde=args.L)))
 
@@ -149,8 +191,11 @@ def _sweep(args):
     if report.claimed:
         log.warning("%d draws left to another sweep computing them: run `clrough collect %s` "
                     "when it ends", report.claimed, args.out)
+    causes = {}  # one line per cause, not per draw
     for task, cause in report.failures:
-        log.error("failed: %s: %s", task, cause)
+        causes.setdefault(cause, []).append(task)
+    for cause, tasks in causes.items():
+        log.error("failed: %d draw(s), the first %s: %s", len(tasks), tasks[0], cause)
     return 1 if report.failures else 0
 
 
@@ -229,10 +274,10 @@ def parser() -> argparse.ArgumentParser:
                    help="the paper's PSD or uncorrelated Gaussian heights")
     s.add_argument("--alpha", type=float, help="PSD slope alpha, > 2 (required with --model psd)")
     s.add_argument("--b", type=float, help="kl/ks, in (0, 1] (required with --model psd)")
-    s.add_argument("--L", type=float, help="slider side L_tilde = L/lambda0 (required with "
-                   "--model psd)")
-    s.add_argument("--kL-factor", type=float, default=1.0,
-                   help="lowest wavenumber kL = factor/L (cycles per length)")
+    s.add_argument("--L", "--L-tilde", "--L_tilde", dest="L", type=float,
+                   help="slider side L_tilde = L/lambda0 (required with --model psd)")
+    s.add_argument("--kL-factor", type=float,
+                   help="lowest wavenumber kL = factor/L (cycles per length) (default: 1)")
     s.add_argument("--Ls", type=int, help="slider side in points (required with --model white)")
     s.add_argument("--draws", type=int, default=15, help="independent draws")
     s.add_argument("--seed", type=int, default=0, help="seed of the surfaces")
@@ -251,9 +296,9 @@ def parser() -> argparse.ArgumentParser:
                    help="fixed: the paper's slider (z only); tilt: also free to tilt, resting "
                         "on 1-3 points (writes d_tilt.npy, tilt_angles.npy, supports.npy, "
                         "support_count.npy)")
-    s.add_argument("--load-point", type=_load_point, default=(0.5, 0.5), metavar="X,Y",
+    s.add_argument("--load-point", type=_load_point, metavar="X,Y",
                    help="with --slider-dof tilt: the load point, fractions of the slider side "
-                        "from its corner (i, j) = (0, 0)")
+                        "from its corner (i, j) = (0, 0) (default: 0.5,0.5)")
     s.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (.npy)")
     s.add_argument("--max-memory", type=parse_memory,
@@ -262,12 +307,54 @@ def parser() -> argparse.ArgumentParser:
                    help="print the plan (grid, slabs, estimated peak memory) and exit")
     s.set_defaults(run=_simulate)
 
+    m = command("scan", "the sliding separation of given surfaces (files: .npy, .npz, .txt, "
+                ".xyz, or any SurfaceTopography reads); write d0.npy, summary.json")
+    m.add_argument("--track", required=True, help="the track's topography file (required)")
+    m.add_argument("--slider", required=True, help="the slider's topography file (required; "
+                   "may be the track's file, with --slider-region)")
+    m.add_argument("--dx", type=float, help="grid step of files that do not state one "
+                   "(default: none; such files are then refused)")
+    m.add_argument("--unit", help="length unit of such files, heights in the same unit (default: "
+                   "unnamed, 'unit')")
+    m.add_argument("--track-region", metavar="X0:X1,Y0:Y1",
+                   help="grid points of the track file used, ends exclusive (default: all)")
+    m.add_argument("--slider-region", metavar="X0:X1,Y0:Y1",
+                   help="grid points of the slider file used (default: all)")
+    m.add_argument("--direction", choices=("x", "y"), default="x",
+                   help="sliding direction: the files' x (columns) or y (rows)")
+    m.add_argument("--level", choices=("plane", "mean", "quadratic", "none"), default="plane",
+                   help="levelling of each surface: least-squares plane, mean, quadratic, none")
+    m.add_argument("--resample", choices=("fourier", "linear"),
+                   help="resample both surfaces to --step when their steps differ (default: "
+                   "refuse differing steps)")
+    m.add_argument("--step", type=float, help="with --resample: the common step (default: the "
+                   "coarsest)")
+    m.add_argument("--window", choices=("hann", "none"), default="hann",
+                   help="window of the periodogram giving the spectral moments")
+    m.add_argument("--rq-star", type=float, help="unit of d0.npy in the surfaces' unit "
+                   "(default: the measured sqrt(Rq_track^2 + Rq_slider^2))")
+    m.add_argument("--out", required=True, help="output folder (required): new, empty, or a "
+                   "run of the same inputs")
+    m.add_argument("--overwrite", action="store_true",
+                   help="replace a run folder of other inputs given as --out")
+    m.add_argument("--device", help="index or name substring (default: as for simulate)")
+    m.add_argument("--scan", default="pruned", metavar="{" + ",".join(METHODS) + "}",
+                   help="scan method; all exact and identical")
+    m.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
+                   help="fixed (z only) or tilt (also free to tilt), as for simulate")
+    m.add_argument("--load-point", type=_load_point, default=(0.5, 0.5), metavar="X,Y",
+                   help="with --slider-dof tilt: the load point, fractions of the slider side")
+    m.add_argument("--save-surfaces", action="store_true",
+                   help="also write the scanned heights (slider_0000.npy, track_0000.npy)")
+    m.set_defaults(run=_scan_measured)
+
     e = command("evt", "theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char.")
     e.add_argument("--N", type=float, help="number of independent points (default: (4/pi) L^2)")
     e.add_argument("--delta", type=float, help="spectral bandwidth for Preumont, in [0, 1] "
                    "(default: delta_z of --alpha, --b, --L if given, else no Preumont row)")
-    e.add_argument("--L", type=float, help="L_tilde, for the Euler characteristic and N "
-                   "(default: none, no Euler-characteristic rows)")
+    e.add_argument("--L", "--L-tilde", "--L_tilde", dest="L", type=float,
+                   help="L_tilde, for the Euler characteristic and N (default: none, no "
+                   "Euler-characteristic rows)")
     e.add_argument("--alpha", type=float, help="PSD slope, with --b and --L: delta = delta_z "
                    "(default: none)")
     e.add_argument("--b", type=float, help="kl/ks, with --alpha (default: none)")

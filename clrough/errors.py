@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
+
 
 class ParameterError(ValueError):
     """A parameter outside its allowed range.
@@ -20,5 +24,26 @@ class ParameterError(ValueError):
         self.name = name
         self.allowed = allowed
         self.value = value
+        if isinstance(value, np.generic):  # np.float64(2.5) is shown as 2.5
+            value = value.item()
         shown = "" if value is None else f"={value!r}"
         super().__init__(f"invalid {name}{shown}: must be {allowed}")
+
+    def __reduce__(self):  # pickled whole (Dask returns a worker's exceptions)
+        return ParameterError, (self.name, self.allowed, self.value)
+
+
+def real(value: object, name: str, allowed: str,
+         ok: Callable[[float], bool] = lambda v: True) -> float:
+    """``value`` as a float if it is a finite real number (not a bool, not text) for which
+    ``ok(value)`` holds; else a ParameterError naming ``name``, its value and ``allowed``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
+                                                                      np.floating)):
+        raise ParameterError(name, allowed, value)
+    try:
+        number = float(value)
+    except OverflowError:  # an int past the float range
+        raise ParameterError(name, allowed, value) from None
+    if not (np.isfinite(number) and ok(number)):
+        raise ParameterError(name, allowed, value)
+    return number

@@ -95,7 +95,7 @@ from scipy.optimize import brentq
 from scipy.special import (erfcx, gammainc, gammaincc, gammainccinv, gammaincinv, gammaln,
                            log_ndtr, ndtr, ndtri_exp, zeta)
 
-from .errors import ParameterError
+from .errors import ParameterError, real
 
 GUMBEL_SKEWNESS = 12.0 * np.sqrt(6.0) * zeta(3.0) / np.pi**3
 """Skewness of the Gumbel distribution, ``12 sqrt(6) zeta(3) / pi**3 ~ 1.1395``."""
@@ -103,6 +103,7 @@ GUMBEL_SKEWNESS = 12.0 * np.sqrt(6.0) * zeta(3.0) / np.pi**3
 LAMBDA2_TILDE = np.pi**2 / 2.0
 """Gradient variance per component of the normalised difference field, per ``lambda0**2``."""
 
+L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 _TAIL = 1e-30
 _BREAKS = (1e-6, 0.5, 1.0 - 1e-6)
 
@@ -521,8 +522,8 @@ class EulerCharacteristic(_Distribution):
 
     def __init__(self, L: float, lambda2: float = LAMBDA2_TILDE,
                  variant: Literal["ec", "poisson"] = "poisson", offset: float = 0.0) -> None:
-        if not (np.isscalar(L) and np.isfinite(L) and L > 0):
-            raise ParameterError("L_tilde", "a finite number > 0", L)
+        if not (np.isscalar(L) and np.isfinite(L) and L > 0):  # L_tilde in lambda0 units
+            raise ParameterError("L", "a finite number > 0", L)
         if not (np.isscalar(lambda2) and np.isfinite(lambda2) and lambda2 > 0):
             raise ParameterError("lambda2", "a finite number > 0", lambda2)
         if variant not in ("ec", "poisson"):
@@ -634,6 +635,9 @@ def predictions(N: float | None = None, delta: float | None = None,
         ``"Preumont"`` (skewness: Gumbel's), ``"Euler characteristic"`` (Poisson variant) and
         ``"EC (1 - E chi)"`` (the clipped variant); units of Rq*.
     """
+    if L_tilde is not None:  # N = (4/pi) L_tilde**2 > 1 (the Gumbel limit) and finite
+        real(L_tilde, "L_tilde", f"a number in ({np.sqrt(np.pi / 4):.4g}, {L_TILDE_MAX:g}] "
+             "(N = (4/pi) L_tilde**2 > 1)", lambda L: np.sqrt(np.pi / 4) < L <= L_TILDE_MAX)
     if N is None:
         if L_tilde is None:
             raise ParameterError("N", "given, or L_tilde given")

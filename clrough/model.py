@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
-from .errors import ParameterError
+from .errors import ParameterError, real
 
 POINTS_PER_SHORTEST_WAVELENGTH = 12  # at least: dx <= 1/(12 ks)
 TRACK_FACTOR = 5
@@ -31,6 +31,32 @@ FFT_SMOOTH_BOUND = 5  # largest prime factor of a grid count (bench/fftlen.py)
 GRID_RULE = (f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH_BOUND}, "
              "dx = L/Ls, dx_max = 1/(12 ks); modes kL <= |k| <= ks decided on lattice indices")
 MAX_LS = 2**26  # slider points per side: 5 Ls track columns stay within int32 indices
+# The dimensionless case's domain (the paper: 3 <= alpha <= 4, 0.05 <= b <= 1). Within it the
+# PSD's closed forms stay finite in float64 for any slider (b**(2 - alpha) <= 1e216) and
+# lambda0 = 1 is solved by a bracketed root; a case of a bigger grid than MAX_LS is refused.
+ALPHA_MAX = 20.0  # Hurst exponent alpha/2 - 1 <= 9
+B_MIN = 1e-12  # twelve decades of self-affine band
+
+
+def check_alpha(alpha: object, name: str = "alpha") -> float:
+    """The PSD slope as a float, or a ParameterError naming ``name``: finite, in (2, ALPHA_MAX]."""
+    return real(alpha, name, f"a number in (2, {ALPHA_MAX:g}]", lambda a: 2 < a <= ALPHA_MAX)
+
+
+def check_b(b: object, name: str = "b") -> float:
+    """``kl/ks`` as a float, or a ParameterError naming ``name``: finite, in [B_MIN, 1]."""
+    return real(b, name, f"a number in [{B_MIN:g}, 1]", lambda v: B_MIN <= v <= 1)
+
+
+def check_L_tilde(L_tilde: object, name: str = "L_tilde") -> float:
+    """``L/lambda0`` as a float, or a ParameterError naming ``name``: finite, > 0 (the grid
+    then refuses a slider of more than MAX_LS points per side)."""
+    return real(L_tilde, name, "a finite number > 0", lambda v: v > 0)
+
+
+def check_kL_factor(kL_factor: object, name: str = "kL_factor") -> float:
+    """``kL L`` as a float, or a ParameterError naming ``name``: finite, >= 0."""
+    return real(kL_factor, name, "a finite number >= 0", lambda v: v >= 0)
 
 
 def smooth_ceil(n: int, bound: int = FFT_SMOOTH_BOUND) -> int:
@@ -87,10 +113,13 @@ class PSD:
     alpha: float
 
     def __post_init__(self) -> None:
-        if not self.alpha > 2:
-            raise ParameterError("alpha", "> 2", self.alpha)
-        if not self.S0 > 0:
-            raise ParameterError("S0", "> 0", self.S0)
+        # plain comparisons: a campaign's loader builds hundreds of thousands of these
+        if not (self.alpha > 2 and math.isfinite(self.alpha)):
+            raise ParameterError("alpha", "a finite number > 2", self.alpha)
+        if not (self.S0 > 0 and math.isfinite(self.S0)):
+            raise ParameterError("S0", "a finite number > 0", self.S0)
+        if not (self.ks > 0 and math.isfinite(self.ks)):
+            raise ParameterError("ks", "a finite number > 0", self.ks)
         if not 0 < self.kl <= self.ks:
             raise ParameterError("kl", f"in (0, ks={self.ks}]", self.kl)
         if not 0 <= self.kL < self.kl:
@@ -117,7 +146,10 @@ class PSD:
         """
         n = i + 2
         plateau = (self.kl**n - self.kL**n) / n
-        tail = self.kl**self.alpha * _power_integral(self.kl, self.ks, n - self.alpha)
+        try:
+            tail = self.kl**self.alpha * _power_integral(self.kl, self.ks, n - self.alpha)
+        except OverflowError:  # kl**alpha or kl**(n - alpha) alone past float64; not kl**n
+            tail = self.kl**n * _power_integral(1.0, self.ks / self.kl, n - self.alpha)
         return 2 * np.pi * self.S0 * (plateau + tail)
 
     @property
@@ -256,6 +288,10 @@ class SurfaceModel(Protocol):
         """The slider's and the track's grid."""
 
     @property
+    def size_name(self) -> str:
+        """The parameter that sets the grid's size, as a refusal names it (``L_tilde``, ``Ls``)."""
+
+    @property
     def N(self) -> float:
         """The number of independent heights of the EVT, ``g(Y) = N p(Y) P(Y)**(N - 1)``."""
 
@@ -286,6 +322,8 @@ class Model:
     L: float
     track_factor: int = TRACK_FACTOR
 
+    size_name = "L_tilde"
+
     @classmethod
     def from_physical(cls, S0: float, kl: float, ks: float, alpha: float, L: float,
                       kL: float | None = None, track_factor: int = TRACK_FACTOR) -> Model:
@@ -293,8 +331,7 @@ class Model:
 
         ``kL`` defaults to ``1/L``.
         """
-        if not L > 0:
-            raise ParameterError("L", "> 0", L)
+        real(L, "L", "a finite number > 0", lambda v: v > 0)
         psd = PSD(S0=S0, kL=1.0 / L if kL is None else kL, kl=kl, ks=ks, alpha=alpha)
         return cls(psd=psd, L=L, track_factor=track_factor)
 
@@ -305,23 +342,33 @@ class Model:
 
         ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
         """
-        if not alpha > 2:
-            raise ParameterError("alpha", "> 2", alpha)
-        if not 0 < b <= 1:
-            raise ParameterError("b", "in (0, 1]", b)
-        if not L_tilde > 0:
-            raise ParameterError("L_tilde", "> 0", L_tilde)
+        alpha, b = check_alpha(alpha), check_b(b)
+        L_tilde, kL_factor = check_L_tilde(L_tilde), check_kL_factor(kL_factor)
         kL = kL_factor / L_tilde
 
         def lambda0_minus_one(ks: float) -> float:
             return PSD(1.0, kL, b * ks, ks, alpha).lambda0 - 1.0
 
+        # kL < kl needs L_tilde above a threshold proportional to kL_factor (closed form,
+        # scale-free): checked first, so that no PSD of an absurd scale is ever evaluated
+        needed = _smallest_L_tilde(alpha, b, kL_factor)
         ks_min = max(kL / b * (1 + 1e-12), 1e-6)
-        if kL > 0 and lambda0_minus_one(ks_min) <= 0:
-            needed = _smallest_L_tilde(alpha, b, kL_factor)
+        if kL > 0 and (L_tilde < needed * (1 - 1e-6) or lambda0_minus_one(ks_min) <= 0):
+            if kL_factor != 1:
+                raise ParameterError(
+                    "kL_factor", f"< {L_tilde / _smallest_L_tilde(alpha, b, 1.0):.4g} for "
+                    f"alpha={alpha:.12g}, b={b:.12g}, L_tilde={L_tilde:.12g} so that kL < kl",
+                    kL_factor)
             raise ParameterError(
-                "L_tilde", f"> {needed:.4g} for alpha={alpha}, b={b} so that kL < kl", L_tilde)
-        ks = brentq(lambda0_minus_one, ks_min, 1e6, xtol=1e-15, rtol=1e-15)
+                "L_tilde", f"> {needed:.4g} for alpha={alpha:.12g}, b={b:.12g} so that kL < kl",
+                L_tilde)
+        # lambda0 scales as 1/ks without the cut at kL, which only lowers it: the root lies
+        # below the uncut PSD's; the usual bracket's end (1e6) holds it but for very steep,
+        # narrow PSDs (alpha = 20, b = 1e-12: ks ~ 7e11)
+        hi = 1e6
+        if not (ks_min < hi and lambda0_minus_one(hi) < 0):
+            hi = 2 * PSD(1.0, 0.0, b, 1.0, alpha).lambda0  # lambda0 = 1/2 there, uncut
+        ks = brentq(lambda0_minus_one, ks_min, hi, xtol=1e-15, rtol=1e-15)
         unit = PSD(1.0, kL, b * ks, ks, alpha)
         psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
         return cls(psd=psd, L=float(L_tilde), track_factor=track_factor)
@@ -368,7 +415,7 @@ class Model:
         points = self.L_over_dx_max
         if not points <= MAX_LS:
             raise ParameterError("L_tilde", f"small enough for at most {MAX_LS} points per side "
-                                 f"(L/dx = {points:.4g})", self.L_tilde)
+                                 f"(L/dx = {points:.4g})", float(f"{self.L_tilde:.12g}"))
         # a hair of tolerance: L/dx_max = 500.0000000001 from rounding still needs 500 points
         Ls = smooth_ceil(math.ceil(points * (1 - 1e-12)))
         return Grid(Ls=Ls, dx=self.L / Ls, track_factor=self.track_factor)
@@ -410,10 +457,13 @@ class WhiteNoise:
     Rq = 1.0
     lambda0 = 1.0
     delta_z = None
+    size_name = "Ls"
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.Ls, (int, np.integer)) and self.Ls >= 1):
-            raise ParameterError("Ls", "an integer >= 1", self.Ls)
+        # 4 Ls + 1 >= 8 positions: what the statistics of a trace need
+        if not (isinstance(self.Ls, (int, np.integer)) and not isinstance(self.Ls, bool)
+                and 2 <= self.Ls <= MAX_LS):
+            raise ParameterError("Ls", f"an integer in [2, {MAX_LS}]", self.Ls)
 
     @property
     def grid(self) -> Grid:
@@ -442,4 +492,5 @@ def _smallest_L_tilde(alpha: float, b: float, kL_factor: float) -> float:
     """The L_tilde at which kL reaches kl (the plateau vanishes), for the error message."""
     # With kl -> kL the PSD is a pure power law on [kL, kL/b], so lambda0 * kL is fixed.
     kl = 1.0 + 1e-9
-    return kL_factor / PSD(1.0, 1.0, kl, kl / b, alpha).lambda0
+    with np.errstate(over="ignore"):  # a huge kL_factor: inf, refused
+        return kL_factor / PSD(1.0, 1.0, kl, kl / b, alpha).lambda0

@@ -18,21 +18,35 @@ of ``r`` rows, ``footprint(grid, r)``,
 - the slab's rows of both surfaces on the device, ``r (nx + Ls) 4``, when streaming
   (``clrough.surface.SlabBuffers``);
 - the scan's buffers for a slab of ``r`` rows;
-- the results of all draws on the host, and the kept surfaces (:class:`Outputs`);
+- the results of all draws on the host, the kept surfaces and the summary's statistics
+  (:class:`Outputs`; writing the run folder adds nothing: arrays are saved as they are, files
+  hashed through a small buffer);
 
-plus the process as it stands (``baseline``). On a CPU device the OpenCL buffers are host
-memory and count there too.
+plus the process as it stands (``baseline``: its resident memory when the plan is made, with
+the Python modules, the OpenCL context and the programs already built). On a CPU device the
+OpenCL buffers are host memory and count there too.
+
+What the estimate leaves out, measured on the 2-core VM (``bench/plan.py``): the first launch
+of a kernel for new work sizes has PoCL compile it (~20 MiB, once per machine; a cold cache
+at the programs' build costs ~0.1 GiB more, already in the baseline since they are built
+before the plan), and a few MiB of allocator slack. The plan matches the measured peak
+within 10 % on the cases of ``tests/`` and at L~ = 100 (``tests/test_plan.py``).
+
+A refusal names what to change: ``--max-memory`` when the process alone exceeds it, ``draws``
+(with the most that fit) when one draw would fit, else the model's size (``L_tilde`` or
+``Ls``). The search for a slab height is a bisection: ``O(log Ls)`` closed-form footprints.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Protocol
 
 import psutil
 
-from .errors import ParameterError
+from .analysis import MOMENTS_BLOCK_VALUES
+from .errors import ParameterError, real
 from .memory import FLOAT32, Footprint
 
 if TYPE_CHECKING:
@@ -44,6 +58,16 @@ GiB = 2.0**30
 MIN_SLAB_ROWS = 64
 SLAB_BYTES = 512 << 20  # both surfaces' rows of one slab, float32
 SAFE_FRACTION = 0.8  # of the memory available when the run starts
+# Measured (bench/plan.py, white noise, 10^4 - 10^5 draws): the summary's per-draw record
+# per draw (its dict of three floats, ~0.3 KiB, then the pieces of its indented JSON text
+# while the encoder joins them, ~0.8 KiB) ...
+SUMMARY_BYTES_PER_DRAW = 1024
+SUMMARY_JSON_BYTES_PER_DRAW = 160  # ... of which this much is written to summary.json
+# ... and the float64 working arrays of the statistics per value (scipy.stats.skew's)
+MOMENTS_BYTES_PER_VALUE = 40
+# the tilted slider's summary: its slopes in float64, their deviations and absolute values
+TILT_SUMMARY_BYTES_PER_POSITION = 40
+FILE_OVERHEAD_BYTES = 1 << 16  # .npy headers, summary.json's fixed part, manifest.json
 
 
 class Component(Protocol):
@@ -58,19 +82,37 @@ class Outputs:
     """What a run keeps on the host: d0 (float32) and the contact (2 int32) of every draw and
     position; with ``tilt`` also the tilted slider's height, two angles (float32), three
     supports (int32 pairs) and their count (int8); with ``keep_surfaces`` both surfaces'
-    heights (float32) of every draw."""
+    heights (float32) of every draw. Then the summary: its per-draw records and the
+    statistics' working arrays."""
 
     draws: int
     keep_surfaces: bool = False
     tilt: bool = False
 
+    def _per_position(self) -> int:
+        return 3 * FLOAT32 + (3 * FLOAT32 + 6 * FLOAT32 + 1 if self.tilt else 0)
+
+    @staticmethod
+    def _points(grid: Grid) -> int:
+        return sum(ny * nx for ny, nx in (grid.slider_shape, grid.track_shape))
+
+    def file_bytes(self, grid: Grid) -> int:
+        """Bytes of the run folder's files (a bound: headers and the summary's fixed part
+        rounded up)."""
+        surfaces = self.draws * FLOAT32 * self._points(grid) if self.keep_surfaces else 0
+        return (self.draws * grid.positions * self._per_position() + surfaces
+                + self.draws * SUMMARY_JSON_BYTES_PER_DRAW + FILE_OVERHEAD_BYTES)
+
     def footprint(self, grid: Grid, rows: int) -> Footprint:
-        """Host bytes of all draws' outputs (the same for any ``rows``)."""
-        per_position = 3 * FLOAT32 + (3 * FLOAT32 + 6 * FLOAT32 + 1 if self.tilt else 0)
-        traces = self.draws * grid.positions * per_position
-        points = sum(ny * nx for ny, nx in (grid.slider_shape, grid.track_shape))
-        return Footprint(host=traces + (self.draws * FLOAT32 * points if self.keep_surfaces
-                                        else 0))
+        """Host bytes of all draws' outputs and what their summary and writing hold at
+        their peak (the same for any ``rows``)."""
+        values = self.draws * grid.positions
+        traces = values * self._per_position()
+        surfaces = self.draws * FLOAT32 * self._points(grid) if self.keep_surfaces else 0
+        statistics = (min(values, MOMENTS_BLOCK_VALUES) * MOMENTS_BYTES_PER_VALUE
+                      + (values * TILT_SUMMARY_BYTES_PER_POSITION if self.tilt else 0))
+        return Footprint(host=traces + surfaces + self.draws * SUMMARY_BYTES_PER_DRAW
+                         + statistics)
 
 
 @dataclass(frozen=True)
@@ -103,7 +145,8 @@ class Plan:
 
 
 def make_plan(grid: Grid, source: Source, components: Sequence[Component], device: Device,
-              max_memory: float | None = None, whole: bool = False) -> Plan:
+              max_memory: float | None = None, whole: bool = False,
+              size: tuple[str, object] = ("L_tilde", None)) -> Plan:
     """Plan a run; refuse it (ParameterError) if no slab height fits.
 
     Parameters
@@ -121,21 +164,28 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     whole : bool
         One slab of all rows, or a refusal (the tilting slider needs the whole slider at
         once).
+    size : (str, value)
+        The model's size parameter and its value, as a refusal names them.
     """
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss
     budget = _budget(max_memory)
+    if max_memory is not None and budget <= baseline:
+        raise ParameterError("--max-memory", f"more than the {baseline} bytes "
+                             f"({baseline / GiB:.3g} GiB) this process already holds", budget)
 
-    def peak(rows: int) -> Footprint:
+    def peak(rows: int, parts: Sequence[Component] = components) -> Footprint:
         """Peak bytes of slabs of ``rows`` rows: host (with the baseline), device, largest."""
-        total = sum((c.footprint(grid, rows) for c in (source, *components)), Footprint())
+        total = sum((c.footprint(grid, rows) for c in (source, *parts)), Footprint())
         host = total.host + baseline + (total.device if shared else 0)
         return Footprint(host=int(host), device=int(total.device), largest=total.largest)
 
-    def fits(rows: int) -> bool:
-        need = peak(rows)
+    def within(need: Footprint) -> bool:
         return (need.host <= budget and (shared or need.device <= device.info["global_mem_bytes"])
                 and need.largest <= device.info["max_alloc_bytes"])
+
+    def fits(rows: int) -> bool:
+        return within(peak(rows))
 
     Ls, nx = grid.Ls, grid.track_shape[1]
     target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
@@ -146,7 +196,9 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     else:
         rows = Ls if fits(Ls) else None
     if rows is None:
-        _refuse(peak(min(Ls, MIN_SLAB_ROWS) if sliced else Ls), budget, shared, device)
+        rows = min(Ls, MIN_SLAB_ROWS) if sliced else Ls
+        _refuse_draws(lambda parts: peak(rows, parts), within, components, budget)
+        _refuse(peak(rows), budget, shared, device, size, max_memory is not None)
     need = peak(rows)
     slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
     return Plan(slab_rows=rows, slabs=slabs, host_bytes=need.host, device_bytes=need.device,
@@ -157,6 +209,9 @@ def _budget(max_memory: float | None) -> int:
     """The budget in bytes: ``max_memory``, at most the memory available now (its default is
     ``SAFE_FRACTION`` of that)."""
     available = psutil.virtual_memory().available
+    if max_memory is not None:
+        max_memory = real(max_memory, "--max-memory", "a finite number of bytes > 0",
+                          lambda v: v > 0)
     budget = int(max_memory if max_memory is not None else SAFE_FRACTION * available)
     if budget > available:
         raise ParameterError("--max-memory", f"at most the {available / GiB:.1f} GiB available",
@@ -173,13 +228,45 @@ def _tallest(fits: Callable[[int], bool], Ls: int) -> int | None:
     return lo * MIN_SLAB_ROWS or None
 
 
-def _refuse(need: Footprint, budget: int, shared: bool, device: Device) -> None:
+def _refuse_draws(peak: Callable[[Sequence[Component]], Footprint],
+                  within: Callable[[Footprint], bool], components: Sequence[Component],
+                  budget: int) -> None:
+    """If fewer draws would fit (``within`` the limits), the ParameterError that names
+    ``draws`` with the most that fit (a bisection over draws: their footprint grows with
+    them)."""
+    outputs = [c for c in components if isinstance(c, Outputs)]
+    if not outputs or outputs[0].draws <= 1:
+        return
+    out = outputs[0]
+
+    def fits(draws: int) -> bool:
+        return within(peak([replace(c, draws=draws) if c is out else c for c in components]))
+
+    if not fits(1):
+        return
+    lo, hi = 1, out.draws  # fits(lo), not fits(hi)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    raise ParameterError("draws", f"at most {lo} for host memory: {out.draws} draws need "
+                         f"{peak(components).host / GiB:.3g} GiB, {budget / GiB:.3g} GiB "
+                         "allowed", out.draws)
+
+
+def _refuse(need: Footprint, budget: int, shared: bool, device: Device,
+            size: tuple[str, object], explicit_budget: bool) -> None:
     """Raise the ParameterError that names the first limit ``need`` passes."""
     if need.host > budget:
         what, amount, have = "host memory", need.host, budget
+        by = " by --max-memory" if explicit_budget else f" ({SAFE_FRACTION:.0%} of the available)"
     elif not shared and need.device > device.info["global_mem_bytes"]:
         what, amount, have = "device memory", need.device, device.info["global_mem_bytes"]
+        by = ""
     else:
         what, amount, have = "one device buffer", need.largest, device.info["max_alloc_bytes"]
-    raise ParameterError("L_tilde", f"small enough for {what}: needs {amount / GiB:.1f} GiB, "
-                         f"{have / GiB:.1f} GiB allowed", None)
+        by = ""
+    name, value = size
+    if isinstance(value, float):
+        value = float(f"{value:.12g}")  # 2778, not 2778.0000000000005
+    raise ParameterError(name, f"small enough for {what}: needs {amount / GiB:.3g} GiB, "
+                         f"{have / GiB:.3g} GiB allowed{by}", value)

@@ -31,12 +31,12 @@ from .analysis import moments, tilt_summary
 from .case import TILT_FILES, Case
 from .device import Device
 from .errors import ParameterError
-from .io import MANIFEST, write_folder
+from .io import MANIFEST, check_output_path, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
 from .scan.tilt import CENTRE, TiltResult
-from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator
+from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator, split_seed
 
 SCHEMA_VERSION = 1
 
@@ -78,17 +78,18 @@ class Run:
         write_folder(out, files)
 
 
-def check_run_folder(out, params, overwrite=False):
+def check_run_folder(out, params, overwrite=False, needed_bytes=0):
     """Refuse (ParameterError) to write a run of ``params`` to ``out`` where that would lose
-    data: ``out`` must be new, empty, or a run folder of the same parameters (of any, with
-    ``overwrite``). Call it before computing, so a refusal costs nothing."""
-    out = Path(out)
+    data or cannot be done: ``out`` must be new, empty, or a run folder of the same
+    parameters (of any, with ``overwrite``; ``params`` None: of any, the path alone is
+    checked), under a folder where files can be written, with ``needed_bytes`` free
+    (:func:`clrough.io.check_output_path`). Call it before computing, so a refusal costs
+    nothing."""
     if str(out).strip() in ("", "."):
         raise ParameterError("--out", "a folder path other than the current folder", str(out))
+    out = check_output_path(out, "--out", needed_bytes)
     if not out.exists():
         return
-    if not out.is_dir():
-        raise ParameterError("--out", "a folder (this is a file)", str(out))
     if not any(out.iterdir()):
         return
     try:
@@ -99,7 +100,7 @@ def check_run_folder(out, params, overwrite=False):
         else:
             raise ParameterError("--out", "a new or empty folder, or a run folder (this one "
                                  "holds other files)", str(out)) from exc
-    if old != json.loads(json.dumps(params)) and not overwrite:
+    if params is not None and old != json.loads(json.dumps(params)) and not overwrite:
         raise ParameterError("--out", "a new folder, or a run of the same parameters (this "
                              "one holds another run: --overwrite replaces it)", str(out))
 
@@ -135,7 +136,8 @@ class Simulation:
                  fft: str | None = None, scan: str = "pruned", max_memory: float | None = None,
                  keep_surfaces: bool = False, slider_dof: str = "fixed",
                  load_point: tuple[float, float] = CENTRE):
-        if not (isinstance(draws, (int, np.integer)) and draws >= 1):
+        if not (isinstance(draws, (int, np.integer)) and not isinstance(draws, bool)
+                and draws >= 1):
             raise ParameterError("draws", "an integer >= 1", draws)
         self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
         self.device = device if isinstance(device, Device) else Device(device)
@@ -144,13 +146,21 @@ class Simulation:
         self.scanner = make_scanner(self.device, scan, slider_dof, **options)
         self.generator = SurfaceGenerator(self.device, model, fft)
         self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
+        self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)
         self.plan = make_plan(
-            model.grid, self.generator,
-            [self.slab_buffers, self.scanner, Outputs(self.draws, keep_surfaces, self.tilt)],
-            self.device, max_memory, whole=self.tilt)
+            model.grid, self.generator, [self.slab_buffers, self.scanner, self.outputs],
+            self.device, max_memory, whole=self.tilt,
+            size=(model.size_name, getattr(model, model.size_name, None)))
+
+    @property
+    def output_bytes(self) -> int:
+        """Bytes of the run folder that :meth:`Run.write` writes (a bound)."""
+        return self.outputs.file_bytes(self.model.grid)
 
     def params(self, seed: int) -> dict:
-        """The ``params`` that a run of ``seed`` records in ``summary.json``."""
+        """The ``params`` that a run of ``seed`` records in ``summary.json`` (a ParameterError
+        if ``seed`` is not an integer in [0, 2**64))."""
+        split_seed(seed)
         params = self.model.params(self.draws, seed)
         if self.tilt:
             params.update(slider_dof="tilt", load_point=list(self.scanner.load_point))
@@ -158,6 +168,7 @@ class Simulation:
 
     def run(self, seed: int = 0, progress: bool = False) -> Run:
         """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""
+        split_seed(seed)  # a bad seed is refused before any work
         grid = self.model.grid
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
@@ -189,7 +200,10 @@ class Simulation:
         timings["generate_s"] += time.perf_counter() - t0
         slabs = self.scanner.slabs(grid.positions)
         buffers = self.slab_buffers.arrays(grid, self.plan.slab_rows)
-        kept = []
+        # kept heights go straight from each slab into the draw's host arrays: no copies
+        kept = tuple(np.empty(shape, np.float32) for shape in (grid.slider_shape,
+                                                                grid.track_shape)
+                     ) if self.keep_surfaces else None
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
             slider_rows, track_rows = (
@@ -200,12 +214,12 @@ class Simulation:
             slabs.add(track_rows, slider_rows, y0)
             timings["generate_s"] += t1 - t0
             timings["scan_s"] += time.perf_counter() - t1
-            if self.keep_surfaces:
-                kept.append((slider_rows.get(), track_rows.get()))
+            if kept is not None:
+                for rows, host in zip((slider_rows, track_rows), kept):
+                    rows.get(ary=host[y0:y1])
         rq_star = np.sqrt(2.0) * self.model.Rq
-        surfaces = tuple(np.concatenate(part) for part in zip(*kept)) if kept else None
         # slopes per grid step in units of Rq*/lambda0
-        return slabs.result.in_units(rq_star, rq_star * grid.dx / self.model.lambda0), surfaces
+        return slabs.result.in_units(rq_star, rq_star * grid.dx / self.model.lambda0), kept
 
 
 def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,

@@ -8,7 +8,8 @@ Layout of a store folder::
     campaign.json     the tasks of the campaign last swept into the store: readers return
                       exactly their draws, and report the other files as foreign
     summary.csv       one row per (alpha, b, L_tilde), rebuilt by clrough.results.collect()
-    failures.log      tasks that failed, with their cause
+    failures.log      tasks that failed in the last sweep, with their cause (removed when a
+                      sweep starts)
     draws/<key>.claim a draw being computed (host, pid, time): a second sweep on the store
                       leaves it to the first; a claim whose process is gone is taken over
 
@@ -28,8 +29,8 @@ import os
 import socket
 import time
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -40,6 +41,7 @@ from .errors import ParameterError
 from .io import write_bytes
 
 CAMPAIGN = "campaign.json"  # the tasks whose draws the store holds
+FAILURES = "failures.log"  # the failures of the last sweep
 CLAIM_STALE_S = 24 * 3600  # a claim made on another host is taken over after this long
 RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: smooth grid, dx = L/Ls)
 
@@ -61,7 +63,8 @@ def _checksum(*arrays: np.ndarray) -> str:
     return h.hexdigest()
 
 
-class StoredDraw(NamedTuple):
+@dataclass(frozen=True)
+class StoredDraw:
     """One stored draw: d0 (float32, positions), contacts (int32, positions x 2) or None,
     meta, and the tilted slider's arrays (:data:`clrough.case.TILT_FILES`) or None."""
 

@@ -275,11 +275,16 @@ class BandSource(SpectralSource):
         return (ny // 2 + 1, ny) if 2 * top + 1 >= ny else (top + 1, 2 * top + 1)
 
     def stream_footprint(self, shape: Shape) -> Footprint:
-        """The kept columns and the row pass's working memory (host), the band (device)."""
+        """The kept columns (host) and the band (device)."""
         ncols = self.columns(shape)
         band = self.band_rows(shape)[1] * ncols * COMPLEX64
-        return Footprint(host=shape[0] * ncols * COMPLEX64 + self.fft.scratch_bytes,
-                         device=band, largest=band)
+        return Footprint(host=shape[0] * ncols * COMPLEX64, device=band, largest=band)
+
+    def footprint(self, grid: Grid, rows: int) -> Footprint:
+        """Both streams, and the row pass's working memory for slabs of ``rows`` rows."""
+        widths = (grid.slider_shape[1], grid.track_shape[1])
+        return (super().footprint(grid, rows)
+                + Footprint(host=self.fft.scratch_bytes(widths, min(rows, grid.Ls))))
 
     def _begin(self, shape: Shape, key: Key, workspace: _Workspace | None) -> np.ndarray:
         """The band's columns transformed along y (host, complex64, ``(ny, ncols)``)."""

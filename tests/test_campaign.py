@@ -34,7 +34,7 @@ def write(tmp_path, text, name="c.toml"):
 def stored(root):
     """{key: d0 bytes} of a store: what must be identical between runs."""
     store = Store(root)
-    return {p.stem: store.read(p)[0].tobytes() for p in sorted(store.draws.glob("*.npz"))}
+    return {p.stem: store.read(p).d0.tobytes() for p in sorted(store.draws.glob("*.npz"))}
 
 
 @pytest.fixture(scope="module")
@@ -168,7 +168,7 @@ def test_a_store_returns_only_its_campaigns_draws(tmp_path, reference, change):
     wanted = {tuple(sorted(t.items())) for t in other.tasks()}
     for case in found:
         assert case.summary["draw_indices"] == [0, 1, 2] and case.draws == 3
-    stored_tasks = {tuple(sorted(m[2]["task"].items())) for m in Store(root).contents()[0]}
+    stored_tasks = {tuple(sorted(d.meta["task"].items())) for d in Store(root).contents()[0]}
     assert stored_tasks == wanted
 
 

@@ -22,24 +22,37 @@ sys.exit(code)
 """
 
 
-def run_child(args):
+def run_child(args, case=CASE):
     """`clrough simulate` in a fresh process: (exit code, stderr, its own peak RSS, bytes)."""
-    proc = subprocess.run([sys.executable, "-c", CHILD, "simulate", *CASE, *args],
+    proc = subprocess.run([sys.executable, "-c", CHILD, "simulate", *case, *args],
                           capture_output=True, text=True)
     lines = proc.stderr.strip().splitlines()
     peak = int(lines[-1].split()[1]) * 1024  # Linux reports kilobytes
     return proc.returncode, "\n".join(lines[:-1]), peak
 
 
+def test_plan_is_not_below_the_peak(tmp_path):
+    """L_tilde = 100, one draw (the issue's case): the plan is not more than 10 % below the
+    process's measured peak, nor far above it (bench/plan.py: within 10 % on the tests'
+    cases). After a warm-up run: the first launch of a kernel for new work sizes has PoCL
+    compile it (~20 MiB, once per machine), which the plan does not count."""
+    run_child(["--L", "100", "--out", str(tmp_path / "warm-up")])
+    code, err, peak = run_child(["--L", "100", "--out", str(tmp_path / "run")])
+    assert code == 0, err
+    planned = json.loads((tmp_path / "run" / "summary.json").read_text())["memory_plan"]
+    assert 0.9 * peak <= planned["host_bytes"] <= 1.2 * peak
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("extra", [[], ["--max-memory", "0.35G"]])
-def test_plan_estimates_the_peak_within_25_percent(tmp_path, extra):
+def test_plan_estimates_the_peak_within_10_percent(tmp_path, extra):
     """L_tilde = 300 (a 3750 x 18750 track) in one slab, then in slabs of a 0.35 GiB budget.
 
     Measured after warm-up runs: the first runs on a machine also hold the OpenCL compiler's
     memory (PoCL builds and caches the programs, then each kernel for the launch shapes a
-    plan brings: ~0.15 GiB here), which the plan does not count. The first warm-up has no
-    budget (a cold compile alone can exceed 0.35 GiB), the second the measured one's.
+    plan brings), which the plan counts only as far as it is in the process when planning.
+    The first warm-up has no budget (a cold compile alone can exceed 0.35 GiB), the second
+    the measured one's.
     """
     out = tmp_path / "run"
     for i, args in enumerate([[], extra]):
@@ -48,7 +61,7 @@ def test_plan_estimates_the_peak_within_25_percent(tmp_path, extra):
     assert code == 0, err
     plan = json.loads((out / "summary.json").read_text())["memory_plan"]
     assert (plan["slabs"] == 1) == (not extra)
-    assert plan["host_bytes"] == pytest.approx(peak, rel=0.25)
+    assert plan["host_bytes"] == pytest.approx(peak, rel=0.10)
 
 
 def test_case_beyond_the_budget_is_refused_before_allocating(tmp_path):

@@ -55,15 +55,20 @@ def default_backend_name(device: Device) -> str:
     return "scipy"
 
 
-def make_backend(device: Device, name: str | None = None) -> Backend:
-    """The backend ``name`` (default: :func:`default_backend_name`) for ``device``."""
-    name = default_backend_name(device) if name is None else name
-    if name not in BACKENDS:
-        raise ParameterError("--fft", f"one of {', '.join(BACKENDS)}", name)
+def check_backend(name: object, where: str = "--fft") -> str:
+    """``name`` if it is a backend installed here, else a ParameterError naming ``where``."""
+    if not isinstance(name, str) or name not in BACKENDS:
+        raise ParameterError(where, f"one of {', '.join(BACKENDS)}", name)
     if name not in available_backends():
         extra = {"vkfft": "pip install 'clrough[vkfft]' (needs the OpenCL headers)",
                  "clfft": "Debian's python3-gpyfft"}[name]
-        raise ParameterError("--fft", f"an installed backend ({extra} for {name})", name)
+        raise ParameterError(where, f"an installed backend ({extra} for {name})", name)
+    return name
+
+
+def make_backend(device: Device, name: str | None = None) -> Backend:
+    """The backend ``name`` (default: :func:`default_backend_name`) for ``device``."""
+    name = check_backend(default_backend_name(device) if name is None else name)
     if name == "scipy":
         from .host import HostFFT as backend
     elif name == "vkfft":

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import threading
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING
 
@@ -41,11 +42,18 @@ class HostFFT:
         self._pool = ThreadPoolExecutor(self.workers)
         self._local = threading.local()  # each thread's zero-padded input, per nx
 
-    @property
-    def scratch_bytes(self) -> int:
-        """Host bytes the row pass holds for one row width: each thread's zero-padded input
-        (complex64) and its transform's output, about ``CHUNK_BYTES`` each."""
-        return 2 * self.workers * CHUNK_BYTES
+    def scratch_bytes(self, widths: Sequence[int], rows: int) -> int:
+        """Host bytes the row pass holds for slabs of ``rows`` rows of rows ``widths`` points
+        wide (the slider's and the track's), once every thread has taken chunks of each:
+        per thread a zero-padded input per width (complex64, kept) and a transform's output
+        (float32, which its allocator keeps), of ``min(rows, CHUNK_BYTES / (4 nx))`` rows;
+        and one more output while the last is copied out (measured, ``bench/plan.py``)."""
+        padded = out = 0
+        for nx in list(widths)[-PADDED_SHAPES:]:
+            chunk = min(rows, max(1, CHUNK_BYTES // (nx * 4)))
+            padded += chunk * (nx // 2 + 1) * 8
+            out = max(out, chunk * nx * 4)
+        return self.workers * (padded + out) + out
 
     def along_y(self, spectrum: np.ndarray) -> np.ndarray:
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""

@@ -33,7 +33,7 @@ from pyopencl.reduction import ReductionKernel
 
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import ScanResult, check_shapes, typed_kernel
+from .base import ScanResult, Work, check_shapes, typed_kernel  # Work: TiltResult's fields
 from .pruned import PrunedScan, Tiling, _cdiv
 from .slabs import WholeSlab
 
