@@ -55,7 +55,9 @@ def _table(header, rows):
 
 
 def _label(case):
-    """A run's name: (alpha, b, L_tilde) or the white-noise slider side."""
+    """A run's name: (alpha, b, L_tilde), the white-noise slider side, or given surfaces."""
+    if case.is_measured:
+        return f"given surfaces, L&#771; = {case.L_tilde:.4g}"
     if not case.is_psd:
         return f"white noise, Ls = {case.params['Ls']}"
     return f"&alpha; = {case.alpha:g}, b = {case.b:g}, L&#771; = {case.L_tilde:.4g}"
@@ -70,7 +72,7 @@ def parameters_table(cases):
     for i, c in enumerate(cases):
         p, g = c.params, c.grid
         rows.append([f"{i}: {_label(c)}", _esc(p.get("model", "psd")), _fmt(c.N, 6),
-                     _fmt(c.delta_z), _fmt(c.draws), _fmt(p["seed"]),
+                     _fmt(c.delta_z), _fmt(c.draws), _fmt(p.get("seed")),
                      _fmt(p.get("kL")), " &times; ".join(str(int(n)) for n in g["slider_shape"]),
                      _fmt(g["positions"]), _fmt(g["dU"])])
     return _table(header, rows)

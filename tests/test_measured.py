@@ -121,6 +121,12 @@ def test_analyze_and_tilt_on_measured(sim, tmp_path):
     assert "tilt" in result and (target / "analysis.json").exists()
     assert np.all(run.tilt["d_tilt"] <= run.d0 + 1e-6)
     assert analyze_case(case)["theory"]["EVT"]["mean"] > 0
+    # figures and report take it: the run-based figures say what they lack, the page names it
+    from clrough.figures import make_figures
+    from clrough.report import write_report
+    results = make_figures([case], tmp_path / "figs", progress=False)
+    assert "PSD model" in results["fig6"]["missing"]
+    assert "given surfaces" in write_report([case], results, tmp_path / "figs").read_text()
 
 
 def test_level_removes_a_plane_exactly():
