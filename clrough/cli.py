@@ -10,7 +10,7 @@ import argparse
 import logging
 import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 from . import __version__
@@ -249,8 +249,6 @@ def _verbosity_options() -> argparse.ArgumentParser:
 
 def parser() -> argparse.ArgumentParser:
     """The ``clrough`` argument parser."""
-    from .fft import BACKENDS
-    from .scan import METHODS, SLIDER_DOFS
     common = _verbosity_options()
     p = argparse.ArgumentParser(
         prog="clrough", parents=[common], formatter_class=_HelpFormatter,
@@ -268,7 +266,17 @@ def parser() -> argparse.ArgumentParser:
                               formatter_class=_HelpFormatter)
 
     command("devices", "list OpenCL platforms and devices").set_defaults(run=_devices)
+    for add in (_add_simulate, _add_scan, _add_evt, _add_readers, _add_sweep):
+        add(command)
+    return p
 
+
+Command = Callable[[str, str], argparse.ArgumentParser]
+
+
+def _add_simulate(command: Command) -> None:
+    from .fft import BACKENDS
+    from .scan import METHODS, SLIDER_DOFS
     s = command("simulate", "simulate draws of a case; write d0.npy, summary.json")
     s.add_argument("--model", choices=("psd", "white"), default="psd",
                    help="the paper's PSD or uncorrelated Gaussian heights")
@@ -307,6 +315,10 @@ def parser() -> argparse.ArgumentParser:
                    help="print the plan (grid, slabs, estimated peak memory) and exit")
     s.set_defaults(run=_simulate)
 
+
+
+def _add_scan(command: Command) -> None:
+    from .scan import METHODS, SLIDER_DOFS
     m = command("scan", "the sliding separation of given surfaces (files: .npy, .npz, .txt, "
                 ".xyz, or any SurfaceTopography reads); write d0.npy, summary.json")
     m.add_argument("--track", required=True, help="the track's topography file (required)")
@@ -348,6 +360,9 @@ def parser() -> argparse.ArgumentParser:
                    help="also write the scanned heights (slider_0000.npy, track_0000.npy)")
     m.set_defaults(run=_scan_measured)
 
+
+
+def _add_evt(command: Command) -> None:
     e = command("evt", "theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char.")
     e.add_argument("--N", type=float, help="number of independent points (default: (4/pi) L^2)")
     e.add_argument("--delta", type=float, help="spectral bandwidth for Preumont, in [0, 1] "
@@ -360,6 +375,10 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--b", type=float, help="kl/ks, with --alpha (default: none)")
     e.set_defaults(run=_evt)
 
+
+
+def _add_readers(command: Command) -> None:
+    """analyze, export, collect and figures: the commands that read runs and stores."""
     case = ("ALPHA,B,L_TILDE of the store's case (default: its only case; required if it "
             "holds several)")
     a = command("analyze", "statistics, spectra and theories of a run folder, or of one case "
@@ -375,17 +394,6 @@ def parser() -> argparse.ArgumentParser:
     x.add_argument("--case", type=_case, help=case)
     x.set_defaults(run=_export)
 
-    w = command("sweep", "run a campaign on Dask into a results store")
-    w.add_argument("campaign", help="a campaign TOML file, or a built-in: paper, paper-small")
-    w.add_argument("--out", required=True, help="the store folder, shared by all workers "
-                   "(required)")
-    w.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://host:port "
-                   "(default: an embedded LocalCluster)")
-    w.add_argument("--workers", type=int, help="workers of the embedded cluster "
-                   "(default: one per GPU plus one for the CPU device)")
-    w.add_argument("--device", help="the device every worker uses (default: per worker)")
-    w.set_defaults(run=_sweep)
-
     c = command("collect", "rebuild DIR/summary.csv from a campaign store")
     c.add_argument("dir", help="the store folder")
     c.set_defaults(run=_collect)
@@ -400,7 +408,21 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE: only this case of the store "
                    "(default: every case)")
     f.set_defaults(run=_figures)
-    return p
+
+
+def _add_sweep(command: Command) -> None:
+    w = command("sweep", "run a campaign on Dask into a results store")
+    w.add_argument("campaign", help="a campaign TOML file, or a built-in: paper, paper-small, "
+                   "paper-small-tilt")
+    w.add_argument("--out", required=True, help="the store folder, shared by all workers "
+                   "(required)")
+    w.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://host:port "
+                   "(default: an embedded LocalCluster)")
+    w.add_argument("--workers", type=int, help="workers of the embedded cluster "
+                   "(default: one per GPU plus one for the CPU device)")
+    w.add_argument("--device", help="the device every worker uses (default: per worker)")
+    w.set_defaults(run=_sweep)
+
 
 
 class _StderrHandler(logging.StreamHandler):
