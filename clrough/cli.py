@@ -56,26 +56,21 @@ def _model(args):
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor)
 
 
-def _case(text: str) -> tuple[float, float, float]:
-    """``(alpha, b, L_tilde)`` from 'ALPHA,B,L'."""
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 3:
-        raise argparse.ArgumentTypeError(f"{text!r}: three numbers ALPHA,B,L_TILDE")
-    return values
+def _numbers(count: int, form: str) -> Callable[[str], tuple[float, ...]]:
+    """An argparse type: ``count`` comma-separated numbers, ``form`` naming them."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = ()
+        if len(values) != count:
+            raise argparse.ArgumentTypeError(f"{text!r}: {form}")
+        return values
+    return parse
 
 
-def _load_point(text: str) -> tuple[float, float]:
-    """``(x, y)`` from 'X,Y'."""
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 2:
-        raise argparse.ArgumentTypeError(f"{text!r}: two numbers X,Y in [0, 1]")
-    return values
+_case = _numbers(3, "three numbers ALPHA,B,L_TILDE")  # (alpha, b, L_tilde)
+_load_point = _numbers(2, "two numbers X,Y in [0, 1]")  # fractions of the slider side
 
 
 def parse_memory(text: str) -> float:
