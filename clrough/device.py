@@ -6,6 +6,12 @@ without any fast-math option: the scan must round exactly as IEEE float32 does.
 The device is, in this order of precedence: the one named explicitly (``--device``), by
 ``$CLROUGH_DEVICE``, by ``$PYOPENCL_CTX`` (pyopencl's ``PLATFORM[:DEVICE]``), else the first
 GPU, else the first device (see :func:`find_device`).
+
+Kernels come in two launch shapes (:data:`KERNEL_SHAPES`): ``cpu`` (a few long work-items,
+each a SIMD vector of consecutive positions) and ``gpu`` (many short work-items, neighbours
+reading neighbouring addresses). A device takes the shape of its type, unless
+``$CLROUGH_KERNEL_SHAPE`` or the ``kernel_shape`` argument says otherwise: the CPU device
+runs the GPU shapes too, so the exactness tests cover them without a GPU.
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ log = logging.getLogger(__name__)
 
 ENV_DEVICE = "CLROUGH_DEVICE"
 ENV_PYOPENCL = "PYOPENCL_CTX"
+ENV_KERNEL_SHAPE = "CLROUGH_KERNEL_SHAPE"
+KERNEL_SHAPES = ("cpu", "gpu")
 NO_PLATFORM_HINT = (
     "no OpenCL platform found: `pip install pocl-binary-distribution` gives a CPU device, "
     "or install your GPU vendor's OpenCL driver")
@@ -141,18 +149,23 @@ def _pick(items: list, part: str) -> object | None:
 
 
 class Device:
-    """One OpenCL device with its context, in-order queue and cache of built programs."""
+    """One OpenCL device with its context, in-order queue and cache of built programs.
 
-    def __init__(self, spec: str | int | None = None) -> None:
+    ``kernel_shape`` (one of :data:`KERNEL_SHAPES`; default ``$CLROUGH_KERNEL_SHAPE``, else
+    the device's type) is the launch shape its scans use.
+    """
+
+    def __init__(self, spec: str | int | None = None, kernel_shape: str | None = None) -> None:
         self.cl_device = find_device(spec)
+        self.kernel_shape = _kernel_shape(kernel_shape, self.is_gpu)
         self.context = cl.Context([self.cl_device])
         self.queue = cl.CommandQueue(self.context)
         self._programs: dict[tuple, cl.Program] = {}
 
     @cached_property
     def info(self) -> dict:
-        """:func:`describe` of the device."""
-        return describe(self.cl_device)
+        """:func:`describe` of the device, and the kernel shape its scans use."""
+        return {**describe(self.cl_device), "kernel_shape": self.kernel_shape}
 
     @property
     def is_gpu(self) -> bool:
@@ -176,6 +189,17 @@ class Device:
             log.debug("building kernels/%s.cl %s", name, " ".join(options[2:]))
             self._programs[key] = cl.Program(self.context, source).build(options=options)
         return self._programs[key]
+
+
+def _kernel_shape(explicit: str | None, is_gpu: bool) -> str:
+    """The kernel shape named by ``explicit`` or ``$CLROUGH_KERNEL_SHAPE``, else the type's."""
+    for source, value in (("kernel_shape", explicit),
+                          (f"${ENV_KERNEL_SHAPE}", os.environ.get(ENV_KERNEL_SHAPE))):
+        if value is not None and str(value).strip():
+            if value not in KERNEL_SHAPES:
+                raise ParameterError(source, f"one of {', '.join(KERNEL_SHAPES)}", value)
+            return value
+    return "gpu" if is_gpu else "cpu"
 
 
 def _kernel_source(filename: str) -> str:

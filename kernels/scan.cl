@@ -10,11 +10,19 @@
 // finite arguments; the host checks that heights are finite with |z| <= 1e38, so no
 // difference overflows, and -FLT_MAX (not -inf) starts the maxima.
 //
-// Layout: a work-group of WG work-items covers WG * VW consecutive positions (each work-item
-// VW of them, as floatVW accumulators: one SIMD register on AVX-512) and a band of slider
-// rows (dimension 1), so a GPU has enough work-groups; reduce_bands takes the maximum over
-// bands. Four accumulators break the dependency chain of the maxima. The slider row chunk
-// and the track segment it meets are staged in local memory.
+// Layout: a work-group of WG work-items covers WG * VW consecutive positions and a band of
+// slider rows (dimension 1), so a GPU has enough work-groups; reduce_bands takes the maximum
+// over bands. Each work-item holds VW positions as floatVW accumulators; four accumulators
+// break the dependency chain of the maxima. The slider row chunk and the track segment it
+// meets are staged in local memory. Which VW positions a work-item holds is the kernel
+// shape (the host's SHAPE_GPU define):
+//   cpu: VW consecutive positions, one unaligned vector load per slider point (one SIMD
+//        register on AVX-512);
+//   gpu: positions lid, lid + WG, lid + 2 WG, ...: at each load the work-items of a group
+//        read consecutive local addresses (no bank conflicts) and one slider value
+//        (a broadcast).
+// Either way each lane meets the same pairs in the same order, so d0 and the contact rows
+// are the same bits.
 //
 // Contact point (i, j) of the maximum, ties broken by the smallest j, then the smallest i
 // (the order of j * Ls + i). The hot loop stays as it was: once per slider row each
@@ -31,6 +39,21 @@
 #define VW 16
 #define CHUNK 256
 #define SPAN (WG * VW)
+#ifndef SHAPE_GPU
+#define SHAPE_GPU 0
+#endif
+
+#if SHAPE_GPU
+#define LANE_STRIDE WG  // local-memory distance between a work-item's positions
+#define FIRST_LANE(lid) (lid)
+#define POSITIONS(t) ((float16)((t)[0], (t)[WG], (t)[2 * WG], (t)[3 * WG], (t)[4 * WG],       \
+    (t)[5 * WG], (t)[6 * WG], (t)[7 * WG], (t)[8 * WG], (t)[9 * WG], (t)[10 * WG],            \
+    (t)[11 * WG], (t)[12 * WG], (t)[13 * WG], (t)[14 * WG], (t)[15 * WG]))
+#else
+#define LANE_STRIDE 1
+#define FIRST_LANE(lid) ((lid) * VW)
+#define POSITIONS(t) vload16(0, (t))
+#endif
 
 __kernel __attribute__((reqd_work_group_size(WG, 1, 1)))
 void scan_brute(__global const float *track, const int track_nx,
@@ -63,15 +86,15 @@ void scan_brute(__global const float *track, const int track_nx,
                 t_loc[c] = x < track_nx ? t_row[x] : 0.0f;
             }
             barrier(CLK_LOCAL_MEM_FENCE);
-            const __local float *t = t_loc + lid * VW;
+            const __local float *t = t_loc + FIRST_LANE(lid);
             for (int c = 0; c < nc4; c += 4) {
-                b0 = max(b0, vload16(0, t + c) - (float16)(s_loc[c]));
-                b1 = max(b1, vload16(0, t + c + 1) - (float16)(s_loc[c + 1]));
-                b2 = max(b2, vload16(0, t + c + 2) - (float16)(s_loc[c + 2]));
-                b3 = max(b3, vload16(0, t + c + 3) - (float16)(s_loc[c + 3]));
+                b0 = max(b0, POSITIONS(t + c) - (float16)(s_loc[c]));
+                b1 = max(b1, POSITIONS(t + c + 1) - (float16)(s_loc[c + 1]));
+                b2 = max(b2, POSITIONS(t + c + 2) - (float16)(s_loc[c + 2]));
+                b3 = max(b3, POSITIONS(t + c + 3) - (float16)(s_loc[c + 3]));
             }
             for (int c = nc4; c < nc; ++c)
-                b0 = max(b0, vload16(0, t + c) - (float16)(s_loc[c]));
+                b0 = max(b0, POSITIONS(t + c) - (float16)(s_loc[c]));
         }
         const float16 now = max(max(b0, b1), max(b2, b3));
         row = select(row, (int16)(j), isgreater(now, before));
@@ -82,7 +105,7 @@ void scan_brute(__global const float *track, const int track_nx,
     vstore16(before, 0, values);
     vstore16(row, 0, rows);
     for (int v = 0; v < VW; ++v) {
-        const int u = u0 + lid * VW + v;
+        const int u = u0 + FIRST_LANE(lid) + v * LANE_STRIDE;
         if (u < npos) {
             partial[(size_t)band * npos + u] = values[v];
             partial_row[(size_t)band * npos + u] = rows[v];

@@ -2,6 +2,7 @@ import numpy as np
 import pyopencl.array as cl_array
 import pytest
 
+from clrough.device import KERNEL_SHAPES, Device
 from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import METHODS, SlabMax, Tiling, Work, make_scanner, scan, scan_reference
@@ -9,6 +10,13 @@ from clrough.model import WhiteNoise
 from clrough.surface import SurfaceGenerator
 
 RNG = np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="module", params=KERNEL_SHAPES)
+def device(request):
+    """Every scan test in both kernel shapes: the GPU's launch shapes run on this device
+    too, so their exactness is tested without a GPU."""
+    return Device(kernel_shape=request.param)
 
 # (Ls, track_nx): Ls = 1 (one row), odd, prime, one past a 256-column chunk, a track exactly
 # one slider long (one position), position counts below, at and past a 512-position block.
@@ -189,7 +197,7 @@ def test_footprint_is_what_the_scan_allocates(device, method, rows):
 
 
 @pytest.mark.parametrize("fields", [{"fine": (0, 8)}, {"coarse": (2,)}, {"super_tile": (1.5, 2)},
-                                    {"run": 24}, {"run": 0}])
+                                    {"run": 24}, {"run": 0}, {"column_chunk": 0}])
 def test_bad_tilings_are_refused(fields):
     with pytest.raises(ParameterError) as err:
         Tiling(**fields)
@@ -212,6 +220,25 @@ def test_one_scanner_for_changing_shapes(device, method):
 
 def test_default_method_is_pruned(device):
     assert make_scanner(device).method == "pruned"
+
+
+def test_kernel_shape_sets_the_launch_shape(device):
+    """The device's kernel shape picks the brute work-group and the pruned tiling, and the
+    device's record (summary.json, benchmarks) names it."""
+    shape = device.kernel_shape
+    assert device.info["kernel_shape"] == shape
+    assert make_scanner(device, "brute").work_group == (64 if shape == "gpu" else 32)
+    assert make_scanner(device, "pruned").tiling == Tiling.for_shape(shape)
+    assert Tiling.for_shape("gpu").run == 16 and Tiling.for_shape("cpu").run == 256
+
+
+@pytest.mark.parametrize("where", ["argument", "environment"])
+def test_unknown_kernel_shape_is_refused(monkeypatch, where):
+    if where == "environment":
+        monkeypatch.setenv("CLROUGH_KERNEL_SHAPE", "fpga")
+    with pytest.raises(ParameterError) as err:
+        Device(kernel_shape="fpga" if where == "argument" else None)
+    assert err.value.name == ("kernel_shape" if where == "argument" else "$CLROUGH_KERNEL_SHAPE")
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 3e38])

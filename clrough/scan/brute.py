@@ -13,13 +13,15 @@ from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range, typed_kernel
 if TYPE_CHECKING:
     from ..device import Device
 
-WORK_GROUP = 32
-SPAN = WORK_GROUP * 16  # positions per work-group: WORK_GROUP work-items x float16
+WORK_GROUP = {"cpu": 32, "gpu": 64}  # work-items per work-group, per kernel shape
+VW = 16  # positions per work-item (float16)
 
 
-def band_layout(npos: int, ny: int, compute_units: int) -> tuple[int, int, int]:
-    """(position blocks, row bands, rows per band): about 8 work-groups per compute unit."""
-    blocks = -(-npos // SPAN)
+def band_layout(npos: int, ny: int, compute_units: int,
+                span: int) -> tuple[int, int, int]:
+    """(position blocks of ``span`` positions, row bands, rows per band): about 8
+    work-groups per compute unit."""
+    blocks = -(-npos // span)
     bands = min(ny, max(1, -(-8 * compute_units // blocks)))
     rows_per_band = -(-ny // bands)
     return blocks, -(-ny // rows_per_band), rows_per_band
@@ -27,13 +29,15 @@ def band_layout(npos: int, ny: int, compute_units: int) -> tuple[int, int, int]:
 
 class BruteScan(Scan):
     """Every pair, in bands of rows reduced per position; checks its inputs in one extra
-    pass over each surface."""
+    pass over each surface. Launch shape: the device's ``kernel_shape`` (``kernels/scan.cl``)."""
 
     method = "brute"
 
     def __init__(self, device: Device):
         super().__init__(device)
-        program = device.program("scan", WG=WORK_GROUP)
+        self.work_group = WORK_GROUP[device.kernel_shape]
+        program = device.program("scan", WG=self.work_group,
+                                 SHAPE_GPU=int(device.kernel_shape == "gpu"))
         self._scan_bands = typed_kernel(program, "scan_brute", "bibiiiibb")
         self._reduce_bands = typed_kernel(program, "reduce_bands", "bbiibibibb")
         self._count_out_of_range = ReductionKernel(
@@ -42,7 +46,8 @@ class BruteScan(Scan):
             arguments="__global const float *x")
 
     def _layout(self, npos: int, ny: int) -> tuple[int, int, int]:
-        return band_layout(npos, ny, self.device.cl_device.max_compute_units)
+        return band_layout(npos, ny, self.device.cl_device.max_compute_units,
+                           self.work_group * VW)
 
     def _scan(self, track, slider, npos, prior):
         refuse_out_of_range([self._count_out_of_range(z).get() for z in (slider, track)])
@@ -51,9 +56,9 @@ class BruteScan(Scan):
         queue = self.device.queue
         partial = self.buffers.array("partial", (bands, npos), np.float32)
         partial_row = self.buffers.array("partial_row", (bands, npos), np.int32)
-        self._scan_bands(queue, (blocks * WORK_GROUP, bands), (WORK_GROUP, 1), track.data, nx,
-                         slider.data, Ls, ny, npos, rows_per_band, partial.data,
-                         partial_row.data)
+        self._scan_bands(queue, (blocks * self.work_group, bands), (self.work_group, 1),
+                         track.data, nx, slider.data, Ls, ny, npos, rows_per_band,
+                         partial.data, partial_row.data)
         d0, contacts = self._results(npos)
         self._reduce_bands(queue, (npos,), None, partial.data, partial_row.data, bands, npos,
                            track.data, nx, slider.data, Ls, d0.data, contacts.data)

@@ -24,7 +24,6 @@ from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range, typed_kernel
 if TYPE_CHECKING:
     from ..device import Device
 
-COLUMN_CHUNK = 1024  # columns per work-item of the column passes
 GROUP = 16  # positions per float16 in bb_scan
 ANCHOR_BYTES = 8  # int2 (j, i)
 WORK_COUNTERS = ("exact_pairs", "coarse_visits", "fine_visits", "super_visits",
@@ -60,6 +59,8 @@ class Tiling:
         seeded with the contacts of the 16 before it in the run.
     strips : bool
         Bound each super tile's strips before their coarse tiles.
+    column_chunk : int
+        Consecutive columns per work-item of the column passes that build the tables.
     """
 
     fine: tuple[int, int] = (8, 8)
@@ -67,6 +68,7 @@ class Tiling:
     super_tile: tuple[int, int] = (8, 8)
     run: int = 256
     strips: bool = True
+    column_chunk: int = 1024
 
     def __post_init__(self):
         for name in ("fine", "coarse", "super_tile"):
@@ -76,6 +78,16 @@ class Tiling:
             object.__setattr__(self, name, tuple(int(n) for n in size))
         if not (int(self.run) == self.run >= GROUP and self.run % GROUP == 0):
             raise ParameterError("run", f"a positive multiple of {GROUP}", self.run)
+        if not int(self.column_chunk) == self.column_chunk >= 1:
+            raise ParameterError("column_chunk", "an integer >= 1", self.column_chunk)
+
+    @classmethod
+    def for_shape(cls, kernel_shape: str, **fields) -> Tiling:
+        """The default tiling of a kernel shape, with ``fields`` overriding it: ``cpu`` runs
+        of 256 positions (a core each) and 1024-column chunks (long contiguous reads); ``gpu``
+        runs of 16 (16 times the work-items) and one column per work-item (neighbouring
+        work-items read neighbouring addresses)."""
+        return cls(**{**SHAPE_DEFAULTS[kernel_shape], **fields})
 
     @property
     def coarse_points(self) -> tuple[int, int]:
@@ -101,7 +113,7 @@ class Tiling:
         (px, py), (cx, cy), (sx, sy) = self.fine, self.coarse, self.super_tile
         return {"FINE_X": px, "FINE_Y": py, "COARSE_X": cx, "COARSE_Y": cy, "SUPER_X": sx,
                 "SUPER_Y": sy, "RUN": self.run, "STRIPS": int(self.strips),
-                "CHUNK": COLUMN_CHUNK, "MAX_ABS_HEIGHT": f"{MAX_ABS_HEIGHT:.0e}f"}
+                "CHUNK": self.column_chunk, "MAX_ABS_HEIGHT": f"{MAX_ABS_HEIGHT:.0e}f"}
 
     def as_dict(self) -> dict[str, list[int]]:
         """Tile sizes in slider points (x, y), as recorded in benchmark results."""
@@ -141,9 +153,16 @@ class Tables:
                 + self.anchors * ANCHOR_BYTES)
 
 
+SHAPE_DEFAULTS = {"cpu": {}, "gpu": {"run": GROUP, "column_chunk": 1}}  # Tiling.for_shape
+# Work-group shape of the table passes: fixed, so PoCL builds each kernel once, not once per
+# slab shape (~0.5 s each); they ignore work-items past their range
+PASS_LOCAL = {"cpu": (16, 1), "gpu": (64, 1)}
+
+
 class PrunedScan(Scan):
     """The branch-and-bound scan; the tile sizes are a :class:`Tiling` (or its fields as
-    keywords). Checks its inputs in the first column pass over each surface."""
+    keywords, over the default of the device's kernel shape, :meth:`Tiling.for_shape`).
+    Checks its inputs in the first column pass over each surface."""
 
     method = "pruned"
 
@@ -151,7 +170,8 @@ class PrunedScan(Scan):
         super().__init__(device)
         if tiling is not None and tiling_fields:
             raise ParameterError("tiling", "a Tiling or its fields, not both", tiling_fields)
-        self.tiling = Tiling(**tiling_fields) if tiling is None else tiling
+        shape = device.kernel_shape
+        self.tiling = Tiling.for_shape(shape, **tiling_fields) if tiling is None else tiling
         program = device.program("bounds", **self.tiling.defines())
         self._column = {name: typed_kernel(program, name, "biiibbi")
                         for name in ("column_max", "column_min")}
@@ -160,12 +180,10 @@ class PrunedScan(Scan):
         self._super_anchors = typed_kernel(program, "super_anchors", "biibiibiib")
         self._bb_scan = typed_kernel(program, "bb_scan", "bibiibbbbii" "bbbbii" "bbbb"
                                      "iii" "bbb")
-        # CPU: one work-item per work-group, so runs spread over the cores (PoCL would put
-        # a small global size in one work-group); GPU: the driver's choice
-        self._run_local = None if device.is_gpu else (1,)
-        # CPU: a fixed work-group shape for the table passes, so PoCL builds each kernel
-        # once, not once per slab shape (~0.5 s each); they ignore work-items past their range
-        self._pass_local = None if device.is_gpu else (16, 1)
+        # cpu: one work-item per work-group, so runs spread over the cores (PoCL would put
+        # a small global size in one work-group); gpu: the driver's choice
+        self._run_local = (1,) if shape == "cpu" else None
+        self._pass_local = PASS_LOCAL[shape]
 
     def _device_bytes(self, ny, Ls, nx):
         npos = nx - Ls + 1
@@ -175,15 +193,15 @@ class PrunedScan(Scan):
                 + work)
 
     def _launch(self, kernel, size, *args):
-        if self._pass_local:
-            size = (_cdiv(size[0], 16) * 16, size[1])
+        size = tuple(_cdiv(n, m) * m for n, m in zip(size, self._pass_local))
         kernel(self.device.queue, size, self._pass_local, *args)
 
     def _column_pass(self, which, z, rows, out, bad, surface):
         """``out[c, x]``: extreme (column_max/min) of ``z`` over row block ``c`` of ``rows``."""
         nr, n = z.shape
-        self._launch(self._column[which], (_cdiv(n, COLUMN_CHUNK), _cdiv(nr, rows)), z.data,
-                     n, nr, rows, out.data, bad.data, surface)
+        size = (_cdiv(n, self.tiling.column_chunk), _cdiv(nr, rows))
+        self._launch(self._column[which], size, z.data, n, nr, rows, out.data, bad.data,
+                     surface)
 
     def _per_segment(self, kernel, z, width, out):
         nr, n = z.shape
