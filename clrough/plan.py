@@ -13,8 +13,9 @@ of ``r`` rows, ``footprint(grid, r)``,
 
 - the surfaces' source (``clrough.surface``): with the host FFT the kept columns of both
   surfaces on the host, ``ny x ~nx/12`` complex64 each, the row pass's working memory, and the
-  band of the spectrum on the device, a sixth of the columns; with a device FFT the whole
-  spectrum and surface on the device;
+  band of the spectrum on the device, a sixth of the columns; with VkFFT the kept columns and
+  one chunk of the row pass on the device; with clFFT the whole spectrum and surface on the
+  device;
 - the slab's rows of both surfaces on the device, ``r (nx + Ls) 4``, when streaming
   (``clrough.surface.SlabBuffers``);
 - the scan's buffers for a slab of ``r`` rows;
@@ -24,7 +25,10 @@ of ``r`` rows, ``footprint(grid, r)``,
 
 plus the process as it stands (``baseline``: its resident memory when the plan is made, with
 the Python modules, the OpenCL context and the programs already built). On a CPU device the
-OpenCL buffers are host memory and count there too.
+OpenCL buffers are host memory and count there too. A GPU's buffers have a budget of their
+own: ``--max-memory`` (else ``SAFE_FRACTION`` of its ``global_mem_size``), at most its global
+memory; the largest single buffer must fit its ``max_mem_alloc_size``. A draw larger than the
+device streams in slabs there (with the host FFT or VkFFT) instead of being refused.
 
 What the estimate leaves out, measured on the 2-core VM (``bench/plan.py``): the first launch
 of a kernel for new work sizes has PoCL compile it (~20 MiB, once per machine; a cold cache
@@ -159,8 +163,8 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
         The run's other parts that hold memory (the slab buffers, the scanner, the outputs).
     device : clrough.device.Device
     max_memory : float, optional
-        Budget in bytes; default 80 % of the memory available now (host and, for a GPU,
-        device memory each).
+        Budget in bytes, of host memory and, for a GPU, of device memory each; default 80 %
+        of the host memory available now, and 80 % of the GPU's global memory.
     whole : bool
         One slab of all rows, or a refusal (the tilting slider needs the whole slider at
         once).
@@ -170,6 +174,7 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss
     budget = _budget(max_memory)
+    device_budget = _device_budget(max_memory, device)
     if max_memory is not None and budget <= baseline:
         raise ParameterError("--max-memory", f"more than the {baseline} bytes "
                              f"({baseline / GiB:.3g} GiB) this process already holds", budget)
@@ -181,7 +186,7 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
         return Footprint(host=int(host), device=int(total.device), largest=total.largest)
 
     def within(need: Footprint) -> bool:
-        return (need.host <= budget and (shared or need.device <= device.info["global_mem_bytes"])
+        return (need.host <= budget and (shared or need.device <= device_budget)
                 and need.largest <= device.info["max_alloc_bytes"])
 
     def fits(rows: int) -> bool:
@@ -198,7 +203,8 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     if rows is None:
         rows = min(Ls, MIN_SLAB_ROWS) if sliced else Ls
         _refuse_draws(lambda parts: peak(rows, parts), within, components, budget)
-        _refuse(peak(rows), budget, shared, device, size, max_memory is not None)
+        _refuse(peak(rows), (budget, device_budget), shared, device, size,
+                max_memory is not None)
     need = peak(rows)
     slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
     return Plan(slab_rows=rows, slabs=slabs, host_bytes=need.host, device_bytes=need.device,
@@ -217,6 +223,13 @@ def _budget(max_memory: float | None) -> int:
         raise ParameterError("--max-memory", f"at most the {available / GiB:.1f} GiB available",
                              f"{budget / GiB:.1f} GiB")
     return budget
+
+
+def _device_budget(max_memory: float | None, device: Device) -> int:
+    """A GPU's budget in bytes: ``max_memory``, else ``SAFE_FRACTION`` of its global memory;
+    at most its global memory."""
+    total = device.info["global_mem_bytes"]
+    return int(min(total, SAFE_FRACTION * total if max_memory is None else max_memory))
 
 
 def _tallest(fits: Callable[[int], bool], Ls: int) -> int | None:
@@ -253,15 +266,18 @@ def _refuse_draws(peak: Callable[[Sequence[Component]], Footprint],
                          "allowed", out.draws)
 
 
-def _refuse(need: Footprint, budget: int, shared: bool, device: Device,
+def _refuse(need: Footprint, budgets: tuple[int, int], shared: bool, device: Device,
             size: tuple[str, object], explicit_budget: bool) -> None:
-    """Raise the ParameterError that names the first limit ``need`` passes."""
+    """Raise the ParameterError that names the first limit ``need`` passes (``budgets``:
+    host, device)."""
+    budget, device_budget = budgets
+    explicit = " by --max-memory" if explicit_budget else ""
     if need.host > budget:
         what, amount, have = "host memory", need.host, budget
-        by = " by --max-memory" if explicit_budget else f" ({SAFE_FRACTION:.0%} of the available)"
-    elif not shared and need.device > device.info["global_mem_bytes"]:
-        what, amount, have = "device memory", need.device, device.info["global_mem_bytes"]
-        by = ""
+        by = explicit or f" ({SAFE_FRACTION:.0%} of the available)"
+    elif not shared and need.device > device_budget:
+        what, amount, have = "device memory", need.device, device_budget
+        by = explicit or f" ({SAFE_FRACTION:.0%} of the device's)"
     else:
         what, amount, have = "one device buffer", need.largest, device.info["max_alloc_bytes"]
         by = ""

@@ -4,13 +4,14 @@ A surface is named by ``(seed, draw, surface)`` with ``surface`` 0 for the slide
 the track, and comes as a :class:`Stream` of slabs of rows from the source that
 :func:`SurfaceGenerator` picks for the model and the FFT backend (``clrough.fft``):
 
-- :class:`BandSource` (host backend): the spectrum kernel (``kernels/spectrum.cl``) fills only
-  the band ``|kx|, |ky| <= ks`` of the half spectrum, with the paper's amplitudes (Eq. A) and
-  Philox phases; its columns are transformed along y on the host (complex64,
-  ``ny x ~nx/12``), and each slab's rows along x straight into the slab's device array: the
-  whole surface is never held;
-- :class:`WholeSource` (device backends): the whole half spectrum is transformed once, and
-  the slabs are its rows;
+- :class:`BandSource` (band-limited backends: scipy, VkFFT): the spectrum kernel
+  (``kernels/spectrum.cl``) fills only the band ``|kx|, |ky| <= ks`` of the half spectrum,
+  with the paper's amplitudes (Eq. A) and Philox phases; its columns are transformed along y
+  once (complex64, ``ny x ~nx/12``: on the host for scipy, on the device for VkFFT), and each
+  slab's rows along x straight into the slab's device array: the whole surface is never held,
+  on the host or on the device;
+- :class:`WholeSource` (clFFT): the whole half spectrum is transformed once on the device,
+  and the slabs are its rows;
 - :class:`WhiteSource` (:class:`~clrough.model.WhiteNoise`): independent heights drawn slab
   by slab.
 
@@ -169,7 +170,8 @@ class Stream:
 
 class _Workspace:
     """Buffers of one surface shape, kept across draws: the band of the spectrum on the
-    device, the kept columns on the host, and which stream owns them now."""
+    device (with a device FFT: the kept columns themselves), the kept columns on the host
+    (host FFT), and which stream owns them now."""
 
     def __init__(self) -> None:
         self.band: cl_array.Array | None = None
@@ -253,12 +255,14 @@ class SpectralSource(Source):
 
 
 class BandSource(SpectralSource):
-    """The host FFT's form: only the band of the spectrum is filled (columns ``|kx| <= ks``,
-    rows ``|ky| <= ks``), transformed along y on the host once per surface, then each slab
-    along x into the slab's device array (mapped: on a CPU device the device memory itself).
+    """The band-limited backends' form: only the band of the spectrum is filled (columns
+    ``|kx| <= ks``, rows ``|ky| <= ks``), transformed along y once per surface, then each slab
+    along x into the slab's device array. With the host FFT the kept columns are on the host
+    and the slab's array is mapped (on a CPU device the device memory itself); with VkFFT both
+    passes run on the device.
     """
 
-    fft: HostFFT
+    fft: HostFFT | VkFFT
 
     def columns(self, shape: Shape) -> int:
         """Spectrum columns that hold the band ``|kx| <= ks``."""
@@ -275,21 +279,33 @@ class BandSource(SpectralSource):
         return (ny // 2 + 1, ny) if 2 * top + 1 >= ny else (top + 1, 2 * top + 1)
 
     def stream_footprint(self, shape: Shape) -> Footprint:
-        """The kept columns (host) and the band (device)."""
-        ncols = self.columns(shape)
-        band = self.band_rows(shape)[1] * ncols * COMPLEX64
-        return Footprint(host=shape[0] * ncols * COMPLEX64, device=band, largest=band)
+        """The kept columns (host, or device with a device FFT) and, with the host FFT, the
+        band (device)."""
+        columns = shape[0] * self.columns(shape) * COMPLEX64
+        if self.fft.on_device:
+            return Footprint(device=columns, largest=columns)
+        band = self.band_rows(shape)[1] * self.columns(shape) * COMPLEX64
+        return Footprint(host=columns, device=band, largest=band)
 
     def footprint(self, grid: Grid, rows: int) -> Footprint:
         """Both streams, and the row pass's working memory for slabs of ``rows`` rows."""
         widths = (grid.slider_shape[1], grid.track_shape[1])
-        return (super().footprint(grid, rows)
-                + Footprint(host=self.fft.scratch_bytes(widths, min(rows, grid.Ls))))
+        return super().footprint(grid, rows) + self.fft.scratch(widths, min(rows, grid.Ls))
 
-    def _begin(self, shape: Shape, key: Key, workspace: _Workspace | None) -> np.ndarray:
-        """The band's columns transformed along y (host, complex64, ``(ny, ncols)``)."""
+    def _begin(self, shape: Shape, key: Key,
+               workspace: _Workspace | None) -> np.ndarray | cl_array.Array:
+        """The band's columns transformed along y (complex64, ``(ny, ncols)``; host, or
+        device with a device FFT)."""
         workspace = _Workspace() if workspace is None else workspace  # its own, if not reused
-        return self.fft.along_y(self._band_columns(shape, key, workspace))
+        gather = self._device_columns if self.fft.on_device else self._band_columns
+        return self.fft.along_y(gather(shape, key, workspace))
+
+    def _device_columns(self, shape: Shape, key: Key, workspace: _Workspace) -> cl_array.Array:
+        """The kept spectrum columns on the device, every row (the kernel writes the zeros
+        outside the band's rows: a twelfth of the spectrum, no copies)."""
+        columns = workspace.array("band", lambda s, t: cl_array.empty(self.device.queue, s, t),
+                                  (shape[0], self.columns(shape)), np.complex64)
+        return self.spectrum(shape, *key, ncols=columns.shape[1], out=columns)
 
     def _band_columns(self, shape: Shape, key: Key, workspace: _Workspace) -> np.ndarray:
         """The kept spectrum columns on the host, every row, zero outside the band's rows."""
@@ -312,6 +328,8 @@ class BandSource(SpectralSource):
               out: cl_array.Array | None) -> cl_array.Array:
         queue, nx = self.device.queue, stream.shape[1]
         out = cl_array.empty(queue, (y1 - y0, nx), np.float32) if out is None else out
+        if self.fft.on_device:
+            return self.fft.rows(stream.held, nx, y0, y1, out=out)
         heights, _ = cl.enqueue_map_buffer(queue, out.data, cl.map_flags.WRITE_INVALIDATE_REGION,
                                            0, out.shape, np.float32)
         try:  # on a CPU device the mapped buffer is the device memory itself: no copy
@@ -322,9 +340,9 @@ class BandSource(SpectralSource):
 
 
 class WholeSource(SpectralSource):
-    """The device FFTs' form: the whole half spectrum transformed at once on the device."""
+    """clFFT's form: the whole half spectrum transformed at once on the device."""
 
-    fft: VkFFT | ClFFT
+    fft: ClFFT
     streamed = False
 
     def stream_footprint(self, shape: Shape) -> Footprint:

@@ -76,3 +76,17 @@ __kernel void fill_white(__global float *z, const int nx, const int y0, const in
     const float u2 = unit_float(r.v[1]);
     z[(size_t)(j - y0) * nx + i] = sqrt(-2.0f * log(u1)) * cos(TWO_PI_F * u2);
 }
+
+// The row pass's input of a device FFT: padded[r, c] = columns[y0 + r, c] for the kept
+// columns c < ncols of the ny rows, zero for the other columns up to nx/2 (the spectrum is
+// zero there) and for rows past ny.
+__kernel void pad_columns(__global const float2 *columns, const int ncols, const int ny,
+                          const int y0, __global float2 *padded, const int width,
+                          const int rows)
+{
+    const int c = get_global_id(0), r = get_global_id(1);
+    if (c >= width || r >= rows) return;
+    const bool kept = c < ncols && y0 + r < ny;
+    padded[(size_t)r * width + c] = kept ? columns[(size_t)(y0 + r) * ncols + c]
+                                         : (float2)(0.0f, 0.0f);
+}

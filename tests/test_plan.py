@@ -87,3 +87,55 @@ def test_bad_memory_budget(capsys):
         main(["simulate", *CASE, "--L", "20", "--max-memory", "lots", "--dry-run"])
     assert exc.value.code == 2
     assert "--max-memory" in capsys.readouterr().err
+
+
+class FakeGPU:
+    """A GPU as the plan sees it: its type and its memory limits (bytes)."""
+
+    is_gpu = True
+
+    def __init__(self, global_mem, max_alloc):
+        self.info = {"global_mem_bytes": global_mem, "max_alloc_bytes": max_alloc}
+
+
+def _gpu_plan(device, fake, max_memory=None, L=1389):
+    from clrough.model import Model
+    from clrough.plan import Outputs, make_plan
+    from clrough.scan import make_scanner
+    from clrough.surface import SlabBuffers, SurfaceGenerator
+    model = Model.from_dimensionless(4, 0.46, L)
+    source = SurfaceGenerator(device, model, "vkfft")
+    parts = [SlabBuffers(device, source.streamed), make_scanner(device, "brute"), Outputs(1)]
+    return make_plan(model.grid, source, parts, fake, max_memory, size=("L_tilde", L))
+
+
+vkfft = pytest.mark.skipif("vkfft" not in __import__("clrough.fft").fft.available_backends(),
+                           reason="pyvkfft not installed")
+
+
+@vkfft
+def test_a_draw_larger_than_the_gpu_streams_in_slabs_there(device):
+    """With VkFFT the surfaces stream on the device: a GPU too small for the whole draw
+    (L~ = 1389: planned, not allocated) gets slabs whose device peak is within its budget (80 % of its memory, or --max-memory),
+    instead of a refusal; the slabs stay a multiple of 64 rows."""
+    roomy = _gpu_plan(device, FakeGPU(64 << 30, 16 << 30))
+    small = FakeGPU(roomy.device_bytes, 16 << 30)
+    plan = _gpu_plan(device, small)
+    assert plan.slab_rows < roomy.slab_rows and plan.slab_rows % 64 == 0
+    rows = [y for slab in plan.slabs for y in range(*slab)]
+    assert rows == list(range(roomy.slabs[-1][1]))  # every row once, in order
+    assert plan.device_bytes <= 0.8 * small.info["global_mem_bytes"] < roomy.device_bytes
+    capped = _gpu_plan(device, FakeGPU(64 << 30, 16 << 30), max_memory=plan.device_bytes)
+    assert capped.device_bytes <= plan.device_bytes and capped.slab_rows < roomy.slab_rows
+    assert capped.budget_bytes == plan.device_bytes  # the host's budget is the same number
+
+
+@vkfft
+@pytest.mark.parametrize("limit", ["global", "alloc"])
+def test_a_gpu_too_small_for_one_slab_is_refused_naming_the_size(device, limit):
+    from clrough.errors import ParameterError
+    fake = FakeGPU(1 << 20, 16 << 30) if limit == "global" else FakeGPU(64 << 30, 1 << 20)
+    with pytest.raises(ParameterError) as err:
+        _gpu_plan(device, fake)
+    assert err.value.name == "L_tilde"
+    assert ("device memory" if limit == "global" else "one device buffer") in str(err.value)

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from clrough.fft import available_backends
 from clrough.model import Model, WhiteNoise
 from clrough.surface import SLIDER, TRACK, SurfaceGenerator, heights_reference
 
@@ -8,13 +9,18 @@ from clrough.surface import SLIDER, TRACK, SurfaceGenerator, heights_reference
 CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]
 
 
+BAND_BACKENDS = [f for f in ("scipy", "vkfft") if f in available_backends()]
+
+
 @pytest.mark.parametrize("alpha, b, L", CASES)
 @pytest.mark.parametrize("surface", [SLIDER, TRACK, "prime"])
-def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface):
+@pytest.mark.parametrize("fft", BAND_BACKENDS)
+def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface, fft):
     """Slabs of the grid's surfaces, and of a surface of prime sides (97 x 487), equal the
-    whole surface; any shape streams, not only the grid's smooth ones."""
+    whole surface bit for bit, on the host's and the device's band-limited transform; any
+    shape streams, not only the grid's smooth ones."""
     model = Model.from_dimensionless(alpha, b, L)
-    gen = SurfaceGenerator(device, model)
+    gen = SurfaceGenerator(device, model, fft)
     shape = {SLIDER: model.grid.slider_shape, TRACK: model.grid.track_shape,
              "prime": (97, 487)}[surface]
     surface = SLIDER if surface == "prime" else surface
@@ -76,3 +82,19 @@ def test_interleaved_streams_of_several_shapes(device):
     for shape in shapes:
         alone = SurfaceGenerator(device, model).heights(shape, 4, 0, TRACK).get()
         assert np.array_equal(np.concatenate(slabs[shape]), alone)
+
+
+@pytest.mark.parametrize("fft", BAND_BACKENDS)
+def test_d0_does_not_depend_on_the_slab_plan(device, monkeypatch, fft):
+    """A draw streamed in slabs of 64 rows gives the d0 and contacts of one slab, bit for
+    bit: the surfaces' bits do not depend on the memory plan (scipy, and VkFFT's chunks)."""
+    import clrough.plan
+    from clrough.simulate import Simulation
+    model = Model.from_dimensionless(4.0, 0.46, 20)
+    whole = Simulation(model, draws=1, device=device, fft=fft)
+    monkeypatch.setattr(clrough.plan, "SLAB_BYTES", 1)  # the smallest slabs: 64 rows
+    sliced = Simulation(model, draws=1, device=device, fft=fft)
+    assert len(whole.plan.slabs) == 1 and sliced.plan.slab_rows == 64
+    a, b = whole.run(seed=2), sliced.run(seed=2)
+    assert np.array_equal(a.d0.view(np.uint32), b.d0.view(np.uint32))
+    assert np.array_equal(a.contacts, b.contacts)

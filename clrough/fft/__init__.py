@@ -3,13 +3,14 @@
 A backend is built for a :class:`clrough.device.Device` and has ``name`` (``"scipy"``,
 ``"vkfft"`` or ``"clfft"``) and ``band_limited``, which says which of two forms it takes:
 
-- band-limited (the host backend): ``along_y(columns)``, the inverse FFT along y of the
-  kept spectrum columns (host, complex64, ``(ny, ncols)``, the missing columns are zero),
-  then ``rows(columns, nx, y0, y1, out)``, the heights of rows ``y0 .. y1 - 1``: surfaces are
-  streamed in slabs of rows;
-- whole (device backends): ``irfft2(spectrum, shape)``, from the half spectrum (device
-  array, complex64, ``(ny, nx//2 + 1)``) to the real field (device array, float32,
-  ``(ny, nx)``).
+- band-limited (scipy on the host, VkFFT on the device; ``on_device`` says which):
+  ``along_y(columns)``, the inverse FFT along y of the kept spectrum columns (complex64,
+  ``(ny, ncols)``, the missing columns are zero; a host array or a device array), then
+  ``rows(columns, nx, y0, y1, out)``, the heights of rows ``y0 .. y1 - 1`` into ``out``,
+  with ``scratch(widths, rows)`` the memory that pass holds: surfaces are streamed in slabs
+  of rows;
+- whole (clFFT): ``irfft2(spectrum, shape)``, from the half spectrum (device array,
+  complex64, ``(ny, nx//2 + 1)``) to the real field (device array, float32, ``(ny, nx)``).
 
 Both are normalised by ``1/(nx*ny)`` like ``numpy.fft.irfft2``.
 """

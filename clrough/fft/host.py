@@ -21,6 +21,7 @@ import numpy as np
 import scipy.fft
 
 from ..errors import ParameterError
+from ..memory import Footprint
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -35,6 +36,7 @@ class HostFFT:
 
     name = "scipy"
     band_limited = True
+    on_device = False  # the kept columns are a host array
 
     def __init__(self, device: Device, workers: int | None = None) -> None:
         self.device = device
@@ -42,7 +44,7 @@ class HostFFT:
         self._pool = ThreadPoolExecutor(self.workers)
         self._local = threading.local()  # each thread's zero-padded input, per nx
 
-    def scratch_bytes(self, widths: Sequence[int], rows: int) -> int:
+    def scratch(self, widths: Sequence[int], rows: int) -> Footprint:
         """Host bytes the row pass holds for slabs of ``rows`` rows of rows ``widths`` points
         wide (the slider's and the track's), once every thread has taken chunks of each:
         per thread a zero-padded input per width (complex64, kept) and a transform's output
@@ -53,7 +55,7 @@ class HostFFT:
             chunk = min(rows, max(1, CHUNK_BYTES // (nx * 4)))
             padded += chunk * (nx // 2 + 1) * 8
             out = max(out, chunk * nx * 4)
-        return self.workers * (padded + out) + out
+        return Footprint(host=self.workers * (padded + out) + out)
 
     def along_y(self, spectrum: np.ndarray) -> np.ndarray:
         """First pass: inverse FFT along y (axis 0) of the stored columns, complex64, 1/ny."""
