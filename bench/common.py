@@ -3,6 +3,9 @@
 import json
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -49,3 +52,34 @@ def save(name, device, results):
     path.write_text(json.dumps(record, indent=2) + "\n")
     print(f"saved {path}")
     return path
+
+
+# A child's own peak: VmHWM of its address space at exit (ru_maxrss would not do: Linux keeps
+# it across exec, so a child forked from a large process reports the parent's size).
+CHILD = """
+import re, sys
+from pathlib import Path
+from clrough.cli import main
+code = main(sys.argv[1:])
+status = Path("/proc/self/status").read_text()
+print("VMHWM", re.search(r"VmHWM:\\s+(\\d+) kB", status)[1], file=sys.stderr)
+sys.exit(code)
+"""
+
+
+def simulate_child(args, device=None):
+    """`clrough simulate ARGS --out TMP --quiet` in a fresh process: (its summary, its peak
+    resident memory in bytes, its wall time in s)."""
+    with tempfile.TemporaryDirectory() as root:
+        out = Path(root) / "run"
+        cmd = [sys.executable, "-c", CHILD, "simulate", *args, "--out", str(out), "--quiet"]
+        if device is not None:
+            cmd += ["--device", device]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        lines = proc.stderr.strip().splitlines()
+        if proc.returncode or not lines or not lines[-1].startswith("VMHWM"):
+            raise SystemExit(f"simulate {' '.join(args)} failed:\n{proc.stderr}")
+        summary = json.loads((out / "summary.json").read_text())
+    return summary, int(lines[-1].split()[1]) * 1024, wall

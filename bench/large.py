@@ -2,21 +2,15 @@
 
     python bench/large.py [--L 1389 2778] [--max-memory 12G 8G] [--device SPEC]
 
-Each draw runs as ``clrough simulate`` under ``/usr/bin/time -v`` (peak RSS, wall time), after
+Each draw runs as ``clrough simulate`` in a fresh process (its peak RSS, wall time), after
 one unrecorded warm-up run of the first case (on these virtual machines memory that no
 process has touched since boot is several times slower to touch). The generation throughput
 against bare transforms is bench/generation.py's. Saves bench/results/large-<device>.json.
 """
 
 import argparse
-import json
-import re
-import subprocess
-import sys
-import tempfile
-from pathlib import Path
 
-from common import save
+from common import save, simulate_child
 from clrough.device import Device
 from clrough.model import Model
 
@@ -24,22 +18,9 @@ ALPHA, B = 4.0, 0.46
 
 
 def run_draw(L, max_memory, device):
-    """One draw under /usr/bin/time -v: (summary, peak RSS bytes, wall s)."""
-    with tempfile.TemporaryDirectory() as out:
-        cmd = ["/usr/bin/time", "-v", sys.executable, "-m", "clrough.cli", "simulate",
-               "--alpha", str(ALPHA), "--b", str(B), "--L", str(L), "--draws", "1",
-               "--seed", "0", "--out", out, "--quiet", "--max-memory", max_memory]
-        if device is not None:
-            cmd += ["--device", device]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode:
-            raise SystemExit(f"simulate failed for L={L}:\n{proc.stderr}")
-        rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)[1])
-        wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)",
-                         proc.stderr)[1]
-        seconds = sum(float(x) * 60**i for i, x in enumerate(reversed(wall.split(":"))))
-        summary = json.loads((Path(out) / "summary.json").read_text())
-    return summary, rss_kb * 1024, seconds
+    """One draw in a fresh process: (summary, peak RSS bytes, wall s)."""
+    return simulate_child(["--alpha", str(ALPHA), "--b", str(B), "--L", str(L), "--draws", "1",
+                           "--seed", "0", "--max-memory", max_memory], device)
 
 
 def main():

@@ -12,13 +12,8 @@ the process's resident memory when planning (the baseline) plus every component'
 """
 
 import argparse
-import json
-import subprocess
-import sys
-import tempfile
-from pathlib import Path
 
-from common import save
+from common import save, simulate_child
 from clrough.device import Device
 
 PSD = ["--alpha", "4", "--b", "0.46"]
@@ -41,31 +36,10 @@ CASES = {  # name: simulate arguments (those of tests/, then L~ = 100 and the wh
     "white64-20000draws": ["--model", "white", "--Ls", "64", "--draws", "20000"],
 }
 
-CHILD = """
-import re, sys
-from pathlib import Path
-from clrough.cli import main
-code = main(sys.argv[1:])
-status = Path("/proc/self/status").read_text()
-print("VMHWM", re.search(r"VmHWM:\\s+(\\d+) kB", status)[1], file=sys.stderr)
-sys.exit(code)
-"""
-
-
 def measure(args, device=None):
     """`clrough simulate ARGS` in a fresh process: (its peak RSS, its memory plan), bytes."""
-    with tempfile.TemporaryDirectory() as root:
-        out = Path(root) / "run"
-        cmd = [sys.executable, "-c", CHILD, "simulate", *args, "--out", str(out), "--quiet"]
-        if device is not None:
-            cmd += ["--device", device]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        lines = proc.stderr.strip().splitlines()
-        if proc.returncode or not lines or not lines[-1].startswith("VMHWM"):
-            raise SystemExit(f"simulate {' '.join(args)} failed:\n{proc.stderr}")
-        peak = int(lines[-1].split()[1]) * 1024
-        plan = json.loads((out / "summary.json").read_text())["memory_plan"]
-    return peak, plan
+    summary, peak, _ = simulate_child(args, device)
+    return peak, summary["memory_plan"]
 
 
 def main():
