@@ -184,9 +184,11 @@ class Device:
         key = (name, tuple(sorted(defines.items())))
         if key not in self._programs:
             source = _kernel_source(f"{name}.cl")
-            options = ["-I", _pyopencl_include_dir()]
+            # -w: no compiler warnings on stderr (PoCL's notes on vector ABIs on CPUs without
+            # AVX-512 would print at every first build); errors still fail the build
+            options = ["-w", "-I", _pyopencl_include_dir()]
             options += [f"-D{k}={v}" for k, v in sorted(defines.items())]
-            log.debug("building kernels/%s.cl %s", name, " ".join(options[2:]))
+            log.debug("building kernels/%s.cl %s", name, " ".join(options[3:]))
             self._programs[key] = cl.Program(self.context, source).build(options=options)
         return self._programs[key]
 
