@@ -10,11 +10,14 @@ CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]
 
 
 BAND_BACKENDS = [f for f in ("scipy", "vkfft") if f in available_backends()]
+# every case on the host FFT; VkFFT (whose plans PoCL compiles slowly) on the first case's
+# track and the prime-sided surface
+SLAB_CASES = ([("scipy", *case, surface) for case in CASES for surface in (SLIDER, TRACK, "prime")]
+              + [("vkfft", *CASES[0], surface) for surface in (TRACK, "prime")
+                 if "vkfft" in BAND_BACKENDS])
 
 
-@pytest.mark.parametrize("alpha, b, L", CASES)
-@pytest.mark.parametrize("surface", [SLIDER, TRACK, "prime"])
-@pytest.mark.parametrize("fft", BAND_BACKENDS)
+@pytest.mark.parametrize("fft, alpha, b, L, surface", SLAB_CASES)
 def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface, fft):
     """Slabs of the grid's surfaces, and of a surface of prime sides (97 x 487), equal the
     whole surface bit for bit, on the host's and the device's band-limited transform; any
