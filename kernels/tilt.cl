@@ -12,12 +12,15 @@
 //
 // Per position: start from the best (highest h) of the corner triangle given by the host
 // and warm starts from the triangles of earlier positions (D moves little from u to u + 1),
-// then repeat: find the point most above the plane (violation > tol, a branch and bound over
-// the pruned scan's tile tables), let it enter the triangle (the dual simplex ratio test:
-// the vertex whose weight reaches zero first leaves), until no point is above the plane by
-// more than tol. Each pivot raises h by (entering weight) x (violation), so it ends.
+// pivot on likely supports (the fixed contacts, the previous supports, their neighbours),
+// then search: a branch and bound over the pruned scan's tile tables for points above the
+// plane by more than tol. Each one found enters the triangle at once (the dual simplex ratio
+// test: the vertex whose weight reaches zero first leaves), and the search goes on against
+// the higher plane. Each pivot raises h by (entering weight) x (violation), so it ends.
 // A work-item walks its run of positions in groups of 16 lanes, as bb_scan does: the lanes
 // search together (one float16 load bounds a tile at 16 positions), each with its own plane.
+// The search sweeps the super tiles cyclically, always in the same order; a lane is done
+// when the last whole sweep's worth of super tiles were searched without a pivot (solve16).
 //
 // Why the search finds every violation > tol. For a tile T at position u, the pruned scan's
 // float32 bound B_T >= D(i, j) for every pair of T (kernels/bounds.cl), and the plane's
@@ -30,15 +33,29 @@
 // exact in float64: a zero weight (the load point on an edge) is exactly zero.
 //
 // Build options: FINE_X, FINE_Y, COARSE_X, COARSE_Y, SUPER_X, SUPER_Y, STRIPS (as for
-// bounds.cl), RUN (positions per work-item, a multiple of 16), POOL (candidates a search
-// keeps per position), MAX_PIVOTS (per pool), MAX_ROUNDS (searches per position; a position
-// that needs more is counted and reported by the host).
+// bounds.cl), RUN (positions per work-item, a multiple of 16), MAX_PIVOTS (per local solve
+// on candidate supports), MAX_SWEEPS (sweeps over the super tiles per group; a position that
+// needs more is counted and reported by the host).
 
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 
 #include "vec16.h"
 
 #define MARGIN_REL 1e-5
+#define HOT 32    // super tiles searched first, those of the starting planes' largest slack
+#define CLIMB 1   // the neighbourhood of a vertex that a support may drift to, grid steps
+
+// The searches wait on cache misses: the tile tables and the pairs are spread over tens of
+// MB. They ask for a batch of lines first so that the misses overlap (a hint only).
+#ifdef __x86_64__
+#define PREFETCH(p) __builtin_prefetch(p)
+#else
+#define PREFETCH(p)
+#endif
+
+// Work counters (tilt.py's WORK_COUNTERS, in this order), per work-item
+enum { PAIRS, SUPER_BOUNDS, COARSE_BOUNDS, COLUMN_BOUNDS, FINE_BOUNDS, FINE_VISITS, PIVOTS,
+       STUCK, COUNTERS };
 
 typedef struct {
     int at[3];     // slider points j * Ls + i
@@ -156,43 +173,21 @@ inline float16 lanes_of(const double *x)
     return LOAD16(tmp);
 }
 
-// A lane's candidates: the POOL points most above its plane found by a search.
-typedef struct {
-    int n, at[POOL];
-    double excess[POOL];
-} pool_t;
-
-// The pool's entry threshold: its smallest excess when full, else tol.
-inline double pool_floor(const pool_t *c, double tol)
+// The slack the float16 lane tests allow for their float32 rounding: 1e-5 of the plane's
+// and heights' magnitudes (ex, ey: the load point's largest distances to the slider's edges).
+inline double margin_of(const basis_t *B, double ex, double ey, double scale)
 {
-    if (c->n < POOL) return tol;
-    double m = c->excess[0];
-    for (int k = 1; k < POOL; ++k) m = fmin(m, c->excess[k]);
-    return m;
+    return MARGIN_REL * (fabs(B->h) + fabs(B->a) * ex + fabs(B->b) * ey + scale);
 }
 
-inline void pool_add(pool_t *c, int at, double excess)
+// The pair of the fine tile [i0, i1) x [j0, j1) at position u most above B's plane, if by
+// more than tol: its slider point j * Ls + i, else -1. *pairs counts the pairs evaluated.
+inline int most_violated_in_tile(__global const float *track, int nx,
+                                 __global const float *slider, int Ls, int u, int i0, int i1,
+                                 int j0, int j1, const basis_t *B, double px, double py,
+                                 double tol, ulong *pairs)
 {
-    int k = c->n;
-    if (k == POOL) {  // replace the smallest (the first of them)
-        k = 0;
-        for (int m = 1; m < POOL; ++m)
-            if (c->excess[m] < c->excess[k]) k = m;
-    } else {
-        ++c->n;
-    }
-    c->at[k] = at;
-    c->excess[k] = excess;
-}
-
-// Every pair of the fine tile [i0, i1) x [j0, j1) at position u: the one most above the
-// plane, if by more than *top, enters the pool (one per tile, so that the pool spans several
-// asperities), and *top follows the pool's threshold. Returns the pairs evaluated.
-inline ulong exact_tile(__global const float *track, int nx, __global const float *slider,
-                        int Ls, int u, int i0, int i1, int j0, int j1, const basis_t *B,
-                        double px, double py, double tol, double *top, pool_t *pool)
-{
-    double best = *top;
+    double best = tol;
     int at = -1;
     for (int j = j0; j < j1; ++j) {
         __global const float *t = track + (size_t)j * nx + u;
@@ -203,105 +198,274 @@ inline ulong exact_tile(__global const float *track, int nx, __global const floa
             if (v > best) { best = v; at = j * Ls + i; }
         }
     }
-    if (at >= 0) {
-        pool_add(pool, at, best);
-        *top = pool_floor(pool, tol);
-    }
-    return (ulong)(i1 - i0) * (j1 - j0);
+    *pairs += (ulong)(i1 - i0) * (j1 - j0);
+    return at;
 }
 
-// For the lanes with top[v] < INFINITY (the others are done): the POOL slider points most
-// above the lane's plane by more than tol, into pool[v] (empty if none).
-inline void most_violated16(__global const float *track, int nx,
-                            __global const float *slider, int Ls, int ny, int u0, int nl,
-                            const basis_t *B, double px, double py, const double *margin,
-                            double tol, double *top, pool_t *pool, __global const float *ws,
-                            __global const float *smin_s, int nsx, int nsy,
-                            __global const float *wst, __global const float *smin_st,
-                            __global const float *wc, __global const float *smin_c, int ncx,
-                            int ncy, __global const float *tcol_c,
-                            __global const float *scol_c, __global const float *tcol,
-                            __global const float *scol, int nfx, int nfy, ulong *cnt)
+// The lanes' planes and thresholds as float16: the tile tests' view of B.
+typedef struct {
+    float16 h, a, b, t;
+} lanes16_t;
+
+inline lanes16_t lanes_of_bases(const basis_t *B, const double *floor)
 {
-    const int p = FINE_X, q = FINE_Y, KP = COARSE_X, KQ = COARSE_Y, KS = SUPER_X,
-              KT = SUPER_Y, P = KP * p, Q = KQ * q, PS = KS * P, QS = KT * Q;
-    double h[16], a[16], b[16], floor[16];
-    for (int v = 0; v < 16; ++v) {
-        h[v] = B[v].h; a[v] = B[v].a; b[v] = B[v].b;
-        floor[v] = top[v] - margin[v];
-        pool[v].n = 0;
+    double h[16], a[16], b[16];
+    for (int v = 0; v < 16; ++v) { h[v] = B[v].h; a[v] = B[v].a; b[v] = B[v].b; }
+    return (lanes16_t){lanes_of(h), lanes_of(a), lanes_of(b), lanes_of(floor)};
+}
+
+// Per lane, the plane's minimum over the rectangle [x0, x1] x [y0, y1] (relative to the
+// load point).
+inline float16 plane_min16(const lanes16_t *P, float x0, float x1, float y0, float y1)
+{
+    return P->h + lin_min16(P->a, x0, x1) + lin_min16(P->b, y0, y1);
+}
+
+// The pruned scan's tile tables (kernels/bounds.cl) and their counts per level.
+typedef struct {
+    __global const float *ws, *smin_s, *wst, *smin_st, *wc, *smin_c, *tcol_c, *scol_c, *tcol,
+        *scol;
+    int nsx, nsy, ncx, ncy, nfx, nfy;
+} tables_t;
+
+// The search of a group of 16 lanes (positions u0 .. u0 + nl - 1): the surfaces, the load
+// point, the tolerance, the lanes' bases and their float16 view, and the work counters.
+typedef struct {
+    __global const float *track, *slider;
+    int nx, Ls, ny, u0, nl;
+    double px, py, ex, ey, scale, tol;
+    basis_t *B;
+    ulong *cnt;
+    int moved[16];  // the lanes that pivoted in the current super tile
+    double floor[16];  // the lanes' thresholds: tol less the margin, infinite when done
+    lanes16_t L;
+} search_t;
+
+inline float hmax16(float16 x)
+{
+    const float8 a = MAXV(x.lo, x.hi);
+    const float4 b = MAXV(a.lo, a.hi);
+    const float2 c = MAXV(b.lo, b.hi);
+    return MAXV(c.x, c.y);
+}
+
+// Per lane, whether some pair of the fine tile (f, c) may be above the plane: its column
+// bound (the track's column maxima over the tile's rows minus the slider's column minima)
+// minus the plane, against the threshold.
+inline int16 fine_bound(const search_t *S, const tables_t *T, int f, int c)
+{
+    const int i0 = f * FINE_X, i1 = MINV(i0 + FINE_X, S->Ls), j0 = c * FINE_Y,
+              j1 = MINV(j0 + FINE_Y, S->ny);
+    const float fx = (float)S->px, fy = (float)S->py;
+    __global const float *tc = T->tcol + (size_t)c * S->nx + S->u0;
+    __global const float *sc = T->scol + (size_t)c * S->Ls;
+    float16 m = (float16)(-INFINITY);
+    for (int i = i0; i < i1; ++i)
+        m = MAXV(m, bound16(tc + i, S->nl, sc[i]) - S->L.a * (i - fx));
+    return m - (S->L.h + lin_min16(S->L.b, j0 - fy, j1 - 1 - fy)) > S->L.t;
+}
+
+// The lanes of `mask` evaluate the pairs of the fine tile (f, c); a point above a lane's
+// plane by more than tol enters its triangle.
+inline void fine_tile(search_t *S, int f, int c, int16 mask)
+{
+    const int i0 = f * FINE_X, i1 = MINV(i0 + FINE_X, S->Ls), j0 = c * FINE_Y,
+              j1 = MINV(j0 + FINE_Y, S->ny);
+    for (int j = j0; j < j1; ++j) {
+        PREFETCH(S->track + (size_t)j * S->nx + S->u0 + i0);
+        PREFETCH(S->track + (size_t)j * S->nx + S->u0 + i1 + 14);
+        PREFETCH(S->slider + (size_t)j * S->Ls + i0);
     }
-    const float16 h16 = lanes_of(h), a16 = lanes_of(a), b16 = lanes_of(b);
-    float16 t16 = lanes_of(floor);
-    const float fx = (float)px, fy = (float)py;
-    for (int CS = 0; CS < nsy; ++CS) {
-        const float ys0 = CS * QS - fy, ys1 = min(CS * QS + QS, ny) - 1 - fy;
-        const float16 hs = h16 + lin_min16(b16, ys0, ys1);
-        uint hits = 0;
-        for (int AS = 0; AS < nsx; ++AS) {
-            if (AS % 32 == 0) {  // the next 32 super tiles' tests, their loads overlapping
-                hits = 0;
-                for (int k = 0; k < min(32, nsx - AS); ++k) {
-                    const float x0 = (AS + k) * PS - fx, x1 = min((AS + k) * PS + PS, Ls) - 1 - fx;
-                    hits |= (uint)any16(bound16(ws + (size_t)CS * nx + (AS + k) * PS + u0, nl,
-                                                smin_s[CS * nsx + AS + k])
-                                        - (hs + lin_min16(a16, x0, x1)) > t16) << k;
-                }
-                cnt[1] += min(32, nsx - AS);
+    int pass[16], moved = 0;
+    *(intu16 *)pass = mask;
+    for (int v = 0; v < S->nl; ++v) {
+        if (!pass[v]) continue;
+        ++S->cnt[FINE_VISITS];
+        basis_t *B = &S->B[v];
+        const int u = S->u0 + v;
+        const int at = most_violated_in_tile(S->track, S->nx, S->slider, S->Ls, u, i0, i1, j0,
+                                             j1, B, S->px, S->py, S->tol, &S->cnt[PAIRS]);
+        if (at < 0 || !pivot(B, at, S->Ls, S->px, S->py)) continue;
+        evaluate(B, S->track, S->nx, S->slider, S->Ls, u, S->px, S->py);
+        ++S->cnt[PIVOTS];
+        S->moved[v] = 1;
+        S->floor[v] = S->tol - margin_of(B, S->ex, S->ey, S->scale);
+        moved = 1;
+    }
+    if (moved) S->L = lanes_of_bases(S->B, S->floor);
+}
+
+// Whether some lane may have a pair of coarse tile (A, C) above its plane: the rectangle
+// bound.
+inline int coarse_bound(const search_t *S, const tables_t *T, int A, int C)
+{
+    const int P = COARSE_X * FINE_X, Q = COARSE_Y * FINE_Y;
+    const float fx = (float)S->px, fy = (float)S->py;
+    const float x0 = A * P - fx, x1 = MINV(A * P + P, S->Ls) - 1 - fx;
+    const float y0 = C * Q - fy, y1 = MINV(C * Q + Q, S->ny) - 1 - fy;
+    __global const float *w = T->wc + (size_t)C * S->nx + A * P + S->u0;
+    return any16(bound16(w, S->nl, T->smin_c[C * T->ncx + A])
+                 - plane_min16(&S->L, x0, x1, y0, y1) > S->L.t);
+}
+
+// The same for the strip of coarse column A in super row CS (its SUPER_Y coarse tiles).
+inline int strip_bound(const search_t *S, const tables_t *T, int A, int CS)
+{
+    const int P = COARSE_X * FINE_X, QS = SUPER_Y * COARSE_Y * FINE_Y;
+    const float fx = (float)S->px, fy = (float)S->py;
+    const float x0 = A * P - fx, x1 = MINV(A * P + P, S->Ls) - 1 - fx;
+    const float y0 = CS * QS - fy, y1 = MINV(CS * QS + QS, S->ny) - 1 - fy;
+    if (!STRIPS) return 1;
+    __global const float *w = T->wst + (size_t)CS * S->nx + A * P + S->u0;
+    return any16(bound16(w, S->nl, T->smin_st[CS * T->ncx + A])
+                 - plane_min16(&S->L, x0, x1, y0, y1) > S->L.t);
+}
+
+// Coarse tile (A, C), if its rectangle bound still passes: its column bound, then its fine
+// tiles. The fine tiles' bounds are all taken first, their loads overlapping, with the
+// planes as they are then; a lane that pivots in between is re-searched anyway (solve16).
+inline void coarse_tile(search_t *S, const tables_t *T, int A, int C)
+{
+    const int P = COARSE_X * FINE_X, Q = COARSE_Y * FINE_Y;
+    if (!coarse_bound(S, T, A, C)) return;  // the planes have risen since
+    const float fx = (float)S->px, fy = (float)S->py;
+    __global const float *tC = T->tcol_c + (size_t)C * S->nx + S->u0;
+    __global const float *sC = T->scol_c + (size_t)C * S->Ls;
+    float16 m = (float16)(-INFINITY);
+    for (int i = A * P; i < MINV(A * P + P, S->Ls); ++i)
+        m = MAXV(m, bound16(tC + i, S->nl, sC[i]) - S->L.a * (i - fx));
+    ++S->cnt[COLUMN_BOUNDS];
+    const float y0 = C * Q - fy, y1 = MINV(C * Q + Q, S->ny) - 1 - fy;
+    if (!any16(m - (S->L.h + lin_min16(S->L.b, y0, y1)) > S->L.t)) return;
+    const int f0 = A * COARSE_X, f1 = MINV(f0 + COARSE_X, T->nfx), c0 = C * COARSE_Y,
+              c1 = MINV(c0 + COARSE_Y, T->nfy);
+    for (int c = c0; c < c1; ++c)
+        for (int i = f0 * FINE_X; i < MINV(f1 * FINE_X, S->Ls) + 16; i += 16)
+            PREFETCH(T->tcol + (size_t)c * S->nx + S->u0 + i);
+    int16 mask[COARSE_X * COARSE_Y];
+    for (int c = c0; c < c1; ++c)
+        for (int f = f0; f < f1; ++f) {
+            mask[(c - c0) * COARSE_X + f - f0] = fine_bound(S, T, f, c);
+            ++S->cnt[FINE_BOUNDS];
+        }
+    for (int c = c0; c < c1; ++c)
+        for (int f = f0; f < f1; ++f)
+            if (any16(mask[(c - c0) * COARSE_X + f - f0]))
+                fine_tile(S, f, c, mask[(c - c0) * COARSE_X + f - f0]);
+}
+
+// The lanes' largest slack over super tile (AS, CS): its bound minus the plane's minimum
+// over it, minus the threshold (> 0: some lane must look inside).
+inline float super_slack(const search_t *S, const tables_t *T, int AS, int CS)
+{
+    const int PS = SUPER_X * COARSE_X * FINE_X, QS = SUPER_Y * COARSE_Y * FINE_Y;
+    const float fx = (float)S->px, fy = (float)S->py;
+    const float x0 = AS * PS - fx, x1 = MINV(AS * PS + PS, S->Ls) - 1 - fx;
+    const float y0 = CS * QS - fy, y1 = MINV(CS * QS + QS, S->ny) - 1 - fy;
+    __global const float *w = T->ws + (size_t)CS * S->nx + AS * PS + S->u0;
+    return hmax16(bound16(w, S->nl, T->smin_s[CS * T->nsx + AS])
+                  - plane_min16(&S->L, x0, x1, y0, y1) - S->L.t);
+}
+
+// Super tile (AS, CS), if some lane's slack is still positive: the bounds of its strips,
+// then those of the coarse tiles of the strips that passed, then those coarse tiles. The
+// bounds of a level are asked for together, so that their cache misses overlap.
+inline void super_tile(search_t *S, const tables_t *T, int AS, int CS)
+{
+    const int P = COARSE_X * FINE_X;
+    ++S->cnt[SUPER_BOUNDS];
+    if (!(super_slack(S, T, AS, CS) > 0)) return;
+    const int A0 = AS * SUPER_X, nA = MINV(A0 + SUPER_X, T->ncx) - A0, C0 = CS * SUPER_Y,
+              nC = MINV(C0 + SUPER_Y, T->ncy) - C0;
+    for (int A = A0; A < A0 + nA && STRIPS; ++A)
+        PREFETCH(T->wst + (size_t)CS * S->nx + A * P + S->u0);
+    for (int A = A0; A < A0 + nA; ++A) {
+        if (!strip_bound(S, T, A, CS)) continue;
+        for (int C = C0; C < C0 + nC; ++C)
+            PREFETCH(T->wc + (size_t)C * S->nx + A * P + S->u0);
+        for (int k0 = C0; k0 < C0 + nC; k0 += 32) {
+            uint hits = 0;
+            for (int C = k0; C < MINV(k0 + 32, C0 + nC); ++C) {
+                ++S->cnt[COARSE_BOUNDS];
+                hits |= (uint)coarse_bound(S, T, A, C) << (C - k0);
             }
-            if (!(hits >> (AS % 32) & 1)) continue;
-            const float xs0 = AS * PS - fx, xs1 = min(AS * PS + PS, Ls) - 1 - fx;
-            if (!any16(bound16(ws + (size_t)CS * nx + AS * PS + u0, nl, smin_s[CS * nsx + AS])
-                       - (hs + lin_min16(a16, xs0, xs1)) > t16))
-                continue;  // the thresholds have risen since
-            for (int A = AS * KS; A < min(AS * KS + KS, ncx); ++A) {
-                const float xc0 = A * P - fx, xc1 = min(A * P + P, Ls) - 1 - fx;
-                const float16 xmin = lin_min16(a16, xc0, xc1);
-                if (STRIPS && !any16(bound16(wst + (size_t)CS * nx + A * P + u0, nl,
-                                             smin_st[CS * ncx + A]) - (hs + xmin) > t16))
-                    continue;
-                for (int C = CS * KT; C < min(CS * KT + KT, ncy); ++C) {
-                    const float yc0 = C * Q - fy, yc1 = min(C * Q + Q, ny) - 1 - fy;
-                    ++cnt[2];
-                    if (!any16(bound16(wc + (size_t)C * nx + A * P + u0, nl,
-                                       smin_c[C * ncx + A])
-                               - (h16 + xmin + lin_min16(b16, yc0, yc1)) > t16))
-                        continue;
-                    // the coarse tile's column bound before its fine tiles
-                    const float16 hC = h16 + lin_min16(b16, yc0, yc1);
-                    __global const float *tC = tcol_c + (size_t)C * nx + u0;
-                    __global const float *sC = scol_c + (size_t)C * Ls;
-                    float16 mC = (float16)(-INFINITY);
-                    for (int i = A * P; i < min(A * P + P, Ls); ++i)
-                        mC = MAXV(mC, bound16(tC + i, nl, sC[i]) - a16 * (i - fx));
-                    if (!any16(mC - hC > t16)) continue;
-                    for (int c = C * KQ; c < min(C * KQ + KQ, nfy); ++c) {
-                        const int j0 = c * q, j1 = min(j0 + q, ny);
-                        const float16 hc = h16 + lin_min16(b16, j0 - fy, j1 - 1 - fy);
-                        __global const float *tc = tcol + (size_t)c * nx + u0;
-                        __global const float *sc = scol + (size_t)c * Ls;
-                        for (int f = A * KP; f < min(A * KP + KP, nfx); ++f) {
-                            const int i0 = f * p, i1 = min(i0 + p, Ls);
-                            float16 m = (float16)(-INFINITY);
-                            for (int i = i0; i < i1; ++i)
-                                m = MAXV(m, bound16(tc + i, nl, sc[i]) - a16 * (i - fx));
-                            const int16 mask = m - hc > t16;
-                            if (!any16(mask)) continue;
-                            int pass[16];
-                            *(intu16 *)pass = mask;
-                            for (int v = 0; v < nl; ++v) {
-                                if (!pass[v]) continue;
-                                ++cnt[3];
-                                cnt[0] += exact_tile(track, nx, slider, Ls, u0 + v, i0, i1, j0,
-                                                     j1, &B[v], px, py, tol, &top[v],
-                                                     &pool[v]);
-                                floor[v] = top[v] - margin[v];
-                            }
-                            t16 = lanes_of(floor);
-                        }
-                    }
-                }
-            }
+            for (; hits; hits &= hits - 1)
+                coarse_tile(S, T, A, k0 + 31 - clz(hits & -hits));
+        }
+    }
+}
+
+// The HOT super tiles of the largest slack over the lanes, largest first, into hot[]; returns
+// their number.
+inline int hottest(search_t *S, const tables_t *T, int *hot)
+{
+    int n = 0;
+    float slack[HOT];
+    for (int t = 0; t < T->nsx * T->nsy; ++t) {
+        const float s = super_slack(S, T, t % T->nsx, t / T->nsx);
+        ++S->cnt[SUPER_BOUNDS];
+        if (!(s > 0) || (n == HOT && !(s > slack[HOT - 1]))) continue;
+        int k = MINV(n, HOT - 1);  // insertion
+        for (; k > 0 && s > slack[k - 1]; --k) {
+            hot[k] = hot[k - 1];
+            slack[k] = slack[k - 1];
+        }
+        hot[k] = t;
+        slack[k] = s;
+        n = MINV(n + 1, HOT);
+    }
+    return n;
+}
+
+// Visits super tile t for the active lanes (clean[v] >= 0): clean[v] counts the super tiles
+// visited since the lane's plane last moved. A lane whose count reaches every super tile has
+// its proof, and retires (clean[v] = -1, its threshold infinite). Returns the lanes active.
+inline int visit(search_t *S, const tables_t *T, int t, int *clean, int active)
+{
+    for (int v = 0; v < 16; ++v) S->moved[v] = 0;
+    super_tile(S, T, t % T->nsx, t / T->nsx);
+    int retired = 0;
+    for (int v = 0; v < S->nl; ++v) {
+        if (clean[v] < 0) continue;
+        clean[v] = S->moved[v] ? 0 : clean[v] + 1;
+        if (clean[v] == T->nsx * T->nsy) {
+            clean[v] = -1;
+            S->floor[v] = INFINITY;
+            retired = 1;
+            --active;
+        }
+    }
+    if (retired) S->L = lanes_of_bases(S->B, S->floor);
+    return active;
+}
+
+// Solves the group's lanes from their bases: sweeps over the super tiles, in the same cyclic
+// order (the HOT tiles of the starting planes' largest slack first, then the others row by
+// row), a branch and bound down to the pairs in each. A point above a lane's plane by more
+// than tol enters its triangle at once: the plane rises, and the search goes on against it.
+// A lane is done when a whole sweep's worth of consecutive super tiles (the ones since its
+// last pivot) held no such point: that is the proof that its plane is above every point.
+inline void solve16(search_t *S, const tables_t *T)
+{
+    const int nsup = T->nsx * T->nsy;
+    int clean[16], hot[HOT], active = S->nl;
+    for (int v = 0; v < 16; ++v) {
+        clean[v] = v < S->nl ? 0 : -1;
+        S->floor[v] = v < S->nl ? S->tol - margin_of(&S->B[v], S->ex, S->ey, S->scale)
+                                : INFINITY;
+    }
+    S->L = lanes_of_bases(S->B, S->floor);
+    const int nhot = hottest(S, T, hot);
+    for (int sweep = 0; active; ++sweep) {
+        if (sweep == MAX_SWEEPS) {
+            S->cnt[STUCK] += active;
+            return;
+        }
+        for (int k = 0; k < nhot && active; ++k) active = visit(S, T, hot[k], clean, active);
+        for (int t = 0; t < nsup && active; ++t) {
+            int is_hot = 0;
+            for (int k = 0; k < nhot; ++k) is_hot |= hot[k] == t;
+            if (!is_hot) active = visit(S, T, t, clean, active);
         }
     }
 }
@@ -343,8 +507,68 @@ inline ulong local_solve(basis_t *B, int u, const int *at, const int *from, int 
     return pivots;
 }
 
-// Work counters per work-item (cnt): exact pairs, super bounds, coarse bounds, fine tiles
-// evaluated exactly (per lane), pivots, positions that reached MAX_ROUNDS.
+// Pivots B at position u on the neighbours of its vertices (the points within CLIMB grid
+// steps), the most above its plane first, while one is above by more than tol: a support
+// drifts from one position to the next to a nearby point of its asperity. Returns the pivots.
+inline ulong climb(basis_t *B, int u, __global const float *track, int nx,
+                   __global const float *slider, int Ls, int ny, double px, double py,
+                   double tol)
+{
+    ulong pivots = 0;
+    for (; pivots < MAX_PIVOTS; ++pivots) {
+        int best = -1;
+        double top = tol;
+        for (int k = 0; k < 3; ++k) {
+            const int i0 = B->at[k] % Ls, j0 = B->at[k] / Ls;
+            for (int j = max(j0 - CLIMB, 0); j <= min(j0 + CLIMB, ny - 1); ++j)
+                for (int i = i0 - CLIMB; i <= i0 + CLIMB; ++i) {
+                    const double e = excess_of(B, track, nx, slider, Ls, u, i, j, px, py);
+                    if (e > top) { top = e; best = j * Ls + i; }
+                }
+        }
+        if (best < 0 || !pivot(B, best, Ls, px, py)) break;
+        evaluate(B, track, nx, slider, Ls, u, px, py);
+    }
+    return pivots;
+}
+
+// The group's starting bases: per lane, the highest of the corner triangle and the warm
+// starts from the previous group's final triangles prev (none for a run's first group), then
+// pivots on the candidate supports (the group's fixed contacts and prev's supports) and on
+// the neighbours of the vertices. Lanes past nl copy the last lane (their tests never pass).
+inline void start16(search_t *S, const basis_t *prev, __global const int *contact,
+                    const int *corner)
+{
+    __global const float *track = S->track, *slider = S->slider;
+    const int nx = S->nx, Ls = S->Ls, u0 = S->u0, nl = S->nl;
+    int cand_at[16 * 4], cand_from[16 * 4], ncand = 0;
+    for (int w = 0; w < nl; ++w) {
+        cand_at[ncand] = contact[2 * (u0 + w) + 1] * Ls + contact[2 * (u0 + w)];
+        cand_from[ncand++] = u0 + w;
+    }
+    for (int w = 0; w < 16 * 3 && prev; ++w) {
+        cand_at[ncand] = prev[w / 3].at[w % 3];
+        cand_from[ncand++] = u0 - 16 + w / 3;
+    }
+    for (int v = 0; v < 16; ++v) {
+        basis_t *B = &S->B[v];
+        const int u = u0 + MINV(v, nl - 1);
+        *B = (basis_t){{corner[0], corner[1], corner[2]}};
+        evaluate(B, track, nx, slider, Ls, u, S->px, S->py);
+        if (prev) {
+            warm_start(B, &prev[15], v + 1, track, nx, slider, Ls, u, S->px, S->py);
+            warm_start(B, &prev[v], 16, track, nx, slider, Ls, u, S->px, S->py);
+        }
+        if (v >= nl) continue;
+        S->cnt[PIVOTS] += local_solve(B, u, cand_at, cand_from, ncand, track, nx, slider, Ls,
+                                      S->px, S->py, S->tol);
+        S->cnt[PIVOTS] += climb(B, u, track, nx, slider, Ls, S->ny, S->px, S->py, S->tol);
+    }
+}
+
+// The work counters (the enum above) of work-item g go to work[g * COUNTERS ...]: exact
+// pairs, bounds per level, fine tiles evaluated exactly (per lane), pivots, and the positions
+// that reached MAX_SWEEPS.
 __kernel void tilt_scan(__global const float *track, const int nx,
                         __global const float *slider, const int Ls, const int ny,
                         __global const float *ws, __global const float *smin_s,
@@ -365,73 +589,18 @@ __kernel void tilt_scan(__global const float *track, const int nx,
     if (ubeg >= npos) return;
     const int uend = min(ubeg + RUN, npos);
     const double ex = fmax(px, Ls - 1 - px), ey = fmax(py, ny - 1 - py);
-    ulong cnt[6] = {0};
+    ulong cnt[COUNTERS] = {0};
     basis_t B[16], prev[16];
-    double top[16], margin[16];
-    pool_t pool[16];
-    int cand_at[16 * (3 + POOL)], cand_from[16 * (3 + POOL)];
+    const int corner[3] = {c0, c1, c2};
+    const tables_t T = {ws, smin_s, wst, smin_st, wc, smin_c, tcol_c, scol_c, tcol, scol, nsx,
+                        nsy, ncx, ncy, nfx, nfy};
+    search_t S = {track, slider, nx, Ls, ny, 0, 0, px, py, ex, ey, scale, tol, B, cnt};
     for (int u0 = ubeg; u0 < uend; u0 += 16) {
         const int nl = min(16, uend - u0);
-        // candidates before any search: the group's fixed contacts and the previous group's
-        // supports
-        int ncand = 0;
-        for (int w = 0; w < nl; ++w) {
-            cand_at[ncand] = contact[2 * (u0 + w) + 1] * Ls + contact[2 * (u0 + w)];
-            cand_from[ncand++] = u0 + w;
-        }
-        for (int w = 0; w < 16 * 3 && u0 > ubeg; ++w) {
-            cand_at[ncand] = prev[w / 3].at[w % 3];
-            cand_from[ncand++] = u0 - 16 + w / 3;
-        }
-        for (int v = 0; v < 16; ++v) {
-            const int u = u0 + min(v, nl - 1);
-            basis_t corner = {{c0, c1, c2}};
-            evaluate(&corner, track, nx, slider, Ls, u, px, py);
-            B[v] = corner;
-            if (u0 > ubeg) {
-                warm_start(&B[v], &prev[15], v + 1, track, nx, slider, Ls, u, px, py);
-                warm_start(&B[v], &prev[v], 16, track, nx, slider, Ls, u, px, py);
-            }
-            if (v < nl)
-                cnt[4] += local_solve(&B[v], u, cand_at, cand_from, ncand, track, nx, slider,
-                                      Ls, px, py, tol);
-            top[v] = v < nl ? tol : INFINITY;
-        }
-        // rounds: a search fills each lane's pool; each searching lane then pivots on the
-        // points of every lane's pool until none is above its plane; done when a search
-        // finds no point above any plane
-        for (int n = 0;; ++n) {
-            for (int v = 0; v < 16; ++v)
-                margin[v] = MARGIN_REL * (fabs(B[v].h) + fabs(B[v].a) * ex
-                                          + fabs(B[v].b) * ey + scale);
-            most_violated16(track, nx, slider, Ls, ny, u0, nl, B, px, py, margin, tol, top,
-                            pool, ws, smin_s, nsx, nsy, wst, smin_st, wc, smin_c, ncx, ncy,
-                            tcol_c, scol_c, tcol, scol, nfx, nfy, cnt);
-            ncand = 0;
-            for (int v = 0; v < nl; ++v) {
-                if (top[v] == INFINITY) continue;
-                for (int m = 0; m < pool[v].n; ++m) {
-                    cand_at[ncand] = pool[v].at[m];
-                    cand_from[ncand++] = u0 + v;
-                }
-            }
-            int moved = 0;
-            for (int v = 0; v < nl; ++v) {
-                if (top[v] == INFINITY) continue;
-                top[v] = INFINITY;  // done unless it pivots below
-                if (!pool[v].n) continue;
-                if (n == MAX_ROUNDS) { ++cnt[5]; continue; }
-                cnt[4] += local_solve(&B[v], u0 + v, cand_at, cand_from, ncand, track, nx,
-                                      slider, Ls, px, py, tol);
-                top[v] = tol;
-                moved = 1;
-            }
-            if (!moved) break;
-            // a lane still searching takes its left neighbour's triangle if that is higher
-            for (int v = 1; v < nl; ++v)
-                if (top[v] != INFINITY)
-                    warm_start(&B[v], &B[v - 1], 1, track, nx, slider, Ls, u0 + v, px, py);
-        }
+        S.u0 = u0;
+        S.nl = nl;
+        start16(&S, u0 > ubeg ? prev : 0, contact, corner);
+        solve16(&S, &T);
         for (int v = 0; v < nl; ++v) {
             const int u = u0 + v;
             plane[3 * u] = B[v].h;
@@ -444,5 +613,22 @@ __kernel void tilt_scan(__global const float *track, const int nx,
         }
         for (int v = 0; v < 16; ++v) prev[v] = B[min(v, nl - 1)];
     }
-    for (int k = 0; k < 6; ++k) work[6 * g + k] = cnt[k];
+    for (int k = 0; k < COUNTERS; ++k) work[COUNTERS * g + k] = cnt[k];
+}
+
+// out[g] = max |z[k]| over k in [g chunk, min(g chunk + chunk, n)): the partial maxima of
+// the height scale (the host takes their maximum).
+__kernel void abs_max(__global const float *z, const long n, const long chunk,
+                      __global float *out)
+{
+    const long k0 = get_global_id(0) * chunk, k1 = min(k0 + chunk, n);
+    float16 m = 0;
+    float m1 = 0;
+    long k = k0;
+    for (; k + 16 <= k1; k += 16) {
+        const float16 x = GLOAD16(z + k);
+        m = MAXV(m, MAXV(x, -x));
+    }
+    for (; k < k1; ++k) m1 = MAXV(m1, MAXV(z[k], -z[k]));
+    out[get_global_id(0)] = MAXV(m1, hmax16(m));
 }

@@ -7,6 +7,7 @@ import numpy as np
 import pyopencl.array as cl_array
 import pytest
 
+from clrough.device import KERNEL_SHAPES, Device
 from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import scan_reference
@@ -14,6 +15,13 @@ from clrough.scan.tilt import TOL_REL, TiltScan, load_point_indices, tilt_refere
 from clrough.surface import SurfaceGenerator
 
 RNG = np.random.default_rng(20261215)
+
+
+@pytest.fixture(scope="module", params=KERNEL_SHAPES)
+def device(request):
+    """Every tilt test in both kernel shapes (the GPU's table passes and launch run here
+    too)."""
+    return Device(kernel_shape=request.param)
 
 
 def tilt(device, track, slider, load_point=(0.5, 0.5)):
@@ -155,6 +163,18 @@ def test_tilt_on_correlated_surfaces(device):
     assert flat_supports(result, model.grid.Ls)[:60] == ref["supports"]
     assert_rest_position(t, s, result, (0.5, 0.5))
     assert (result.d_tilt < result.d0).mean() > 0.9
+
+
+@pytest.mark.parametrize("ny, Ls, nx", [(2, 2, 5), (7, 9, 1031), (64, 40, 2000)])
+def test_height_scale_is_the_largest_magnitudes(device, ny, Ls, nx):
+    """The tolerance's scale is max|track| + max|slider| exactly, whatever the sizes (a
+    negative extreme, sizes that split unevenly over the pass's work-items)."""
+    track = RNG.standard_normal((ny, nx)).astype(np.float32)
+    slider = RNG.standard_normal((ny, Ls)).astype(np.float32)
+    track.flat[RNG.integers(track.size)] = -7.5
+    put = [cl_array.to_device(device.queue, a) for a in (track, slider)]
+    scale = TiltScan(device)._height_scale(*put)
+    assert scale == float(np.abs(track).max()) + float(np.abs(slider).max())
 
 
 @pytest.mark.parametrize("shape", [(1, 5), (5, 1)])

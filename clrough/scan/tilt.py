@@ -29,7 +29,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pyopencl.array as cl_array
 from numpy.typing import ArrayLike
-from pyopencl.reduction import ReductionKernel
 
 from ..errors import ParameterError
 from ..memory import FLOAT32
@@ -41,12 +40,12 @@ if TYPE_CHECKING:
     from ..device import Device
 
 TOL_REL = 1e-10 # a point is above the plane if by more than TOL_REL * (max|track| + max|slider|)
-POOL = 8  # candidates kept per position and search
-MAX_PIVOTS = 64  # per pool
-MAX_ROUNDS = 256  # searches per position
+MAX_PIVOTS = 64  # per local solve on candidate supports
+MAX_SWEEPS = 256  # sweeps over the tiles per group of positions
 TILT_RUN = 256  # positions per work-item (warm starts run along them)
-WORK_COUNTERS = ("exact_pairs", "super_bounds", "coarse_bounds", "fine_visits", "pivots",
-                 "stuck")
+WORK_COUNTERS = ("exact_pairs", "super_bounds", "coarse_bounds", "column_bounds", "fine_bounds",
+                 "fine_visits", "pivots", "stuck")
+ABS_MAX_ITEMS = 64  # work-items of the height scale's pass, their partial maxima
 CENTRE = (0.5, 0.5)
 
 
@@ -132,12 +131,10 @@ class TiltScan(PrunedScan):
             raise ParameterError("--slider-dof", "a device with float64 (cl_khr_fp64) for "
                                  "tilt", device.info["name"])
         program = device.program("tilt", **{**self.tiling.defines(), "RUN": TILT_RUN},
-                                 POOL=POOL, MAX_PIVOTS=MAX_PIVOTS, MAX_ROUNDS=MAX_ROUNDS)
+                                 MAX_PIVOTS=MAX_PIVOTS, MAX_SWEEPS=MAX_SWEEPS)
         self._tilt = typed_kernel(program, "tilt_scan",
                                   "bibii" "bbii" "bbbbii" "bbbbiii" "dddd" "iii" "bbbbb")
-        self._abs_max = ReductionKernel(device.context, np.float32, neutral="0",
-                                        reduce_expr="fmax(a, b)", map_expr="fabs(x[i])",
-                                        arguments="__global const float *x")
+        self._abs_max = typed_kernel(program, "abs_max", "bllb")
 
     def __call__(self, track: cl_array.Array, slider: cl_array.Array) -> TiltResult:
         """Fixed and tilted results of device arrays ``track`` (ny, nx), ``slider`` (ny, Ls)."""
@@ -149,7 +146,7 @@ class TiltScan(PrunedScan):
         _, contacts = self._results(npos)  # and the fixed contacts on the device
         t, _ = self._table_arrays(ny, Ls, nx)
         px, py = load_point_indices(self.load_point, ny, Ls)
-        scale = float(self._abs_max(track).get()) + float(self._abs_max(slider).get())
+        scale = self._height_scale(track, slider)
         (nfx, nfy), (ncx, ncy), (nsx, nsy) = self.tiling.counts(ny, Ls)
         plane = self.buffers.array("plane", (npos, 3), np.float64)
         support = self.buffers.array("support", (npos, 3), np.int32)
@@ -166,13 +163,24 @@ class TiltScan(PrunedScan):
                    work.data)
         tilt_work = dict(zip(WORK_COUNTERS, (int(x) for x in work.get().sum(axis=0))))
         if tilt_work["stuck"]:
-            raise RuntimeError(f"tilt: {tilt_work['stuck']} positions reached {MAX_ROUNDS} "
-                               "searches without converging")
+            raise RuntimeError(f"tilt: {tilt_work['stuck']} positions reached {MAX_SWEEPS} "
+                               "sweeps of the tiles without converging")
         supports, count = _supports(support.get(), weight.get(), Ls)
         h_a_b = plane.get()
         return TiltResult(fixed.d0, fixed.contacts, fixed.work, d_tilt=h_a_b[:, 0],
                           slopes=h_a_b[:, 1:], supports=supports, support_count=count,
                           tilt_work=tilt_work)
+
+    def _height_scale(self, track: cl_array.Array, slider: cl_array.Array) -> float:
+        """max|track| + max|slider|, height units: the tolerance's scale."""
+        maxima = []
+        for name, z in (("abs_max_track", track), ("abs_max_slider", slider)):
+            out = self.buffers.array(name, (ABS_MAX_ITEMS,), np.float32)
+            chunk = 16 * _cdiv(z.size, 16 * ABS_MAX_ITEMS)
+            self._abs_max(self.device.queue, (ABS_MAX_ITEMS,), None, z.data, z.size, chunk,
+                          out.data)
+            maxima.append(out)
+        return sum(float(m.get().max()) for m in maxima)
 
     def slabs(self, npos: int) -> WholeSlab:
         """The tilted slider needs the whole slider at once: one slab of all its rows."""
@@ -181,7 +189,7 @@ class TiltScan(PrunedScan):
     def _device_bytes(self, ny, Ls, nx):
         npos = nx - Ls + 1
         return (super()._device_bytes(ny, Ls, nx) + npos * 3 * (8 + FLOAT32 + 8)
-                + _cdiv(npos, TILT_RUN) * len(WORK_COUNTERS) * 8)
+                + _cdiv(npos, TILT_RUN) * len(WORK_COUNTERS) * 8 + 2 * ABS_MAX_ITEMS * FLOAT32)
 
 
 def _supports(flat: np.ndarray, weight: np.ndarray, Ls: int) -> tuple[np.ndarray, np.ndarray]:
