@@ -12,7 +12,8 @@
 #                 OCL_ICD_VENDORS at it; print what was found
 #   2. install    a venv (--system-site-packages: numpy is there) with clrough's needs
 #      platforms  a clinfo-like list through pyopencl; the device clrough picks for --device
-#   3. tests      the exactness tests of tests/test_scan.py and tests/test_surface.py
+#   3. tests      the exactness tests of tests/test_scan.py, test_tilt.py, test_surface.py and
+#                 test_stream.py, each scan test in both kernel shapes
 #      throughput bench/throughput.py
 #      scan       bench/scan.py (pruned and brute force)
 #      large      bench/large.py --L 1389
@@ -386,7 +387,7 @@ else
 fi
 
 # ---- step 3: the exactness tests and the benchmarks ------------------------------------------
-PY_TESTS=(tests/test_scan.py tests/test_surface.py)
+PY_TESTS=(tests/test_scan.py tests/test_tilt.py tests/test_surface.py tests/test_stream.py)
 if $QUICK; then
   TEST_SELECT="random_arrays or with_ties or signed_zero or tiny_sliders or philox or twin or fft_backends or same_seed"
   THROUGHPUT_ARGS=(--L 8 --numpy-up-to 8)
