@@ -197,7 +197,8 @@ def _kernel_shape(explicit: str | None, is_gpu: bool) -> str:
     """The kernel shape named by ``explicit`` or ``$CLROUGH_KERNEL_SHAPE``, else the type's."""
     for source, value in (("kernel_shape", explicit),
                           (f"${ENV_KERNEL_SHAPE}", os.environ.get(ENV_KERNEL_SHAPE))):
-        if value is not None and str(value).strip():
+        value = "" if value is None else str(value).strip()
+        if value:
             if value not in KERNEL_SHAPES:
                 raise ParameterError(source, f"one of {', '.join(KERNEL_SHAPES)}", value)
             return value

@@ -12,7 +12,7 @@ import pyopencl.array as cl_array
 from pyvkfft.opencl import VkFFTApp
 
 from ..errors import ParameterError
-from ..memory import COMPLEX64, FLOAT32, Footprint
+from ..memory import COMPLEX64, FLOAT32, Buffers, Footprint
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -40,7 +40,7 @@ class VkFFT:
         self.device = device
         self._apps: dict[object, VkFFTApp] = {}  # by (ny, ncols) along y, by nx along x
         self._pad = cl.Kernel(device.program("spectrum"), "pad_columns")
-        self._buffers: dict[str, cl_array.Array | None] = {}
+        self.buffers = Buffers(device)  # the row pass's chunk, padded input and output
 
     def scratch(self, widths: Sequence[int], rows: int) -> Footprint:
         """Device bytes the row pass holds (for any slab height ``rows``): one chunk's
@@ -77,8 +77,8 @@ class VkFFT:
         """Rows c0 .. c0 + CHUNK_ROWS - 1 of the heights (device float32 scratch; the rows
         past the surface's end transform zeros)."""
         (ny, ncols), width = columns.shape, nx // 2 + 1
-        padded = self._scratch("padded", (CHUNK_ROWS, width), np.complex64)
-        heights = self._scratch("heights", (CHUNK_ROWS, nx), np.float32)
+        padded = self.buffers.array("padded", (CHUNK_ROWS, width), np.complex64)
+        heights = self.buffers.array("heights", (CHUNK_ROWS, nx), np.float32)
         self._pad(self.device.queue, (width, CHUNK_ROWS), None, columns.data, np.int32(ncols),
                   np.int32(ny), np.int32(c0), padded.data, np.int32(width),
                   np.int32(CHUNK_ROWS))
@@ -87,12 +87,3 @@ class VkFFT:
                                       r2c=True, inplace=False, norm=1)
         self._apps[nx].ifft(padded, heights)
         return heights
-
-    def _scratch(self, name: str, shape: tuple[int, int], dtype) -> cl_array.Array:
-        """A ``shape`` view of the scratch buffer ``name`` (grown as needed)."""
-        size = shape[0] * shape[1]
-        current = self._buffers.get(name)
-        if current is None or current.size < size:
-            self._buffers[name] = None  # free the old one first
-            self._buffers[name] = cl_array.empty(self.device.queue, (size,), dtype)
-        return self._buffers[name][:size].reshape(shape)

@@ -18,7 +18,7 @@ import pyopencl as cl
 import pyopencl.array as cl_array
 
 from ..errors import ParameterError
-from ..memory import FLOAT32, Footprint
+from ..memory import FLOAT32, Buffers, Footprint
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -81,29 +81,6 @@ class ScanResult:
         """The result with heights divided by ``height`` (float32 division, as the units of
         Rq* have always been taken) and slopes, which it has none of, by ``slope``."""
         return dataclasses.replace(self, d0=self.d0 / np.float32(height))
-
-
-class Buffers:
-    """Device buffers by name, reused across calls while large enough: later slabs and draws
-    reuse memory instead of touching fresh pages (the largest slab's stays allocated)."""
-
-    def __init__(self, device: Device):
-        self.device = device
-        self._buffers: dict[str, cl.Buffer] = {}
-
-    def array(self, name: str, shape: tuple[int, ...], dtype) -> cl_array.Array:
-        nbytes = max(1, int(np.prod(shape)) * np.dtype(dtype).itemsize)
-        buffer = self._buffers.get(name)
-        if buffer is None or buffer.size < nbytes:
-            self._buffers[name] = None  # free the old one first
-            buffer = self._buffers[name] = cl.Buffer(self.device.context,
-                                                     cl.mem_flags.READ_WRITE, nbytes)
-        return cl_array.Array(self.device.queue, shape, dtype, data=buffer)
-
-    @property
-    def nbytes(self) -> int:
-        """Bytes held now."""
-        return sum(buffer.size for buffer in self._buffers.values())
 
 
 def typed_kernel(program: cl.Program, name: str, arg_types: str) -> cl.Kernel:
