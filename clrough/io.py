@@ -10,18 +10,26 @@ folder where files can be made (a probe folder is made and removed there), on a 
 with room for what will be written. A write that fails all the same (a full disk, a mount
 gone read-only) removes its temporary file or folder and raises one ParameterError naming the
 path and the system's reason (:class:`WriteError`).
+
+Reading never hangs and never trusts a header: :func:`open_regular` opens only regular files
+(a FIFO, a device or a socket behind any name is refused without blocking), and
+:func:`load_npy` refuses an ``.npy`` whose header promises more bytes than the file holds.
+Writers of one output hold its lock (:func:`output_lock`): of two at once, one is refused.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
 import shutil
+import stat
 import tempfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -37,6 +45,101 @@ class WriteError(ParameterError):
         reason = exc.strerror or str(exc)  # numpy's short writes have no errno
         super().__init__("output", f"writable with room for it (writing failed: {reason})",
                          str(path))
+
+
+class UnsafeFile(OSError):
+    """A path that is not a regular file, or a file that is not what its header says."""
+
+
+def open_regular(path: str | Path, max_bytes: int | None = None) -> IO[bytes]:
+    """``path`` opened for binary reading if it is a regular file (of at most ``max_bytes``
+    bytes), else UnsafeFile: a FIFO or a device is opened without blocking and refused, so a
+    reader never hangs on one."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise UnsafeFile(f"{path}: not a regular file")
+        if max_bytes is not None and info.st_size > max_bytes:
+            raise UnsafeFile(f"{path}: {size_text(info.st_size)}, more than the "
+                             f"{size_text(max_bytes)} it may hold")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_regular(path: str | Path, max_bytes: int = 2**26) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``max_bytes``; UnsafeFile if not)."""
+    with open_regular(path, max_bytes) as f:
+        return f.read()
+
+
+def read_json(path: str | Path, max_bytes: int = 2**26) -> Any:
+    """The JSON value of the regular file ``path`` (OSError, ValueError if it is none)."""
+    return json.loads(read_regular(path, max_bytes))
+
+
+def load_npy(f: IO[bytes], size: int) -> np.ndarray:
+    """The array of the ``.npy`` stream ``f`` of ``size`` bytes: UnsafeFile unless its header
+    is a plain (not object) array whose data fill exactly the rest of the stream, so a
+    192-byte file that promises 10^14 elements is refused before anything is allocated."""
+    try:
+        version = np.lib.format.read_magic(f)
+        read_header = {(1, 0): np.lib.format.read_array_header_1_0,
+                       (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+        if read_header is None:
+            raise ValueError(f"format version {version}")
+        shape, fortran, dtype = read_header(f)
+    except ValueError as exc:
+        raise UnsafeFile(f"not an .npy array ({exc})") from exc
+    if dtype.hasobject:
+        raise UnsafeFile("an array of Python objects")
+    count = int(np.prod(shape, dtype=object))
+    if count * dtype.itemsize != size - f.tell():
+        raise UnsafeFile(f"its header promises {shape} {dtype} ({count * dtype.itemsize} "
+                         f"bytes), the file holds {size - f.tell()}")
+    data = np.frombuffer(f.read(count * dtype.itemsize), dtype=dtype, count=count)
+    order = "F" if fortran else "C"
+    return data.reshape(shape, order=order).copy(order=order)
+
+
+def read_npy(path: str | Path) -> np.ndarray:
+    """The array of the regular ``.npy`` file ``path`` (:func:`load_npy`)."""
+    with open_regular(path) as f:
+        return load_npy(f, os.fstat(f.fileno()).st_size)
+
+
+@contextlib.contextmanager
+def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
+    """Hold the lock of output ``path`` (the file ``.NAME.lock`` beside it): a second writer
+    of the same output, in this or another process, is refused with a ParameterError naming
+    ``name`` instead of waiting or mixing its files with the first's. The lock dies with its
+    process; the file is removed on release."""
+    path = Path(path).absolute()
+    lock = path.with_name(f".{path.name}.lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise ParameterError(name, "an output no other clrough process is writing or "
+                                 "reading (one holds its lock now)", str(path)) from None
+        try:  # the lock file may have been released and removed before we locked it
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+        os.close(fd)
 
 
 def size_text(n: float) -> str:
