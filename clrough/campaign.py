@@ -55,6 +55,7 @@ if TYPE_CHECKING:
 
     from .device import Device
     from .simulate import Simulation
+    from .store import Store
 
 TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
             "constraints", "grid"}
@@ -309,17 +310,21 @@ def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> st
     sweep holds its claim; returns ``"computed"``, ``"done"`` or ``"claimed"``, or
     ``"failed: <why>"`` for a refusal (bad input: a ParameterError, no OpenCL platform),
     which would fail again: returned, not raised, so Dask neither retries nor logs it."""
-    from .device import NoPlatformError
     from .store import Store
     store = Store(root)
     try:
-        if not store.claim(task):
-            return "claimed"
+        with store.held(task) as mine:
+            return _compute(task, store, device_spec) if mine else "claimed"
     except OSError as exc:  # the store is not writable from this worker
         return f"failed: {store.draws}: {exc.strerror or exc}"
+
+
+def _compute(task: dict, store: Store, device_spec: str | None) -> str:
+    """:func:`run_task` of a task this process holds the claim of."""
+    from .device import NoPlatformError
+    if store.status(task) == "done":  # finished by another sweep since this one looked
+        return "done"
     try:
-        if store.status(task) == "done":  # finished by another sweep since this one looked
-            return "done"
         seed = task_seed(task)
         run = _simulation_for(task, _device_for_this_worker(device_spec)).run(seed)
         store.write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
@@ -328,8 +333,6 @@ def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> st
         return "computed"
     except (ParameterError, NoPlatformError) as exc:
         return f"failed: {exc}"
-    finally:
-        store.release(task)
 
 
 def probe(device: str | None, fft: str, where: str = "fft") -> None:
@@ -365,8 +368,10 @@ def _simulation_for(task: dict, device: Device) -> Simulation:
 
 @dataclass
 class SweepReport:
-    """What a :func:`sweep` did: draws in all, already stored, recomputed (their causes),
-    failed (``(task, cause)``), computed, left to another sweep; wall time, s."""
+    """What a :func:`sweep` did: draws in all, already stored (before it, or by another
+    sweep while it ran), recomputed (their causes), failed (``(task, cause)``), computed,
+    left to another sweep; wall time, s. ``skipped_done + computed + claimed +
+    len(failures) == total``."""
 
     total: int
     skipped_done: int
@@ -383,15 +388,21 @@ SCHEDULER_TIMEOUT_S = 10  # to connect to a --scheduler
 def check_store_folder(out: str | Path) -> Path:
     """``out`` as a Path if a store can be made or resumed there, else a ParameterError
     naming ``--out``: a folder path where files can be written (a probe folder is made and
-    removed; :func:`clrough.io.check_output_path`), new, empty, or a store (``draws/`` or
-    ``campaign.json``)."""
+    removed; :func:`clrough.io.check_output_path`), new, empty, or a store clrough wrote
+    (:meth:`clrough.store.Store.tasks`: of this store schema, or of schema 1, which the
+    sweep upgrades) whose ``summary.csv`` and ``failures.log`` are its own
+    (:meth:`clrough.store.Store.check_own_files`): nothing of the user's is replaced."""
     from .io import check_output_path
-    from .store import CAMPAIGN
+    from .store import STORE_SCHEMA, Store
     root = check_output_path(out, "--out", inside=True)
-    if root.is_dir() and any(root.iterdir()) and not (
-            (root / "draws").is_dir() or (root / CAMPAIGN).is_file()):
-        raise ParameterError("--out", "a new or empty folder, or a campaign store (this one "
-                             "holds other files)", str(out))
+    if root.is_dir() and any(root.iterdir()):
+        store = Store(root)
+        try:
+            store.tasks("--out", schemas=(1, STORE_SCHEMA))
+        except ParameterError as exc:
+            raise ParameterError("--out", f"a new or empty folder, or {exc.allowed}",
+                                 str(out)) from None
+        store.check_own_files("--out")
     return root
 
 
@@ -531,7 +542,8 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
         if cluster is not None:
             cluster.close()
     collect(store.root)
-    return SweepReport(total=len(tasks), skipped_done=len(tasks) - len(todo),
+    return SweepReport(total=len(tasks),
+                       skipped_done=len(tasks) - len(todo) + outcomes.count("done"),
                        recomputed=recomputed, failures=failures,
                        seconds=time.perf_counter() - start,
                        computed=outcomes.count("computed"), claimed=outcomes.count("claimed"))

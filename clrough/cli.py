@@ -174,18 +174,20 @@ def _analyze(args):
 
 def _sweep(args):
     from .campaign import load_campaign, sweep
+    from .store import CLAIM_LEASE_S
     campaign = load_campaign(args.campaign)
     for alpha, b, L, reason in campaign.skipped:
         log.warning("skipped alpha=%g b=%g L_tilde=%g: %s", alpha, b, L, reason)
     report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
                    device=args.device, progress=not args.quiet)
-    print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases, "
+    print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases: "
           f"{report.skipped_done} already stored, {report.computed} computed "
-          f"({len(report.recomputed)} of them recomputed), {len(report.failures)} failed, "
-          f"{report.seconds:.1f} s")
+          f"({len(report.recomputed)} recomputed), {report.claimed} left to another sweep, "
+          f"{len(report.failures)} failed; {report.seconds:.1f} s")
     if report.claimed:
         log.warning("%d draws left to another sweep computing them: run `clrough collect %s` "
-                    "when it ends", report.claimed, args.out)
+                    "when it ends (a killed sweep's claims lapse %d s after it stopped: "
+                    "sweep again then)", report.claimed, args.out, CLAIM_LEASE_S)
     causes = {}  # one line per cause, not per draw
     for task, cause in report.failures:
         causes.setdefault(cause, []).append(task)

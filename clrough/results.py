@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -15,17 +15,19 @@ from .case import MOMENTS, Case
 from .errors import ParameterError
 from .evt import OrderStatistic, format_table, predictions, tilt_prediction
 from .io import save_json, write_bytes
-from .store import cases
+from .store import SUMMARY, Store, cases
+
+log = logging.getLogger(__name__)
 
 
 def load_cases(path: str | Path) -> list[Case]:
-    """The cases of a campaign store (files it cannot use reported on stderr), or the one
-    case of a run folder."""
+    """The cases of a campaign store (files it cannot use reported as warnings of this
+    module's logger), or the one case of a run folder."""
     path = Path(path)
     if (path / "draws").is_dir():
         found, rejected = cases(path)
         for reason in rejected:
-            print(f"clrough: {reason}; left out", file=sys.stderr)
+            log.warning("%s; left out", reason)
         return found
     return [Case.read(path)]
 
@@ -162,17 +164,19 @@ def summary_row(case: Case) -> dict:
 def collect(root: str | Path) -> Path:
     """Rebuild ``summary.csv`` of the store at ``root`` from its draws; returns its path.
 
-    Files it cannot use are reported on stderr and left out.
+    Files it cannot use are reported (warnings of this module's logger) and left out; a
+    ParameterError if ``root`` is no store, or its ``summary.csv`` is not clrough's.
     """
     found, rejected = cases(root)
+    Store(root).check_own_files()
     for reason in rejected:
-        print(f"clrough: {reason}; left out of summary.csv", file=sys.stderr)
+        log.warning("%s; left out of summary.csv", reason)
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
     writer.writeheader()
     for case in found:
         writer.writerow({k: f"{v:.10g}" if isinstance(v, float) else v
                          for k, v in summary_row(case).items()})
-    path = Path(root) / "summary.csv"
+    path = Path(root) / SUMMARY
     write_bytes(path, buffer.getvalue().encode())
     return path

@@ -5,13 +5,22 @@ Layout of a store folder::
     draws/<key>.npz   d0 (float32, positions), contacts (int32, positions x 2) if any, the
                       tilted slider's arrays if any (clrough.case.TILT_FILES), and meta
                       (JSON: task, per-draw statistics, device, timings, checksum)
-    campaign.json     the tasks of the campaign last swept into the store: readers return
-                      exactly their draws, and report the other files as foreign
+    campaign.json     the store's marker (``"format": "clrough store"``, ``"schema"``) and
+                      the tasks of the campaign last swept into it: readers return exactly
+                      their draws, and report the other files as foreign
     summary.csv       one row per (alpha, b, L_tilde), rebuilt by clrough.results.collect()
     failures.log      tasks that failed in the last sweep, with their cause (removed when a
                       sweep starts)
-    draws/<key>.claim a draw being computed (host, pid, time): a second sweep on the store
-                      leaves it to the first; a claim whose process is gone is taken over
+    draws/<key>.claim a draw being computed (host, pid; a lease): a second sweep on the
+                      store leaves it to the first; a claim whose process is gone (same
+                      host), or that its holder has not renewed for ``CLAIM_LEASE_S``
+                      (any host: it renews it every ``CLAIM_RENEW_S``), is taken over
+
+A folder is a store only if its ``campaign.json`` is one clrough wrote, validated whole
+(:meth:`Store.tasks`): a folder holding any other ``campaign.json`` is refused, so its files
+are never replaced or removed; neither are a ``summary.csv`` or ``failures.log`` of another
+shape than clrough's (:meth:`Store.check_own_files`). A store of schema 1 (before the marker:
+``campaign.json`` of exactly ``campaign`` and ``tasks``) is resumed by a sweep, which marks it.
 
 ``key`` hashes the task's parameters, seed, draw and ``RESULT_VERSION``: a change of code that
 changes results bumps ``RESULT_VERSION``, so old files are never mistaken for new ones. Each
@@ -22,13 +31,17 @@ corrupt and recomputed, never used.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
+import logging
+import math
 import os
 import socket
-import time
+import threading
 import zipfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,11 +51,18 @@ from numpy.typing import ArrayLike
 from .analysis import moments, tilt_summary
 from .case import MOMENTS, TILT_FILES, Case
 from .errors import ParameterError
-from .io import write_bytes
+from .io import open_regular, read_json, read_regular, write_bytes
 
-CAMPAIGN = "campaign.json"  # the tasks whose draws the store holds
+log = logging.getLogger(__name__)
+
+CAMPAIGN = "campaign.json"  # the store's marker, and the tasks whose draws it holds
 FAILURES = "failures.log"  # the failures of the last sweep
-CLAIM_STALE_S = 24 * 3600  # a claim made on another host is taken over after this long
+SUMMARY = "summary.csv"  # one row per case, rebuilt from the draws
+STORE_FORMAT = "clrough store"  # campaign.json's "format"
+STORE_SCHEMA = 2  # campaign.json's "schema" (1: unmarked, before it)
+CLAIM_LEASE_S = 300  # a claim its holder has not renewed for this long is stale, on any host
+CLAIM_RENEW_S = 60  # how often a holder renews its claim (touches its time)
+CLAIM_MAX_BYTES = 4096  # a claim file, as clrough writes it, is far smaller
 RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: smooth grid, dx = L/Ls)
 
 
@@ -54,6 +74,57 @@ def task_key(task: dict) -> str:
     fields = {k: v for k, v in task.items() if k not in NOT_RESULT_AFFECTING}
     blob = json.dumps({**fields, "result_version": RESULT_VERSION}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _is_real(value: object) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _is_count(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _is_text(value: object) -> bool:
+    return isinstance(value, str)
+
+
+def _is_point(value: object) -> bool:
+    return isinstance(value, list) and len(value) == 2 and all(map(_is_real, value))
+
+
+TASK_FIELDS = {"alpha": _is_real, "b": _is_real, "L_tilde": _is_real, "draw": _is_count,
+               "seed": _is_count, "kL_factor": _is_real, "fft": _is_text, "scan": _is_text}
+TILT_TASK_FIELDS = {"slider_dof": _is_text, "load_point": _is_point}  # both or neither
+
+
+def is_task(task: object) -> bool:
+    """Whether ``task`` is a task as :meth:`clrough.campaign.Campaign.tasks` makes them:
+    exactly the fields of :data:`TASK_FIELDS` (and of :data:`TILT_TASK_FIELDS`, or none of
+    them), each of its type."""
+    if not isinstance(task, dict):
+        return False
+    fields = {**TASK_FIELDS, **(TILT_TASK_FIELDS if "slider_dof" in task else {})}
+    return task.keys() == fields.keys() and all(ok(task[k]) for k, ok in fields.items())
+
+
+def store_schema(record: object) -> int | None:
+    """The store schema of a ``campaign.json`` value, or None if clrough did not write it:
+    ``{"format": "clrough store", "schema": N, "campaign": name, "tasks": [task, ...]}``
+    (schema 1: ``campaign`` and ``tasks`` alone), every task as :func:`is_task` says."""
+    if not (isinstance(record, dict) and isinstance(record.get("campaign"), str)
+            and isinstance(record.get("tasks"), list) and all(map(is_task, record["tasks"]))):
+        return None
+    if record.keys() == {"campaign", "tasks"}:
+        return 1
+    if (record.keys() == {"format", "schema", "campaign", "tasks"}
+            and record["format"] == STORE_FORMAT and _is_count(record["schema"])):
+        return record["schema"]
+    return None
+
+
+STORE_HINT = (f"a campaign store, a folder whose {CAMPAIGN} clrough wrote (store schema "
+              f"{STORE_SCHEMA})")
 
 
 def _checksum(*arrays: np.ndarray) -> str:
@@ -95,20 +166,42 @@ class Store:
         return self.draws / f"{task_key(task)}.npz"
 
     def scope(self, name: str, tasks: list[dict]) -> None:
-        """Record the campaign whose draws this store holds (``campaign.json``): readers
-        return exactly its tasks' draws and report every other file."""
-        write_bytes(self.root / CAMPAIGN, json.dumps({"campaign": name, "tasks": tasks},
-                                                     indent=1).encode())
+        """Record the campaign whose draws this store holds (``campaign.json``, with the
+        store's marker): readers return exactly its tasks' draws and report every other
+        file."""
+        record = {"format": STORE_FORMAT, "schema": STORE_SCHEMA, "campaign": name,
+                  "tasks": tasks}
+        write_bytes(self.root / CAMPAIGN, json.dumps(record, indent=1).encode())
 
-    def tasks(self) -> list[dict] | None:
-        """The recorded campaign's tasks, or None for a store without ``campaign.json``."""
+    def tasks(self, name: str = "DIR", schemas: tuple[int, ...] = (STORE_SCHEMA,)) -> list[dict]:
+        """The tasks of the store's campaign, from its ``campaign.json`` validated whole
+        (:func:`store_schema`: one of ``schemas``), else a ParameterError naming ``name``."""
+        path, record, schema = self.root / CAMPAIGN, None, None
         try:
-            return json.loads((self.root / CAMPAIGN).read_text())["tasks"]
-        except FileNotFoundError:
-            return None
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ParameterError(CAMPAIGN, "as `clrough sweep` writes it", str(self.root)) \
-                from exc
+            record = read_json(path)
+            schema = store_schema(record)
+        except (OSError, ValueError, RecursionError):
+            pass
+        if schema not in schemas:
+            raise ParameterError(name, f"{STORE_HINT} ({_schema_text(path, schema)})",
+                                 str(self.root))
+        return record["tasks"]
+
+    def check_own_files(self, name: str = "DIR") -> None:
+        """A ParameterError naming ``name`` unless the ``summary.csv`` and ``failures.log``
+        that a sweep or collect replaces or removes are absent or of clrough's shape (a CSV
+        of its columns; lines of ``{"task", "cause"}``): a user's file is never lost."""
+        for file, ours in ((SUMMARY, _is_summary), (FAILURES, _is_failures_log)):
+            path = self.root / file
+            if not os.path.lexists(path):
+                continue
+            try:
+                own = ours(read_regular(path))
+            except (OSError, ValueError):
+                own = False
+            if not own:
+                raise ParameterError(name, f"a store whose {file} clrough wrote (this one "
+                                     "it did not: move it away first)", str(path))
 
     def write(self, task: dict, d0: ArrayLike, meta: dict, contacts: ArrayLike | None = None,
               tilt: dict[str, ArrayLike] | None = None) -> None:
@@ -144,35 +237,59 @@ class Store:
             raise CorruptResult(f"{path}: holds another task than its name says")
         return draw
 
+    def claim_path(self, task: dict) -> Path:
+        """The claim file of ``task``'s draw, ``draws/<key>.claim``."""
+        return self.path(task).with_suffix(".claim")
+
     def claim(self, task: dict) -> bool:
-        """Claim ``task`` for this process: True, or False if a live process holds it.
+        """Claim ``task`` for this process: True, or False if a live holder has it.
 
         The claim file is made whole under a temporary name and linked into place, which
-        fails if it exists: of two sweeps, one claims. A claim is stale when its process is
-        gone (same host) or older than ``CLAIM_STALE_S`` (another host); then it is taken.
+        fails if it exists: of two sweeps, one claims. A claim is stale when its holder has
+        not renewed it for ``CLAIM_LEASE_S`` (by the store's clock: the times of the new
+        file and the claim), or its process is gone (same host); then it is taken.
         """
-        path = self.path(task).with_suffix(".claim")
+        path = self.claim_path(task)
         self.draws.mkdir(parents=True, exist_ok=True)
         mine = path.with_name(f".{path.name}.{socket.gethostname()}-{os.getpid()}")
-        mine.write_text(json.dumps({"host": socket.gethostname(), "pid": os.getpid(),
-                                    "time": time.time()}))
+        mine.write_text(json.dumps({"host": socket.gethostname(), "pid": os.getpid()}))
         try:
+            now = mine.stat().st_mtime
             for _ in range(2):
                 try:
                     os.link(mine, path)
                     return True
                 except FileExistsError:
-                    if not _stale(path):
+                    if not _stale(path, now):
                         return False
                     path.unlink(missing_ok=True)
             return False
         finally:
             mine.unlink()
 
+    @contextlib.contextmanager
+    def held(self, task: dict) -> Iterator[bool]:
+        """Claim ``task`` (:meth:`claim`) for the block: True, and the claim renewed every
+        ``CLAIM_RENEW_S`` by a thread of this process, released when the block ends; or
+        False, if a live holder has it."""
+        if not self.claim(task):
+            yield False
+            return
+        stop = threading.Event()
+        renewer = threading.Thread(target=_renew, args=(self.claim_path(task), stop),
+                                   name="clrough-claim", daemon=True)
+        renewer.start()
+        try:
+            yield True
+        finally:
+            stop.set()
+            renewer.join()
+            self.release(task)
+
     def release(self, task: dict) -> None:
         """Remove this process's claim of ``task``."""
-        path = self.path(task).with_suffix(".claim")
-        if _holder(path) == (socket.gethostname(), os.getpid()):
+        path = self.claim_path(task)
+        if _holder(path) == _me():
             path.unlink(missing_ok=True)
 
     def status(self, task: dict) -> str:
@@ -187,13 +304,13 @@ class Store:
         return "done"
 
     def contents(self) -> tuple[list[StoredDraw], list[str]]:
-        """``(draws, rejected)``: every readable stored draw of this result version, and of
-        the store's campaign when it has one (``campaign.json``), in key order; and the reasons of the other files: not whole, of another result
-        version, or of no task of the campaign (never used: they must not mix with these)."""
+        """``(draws, rejected)``: every readable stored draw of this result version and of
+        the store's campaign (``campaign.json``), in key order; and the reasons of the other
+        files: not whole, of another result version, or of no task of the campaign (never
+        used: they must not mix with these). A ParameterError if the folder is no store."""
+        expected = {task_key(t): t for t in self.tasks()}
         if not self.draws.is_dir():
-            raise ParameterError("DIR", "a campaign store (a folder with draws/)", str(self.root))
-        tasks = self.tasks()
-        expected = None if tasks is None else {task_key(t): t for t in tasks}
+            raise ParameterError("DIR", f"{STORE_HINT}, with draws/", str(self.root))
         draws, corrupt = [], []
         for path in sorted(self.draws.glob("*.npz")):
             try:
@@ -203,10 +320,10 @@ class Store:
                     corrupt.append(f"{path}: stale, result version {version} (this clrough "
                                    f"writes {RESULT_VERSION})")
                     continue
-                if expected is not None and path.stem not in expected:
+                if path.stem not in expected:
                     corrupt.append(f"{path}: foreign, not a task of this store's campaign")
                     continue
-                if expected is not None and draw.meta.get("task") != expected[path.stem]:
+                if draw.meta.get("task") != expected[path.stem]:
                     raise CorruptResult(f"{path}: holds another task than its name says")
             except CorruptResult as exc:
                 corrupt.append(str(exc))
@@ -215,36 +332,94 @@ class Store:
         return draws, corrupt
 
 
-def _holder(path: Path) -> tuple[str, int] | None:
-    """``(host, pid)`` of a claim file, or None if it is gone or unreadable."""
+def _schema_text(path: Path, schema: int | None) -> str:
+    """What the ``campaign.json`` at ``path`` of store ``schema`` (None: no store's) is."""
+    if not os.path.lexists(path):
+        return f"this folder has no {CAMPAIGN}"
+    if schema is None:
+        return f"this {CAMPAIGN} is not one clrough wrote"
+    if schema < STORE_SCHEMA:
+        return f"this one is of store schema {schema}: `clrough sweep` upgrades it"
+    return f"this one is of store schema {schema}, a newer clrough's"
+
+
+def _is_summary(data: bytes) -> bool:
+    """Whether ``data`` is a summary.csv as clrough writes it (its first columns)."""
+    return data.startswith(b"alpha,b,L_tilde,N,delta_z,draws,")
+
+
+def _is_failures_log(data: bytes) -> bool:
+    """Whether ``data`` is a failures.log as clrough writes it: JSON lines of a task and
+    its cause."""
     try:
-        claim = json.loads(path.read_text())
-        return claim["host"], claim["pid"]
-    except (OSError, ValueError, KeyError, TypeError):
+        lines = [json.loads(line) for line in data.decode().splitlines()]
+    except (ValueError, RecursionError):
+        return False
+    return all(isinstance(line, dict) and line.keys() == {"task", "cause"} for line in lines)
+
+
+def _me() -> tuple[str, int]:
+    """``(host, pid)`` of this process, as its claims name it."""
+    return socket.gethostname(), os.getpid()
+
+
+def _read_claim(path: Path) -> tuple[tuple[str, int], float] | None:
+    """``((host, pid), time renewed)`` of a claim file, or None if it is gone or is not a
+    regular file of a claim (never blocking on a FIFO)."""
+    try:
+        with open_regular(path, CLAIM_MAX_BYTES) as f:
+            renewed = os.fstat(f.fileno()).st_mtime
+            claim = json.loads(f.read())
+        return (str(claim["host"]), int(claim["pid"])), renewed
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):
         return None
 
 
-def _stale(path: Path) -> bool:
-    """Whether the claim at ``path`` is left by a process that is gone."""
-    try:
-        claim = json.loads(path.read_text())
-        host, pid, made = claim["host"], int(claim["pid"]), float(claim["time"])
-    except FileNotFoundError:
+def _holder(path: Path) -> tuple[str, int] | None:
+    """``(host, pid)`` of a claim file, or None if it is gone or unreadable."""
+    claim = _read_claim(path)
+    return None if claim is None else claim[0]
+
+
+def _renew(path: Path, stop: threading.Event) -> None:
+    """Touch this process's claim at ``path`` every ``CLAIM_RENEW_S`` until ``stop``."""
+    while not stop.wait(CLAIM_RENEW_S):
+        if _holder(path) != _me():  # taken over (this process stalled past the lease)
+            return
+        try:
+            os.utime(path)
+        except OSError as exc:
+            log.warning("%s: not renewed (%s)", path, exc.strerror or exc)
+
+
+def _stale(path: Path, now: float) -> bool:
+    """Whether the claim at ``path`` is stale at time ``now`` (the store's clock): gone,
+    damaged (it was written whole before it was linked), not renewed for
+    ``CLAIM_LEASE_S``, or left by a process of this host that is gone."""
+    claim = _read_claim(path)
+    if claim is None:
         return True
-    except (OSError, ValueError, KeyError, TypeError):
-        return True  # written whole before linking: unreadable means damaged
-    if host != socket.gethostname():
-        return time.time() - made > CLAIM_STALE_S
+    (host, pid), renewed = claim
+    if now - renewed > CLAIM_LEASE_S:
+        return True
+    return host == socket.gethostname() and not _alive(pid)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` of this host runs (a zombie does not; nor does a pid no
+    process can have)."""
+    if pid <= 0:
+        return False
     try:
         os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
+    except (ProcessLookupError, OverflowError):
+        return False
     except PermissionError:
-        return False
+        return True
     try:  # a killed process whose parent died too may linger as a zombie: it is gone
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
     except (OSError, IndexError):
-        return False
+        return True
 
 
 def case_key(task: dict) -> tuple[float, float, float]:

@@ -128,13 +128,15 @@ def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, caplog
     assert stored(root) == stored(reference)
 
 
-def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypatch, capsys):
+def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypatch, caplog):
     """A store filled by an older clrough (another grid) is recomputed, not merged: its draws
     are reported as stale and left out of the cases and summary.csv."""
     import clrough.store as store
     from clrough.store import cases
     root = tmp_path / "store"
     old = [Store(reference).read(p) for p in sorted(Store(reference).draws.glob("*.npz"))]
+    Store(root).draws.mkdir(parents=True)
+    Store(root).scope("an earlier campaign", [draw.meta["task"] for draw in old])
     with monkeypatch.context() as patch:  # what the previous result version wrote
         patch.setattr(store, "RESULT_VERSION", store.RESULT_VERSION - 1)
         for draw in old:
@@ -148,7 +150,7 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     assert report.skipped_done == 0 and report.failures == []
     found, rejected = cases(root)
     assert [c.draws for c in found] == [3] * 4 and len(rejected) == 12
-    assert "stale" in capsys.readouterr().err  # collect names what it left out
+    assert "stale" in caplog.text  # collect names what it left out (a warning)
 
 
 @pytest.mark.parametrize("change", [("seed = 4", "seed = 5"), ("draws = 3", "draws = 3\nkL_factor = 1.2")])
@@ -187,8 +189,9 @@ def test_a_file_under_another_tasks_name_is_not_used(tmp_path, reference):
 
 def _claim(root, task, pid):
     import socket
-    path = Store(root).path(task).with_suffix(".claim")
+    path = Store(root).claim_path(task)
     path.parent.mkdir(parents=True, exist_ok=True)
+    Store(root).scope("the other sweep's", [task])  # as the other sweep made it
     path.write_text(json.dumps({"host": socket.gethostname(), "pid": pid, "time": time.time()}))
     return path
 

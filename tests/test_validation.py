@@ -23,6 +23,7 @@ from clrough.campaign import MAX_CASES, MAX_TASKS, load_campaign, run_task
 from clrough.cli import main
 from clrough.errors import ParameterError
 from clrough.fft import available_backends
+from clrough.store import Store
 
 FAST = settings(deadline=timedelta(seconds=15), database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow,
@@ -490,7 +491,8 @@ def test_failures_log_lists_the_last_sweep_only(tmp_path, capsys):
     path = tmp_path / "c.toml"
     path.write_text("draws = 1\nseed = 3\n[[grid]]\nalpha = 4.0\nb = 0.46\nL_tilde = 6\n")
     store = tmp_path / "store"
-    (store / "draws").mkdir(parents=True)
+    Store(store).draws.mkdir(parents=True)
+    Store(store).scope("an earlier campaign", [])
     (store / "failures.log").write_text('{"task": {}, "cause": "an old failure"}\n')
     code, _, err = run(["sweep", str(path), "--out", str(store), "--workers", "1", "-q"],
                        capsys)
