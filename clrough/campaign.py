@@ -337,15 +337,27 @@ def _compute(task: dict, store: Store, device_spec: str | None) -> str:
 
 def probe(device: str | None, fft: str, where: str = "fft") -> None:
     """Refuse (ParameterError, NoPlatformError) what would fail every task of a sweep here:
-    a ``device`` spec that names no device (or no OpenCL platform at all), an FFT backend
-    that is not installed. Cheap: no context is made, no program built."""
-    from .device import find_device
+    a ``device`` spec that names no device (or no OpenCL platform at all), environment
+    variables that name no device or kernel shape (:func:`clrough.device.check_environment`),
+    an FFT backend that is not installed. Cheap: no context is made, no program built."""
+    from .device import check_environment, find_device
     from .fft import check_backend
-    if device is None:
-        worker_devices()  # NoPlatformError without a platform
-    else:
+    check_environment()
+    if device is not None:
         find_device(device)
     check_backend(fft, where)
+
+
+def embedded_devices(device: str | None) -> list[str]:
+    """The device specs of an embedded cluster's workers: ``device`` for all; else the one
+    ``$CLROUGH_DEVICE`` or ``$PYOPENCL_CTX`` names (as an index, as ``--device``); else
+    :func:`worker_devices`."""
+    from .device import ENV_DEVICE, ENV_PYOPENCL, all_devices, find_device
+    if device is not None:
+        return [device]
+    if any(os.environ.get(name, "").strip() for name in (ENV_DEVICE, ENV_PYOPENCL)):
+        return [str(all_devices().index(find_device()))]
+    return worker_devices()
 
 
 def _simulation_for(task: dict, device: Device) -> Simulation:
@@ -382,7 +394,8 @@ class SweepReport:
     claimed: int = 0  # left to another sweep that was computing them
 
 
-SCHEDULER_TIMEOUT_S = 10  # to connect to a --scheduler
+SCHEDULER_TIMEOUT_S = 10  # for a --scheduler to answer (connection and handshake)
+WORKERS_TIMEOUT_S = 30  # for a --scheduler to have at least one worker
 
 
 def check_store_folder(out: str | Path) -> Path:
@@ -423,22 +436,60 @@ def check_workers(workers: object, scheduler: str | None) -> int | None:
 
 def connect(scheduler: str) -> Client:
     """A Dask Client of the scheduler at ``scheduler``, or a ParameterError naming
-    ``--scheduler``: an address ``tcp://host:port`` where one answers within
-    ``SCHEDULER_TIMEOUT_S``."""
+    ``--scheduler``: an address ``tcp://host:port`` (or ``host:port``; the only protocol
+    supported) where a Dask scheduler answers within ``SCHEDULER_TIMEOUT_S``
+    (:func:`_identity`: a listener that accepts and stays silent is refused in time) and
+    has at least one worker within ``WORKERS_TIMEOUT_S``."""
+    import asyncio
+    import socket
+    import time
+
     from distributed import Client
     from distributed.comm.addressing import parse_address, parse_host_port
     allowed = "the address of a running Dask scheduler, tcp://host:port"
     try:
         scheme, location = parse_address(scheduler)
-        if scheme in ("tcp", "tls"):
-            parse_host_port(location)
+        host, port = parse_host_port(location)
     except (ValueError, TypeError):
         raise ParameterError("--scheduler", allowed, scheduler) from None
+    if scheme != "tcp":
+        raise ParameterError("--scheduler", f"{allowed} (only tcp:// is supported, not "
+                             f"{scheme}://)", scheduler)
+    deadline = time.monotonic() + SCHEDULER_TIMEOUT_S
     try:
-        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ParameterError("--scheduler", f"{allowed} (none answered within "
-                             f"{SCHEDULER_TIMEOUT_S} s: {exc})", scheduler) from None
+        socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ParameterError("--scheduler", f"{allowed} (nothing accepted a connection there "
+                             f"within {SCHEDULER_TIMEOUT_S} s: {exc.strerror or exc})",
+                             scheduler) from None
+    try:
+        identity = asyncio.run(asyncio.wait_for(_identity(scheduler),
+                                                max(deadline - time.monotonic(), 0.1)))
+    except (OSError, TimeoutError, ValueError):
+        identity = None
+    if not (isinstance(identity, dict) and identity.get("type") == "Scheduler"):
+        raise ParameterError("--scheduler", f"{allowed} (what listens there did not answer "
+                             f"as a Dask scheduler within {SCHEDULER_TIMEOUT_S} s)",
+                             scheduler)
+    client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    try:
+        client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
+    except TimeoutError:
+        client.close()
+        raise ParameterError("--scheduler", f"{allowed} with at least one worker (none "
+                             f"joined within {WORKERS_TIMEOUT_S} s)", scheduler) from None
+    return client
+
+
+async def _identity(address: str) -> object:
+    """The reply of the Dask server at ``address`` to ``identity``."""
+    from distributed.comm import connect as comm_connect
+    comm = await comm_connect(address, timeout=SCHEDULER_TIMEOUT_S)
+    try:
+        await comm.write({"op": "identity", "reply": True})
+        return await comm.read()
+    finally:
+        await comm.close()
 
 
 def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
@@ -509,11 +560,12 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
         failures, outcomes = [], []
         log.info("%s: %d of %d draws to compute", campaign.name, len(todo), len(tasks))
         if todo and client is None:
-            specs = worker_devices() if device is None else [device]
+            specs = embedded_devices(device)
             n = workers or len(specs)
             level = log.getEffectiveLevel()
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None,
+                                   dashboard_address=None,  # its HTTP server on any port:
+                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                    silence_logs=level if level <= logging.INFO else logging.ERROR,
                                    env={ENV_WORKER_DEVICES: ",".join(specs)})
             client = Client(cluster)

@@ -205,6 +205,16 @@ def _kernel_shape(explicit: str | None, is_gpu: bool) -> str:
     return "gpu" if is_gpu else "cpu"
 
 
+def check_environment() -> cl.Device:
+    """The device a command without ``--device`` gets here (:func:`find_device`), after
+    checking every variable that would make its runs fail: ``$CLROUGH_DEVICE`` or
+    ``$PYOPENCL_CTX`` naming no device, ``$CLROUGH_KERNEL_SHAPE`` naming no kernel shape
+    (ParameterError naming the variable). Cheap: no context is made."""
+    device = find_device()
+    _kernel_shape(None, bool(device.type & cl.device_type.GPU))
+    return device
+
+
 def _kernel_source(filename: str) -> str:
     """The text of ``kernels/<filename>`` with its local includes expanded."""
     lines = (files("clrough.kernels") / filename).read_text().splitlines(keepends=True)

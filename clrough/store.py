@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike
 from .analysis import moments, tilt_summary
 from .case import MOMENTS, TILT_FILES, Case
 from .errors import ParameterError
-from .io import open_regular, read_json, read_regular, write_bytes
+from .io import UnsafeFile, load_npy, open_regular, read_json, read_regular, write_bytes
 
 log = logging.getLogger(__name__)
 
@@ -127,10 +127,19 @@ STORE_HINT = (f"a campaign store, a folder whose {CAMPAIGN} clrough wrote (store
               f"{STORE_SCHEMA})")
 
 
-def _checksum(*arrays: np.ndarray) -> str:
-    h = hashlib.sha256()
-    for a in arrays:
-        h.update(np.ascontiguousarray(a).tobytes())
+ARRAYS = {"d0": ((), np.float32), "contacts": ((2,), np.int32), **TILT_FILES}
+"""A stored draw's arrays: trailing shape after (positions,), dtype."""
+
+
+def _checksum(meta: dict, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 of everything a draw's readers use: the canonical JSON of ``meta`` (but its
+    checksum) and each array's name, dtype, shape and bytes, in name order."""
+    h = hashlib.sha256(json.dumps({k: v for k, v in meta.items() if k != "checksum"},
+                                  sort_keys=True).encode())
+    for name in sorted(arrays):
+        array = np.ascontiguousarray(arrays[name])
+        h.update(f"\n{name} {array.dtype.str} {array.shape}\n".encode())
+        h.update(array.tobytes())
     return h.hexdigest()
 
 
@@ -143,11 +152,6 @@ class StoredDraw:
     contacts: np.ndarray | None
     meta: dict
     tilt: dict[str, np.ndarray] | None = None
-
-    def arrays(self) -> list[np.ndarray]:
-        """Its arrays in the order of their checksum."""
-        return [self.d0, *([] if self.contacts is None else [self.contacts]),
-                *(self.tilt[name] for name in TILT_FILES if self.tilt)]
 
 
 class CorruptResult(Exception):
@@ -205,37 +209,36 @@ class Store:
 
     def write(self, task: dict, d0: ArrayLike, meta: dict, contacts: ArrayLike | None = None,
               tilt: dict[str, ArrayLike] | None = None) -> None:
-        """Store one finished draw atomically (``tilt``: the tilted slider's arrays)."""
+        """Store one finished draw atomically (``tilt``: the tilted slider's arrays), its
+        checksum over its meta and arrays."""
         self.draws.mkdir(parents=True, exist_ok=True)
-        draw = StoredDraw(np.asarray(d0, np.float32),
-                          None if contacts is None else np.asarray(contacts, np.int32), meta,
-                          None if tilt is None else {name: np.asarray(tilt[name], dtype)
-                                                     for name, (_, dtype) in TILT_FILES.items()})
-        arrays = {"d0": draw.d0, **({} if draw.contacts is None else {"contacts": draw.contacts}),
-                  **(draw.tilt or {})}
-        meta = {**meta, "task": task, "key": task_key(task), "result_version": RESULT_VERSION,
-                "checksum": _checksum(*draw.arrays())}
+        given = {"d0": d0, "contacts": contacts, **(tilt or {})}
+        arrays = {name: np.asarray(given[name], ARRAYS[name][1]) for name in ARRAYS
+                  if given.get(name) is not None}
+        meta = json.loads(json.dumps({**meta, "task": task, "key": task_key(task),
+                                      "result_version": RESULT_VERSION,
+                                      "schema": STORE_SCHEMA}))  # as read back
+        meta["checksum"] = _checksum(meta, arrays)
         buffer = io.BytesIO()
         np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
         write_bytes(self.path(task), buffer.getvalue())
 
     def read(self, path: str | Path, task: dict | None = None) -> StoredDraw:
-        """A stored draw; CorruptResult if it is not whole (or, given the ``task`` it should
-        hold, if it holds another)."""
+        """A stored draw; CorruptResult if it is not whole (:func:`_check_draw`), or, given
+        the ``task`` it should hold, if it holds another. Never blocks on a FIFO, never
+        allocates more than the file holds (:func:`_load_npz`)."""
         try:
-            with np.load(path, allow_pickle=False) as f:
-                tilt = ({name: f[name] for name in TILT_FILES}
-                        if all(name in f.files for name in TILT_FILES) else None)
-                draw = StoredDraw(f["d0"], f["contacts"] if "contacts" in f.files else None,
-                                  json.loads(str(f["meta"])), tilt)
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            arrays = _load_npz(path)
+            meta = json.loads(str(arrays.pop("meta")))
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile,
+                RecursionError) as exc:
             raise CorruptResult(f"{path}: unreadable ({exc})") from exc
-        meta = draw.meta
-        if meta.get("checksum") != _checksum(*draw.arrays()) or Path(path).stem != meta.get("key"):
-            raise CorruptResult(f"{path}: checksum or key mismatch")
-        if task is not None and (meta.get("task") != task or meta["key"] != task_key(task)):
+        _check_draw(Path(path), meta, arrays)
+        if task is not None and (meta["task"] != task or meta["key"] != task_key(task)):
             raise CorruptResult(f"{path}: holds another task than its name says")
-        return draw
+        return StoredDraw(arrays["d0"], arrays.get("contacts"), meta,
+                          {name: arrays[name] for name in TILT_FILES} if TILT_FILES.keys()
+                          <= arrays.keys() else None)
 
     def claim_path(self, task: dict) -> Path:
         """The claim file of ``task``'s draw, ``draws/<key>.claim``."""
@@ -356,6 +359,55 @@ def _is_failures_log(data: bytes) -> bool:
     except (ValueError, RecursionError):
         return False
     return all(isinstance(line, dict) and line.keys() == {"task", "cause"} for line in lines)
+
+
+def _load_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """The arrays of the ``.npz`` at ``path``, by name: a regular file (:func:`open_regular`)
+    whose members are ``.npy`` files stored uncompressed, as ``np.savez`` writes them, each
+    read by :func:`clrough.io.load_npy` (its header must match its size); else OSError,
+    ValueError or BadZipFile."""
+    with open_regular(path) as f:
+        size = os.fstat(f.fileno()).st_size
+        with zipfile.ZipFile(f) as archive:
+            members = archive.infolist()
+            names = [info.filename.removesuffix(".npy") for info in members]
+            if len(set(names)) != len(names):
+                raise UnsafeFile(f"{path}: members of one name")
+            return {name: _load_member(archive, info, size) for name, info in zip(names, members)}
+
+
+def _load_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, size: int) -> np.ndarray:
+    """The array of member ``info`` of an archive of ``size`` bytes."""
+    if not (info.filename.endswith(".npy") and info.compress_type == zipfile.ZIP_STORED
+            and info.file_size <= size):
+        raise UnsafeFile(f"member {info.filename!r}: not an .npy file as np.savez stores it")
+    with archive.open(info) as member:
+        return load_npy(member, info.file_size)
+
+
+def _check_draw(path: Path, meta: object, arrays: dict[str, np.ndarray]) -> None:
+    """CorruptResult unless ``meta`` and ``arrays`` are a whole draw of this store schema,
+    stored under its key: the checksum over both matches, the arrays are d0 (finite), and
+    contacts and the tilted slider's arrays or not, each of its dtype and shape."""
+    if not isinstance(meta, dict) or meta.get("schema") != STORE_SCHEMA:
+        raise CorruptResult(f"{path}: not of store schema {STORE_SCHEMA} (an older clrough's "
+                            "draw, its meta not checksummed, or no draw)")
+    if meta.get("checksum") != _checksum(meta, arrays) or path.stem != meta.get("key"):
+        raise CorruptResult(f"{path}: checksum or key mismatch")
+    extra = arrays.keys() - {"d0", "contacts"}
+    if "d0" not in arrays or extra not in (set(), set(TILT_FILES)):
+        raise CorruptResult(f"{path}: arrays {sorted(arrays)}, not d0 and its companions")
+    try:
+        positions = meta["summary"]["grid"]["positions"]
+    except (KeyError, TypeError):
+        raise CorruptResult(f"{path}: its meta has no summary.grid.positions") from None
+    for name, array in arrays.items():
+        trailing, dtype = ARRAYS[name]
+        if array.dtype != dtype or array.shape != (positions, *trailing):
+            raise CorruptResult(f"{path}: {name} is {array.dtype} of shape {array.shape}, not "
+                                f"{np.dtype(dtype)} of shape {(positions, *trailing)}")
+    if not np.isfinite(arrays["d0"]).all():
+        raise CorruptResult(f"{path}: d0 is not finite")
 
 
 def _me() -> tuple[str, int]:

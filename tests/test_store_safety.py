@@ -197,3 +197,224 @@ def test_the_end_line_adds_up_after_a_restart(tmp_path, capsys):
     assert code == 0 and sum(counts.values()) == total == 2, text
     assert (counts["already stored"], counts["computed"]) == (1, 1)
     assert not list((out / "draws").glob("*.claim"))
+
+
+# --- nothing read can hang, nothing read is trusted unchecked -------------------------------
+
+def bounded(function, seconds=10):
+    """``function()``'s value, computed in a thread that must end within ``seconds``."""
+    import threading
+    result = {}
+    thread = threading.Thread(target=lambda: result.update(value=function()), daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), f"{function} hung"
+    return result["value"]
+
+
+@pytest.fixture
+def copied(tmp_path, tiny_store):
+    """A copy of the tiny store, with a file of the user's in it."""
+    import shutil
+    root = tmp_path / "store"
+    shutil.copytree(tiny_store, root)
+    (root / "notes.txt").write_text("the user's")
+    return root
+
+
+def _draw_file(root, index=0):
+    return sorted((root / "draws").glob("*.npz"))[index]
+
+
+def _rewrite(path, change):
+    """Rewrite the draw at ``path`` with ``change(meta, arrays)`` applied, its checksum as it
+    was (``change`` may recompute it)."""
+    import numpy as np
+    with np.load(path) as f:
+        arrays = {name: f[name] for name in f.files}
+    meta = json.loads(str(arrays.pop("meta")))
+    change(meta, arrays)
+    with open(path, "wb") as f:
+        np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dev-zero"])
+def test_a_draw_or_claim_that_is_no_regular_file_never_hangs(copied, capsys, kind):
+    victim = _draw_file(copied)
+    claim = victim.with_suffix(".claim")
+    for path in (victim, claim):
+        path.unlink(missing_ok=True)
+        if kind == "fifo":
+            os.mkfifo(path)
+        else:
+            path.symlink_to("/dev/zero")
+    store = Store(copied)
+    task = json.loads((copied / "campaign.json").read_text())["tasks"]
+    task = next(t for t in task if store.path(t) == victim)
+    assert bounded(lambda: store.status(task)).startswith("corrupt")
+    assert bounded(lambda: store.claim(task))  # a claim that is no file is damaged: taken
+    store.release(task)
+    code, _, err = bounded(lambda: run(["collect", str(copied)], capsys))
+    assert code == 0 and victim.name in err
+    assert (copied / "summary.csv").read_text().count("\n") == 2  # header, the case's row
+
+
+def test_a_header_promising_more_than_its_member_holds_is_corrupt(copied):
+    """A d0.npy member of 192 bytes whose header promises 10^7 x 10^7 floats: corrupt (no
+    MemoryError, nothing allocated)."""
+    import io
+    import zipfile
+
+    import numpy as np
+    victim = _draw_file(copied)
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f4", "fortran_order": False,
+                                                  "shape": (10**7, 10**7)})
+    with zipfile.ZipFile(victim, "a") as archive, pytest.warns(UserWarning, match="Duplicate"):
+        archive.writestr("d0.npy", header.getvalue().ljust(192, b"\0"))  # a second d0.npy
+    with pytest.raises(store_module.CorruptResult):
+        Store(copied).read(victim)
+    with zipfile.ZipFile(victim, "w") as archive:  # the only one
+        archive.writestr("d0.npy", header.getvalue().ljust(192, b"\0"))
+        archive.writestr("meta.npy", b"")
+    with pytest.raises(store_module.CorruptResult, match="promises"):
+        Store(copied).read(victim)
+
+
+def _valid_checksum(meta, arrays):
+    meta["checksum"] = store_module._checksum(meta, arrays)
+
+
+@pytest.mark.parametrize("change", [
+    lambda meta, arrays: meta["summary"].update(N=1e9),  # an edited meta
+    lambda meta, arrays: meta["summary"].update(delta_z=0.9),
+    lambda meta, arrays: meta.pop("schema"),  # an older clrough's draw
+    lambda meta, arrays: (arrays.update(d0=arrays["d0"].astype("f8")),
+                          _valid_checksum(meta, arrays)),
+    lambda meta, arrays: (arrays.update(d0=arrays["d0"][:-1]), _valid_checksum(meta, arrays)),
+    lambda meta, arrays: (arrays["d0"].__setitem__(3, float("nan")),
+                          _valid_checksum(meta, arrays)),
+    lambda meta, arrays: (arrays.update(contacts=arrays["contacts"][:, :1]),
+                          _valid_checksum(meta, arrays)),
+], ids=["N", "delta_z", "schema 1", "d0 float64", "d0 short", "d0 NaN", "contacts shape"])
+def test_a_draw_is_used_only_if_all_of_it_checks(copied, tiny_store, capsys, change):
+    victim = _draw_file(copied, 1)
+    _rewrite(victim, change)
+    found, rejected = store_module.cases(copied)
+    assert len(rejected) == 1 and victim.name in rejected[0]
+    assert [c.draws for c in found] == [1]
+    (copied / "c.toml").write_text(TINY)
+    report = sweep(load_campaign(copied / "c.toml"), copied, workers=1, progress=False)
+    assert len(report.recomputed) == 1 and report.computed == 1
+    assert (copied / "summary.csv").read_text() == (tiny_store / "summary.csv").read_text()
+    assert (copied / "notes.txt").read_text() == "the user's"
+
+
+# --- the cluster: refused in bounded time, before anything is made ---------------------------
+
+@pytest.fixture
+def silent_listener():
+    """A TCP listener on 127.0.0.1 that accepts connections and never says anything."""
+    import threading
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+    held = []
+
+    def accept():
+        while True:
+            try:
+                held.append(server.accept()[0])
+            except OSError:  # closed
+                return
+
+    threading.Thread(target=accept, daemon=True).start()
+    yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+    for connection in held:
+        connection.close()
+
+
+def _sweep_refused(tmp_path, capsys, args, name="--scheduler"):
+    """``clrough sweep`` with ``args``: refused in one line naming ``name``, nothing made."""
+    (tmp_path / "c.toml").write_text(TINY)
+    before = tree(tmp_path)
+    started = time.monotonic()
+    code, _, err = bounded(lambda: run(["sweep", str(tmp_path / "c.toml"), "--out",
+                                        str(tmp_path / "store"), *args], capsys), 60)
+    assert refused(code, err, name), err
+    assert tree(tmp_path) == before
+    return err, time.monotonic() - started
+
+
+def test_a_silent_listener_as_scheduler_is_refused_in_time(tmp_path, capsys, monkeypatch,
+                                                           silent_listener):
+    from clrough import campaign
+    monkeypatch.setattr(campaign, "SCHEDULER_TIMEOUT_S", 1)
+    err, seconds = _sweep_refused(tmp_path, capsys, ["--scheduler", silent_listener])
+    assert "did not answer as a Dask scheduler within 1 s" in err and seconds < 5
+
+
+@pytest.mark.parametrize("scheme", ["ucx", "http", "tls"])
+def test_a_scheduler_of_another_protocol_is_refused_saying_so(tmp_path, capsys, scheme):
+    err, _ = _sweep_refused(tmp_path, capsys, ["--scheduler", f"{scheme}://127.0.0.1:8786"])
+    assert f"only tcp:// is supported, not {scheme}://" in err
+
+
+def test_a_scheduler_without_workers_is_refused(tmp_path, capsys, monkeypatch):
+    import subprocess
+    import sys
+    from clrough import campaign
+    monkeypatch.setattr(campaign, "WORKERS_TIMEOUT_S", 1)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    scheduler = subprocess.Popen([Path(sys.executable).parent / "dask", "scheduler", "--host",
+                                  "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                time.sleep(0.1)
+        err, _ = _sweep_refused(tmp_path, capsys, ["--scheduler", f"tcp://127.0.0.1:{port}"])
+        assert "at least one worker (none joined within 1 s)" in err
+    finally:
+        scheduler.terminate()
+        scheduler.wait(timeout=30)
+
+
+@pytest.mark.parametrize("variable", ["CLROUGH_KERNEL_SHAPE", "CLROUGH_DEVICE", "PYOPENCL_CTX"])
+def test_the_environment_is_checked_before_anything(tmp_path, capsys, monkeypatch, variable):
+    monkeypatch.setenv(variable, "garbage")
+    _sweep_refused(tmp_path, capsys, ["--workers", "1"], f"${variable}")
+
+
+def test_quiet_means_quiet(copied, capsys):
+    """-q: no store warning (a corrupt draw left out, recomputed), no Dask port warning
+    (the port of Dask's HTTP server, 8787, taken)."""
+    import subprocess
+    import sys
+    taken = socket.socket()
+    try:
+        taken.bind(("127.0.0.1", 8787))
+        taken.listen()
+    except OSError:  # taken already
+        pass
+    try:
+        victim = _draw_file(copied)
+        victim.write_bytes(victim.read_bytes()[:300])
+        code, _, err = run(["collect", str(copied), "-q"], capsys)
+        assert (code, err) == (0, "")
+        code, _, err = run(["collect", str(copied)], capsys)
+        assert code == 0 and victim.name in err
+        (copied / "c.toml").write_text(TINY)
+        result = subprocess.run([sys.executable, "-m", "clrough.cli", "sweep",
+                                 str(copied / "c.toml"), "--out", str(copied), "--workers",
+                                 "1", "-q"], capture_output=True, text=True, timeout=300)
+        assert (result.returncode, result.stderr) == (0, ""), result.stderr
+    finally:
+        taken.close()
