@@ -230,8 +230,8 @@ class Store:
         try:
             arrays = _load_npz(path)
             meta = json.loads(str(arrays.pop("meta")))
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile,
-                RecursionError) as exc:
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, RecursionError,
+                SyntaxError) as exc:  # SyntaxError: numpy's parse of a damaged .npy header
             raise CorruptResult(f"{path}: unreadable ({exc})") from exc
         _check_draw(Path(path), meta, arrays)
         if task is not None and (meta["task"] != task or meta["key"] != task_key(task)):

@@ -529,3 +529,111 @@ def test_out_without_room_is_refused_before_any_work(tmp_path, capsys, monkeypat
     code, _, err = run([*CASE, "--out", str(tmp_path / "run")], capsys)
     assert code == 2 and "room for the output" in err
     assert not (tmp_path / "run").exists()
+
+
+# --- a store's files, corrupted at random --------------------------------------------------
+
+STORE_CAMPAIGN = "draws = 2\nseed = 3\n[[grid]]\nalpha = 4.0\nb = 0.46\nL_tilde = 6\n"
+
+
+@pytest.fixture(scope="module")
+def small_store(tmp_path_factory):
+    """A store of one case, two draws, as `clrough sweep` writes it."""
+    from clrough.campaign import sweep
+    root = tmp_path_factory.mktemp("small-store")
+    (root / "c.toml").write_text(STORE_CAMPAIGN)
+    sweep(load_campaign(root / "c.toml"), root / "store", workers=1, progress=False)
+    return root / "store"
+
+
+VALUES = st.one_of(SCALARS, st.none(), st.lists(SCALARS, max_size=2),
+                   st.dictionaries(st.text(max_size=3), SCALARS, max_size=2))
+
+
+RECORD_KEYS = st.one_of(st.sampled_from(["", "format", "schema", "campaign", "tasks", "alpha",
+                                         "seed", "draw", "fft", "checksum", "key", "task_seed",
+                                         "N", "delta_z", "grid", "timings"]),
+                        st.text(max_size=6))
+
+
+@st.composite
+def store_corruptions(draw):
+    """(file, how): bytes of campaign.json or of a draw flipped, cut or inserted; a key of
+    campaign.json, of one of its tasks or of a draw's meta (or its summary) set to any value
+    or removed."""
+    target = draw(st.sampled_from(["campaign.json", "draw 0", "draw 1"]))
+    kind = draw(st.sampled_from(["flip", "cut", "insert", "key"]))
+    if kind == "key":
+        where = draw(st.sampled_from(["top", "task", "summary"] if target != "campaign.json"
+                                     else ["top", "task"]))
+        return target, (kind, where, draw(RECORD_KEYS), draw(VALUES))
+    return target, (kind, draw(st.integers(0, 10**6)), draw(st.binary(min_size=1, max_size=8)))
+
+
+def _corrupt_bytes(data, how):
+    kind, at, junk = how
+    at %= max(len(data), 1)
+    if kind == "flip":
+        return data[:at] + bytes([data[at] ^ junk[0] or 1]) + data[at + 1:]
+    return data[:at] if kind == "cut" else data[:at] + junk + data[at:]
+
+
+def _corrupt_record(record, how):
+    """``record`` (campaign.json's, or a draw's meta) with one key set or removed."""
+    _, where, key, value = how
+    table = {"top": record, "task": record["tasks"][0] if "tasks" in record else record["task"],
+             "summary": record.get("summary")}[where]
+    key = key or sorted(table)[0]  # "": the first key
+    if value is None:
+        table.pop(key, None)
+    else:
+        table[key] = value
+
+
+def _apply(root, target, how):
+    from clrough.store import Store
+    if target == "campaign.json":
+        path = root / "campaign.json"
+        if how[0] == "key":
+            record = json.loads(path.read_text())
+            _corrupt_record(record, how)
+            path.write_text(json.dumps(record))
+        else:
+            path.write_bytes(_corrupt_bytes(path.read_bytes(), how))
+        return
+    path = sorted(Store(root).draws.glob("*.npz"))[int(target[-1])]
+    if how[0] != "key":
+        path.write_bytes(_corrupt_bytes(path.read_bytes(), how))
+        return
+    with np.load(path) as f:
+        arrays = {name: f[name] for name in f.files}
+    meta = json.loads(str(arrays.pop("meta")))
+    _corrupt_record(meta, how)
+    with open(path, "wb") as f:
+        np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+
+
+def _rows(path):
+    lines = path.read_text().splitlines()
+    return [dict(zip(lines[0].split(","), line.split(","))) for line in lines[1:]]
+
+
+@settings(FAST, max_examples=50)
+@given(store_corruptions())
+def test_a_store_corrupted_at_random(capsys, small_store, corruption):
+    """`clrough collect` of a store with one file corrupted: exit 0 with the rows of the
+    draws that are whole (a case of both draws as it was, or fewer draws), or exit 2 with
+    one line; never a traceback, never a hang; the user's file in it untouched."""
+    import shutil
+    with TemporaryDirectory() as tmp:
+        root = Path(tmp) / "store"
+        shutil.copytree(small_store, root)
+        (root / "notes.txt").write_text("the user's")
+        _apply(root, *corruption)
+        code, _, err = run(["collect", str(root)], capsys)
+        check_outcome(code, err)
+        assert (root / "notes.txt").read_text() == "the user's"
+        if code == 0:
+            reference = _rows(small_store / "summary.csv")
+            for row in _rows(root / "summary.csv"):
+                assert row == reference[0] if row["draws"] == "2" else row["draws"] == "1"
