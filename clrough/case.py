@@ -8,14 +8,13 @@ CLI read cases through its properties, not through the summary's JSON paths.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ParameterError
-from .io import verify_folder
+from .io import read_json, read_npy, verify_folder
 
 MOMENTS = ("mean", "std", "skew")
 TILT_FILES = {"d_tilt": ((), np.float32), "tilt_angles": ((2,), np.float32),
@@ -53,10 +52,10 @@ class Case:
         path = Path(path)
         if not path.is_dir():
             raise ParameterError("DIR", RUN_HINT, str(path))
-        verify_folder(path, ["summary.json", "d0.npy", "contacts.npy",
-                             *(f"{name}.npy" for name in TILT_FILES)])
+        verify_folder(path, ["summary.json", "d0.npy"],
+                      ["contacts.npy", *(f"{name}.npy" for name in TILT_FILES)])
         try:
-            summary = json.loads((path / "summary.json").read_text())
+            summary = read_json(path / "summary.json")
             shape = (summary["params"]["draws"], summary["grid"]["positions"])
             _check_summary(summary)
         except (OSError, ValueError, KeyError, TypeError) as exc:
@@ -170,9 +169,15 @@ class Case:
 def _check_summary(summary: dict) -> None:
     """KeyError or TypeError unless ``summary`` has what every reader takes of it: params
     (a table), the draws and positions (integers >= 1), the grid's dU and ks_tilde and N
-    (finite numbers > 0)."""
+    (finite numbers > 0), the provenance (``version``, ``scan_method`` text, ``device`` a
+    table with its ``name``, ``fft_backend`` text or null)."""
     if not isinstance(summary.get("params"), dict) or not isinstance(summary["grid"], dict):
         raise TypeError("params and grid must be tables")
+    device, fft = summary["device"], summary["fft_backend"]
+    if not (isinstance(summary["version"], str) and isinstance(summary["scan_method"], str)
+            and isinstance(device, dict) and isinstance(device.get("name"), str)
+            and (fft is None or isinstance(fft, str))):
+        raise TypeError("version, scan_method, device and fft_backend must be as written")
     for value in (summary["params"]["draws"], summary["grid"]["positions"]):
         if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
             raise TypeError(f"{value!r}: not a count")
@@ -184,7 +189,7 @@ def _check_summary(summary: dict) -> None:
 
 def _load(path: Path, allowed: str) -> np.ndarray:
     try:
-        return np.load(path, allow_pickle=False)
+        return read_npy(path)
     except (OSError, ValueError, EOFError) as exc:
         raise ParameterError(path.name, allowed, str(path)) from exc
 

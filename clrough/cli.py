@@ -88,6 +88,7 @@ def parse_memory(text: str) -> float:
 
 
 def _simulate(args):
+    from .io import output_lock
     from .simulate import Simulation, check_run_folder
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
@@ -105,10 +106,11 @@ def _simulate(args):
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
               f"scan {sim.scanner.method}; nothing computed or written")
         return
-    check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
-                     needed_bytes=sim.output_bytes)
-    run = sim.run(seed=args.seed, progress=not args.quiet)
-    run.write(args.out, overwrite=args.overwrite)
+    with output_lock(args.out):  # one writer of args.out from the check to the rename
+        check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
+                         needed_bytes=sim.output_bytes)
+        run = sim.run(seed=args.seed, progress=not args.quiet)
+        run.write(args.out, overwrite=args.overwrite)
     if not args.quiet:
         s = run.summary
         print(f"{args.out}: {s['params']['draws']} draws, N = {s['N']:.6g}, "
@@ -124,16 +126,21 @@ def _simulate(args):
 
 
 def _scan_measured(args):
+    from .io import output_lock
     from .measured import scan_measured
+    from .simulate import check_run_folder
     from .topography import parse_region
-    run = scan_measured(
-        args.track, args.slider, out=args.out, overwrite=args.overwrite, device=args.device,
-        method=args.scan, slider_dof=args.slider_dof, load_point=args.load_point,
-        window=args.window, rq_star=args.rq_star, keep_surfaces=args.save_surfaces,
-        dx=args.dx, unit=args.unit, direction=args.direction, level_method=args.level,
-        track_region=parse_region(args.track_region, "--track-region"),
-        slider_region=parse_region(args.slider_region, "--slider-region"),
-        resample_method=args.resample, step=args.step)
+    check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
+    with output_lock(args.out):
+        run = scan_measured(
+            args.track, args.slider, out=args.out, overwrite=args.overwrite,
+            device=args.device, method=args.scan, slider_dof=args.slider_dof,
+            load_point=args.load_point, window=args.window, rq_star=args.rq_star,
+            keep_surfaces=args.save_surfaces, dx=args.dx, unit=args.unit,
+            direction=args.direction, level_method=args.level,
+            track_region=parse_region(args.track_region, "--track-region"),
+            slider_region=parse_region(args.slider_region, "--slider-region"),
+            resample_method=args.resample, step=args.step)
     if not args.quiet:
         s, m = run.summary, run.summary["measured"]
         print(f"{args.out}: {s['grid']['positions']} positions, N = {s['N']:.6g}, "

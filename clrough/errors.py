@@ -26,11 +26,21 @@ class ParameterError(ValueError):
         self.value = value
         if isinstance(value, np.generic):  # np.float64(2.5) is shown as 2.5
             value = value.item()
-        shown = "" if value is None else f"={value!r}"
+        shown = "" if value is None else f"={_shorten(repr(value))}"
         super().__init__(f"invalid {name}{shown}: must be {allowed}")
 
     def __reduce__(self):  # pickled whole (Dask returns a worker's exceptions)
         return ParameterError, (self.name, self.allowed, self.value)
+
+
+SHOWN_CHARS = 120
+"""The longest value a message shows whole; a longer one is cut, with its length."""
+
+
+def _shorten(text: str) -> str:
+    if len(text) <= SHOWN_CHARS:
+        return text
+    return f"{text[:SHOWN_CHARS - 40]}... ({len(text)} characters)"
 
 
 def real(value: object, name: str, allowed: str,

@@ -36,6 +36,8 @@ import numpy as np
 from .errors import ParameterError
 
 MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "clrough run folder"
+MANIFEST_SCHEMA = 1
 
 
 class WriteError(ParameterError):
@@ -111,14 +113,21 @@ def read_npy(path: str | Path) -> np.ndarray:
         return load_npy(f, os.fstat(f.fileno()).st_size)
 
 
+_HELD: set[Path] = set()  # the outputs whose lock this process holds
+
+
 @contextlib.contextmanager
 def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
     """Hold the lock of output ``path`` (the file ``.NAME.lock`` beside it): a second writer
     of the same output, in this or another process, is refused with a ParameterError naming
     ``name`` instead of waiting or mixing its files with the first's. The lock dies with its
-    process; the file is removed on release."""
-    path = Path(path).absolute()
+    process; the file is removed on release. Re-entrant within one process."""
+    path = Path(os.path.abspath(path))
+    if path in _HELD:
+        yield
+        return
     lock = path.with_name(f".{path.name}.lock")
+    made = [p for p in (lock.parent, *lock.parent.parents) if not p.exists()]
     lock.parent.mkdir(parents=True, exist_ok=True)
     while True:
         fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -126,6 +135,7 @@ def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
+            _remove_empty(made)
             raise ParameterError(name, "an output no other clrough process is writing or "
                                  "reading (one holds its lock now)", str(path)) from None
         try:  # the lock file may have been released and removed before we locked it
@@ -135,11 +145,22 @@ def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
         if same:
             break
         os.close(fd)
+    _HELD.add(path)
     try:
         yield
     finally:
+        _HELD.discard(path)
         lock.unlink(missing_ok=True)
         os.close(fd)
+        _remove_empty(made)
+
+
+def _remove_empty(folders: Iterable[Path]) -> None:
+    """Remove those of ``folders`` (innermost first) that are empty: made for an output
+    that was not written."""
+    for folder in folders:
+        with contextlib.suppress(OSError):
+            os.rmdir(folder)
 
 
 def size_text(n: float) -> str:
@@ -167,6 +188,10 @@ def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int =
         where = where.parent
     if not where.is_dir():
         raise ParameterError(name, f"a path under folders ({where} is a file)", text)
+    longest = os.pathconf(where, "PC_NAME_MAX") - len(".tmp-XXXXXXXX.lock.")
+    if any(len(os.fsencode(part)) > longest for part in path.parts):
+        raise ParameterError(name, f"a path whose every name is at most {longest} bytes "
+                             "(clrough adds to it for its temporary names)", text)
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".clrough-probe-", dir=where))
     except OSError as exc:
@@ -208,9 +233,11 @@ def save_json(path: str | Path, obj: Any) -> None:
 def write_folder(path: str | Path, files: Mapping[str, Any]) -> None:
     """Write ``files`` and their manifest as the folder ``path``, replacing it whole.
 
-    ``files``: {name: numpy array (saved as ``.npy``) or a JSON-able object}. One writer per
-    folder: leftovers of an earlier interrupted write (``.NAME.tmp-*``, ``.NAME.old-*``
-    beside it) are removed first.
+    ``files``: {name: numpy array (saved as ``.npy``) or a JSON-able object}. The caller holds
+    the output's lock (:func:`output_lock`) and has checked that an existing ``path`` is a
+    folder clrough wrote (:func:`owned_files`): of the old folder only the files its manifest
+    lists are removed. Leftovers of an interrupted write (``.NAME.tmp-*``, ``.NAME.old-*``
+    beside it) are removed when they too are folders clrough wrote, else left alone.
     """
     path = Path(path)
     try:
@@ -223,21 +250,13 @@ def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     for leftover in [*path.parent.glob(f".{path.name}.tmp-*"),
                      *path.parent.glob(f".{path.name}.old-*")]:
-        shutil.rmtree(leftover)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    old = path.with_name(f".{path.name}.old-{os.getpid()}")
-    tmp.mkdir()
+        _remove_owned(leftover)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    old = tmp.with_name(tmp.name.replace(".tmp-", ".old-"))
     try:
         for name, content in files.items():
-            with open(tmp / name, "wb") as f:
-                if isinstance(content, np.ndarray):
-                    np.save(f, np.ascontiguousarray(content))
-                else:
-                    f.write(json_bytes(content))
-                f.flush()
-                os.fsync(f.fileno())
-        manifest = {"files": {name: _sha256(tmp / name) for name in files}}
-        write_bytes(tmp / MANIFEST, json_bytes(manifest))
+            _write_file(tmp / name, content)
+        write_bytes(tmp / MANIFEST, json_bytes(_manifest(tmp, files)))
         if path.exists():
             os.rename(path, old)
         try:
@@ -248,10 +267,128 @@ def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
             raise
         _fsync_folder(path.parent)
         if old.exists():
-            shutil.rmtree(old)
+            _remove_owned(old)
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        if tmp.exists():  # ours, made above: only what we wrote in it
+            _remove_files(tmp, [*files, MANIFEST])
+
+
+def add_to_folder(path: str | Path, name: str, content: Any) -> None:
+    """Add (or replace) file ``name`` of the run folder ``path`` and list it in the manifest:
+    the file under a temporary name, then the manifest, then the rename. The caller holds the
+    folder's lock and has read it through :func:`verify_folder`."""
+    path = Path(path)
+    tmp = path / f".{name}.tmp-{os.getpid()}"
+    try:
+        files = manifest_files(path)
+        _write_file(tmp, content)
+        files[name] = _sha256(tmp)
+        write_bytes(path / MANIFEST, json_bytes(_manifest_record(files)))
+        os.replace(tmp, path / name)
+        _fsync_folder(path)
+    except OSError as exc:
+        raise WriteError(path / name, exc) from exc
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _write_file(path: Path, content: Any) -> None:
+    with open(path, "xb") as f:
+        if isinstance(content, np.ndarray):
+            np.save(f, np.ascontiguousarray(content))
+        else:
+            f.write(json_bytes(content))
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _manifest(folder: Path, names: Iterable[str]) -> dict:
+    return _manifest_record({name: _sha256(folder / name) for name in names})
+
+
+def _manifest_record(files: Mapping[str, str]) -> dict:
+    return {"format": MANIFEST_FORMAT, "schema": MANIFEST_SCHEMA, "files": dict(files)}
+
+
+def manifest_files(path: str | Path) -> dict[str, str]:
+    """{file name: SHA-256} of the run folder ``path``'s manifest, or a ParameterError naming
+    ``DIR`` unless it is one clrough writes: a regular file, a JSON table with ``files`` a
+    table of plain file names to hex SHA-256 digests, and ``format``/``schema`` clrough's
+    own (manifests before schema 1 had only ``files``: read as such)."""
+    path = Path(path)
+    allowed = f"a folder written by clrough, with its {MANIFEST}"
+    try:
+        manifest = read_json(path / MANIFEST)
+    except FileNotFoundError:
+        raise ParameterError("DIR", f"{allowed} (there is none)", str(path)) from None
+    except (OSError, ValueError) as exc:
+        raise ParameterError("DIR", f"{allowed} ({MANIFEST}: {exc})", str(path)) from None
+    if not _is_manifest(manifest):
+        raise ParameterError("DIR", f"{allowed} ({MANIFEST} is not of clrough's format)",
+                             str(path))
+    return dict(manifest["files"])
+
+
+def _is_manifest(manifest: object) -> bool:
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("files"), dict):
+        return False
+    if set(manifest) != {"files"} and (manifest.get("format") != MANIFEST_FORMAT
+                                       or manifest.get("schema") != MANIFEST_SCHEMA
+                                       or set(manifest) != {"format", "schema", "files"}):
+        return False
+    return all(_is_plain_name(name) and name != MANIFEST and isinstance(digest, str)
+               and len(digest) == 64 and all(c in "0123456789abcdef" for c in digest)
+               for name, digest in manifest["files"].items())
+
+
+def _is_plain_name(name: object) -> bool:
+    return (isinstance(name, str) and name not in ("", ".", "..") and "/" not in name
+            and "\x00" not in name)
+
+
+def owned_files(path: str | Path, name: str = "--out") -> dict[str, str]:
+    """The manifest of folder ``path`` if clrough can prove it wrote the folder: every entry
+    in it is a regular file its manifest lists, with the SHA-256 listed. Else a
+    ParameterError naming ``name``, so that nothing of anyone else's is ever replaced."""
+    path = Path(path)
+    try:
+        files = manifest_files(path)
+    except ParameterError as exc:
+        raise ParameterError(name, f"a new or empty folder, or a run folder clrough wrote "
+                             f"({exc.allowed.split('(', 1)[-1].rstrip(')')})", str(path)) \
+            from None
+    for entry in os.scandir(path):
+        if entry.name == MANIFEST:
+            continue
+        why = None
+        if entry.name not in files:
+            why = f"{entry.name} is not in its {MANIFEST}"
+        elif not entry.is_file(follow_symlinks=False):
+            why = f"{entry.name} is not a regular file"
+        elif _sha256(entry.path) != files[entry.name]:
+            why = f"{entry.name} was changed since clrough wrote it"
+        if why:
+            raise ParameterError(name, "a new or empty folder, or a run folder clrough "
+                                 f"wrote, unchanged ({why})", str(path))
+    return files
+
+
+def _remove_owned(path: Path) -> None:
+    """Remove folder ``path`` if clrough wrote it (:func:`owned_files`): its listed files and
+    manifest, then the folder if nothing else is in it. Anything else is left alone."""
+    try:
+        listed = owned_files(path)
+    except ParameterError:
+        return
+    _remove_files(path, [*listed, MANIFEST])
+
+
+def _remove_files(folder: Path, names: Iterable[str]) -> None:
+    """Remove files ``names`` of ``folder``, then the folder if that empties it."""
+    for name in names:
+        (folder / name).unlink(missing_ok=True)
+    with contextlib.suppress(OSError):  # not empty: something not ours is in it; keep it
+        os.rmdir(folder)
 
 
 def json_bytes(obj: Any) -> bytes:
@@ -259,28 +396,31 @@ def json_bytes(obj: Any) -> bytes:
     return (json.dumps(obj, indent=2) + "\n").encode()
 
 
-def verify_folder(path: str | Path, names: Iterable[str]) -> None:
-    """Check files ``names`` of folder ``path`` against its manifest (ParameterError if not)."""
+def verify_folder(path: str | Path, required: Iterable[str],
+                  optional: Iterable[str] = ()) -> None:
+    """Check the files a reader uses against the manifest of run folder ``path``: each of
+    ``required``, and each of ``optional`` that is present, must be a regular file that the
+    manifest lists with its SHA-256 (ParameterError naming the file if not)."""
     path = Path(path)
-    try:
-        manifest = json.loads((path / MANIFEST).read_text())["files"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ParameterError("DIR", f"a folder with a {MANIFEST}, as clrough writes it",
-                             str(path)) from exc
-    for name in names:
-        if name not in manifest:
+    files = manifest_files(path)
+    for name, needed in [*((n, True) for n in required), *((n, False) for n in optional)]:
+        if not needed and not os.path.lexists(path / name):
             continue
+        if name not in files:
+            raise ParameterError(name, f"listed in {MANIFEST}, as clrough writes it",
+                                 str(path))
         try:
             digest = _sha256(path / name)
         except OSError as exc:
-            raise ParameterError(name, f"present, as {MANIFEST} lists it", str(path)) from exc
-        if digest != manifest[name]:
+            raise ParameterError(name, f"a regular file, present, as {MANIFEST} lists it "
+                                 f"({exc.strerror or exc})", str(path)) from None
+        if digest != files[name]:
             raise ParameterError(name, f"unchanged since written (its SHA-256 differs from "
                                  f"{MANIFEST})", str(path / name))
 
 
 def _sha256(path: str | Path) -> str:
-    with open(path, "rb") as f:  # through one small buffer (256 KiB), whatever the file
+    with open_regular(path) as f:  # through one small buffer (256 KiB), whatever the file
         return hashlib.file_digest(f, "sha256").hexdigest()
 
 

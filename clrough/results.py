@@ -14,8 +14,11 @@ from .analysis import analyze, analyze_tilt
 from .case import MOMENTS, Case
 from .errors import ParameterError
 from .evt import OrderStatistic, format_table, predictions, tilt_prediction
-from .io import save_json, write_bytes
+from .io import add_to_folder, output_lock, save_json, write_bytes
 from .store import cases
+
+
+ANALYSIS = "analysis.json"  # a run folder's analysis
 
 
 def load_cases(path: str | Path) -> list[Case]:
@@ -99,8 +102,9 @@ def analyze_tilt_case(case: Case) -> dict:
 
 def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None) -> dict:
     """Analyse a run folder, or one case of a campaign store; write its analysis atomically
-    (``analysis.json`` in the run folder, ``analysis/<case>.json`` in the store) and return
-    its content, with ``written_to``.
+    (``analysis.json`` in the run folder, listed in its manifest, the folder locked from the
+    read to the write; ``analysis/<case>.json`` in the store) and return its content, with
+    ``written_to``.
 
     ``key``: ``(alpha, b, L_tilde)`` of the store's case (needless if it holds only one).
     """
@@ -109,14 +113,15 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None)
         case = store_case(path, key)
         target = path / "analysis" / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
         target.parent.mkdir(exist_ok=True)
-    else:
-        if key is not None:
-            raise ParameterError("--case", "given only for a campaign store", key)
-        case = Case.read(path)
-        target = path / "analysis.json"
-    result = analyze_case(case)
-    save_json(target, result)
-    return {**result, "written_to": str(target)}
+        result = analyze_case(case)
+        save_json(target, result)
+        return {**result, "written_to": str(target)}
+    if key is not None:
+        raise ParameterError("--case", "given only for a campaign store", key)
+    with output_lock(path, "DIR"):
+        result = analyze_case(Case.read(path))
+        add_to_folder(path, ANALYSIS, result)
+    return {**result, "written_to": str(path / ANALYSIS)}
 
 
 def comparison_table(result: dict) -> str:

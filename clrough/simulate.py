@@ -31,7 +31,7 @@ from .analysis import moments, tilt_summary
 from .case import TILT_FILES, Case
 from .device import Device
 from .errors import ParameterError
-from .io import MANIFEST, check_output_path, write_folder
+from .io import check_output_path, output_lock, owned_files, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
@@ -63,11 +63,10 @@ class Run:
     def write(self, out: str | Path, overwrite: bool = False) -> None:
         """Write the run folder ``out`` whole (``clrough.io.write_folder``): ``d0.npy``,
         ``contacts.npy``, the tilt arrays, surfaces if kept, ``summary.json`` and their
-        ``manifest.json``.
+        ``manifest.json``, holding the folder's lock (``clrough.io.output_lock``).
 
         An existing ``out`` is replaced only as :func:`check_run_folder` allows.
         """
-        check_run_folder(out, self.summary["params"], overwrite)
         files = {"d0.npy": self.d0, "summary.json": self.summary}
         if self.contacts is not None:
             files["contacts.npy"] = self.contacts
@@ -75,31 +74,32 @@ class Run:
             files[f"{name}.npy"] = array
         for draw, (slider, track) in enumerate(self.surfaces):
             files[f"slider_{draw:04d}.npy"], files[f"track_{draw:04d}.npy"] = slider, track
-        write_folder(out, files)
+        with output_lock(out):
+            check_run_folder(out, self.summary["params"], overwrite)
+            write_folder(out, files)
 
 
 def check_run_folder(out, params, overwrite=False, needed_bytes=0):
-    """Refuse (ParameterError) to write a run of ``params`` to ``out`` where that would lose
-    data or cannot be done: ``out`` must be new, empty, or a run folder of the same
-    parameters (of any, with ``overwrite``; ``params`` None: of any, the path alone is
-    checked), under a folder where files can be written, with ``needed_bytes`` free
+    """Refuse (ParameterError naming ``--out``) to write a run of ``params`` to ``out`` where
+    that would lose data or cannot be done: ``out`` must be new, empty, or a run folder
+    clrough wrote, unchanged (``clrough.io.owned_files``: whatever else it holds, with or
+    without ``overwrite``), of the same parameters (of any, with ``overwrite``; ``params``
+    None: the path alone is checked); not the current folder or one above it; under a
+    folder where files can be written, with ``needed_bytes`` free
     (:func:`clrough.io.check_output_path`). Call it before computing, so a refusal costs
-    nothing."""
-    if str(out).strip() in ("", "."):
-        raise ParameterError("--out", "a folder path other than the current folder", str(out))
+    nothing, and again under the folder's lock before writing."""
     out = check_output_path(out, "--out", needed_bytes)
-    if not out.exists():
+    here = Path.cwd()
+    if out.resolve() in (here, *here.parents):
+        raise ParameterError("--out", "a folder path other than the current folder or one "
+                             "above it", str(out))
+    if not out.exists() or not any(out.iterdir()):
         return
-    if not any(out.iterdir()):
-        return
+    owned_files(out)
     try:
-        old = json.loads((out / "summary.json").read_text())["params"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        if (out / MANIFEST).exists():
-            old = None  # a damaged run folder: replace it only when asked to
-        else:
-            raise ParameterError("--out", "a new or empty folder, or a run folder (this one "
-                                 "holds other files)", str(out)) from exc
+        old = read_json(out / "summary.json")["params"]
+    except (OSError, ValueError, KeyError, TypeError):
+        old = None  # a run folder whose summary is not a run's: replace it only when asked
     if params is not None and old != json.loads(json.dumps(params)) and not overwrite:
         raise ParameterError("--out", "a new folder, or a run of the same parameters (this "
                              "one holds another run: --overwrite replaces it)", str(out))
