@@ -41,6 +41,16 @@ def _check_d0(d0: ArrayLike) -> np.ndarray:
     return d0
 
 
+def _check_varies(block: np.ndarray, first: int) -> None:
+    """ParameterError naming ``d0`` if a trace of ``block`` (draws ``first``, ...) is
+    constant: it has no distribution, skewness or spectrum to compare with a theory."""
+    flat = np.flatnonzero(block.min(axis=1) == block.max(axis=1))
+    if flat.size:
+        raise ParameterError("d0", "a separation that varies along the track (draw "
+                             f"{first + flat[0]} is constant, d0 = {block[flat[0], 0]:g}: "
+                             "surfaces that never change the contact height)")
+
+
 def _over_draws(values: ArrayLike) -> dict[str, float]:
     values = np.asarray(values, dtype=float)
     spread = values.std(ddof=1) if values.size > 1 else 0.0
@@ -74,6 +84,7 @@ def moments(d0: ArrayLike) -> dict:
         block = _check_d0(d0[i:i + rows])  # float64, one block at a time
         parts["mean"].append(block.mean(axis=1))
         parts["std"].append(block.std(axis=1))
+        _check_varies(block, i)
         parts["skew"].append(stats.skew(block, axis=1))
     per = {k: np.concatenate(v) for k, v in parts.items()}
     out = {"per_draw": {k: v.tolist() for k, v in per.items()}}

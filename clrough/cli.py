@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -89,6 +91,7 @@ def parse_memory(text: str) -> float:
 
 def _simulate(args):
     from .io import output_lock
+    from .scan.tilt import CENTRE
     from .simulate import Simulation, check_run_folder
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
@@ -100,7 +103,7 @@ def _simulate(args):
     sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
                      scan=args.scan, max_memory=args.max_memory,
                      keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
-                     load_point=args.load_point or (0.5, 0.5))
+                     load_point=args.load_point or CENTRE)
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
@@ -127,15 +130,19 @@ def _simulate(args):
 
 def _scan_measured(args):
     from .io import output_lock
+    from .scan.tilt import CENTRE
     from .measured import scan_measured
     from .simulate import check_run_folder
     from .topography import parse_region
+    if args.load_point is not None and args.slider_dof != "tilt":
+        raise ParameterError("--load-point", "given only with --slider-dof tilt",
+                             ",".join(f"{v:g}" for v in args.load_point))
     check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
     with output_lock(args.out):
         run = scan_measured(
             args.track, args.slider, out=args.out, overwrite=args.overwrite,
             device=args.device, method=args.scan, slider_dof=args.slider_dof,
-            load_point=args.load_point, window=args.window, rq_star=args.rq_star,
+            load_point=args.load_point or CENTRE, window=args.window, rq_star=args.rq_star,
             keep_surfaces=args.save_surfaces, dx=args.dx, unit=args.unit,
             direction=args.direction, level_method=args.level,
             track_region=parse_region(args.track_region, "--track-region"),
@@ -356,8 +363,9 @@ def _add_scan(command: Command) -> None:
                    help="scan method; all exact and identical")
     m.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
                    help="fixed (z only) or tilt (also free to tilt), as for simulate")
-    m.add_argument("--load-point", type=_load_point, default=(0.5, 0.5), metavar="X,Y",
-                   help="with --slider-dof tilt: the load point, fractions of the slider side")
+    m.add_argument("--load-point", type=_load_point, metavar="X,Y",
+                   help="with --slider-dof tilt: the load point, fractions of the slider side "
+                   "(default: its centre, 0.5,0.5)")
     m.add_argument("--save-surfaces", action="store_true",
                    help="also write the scanned heights (slider_0000.npy, track_0000.npy)")
     m.set_defaults(run=_scan_measured)
@@ -456,17 +464,50 @@ def _log_to_stderr(verbosity: int) -> Iterator[None]:
         logger.propagate = saved[1]
 
 
+class _Terminated(Exception):
+    """SIGTERM arrived: unwind (outputs stay whole, the cluster closes) as for Ctrl-C."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+@contextmanager
+def _terminate_on_sigterm() -> Iterator[None]:
+    """While the block runs in the main thread, SIGTERM raises :class:`_Terminated`."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, saved)
+
+
+STOPPED = ("nothing half-written was left; `clrough sweep` resumes a store where it "
+           "stopped")
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
+    """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code:
+    0, 2 for bad input (one line on stderr), 130 after Ctrl-C, 143 after SIGTERM."""
     from .device import NoPlatformError
     args = parser().parse_args(argv)
     args.quiet = getattr(args, "quiet", False)
     with _log_to_stderr(-1 if args.quiet else getattr(args, "verbose", 0)):
         try:
-            return args.run(args) or 0
+            with _terminate_on_sigterm():
+                return args.run(args) or 0
         except (ParameterError, NoPlatformError) as exc:
             print(f"clrough: error: {exc}", file=sys.stderr)
             return 2
+        except KeyboardInterrupt:
+            print(f"clrough: interrupted; {STOPPED}", file=sys.stderr)
+            return 130
+        except _Terminated:
+            print(f"clrough: terminated; {STOPPED}", file=sys.stderr)
+            return 143
 
 
 if __name__ == "__main__":

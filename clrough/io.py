@@ -27,6 +27,7 @@ import os
 import shutil
 import stat
 import tempfile
+import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
@@ -105,6 +106,23 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
     data = np.frombuffer(f.read(count * dtype.itemsize), dtype=dtype, count=count)
     order = "F" if fortran else "C"
     return data.reshape(shape, order=order).copy(order=order)
+
+
+def read_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """{name: array} of the regular ``.npz`` file ``path``, each member through
+    :func:`load_npy` (UnsafeFile for a member that is not a plain ``.npy`` of its size)."""
+    with open_regular(path) as f:
+        try:
+            with zipfile.ZipFile(f) as archive:
+                arrays = {}
+                for info in archive.infolist():
+                    if not info.filename.endswith(".npy"):
+                        raise UnsafeFile(f"{path}: {info.filename} is not an .npy member")
+                    with archive.open(info) as member:
+                        arrays[info.filename[:-4]] = load_npy(member, info.file_size)
+                return arrays
+        except zipfile.BadZipFile as exc:
+            raise UnsafeFile(f"{path}: not an .npz archive ({exc})") from exc
 
 
 def read_npy(path: str | Path) -> np.ndarray:

@@ -38,12 +38,12 @@ from . import __version__
 from .analysis import moments, tilt_summary
 from .case import TILT_FILES
 from .device import Device
-from .errors import ParameterError
+from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan.tilt import CENTRE
 from .simulate import SCHEMA_VERSION, Run, _tilt_outputs
 from .topography import (STEP_RTOL, Region, Source, Topography, as_topography,
-                         check_defined, cut, level,
+                         check_defined, check_rough, cut, level,
                          moments_record, resample, spectral_moments, to_unit)
 
 DIRECTIONS = ("x", "y")
@@ -103,10 +103,15 @@ def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str
     t, s = cut(t, track_region, "track"), cut(s, slider_region, "slider")
     check_defined(t, "track")
     check_defined(s, "slider")
-    t, s = level(t, level_method), level(s, level_method)
+    levelled = level(t, level_method), level(s, level_method)
+    for read, done, name in zip((t, s), levelled, ("track", "slider")):
+        check_rough(read, done, name)
+    t, s = levelled
     steps = {"read": {"track": t.record(), "slider": s.record()},
              "track_region": _list(track_region), "slider_region": _list(slider_region),
              "level": level_method, "resample": resample_method, "direction": direction}
+    if step is not None and resample_method is None:
+        raise ParameterError("--step", "given only with --resample", step)
     if resample_method is not None:
         step = max(t.dx, t.dy, s.dx, s.dy) if step is None else float(step)
         t, s = resample(t, step, resample_method), resample(s, step, resample_method)
@@ -195,6 +200,7 @@ def scan_measured(track: Source, slider: Source, *, out: str | Path | None = Non
     """
     prepared = prepare(track, slider, **options)
     measured = surface_moments(prepared, window)
+    _check_rq_star(rq_star, measured["Rq_star"])
     params = measured_params(prepared, window, slider_dof, load_point, rq_star)
     if out is not None:
         from .simulate import check_run_folder
@@ -217,6 +223,21 @@ def scan_measured(track: Source, slider: Source, *, out: str | Path | None = Non
     if out is not None:
         run.write(out, overwrite)
     return run
+
+
+RQ_STAR_RANGE = 1e6
+"""A given ``rq_star`` is within this factor of the measured Rq* (d0 / rq_star stays a
+finite, meaningful number)."""
+
+
+def _check_rq_star(rq_star: float | None, measured: float) -> None:
+    """Refuse (ParameterError naming ``--rq-star``) a unit of d0 that is not a finite height
+    within ``RQ_STAR_RANGE`` of the measured Rq*."""
+    if rq_star is None:
+        return
+    low, high = measured / RQ_STAR_RANGE, measured * RQ_STAR_RANGE
+    real(rq_star, "--rq-star", f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
+         f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})", lambda v: low <= v <= high)
 
 
 def _run(result, params, measured, prepared, scanner, device, unit, seconds,

@@ -173,7 +173,7 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     """
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss
-    budget = _budget(max_memory)
+    budget = host_budget(max_memory)
     device_budget = _device_budget(max_memory, device)
     if max_memory is not None and budget <= baseline:
         raise ParameterError("--max-memory", f"more than the {baseline} bytes "
@@ -211,7 +211,7 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
                 baseline_bytes=baseline, budget_bytes=budget)
 
 
-def _budget(max_memory: float | None) -> int:
+def host_budget(max_memory: float | None) -> int:
     """The budget in bytes: ``max_memory``, at most the memory available now (its default is
     ``SAFE_FRACTION`` of that)."""
     available = psutil.virtual_memory().available

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .errors import ParameterError
+from .io import read_npy, read_npz, size_text
 
 Region = tuple[int, int, int, int]
 """``(x0, x1, y0, y1)``: grid points of a file, ends exclusive."""
@@ -100,7 +101,9 @@ def as_topography(obj: object, name: str, dx: float | None = None, dy: float | N
     if hasattr(obj, "heights") and hasattr(obj, "physical_sizes"):
         return _from_surface_topography(obj, name, str(getattr(obj, "info", {}).get(
             "source", "SurfaceTopography object")))
-    heights = _heights(np.ma.filled(np.ma.asarray(obj, dtype=float), np.nan), name)
+    masked = np.ma.asarray(obj)
+    _heights(masked.data, name)  # real numbers: complex heights are refused, not cut
+    heights = _heights(np.ma.filled(masked.astype(float), np.nan), name)
     return Topography(heights, *_steps(name, dx, dy), unit or "unit", "array")
 
 
@@ -115,7 +118,7 @@ def read_topography(path: str | Path, name: str, dx: float | None = None,
     suffix = path.suffix.lower()
     try:
         if suffix == ".npy":
-            heights, meta = np.load(path, allow_pickle=False), {}
+            heights, meta = read_npy(path), {}
         elif suffix == ".npz":
             heights, meta = _read_npz(path)
         elif suffix in TEXT_SUFFIXES:
@@ -137,9 +140,10 @@ def read_topography(path: str | Path, name: str, dx: float | None = None,
 
 def _heights(heights: ArrayLike, name: str, source: str = "array") -> np.ndarray:
     heights = np.asarray(heights)
-    if heights.ndim != 2 or min(heights.shape) < 2 or not np.issubdtype(heights.dtype,
-                                                                        np.number):
-        raise ParameterError(name, "a 2-D array of heights z[y, x], at least 2 x 2",
+    real_numbers = (np.issubdtype(heights.dtype, np.integer)
+                    or np.issubdtype(heights.dtype, np.floating))
+    if heights.ndim != 2 or min(heights.shape) < 2 or not real_numbers:
+        raise ParameterError(name, "a 2-D array of real heights z[y, x], at least 2 x 2",
                              f"{source}: shape {heights.shape}, {heights.dtype}")
     return heights.astype(np.float64)
 
@@ -157,11 +161,11 @@ def _steps(name: str, dx: float | None, dy: float | None,
 
 
 def _read_npz(path: Path) -> tuple[np.ndarray, dict]:
-    with np.load(path, allow_pickle=False) as f:
-        key = "heights" if "heights" in f else "z"
-        meta = {k: (str(f[k]) if k == "unit" else float(f[k])) if k in f else None
-                for k in ("dx", "dy", "unit")}
-        return f[key], meta
+    f = read_npz(path)
+    key = "heights" if "heights" in f else "z"
+    meta = {k: (str(f[k]) if k == "unit" else float(f[k])) if k in f else None
+            for k in ("dx", "dy", "unit")}
+    return f[key], meta
 
 
 _HEADER = re.compile(r"#\s*(dx|dy|unit)\s*[=:]\s*(\S+)", re.IGNORECASE)
@@ -192,9 +196,13 @@ def _read_xyz(path: Path) -> tuple[np.ndarray, dict]:
         if not np.allclose(step, step[0], rtol=1e-6, atol=0):
             raise ValueError("coordinates on a regular grid")
         steps.append(float((values[-1] - values[0]) / (len(values) - 1)))
-    heights = np.full((len(axes[1]), len(axes[0])), np.nan)
+    check_fits((len(axes[1]), len(axes[0])))
     ix = np.rint((data[:, 0] - axes[0][0]) / steps[0]).astype(int)
     iy = np.rint((data[:, 1] - axes[1][0]) / steps[1]).astype(int)
+    flat = iy * len(axes[0]) + ix
+    if np.unique(flat).size != flat.size:
+        raise ValueError("each (x, y) point once (a point is repeated)")
+    heights = np.full((len(axes[1]), len(axes[0])), np.nan)
     heights[iy, ix] = data[:, 2]
     return heights, {"dx": steps[0], "dy": steps[1], "unit": _xyz_unit(path)}
 
@@ -206,6 +214,16 @@ def _xyz_unit(path: Path) -> str | None:
             if match and match.group(1).lower() == "unit":
                 return match.group(2)
     return None
+
+
+def check_fits(shape: tuple[int, ...], copies: int = 2) -> None:
+    """ValueError unless ``copies`` float64 grids of ``shape`` fit in the memory budget
+    (``clrough.plan.host_budget``): refused before they are allocated."""
+    from .plan import host_budget
+    need, budget = 8 * copies * math.prod(shape), host_budget(None)
+    if need > budget:
+        raise ValueError(f"a grid that fits in memory: {' x '.join(map(str, shape))} points "
+                         f"need {size_text(need)}, {size_text(budget)} available")
 
 
 def _read_surface_topography(path: Path, name: str) -> Topography:
@@ -282,6 +300,24 @@ def check_defined(topography: Topography, name: str) -> None:
                              f"y {rows.min()}..{rows.max()}")
 
 
+ROUNDING_RMS = 1e-9
+"""A levelled surface whose rms about its mean is at most this fraction of its largest height is flat to
+rounding: its 'roughness' would be float noise (Rq* ~ 1e-14), refused."""
+
+
+def check_rough(read: Topography, levelled: Topography, name: str) -> None:
+    """Refuse (ParameterError naming ``name``) a surface whose levelled heights are flat to
+    rounding about their mean (``ROUNDING_RMS``): a constant surface, or a planar one
+    levelled, has no roughness to scan."""
+    rms = float(np.std(levelled.heights))
+    scale = float(np.abs(read.heights).max())
+    if rms <= ROUNDING_RMS * scale or rms == 0:
+        raise ParameterError(name, "a rough surface (after levelling its rms height is at "
+                             "rounding level: a constant or planar surface)",
+                             f"{read.source}: rms {rms:.3g} of heights up to {scale:.3g} "
+                             f"{read.unit}")
+
+
 def level(topography: Topography, method: str = "plane") -> Topography:
     """Heights from their least-squares polynomial surface: ``plane`` (degree 1: tilt and
     mean), ``mean`` (degree 0), ``quadratic`` (degree 2: also form/curvature), ``none``."""
@@ -316,6 +352,11 @@ def resample(topography: Topography, step: float, method: str = "fourier") -> To
     if not (math.isfinite(step) and step > 0):
         raise ParameterError("--step", "a finite step > 0", step)
     z = topography.heights
+    extent = (z.shape[0] * topography.dy, z.shape[1] * topography.dx)
+    try:  # the heights and scipy's complex spectra of them
+        check_fits(tuple(max(n, round(e / step)) for n, e in zip(z.shape, extent)), copies=6)
+    except ValueError as exc:
+        raise ParameterError("--step", str(exc), step) from None
     for axis, old in ((1, topography.dx), (0, topography.dy)):
         if math.isclose(old, step, rel_tol=STEP_RTOL):
             continue
