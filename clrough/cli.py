@@ -130,7 +130,8 @@ def _scan_measured(args):
         args.track, args.slider, out=args.out, overwrite=args.overwrite, device=args.device,
         method=args.scan, slider_dof=args.slider_dof, load_point=args.load_point,
         window=args.window, rq_star=args.rq_star, keep_surfaces=args.save_surfaces,
-        dx=args.dx, unit=args.unit, direction=args.direction, level_method=args.level,
+        dx=args.dx, unit=args.unit, direction=args.direction, slider_face=args.slider_face,
+        level_method=args.level,
         track_region=parse_region(args.track_region, "--track-region"),
         slider_region=parse_region(args.slider_region, "--slider-region"),
         resample_method=args.resample, step=args.step)
@@ -318,7 +319,8 @@ def _add_scan(command: Command) -> None:
                 ".xyz, or any SurfaceTopography reads); write d0.npy, summary.json")
     m.add_argument("--track", required=True, help="the track's topography file (required)")
     m.add_argument("--slider", required=True, help="the slider's topography file (required; "
-                   "may be the track's file, with --slider-region)")
+                   "may be the track's file, with --track-region and --slider-region "
+                   "disjoint)")
     m.add_argument("--dx", type=float, help="grid step of files that do not state one "
                    "(default: none; such files are then refused)")
     m.add_argument("--unit", help="length unit of such files, heights in the same unit (default: "
@@ -329,6 +331,11 @@ def _add_scan(command: Command) -> None:
                    help="grid points of the slider file used (default: all)")
     m.add_argument("--direction", choices=("x", "y"), default="x",
                    help="sliding direction: the files' x (columns) or y (rows)")
+    m.add_argument("--slider-face", default="up", metavar="{up,down}",
+                   help="up: the slider file was measured face-up, and is turned over onto "
+                   "the track about the sliding axis x (after --direction): z_slider(x, y) = "
+                   "-h(x, -y); down: its heights are already its face as seen from the track "
+                   "(as simulate's slider), used as they are")
     m.add_argument("--level", choices=("plane", "mean", "quadratic", "none"), default="plane",
                    help="levelling of each surface: least-squares plane, mean, quadratic, none")
     m.add_argument("--resample", choices=("fourier", "linear"),

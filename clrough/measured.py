@@ -10,7 +10,14 @@ SurfaceTopography object) into the heights that are scanned, in this order:
    mean planes, as the convention says);
 5. resample both to one step when asked (``resample``, ``step``; default step the coarser
    of the two) — steps that differ, or ``dx != dy``, are refused otherwise;
-6. orient: ``direction = "y"`` slides along the file's y (both transposed).
+6. orient: ``direction = "y"`` slides along the file's y (both transposed);
+7. turn the slider over onto the track (``slider_face = "up"``, the default: the file holds
+   its face measured face-up, so seen from the track its heights are ``-h(x, -y)``, turned
+   about its centre line along the sliding axis x; ``"down"``: the heights are already its
+   face as seen from the track, used as they are).
+
+A slider and a track cut from one surface (the same file, or equal arrays) must not overlap:
+the slider would meet its own copy (:func:`check_distinct`).
 
 :func:`scan_measured` then scans them exactly (:mod:`clrough.scan`) and returns a
 :class:`clrough.simulate.Run` whose folder ``analyze`` reads as any other: d0.npy is
@@ -47,6 +54,9 @@ from .topography import (STEP_RTOL, Region, Source, Topography, as_topography,
                          moments_record, resample, spectral_moments, to_unit)
 
 DIRECTIONS = ("x", "y")
+SLIDER_FACES = ("up", "down")
+"""How the slider's heights were measured: face-up (turned over onto the track here) or
+already as seen from the track."""
 MIN_POSITIONS = 32
 """Fewest slider positions accepted: the analysis needs a trace to take a spectrum of."""
 KS_CAP = 0.2
@@ -71,10 +81,11 @@ class Prepared:
 
 def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str | None = None,
             track_region: Region | None = None, slider_region: Region | None = None,
-            direction: str = "x",
+            direction: str = "x", slider_face: str = "up",
             level_method: str = "plane", resample_method: str | None = None,
             step: float | None = None) -> Prepared:
-    """Both surfaces read, cut, checked, levelled, resampled and oriented (module docstring).
+    """Both surfaces read, cut, checked, levelled, resampled, oriented and the slider turned
+    over onto the track (module docstring).
 
     Parameters
     ----------
@@ -89,6 +100,14 @@ def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str
         Grid points of each input used (ends exclusive); default all.
     direction : {"x", "y"}
         The sliding direction, along the inputs' x (axis 1) or y (axis 0).
+    slider_face : {"up", "down"}
+        ``"up"`` (default): the slider's heights ``h`` were measured face-up, as a surface
+        lies on a profilometer; it is turned over onto the track about the sliding axis x
+        (its centre line along x, so it covers the same track rows): the heights scanned
+        are ``z_slider(x, y) = -h(x, -y)``, rows across the sliding direction in reverse
+        order and negated, after levelling, resampling and orienting. ``"down"``: the
+        heights are already the slider's face as seen from the track (``z_slider = h``,
+        as ``simulate``'s slider).
     level_method : {"plane", "mean", "quadratic", "none"}
         :func:`clrough.topography.level`, each surface on its own.
     resample_method : {"fourier", "linear"}, optional
@@ -98,15 +117,21 @@ def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str
     """
     if direction not in DIRECTIONS:
         raise ParameterError("--direction", "x or y", direction)
+    if slider_face not in SLIDER_FACES:
+        raise ParameterError("--slider-face", "up (measured face-up: turned over onto the "
+                             "track) or down (already facing the track)", slider_face)
     t = as_topography(track, "track", dx, None, unit)
     s = to_unit(as_topography(slider, "slider", dx, None, unit), t.unit, "slider")
-    t, s = cut(t, track_region, "track"), cut(s, slider_region, "slider")
+    cut_t, cut_s = cut(t, track_region, "track"), cut(s, slider_region, "slider")
+    check_distinct(t, s, track_region, slider_region)
+    t, s = cut_t, cut_s
     check_defined(t, "track")
     check_defined(s, "slider")
     t, s = level(t, level_method), level(s, level_method)
     steps = {"read": {"track": t.record(), "slider": s.record()},
              "track_region": _list(track_region), "slider_region": _list(slider_region),
-             "level": level_method, "resample": resample_method, "direction": direction}
+             "level": level_method, "resample": resample_method, "direction": direction,
+             "slider_face": slider_face}
     if resample_method is not None:
         step = max(t.dx, t.dy, s.dx, s.dy) if step is None else float(step)
         t, s = resample(t, step, resample_method), resample(s, step, resample_method)
@@ -115,7 +140,40 @@ def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str
     if direction == "y":
         t, s = (replace(v, heights=v.heights.T, dx=v.dy, dy=v.dx) for v in (t, s))
     _check_shapes(t, s)
+    if slider_face == "up":
+        s = turn_over(s)
     return Prepared(t, s, steps)
+
+
+def turn_over(slider: Topography) -> Topography:
+    """A face-up slider turned over onto the track about the sliding axis x: heights
+    ``-h(x, -y)`` (rows ``[y, x]`` in reverse order, negated), about its centre line along x,
+    so that it covers the same rows of the track. Exact (no rounding)."""
+    return replace(slider, heights=-slider.heights[::-1, :])
+
+
+def check_distinct(track: Topography, slider: Topography, track_region: Region | None,
+                   slider_region: Region | None) -> None:
+    """Refuse (ParameterError naming ``--slider-region``) a slider whose region overlaps the
+    track's region of the same surface: a slider cut from the track's own points meets its
+    own copy (face down: d0 = 0 at the aligned position). The same surface: equal heights
+    and shape (one file given twice, one array, or a copy of it); ``None`` regions are
+    the whole surface. Disjoint regions of one file are accepted."""
+    if track.shape != slider.shape or not np.array_equal(track.heights, slider.heights,
+                                                         equal_nan=True):
+        return
+    ny, nx = track.shape
+    (tx0, tx1, ty0, ty1), (sx0, sx1, sy0, sy1) = (
+        (0, nx, 0, ny) if r is None else r for r in (track_region, slider_region))
+    if max(tx0, sx0) < min(tx1, sx1) and max(ty0, sy0) < min(ty1, sy1):
+        raise ParameterError("--slider-region", f"disjoint from --track-region "
+                             f"({_text(track_region)}) when the slider and the track are one "
+                             f"surface ({track.source}): the slider would meet its own copy",
+                             _text(slider_region))
+
+
+def _text(region: Region | None) -> str:
+    return "all" if region is None else "{}:{},{}:{}".format(*region)
 
 
 def _list(region) -> list | None:
@@ -186,12 +244,16 @@ def scan_measured(track: Source, slider: Source, *, out: str | Path | None = Non
                   keep_surfaces: bool = False, **options: object) -> Run:
     """d0 of a given track and slider: a :class:`clrough.simulate.Run` of one draw.
 
-    ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, level_method,
-    resample_method, step) as :func:`prepare`; ``window`` for the moments
-    (:func:`surface_moments`). ``rq_star`` (the surfaces' unit) replaces the measured Rq*
-    as the unit of d0.npy (e.g. ``sqrt(2) Rq`` of a model, to compare with ``simulate`` bit
-    for bit). ``out``: also write the run folder there (checked before the scan).
-    ``slider_dof``, ``load_point``: the tilting slider, as in ``simulate``.
+    ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, slider_face,
+    level_method, resample_method, step) as :func:`prepare`: by default (``slider_face =
+    "up"``) the slider is turned over about the sliding axis x, ``z_slider(x, y) = -h(x, -y)``;
+    ``slider_face="down"`` scans its heights as given (as ``simulate``'s slider, already seen
+    from the track). ``window`` for the moments (:func:`surface_moments`). ``rq_star`` (the
+    surfaces' unit) replaces the measured Rq* as the unit of d0.npy (e.g. ``sqrt(2) Rq`` of a
+    model, to compare with ``simulate`` bit for bit). ``out``: also write the run folder there
+    (checked before the scan). ``slider_dof``, ``load_point``: the tilting slider, as in
+    ``simulate``. Contact indices, the load point and the supports refer to the slider as
+    scanned: turned over, its row ``j`` is the input's row ``ny - 1 - j``.
     """
     prepared = prepare(track, slider, **options)
     measured = surface_moments(prepared, window)

@@ -1,5 +1,7 @@
-"""Given (measured) topographies: formats, levelling, resampling, moments, bad input, and the
-sliding separation of a synthetic surface read back from a file, bit for bit as simulate."""
+"""Given (measured) topographies: formats, levelling, resampling, moments, bad input, the
+sliding separation of a synthetic surface read back from a file, bit for bit as simulate
+(whose slider is already seen from the track: ``slider_face="down"``), and the face-up
+slider turned over onto the track (the default)."""
 
 from __future__ import annotations
 
@@ -67,8 +69,8 @@ def test_file_scans_to_simulate_bit_for_bit(sim, tmp_path, suffix):
     step = ["--dx", repr(dx), "--unit", "um"] if suffix == ".npy" else []
     target = tmp_path / "scan"
     assert main(["-q", "scan", "--track", str(files[0]), "--slider", str(files[1]), *step,
-                 "--level", "none", "--rq-star", repr(_rq_star(summary)),
-                 "--out", str(target)]) == 0
+                 "--slider-face", "down", "--level", "none",
+                 "--rq-star", repr(_rq_star(summary)), "--out", str(target)]) == 0
     case, reference = Case.read(target), Case.read(out)
     assert np.array_equal(case.d0, reference.d0)
     assert np.array_equal(case.contacts, reference.contacts)
@@ -81,7 +83,7 @@ def test_x3p_in_metres_agrees(sim, tmp_path):
     out, summary, track, slider = sim
     dx = summary["grid"]["dx"]
     files = [_write(tmp_path / f"{n}.x3p", z, dx) for n, z in (("t", track), ("s", slider))]
-    run = scan_measured(*files, level_method="none")
+    run = scan_measured(*files, level_method="none", slider_face="down")
     assert run.summary["measured"]["unit"] == "m"
     reference = Case.read(out).d0 * np.float32(_rq_star(summary))
     physical = run.d0 * run.summary["measured"]["d0_unit"] * 1e6
@@ -92,17 +94,16 @@ def test_python_api_arrays_objects_and_direction(sim):
     out, summary, track, slider = sim
     dx, rq = summary["grid"]["dx"], _rq_star(summary)
     reference = Case.read(out).d0
-    run = scan_measured(track, slider, dx=dx, unit="um", level_method="none", rq_star=rq)
+    down = {"slider_face": "down", "level_method": "none", "rq_star": rq}
+    run = scan_measured(track, slider, dx=dx, unit="um", **down)
     assert np.array_equal(run.d0, reference)
-    run = scan_measured(track.T, slider.T, dx=dx, direction="y", level_method="none",
-                        rq_star=rq)
+    run = scan_measured(track.T, slider.T, dx=dx, direction="y", **down)
     assert np.array_equal(run.d0, reference)
     st = pytest.importorskip("SurfaceTopography")
     objects = [st.Topography(z.astype(float).T, physical_sizes=(z.shape[1] * dx,
                                                                 z.shape[0] * dx), unit="um")
                for z in (track, slider)]
-    assert np.array_equal(scan_measured(*objects, level_method="none", rq_star=rq).d0,
-                          reference)
+    assert np.array_equal(scan_measured(*objects, **down).d0, reference)
 
 
 def test_analyze_and_tilt_on_measured(sim, tmp_path):
@@ -205,7 +206,7 @@ def _bad_inputs(tmp_path, track, slider):
         "--resample": ["--track", t, "--slider", str(tmp_path / "s2.npz"), "--dx", "0.1"],
         "--slider-region": ["--track", s, "--slider", t, "--dx", "0.1"],
         "track": ["--track", t, "--slider", t, "--dx", "0.1", "--track-region", "0:100,0:90",
-                  "--slider-region", "0:90,0:90"],
+                  "--slider-region", "200:290,0:90"],
         "track ": ["--track", str(tmp_path / "holes.npy"), "--slider", s, "--dx", "0.1"],
         "slider": ["--track", t, "--slider", str(tmp_path / "junk.txt"), "--dx", "0.1"],
         "slider ": ["--track", t, "--slider", str(tmp_path / "junk.sur"), "--dx", "0.1"],
