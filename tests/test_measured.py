@@ -239,3 +239,135 @@ def test_bad_input_python(sim):
         read_topography("/nonexistent.npy", "slider", dx=1.0)
     # a masked region cut away is fine: undefined points outside the region are not used
     prepare(track, bad, dx=0.1, slider_region=(1, 90, 1, 90), track_region=(0, 450, 1, 90))
+
+
+# --- the slider's face: measured face-up, turned over onto the track ------------------------
+
+FACE_DRAWS = 16
+
+
+@pytest.fixture(scope="module")
+def draws():
+    """``FACE_DRAWS`` independent Gaussian (slider, track) pairs of clrough's generator
+    (alpha = 3.2, b = 0.46, L_tilde = 8: slider 90 x 90, track 21 sliders long, 1801
+    positions), float64, and their step."""
+    model = Model.from_dimensionless(3.2, 0.46, 8, track_factor=21)
+    run = simulate(model, draws=FACE_DRAWS, seed=11, keep_surfaces=True)
+    return [(s.astype(float), t.astype(float)) for s, t in run.surfaces], model.grid.dx
+
+
+def _d0(pairs, dx, face, device, **options):
+    """The d0 trace (units of Rq*) of each (slider, track) pair scanned with ``face``."""
+    return [scan_measured(t, s, dx=dx, slider_face=face, device=device, **options).d0[0]
+            for s, t in pairs]
+
+
+def _stats(traces):
+    """``(draws, 3)``: mean, std and skewness of each trace."""
+    from scipy import stats
+    return np.array([[d.mean(), d.std(), stats.skew(d)] for d in traces])
+
+
+def test_turning_a_gaussian_slider_over_keeps_the_d0_statistics(draws, device):
+    """Of an isotropic Gaussian surface, -h(x, -y) has the law of h: turned over or not, d0
+    has the same statistics, though each draw's d0 differs. Sampling error: the positions of
+    one trace are correlated (over ~lambda0), so it is taken from the spread over draws, each
+    its own slider and track: the paired differences up - down of each statistic have mean
+    0 and standard error sd/sqrt(16). |mean| < 4 standard errors (Student's t with 15
+    degrees of freedom passes 4 with probability 1.2e-3)."""
+    pairs, dx = draws
+    up, down = (_stats(_d0(pairs, dx, face, device)) for face in ("up", "down"))
+    diff = up - down
+    se = diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
+    assert np.all(se > 0)  # the turn changed every statistic's values
+    assert np.all(np.abs(diff.mean(axis=0)) < 4 * se), (diff.mean(axis=0), se)
+    assert se[0] < 0.05  # resolving a shift of the mean d0 of 0.2 Rq*
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss:RuntimeWarning")  # skew of a constant d0
+def test_turning_a_plateau_slider_over_meets_plateau_to_plateau(draws, device):
+    """Both surfaces clipped at +0.5 Rq (plateau-honed-like: flat peaks, deep valleys), mean
+    levelled (the plateaus stay flat). Turned over (up), the slider's plateaus face the
+    track's: d0 is the sum of the two plateau heights at every position (to float32
+    rounding), std 0. As given (down), its valleys face the track: d0 is higher and
+    fluctuates; both differences are many times their sampling error (the spread over the
+    16 draws over sqrt(16))."""
+    pairs, dx = draws
+    clipped = [tuple(np.minimum(z, 0.5 * z.std()) for z in pair) for pair in pairs]
+    up = _d0(clipped, dx, "up", device, level_method="mean", rq_star=1.0)
+    for (s, t), d0 in zip(clipped, up):
+        plateaus = (t.max() - t.mean()) + (s.max() - s.mean())
+        assert np.allclose(d0, plateaus, rtol=1e-6, atol=0)
+    down = _stats(_d0(clipped, dx, "down", device, level_method="mean", rq_star=1.0))
+    mean_shift = down[:, 0] - _stats(up)[:, 0]
+    for values in (mean_shift, down[:, 1]):  # the mean's shift, down's std (up's is 0)
+        assert values.mean() > 10 * values.std(ddof=1) / math.sqrt(len(values)), values
+
+
+def test_face_up_is_face_down_of_the_turned_array(draws, device, tmp_path):
+    """``up`` scans exactly ``-h[::-1, :]`` (rows across the sliding direction reversed,
+    negated): bit for bit the run of ``down`` on that array. Sliding along the file's y the
+    turn is about y: ``-h[:, ::-1]`` of the file, the same d0. (Levelling none: levelling
+    the turned array would round differently.) Up and down of one input are two runs."""
+    (s, t), dx = draws[0][0], draws[1]
+    options = {"dx": dx, "level_method": "none", "device": device}
+    up = scan_measured(t, s, out=tmp_path / "up", **options)
+    turned = scan_measured(t, -s[::-1, :], slider_face="down", **options)
+    along_y = scan_measured(t.T, s.T, direction="y", **options)
+    along_y_turned = scan_measured(t.T, -s.T[:, ::-1], direction="y", slider_face="down",
+                                   **options)
+    for run in (turned, along_y, along_y_turned):
+        assert np.array_equal(run.d0, up.d0) and np.array_equal(run.contacts, up.contacts)
+        assert run.summary["measured"] == up.summary["measured"]
+    assert up.summary["params"]["slider_face"] == "up"
+    assert turned.summary["params"]["slider_face"] == "down"
+    with pytest.raises(ParameterError, match="--out.*another run"):
+        scan_measured(t, s, out=tmp_path / "up", slider_face="down", **options)
+
+
+@pytest.mark.parametrize("face", ["sideways", "", "UP", "up,down"])
+def test_bad_slider_face_exits_2_and_writes_nothing(sim, tmp_path, capsys, face):
+    _, _, track, slider = sim
+    np.save(tmp_path / "t.npy", track)
+    np.save(tmp_path / "s.npy", slider)
+    out = tmp_path / "out"
+    assert main(["scan", "--track", str(tmp_path / "t.npy"), "--slider",
+                 str(tmp_path / "s.npy"), "--dx", "0.1", "--slider-face", face,
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith(f"clrough: error: invalid --slider-face={face!r}: must be up ")
+    assert "or down" in err and not out.exists()
+    with pytest.raises(ParameterError, match="--slider-face"):  # before any file is read
+        prepare("/nonexistent.npy", "/nonexistent.npy", slider_face=face)
+
+
+@pytest.mark.parametrize("regions", [
+    [], ["--slider-region", "0:90,0:90"],
+    ["--track-region", "0:300,0:90", "--slider-region", "250:340,0:90"]])
+def test_a_slider_overlapping_its_track_is_refused(sim, tmp_path, capsys, regions):
+    """A slider cut from the track's own points would meet its own copy (face down: d0 = 0
+    at the aligned position): refused, whichever face, in one line."""
+    _, _, track, _ = sim
+    np.save(tmp_path / "t.npy", track)
+    t, out = str(tmp_path / "t.npy"), tmp_path / "out"
+    for face in ("up", "down"):
+        assert main(["scan", "--track", t, "--slider", t, "--dx", "0.1", *regions,
+                     "--slider-face", face, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "invalid --slider-region=" in err, err
+        assert "disjoint from --track-region" in err and not out.exists()
+
+
+def test_disjoint_regions_of_one_surface_are_accepted(sim, tmp_path):
+    _, _, track, _ = sim
+    np.save(tmp_path / "t.npy", track)
+    t, out = str(tmp_path / "t.npy"), tmp_path / "out"
+    assert main(["-q", "scan", "--track", t, "--slider", t, "--dx", "0.1",
+                 "--track-region", "0:300,0:90", "--slider-region", "300:390,0:90",
+                 "--out", str(out)]) == 0
+    assert Case.read(out).d0.shape == (1, 300 - 90 + 1)
+    prepare(track, track, dx=0.1, track_region=(0, 450, 0, 45), slider_region=(0, 90, 45, 90))
+    for other in (track, track.copy()):  # one array, or an equal copy: one surface
+        with pytest.raises(ParameterError, match="--slider-region='0:90,0:90'"):
+            prepare(track, other, dx=0.1, slider_region=(0, 90, 0, 90))
