@@ -2,11 +2,16 @@
 
 1. A synthetic Gaussian pair (alpha = 3.2, b = 0.46, L_tilde = 16, seed 0) written as
    SurfaceTopography NetCDF files in micrometres, read back by ``clrough scan`` and scanned:
-   d0 equal to ``simulate``'s bit for bit (``--level none --rq-star sqrt(2) Rq``).
+   d0 equal to ``simulate``'s bit for bit (``--slider-face down --level none --rq-star
+   sqrt(2) Rq``: simulate's slider is already seen from the track).
 2. The same pair, on a long track, with its measured moments (default levelling and
-   Rq*): the Gaussian theories against it.
-3. The pair clipped like a plateau-honed surface (heights above +0.5 Rq cut to +0.5 Rq,
-   both surfaces): the theories, from the clipped surfaces' own moments, against it.
+   Rq*, the slider file taken as measured face-up and turned over, the default): the
+   Gaussian theories against it; then with ``--slider-face down`` (another draw of the
+   same law).
+3. The pair clipped like a plateau-honed surface measured face-up (heights above +0.5 Rq
+   cut to +0.5 Rq, both surfaces), the slider turned over (the default): the theories,
+   from the clipped surfaces' own moments, against it; then the same files with
+   ``--slider-face down`` (the slider's valleys facing the track), for comparison.
 """
 
 from __future__ import annotations
@@ -72,7 +77,8 @@ def main_example(root: Path) -> dict:
     files = [write_nc(root / f"{n}.nc", z, dx) for n, z in (("track", track),
                                                              ("slider", slider))]
     rq_star = math.sqrt(2.0) * model.Rq
-    scan(root / "scan-bitwise", *files, "--level", "none", "--rq-star", repr(float(rq_star)))
+    scan(root / "scan-bitwise", *files, "--slider-face", "down", "--level", "none",
+         "--rq-star", repr(float(rq_star)))
     a, b = Case.read(root / "simulate"), Case.read(root / "scan-bitwise")
     same = bool(np.array_equal(a.d0, b.d0) and np.array_equal(a.contacts, b.contacts))
     record["bit_for_bit"] = {"positions": int(a.d0.shape[1]), "identical": same,
@@ -89,12 +95,19 @@ def main_example(root: Path) -> dict:
     result = scan(root / "gauss", *gauss)
     record["gaussian"] = describe("Gaussian (measured moments)", result,
                                   Case.read(root / "gauss"), track)
+    result = scan(root / "gauss-down", *gauss, "--slider-face", "down")
+    record["gaussian_face_down"] = describe("Gaussian, --slider-face down", result,
+                                            Case.read(root / "gauss-down"), track)
     clipped = [np.minimum(z, CLIP * z.std()) for z in (track, slider)]
     honed = [write_nc(root / f"{n}-clipped.nc", z, dx) for n, z in zip(("track", "slider"),
                                                                        clipped)]
     result = scan(root / "clipped", *honed)
-    record["clipped"] = describe(f"clipped at +{CLIP} Rq (plateau-honed-like)", result,
-                                 Case.read(root / "clipped"), clipped[0])
+    record["clipped"] = describe(f"clipped at +{CLIP} Rq (plateau-honed-like), slider "
+                                 "turned over", result, Case.read(root / "clipped"), clipped[0])
+    result = scan(root / "clipped-down", *honed, "--slider-face", "down")
+    record["clipped_face_down"] = describe(f"clipped at +{CLIP} Rq, --slider-face down",
+                                           result, Case.read(root / "clipped-down"),
+                                           clipped[0])
     (root / "example.json").write_text(json.dumps(record, indent=2) + "\n")
     return record
 
