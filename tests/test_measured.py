@@ -286,22 +286,27 @@ def test_turning_a_gaussian_slider_over_keeps_the_d0_statistics(draws, device):
 
 @pytest.mark.filterwarnings("ignore:Precision loss:RuntimeWarning")  # skew of a constant d0
 def test_turning_a_plateau_slider_over_meets_plateau_to_plateau(draws, device):
-    """Both surfaces clipped at +0.5 Rq (plateau-honed-like: flat peaks, deep valleys), mean
-    levelled (the plateaus stay flat). Turned over (up), the slider's plateaus face the
-    track's: d0 is the sum of the two plateau heights at every position (to float32
-    rounding), std 0. As given (down), its valleys face the track: d0 is higher and
-    fluctuates; both differences are many times their sampling error (the spread over the
-    16 draws over sqrt(16))."""
+    """Both surfaces clipped at +0.5 Rq (plateau-honed-like: flat peaks, deep valleys), plane
+    levelled. Turned over (up), the slider's plateaus face the track's: d0 stays near the
+    sum of the two plateau heights, its std a small fraction of the face-down one (only the
+    levelling's tilt of each plateau moves it, by up to 10 %). As given (down), its valleys face the track:
+    d0 is higher and fluctuates; both differences are many times their sampling error (the
+    spread over the 16 draws over sqrt(16)). Mean levelling keeps the plateaus flat: d0 is
+    then constant, which the scan refuses in one line (nothing to analyse)."""
     pairs, dx = draws
     clipped = [tuple(np.minimum(z, 0.5 * z.std()) for z in pair) for pair in pairs]
-    up = _d0(clipped, dx, "up", device, level_method="mean", rq_star=1.0)
-    for (s, t), d0 in zip(clipped, up):
-        plateaus = (t.max() - t.mean()) + (s.max() - s.mean())
-        assert np.allclose(d0, plateaus, rtol=1e-6, atol=0)
-    down = _stats(_d0(clipped, dx, "down", device, level_method="mean", rq_star=1.0))
-    mean_shift = down[:, 0] - _stats(up)[:, 0]
-    for values in (mean_shift, down[:, 1]):  # the mean's shift, down's std (up's is 0)
-        assert values.mean() > 10 * values.std(ddof=1) / math.sqrt(len(values)), values
+    up = _stats(_d0(clipped, dx, "up", device, level_method="plane", rq_star=1.0))
+    down = _stats(_d0(clipped, dx, "down", device, level_method="plane", rq_star=1.0))
+    assert up[:, 1].mean() < 0.1 * down[:, 1].mean()
+    mean_shift = down[:, 0] - up[:, 0]
+    for values in (mean_shift, down[:, 1] - up[:, 1]):  # t > 6: chance ~1e-5 at 15 dof
+        assert values.mean() > 6 * values.std(ddof=1) / math.sqrt(len(values)), values
+    (s, t), = clipped[:1]
+    with pytest.raises(ParameterError, match="d0.*constant") as refusal:
+        _d0(clipped[:1], dx, "up", device, level_method="mean", rq_star=1.0)
+    constant = float(str(refusal.value).split("d0 = ")[1].split(":")[0])
+    plateaus = (t.max() - t.mean()) + (s.max() - s.mean())
+    assert abs(constant - plateaus) < 1e-5 * plateaus  # shown to 6 digits
 
 
 def test_face_up_is_face_down_of_the_turned_array(draws, device, tmp_path):
