@@ -220,17 +220,29 @@ def _collect(args):
 
 
 def _figures(args):
+    from .device import Device
     from .figures import make_figures
+    from .figures.save import check_formats
+    from .io import WriteError, check_replaceable, new_folder, output_lock
     from .report import write_report
     from .results import load_cases, store_case
+    formats = check_formats([f.strip() for f in args.format.split(",") if f.strip()])
+    out = check_replaceable(args.out)  # all refusals before the first figure is drawn
+    device = Device(args.device)  # Fig. 3's topographies: a bad device is refused now
     cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
-    formats = [f.strip() for f in args.format.split(",") if f.strip()]
-    results = make_figures(cases, args.out, formats=formats, device=args.device,
-                           progress=not args.quiet)
+    with output_lock(out):  # the whole set or none: drawn aside, swapped in at the end
+        check_replaceable(out)
+        try:
+            with new_folder(out) as tmp:
+                results = make_figures(cases, tmp, formats=formats, device=device,
+                                       progress=not args.quiet)
+                write_report(cases, results, tmp)
+        except OSError as exc:
+            raise WriteError(out, exc) from exc
     for name, result in results.items():
         if isinstance(result, dict):
             log.warning("%s: not drawn: %s", name, result["missing"])
-    print(f"wrote {write_report(cases, results, args.out)}")
+    print(f"wrote {out / 'report.html'}")
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):

@@ -74,10 +74,10 @@ def export(path: str | Path, out: str | Path,
     Written under a temporary name and renamed when complete.
     """
     from .case import Case
+    from .io import WriteError, check_output_file
     from .results import store_case
-    path, out = Path(path), Path(out)
-    if out.suffix != ".nc":
-        raise ParameterError("--out", "a file name ending in .nc", str(out))
+    path = Path(path)
+    out = check_output_file(out, "--out", ".nc")
     if (path / "draws").is_dir():
         found = store_case(path, case)
     else:
@@ -85,11 +85,14 @@ def export(path: str | Path, out: str | Path,
             raise ParameterError("--case", "given only for a campaign store", case)
         found = Case.read(path)
     dataset = to_dataset(found)
+    check_output_file(out, "--out", ".nc", needed_bytes=2 * dataset.nbytes)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:
         dataset.to_netcdf(tmp)
         os.replace(tmp, out)
+    except OSError as exc:
+        raise WriteError(out, exc) from exc
     finally:
         tmp.unlink(missing_ok=True)
     return out

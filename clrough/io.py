@@ -201,7 +201,33 @@ def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int =
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise ParameterError(name, "a folder (this is a file)", text)
-    where = path if inside and path.is_dir() else path.parent
+    _check_writable(path, name, needed_bytes, path if inside and path.is_dir() else path.parent)
+    return path
+
+
+def check_output_file(path: str | Path, name: str = "--out", suffix: str = "",
+                      needed_bytes: int = 0) -> Path:
+    """``path`` as a Path if a file can be written there whole (:func:`write_bytes`'s
+    temporary name, then the rename), else a ParameterError naming ``name``: a name ending
+    in ``suffix``, not a folder nor a special file, under a folder where files can be made,
+    with ``needed_bytes`` free. An existing regular file is replaced. Nothing is left
+    behind."""
+    text = str(path)
+    path = Path(text)
+    if not text.strip() or not path.name.endswith(suffix) or path.name == suffix:
+        raise ParameterError(name, f"a file name ending in {suffix}" if suffix
+                             else "a file name", text)
+    if path.is_dir() or (os.path.lexists(path) and not path.is_file()):
+        raise ParameterError(name, "a file (this is a folder or a special file)", text)
+    _check_writable(path, name, needed_bytes, path.parent)
+    return path
+
+
+def _check_writable(path: Path, name: str, needed_bytes: int, where: Path) -> None:
+    """ParameterError naming ``name`` unless the nearest existing folder of ``where`` takes
+    a probe folder (made and removed), every name of ``path`` leaves room for clrough's
+    temporary names, and ``needed_bytes`` are free there."""
+    text = str(path)
     while not where.exists() and where != where.parent:
         where = where.parent
     if not where.is_dir():
@@ -221,6 +247,20 @@ def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int =
             raise ParameterError(name, f"on a file system with room for the output: "
                                  f"{size_text(needed_bytes)} needed, {size_text(free)} free "
                                  f"under {where}", text)
+
+
+def check_replaceable(path: str | Path, name: str = "--out", needed_bytes: int = 0) -> Path:
+    """``path`` as a Path if a folder written whole (:func:`write_folder`,
+    :func:`new_folder`) may take its place, else a ParameterError naming ``name``: a path
+    :func:`check_output_path` accepts, not the current folder or one above it, and new,
+    empty, or a folder clrough wrote, unchanged (:func:`owned_files`)."""
+    path = check_output_path(path, name, needed_bytes)
+    here = Path.cwd()
+    if path.resolve() in (here, *here.parents):
+        raise ParameterError(name, "a folder path other than the current folder or one "
+                             "above it", str(path))
+    if path.exists() and any(path.iterdir()):
+        owned_files(path, name)
     return path
 
 
@@ -265,6 +305,17 @@ def write_folder(path: str | Path, files: Mapping[str, Any]) -> None:
 
 
 def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
+    with new_folder(path) as tmp:
+        for name, content in files.items():
+            _write_file(tmp / name, content)
+
+
+@contextlib.contextmanager
+def new_folder(path: str | Path) -> Iterator[Path]:
+    """A temporary folder beside ``path`` to fill with regular files; when the block ends
+    without error, their manifest is written and the folder replaces ``path`` whole (as
+    :func:`write_folder`, whose caller's duties are the same); on error it is removed."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     for leftover in [*path.parent.glob(f".{path.name}.tmp-*"),
                      *path.parent.glob(f".{path.name}.old-*")]:
@@ -272,9 +323,9 @@ def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
     old = tmp.with_name(tmp.name.replace(".tmp-", ".old-"))
     try:
-        for name, content in files.items():
-            _write_file(tmp / name, content)
-        write_bytes(tmp / MANIFEST, json_bytes(_manifest(tmp, files)))
+        yield tmp
+        names = sorted(entry.name for entry in os.scandir(tmp))
+        write_bytes(tmp / MANIFEST, json_bytes(_manifest(tmp, names)))
         if path.exists():
             os.rename(path, old)
         try:
@@ -287,8 +338,9 @@ def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
         if old.exists():
             _remove_owned(old)
     finally:
-        if tmp.exists():  # ours, made above: only what we wrote in it
-            _remove_files(tmp, [*files, MANIFEST])
+        if tmp.exists():  # ours, made above: only the regular files in it
+            _remove_files(tmp, [e.name for e in os.scandir(tmp)
+                                if e.is_file(follow_symlinks=False)])
 
 
 def add_to_folder(path: str | Path, name: str, content: Any) -> None:
@@ -372,7 +424,7 @@ def owned_files(path: str | Path, name: str = "--out") -> dict[str, str]:
     try:
         files = manifest_files(path)
     except ParameterError as exc:
-        raise ParameterError(name, f"a new or empty folder, or a run folder clrough wrote "
+        raise ParameterError(name, f"a new or empty folder, or a folder clrough wrote "
                              f"({exc.allowed.split('(', 1)[-1].rstrip(')')})", str(path)) \
             from None
     for entry in os.scandir(path):
@@ -386,7 +438,7 @@ def owned_files(path: str | Path, name: str = "--out") -> dict[str, str]:
         elif _sha256(entry.path) != files[entry.name]:
             why = f"{entry.name} was changed since clrough wrote it"
         if why:
-            raise ParameterError(name, "a new or empty folder, or a run folder clrough "
+            raise ParameterError(name, "a new or empty folder, or a folder clrough "
                                  f"wrote, unchanged ({why})", str(path))
     return files
 

@@ -14,7 +14,7 @@ from .analysis import analyze, analyze_tilt
 from .case import MOMENTS, Case
 from .errors import ParameterError
 from .evt import OrderStatistic, format_table, predictions, tilt_prediction
-from .io import add_to_folder, output_lock, save_json, write_bytes
+from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import cases
 
 
@@ -40,7 +40,8 @@ def store_case(path: str | Path, key: tuple[float, float, float] | None = None) 
     listed = "; ".join("{:g},{:g},{:g}".format(*c.key) for c in sorted(found, key=_key))
     if key is None:
         if len(found) != 1:
-            raise ParameterError("--case", f"one of the store's cases ALPHA,B,L: {listed}")
+            raise ParameterError("--case", f"given, ALPHA,B,L: the store holds {len(found)} "
+                                 f"cases ({listed})")
         return found[0]
     hits = [c for c in found if np.allclose(c.key, key, rtol=1e-9, atol=0)]
     if len(hits) != 1:
@@ -110,9 +111,10 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None)
     """
     path = Path(path)
     if (path / "draws").is_dir():
+        folder = check_output_path(path / "analysis", "DIR")  # before the analysis
         case = store_case(path, key)
-        target = path / "analysis" / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
-        target.parent.mkdir(exist_ok=True)
+        target = folder / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
+        folder.mkdir(exist_ok=True)
         result = analyze_case(case)
         save_json(target, result)
         return {**result, "written_to": str(target)}

@@ -31,7 +31,7 @@ from .analysis import moments, tilt_summary
 from .case import TILT_FILES, Case
 from .device import Device
 from .errors import ParameterError
-from .io import check_output_path, output_lock, owned_files, read_json, write_folder
+from .io import check_replaceable, output_lock, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
@@ -81,21 +81,15 @@ class Run:
 
 def check_run_folder(out, params, overwrite=False, needed_bytes=0):
     """Refuse (ParameterError naming ``--out``) to write a run of ``params`` to ``out`` where
-    that would lose data or cannot be done: ``out`` must be new, empty, or a run folder
-    clrough wrote, unchanged (``clrough.io.owned_files``: whatever else it holds, with or
-    without ``overwrite``), of the same parameters (of any, with ``overwrite``; ``params``
-    None: the path alone is checked); not the current folder or one above it; under a
-    folder where files can be written, with ``needed_bytes`` free
-    (:func:`clrough.io.check_output_path`). Call it before computing, so a refusal costs
-    nothing, and again under the folder's lock before writing."""
-    out = check_output_path(out, "--out", needed_bytes)
-    here = Path.cwd()
-    if out.resolve() in (here, *here.parents):
-        raise ParameterError("--out", "a folder path other than the current folder or one "
-                             "above it", str(out))
+    that would lose data or cannot be done: ``out`` must be a folder clrough may replace
+    (:func:`clrough.io.check_replaceable`: new, empty, or written by clrough and unchanged,
+    whatever ``overwrite`` says; with ``needed_bytes`` free), and an existing run must be
+    of the same parameters (of any, with ``overwrite``; ``params`` None: the path alone is
+    checked). Call it before computing, so a refusal costs nothing, and again under the
+    folder's lock before writing."""
+    out = check_replaceable(out, "--out", needed_bytes)
     if not out.exists() or not any(out.iterdir()):
         return
-    owned_files(out)
     try:
         old = read_json(out / "summary.json")["params"]
     except (OSError, ValueError, KeyError, TypeError):

@@ -151,3 +151,71 @@ def test_an_interrupted_run_says_one_line_and_writes_nothing(tmp_path, sig, code
     assert proc.returncode == code, err
     assert len(err.strip().splitlines()) == 1 and "nothing half-written" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "run"
+    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "6", "--draws", "2",
+                 "--seed", "1", "-q", "--out", str(out)]) == 0
+    return out
+
+
+def one_line(capsys, name):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"invalid {name}" in err, err
+    return err
+
+
+@pytest.mark.parametrize("target", ["a-file", "a-file/x.nc", "/proc/x.nc", "/sys/x.nc",
+                                    "folder", "x.csv", ".nc", "y" * 250 + ".nc"])
+def test_export_refuses_an_unwritable_target_in_one_line(small_run, tmp_path, capsys, target):
+    pytest.importorskip("xarray")
+    (tmp_path / "a-file").write_text("mine")
+    (tmp_path / "folder").mkdir()
+    before = sorted(p.name for p in tmp_path.iterdir())
+    out = target if target.startswith("/") else str(tmp_path / target)
+    assert main(["export", str(small_run), "--out", out]) == 2
+    one_line(capsys, "--out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert (tmp_path / "a-file").read_text() == "mine"
+
+
+def test_figures_refuse_a_bad_target_or_device_before_drawing(small_run, tmp_path, capsys):
+    (tmp_path / "a-file").write_text("mine")
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    for args, name in [(["--out", str(tmp_path / "a-file")], "--out"),
+                       (["--out", str(tmp_path / "mine")], "--out"),
+                       (["--out", str(tmp_path / "new"), "--device", "garbage"], "--device")]:
+        assert main(["figures", str(small_run), *args]) == 2
+        one_line(capsys, name)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file", "mine"]
+    assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"]
+
+
+def test_figures_are_written_as_a_whole_set_or_not_at_all(small_run, tmp_path, capsys,
+                                                         monkeypatch):
+    """A disk that fills after two figures leaves no half set: the old set stays whole."""
+    from clrough.figures import batch
+    out = tmp_path / "figs"
+    assert main(["figures", str(small_run), "--out", str(out), "-q"]) == 0
+    before = snapshot(out)
+    real = batch.save_figure
+    calls = []
+
+    def full_after_two(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 2:
+            raise OSError(28, "No space left on device")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(batch, "save_figure", full_after_two)
+    assert main(["figures", str(small_run), "--out", str(out), "-q"]) == 2
+    assert "No space left on device" in one_line(capsys, "output")
+    assert snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["figs"]
+
+
+def snapshot(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
