@@ -29,7 +29,7 @@ CASES = {  # name: simulate arguments (those of tests/, then L~ = 100 and the wh
     "L100-surfaces": [*PSD, "--L", "100", "--draws", "3", "--save-surfaces"],
     "L300": [*PSD, "--L", "300", "--draws", "1"],
     "L300-0.35G": [*PSD, "--L", "300", "--draws", "1", "--max-memory", "0.35G"],
-    "white12-400draws": ["--model", "white", "--Ls", "12", "--draws", "400"],
+    "white16-400draws": ["--model", "white", "--Ls", "16", "--draws", "400"],
     "white24-tilt": ["--model", "white", "--Ls", "24", "--draws", "1", "--slider-dof", "tilt"],
     "white500": ["--model", "white", "--Ls", "500", "--draws", "1"],
     "white16-100000draws": ["--model", "white", "--Ls", "16", "--draws", "100000"],

@@ -228,7 +228,8 @@ def _figures(args):
     from .results import load_cases, store_case
     formats = check_formats([f.strip() for f in args.format.split(",") if f.strip()])
     out = check_replaceable(args.out)  # all refusals before the first figure is drawn
-    device = Device(args.device)  # Fig. 3's topographies: a bad device is refused now
+    # Fig. 3's topographies: a device asked for is probed now; none asked, none is needed
+    device = None if args.device is None else Device(args.device)
     cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
     with output_lock(out):  # the whole set or none: drawn aside, swapped in at the end
         check_replaceable(out)

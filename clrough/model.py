@@ -92,6 +92,11 @@ def _power_integral(a: float, b: float, p: float) -> float:
     return a**p * log_ratio * phi
 
 
+MIN_WHITE_LS = 16
+"""Smallest white-noise slider side: its 4 Ls + 1 = 65 positions give the analysis's PSD
+tail fit (from ks_tilde = 1/12 to half the Nyquist) at least 3 Welch frequencies."""
+
+
 @dataclass(frozen=True)
 class PSD:
     """Radial isotropic PSD: ``S0`` on [kL, kl), ``S0*(kl/k)**alpha`` on [kl, ks], 0 elsewhere.
@@ -460,10 +465,9 @@ class WhiteNoise:
     size_name = "Ls"
 
     def __post_init__(self) -> None:
-        # 4 Ls + 1 >= 8 positions: what the statistics of a trace need
         if not (isinstance(self.Ls, (int, np.integer)) and not isinstance(self.Ls, bool)
-                and 2 <= self.Ls <= MAX_LS):
-            raise ParameterError("Ls", f"an integer in [2, {MAX_LS}]", self.Ls)
+                and MIN_WHITE_LS <= self.Ls <= MAX_LS):
+            raise ParameterError("Ls", f"an integer in [{MIN_WHITE_LS}, {MAX_LS}]", self.Ls)
 
     @property
     def grid(self) -> Grid:

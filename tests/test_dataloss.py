@@ -261,3 +261,104 @@ def test_an_npy_header_promising_more_than_the_file_holds_is_refused(run, capsys
 def test_a_long_value_is_cut_in_the_message():
     message = str(ParameterError("alpha", "> 2", "x" * 900_000))
     assert len(message) < 200 and "900002 characters" in message
+
+
+# --- random corruption of every file a reader uses ------------------------------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+READ_FILES = ["d0.npy", "contacts.npy", "summary.json", MANIFEST]
+JSON_VALUES = st.one_of(st.none(), st.booleans(), st.integers(-2**70, 2**70),
+                        st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=5),
+                        st.lists(st.integers(0, 3), max_size=3), st.just({}))
+
+
+def json_paths(value, prefix=()):
+    """Every key path of a JSON value, the value itself first."""
+    yield prefix
+    items = value.items() if isinstance(value, dict) else (
+        enumerate(value) if isinstance(value, list) else ())
+    for key, item in items:
+        yield from json_paths(item, (*prefix, key))
+
+
+@st.composite
+def corruptions(draw):
+    name = draw(st.sampled_from(READ_FILES))
+    kind = draw(st.sampled_from(["truncate", "flip", "garbage", "delete", "fifo", "dev-zero",
+                                 "folder", "json-value"]))
+    return name, kind, draw(st.integers(0, 10**6)), draw(JSON_VALUES), draw(st.booleans())
+
+
+def corrupt(folder, name, kind, where, value):
+    path = folder / name
+    data = path.read_bytes()
+    if kind == "truncate":
+        path.write_bytes(data[:where % len(data)])
+    elif kind == "flip":
+        flipped = bytearray(data)
+        flipped[where % len(data)] ^= 1 << (where % 8)
+        path.write_bytes(bytes(flipped))
+    elif kind == "garbage":
+        path.write_bytes(np.random.default_rng(where).bytes(where % 400))
+    elif kind == "json-value" and name.endswith(".json"):
+        content = json.loads(data)
+        paths = list(json_paths(content))
+        target = paths[where % len(paths)]
+        if not target:
+            content = value
+        else:
+            parent = content
+            for key in target[:-1]:
+                parent = parent[key]
+            parent[target[-1]] = value
+        path.write_text(json.dumps(content))
+    else:
+        path.unlink()
+        if kind == "fifo":
+            os.mkfifo(path)
+        elif kind == "dev-zero":
+            os.symlink("/dev/zero", path)
+        elif kind == "folder":
+            path.mkdir()
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pristine") / "run"
+    assert simulate(out, "--seed", "5") == 0
+    return out
+
+
+@settings(deadline=15_000, max_examples=150, database=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(corruptions())
+def test_a_corrupted_run_folder_is_read_right_or_refused_in_one_line(pristine, capsys,
+                                                                     tmp_path_factory, change):
+    """Any one file a reader uses, damaged in any way (and the manifest made to agree with
+    it, or not): analyze and simulate --overwrite exit 0, or exit 2 with one line; never a
+    traceback or a hang; the user's file beside the run is never touched. Unless the
+    manifest was made to agree, a damaged file is always refused."""
+    import shutil
+    name, kind, where, value, rehash = change
+    root = tmp_path_factory.mktemp("corrupt")
+    run = root / "run"
+    shutil.copytree(pristine, run)
+    (root / "notes.txt").write_text("mine")
+    corrupt(run, name, kind, where, value)
+    if rehash and name != MANIFEST and (run / name).is_file():
+        rewrite_manifest(run, [n for n in READ_FILES[:3] if (run / n).is_file()])
+    changed = not (run / name).is_file() or not (pristine / name).is_file() or \
+        (run / name).read_bytes() != (pristine / name).read_bytes()
+    capsys.readouterr()
+    for argv in (["analyze", str(run)], [*CASE, "--seed", "5", "--overwrite", "--out",
+                                         str(run)]):
+        code = main(argv)
+        err = capsys.readouterr().err.strip()
+        assert code in (0, 2), (argv, err)
+        if code == 2:
+            assert len(err.splitlines()) == 1 and err.startswith("clrough: error: invalid")
+        elif argv[0] == "analyze" and changed and not rehash:
+            pytest.fail(f"a damaged {name} ({kind}) was analysed")
+    assert (root / "notes.txt").read_text() == "mine"

@@ -260,7 +260,7 @@ def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_pat
         assert (tmp_path / "one" / f"{name}.png").stat().st_size > 0, name
     assert not (tmp_path / "one" / "fig6.png").exists()
 
-    white = simulate(WhiteNoise(8), draws=2, seed=1, device=device)
+    white = simulate(WhiteNoise(16), draws=2, seed=1, device=device)
     only_white = make_figures([white.case], tmp_path / "white", device=device)
     for name in FIGURES[4:10]:
         assert "PSD model" in only_white[name]["missing"], name

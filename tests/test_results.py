@@ -15,19 +15,19 @@ def test_white_noise_follows_evt_exactly(device):
     """Uncorrelated heights: d0_tilde at one position is the max of N = Ls^2 iid standard
     Gaussians (the difference of two unit Gaussians, over sqrt 2), with no offset.
     One position per draw keeps the samples independent; KS at the 1e-3 level."""
-    Ls, draws = 12, 400
+    Ls, draws = 16, 400
     run = simulate(WhiteNoise(Ls), draws=draws, seed=1, device=device)
     sample = run.d0[:, 0].astype(np.float64)
     evt = MaxGaussian(Ls**2)
     assert scipy.stats.kstest(sample, evt.cdf).pvalue > 1e-3
-    # and the mean is within 4 standard errors (the +1/2 offset would be 15 of them away)
+    # and the mean is within 4 standard errors (the +1/2 offset would be ~30 of them away)
     assert abs(sample.mean() - evt.mean()) < 4 * evt.std() / np.sqrt(draws)
 
 
 def test_offset_evt_is_rejected_for_white_noise(device):
     """The same test has the power to see the paper's +1/2 offset."""
-    run = simulate(WhiteNoise(12), draws=400, seed=1, device=device)
-    assert scipy.stats.kstest(run.d0[:, 0], MaxGaussian(144, 0.5).cdf).pvalue < 1e-6
+    run = simulate(WhiteNoise(16), draws=400, seed=1, device=device)
+    assert scipy.stats.kstest(run.d0[:, 0], MaxGaussian(256, 0.5).cdf).pvalue < 1e-6
 
 
 @pytest.mark.slow
