@@ -210,8 +210,8 @@ def _check_shapes(t: Topography, s: Topography) -> None:
 def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
     """The spectral moments of each surface and of their composite, and the dimensionless
     scales: ``Rq_star``, ``lambda0``, ``delta_z``, ``L_tilde``, ``N``, ``ks_tilde``."""
-    t = spectral_moments(prepared.track, window)
-    s = spectral_moments(prepared.slider, window)
+    t = spectral_moments(prepared.track, window, "track")
+    s = spectral_moments(prepared.slider, window, "slider")
     comp = moments_record(*(t[m] + s[m] for m in ("M0", "M1", "M2")))
     lambda0, dx = comp["lambda0"], prepared.track.dx
     ny, Ls = prepared.slider.shape

@@ -283,7 +283,7 @@ def cut(topography: Topography, region: tuple[int, int, int, int] | None,
     x0, x1, y0, y1 = region
     ny, nx = topography.shape
     if not (0 <= x0 < x1 <= nx and 0 <= y0 < y1 <= ny and x1 - x0 >= 2 and y1 - y0 >= 2):
-        raise ParameterError(f"{name} region", f"X0:X1,Y0:Y1 inside the file's {nx} x {ny} "
+        raise ParameterError(f"--{name}-region", f"X0:X1,Y0:Y1 inside the file's {nx} x {ny} "
                              "points, at least 2 x 2", region)
     return replace(topography, heights=topography.heights[y0:y1, x0:x1])
 
@@ -409,8 +409,10 @@ def periodogram(topography: Topography,
     return np.fft.fftfreq(nx, dx), np.fft.fftfreq(ny, dy), S
 
 
-def spectral_moments(topography: Topography, window: str = "hann") -> dict:
-    """The spectral moments of a (levelled, defined) topography from its 2-D periodogram.
+def spectral_moments(topography: Topography, window: str = "hann",
+                     name: str = "heights") -> dict:
+    """The spectral moments of a (levelled, defined) topography from its 2-D periodogram
+    (ParameterError naming ``name`` if they are zero).
 
     Estimator: :func:`periodogram` (Hann window by default, against the leakage of a
     non-periodic measured surface), then ``M_i = sum |k|**i S(k) dkx dky`` over the whole
@@ -427,15 +429,16 @@ def spectral_moments(topography: Topography, window: str = "hann") -> dict:
     order = np.argsort(k, axis=None)
     cumulative = np.cumsum((k ** 2 * S).ravel()[order])
     ks = float(k.ravel()[order][np.searchsorted(cumulative, M2_FRACTION * cumulative[-1])])
-    return {**moments_record(*M), "Rq": float(np.sqrt(np.mean(topography.heights ** 2))),
+    return {**moments_record(*M, name=name), "Rq": float(np.sqrt(np.mean(topography.heights ** 2))),
             "k_s": ks, "k_nyquist": 0.5 / max(topography.dx, topography.dy)}
 
 
-def moments_record(M0: float, M1: float, M2: float) -> dict:
-    """``M0, M1, M2`` with ``Rq = sqrt(M0)``, ``lambda0`` and ``delta_z``."""
+def moments_record(M0: float, M1: float, M2: float, name: str = "heights") -> dict:
+    """``M0, M1, M2`` with ``Rq = sqrt(M0)``, ``lambda0`` and ``delta_z`` (ParameterError
+    naming ``name`` if M0 or M2 is not > 0)."""
     if not (M0 > 0 and M2 > 0):
-        raise ParameterError("heights", "not flat (the spectral moments M0, M2 are zero)",
-                             (M0, M2))
+        raise ParameterError(name, "rough under the periodogram's window (its spectral "
+                             "moments M0, M2 are zero: too few points across?)", (M0, M2))
     return {"M0": M0, "M1": M1, "M2": M2, "Rq": math.sqrt(M0),
             "lambda0": 0.5 * math.sqrt(M0 / M2),
             "delta_z": math.sqrt(max(0.0, 1.0 - M1 ** 2 / (M0 * M2)))}

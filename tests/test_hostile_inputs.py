@@ -219,3 +219,22 @@ def test_figures_are_written_as_a_whole_set_or_not_at_all(small_run, tmp_path, c
 
 def snapshot(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.mark.parametrize("args, name", [
+    (["--slider-region", "0:2,0:40"], "slider"),  # the Hann window leaves nothing
+    (["--track-region", "0:900,0:40"], "--track-region")])
+def test_scan_refusals_name_the_users_parameter(files, capsys, args, name):
+    assert scan(files, *args) == 2
+    refused(capsys, files, name)
+
+
+@pytest.mark.parametrize("Ls", ["2", "15"])
+def test_white_noise_too_small_to_analyse_is_refused_at_simulate(tmp_path, capsys, Ls):
+    """Below 16 points the trace's PSD tail fit has < 3 frequencies: refused up front,
+    naming Ls, not later by analyze naming k_min, k_max."""
+    out = tmp_path / "w"
+    assert main(["simulate", "--model", "white", "--Ls", Ls, "--draws", "2", "--out",
+                 str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "invalid Ls" in err and not out.exists()
