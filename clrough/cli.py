@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -88,6 +90,8 @@ def parse_memory(text: str) -> float:
 
 
 def _simulate(args):
+    from .io import output_lock
+    from .scan.tilt import CENTRE
     from .simulate import Simulation, check_run_folder
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
@@ -99,16 +103,17 @@ def _simulate(args):
     sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
                      scan=args.scan, max_memory=args.max_memory,
                      keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
-                     load_point=args.load_point or (0.5, 0.5))
+                     load_point=args.load_point or CENTRE)
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
               f"scan {sim.scanner.method}; nothing computed or written")
         return
-    check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
-                     needed_bytes=sim.output_bytes)
-    run = sim.run(seed=args.seed, progress=not args.quiet)
-    run.write(args.out, overwrite=args.overwrite)
+    with output_lock(args.out):  # one writer of args.out from the check to the rename
+        check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
+                         needed_bytes=sim.output_bytes)
+        run = sim.run(seed=args.seed, progress=not args.quiet)
+        run.write(args.out, overwrite=args.overwrite)
     if not args.quiet:
         s = run.summary
         print(f"{args.out}: {s['params']['draws']} draws, N = {s['N']:.6g}, "
@@ -124,16 +129,26 @@ def _simulate(args):
 
 
 def _scan_measured(args):
+    from .io import output_lock
+    from .scan.tilt import CENTRE
     from .measured import scan_measured
+    from .simulate import check_run_folder
     from .topography import parse_region
-    run = scan_measured(
-        args.track, args.slider, out=args.out, overwrite=args.overwrite, device=args.device,
-        method=args.scan, slider_dof=args.slider_dof, load_point=args.load_point,
-        window=args.window, rq_star=args.rq_star, keep_surfaces=args.save_surfaces,
-        dx=args.dx, unit=args.unit, direction=args.direction, level_method=args.level,
-        track_region=parse_region(args.track_region, "--track-region"),
-        slider_region=parse_region(args.slider_region, "--slider-region"),
-        resample_method=args.resample, step=args.step)
+    if args.load_point is not None and args.slider_dof != "tilt":
+        raise ParameterError("--load-point", "given only with --slider-dof tilt",
+                             ",".join(f"{v:g}" for v in args.load_point))
+    check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
+    with output_lock(args.out):
+        run = scan_measured(
+            args.track, args.slider, out=args.out, overwrite=args.overwrite,
+            device=args.device, method=args.scan, slider_dof=args.slider_dof,
+            load_point=args.load_point or CENTRE, window=args.window, rq_star=args.rq_star,
+            keep_surfaces=args.save_surfaces, dx=args.dx, unit=args.unit,
+            direction=args.direction, slider_face=args.slider_face,
+            level_method=args.level,
+            track_region=parse_region(args.track_region, "--track-region"),
+            slider_region=parse_region(args.slider_region, "--slider-region"),
+            resample_method=args.resample, step=args.step)
     if not args.quiet:
         s, m = run.summary, run.summary["measured"]
         print(f"{args.out}: {s['grid']['positions']} positions, N = {s['N']:.6g}, "
@@ -207,17 +222,30 @@ def _collect(args):
 
 
 def _figures(args):
+    from .device import Device
     from .figures import make_figures
+    from .figures.save import check_formats
+    from .io import WriteError, check_replaceable, new_folder, output_lock
     from .report import write_report
     from .results import load_cases, store_case
+    formats = check_formats([f.strip() for f in args.format.split(",") if f.strip()])
+    out = check_replaceable(args.out)  # all refusals before the first figure is drawn
+    # Fig. 3's topographies: a device asked for is probed now; none asked, none is needed
+    device = None if args.device is None else Device(args.device)
     cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
-    formats = [f.strip() for f in args.format.split(",") if f.strip()]
-    results = make_figures(cases, args.out, formats=formats, device=args.device,
-                           progress=not args.quiet)
+    with output_lock(out):  # the whole set or none: drawn aside, swapped in at the end
+        check_replaceable(out)
+        try:
+            with new_folder(out) as tmp:
+                results = make_figures(cases, tmp, formats=formats, device=device,
+                                       progress=not args.quiet)
+                write_report(cases, results, tmp)
+        except OSError as exc:
+            raise WriteError(out, exc) from exc
     for name, result in results.items():
         if isinstance(result, dict):
             log.warning("%s: not drawn: %s", name, result["missing"])
-    print(f"wrote {write_report(cases, results, args.out)}")
+    print(f"wrote {out / 'report.html'}")
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -320,7 +348,8 @@ def _add_scan(command: Command) -> None:
                 ".xyz, or any SurfaceTopography reads); write d0.npy, summary.json")
     m.add_argument("--track", required=True, help="the track's topography file (required)")
     m.add_argument("--slider", required=True, help="the slider's topography file (required; "
-                   "may be the track's file, with --slider-region)")
+                   "may be the track's file, with --track-region and --slider-region "
+                   "disjoint)")
     m.add_argument("--dx", type=float, help="grid step of files that do not state one "
                    "(default: none; such files are then refused)")
     m.add_argument("--unit", help="length unit of such files, heights in the same unit (default: "
@@ -331,6 +360,11 @@ def _add_scan(command: Command) -> None:
                    help="grid points of the slider file used (default: all)")
     m.add_argument("--direction", choices=("x", "y"), default="x",
                    help="sliding direction: the files' x (columns) or y (rows)")
+    m.add_argument("--slider-face", default="up", metavar="{up,down}",
+                   help="up: the slider file was measured face-up, and is turned over onto "
+                   "the track about the sliding axis x (after --direction): z_slider(x, y) = "
+                   "-h(x, -y); down: its heights are already its face as seen from the track "
+                   "(as simulate's slider), used as they are")
     m.add_argument("--level", choices=("plane", "mean", "quadratic", "none"), default="plane",
                    help="levelling of each surface: least-squares plane, mean, quadratic, none")
     m.add_argument("--resample", choices=("fourier", "linear"),
@@ -351,8 +385,9 @@ def _add_scan(command: Command) -> None:
                    help="scan method; all exact and identical")
     m.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
                    help="fixed (z only) or tilt (also free to tilt), as for simulate")
-    m.add_argument("--load-point", type=_load_point, default=(0.5, 0.5), metavar="X,Y",
-                   help="with --slider-dof tilt: the load point, fractions of the slider side")
+    m.add_argument("--load-point", type=_load_point, metavar="X,Y",
+                   help="with --slider-dof tilt: the load point, fractions of the slider side "
+                   "(default: its centre, 0.5,0.5)")
     m.add_argument("--save-surfaces", action="store_true",
                    help="also write the scanned heights (slider_0000.npy, track_0000.npy)")
     m.set_defaults(run=_scan_measured)
@@ -451,17 +486,50 @@ def _log_to_stderr(verbosity: int) -> Iterator[None]:
         logger.propagate = saved[1]
 
 
+class _Terminated(Exception):
+    """SIGTERM arrived: unwind (outputs stay whole, the cluster closes) as for Ctrl-C."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+@contextmanager
+def _terminate_on_sigterm() -> Iterator[None]:
+    """While the block runs in the main thread, SIGTERM raises :class:`_Terminated`."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, saved)
+
+
+STOPPED = ("nothing half-written was left; `clrough sweep` resumes a store where it "
+           "stopped")
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
+    """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code:
+    0, 2 for bad input (one line on stderr), 130 after Ctrl-C, 143 after SIGTERM."""
     from .device import NoPlatformError
     args = parser().parse_args(argv)
     args.quiet = getattr(args, "quiet", False)
     with _log_to_stderr(-1 if args.quiet else getattr(args, "verbose", 0)):
         try:
-            return args.run(args) or 0
+            with _terminate_on_sigterm():
+                return args.run(args) or 0
         except (ParameterError, NoPlatformError) as exc:
             print(f"clrough: error: {exc}", file=sys.stderr)
             return 2
+        except KeyboardInterrupt:
+            print(f"clrough: interrupted; {STOPPED}", file=sys.stderr)
+            return 130
+        except _Terminated:
+            print(f"clrough: terminated; {STOPPED}", file=sys.stderr)
+            return 143
 
 
 if __name__ == "__main__":

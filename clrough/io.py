@@ -27,6 +27,7 @@ import os
 import shutil
 import stat
 import tempfile
+import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
@@ -36,6 +37,8 @@ import numpy as np
 from .errors import ParameterError
 
 MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "clrough run folder"
+MANIFEST_SCHEMA = 1
 
 
 class WriteError(ParameterError):
@@ -105,10 +108,30 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
     return data.reshape(shape, order=order).copy(order=order)
 
 
+def read_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """{name: array} of the regular ``.npz`` file ``path``, each member through
+    :func:`load_npy` (UnsafeFile for a member that is not a plain ``.npy`` of its size)."""
+    with open_regular(path) as f:
+        try:
+            with zipfile.ZipFile(f) as archive:
+                arrays = {}
+                for info in archive.infolist():
+                    if not info.filename.endswith(".npy"):
+                        raise UnsafeFile(f"{path}: {info.filename} is not an .npy member")
+                    with archive.open(info) as member:
+                        arrays[info.filename[:-4]] = load_npy(member, info.file_size)
+                return arrays
+        except zipfile.BadZipFile as exc:
+            raise UnsafeFile(f"{path}: not an .npz archive ({exc})") from exc
+
+
 def read_npy(path: str | Path) -> np.ndarray:
     """The array of the regular ``.npy`` file ``path`` (:func:`load_npy`)."""
     with open_regular(path) as f:
         return load_npy(f, os.fstat(f.fileno()).st_size)
+
+
+_HELD: set[Path] = set()  # the outputs whose lock this process holds
 
 
 @contextlib.contextmanager
@@ -116,9 +139,13 @@ def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
     """Hold the lock of output ``path`` (the file ``.NAME.lock`` beside it): a second writer
     of the same output, in this or another process, is refused with a ParameterError naming
     ``name`` instead of waiting or mixing its files with the first's. The lock dies with its
-    process; the file is removed on release."""
-    path = Path(path).absolute()
+    process; the file is removed on release. Re-entrant within one process."""
+    path = Path(os.path.abspath(path))
+    if path in _HELD:
+        yield
+        return
     lock = path.with_name(f".{path.name}.lock")
+    made = [p for p in (lock.parent, *lock.parent.parents) if not p.exists()]
     lock.parent.mkdir(parents=True, exist_ok=True)
     while True:
         fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -126,6 +153,7 @@ def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
+            _remove_empty(made)
             raise ParameterError(name, "an output no other clrough process is writing or "
                                  "reading (one holds its lock now)", str(path)) from None
         try:  # the lock file may have been released and removed before we locked it
@@ -135,11 +163,22 @@ def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
         if same:
             break
         os.close(fd)
+    _HELD.add(path)
     try:
         yield
     finally:
+        _HELD.discard(path)
         lock.unlink(missing_ok=True)
         os.close(fd)
+        _remove_empty(made)
+
+
+def _remove_empty(folders: Iterable[Path]) -> None:
+    """Remove those of ``folders`` (innermost first) that are empty: made for an output
+    that was not written."""
+    for folder in folders:
+        with contextlib.suppress(OSError):
+            os.rmdir(folder)
 
 
 def size_text(n: float) -> str:
@@ -162,11 +201,41 @@ def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int =
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise ParameterError(name, "a folder (this is a file)", text)
-    where = path if inside and path.is_dir() else path.parent
+    _check_writable(path, name, needed_bytes, path if inside and path.is_dir() else path.parent)
+    return path
+
+
+def check_output_file(path: str | Path, name: str = "--out", suffix: str = "",
+                      needed_bytes: int = 0) -> Path:
+    """``path`` as a Path if a file can be written there whole (:func:`write_bytes`'s
+    temporary name, then the rename), else a ParameterError naming ``name``: a name ending
+    in ``suffix``, not a folder nor a special file, under a folder where files can be made,
+    with ``needed_bytes`` free. An existing regular file is replaced. Nothing is left
+    behind."""
+    text = str(path)
+    path = Path(text)
+    if not text.strip() or not path.name.endswith(suffix) or path.name == suffix:
+        raise ParameterError(name, f"a file name ending in {suffix}" if suffix
+                             else "a file name", text)
+    if path.is_dir() or (os.path.lexists(path) and not path.is_file()):
+        raise ParameterError(name, "a file (this is a folder or a special file)", text)
+    _check_writable(path, name, needed_bytes, path.parent)
+    return path
+
+
+def _check_writable(path: Path, name: str, needed_bytes: int, where: Path) -> None:
+    """ParameterError naming ``name`` unless the nearest existing folder of ``where`` takes
+    a probe folder (made and removed), every name of ``path`` leaves room for clrough's
+    temporary names, and ``needed_bytes`` are free there."""
+    text = str(path)
     while not where.exists() and where != where.parent:
         where = where.parent
     if not where.is_dir():
         raise ParameterError(name, f"a path under folders ({where} is a file)", text)
+    longest = os.pathconf(where, "PC_NAME_MAX") - len(".tmp-XXXXXXXX.lock.")
+    if any(len(os.fsencode(part)) > longest for part in path.parts):
+        raise ParameterError(name, f"a path whose every name is at most {longest} bytes "
+                             "(clrough adds to it for its temporary names)", text)
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".clrough-probe-", dir=where))
     except OSError as exc:
@@ -178,6 +247,20 @@ def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int =
             raise ParameterError(name, f"on a file system with room for the output: "
                                  f"{size_text(needed_bytes)} needed, {size_text(free)} free "
                                  f"under {where}", text)
+
+
+def check_replaceable(path: str | Path, name: str = "--out", needed_bytes: int = 0) -> Path:
+    """``path`` as a Path if a folder written whole (:func:`write_folder`,
+    :func:`new_folder`) may take its place, else a ParameterError naming ``name``: a path
+    :func:`check_output_path` accepts, not the current folder or one above it, and new,
+    empty, or a folder clrough wrote, unchanged (:func:`owned_files`)."""
+    path = check_output_path(path, name, needed_bytes)
+    here = Path.cwd()
+    if path.resolve() in (here, *here.parents):
+        raise ParameterError(name, "a folder path other than the current folder or one "
+                             "above it", str(path))
+    if path.exists() and any(path.iterdir()):
+        owned_files(path, name)
     return path
 
 
@@ -208,9 +291,11 @@ def save_json(path: str | Path, obj: Any) -> None:
 def write_folder(path: str | Path, files: Mapping[str, Any]) -> None:
     """Write ``files`` and their manifest as the folder ``path``, replacing it whole.
 
-    ``files``: {name: numpy array (saved as ``.npy``) or a JSON-able object}. One writer per
-    folder: leftovers of an earlier interrupted write (``.NAME.tmp-*``, ``.NAME.old-*``
-    beside it) are removed first.
+    ``files``: {name: numpy array (saved as ``.npy``) or a JSON-able object}. The caller holds
+    the output's lock (:func:`output_lock`) and has checked that an existing ``path`` is a
+    folder clrough wrote (:func:`owned_files`): of the old folder only the files its manifest
+    lists are removed. Leftovers of an interrupted write (``.NAME.tmp-*``, ``.NAME.old-*``
+    beside it) are removed when they too are folders clrough wrote, else left alone.
     """
     path = Path(path)
     try:
@@ -220,24 +305,27 @@ def write_folder(path: str | Path, files: Mapping[str, Any]) -> None:
 
 
 def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
+    with new_folder(path) as tmp:
+        for name, content in files.items():
+            _write_file(tmp / name, content)
+
+
+@contextlib.contextmanager
+def new_folder(path: str | Path) -> Iterator[Path]:
+    """A temporary folder beside ``path`` to fill with regular files; when the block ends
+    without error, their manifest is written and the folder replaces ``path`` whole (as
+    :func:`write_folder`, whose caller's duties are the same); on error it is removed."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     for leftover in [*path.parent.glob(f".{path.name}.tmp-*"),
                      *path.parent.glob(f".{path.name}.old-*")]:
-        shutil.rmtree(leftover)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    old = path.with_name(f".{path.name}.old-{os.getpid()}")
-    tmp.mkdir()
+        _remove_owned(leftover)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    old = tmp.with_name(tmp.name.replace(".tmp-", ".old-"))
     try:
-        for name, content in files.items():
-            with open(tmp / name, "wb") as f:
-                if isinstance(content, np.ndarray):
-                    np.save(f, np.ascontiguousarray(content))
-                else:
-                    f.write(json_bytes(content))
-                f.flush()
-                os.fsync(f.fileno())
-        manifest = {"files": {name: _sha256(tmp / name) for name in files}}
-        write_bytes(tmp / MANIFEST, json_bytes(manifest))
+        yield tmp
+        names = sorted(entry.name for entry in os.scandir(tmp))
+        write_bytes(tmp / MANIFEST, json_bytes(_manifest(tmp, names)))
         if path.exists():
             os.rename(path, old)
         try:
@@ -248,10 +336,129 @@ def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
             raise
         _fsync_folder(path.parent)
         if old.exists():
-            shutil.rmtree(old)
+            _remove_owned(old)
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        if tmp.exists():  # ours, made above: only the regular files in it
+            _remove_files(tmp, [e.name for e in os.scandir(tmp)
+                                if e.is_file(follow_symlinks=False)])
+
+
+def add_to_folder(path: str | Path, name: str, content: Any) -> None:
+    """Add (or replace) file ``name`` of the run folder ``path`` and list it in the manifest:
+    the file under a temporary name, then the manifest, then the rename. The caller holds the
+    folder's lock and has read it through :func:`verify_folder`."""
+    path = Path(path)
+    tmp = path / f".{name}.tmp-{os.getpid()}"
+    try:
+        files = manifest_files(path)
+        _write_file(tmp, content)
+        files[name] = _sha256(tmp)
+        write_bytes(path / MANIFEST, json_bytes(_manifest_record(files)))
+        os.replace(tmp, path / name)
+        _fsync_folder(path)
+    except OSError as exc:
+        raise WriteError(path / name, exc) from exc
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _write_file(path: Path, content: Any) -> None:
+    with open(path, "xb") as f:
+        if isinstance(content, np.ndarray):
+            np.save(f, np.ascontiguousarray(content))
+        else:
+            f.write(json_bytes(content))
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _manifest(folder: Path, names: Iterable[str]) -> dict:
+    return _manifest_record({name: _sha256(folder / name) for name in names})
+
+
+def _manifest_record(files: Mapping[str, str]) -> dict:
+    return {"format": MANIFEST_FORMAT, "schema": MANIFEST_SCHEMA, "files": dict(files)}
+
+
+def manifest_files(path: str | Path) -> dict[str, str]:
+    """{file name: SHA-256} of the run folder ``path``'s manifest, or a ParameterError naming
+    ``DIR`` unless it is one clrough writes: a regular file, a JSON table with ``files`` a
+    table of plain file names to hex SHA-256 digests, and ``format``/``schema`` clrough's
+    own (manifests before schema 1 had only ``files``: read as such)."""
+    path = Path(path)
+    allowed = f"a folder written by clrough, with its {MANIFEST}"
+    try:
+        manifest = read_json(path / MANIFEST)
+    except FileNotFoundError:
+        raise ParameterError("DIR", f"{allowed} (there is none)", str(path)) from None
+    except (OSError, ValueError) as exc:
+        raise ParameterError("DIR", f"{allowed} ({MANIFEST}: {exc})", str(path)) from None
+    if not _is_manifest(manifest):
+        raise ParameterError("DIR", f"{allowed} ({MANIFEST} is not of clrough's format)",
+                             str(path))
+    return dict(manifest["files"])
+
+
+def _is_manifest(manifest: object) -> bool:
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("files"), dict):
+        return False
+    if set(manifest) != {"files"} and (manifest.get("format") != MANIFEST_FORMAT
+                                       or manifest.get("schema") != MANIFEST_SCHEMA
+                                       or set(manifest) != {"format", "schema", "files"}):
+        return False
+    return all(_is_plain_name(name) and name != MANIFEST and isinstance(digest, str)
+               and len(digest) == 64 and all(c in "0123456789abcdef" for c in digest)
+               for name, digest in manifest["files"].items())
+
+
+def _is_plain_name(name: object) -> bool:
+    return (isinstance(name, str) and name not in ("", ".", "..") and "/" not in name
+            and "\x00" not in name)
+
+
+def owned_files(path: str | Path, name: str = "--out") -> dict[str, str]:
+    """The manifest of folder ``path`` if clrough can prove it wrote the folder: every entry
+    in it is a regular file its manifest lists, with the SHA-256 listed. Else a
+    ParameterError naming ``name``, so that nothing of anyone else's is ever replaced."""
+    path = Path(path)
+    try:
+        files = manifest_files(path)
+    except ParameterError as exc:
+        raise ParameterError(name, f"a new or empty folder, or a folder clrough wrote "
+                             f"({exc.allowed.split('(', 1)[-1].rstrip(')')})", str(path)) \
+            from None
+    for entry in os.scandir(path):
+        if entry.name == MANIFEST:
+            continue
+        why = None
+        if entry.name not in files:
+            why = f"{entry.name} is not in its {MANIFEST}"
+        elif not entry.is_file(follow_symlinks=False):
+            why = f"{entry.name} is not a regular file"
+        elif _sha256(entry.path) != files[entry.name]:
+            why = f"{entry.name} was changed since clrough wrote it"
+        if why:
+            raise ParameterError(name, "a new or empty folder, or a folder clrough "
+                                 f"wrote, unchanged ({why})", str(path))
+    return files
+
+
+def _remove_owned(path: Path) -> None:
+    """Remove folder ``path`` if clrough wrote it (:func:`owned_files`): its listed files and
+    manifest, then the folder if nothing else is in it. Anything else is left alone."""
+    try:
+        listed = owned_files(path)
+    except ParameterError:
+        return
+    _remove_files(path, [*listed, MANIFEST])
+
+
+def _remove_files(folder: Path, names: Iterable[str]) -> None:
+    """Remove files ``names`` of ``folder``, then the folder if that empties it."""
+    for name in names:
+        (folder / name).unlink(missing_ok=True)
+    with contextlib.suppress(OSError):  # not empty: something not ours is in it; keep it
+        os.rmdir(folder)
 
 
 def json_bytes(obj: Any) -> bytes:
@@ -259,28 +466,31 @@ def json_bytes(obj: Any) -> bytes:
     return (json.dumps(obj, indent=2) + "\n").encode()
 
 
-def verify_folder(path: str | Path, names: Iterable[str]) -> None:
-    """Check files ``names`` of folder ``path`` against its manifest (ParameterError if not)."""
+def verify_folder(path: str | Path, required: Iterable[str],
+                  optional: Iterable[str] = ()) -> None:
+    """Check the files a reader uses against the manifest of run folder ``path``: each of
+    ``required``, and each of ``optional`` that is present, must be a regular file that the
+    manifest lists with its SHA-256 (ParameterError naming the file if not)."""
     path = Path(path)
-    try:
-        manifest = json.loads((path / MANIFEST).read_text())["files"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ParameterError("DIR", f"a folder with a {MANIFEST}, as clrough writes it",
-                             str(path)) from exc
-    for name in names:
-        if name not in manifest:
+    files = manifest_files(path)
+    for name, needed in [*((n, True) for n in required), *((n, False) for n in optional)]:
+        if not needed and not os.path.lexists(path / name):
             continue
+        if name not in files:
+            raise ParameterError(name, f"listed in {MANIFEST}, as clrough writes it",
+                                 str(path))
         try:
             digest = _sha256(path / name)
         except OSError as exc:
-            raise ParameterError(name, f"present, as {MANIFEST} lists it", str(path)) from exc
-        if digest != manifest[name]:
+            raise ParameterError(name, f"a regular file, present, as {MANIFEST} lists it "
+                                 f"({exc.strerror or exc})", str(path)) from None
+        if digest != files[name]:
             raise ParameterError(name, f"unchanged since written (its SHA-256 differs from "
                                  f"{MANIFEST})", str(path / name))
 
 
 def _sha256(path: str | Path) -> str:
-    with open(path, "rb") as f:  # through one small buffer (256 KiB), whatever the file
+    with open_regular(path) as f:  # through one small buffer (256 KiB), whatever the file
         return hashlib.file_digest(f, "sha256").hexdigest()
 
 
