@@ -36,11 +36,12 @@ import hashlib
 import io
 import json
 import logging
+import lzma
 import math
 import os
 import socket
 import threading
-import zipfile
+import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,7 +52,7 @@ from numpy.typing import ArrayLike
 from .analysis import moments, tilt_summary
 from .case import MOMENTS, TILT_FILES, Case
 from .errors import ParameterError
-from .io import UnsafeFile, load_npy, open_regular, read_json, read_regular, write_bytes
+from .io import open_regular, read_json, read_npz, read_regular, write_bytes
 
 log = logging.getLogger(__name__)
 
@@ -154,6 +155,14 @@ class StoredDraw:
     tilt: dict[str, np.ndarray] | None = None
 
 
+UNREADABLE = (OSError, ValueError, KeyError, EOFError, RecursionError, SyntaxError,
+              NotImplementedError, zlib.error, lzma.LZMAError)
+"""What reading a damaged draw raises: besides OSError (:class:`clrough.io.UnsafeFile`) and
+ValueError, numpy's parse of a damaged ``.npy`` header (SyntaxError), zipfile for a member
+of another compression than np.savez's (NotImplementedError, EOFError, zlib's and lzma's
+errors); a meta without a key (KeyError), nested past Python's limit (RecursionError)."""
+
+
 class CorruptResult(Exception):
     """A stored draw that cannot be read back whole."""
 
@@ -226,12 +235,11 @@ class Store:
     def read(self, path: str | Path, task: dict | None = None) -> StoredDraw:
         """A stored draw; CorruptResult if it is not whole (:func:`_check_draw`), or, given
         the ``task`` it should hold, if it holds another. Never blocks on a FIFO, never
-        allocates more than the file holds (:func:`_load_npz`)."""
+        trusts an array's header (:func:`clrough.io.read_npz`)."""
         try:
-            arrays = _load_npz(path)
+            arrays = read_npz(path)
             meta = json.loads(str(arrays.pop("meta")))
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, RecursionError,
-                SyntaxError) as exc:  # SyntaxError: numpy's parse of a damaged .npy header
+        except UNREADABLE as exc:
             raise CorruptResult(f"{path}: unreadable ({exc})") from exc
         _check_draw(Path(path), meta, arrays)
         if task is not None and (meta["task"] != task or meta["key"] != task_key(task)):
@@ -359,30 +367,6 @@ def _is_failures_log(data: bytes) -> bool:
     except (ValueError, RecursionError):
         return False
     return all(isinstance(line, dict) and line.keys() == {"task", "cause"} for line in lines)
-
-
-def _load_npz(path: str | Path) -> dict[str, np.ndarray]:
-    """The arrays of the ``.npz`` at ``path``, by name: a regular file (:func:`open_regular`)
-    whose members are ``.npy`` files stored uncompressed, as ``np.savez`` writes them, each
-    read by :func:`clrough.io.load_npy` (its header must match its size); else OSError,
-    ValueError or BadZipFile."""
-    with open_regular(path) as f:
-        size = os.fstat(f.fileno()).st_size
-        with zipfile.ZipFile(f) as archive:
-            members = archive.infolist()
-            names = [info.filename.removesuffix(".npy") for info in members]
-            if len(set(names)) != len(names):
-                raise UnsafeFile(f"{path}: members of one name")
-            return {name: _load_member(archive, info, size) for name, info in zip(names, members)}
-
-
-def _load_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, size: int) -> np.ndarray:
-    """The array of member ``info`` of an archive of ``size`` bytes."""
-    if not (info.filename.endswith(".npy") and info.compress_type == zipfile.ZIP_STORED
-            and info.file_size <= size):
-        raise UnsafeFile(f"member {info.filename!r}: not an .npy file as np.savez stores it")
-    with archive.open(info) as member:
-        return load_npy(member, info.file_size)
 
 
 def _check_draw(path: Path, meta: object, arrays: dict[str, np.ndarray]) -> None:

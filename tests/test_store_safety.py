@@ -418,3 +418,19 @@ def test_quiet_means_quiet(copied, capsys):
         assert (result.returncode, result.stderr) == (0, ""), result.stderr
     finally:
         taken.close()
+
+
+@pytest.mark.parametrize("method", [8, 12, 14, 99])
+def test_a_draw_of_another_compression_is_corrupt(copied, method):
+    """The members' compression method (central directory) set to deflate, bzip2, lzma or
+    none known: corrupt, never a traceback."""
+    import struct
+    victim = _draw_file(copied)
+    data = bytearray(victim.read_bytes())
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:
+        struct.pack_into("<H", data, at + 10, method)
+        at = data.find(b"PK\x01\x02", at + 4)
+    victim.write_bytes(bytes(data))
+    with pytest.raises(store_module.CorruptResult):
+        Store(copied).read(victim)
