@@ -15,8 +15,8 @@ import numpy as np
 
 from .errors import ParameterError
 from .io import read_json, read_npy, verify_folder
+from .summary import MOMENTS, check
 
-MOMENTS = ("mean", "std", "skew")
 TILT_FILES = {"d_tilt": ((), np.float32), "tilt_angles": ((2,), np.float32),
               "supports": ((3, 2), np.int32), "support_count": ((), np.int8)}
 """The tilted slider's arrays (``<name>.npy``): trailing shape after (draws, positions),
@@ -57,7 +57,7 @@ class Case:
         try:
             summary = read_json(path / "summary.json")
             shape = (summary["params"]["draws"], summary["grid"]["positions"])
-            _check_summary(summary)
+            check(summary)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ParameterError("DIR", RUN_HINT, str(path)) from exc
         d0 = _load(path / "d0.npy", f"a float32 array of shape {shape} as summary.json says")
@@ -164,27 +164,6 @@ class Case:
     def spread(self, moment: str) -> float:
         """The standard deviation over draws of ``value(moment)``."""
         return float(self.summary[moment]["spread"])
-
-
-def _check_summary(summary: dict) -> None:
-    """KeyError or TypeError unless ``summary`` has what every reader takes of it: params
-    (a table), the draws and positions (integers >= 1), the grid's dU and ks_tilde and N
-    (finite numbers > 0), the provenance (``version``, ``scan_method`` text, ``device`` a
-    table with its ``name``, ``fft_backend`` text or null)."""
-    if not isinstance(summary.get("params"), dict) or not isinstance(summary["grid"], dict):
-        raise TypeError("params and grid must be tables")
-    device, fft = summary["device"], summary["fft_backend"]
-    if not (isinstance(summary["version"], str) and isinstance(summary["scan_method"], str)
-            and isinstance(device, dict) and isinstance(device.get("name"), str)
-            and (fft is None or isinstance(fft, str))):
-        raise TypeError("version, scan_method, device and fft_backend must be as written")
-    for value in (summary["params"]["draws"], summary["grid"]["positions"]):
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-            raise TypeError(f"{value!r}: not a count")
-    for value in (summary["grid"]["dU"], summary["grid"]["ks_tilde"], summary["N"]):
-        if not (isinstance(value, (int, float)) and not isinstance(value, bool)
-                and np.isfinite(value) and value > 0):
-            raise TypeError(f"{value!r}: not a finite number > 0")
 
 
 def _load(path: Path, allowed: str) -> np.ndarray:

@@ -41,14 +41,13 @@ from pathlib import Path
 import numpy as np
 import pyopencl.array as cl_array
 
-from . import __version__
-from .analysis import moments, tilt_summary
 from .case import TILT_FILES
 from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan.tilt import CENTRE
-from .simulate import SCHEMA_VERSION, Run, _tilt_outputs
+from .simulate import Run, _tilt_outputs
+from .summary import Summary
 from .topography import (STEP_RTOL, Region, Source, Topography, as_topography,
                          check_defined, check_rough, cut, level,
                          moments_record, resample, spectral_moments, to_unit)
@@ -305,7 +304,6 @@ def _check_rq_star(rq_star: float | None, measured: float) -> None:
 def _run(result, params, measured, prepared, scanner, device, unit, seconds,
          tilted: bool) -> Run:
     d0 = result.d0[None, :]
-    stats = moments(d0)
     ny, Ls = prepared.slider.shape
     dx, lambda0 = prepared.track.dx, measured["lambda0"]
     grid = {"slider_shape": [ny, Ls], "track_shape": list(prepared.track.shape),
@@ -313,20 +311,16 @@ def _run(result, params, measured, prepared, scanner, device, unit, seconds,
             "ks_tilde": measured["ks_tilde"], "nyquist_tilde": 0.5 * lambda0 / dx,
             "unit": measured["unit"],
             "rule": "given surfaces: their own step (after resampling, if asked)"}
-    summary = {"schema_version": SCHEMA_VERSION, "version": __version__, "params": params,
-               "grid": grid, "N": measured["N"], "delta_z": measured["delta_z"],
-               "measured": {**measured, "d0_unit": unit,
-                            "d0_unit_is": "measured Rq*" if "rq_star" not in params
-                            else "given rq_star"},
-               "per_draw": [{k: v[0] for k, v in stats["per_draw"].items()}],
-               **{k: stats[k] for k in ("mean", "std", "skew")},
-               "device": device.info, "fft_backend": None, "scan_method": scanner.method,
-               "scan_pairs": result.work.exact_pairs,
-               "scan_pairs_fraction": result.work.fraction,
-               "timings": {"scan_s": seconds, "total_s": seconds}}
     tilt = None
     if tilted:
         tilt = {k: np.asarray(v, TILT_FILES[k][1])[None]
                 for k, v in _tilt_outputs(result).items()}
-        summary["tilt"] = tilt_summary(tilt, unit / lambda0)
-    return Run(d0=d0, summary=summary, contacts=result.contacts[None], tilt=tilt)
+    summary = Summary.of(
+        d0, tilt=tilt, rq_star_over_lambda0=unit / lambda0, params=params, grid=grid,
+        N=measured["N"], delta_z=measured["delta_z"],
+        measured={**measured, "d0_unit": unit, "d0_unit_is": "measured Rq*"
+                  if "rq_star" not in params else "given rq_star"},
+        device=device.info, fft_backend=None, scan_method=scanner.method,
+        scan_pairs=result.work.exact_pairs, scan_pairs_fraction=result.work.fraction,
+        timings={"scan_s": seconds, "total_s": seconds})
+    return Run(d0=d0, summary=summary.to_json(), contacts=result.contacts[None], tilt=tilt)

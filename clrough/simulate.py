@@ -26,8 +26,6 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from . import __version__
-from .analysis import moments, tilt_summary
 from .case import TILT_FILES, Case
 from .device import Device
 from .errors import ParameterError
@@ -36,9 +34,8 @@ from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
 from .scan.tilt import CENTRE, TiltResult
+from .summary import Summary
 from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator, split_seed
-
-SCHEMA_VERSION = 1
 
 
 @dataclass
@@ -242,26 +239,10 @@ def _tilt_outputs(result: TiltResult) -> dict[str, np.ndarray]:
 def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work: Work,
              timings: dict) -> dict:
     model = sim.model
-    stats = moments(d0)
-    per_draw = [dict(zip(stats["per_draw"], values))
-                for values in zip(*stats["per_draw"].values())]
-    summary = {
-        "schema_version": SCHEMA_VERSION,
-        "version": __version__,
-        "params": sim.params(seed),
-        "grid": model.grid_record(),
-        "N": float(model.N),
-        "delta_z": model.delta_z,
-        "per_draw": per_draw,
-        **{k: stats[k] for k in ("mean", "std", "skew")},
-        "device": sim.device.info,
-        "fft_backend": sim.generator.fft_name,
-        "scan_method": sim.scanner.method,
-        "scan_pairs": work.exact_pairs,
-        "scan_pairs_fraction": work.fraction,
-        "memory_plan": sim.plan.as_dict(),
-        "timings": timings,
-    }
-    if tilt is not None:
-        summary["tilt"] = tilt_summary(tilt, np.sqrt(2.0) * model.Rq / model.lambda0)
-    return summary
+    return Summary.of(
+        d0, tilt=tilt, rq_star_over_lambda0=np.sqrt(2.0) * model.Rq / model.lambda0,
+        params=sim.params(seed), grid=model.grid_record(), N=float(model.N),
+        delta_z=model.delta_z, device=sim.device.info, fft_backend=sim.generator.fft_name,
+        scan_method=sim.scanner.method, scan_pairs=work.exact_pairs,
+        scan_pairs_fraction=work.fraction, memory_plan=sim.plan.as_dict(),
+        timings=timings).to_json()

@@ -1,0 +1,51 @@
+"""One summary builder: every producer's summary.json round-trips through Summary."""
+
+import json
+
+import numpy as np
+import pytest
+
+from clrough.measured import scan_measured
+from clrough.model import Model, WhiteNoise
+from clrough.simulate import simulate
+from clrough.summary import Summary
+
+
+def round_trips(summary: dict) -> None:
+    as_written = json.loads(json.dumps(summary))  # what summary.json holds
+    assert Summary.from_json(as_written).to_json() == as_written
+    assert list(Summary.from_json(as_written).to_json()) == list(as_written)  # and its order
+
+
+@pytest.mark.parametrize("slider_dof", ["fixed", "tilt"])
+def test_simulate_summaries_round_trip(device, slider_dof):
+    run = simulate(Model.from_dimensionless(4, 0.46, 6), draws=2, seed=1, device=device,
+                   slider_dof=slider_dof)
+    round_trips(run.summary)
+    assert ("tilt" in run.summary) == (slider_dof == "tilt")
+    round_trips(simulate(WhiteNoise(16), draws=2, seed=1, device=device).summary)
+
+
+def test_scan_summaries_round_trip(device):
+    rng = np.random.default_rng(3)
+    run = scan_measured(rng.standard_normal((40, 200)), rng.standard_normal((40, 40)),
+                        dx=0.1, device=device)
+    round_trips(run.summary)
+    assert run.summary["measured"]["d0_unit_is"] == "measured Rq*"
+
+
+def test_fields_of_a_newer_schema_are_kept():
+    run = json.loads(json.dumps(simulate(WhiteNoise(16), draws=1, seed=1).summary))
+    run["from_the_future"] = {"x": 1}
+    assert Summary.from_json(run).to_json()["from_the_future"] == {"x": 1}
+
+
+@pytest.mark.parametrize("edit", [lambda s: s.pop("N"), lambda s: s.update(N=-1.0),
+                                  lambda s: s["mean"].update(value="high"),
+                                  lambda s: s.update(params=[]),
+                                  lambda s: s["grid"].update(positions=True)])
+def test_a_summary_missing_what_readers_use_is_refused(edit):
+    run = json.loads(json.dumps(simulate(WhiteNoise(16), draws=1, seed=1).summary))
+    edit(run)
+    with pytest.raises((KeyError, TypeError)):
+        Summary.from_json(run)
