@@ -284,8 +284,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
-    def command(name: str, text: str) -> argparse.ArgumentParser:
-        return sub.add_parser(name, help=text, description=text, parents=[common],
+    def command(name: str, text: str,
+                *parents: argparse.ArgumentParser) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=text, description=text, parents=[common, *parents],
                               formatter_class=_HelpFormatter)
 
     command("devices", "list OpenCL platforms and devices").set_defaults(run=_devices)
@@ -294,13 +295,37 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-Command = Callable[[str, str], argparse.ArgumentParser]
+Command = Callable[..., argparse.ArgumentParser]
+
+
+def _run_options() -> argparse.ArgumentParser:
+    """The options ``simulate`` and ``scan`` share: how the run is scanned and written."""
+    from .scan import METHODS, SLIDER_DOFS
+    r = argparse.ArgumentParser(add_help=False)
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace a run folder of other parameters or inputs given as --out")
+    r.add_argument("--device", help="index or name substring, see `clrough devices` (default: "
+                   "$CLROUGH_DEVICE, else $PYOPENCL_CTX as PLATFORM[:DEVICE], else a GPU, "
+                   "else the first device)")
+    r.add_argument("--scan", default="pruned", metavar="{" + ",".join(METHODS) + "}",
+                   help="scan method; all exact and identical")
+    r.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
+                   help="fixed: the paper's slider (z only); tilt: also free to tilt, resting "
+                        "on 1-3 points (writes d_tilt.npy, tilt_angles.npy, supports.npy, "
+                        "support_count.npy)")
+    r.add_argument("--load-point", type=_load_point, metavar="X,Y",
+                   help="with --slider-dof tilt: the load point, fractions of the slider side "
+                        "from its corner (i, j) = (0, 0) (default: its centre, 0.5,0.5)")
+    r.add_argument("--save-surfaces", action="store_true",
+                   help="also write each draw's slider and track heights (slider_XXXX.npy, "
+                   "track_XXXX.npy)")
+    return r
 
 
 def _add_simulate(command: Command) -> None:
     from .fft import BACKENDS
-    from .scan import METHODS, SLIDER_DOFS
-    s = command("simulate", "simulate draws of a case; write d0.npy, summary.json")
+    s = command("simulate", "simulate draws of a case; write d0.npy, summary.json",
+                _run_options())
     s.add_argument("--model", choices=("psd", "white"), default="psd",
                    help="the paper's PSD or uncorrelated Gaussian heights")
     s.add_argument("--alpha", type=float, help="PSD slope alpha, > 2 (required with --model psd)")
@@ -313,25 +338,10 @@ def _add_simulate(command: Command) -> None:
     s.add_argument("--draws", type=int, default=15, help="independent draws")
     s.add_argument("--seed", type=int, default=0, help="seed of the surfaces")
     s.add_argument("--out", help="output folder (required unless --dry-run): new, empty, or "
-                   "a run of the same parameters, which it replaces whole")
-    s.add_argument("--overwrite", action="store_true",
-                   help="replace a run folder of other parameters given as --out")
-    s.add_argument("--device", help="index or name substring, see `clrough devices` (default: "
-                   "$CLROUGH_DEVICE, else $PYOPENCL_CTX as PLATFORM[:DEVICE], else a GPU, "
-                   "else the first device)")
+                   "a run folder clrough wrote, unchanged, of the same parameters (of any, "
+                   "with --overwrite), which it replaces whole")
     s.add_argument("--fft", metavar="{" + ",".join(BACKENDS) + "}",
                    help="FFT backend (default: vkfft on a GPU if installed, else scipy)")
-    s.add_argument("--scan", default="pruned", metavar="{" + ",".join(METHODS) + "}",
-                   help="scan method; all exact and identical")
-    s.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
-                   help="fixed: the paper's slider (z only); tilt: also free to tilt, resting "
-                        "on 1-3 points (writes d_tilt.npy, tilt_angles.npy, supports.npy, "
-                        "support_count.npy)")
-    s.add_argument("--load-point", type=_load_point, metavar="X,Y",
-                   help="with --slider-dof tilt: the load point, fractions of the slider side "
-                        "from its corner (i, j) = (0, 0) (default: 0.5,0.5)")
-    s.add_argument("--save-surfaces", action="store_true",
-                   help="also write each draw's slider and track heights (.npy)")
     s.add_argument("--max-memory", type=parse_memory,
                    help="memory budget, e.g. 12G (default: 80%% of the memory available)")
     s.add_argument("--dry-run", action="store_true",
@@ -339,11 +349,10 @@ def _add_simulate(command: Command) -> None:
     s.set_defaults(run=_simulate)
 
 
-
 def _add_scan(command: Command) -> None:
-    from .scan import METHODS, SLIDER_DOFS
     m = command("scan", "the sliding separation of given surfaces (files: .npy, .npz, .txt, "
-                ".xyz, or any SurfaceTopography reads); write d0.npy, summary.json")
+                ".xyz, or any SurfaceTopography reads); write d0.npy, summary.json",
+                _run_options())
     m.add_argument("--track", required=True, help="the track's topography file (required)")
     m.add_argument("--slider", required=True, help="the slider's topography file (required; "
                    "may be the track's file, with --track-region and --slider-region "
@@ -375,21 +384,9 @@ def _add_scan(command: Command) -> None:
     m.add_argument("--rq-star", type=float, help="unit of d0.npy in the surfaces' unit "
                    "(default: the measured sqrt(Rq_track^2 + Rq_slider^2))")
     m.add_argument("--out", required=True, help="output folder (required): new, empty, or a "
-                   "run of the same inputs")
-    m.add_argument("--overwrite", action="store_true",
-                   help="replace a run folder of other inputs given as --out")
-    m.add_argument("--device", help="index or name substring (default: as for simulate)")
-    m.add_argument("--scan", default="pruned", metavar="{" + ",".join(METHODS) + "}",
-                   help="scan method; all exact and identical")
-    m.add_argument("--slider-dof", default="fixed", metavar="{" + ",".join(SLIDER_DOFS) + "}",
-                   help="fixed (z only) or tilt (also free to tilt), as for simulate")
-    m.add_argument("--load-point", type=_load_point, metavar="X,Y",
-                   help="with --slider-dof tilt: the load point, fractions of the slider side "
-                   "(default: its centre, 0.5,0.5)")
-    m.add_argument("--save-surfaces", action="store_true",
-                   help="also write the scanned heights (slider_0000.npy, track_0000.npy)")
+                   "run folder clrough wrote, unchanged, of the same inputs (of any, with "
+                   "--overwrite)")
     m.set_defaults(run=_scan_measured)
-
 
 
 def _add_evt(command: Command) -> None:
@@ -404,7 +401,6 @@ def _add_evt(command: Command) -> None:
                    "(default: none)")
     e.add_argument("--b", type=float, help="kl/ks, with --alpha (default: none)")
     e.set_defaults(run=_evt)
-
 
 
 def _add_readers(command: Command) -> None:
