@@ -23,16 +23,19 @@ import contextlib
 import fcntl
 import hashlib
 import json
+import lzma
 import os
 import shutil
 import stat
 import tempfile
 import zipfile
+import zlib
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+import psutil
 
 from .errors import ParameterError
 
@@ -95,7 +98,7 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
         if read_header is None:
             raise ValueError(f"format version {version}")
         shape, fortran, dtype = read_header(f)
-    except ValueError as exc:
+    except (ValueError, SyntaxError, EOFError) as exc:  # numpy parses the header as Python
         raise UnsafeFile(f"not an .npy array ({exc})") from exc
     if dtype.hasobject:
         raise UnsafeFile("an array of Python objects")
@@ -103,26 +106,46 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
     if count * dtype.itemsize != size - f.tell():
         raise UnsafeFile(f"its header promises {shape} {dtype} ({count * dtype.itemsize} "
                          f"bytes), the file holds {size - f.tell()}")
-    data = np.frombuffer(f.read(count * dtype.itemsize), dtype=dtype, count=count)
+    raw = f.read(count * dtype.itemsize)
+    if len(raw) != count * dtype.itemsize:
+        raise UnsafeFile(f"cut short: {len(raw)} of {count * dtype.itemsize} bytes")
+    data = np.frombuffer(raw, dtype=dtype, count=count)
     order = "F" if fortran else "C"
     return data.reshape(shape, order=order).copy(order=order)
 
 
-def read_npz(path: str | Path) -> dict[str, np.ndarray]:
+NPZ_ERRORS = (zipfile.BadZipFile, NotImplementedError, EOFError, RuntimeError, zlib.error,
+              lzma.LZMAError)
+"""What zipfile raises for a damaged archive: not a zip, a compression it cannot read, an
+encrypted member, a stream cut short or corrupt."""
+
+
+def read_npz(path: str | Path, max_bytes: int | None = None) -> dict[str, np.ndarray]:
     """{name: array} of the regular ``.npz`` file ``path``, each member through
-    :func:`load_npy` (UnsafeFile for a member that is not a plain ``.npy`` of its size)."""
+    :func:`load_npy`; UnsafeFile for a damaged archive (:data:`NPZ_ERRORS`), a member that
+    is not a plain ``.npy`` of its size, or members whose sizes add up past ``max_bytes``
+    (default: half the memory available), so a compressed member cannot expand without
+    bound."""
+    limit = psutil.virtual_memory().available // 2 if max_bytes is None else max_bytes
     with open_regular(path) as f:
         try:
             with zipfile.ZipFile(f) as archive:
-                arrays = {}
-                for info in archive.infolist():
-                    if not info.filename.endswith(".npy"):
-                        raise UnsafeFile(f"{path}: {info.filename} is not an .npy member")
-                    with archive.open(info) as member:
-                        arrays[info.filename[:-4]] = load_npy(member, info.file_size)
-                return arrays
-        except zipfile.BadZipFile as exc:
-            raise UnsafeFile(f"{path}: not an .npz archive ({exc})") from exc
+                members = archive.infolist()
+                if sum(info.file_size for info in members) > limit:
+                    raise UnsafeFile(f"{path}: its members would take more than "
+                                     f"{size_text(limit)}")
+                return {info.filename[:-4]: _npz_member(archive, info, path)
+                        for info in members}
+        except NPZ_ERRORS as exc:
+            raise UnsafeFile(f"{path}: not a whole .npz archive ({exc})") from exc
+
+
+def _npz_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: str | Path
+                ) -> np.ndarray:
+    if not info.filename.endswith(".npy"):
+        raise UnsafeFile(f"{path}: {info.filename} is not an .npy member")
+    with archive.open(info) as member:
+        return load_npy(member, info.file_size)
 
 
 def read_npy(path: str | Path) -> np.ndarray:

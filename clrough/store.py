@@ -36,12 +36,10 @@ import hashlib
 import io
 import json
 import logging
-import lzma
 import math
 import os
 import socket
 import threading
-import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -155,12 +153,10 @@ class StoredDraw:
     tilt: dict[str, np.ndarray] | None = None
 
 
-UNREADABLE = (OSError, ValueError, KeyError, EOFError, RecursionError, SyntaxError,
-              NotImplementedError, zlib.error, lzma.LZMAError)
-"""What reading a damaged draw raises: besides OSError (:class:`clrough.io.UnsafeFile`) and
-ValueError, numpy's parse of a damaged ``.npy`` header (SyntaxError), zipfile for a member
-of another compression than np.savez's (NotImplementedError, EOFError, zlib's and lzma's
-errors); a meta without a key (KeyError), nested past Python's limit (RecursionError)."""
+UNREADABLE = (OSError, ValueError, KeyError, RecursionError)
+"""What reading a damaged draw raises: OSError (:class:`clrough.io.UnsafeFile`: a damaged
+archive or member), ValueError (meta that is not JSON), a meta without a key (KeyError) or
+nested past Python's limit (RecursionError)."""
 
 
 class CorruptResult(Exception):

@@ -268,7 +268,7 @@ def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_pat
     for name in FIGURES[:4]:
         assert (tmp_path / "white" / f"{name}.png").stat().st_size > 0, name
     page = write_report([white.case], only_white, tmp_path / "white").read_text()
-    assert "not drawn" in page and "white noise, Ls = 8" in page
+    assert "not drawn" in page and "white noise, Ls = 16" in page
 
 
 def test_fig5_marks_contact_jumps(campaign):
