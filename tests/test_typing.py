@@ -6,8 +6,10 @@ from functools import cached_property
 
 import pytest
 
-MODULES = ["evt", "analysis", "case", "results", "store", "campaign", "io", "export", "device",
-           "errors"]
+EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "predictions",
+                            "preumont", "table", "tilt")]
+MODULES = ["evt", *EVT, "analysis", "case", "results", "store", "campaign", "io", "export",
+           "device", "errors"]
 
 
 def _public_callables(module):

@@ -1,0 +1,47 @@
+r"""Extreme-value predictions for the separation at single-point contact, d0.
+
+All heights are in units of the equivalent rms roughness ``Rq* = sqrt(2)*Rq`` (the paper's
+``d0_tilde = d0/(sqrt(2) Rq)``) and all in-plane lengths in units of the topographies'
+central wavelength ``lambda0`` (``L_tilde = L/lambda0``).
+
+One theory per module, the distributions over a shared base (``base.py``: ``scipy.stats``-style
+methods, moments by quadrature, their accuracy):
+
+``MaxGaussian(N, offset)`` (``maxgauss.py``)
+    The paper's EVT (Eq. eq_pdf): the maximum of ``N`` independent standard Gaussians,
+    ``G(y) = Phi(y)**N``, with ``N = (4/pi) L_tilde**2`` (Eq. EqN2, ``N_from_L``).
+    ``offset = 0.5`` is the paper's empirical ``+Rq*/2``.
+``gumbel_limit(N)`` (``gumbel.py``)
+    The ``N -> oo`` Gumbel limit of the above.
+``OrderStatistic(N, k)`` (``order.py``)
+    The ``k``-th largest of the same ``N`` Gaussians (Poisson limit).
+``tilt_prediction(N, offset)`` (``tilt.py``)
+    New: the rest height of a slider free to tilt (``clrough.scan.tilt``), loaded at its
+    centre: the maximum lowered by a universal multiple of the top spacing, from the
+    Poisson limit of the highest points (``TILT_GAP``).
+``preumont(N, delta)`` (``preumont.py``)
+    Preumont's semi-empirical mean and standard deviation (Eqs. preumont1-4).
+``EulerCharacteristic(L)`` (``euler.py``)
+    New, parameter-free: the expected-Euler-characteristic heuristic for the maximum of the
+    continuous 2-D difference field over the slider; its derivation is
+    ``docs/euler_characteristic.md``.
+
+``predictions`` gathers every theory's mean, standard deviation and skewness;
+``format_table`` (``table.py``) prints them, beside a simulation's.
+"""
+
+from .base import Distribution
+from .euler import LAMBDA2_TILDE, EulerCharacteristic
+from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
+from .maxgauss import MaxGaussian, N_from_L
+from .order import OrderStatistic
+from .predictions import L_TILDE_MAX, predictions
+from .preumont import preumont, preumont_kappas
+from .table import format_table
+from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
+
+__all__ = ["GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
+           "TILT_STD", "Distribution", "EulerCharacteristic", "MaxGaussian", "N_from_L",
+           "OrderStatistic", "format_table", "gumbel_limit", "gumbel_normalisation",
+           "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
+           "tilt_prediction"]
