@@ -28,8 +28,9 @@ from scipy import signal, stats
 from scipy.optimize import minimize_scalar
 
 from .errors import ParameterError
+from .memory import MOMENTS_BLOCK_VALUES
+from .spectral import bandwidth, central_wavelength
 
-MOMENTS_BLOCK_VALUES = 1 << 18  # d0 values per block of draws in :func:`moments` (2 MiB)
 
 def _check_d0(d0: ArrayLike) -> np.ndarray:
     d0 = np.asarray(d0, dtype=float)
@@ -302,8 +303,8 @@ def spectral_moments(k: ArrayLike, S: ArrayLike) -> dict[str, float]:
     if not np.allclose(np.diff(k), dk):
         raise ParameterError("k", "a uniform grid")
     m0, m1, m2 = (float(np.sum(k**i * S) * dk) for i in range(3))
-    return {"m0": m0, "m1": m1, "m2": m2, "lambda0_star": 0.5 * np.sqrt(m0 / m2),
-            "delta_star": float(np.sqrt(max(0.0, 1.0 - m1**2 / (m0 * m2))))}
+    return {"m0": m0, "m1": m1, "m2": m2, "lambda0_star": central_wavelength(m0, m2),
+            "delta_star": bandwidth(m0, m1, m2)}
 
 
 def f1(b: ArrayLike, L_tilde: ArrayLike) -> np.ndarray | float:

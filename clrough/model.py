@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from .errors import ParameterError, real
+from .spectral import bandwidth, central_wavelength
 
 POINTS_PER_SHORTEST_WAVELENGTH = 12  # at least: dx <= 1/(12 ks)
 TRACK_FACTOR = 5
@@ -179,13 +180,15 @@ class PSD:
 
     @property
     def lambda0(self) -> float:
-        """Central wavelength ``sqrt(M0/M2)/2``, length units."""
-        return 0.5 * np.sqrt(self.M0 / self.M2)
+        """Central wavelength ``sqrt(M0/M2)/2`` (:func:`clrough.spectral.central_wavelength`),
+        length units."""
+        return central_wavelength(self.M0, self.M2)
 
     @property
     def delta_z(self) -> float:
-        """Spectral bandwidth ``sqrt(1 - M1**2/(M0 M2))``, in [0, 1]."""
-        return np.sqrt(1 - self.M1**2 / (self.M0 * self.M2))
+        """Spectral bandwidth ``sqrt(1 - M1**2/(M0 M2))`` (:func:`clrough.spectral.bandwidth`),
+        in [0, 1]."""
+        return bandwidth(self.M0, self.M1, self.M2)
 
     @property
     def b(self) -> float:

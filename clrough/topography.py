@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike
 
 from .errors import ParameterError
 from .io import read_npy, read_npz, size_text
+from .spectral import bandwidth, central_wavelength
 
 Region = tuple[int, int, int, int]
 """``(x0, x1, y0, y1)``: grid points of a file, ends exclusive."""
@@ -440,5 +441,4 @@ def moments_record(M0: float, M1: float, M2: float, name: str = "heights") -> di
         raise ParameterError(name, "rough under the periodogram's window (its spectral "
                              "moments M0, M2 are zero: too few points across?)", (M0, M2))
     return {"M0": M0, "M1": M1, "M2": M2, "Rq": math.sqrt(M0),
-            "lambda0": 0.5 * math.sqrt(M0 / M2),
-            "delta_z": math.sqrt(max(0.0, 1.0 - M1 ** 2 / (M0 * M2)))}
+            "lambda0": central_wavelength(M0, M2), "delta_z": bandwidth(M0, M1, M2)}
