@@ -1,5 +1,9 @@
 """Byte sizes, the memory footprint that each component of a run states for the plan, and
-the pool of device buffers that components reuse."""
+the pool of device buffers that components reuse.
+
+Importing it loads no OpenCL (:mod:`clrough.analysis` takes ``MOMENTS_BLOCK_VALUES`` from
+here, and the figures of stored data import that without pyopencl): :class:`Buffers` imports
+pyopencl when it makes a buffer."""
 
 from __future__ import annotations
 
@@ -7,13 +11,17 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pyopencl as cl
-import pyopencl.array as cl_array
 
 if TYPE_CHECKING:
+    import pyopencl as cl
+    import pyopencl.array as cl_array
+
     from .device import Device
 
 FLOAT32, COMPLEX64 = 4, 8  # bytes per value
+MOMENTS_BLOCK_VALUES = 1 << 18
+"""d0 values per block of draws in :func:`clrough.analysis.moments` (2 MiB of float64): its
+working memory, which the plan counts."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +50,8 @@ class Buffers:
         self._buffers: dict[str, cl.Buffer] = {}
 
     def array(self, name: str, shape: tuple[int, ...], dtype) -> cl_array.Array:
+        import pyopencl as cl
+        import pyopencl.array as cl_array
         nbytes = max(1, int(np.prod(shape)) * np.dtype(dtype).itemsize)
         buffer = self._buffers.get(name)
         if buffer is None or buffer.size < nbytes:

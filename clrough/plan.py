@@ -49,9 +49,8 @@ from typing import TYPE_CHECKING, Protocol
 
 import psutil
 
-from .analysis import MOMENTS_BLOCK_VALUES
 from .errors import ParameterError, real
-from .memory import FLOAT32, Footprint
+from .memory import FLOAT32, MOMENTS_BLOCK_VALUES, Footprint
 
 if TYPE_CHECKING:
     from .device import Device
