@@ -10,17 +10,30 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import ParameterError
 from .io import read_json, read_npy, verify_folder
 
+if TYPE_CHECKING:
+    from .scan.tilt import TiltResult
+
 MOMENTS = ("mean", "std", "skew")
 TILT_FILES = {"d_tilt": ((), np.float32), "tilt_angles": ((2,), np.float32),
               "supports": ((3, 2), np.int32), "support_count": ((), np.int8)}
 """The tilted slider's arrays (``<name>.npy``): trailing shape after (draws, positions),
 dtype; see :mod:`clrough.simulate`."""
+
+
+def tilt_outputs(result: TiltResult) -> dict[str, np.ndarray]:
+    """A tilted scan's arrays of one draw (:class:`clrough.scan.TiltResult`) by their name in
+    :data:`TILT_FILES`; the slopes are ``tilt_angles``."""
+    return {"d_tilt": result.d_tilt, "tilt_angles": result.slopes,
+            "supports": result.supports, "support_count": result.support_count}
+
+
 RUN_HINT = ("a folder written by `clrough simulate` (with summary.json, d0.npy and "
             "manifest.json)")
 

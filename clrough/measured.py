@@ -43,12 +43,12 @@ import pyopencl.array as cl_array
 
 from . import __version__
 from .analysis import moments, tilt_summary
-from .case import TILT_FILES
+from .case import TILT_FILES, tilt_outputs
 from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan.tilt import CENTRE
-from .simulate import SCHEMA_VERSION, Run, _tilt_outputs
+from .simulate import SCHEMA_VERSION, Run
 from .topography import (STEP_RTOL, Region, Source, Topography, as_topography,
                          check_defined, check_rough, cut, level,
                          moments_record, resample, spectral_moments, to_unit)
@@ -327,6 +327,6 @@ def _run(result, params, measured, prepared, scanner, device, unit, seconds,
     tilt = None
     if tilted:
         tilt = {k: np.asarray(v, TILT_FILES[k][1])[None]
-                for k, v in _tilt_outputs(result).items()}
+                for k, v in tilt_outputs(result).items()}
         summary["tilt"] = tilt_summary(tilt, unit / lambda0)
     return Run(d0=d0, summary=summary, contacts=result.contacts[None], tilt=tilt)

@@ -28,14 +28,14 @@ from tqdm import tqdm
 
 from . import __version__
 from .analysis import moments, tilt_summary
-from .case import TILT_FILES, Case
+from .case import TILT_FILES, Case, tilt_outputs
 from .device import Device
 from .errors import ParameterError
 from .io import check_replaceable, output_lock, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
-from .scan.tilt import CENTRE, TiltResult
+from .scan.tilt import CENTRE
 from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator, split_seed
 
 SCHEMA_VERSION = 1
@@ -174,7 +174,7 @@ class Simulation:
             result, kept = self.draw(seed, draw, timings)
             d0[draw], contacts[draw], work = result.d0, result.contacts, work + result.work
             if tilt is not None:
-                for name, values in _tilt_outputs(result).items():
+                for name, values in tilt_outputs(result).items():
                     tilt[name][draw] = values
             if kept:
                 surfaces.append(kept)
@@ -232,11 +232,6 @@ def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
 def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
     return {name: np.empty((draws, positions, *tail), dtype)
             for name, (tail, dtype) in TILT_FILES.items()}
-
-
-def _tilt_outputs(result: TiltResult) -> dict[str, np.ndarray]:
-    return {"d_tilt": result.d_tilt, "tilt_angles": result.slopes,
-            "supports": result.supports, "support_count": result.support_count}
 
 
 def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work: Work,
