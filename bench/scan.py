@@ -10,7 +10,7 @@ same run. Above --brute-positions positions, brute force is timed on the first t
 positions only and extrapolated linearly (its cost is exactly proportional to positions); the
 output says so. Both methods are checked equal (d0 bits and contacts) where both ran.
 Cases too large to generate in one piece (L_tilde = 1389: Ls = 17280) are generated and
-scanned in row slabs exactly as the simulator does (Simulation's memory plan, SurfaceGenerator
+scanned in row slabs exactly as the simulator does (Simulation's memory plan, make_source's
 streams, SlabMax), and the pruned time is the sum over slabs of the scan alone. Brute force is
 far too slow there (~10^3 s): its time is ESTIMATED as the brute pairs/s measured on the
 largest one-piece case of the same run times the case's pair count (printed and marked in the
@@ -35,7 +35,7 @@ from clrough.device import Device
 from clrough.model import Model
 from clrough.scan import SlabMax, make_scanner
 from clrough.simulate import Simulation
-from clrough.surface import SLIDER, TRACK, SurfaceGenerator
+from clrough.surface import SLIDER, TRACK, make_source
 
 ALPHA, B = 4.0, 0.46
 LARGEST = 1389  # the paper's largest case: Ls = 17280, 69121 positions
@@ -120,7 +120,7 @@ def case(device, L, brute_positions, micro):
     need = 8 * 4 * np.prod(grid.track_shape)
     if need > psutil.virtual_memory().available:
         return None
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     track, slider = gen.track(0, 0), gen.slider(0, 0)
     device.queue.finish()
     npos, Ls = grid.positions, grid.Ls

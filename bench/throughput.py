@@ -18,7 +18,7 @@ from clrough.device import KERNEL_SHAPES, Device
 from clrough.fft import available_backends
 from clrough.model import Model
 from clrough.scan import make_scanner, scan_reference
-from clrough.surface import SurfaceGenerator
+from clrough.surface import make_source
 
 ALPHA, B = 3.2, 0.46
 
@@ -36,7 +36,7 @@ def micro_pairs_per_s(device):
 
 
 def generation(device, model, fft):
-    gen = SurfaceGenerator(device, model, fft)
+    gen = make_source(device, model, fft)
 
     def run():
         gen.slider(0, 0), gen.track(0, 0)
@@ -49,7 +49,7 @@ def scan_rates(devices, model, numpy_reference):
     """Brute-force pairs/s on each of ``devices`` (by kernel shape; the first is the
     default's), and of the numpy loop."""
     device = devices[0]
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     track, slider = gen.track(0, 0), gen.slider(0, 0)
     pairs = (track.shape[1] - slider.shape[1] + 1) * slider.shape[0] * slider.shape[1]
     by_shape = {}

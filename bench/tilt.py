@@ -18,7 +18,7 @@ from common import save
 from clrough.device import Device
 from clrough.model import Model
 from clrough.scan import make_scanner
-from clrough.surface import SurfaceGenerator
+from clrough.surface import make_source
 
 ALPHA, B = 4.0, 0.46
 
@@ -31,7 +31,7 @@ def timed(fn):
 
 def case(device, L, repeat):
     model = Model.from_dimensionless(ALPHA, B, L)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     track, slider = gen.track(0, 0), gen.slider(0, 0)
     device.queue.finish()
     fixed = make_scanner(device, "pruned")

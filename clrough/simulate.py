@@ -36,7 +36,7 @@ from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
 from .scan.tilt import CENTRE
-from .surface import SLIDER, TRACK, SlabBuffers, SurfaceGenerator, split_seed
+from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
 
 SCHEMA_VERSION = 1
 
@@ -138,7 +138,7 @@ class Simulation:
         self.tilt = slider_dof == "tilt"
         options = {"load_point": load_point} if self.tilt else {}
         self.scanner = make_scanner(self.device, scan, slider_dof, **options)
-        self.generator = SurfaceGenerator(self.device, model, fft)
+        self.generator = make_source(self.device, model, fft)
         self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
         self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)
         self.plan = make_plan(

@@ -7,7 +7,7 @@ import pytest
 
 from clrough.model import FFT_SMOOTH_BOUND, Model, smooth_ceil
 from clrough.simulate import simulate
-from clrough.surface import SLIDER, TRACK, SurfaceGenerator
+from clrough.surface import SLIDER, TRACK, make_source
 
 # The issue's cases: L/dx_max rounds up (20, 30, 60) or down (20.04, 44) to the nearest integer
 CASES = [(4.0, 0.46, 20.0), (4.0, 0.46, 20.04), (3.0, 0.1, 30.0), (3.2, 0.46, 44.0),
@@ -75,7 +75,7 @@ def test_spectrum_starts_at_kL_exactly(device, alpha, b, L, surface):
     grid = model.grid
     shape = grid.slider_shape if surface == SLIDER else grid.track_shape
     r = shape[1] // shape[0]
-    z = SurfaceGenerator(device, model, "scipy").heights(shape, 5, 1, surface).get()
+    z = make_source(device, model, "scipy").heights(shape, 5, 1, surface).get()
     F, mx, my = _amplitudes(z, grid.dx)
     k = np.hypot(mx / (shape[1] * grid.dx), my / (shape[0] * grid.dx))
     in_band = (mx**2 + r**2 * my**2 >= r**2) & (k <= model.psd.ks * (1 - 1e-9))
@@ -97,7 +97,7 @@ def test_kL_factor_is_inclusive_on_the_lattice(device):
     """kL = sqrt(2)/L puts the slider's (1, 1) mode exactly on kL: it is kept, (1, 0) is not."""
     model = Model.from_dimensionless(4.0, 0.46, 20.0, kL_factor=math.sqrt(2))
     shape = model.grid.slider_shape
-    z = SurfaceGenerator(device, model).heights(shape, 2, 0, SLIDER).get()
+    z = make_source(device, model).heights(shape, 2, 0, SLIDER).get()
     F, mx, my = _amplitudes(z, model.grid.dx)
     expected = _expected(model, shape, mx, my, np.ones_like(F, bool))
     assert F[1, 1] == pytest.approx(expected[1, 1], rel=1e-3)

@@ -102,9 +102,9 @@ def _gpu_plan(device, fake, max_memory=None, L=1389):
     from clrough.model import Model
     from clrough.plan import Outputs, make_plan
     from clrough.scan import make_scanner
-    from clrough.surface import SlabBuffers, SurfaceGenerator
+    from clrough.surface import SlabBuffers, make_source
     model = Model.from_dimensionless(4, 0.46, L)
-    source = SurfaceGenerator(device, model, "vkfft")
+    source = make_source(device, model, "vkfft")
     parts = [SlabBuffers(device, source.streamed), make_scanner(device, "brute"), Outputs(1)]
     return make_plan(model.grid, source, parts, fake, max_memory, size=("L_tilde", L))
 

@@ -7,7 +7,7 @@ from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import METHODS, SlabMax, Tiling, Work, make_scanner, scan, scan_reference
 from clrough.model import WhiteNoise
-from clrough.surface import SurfaceGenerator
+from clrough.surface import make_source
 
 RNG = np.random.default_rng(20261213)
 
@@ -86,7 +86,7 @@ def test_kernel_equals_reference_with_ties(device, field):
 
 def test_kernel_equals_reference_on_generated_surfaces(device):
     model = Model.from_dimensionless(4.0, 0.46, 12)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     track, slider = gen.track(9, 0), gen.slider(9, 0)
     d0 = make_scanner(device)(track, slider).d0
     assert np.array_equal(d0, scan_reference(track.get(), slider.get()))
@@ -94,7 +94,7 @@ def test_kernel_equals_reference_on_generated_surfaces(device):
 
 def test_kernel_equals_reference_on_white_noise(device):
     w = WhiteNoise(50)
-    gen = SurfaceGenerator(device, w)
+    gen = make_source(device, w)
     track, slider = gen.track(1, 0), gen.slider(1, 0)
     assert np.array_equal(make_scanner(device)(track, slider).d0,
                           scan_reference(track.get(), slider.get()))
@@ -103,7 +103,7 @@ def test_kernel_equals_reference_on_white_noise(device):
 @pytest.mark.parametrize("alpha, b, L", [(4.0, 0.46, 12), (3.2, 0.46, 8), (3.6, 0.1, 10),
                                          (3.0, 1.0, 6), (4.0, 0.05, 14), (3.0, 0.3, 4)])
 def test_pruned_equals_brute_on_correlated_surfaces(device, alpha, b, L):
-    gen = SurfaceGenerator(device, Model.from_dimensionless(alpha, b, L))
+    gen = make_source(device, Model.from_dimensionless(alpha, b, L))
     assert_scanner_exact(device, gen.track(3, 1), gen.slider(3, 1))
 
 
@@ -111,7 +111,7 @@ def test_pruned_equals_brute_on_correlated_surfaces(device, alpha, b, L):
                                                ((1, 1), (1, 1), 32), ((16, 4), (3, 1), 48)])
 def test_pruned_tilings_all_equal(device, fine, coarse, run):
     # tile sizes that do not divide Ls, degenerate 1 x 1 tiles, runs ending mid-group
-    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 5))
+    gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 5))
     assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
                          run=run)
 
@@ -123,7 +123,7 @@ def test_pruned_tilings_all_equal(device, fine, coarse, run):
                                                     ((4, 4), (2, 2), (2, 2), 64)])
 def test_pruned_super_tilings_all_equal(device, fine, coarse, sup, run):
     # super tiles that do not divide the coarse tile counts, 1 x 1 at every level
-    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 5))
+    gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 5))
     assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
                          super_tile=sup, run=run)
 
@@ -138,13 +138,13 @@ def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
 
 @pytest.mark.parametrize("strips", [True, False])
 def test_pruned_with_and_without_strips(device, strips):
-    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 8))
+    gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 8))
     assert_scanner_exact(device, gen.track(1, 3), gen.slider(1, 3), fine=(4, 4),
                          coarse=(2, 2), super_tile=(2, 3), strips=strips)
 
 
 def test_pruned_white_noise_contacts(device):
-    gen = SurfaceGenerator(device, WhiteNoise(37))
+    gen = make_source(device, WhiteNoise(37))
     assert_scanner_exact(device, gen.track(5, 0), gen.slider(5, 0))
 
 
@@ -169,7 +169,7 @@ def test_signed_zero_is_plus_zero(device):
 def test_work_records(device):
     """Each call returns its own work: brute force evaluates every pair, the pruned scan a
     small part of them; slabs add up to one scan's pair count."""
-    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 12))
+    gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 12))
     track, slider = gen.track(0, 0), gen.slider(0, 0)
     pruned, brute = make_scanner(device, "pruned"), make_scanner(device, "brute")
     full = (track.shape[1] - slider.shape[1] + 1) * slider.shape[0] * slider.shape[1]
@@ -190,7 +190,7 @@ def test_footprint_is_what_the_scan_allocates(device, method, rows):
     """The memory a strategy states for the plan equals the device buffers it holds after
     scanning a slab of that many rows (the pruned tables' shapes feed both)."""
     grid = WhiteNoise(37).grid
-    gen = SurfaceGenerator(device, WhiteNoise(37))
+    gen = make_source(device, WhiteNoise(37))
     scanner = make_scanner(device, method)
     scanner(gen.track(0, 0)[:rows].copy(), gen.slider(0, 0)[:rows].copy())
     assert scanner.footprint(grid, rows).device == scanner.buffers.nbytes

@@ -3,7 +3,7 @@ import pytest
 
 from clrough.fft import available_backends
 from clrough.model import Model, WhiteNoise
-from clrough.surface import SLIDER, TRACK, SurfaceGenerator, heights_reference
+from clrough.surface import SLIDER, TRACK, heights_reference, make_source
 
 # L_tilde 8 (Ls = 96), 11.3 (Ls = 288) and 9 (Ls = 80), b = 0.46, 0.1 and 1
 CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]
@@ -23,7 +23,7 @@ def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface, fft):
     whole surface bit for bit, on the host's and the device's band-limited transform; any
     shape streams, not only the grid's smooth ones."""
     model = Model.from_dimensionless(alpha, b, L)
-    gen = SurfaceGenerator(device, model, fft)
+    gen = make_source(device, model, fft)
     shape = {SLIDER: model.grid.slider_shape, TRACK: model.grid.track_shape,
              "prime": (97, 487)}[surface]
     surface = SLIDER if surface == "prime" else surface
@@ -40,7 +40,7 @@ def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface, fft):
 def test_band_holds_every_non_zero_column(device):
     """The kept columns include every mode with |k| <= ks: the rest of the spectrum is zero."""
     model = Model.from_dimensionless(3.2, 0.46, 10)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     shape = model.grid.track_shape
     full = gen.spectrum(shape, 0, 0, TRACK).get()
     ncols = gen.columns(shape)
@@ -56,7 +56,7 @@ def test_band_holds_every_non_zero_column(device):
 
 
 def test_a_stream_whose_buffers_were_taken_refuses_to_read(device):
-    gen = SurfaceGenerator(device, Model.from_dimensionless(4.0, 0.46, 8.0))
+    gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 8.0))
     old = gen.stream((96, 96), 1, 0, SLIDER, reuse=True)
     new = gen.stream((96, 96), 1, 1, SLIDER, reuse=True)
     with pytest.raises(RuntimeError, match="taken by a newer stream"):
@@ -65,7 +65,7 @@ def test_a_stream_whose_buffers_were_taken_refuses_to_read(device):
 
 
 def test_white_noise_slabs(device):
-    gen = SurfaceGenerator(device, WhiteNoise(30))
+    gen = make_source(device, WhiteNoise(30))
     stream = gen.stream((30, 150), 2, 0, TRACK)
     assert np.array_equal(np.concatenate([stream.rows(0, 11).get(), stream.rows(11, 30).get()]),
                           gen.track(2, 0).get())
@@ -75,7 +75,7 @@ def test_interleaved_streams_of_several_shapes(device):
     """Slabs of three shapes made in turn by one generator (its row pass keeps padded buffers
     for two widths at a time) equal each surface made alone."""
     model = Model.from_dimensionless(4.0, 0.46, 8.0)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     shapes = [(96, 96), (96, 480), (96, 131)]
     streams = [gen.stream(shape, 4, 0, TRACK, reuse=True) for shape in shapes]
     slabs = {shape: [] for shape in shapes}
@@ -83,7 +83,7 @@ def test_interleaved_streams_of_several_shapes(device):
         for shape, stream in zip(shapes, streams):
             slabs[shape].append(stream.rows(y0, min(y0 + 40, 96)).get())
     for shape in shapes:
-        alone = SurfaceGenerator(device, model).heights(shape, 4, 0, TRACK).get()
+        alone = make_source(device, model).heights(shape, 4, 0, TRACK).get()
         assert np.array_equal(np.concatenate(slabs[shape]), alone)
 
 

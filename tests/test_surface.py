@@ -5,7 +5,7 @@ import scipy.stats
 from clrough.device import Device, all_devices
 from clrough.fft import available_backends
 from clrough.model import Model, WhiteNoise
-from clrough.surface import (SLIDER, TRACK, SurfaceGenerator, heights_reference, philox4x32,
+from clrough.surface import (SLIDER, TRACK, heights_reference, make_source, philox4x32,
                              spectrum_reference, white_reference)
 
 MODEL = Model.from_dimensionless(3.2, 0.46, 20)
@@ -24,7 +24,7 @@ def test_philox_known_answers():
 
 @pytest.mark.parametrize("shape", [(31, 64), (30, 47), (1, 8), (17, 1), (112, 560)])
 def test_spectrum_kernel_equals_numpy_twin(device, shape):
-    gen = SurfaceGenerator(device, MODEL)
+    gen = make_source(device, MODEL)
     F = gen.spectrum(shape, seed=7, draw=3, surface=TRACK).get()
     R = spectrum_reference(MODEL, shape, 7, 3, TRACK)
     # float32 amplitude and phase: a few ulps of the largest amplitude
@@ -35,7 +35,7 @@ def test_spectrum_is_hermitian(device):
     """Extended to the full plane, the half spectrum satisfies F(-k) = conj(F(k)) everywhere
     (the columns kx = 0 and Nyquist hold both members of their pairs), so z is real."""
     ny, nx = 40, 64
-    F = SurfaceGenerator(device, MODEL).spectrum((ny, nx), 1, 0, SLIDER).get()
+    F = make_source(device, MODEL).spectrum((ny, nx), 1, 0, SLIDER).get()
     iy = (-np.arange(ny)) % ny
     full = np.zeros((ny, nx), complex)
     full[:, : nx // 2 + 1] = F
@@ -46,7 +46,7 @@ def test_spectrum_is_hermitian(device):
 
 
 def test_heights_equal_twin_and_runs(device):
-    gen = SurfaceGenerator(device, MODEL)
+    gen = make_source(device, MODEL)
     shape = MODEL.grid.track_shape
     z = gen.heights(shape, 5, 2, TRACK).get()
     assert z.dtype == np.float32 and z.shape == shape
@@ -60,15 +60,15 @@ def test_same_seed_same_heights_on_every_device():
     shape = MODEL.grid.slider_shape
     ref = heights_reference(MODEL, shape, 11, 0, SLIDER)
     for dev in devices:
-        z = SurfaceGenerator(dev, MODEL, "scipy").slider(11, 0).get()
+        z = make_source(dev, MODEL, "scipy").slider(11, 0).get()
         assert np.abs(z - ref).max() < 1e-5, dev
 
 
 @pytest.mark.parametrize("fft", available_backends())
 def test_fft_backends_agree(device, fft):
     shape = (45, 126)  # odd rows, even columns: both Hermitian special cases
-    host = SurfaceGenerator(device, MODEL, "scipy").heights(shape, 3, 1, TRACK).get()
-    other = SurfaceGenerator(device, MODEL, fft).heights(shape, 3, 1, TRACK).get()
+    host = make_source(device, MODEL, "scipy").heights(shape, 3, 1, TRACK).get()
+    other = make_source(device, MODEL, fft).heights(shape, 3, 1, TRACK).get()
     assert np.abs(other - host).max() < 1e-5 * np.abs(host).max()
 
 
@@ -76,7 +76,7 @@ def test_rq_and_lambda0_from_the_discrete_spectrum(device):
     """Parseval makes Rq of a sample exactly the discrete-spectrum value (phases do not
     enter); the discrete value approximates the model's M0 up to the grid's lattice error."""
     model = Model.from_dimensionless(3.2, 0.46, 44)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     shape = model.grid.track_shape
     z = gen.track(0, 0).get().astype(np.float64)
     F = spectrum_reference(model, shape, 0, 0, TRACK)
@@ -96,7 +96,7 @@ def test_rq_and_lambda0_from_the_discrete_spectrum(device):
 def test_radial_periodogram_follows_minus_alpha(device):
     model = Model.from_dimensionless(3.5, 0.1, 30)
     shape = model.grid.slider_shape
-    z = SurfaceGenerator(device, model).slider(2, 0).get().astype(np.float64)
+    z = make_source(device, model).slider(2, 0).get().astype(np.float64)
     P = np.abs(np.fft.rfft2(z)) ** 2
     ky = np.fft.fftfreq(shape[0], model.grid.dx)[:, None]
     kx = np.fft.rfftfreq(shape[1], model.grid.dx)[None, :]
@@ -109,7 +109,7 @@ def test_radial_periodogram_follows_minus_alpha(device):
 
 def test_heights_are_gaussian_and_draws_independent(device):
     model = Model.from_dimensionless(3.2, 0.46, 44)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     tracks = [gen.track(0, d).get().astype(np.float64).ravel() for d in range(3)]
     # effective number of independent heights ~ area / lambda0^2 = 5 * 44^2 per track;
     # standard errors: skewness sqrt(6/n), excess kurtosis sqrt(24/n), correlation 1/sqrt(n)
@@ -123,7 +123,7 @@ def test_heights_are_gaussian_and_draws_independent(device):
 
 def test_white_noise_is_iid_standard_gaussian(device):
     w = WhiteNoise(200)
-    z = SurfaceGenerator(device, w).track(4, 1).get()
+    z = make_source(device, w).track(4, 1).get()
     assert np.abs(z - white_reference(w.grid.track_shape, 4, 1, TRACK)).max() < 1e-5
     z = z.astype(np.float64).ravel()
     assert scipy.stats.kstest(z, "norm").pvalue > 1e-3

@@ -12,7 +12,7 @@ from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import scan_reference
 from clrough.scan.tilt import TOL_REL, TiltScan, load_point_indices, tilt_reference
-from clrough.surface import SurfaceGenerator
+from clrough.surface import make_source
 
 RNG = np.random.default_rng(20261215)
 
@@ -153,7 +153,7 @@ def test_tilt_on_correlated_surfaces(device):
     """Generated self-affine surfaces (L~ = 8, Ls = 96): the dense program on the first 60
     positions, and the rest-position properties on all."""
     model = Model.from_dimensionless(4.0, 0.46, 8)
-    gen = SurfaceGenerator(device, model)
+    gen = make_source(device, model)
     track, slider = gen.track(2, 0), gen.slider(2, 0)
     result = TiltScan(device)(track, slider)
     t, s = track.get(), slider.get()

@@ -197,9 +197,9 @@ def _device(device: Device | str | None) -> Device:
 def _topography(alpha: float, b: float, L_tilde: float, seed: int, device: Device,
                 max_points: int) -> dict:
     """One panel: the slider of draw 0, every ``ceil(Ls/max_points)``-th point (z in Rq)."""
-    from ..surface import SurfaceGenerator
+    from ..surface import make_source
     model = Model.from_dimensionless(alpha, b, L_tilde)
-    z = SurfaceGenerator(device, model).slider(seed, 0).get()
+    z = make_source(device, model).slider(seed, 0).get()
     step = -(-z.shape[0] // max_points)
     z = np.round(z[::step, ::step].astype(float), 3)
     x = np.arange(z.shape[0]) * step * model.grid.dx / model.psd.lambda0
