@@ -49,7 +49,7 @@ from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan.tilt import CENTRE
 from .simulate import SCHEMA_VERSION, Run
-from .topography import (STEP_RTOL, Region, Source, Topography, as_topography,
+from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
                          check_defined, check_rough, cut, level,
                          moments_record, resample, spectral_moments, to_unit)
 
@@ -79,9 +79,9 @@ class Prepared:
     steps: dict
 
 
-def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str | None = None,
-            track_region: Region | None = None, slider_region: Region | None = None,
-            direction: str = "x", slider_face: str = "up",
+def prepare(track: TopographySource, slider: TopographySource, *, dx: float | None = None,
+            unit: str | None = None, track_region: Region | None = None,
+            slider_region: Region | None = None, direction: str = "x", slider_face: str = "up",
             level_method: str = "plane", resample_method: str | None = None,
             step: float | None = None) -> Prepared:
     """Both surfaces read, cut, checked, levelled, resampled, oriented and the slider turned
@@ -241,8 +241,8 @@ def measured_params(prepared: Prepared, window: str, slider_dof: str,
     return params
 
 
-def scan_measured(track: Source, slider: Source, *, out: str | Path | None = None,
-                  overwrite: bool = False,
+def scan_measured(track: TopographySource, slider: TopographySource, *,
+                  out: str | Path | None = None, overwrite: bool = False,
                   device: Device | str | None = None, method: str = "pruned",
                   slider_dof: str = "fixed", load_point: tuple[float, float] = CENTRE,
                   window: str = "hann", rq_star: float | None = None,
