@@ -6,8 +6,8 @@ from functools import cached_property
 
 import pytest
 
-EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "predictions",
-                            "preumont", "table", "tilt")]
+EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "semiempirical",
+                            "table", "theories", "tilt")]
 MODULES = ["evt", *EVT, "analysis", "case", "results", "store", "campaign", "io", "export",
            "device", "errors"]
 

@@ -1,11 +1,11 @@
-r"""Extreme-value predictions for the separation at single-point contact, d0.
+"""Extreme-value predictions for the separation at single-point contact, d0.
 
 All heights are in units of the equivalent rms roughness ``Rq* = sqrt(2)*Rq`` (the paper's
 ``d0_tilde = d0/(sqrt(2) Rq)``) and all in-plane lengths in units of the topographies'
 central wavelength ``lambda0`` (``L_tilde = L/lambda0``).
 
 One theory per module, the distributions over a shared base (``base.py``: ``scipy.stats``-style
-methods, moments by quadrature, their accuracy):
+methods, moments by quadrature):
 
 ``MaxGaussian(N, offset)`` (``maxgauss.py``)
     The paper's EVT (Eq. eq_pdf): the maximum of ``N`` independent standard Gaussians,
@@ -19,15 +19,24 @@ methods, moments by quadrature, their accuracy):
     New: the rest height of a slider free to tilt (``clrough.scan.tilt``), loaded at its
     centre: the maximum lowered by a universal multiple of the top spacing, from the
     Poisson limit of the highest points (``TILT_GAP``).
-``preumont(N, delta)`` (``preumont.py``)
+``preumont(N, delta)`` (``semiempirical.py``)
     Preumont's semi-empirical mean and standard deviation (Eqs. preumont1-4).
 ``EulerCharacteristic(L)`` (``euler.py``)
     New, parameter-free: the expected-Euler-characteristic heuristic for the maximum of the
     continuous 2-D difference field over the slider; its derivation is
     ``docs/euler_characteristic.md``.
 
-``predictions`` gathers every theory's mean, standard deviation and skewness;
-``format_table`` (``table.py``) prints them, beside a simulation's.
+``predictions`` (``theories.py``) gathers every theory's mean, standard deviation and
+skewness; ``format_table`` (``table.py``) prints them, beside a simulation's.
+
+Accuracy
+--------
+Distribution functions are evaluated in log space (``log_ndtr``, ``ndtri_exp``) and are
+accurate to a few ulp-relative for ``1 <= N <= 1e12`` and beyond. Moments come from adaptive
+quadrature (``scipy.integrate.quad``, ``epsrel = 1e-12``) between the ``1e-30`` and
+``1 - 1e-30`` quantiles, with breakpoints at the ``1e-6``, ``0.5`` and ``1 - 1e-6``
+quantiles; the neglected tail mass is below ``1e-28`` and the results are accurate to about
+``1e-10`` relative (skewness ``1e-9`` absolute).
 """
 
 from .base import Distribution
@@ -35,9 +44,9 @@ from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
-from .predictions import L_TILDE_MAX, predictions
-from .preumont import preumont, preumont_kappas
+from .semiempirical import preumont, preumont_kappas
 from .table import format_table
+from .theories import L_TILDE_MAX, predictions
 from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
 
 __all__ = ["GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",

@@ -1,14 +1,5 @@
-"""The base of the distributions of ``d0_tilde`` and the helpers they share.
-
-Accuracy
---------
-Distribution functions are evaluated in log space (``log_ndtr``, ``ndtri_exp``) and are
-accurate to a few ulp-relative for ``1 <= N <= 1e12`` and beyond. Moments come from adaptive
-quadrature (``scipy.integrate.quad``, ``epsrel = 1e-12``) between the ``1e-30`` and
-``1 - 1e-30`` quantiles, with breakpoints at the ``1e-6``, ``0.5`` and ``1 - 1e-6``
-quantiles; the neglected tail mass is below ``1e-28`` and the results are accurate to about
-``1e-10`` relative (skewness ``1e-9`` absolute).
-"""
+"""The base of the distributions of ``d0_tilde`` and the helpers they share; the accuracy
+of their functions and moments: :mod:`clrough.evt`."""
 
 from __future__ import annotations
 

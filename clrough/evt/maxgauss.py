@@ -30,7 +30,7 @@ class MaxGaussian(Distribution):
     Everything is evaluated in log space: ``logcdf = N log_ndtr(y)``,
     ``ppf(q) = ndtri_exp(log(q)/N)``, ``isf(p) = ndtri_exp(log1p(-p)/N)``, so values are
     accurate to near machine precision for ``N`` up to ``1e12`` and beyond. See
-    :mod:`clrough.evt.base` for the accuracy of the moments.
+    :mod:`clrough.evt` for the accuracy of the moments.
     """
 
     def __init__(self, N: float, offset: float = 0.0) -> None:

@@ -8,7 +8,7 @@ from ..errors import ParameterError, real
 from .euler import EulerCharacteristic
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
 from .maxgauss import MaxGaussian, N_from_L
-from .preumont import preumont
+from .semiempirical import preumont
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
