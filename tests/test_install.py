@@ -28,3 +28,13 @@ def test_wheel_works_outside_the_source_tree(tmp_path):
     out = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, check=True,
                          capture_output=True, text=True).stdout
     assert Path(out.strip()).is_relative_to(site)
+
+
+def test_every_subpackage_is_in_the_wheel():
+    """pyproject.toml lists its packages by name: every folder of ``clrough/`` with an
+    ``__init__.py`` is among them (a new subpackage is otherwise left out of the wheel)."""
+    import tomllib
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = {".".join(p.parent.relative_to(ROOT).parts)
+             for p in (ROOT / "clrough").rglob("__init__.py")}
+    assert found | {"clrough.kernels"} == set(config["packages"])
