@@ -41,14 +41,14 @@ from pathlib import Path
 import numpy as np
 import pyopencl.array as cl_array
 
-from .case import TILT_FILES
+from .case import TILT_FILES, tilt_outputs
 from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan.tilt import CENTRE
-from .simulate import Run, _tilt_outputs
+from .simulate import Run
 from .summary import Summary
-from .topography import (STEP_RTOL, Region, Source, Topography, as_topography,
+from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
                          check_defined, check_rough, cut, level,
                          moments_record, resample, spectral_moments, to_unit)
 
@@ -78,9 +78,9 @@ class Prepared:
     steps: dict
 
 
-def prepare(track: Source, slider: Source, *, dx: float | None = None, unit: str | None = None,
-            track_region: Region | None = None, slider_region: Region | None = None,
-            direction: str = "x", slider_face: str = "up",
+def prepare(track: TopographySource, slider: TopographySource, *, dx: float | None = None,
+            unit: str | None = None, track_region: Region | None = None,
+            slider_region: Region | None = None, direction: str = "x", slider_face: str = "up",
             level_method: str = "plane", resample_method: str | None = None,
             step: float | None = None) -> Prepared:
     """Both surfaces read, cut, checked, levelled, resampled, oriented and the slider turned
@@ -240,8 +240,8 @@ def measured_params(prepared: Prepared, window: str, slider_dof: str,
     return params
 
 
-def scan_measured(track: Source, slider: Source, *, out: str | Path | None = None,
-                  overwrite: bool = False,
+def scan_measured(track: TopographySource, slider: TopographySource, *,
+                  out: str | Path | None = None, overwrite: bool = False,
                   device: Device | str | None = None, method: str = "pruned",
                   slider_dof: str = "fixed", load_point: tuple[float, float] = CENTRE,
                   window: str = "hann", rq_star: float | None = None,
@@ -314,7 +314,7 @@ def _run(result, params, measured, prepared, scanner, device, unit, seconds,
     tilt = None
     if tilted:
         tilt = {k: np.asarray(v, TILT_FILES[k][1])[None]
-                for k, v in _tilt_outputs(result).items()}
+                for k, v in tilt_outputs(result).items()}
     summary = Summary.of(
         d0, tilt=tilt, rq_star_over_lambda0=unit / lambda0, params=params, grid=grid,
         N=measured["N"], delta_z=measured["delta_z"],
