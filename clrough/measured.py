@@ -114,28 +114,12 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
     step : float, optional
         With ``resample_method``: the common step, the track's unit.
     """
-    if direction not in DIRECTIONS:
-        raise ParameterError("--direction", "x or y", direction)
-    if slider_face not in SLIDER_FACES:
-        raise ParameterError("--slider-face", "up (measured face-up: turned over onto the "
-                             "track) or down (already facing the track)", slider_face)
-    t = as_topography(track, "track", dx, None, unit)
-    s = to_unit(as_topography(slider, "slider", dx, None, unit), t.unit, "slider")
-    cut_t, cut_s = cut(t, track_region, "track"), cut(s, slider_region, "slider")
-    check_distinct(t, s, track_region, slider_region)
-    t, s = cut_t, cut_s
-    check_defined(t, "track")
-    check_defined(s, "slider")
-    levelled = level(t, level_method), level(s, level_method)
-    for read, done, name in zip((t, s), levelled, ("track", "slider")):
-        check_rough(read, done, name)
-    t, s = levelled
+    _check_options(direction, slider_face, resample_method, step)
+    t, s = _levelled(track, slider, dx, unit, track_region, slider_region, level_method)
     steps = {"read": {"track": t.record(), "slider": s.record()},
              "track_region": _list(track_region), "slider_region": _list(slider_region),
              "level": level_method, "resample": resample_method, "direction": direction,
              "slider_face": slider_face}
-    if step is not None and resample_method is None:
-        raise ParameterError("--step", "given only with --resample", step)
     if resample_method is not None:
         step = max(t.dx, t.dy, s.dx, s.dy) if step is None else float(step)
         t, s = resample(t, step, resample_method), resample(s, step, resample_method)
@@ -147,6 +131,35 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
     if slider_face == "up":
         s = turn_over(s)
     return Prepared(t, s, steps)
+
+
+def _check_options(direction: str, slider_face: str, resample_method: str | None,
+                   step: float | None) -> None:
+    """Refuse (ParameterError) options :func:`prepare` cannot take, before reading."""
+    if direction not in DIRECTIONS:
+        raise ParameterError("--direction", "x or y", direction)
+    if slider_face not in SLIDER_FACES:
+        raise ParameterError("--slider-face", "up (measured face-up: turned over onto the "
+                             "track) or down (already facing the track)", slider_face)
+    if step is not None and resample_method is None:
+        raise ParameterError("--step", "given only with --resample", step)
+
+
+def _levelled(track: TopographySource, slider: TopographySource, dx: float | None,
+              unit: str | None, track_region: Region | None, slider_region: Region | None,
+              level_method: str) -> tuple[Topography, Topography]:
+    """Both surfaces read (the slider in the track's unit), cut to their regions, checked
+    (distinct, defined) and levelled, each then checked rough."""
+    t = as_topography(track, "track", dx, None, unit)
+    s = to_unit(as_topography(slider, "slider", dx, None, unit), t.unit, "slider")
+    cut_t, cut_s = cut(t, track_region, "track"), cut(s, slider_region, "slider")
+    check_distinct(t, s, track_region, slider_region)
+    check_defined(cut_t, "track")
+    check_defined(cut_s, "slider")
+    levelled = level(cut_t, level_method), level(cut_s, level_method)
+    for read, done, name in zip((cut_t, cut_s), levelled, ("track", "slider")):
+        check_rough(read, done, name)
+    return levelled
 
 
 def turn_over(slider: Topography) -> Topography:

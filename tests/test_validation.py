@@ -515,7 +515,7 @@ def test_a_full_disk_while_writing_leaves_no_partial_run(tmp_path, capsys, monke
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real_save(f, array, *args, **kwargs)
 
-    monkeypatch.setattr("clrough.io.np.save", full)
+    monkeypatch.setattr("clrough.io.folder.np.save", full)
     code, _, err = run([*CASE, "--out", str(out), "--seed", "5", "--overwrite"], capsys)
     assert code == 2 and "No space left on device" in err and len(err.splitlines()) == 1
     assert snapshot(tmp_path) == before  # the old run, whole, or nothing; no temporaries
@@ -524,7 +524,7 @@ def test_a_full_disk_while_writing_leaves_no_partial_run(tmp_path, capsys, monke
 def test_out_without_room_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
     import shutil
     usage = shutil.disk_usage(tmp_path)
-    monkeypatch.setattr("clrough.io.shutil.disk_usage",
+    monkeypatch.setattr("clrough.io.atomic.shutil.disk_usage",
                         lambda path: usage._replace(free=1000))
     code, _, err = run([*CASE, "--out", str(tmp_path / "run")], capsys)
     assert code == 2 and "room for the output" in err

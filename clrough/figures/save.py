@@ -25,8 +25,8 @@ def check_formats(formats: Sequence[str]) -> tuple[str, ...]:
     supported = sorted(FigureCanvasAgg.get_supported_filetypes())
     for fmt in formats:
         if fmt not in supported:
-            raise ParameterError("--format", f"comma-separated formats among {', '.join(supported)}",
-                                 fmt)
+            raise ParameterError("--format", "comma-separated formats among "
+                                 f"{', '.join(supported)}", fmt)
     return tuple(formats)
 
 

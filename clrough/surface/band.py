@@ -102,4 +102,3 @@ class BandSource(SpectralSource):
         finally:
             heights.base.release(queue)
         return out
-

@@ -143,5 +143,3 @@ class Workspace:
             setattr(self, name, None)  # free the old one before making the new one
             setattr(self, name, make(shape, dtype))
         return getattr(self, name)
-
-

@@ -17,7 +17,8 @@ _PHILOX_W = (np.uint32(0x9E3779B9), np.uint32(0xBB67AE85))
 
 
 def philox4x32(counter: list, key: list, rounds: int = 10) -> list[np.ndarray]:
-    """Philox4x32 (Salmon et al. 2011) on arrays: ``counter`` (4, ...) and ``key`` (2, ...) uint32."""
+    """Philox4x32 (Salmon et al. 2011) on arrays: ``counter`` (4, ...) and ``key`` (2, ...),
+    uint32."""
     c = [np.asarray(x, dtype=np.uint32) for x in counter]
     k = [np.asarray(x, dtype=np.uint32) for x in key]
     lo32 = np.uint64(0xFFFFFFFF)

@@ -56,4 +56,3 @@ class SpectralSource(Source):
             f32(psd.alpha / 4), i64(band.wx), i64(band.wy), i64(band.q_lo), i64(band.q_hi),
             *split_seed(seed), np.uint32(draw), np.uint32(surface))
         return out
-

@@ -41,4 +41,3 @@ class WhiteSource(Source):
         self._fill_white(queue, (nx, y1 - y0), None, out.data, np.int32(nx), np.int32(y0),
                          np.int32(y1), *split_seed(seed), np.uint32(draw), np.uint32(surface))
         return out
-

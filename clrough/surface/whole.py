@@ -40,4 +40,3 @@ class WholeSource(SpectralSource):
         cl.enqueue_copy(self.device.queue, out.data, whole.data, byte_count=out.nbytes,
                         src_offset=y0 * nx * FLOAT32)
         return out
-

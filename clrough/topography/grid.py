@@ -138,4 +138,3 @@ def _linear_axis(z: np.ndarray, axis: int, old: float, step: float) -> np.ndarra
     shape[axis] = count
     w = w.reshape(shape)
     return a * (1 - w) + b * w
-

@@ -1,61 +1,23 @@
-"""Command line: a thin shell over the Python API. Bad input exits with code 2 and one line.
-
-Messages go to stderr through :mod:`logging` (one logger per module): warnings and errors by
-default, ``-v`` adds info, ``-vv`` debug, ``-q`` leaves errors only (and no progress bars).
-"""
+"""The ``clrough`` argument parser: one sub-parser per command, their shared options."""
 
 from __future__ import annotations
 
 import argparse
-import logging
 import math
-import signal
-import sys
-import threading
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 
-from . import __version__
-from .errors import ParameterError
-
-log = logging.getLogger(__name__)
-
-
-def _devices(args):
-    from .device import all_devices, describe, find_device
-    for index, device in enumerate(all_devices()):
-        info = describe(device)
-        print(f"{index}: {info['platform']}: {info['name']} [{info['type']}] "
-              f"{info['compute_units']} compute units, "
-              f"{info['global_mem_bytes'] / 2**30:.1f} GiB global, "
-              f"{info['max_alloc_bytes'] / 2**30:.1f} GiB max buffer")
-    try:
-        find_device()  # logs (-v) which device a command without --device gets, and why
-    except ParameterError as exc:
-        log.warning("%s", exc)
-
-
-def _model(args):
-    from .model import Model
-    from .model import WhiteNoise
-    psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
-                "--kL-factor": args.kL_factor}
-    if args.model == "white":
-        if args.Ls is None:
-            raise ParameterError("--Ls", "given with --model white (slider side in points)")
-        given = [name for name, value in psd_only.items() if value is not None]
-        if given:
-            raise ParameterError(given[0], "given only with --model psd (white noise has "
-                                 "no spectrum: its size is --Ls)")
-        return WhiteNoise(args.Ls)
-    if args.Ls is not None:
-        raise ParameterError("--Ls", "given only with --model white (the PSD model's size "
-                             "is --L)")
-    missing = [f"--{name}" for name in ("alpha", "b", "L") if getattr(args, name) is None]
-    if missing:
-        raise ParameterError(missing[0], "given with --model psd (with --alpha, --b, --L)")
-    kL_factor = 1.0 if args.kL_factor is None else args.kL_factor
-    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor)
+from .. import __version__
+from .commands import (
+    _analyze,
+    _collect,
+    _devices,
+    _evt,
+    _export,
+    _figures,
+    _scan_measured,
+    _simulate,
+    _sweep,
+)
 
 
 def _numbers(count: int, form: str) -> Callable[[str], tuple[float, ...]]:
@@ -87,165 +49,6 @@ def parse_memory(text: str) -> float:
     if not (math.isfinite(value) and value > 0):  # nan, inf, 1e400
         raise argparse.ArgumentTypeError(f"{text!r}: must be a finite size > 0")
     return value
-
-
-def _simulate(args):
-    from .io import output_lock
-    from .scan.tilt import CENTRE
-    from .simulate import Simulation, check_run_folder
-    if args.out is None and not args.dry_run:
-        raise ParameterError("--out", "given (the output folder), unless --dry-run")
-    if args.load_point is not None and args.slider_dof != "tilt":
-        raise ParameterError("--load-point", "given only with --slider-dof tilt",
-                             ",".join(f"{v:g}" for v in args.load_point))
-    if args.out is not None:  # a path that cannot take the run: refused before any work
-        check_run_folder(args.out, None)
-    sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
-                     scan=args.scan, max_memory=args.max_memory,
-                     keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
-                     load_point=args.load_point or CENTRE)
-    if args.dry_run:
-        print(sim.plan.describe(sim.model.grid))
-        print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
-              f"scan {sim.scanner.method}; nothing computed or written")
-        return
-    with output_lock(args.out):  # one writer of args.out from the check to the rename
-        check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
-                         needed_bytes=sim.output_bytes)
-        run = sim.run(seed=args.seed, progress=not args.quiet)
-        run.write(args.out, overwrite=args.overwrite)
-    if not args.quiet:
-        s = run.summary
-        print(f"{args.out}: {s['params']['draws']} draws, N = {s['N']:.6g}, "
-              f"mean {s['mean']['value']:.4f} std {s['std']['value']:.4f} "
-              f"skew {s['skew']['value']:.4f} (d0 / Rq*); device {s['device']['name']}, "
-              f"fft {s['fft_backend']}, scan {s['scan_method']}, "
-              f"{s['timings']['total_s']:.2f} s")
-        if "tilt" in s:
-            t = s["tilt"]
-            print(f"tilted slider: mean {t['mean']['value']:.4f} std {t['std']['value']:.4f} "
-                  f"skew {t['skew']['value']:.4f} (d_tilt / Rq*); resting on 1, 2, 3 points: "
-                  + ", ".join(f"{100 * f:.1f} %" for f in t["support_fractions"].values()))
-
-
-def _scan_measured(args):
-    from .io import output_lock
-    from .scan.tilt import CENTRE
-    from .measured import scan_measured
-    from .simulate import check_run_folder
-    from .topography import parse_region
-    if args.load_point is not None and args.slider_dof != "tilt":
-        raise ParameterError("--load-point", "given only with --slider-dof tilt",
-                             ",".join(f"{v:g}" for v in args.load_point))
-    check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
-    with output_lock(args.out):
-        run = scan_measured(
-            args.track, args.slider, out=args.out, overwrite=args.overwrite,
-            device=args.device, method=args.scan, slider_dof=args.slider_dof,
-            load_point=args.load_point or CENTRE, window=args.window, rq_star=args.rq_star,
-            keep_surfaces=args.save_surfaces, dx=args.dx, unit=args.unit,
-            direction=args.direction, slider_face=args.slider_face,
-            level_method=args.level,
-            track_region=parse_region(args.track_region, "--track-region"),
-            slider_region=parse_region(args.slider_region, "--slider-region"),
-            resample_method=args.resample, step=args.step)
-    if not args.quiet:
-        s, m = run.summary, run.summary["measured"]
-        print(f"{args.out}: {s['grid']['positions']} positions, N = {s['N']:.6g}, "
-              f"delta_z {s['delta_z']:.4f}, Rq* {m['Rq_star']:.4g} {m['unit']}, lambda0 "
-              f"{m['lambda0']:.4g} {m['unit']}; mean {s['mean']['value']:.4f} std "
-              f"{s['std']['value']:.4f} skew {s['skew']['value']:.4f} (d0 / Rq*)")
-
-
-def _evt(args):
-    from .evt import format_table, predictions
-    from .model import Model
-    delta = args.delta
-    if (args.alpha is None) != (args.b is None):
-        raise ParameterError("--alpha" if args.alpha is None else "--b",
-                             "given together with --b / --alpha (to compute delta_z)")
-    if args.alpha is not None:
-        if args.L is None:
-            raise ParameterError("--L", "given with --alpha and --b (delta_z depends on "
-                                 "L_tilde through kL = 1/L)")
-        if delta is not None:
-            raise ParameterError("--delta", "given only without --alpha and --b (they set "
-                                 "delta = delta_z)", delta)
-        delta = Model.from_dimensionless(args.alpha, args.b, args.L).psd.delta_z
-    print(format_table(predictions(N=args.N, delta=delta, L_tilde=args.L)))
-
-
-def _analyze(args):
-    from .results import analyze_run, comparison_table
-    result = analyze_run(args.dir, args.case)
-    spectral = result["spectral"]
-    print(comparison_table(result))
-    print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"
-                                   for k, v in spectral.items()))
-    if result["laws"]:
-        print("paper's laws: " + ", ".join(f"{k} {v:.4g}" for k, v in result["laws"].items()))
-    print(f"wrote {result['written_to']}")
-
-
-def _sweep(args):
-    from .campaign import load_campaign, sweep
-    from .store import CLAIM_LEASE_S
-    campaign = load_campaign(args.campaign)
-    for alpha, b, L, reason in campaign.skipped:
-        log.warning("skipped alpha=%g b=%g L_tilde=%g: %s", alpha, b, L, reason)
-    report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
-                   device=args.device, progress=not args.quiet)
-    print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases: "
-          f"{report.skipped_done} already stored, {report.computed} computed "
-          f"({len(report.recomputed)} recomputed), {report.claimed} left to another sweep, "
-          f"{len(report.failures)} failed; {report.seconds:.1f} s")
-    if report.claimed:
-        log.warning("%d draws left to another sweep computing them: run `clrough collect %s` "
-                    "when it ends (a killed sweep's claims lapse %d s after it stopped: "
-                    "sweep again then)", report.claimed, args.out, CLAIM_LEASE_S)
-    causes = {}  # one line per cause, not per draw
-    for task, cause in report.failures:
-        causes.setdefault(cause, []).append(task)
-    for cause, tasks in causes.items():
-        log.error("failed: %d draw(s), the first %s: %s", len(tasks), tasks[0], cause)
-    return 1 if report.failures else 0
-
-
-def _export(args):
-    from .export import export
-    print(f"wrote {export(args.dir, args.out, args.case)}")
-
-
-def _collect(args):
-    from .results import collect
-    print(f"wrote {collect(args.dir)}")
-
-
-def _figures(args):
-    from .device import Device
-    from .figures import make_figures
-    from .figures.save import check_formats
-    from .io import WriteError, check_replaceable, new_folder, output_lock
-    from .report import write_report
-    from .results import load_cases, store_case
-    formats = check_formats([f.strip() for f in args.format.split(",") if f.strip()])
-    out = check_replaceable(args.out)  # all refusals before the first figure is drawn
-    # Fig. 3's topographies: a device asked for is probed now; none asked, none is needed
-    device = None if args.device is None else Device(args.device)
-    cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
-    with output_lock(out):  # the whole set or none: drawn aside, swapped in at the end
-        check_replaceable(out)
-        try:
-            with new_folder(out) as tmp:
-                results = make_figures(cases, tmp, formats=formats, device=device,
-                                       progress=not args.quiet)
-                write_report(cases, results, tmp)
-        except OSError as exc:
-            raise WriteError(out, exc) from exc
-    for name, result in results.items():
-        if isinstance(result, dict):
-            log.warning("%s: not drawn: %s", name, result["missing"])
-    print(f"wrote {out / 'report.html'}")
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -302,7 +105,7 @@ Command = Callable[..., argparse.ArgumentParser]
 
 def _run_options() -> argparse.ArgumentParser:
     """The options ``simulate`` and ``scan`` share: how the run is scanned and written."""
-    from .scan import METHODS, SLIDER_DOFS
+    from ..scan import METHODS, SLIDER_DOFS
     r = argparse.ArgumentParser(add_help=False)
     r.add_argument("--overwrite", action="store_true",
                    help="replace a run folder of other parameters or inputs given as --out")
@@ -325,7 +128,7 @@ def _run_options() -> argparse.ArgumentParser:
 
 
 def _add_simulate(command: Command) -> None:
-    from .fft import BACKENDS
+    from ..fft import BACKENDS
     s = command("simulate", "simulate draws of a case; write d0.npy, summary.json",
                 _run_options())
     s.add_argument("--model", choices=("psd", "white"), default="psd",
@@ -450,83 +253,3 @@ def _add_sweep(command: Command) -> None:
                    "(default: one per GPU plus one for the CPU device)")
     w.add_argument("--device", help="the device every worker uses (default: per worker)")
     w.set_defaults(run=_sweep)
-
-
-
-class _StderrHandler(logging.StreamHandler):
-    """Writes to ``sys.stderr`` as it is when each record comes (a caller may replace it)."""
-
-    def emit(self, record: logging.LogRecord) -> None:
-        self.stream = sys.stderr
-        super().emit(record)
-
-
-@contextmanager
-def _log_to_stderr(verbosity: int) -> Iterator[None]:
-    """While the block runs, the ``clrough`` loggers' records go to stderr (only there) from
-    WARNING, or INFO (``verbosity`` 1), DEBUG (2 or more), ERROR (-1)."""
-    level = (logging.ERROR if verbosity < 0
-             else max(logging.DEBUG, logging.WARNING - 10 * verbosity))
-    logger = logging.getLogger("clrough")
-    handler = _StderrHandler()
-    handler.setFormatter(logging.Formatter("%(name)s: %(levelname)s: %(message)s"))
-    saved = logger.level, logger.propagate
-    logger.setLevel(level)
-    logger.propagate = False
-    logger.addHandler(handler)
-    try:
-        yield
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(saved[0])
-        logger.propagate = saved[1]
-
-
-class _Terminated(Exception):
-    """SIGTERM arrived: unwind (outputs stay whole, the cluster closes) as for Ctrl-C."""
-
-
-def _terminate(signum: int, frame: object) -> None:
-    raise _Terminated
-
-
-@contextmanager
-def _terminate_on_sigterm() -> Iterator[None]:
-    """While the block runs in the main thread, SIGTERM raises :class:`_Terminated`."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    saved = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, saved)
-
-
-STOPPED = ("nothing half-written was left; `clrough sweep` resumes a store where it "
-           "stopped")
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code:
-    0, 2 for bad input (one line on stderr), 130 after Ctrl-C, 143 after SIGTERM."""
-    from .device import NoPlatformError
-    args = parser().parse_args(argv)
-    args.quiet = getattr(args, "quiet", False)
-    with _log_to_stderr(-1 if args.quiet else getattr(args, "verbose", 0)):
-        try:
-            with _terminate_on_sigterm():
-                return args.run(args) or 0
-        except (ParameterError, NoPlatformError) as exc:
-            print(f"clrough: error: {exc}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt:
-            print(f"clrough: interrupted; {STOPPED}", file=sys.stderr)
-            return 130
-        except _Terminated:
-            print(f"clrough: terminated; {STOPPED}", file=sys.stderr)
-            return 143
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,206 @@
+"""What each command does: a thin shell over the Python API (``args``: the parsed options)."""
+
+from __future__ import annotations
+
+import logging
+
+from ..errors import ParameterError
+
+log = logging.getLogger(__name__)
+
+
+def _devices(args):
+    from ..device import all_devices, describe, find_device
+    for index, device in enumerate(all_devices()):
+        info = describe(device)
+        print(f"{index}: {info['platform']}: {info['name']} [{info['type']}] "
+              f"{info['compute_units']} compute units, "
+              f"{info['global_mem_bytes'] / 2**30:.1f} GiB global, "
+              f"{info['max_alloc_bytes'] / 2**30:.1f} GiB max buffer")
+    try:
+        find_device()  # logs (-v) which device a command without --device gets, and why
+    except ParameterError as exc:
+        log.warning("%s", exc)
+
+
+def _model(args):
+    from ..model import Model, WhiteNoise
+    psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
+                "--kL-factor": args.kL_factor}
+    if args.model == "white":
+        if args.Ls is None:
+            raise ParameterError("--Ls", "given with --model white (slider side in points)")
+        given = [name for name, value in psd_only.items() if value is not None]
+        if given:
+            raise ParameterError(given[0], "given only with --model psd (white noise has "
+                                 "no spectrum: its size is --Ls)")
+        return WhiteNoise(args.Ls)
+    if args.Ls is not None:
+        raise ParameterError("--Ls", "given only with --model white (the PSD model's size "
+                             "is --L)")
+    missing = [f"--{name}" for name in ("alpha", "b", "L") if getattr(args, name) is None]
+    if missing:
+        raise ParameterError(missing[0], "given with --model psd (with --alpha, --b, --L)")
+    kL_factor = 1.0 if args.kL_factor is None else args.kL_factor
+    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor)
+
+
+def _simulate(args):
+    from ..io import output_lock
+    from ..scan.tilt import CENTRE
+    from ..simulate import Simulation, check_run_folder
+    if args.out is None and not args.dry_run:
+        raise ParameterError("--out", "given (the output folder), unless --dry-run")
+    if args.load_point is not None and args.slider_dof != "tilt":
+        raise ParameterError("--load-point", "given only with --slider-dof tilt",
+                             ",".join(f"{v:g}" for v in args.load_point))
+    if args.out is not None:  # a path that cannot take the run: refused before any work
+        check_run_folder(args.out, None)
+    sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
+                     scan=args.scan, max_memory=args.max_memory,
+                     keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
+                     load_point=args.load_point or CENTRE)
+    if args.dry_run:
+        print(sim.plan.describe(sim.model.grid))
+        print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
+              f"scan {sim.scanner.method}; nothing computed or written")
+        return
+    with output_lock(args.out):  # one writer of args.out from the check to the rename
+        check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
+                         needed_bytes=sim.output_bytes)
+        run = sim.run(seed=args.seed, progress=not args.quiet)
+        run.write(args.out, overwrite=args.overwrite)
+    if not args.quiet:
+        case, s = run.case, run.summary
+        print(f"{args.out}: {case.draws} draws, N = {case.N:.6g}, {_moments(case.value)} "
+              f"(d0 / Rq*); device {s['device']['name']}, fft {s['fft_backend']}, scan "
+              f"{s['scan_method']}, {s['timings']['total_s']:.2f} s")
+        if case.tilt is not None:
+            t = s["tilt"]
+            print(f"tilted slider: {_moments(lambda k: t[k]['value'])} (d_tilt / Rq*); "
+                  "resting on 1, 2, 3 points: "
+                  + ", ".join(f"{100 * f:.1f} %" for f in t["support_fractions"].values()))
+
+
+def _moments(value) -> str:
+    """``mean M std S skew K`` of a ``value(moment)`` getter."""
+    return " ".join(f"{k} {value(k):.4f}" for k in ("mean", "std", "skew"))
+
+
+def _scan_measured(args):
+    from ..io import output_lock
+    from ..measured import scan_measured
+    from ..scan.tilt import CENTRE
+    from ..simulate import check_run_folder
+    from ..topography import parse_region
+    if args.load_point is not None and args.slider_dof != "tilt":
+        raise ParameterError("--load-point", "given only with --slider-dof tilt",
+                             ",".join(f"{v:g}" for v in args.load_point))
+    check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
+    with output_lock(args.out):
+        run = scan_measured(
+            args.track, args.slider, out=args.out, overwrite=args.overwrite,
+            device=args.device, method=args.scan, slider_dof=args.slider_dof,
+            load_point=args.load_point or CENTRE, window=args.window, rq_star=args.rq_star,
+            keep_surfaces=args.save_surfaces, dx=args.dx, unit=args.unit,
+            direction=args.direction, slider_face=args.slider_face,
+            level_method=args.level,
+            track_region=parse_region(args.track_region, "--track-region"),
+            slider_region=parse_region(args.slider_region, "--slider-region"),
+            resample_method=args.resample, step=args.step)
+    if not args.quiet:
+        case, m = run.case, run.summary["measured"]
+        print(f"{args.out}: {case.d0.shape[1]} positions, N = {case.N:.6g}, "
+              f"delta_z {case.delta_z:.4f}, Rq* {m['Rq_star']:.4g} {m['unit']}, lambda0 "
+              f"{m['lambda0']:.4g} {m['unit']}; {_moments(case.value)} (d0 / Rq*)")
+
+
+def _evt(args):
+    from ..evt import format_table, predictions
+    from ..model import Model
+    delta = args.delta
+    if (args.alpha is None) != (args.b is None):
+        raise ParameterError("--alpha" if args.alpha is None else "--b",
+                             "given together with --b / --alpha (to compute delta_z)")
+    if args.alpha is not None:
+        if args.L is None:
+            raise ParameterError("--L", "given with --alpha and --b (delta_z depends on "
+                                 "L_tilde through kL = 1/L)")
+        if delta is not None:
+            raise ParameterError("--delta", "given only without --alpha and --b (they set "
+                                 "delta = delta_z)", delta)
+        delta = Model.from_dimensionless(args.alpha, args.b, args.L).psd.delta_z
+    print(format_table(predictions(N=args.N, delta=delta, L_tilde=args.L)))
+
+
+def _analyze(args):
+    from ..results import analyze_run, comparison_table
+    result = analyze_run(args.dir, args.case)
+    spectral = result["spectral"]
+    print(comparison_table(result))
+    print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"
+                                   for k, v in spectral.items()))
+    if result["laws"]:
+        print("paper's laws: " + ", ".join(f"{k} {v:.4g}" for k, v in result["laws"].items()))
+    print(f"wrote {result['written_to']}")
+
+
+def _sweep(args):
+    from ..campaign import load_campaign, sweep
+    from ..store import CLAIM_LEASE_S
+    campaign = load_campaign(args.campaign)
+    for alpha, b, L, reason in campaign.skipped:
+        log.warning("skipped alpha=%g b=%g L_tilde=%g: %s", alpha, b, L, reason)
+    report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
+                   device=args.device, progress=not args.quiet)
+    print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases: "
+          f"{report.skipped_done} already stored, {report.computed} computed "
+          f"({len(report.recomputed)} recomputed), {report.claimed} left to another sweep, "
+          f"{len(report.failures)} failed; {report.seconds:.1f} s")
+    if report.claimed:
+        log.warning("%d draws left to another sweep computing them: run `clrough collect %s` "
+                    "when it ends (a killed sweep's claims lapse %d s after it stopped: "
+                    "sweep again then)", report.claimed, args.out, CLAIM_LEASE_S)
+    causes = {}  # one line per cause, not per draw
+    for task, cause in report.failures:
+        causes.setdefault(cause, []).append(task)
+    for cause, tasks in causes.items():
+        log.error("failed: %d draw(s), the first %s: %s", len(tasks), tasks[0], cause)
+    return 1 if report.failures else 0
+
+
+def _export(args):
+    from ..export import export
+    print(f"wrote {export(args.dir, args.out, args.case)}")
+
+
+def _collect(args):
+    from ..results import collect
+    print(f"wrote {collect(args.dir)}")
+
+
+def _figures(args):
+    from ..device import Device
+    from ..figures import make_figures
+    from ..figures.save import check_formats
+    from ..io import WriteError, check_replaceable, new_folder, output_lock
+    from ..report import write_report
+    from ..results import load_cases, store_case
+    formats = check_formats([f.strip() for f in args.format.split(",") if f.strip()])
+    out = check_replaceable(args.out)  # all refusals before the first figure is drawn
+    # Fig. 3's topographies: a device asked for is probed now; none asked, none is needed
+    device = None if args.device is None else Device(args.device)
+    cases = [store_case(args.dir, args.case)] if args.case else load_cases(args.dir)
+    with output_lock(out):  # the whole set or none: drawn aside, swapped in at the end
+        check_replaceable(out)
+        try:
+            with new_folder(out) as tmp:
+                results = make_figures(cases, tmp, formats=formats, device=device,
+                                       progress=not args.quiet)
+                write_report(cases, results, tmp)
+        except OSError as exc:
+            raise WriteError(out, exc) from exc
+    for name, result in results.items():
+        if isinstance(result, dict):
+            log.warning("%s: not drawn: %s", name, result["missing"])
+    print(f"wrote {out / 'report.html'}")
