@@ -1,0 +1,36 @@
+"""The models of the topographies, the PSD's closed-form moments, and the simulation grid.
+
+Conventions (see ``docs/conventions.md``): wavenumbers in cycles per unit length,
+``k = 1/wavelength``; radial moments ``M_i = 2*pi * int k**(i+1) S(k) dk``;
+``Rq = sqrt(M0)``, ``lambda0 = sqrt(M0/M2)/2``, ``delta_z = sqrt(1 - M1**2/(M0*M2))``.
+The PSD is zero below ``kL`` (default ``1/L``) and above ``ks``. The grid (:meth:`Model.grid`):
+``Ls`` is the smallest FFT-friendly count (prime factors <= ``FFT_SMOOTH_BOUND``) at or above
+``L/dx_max`` with ``dx_max = 1/(12*ks)``, and ``dx = L/Ls``: the slider is exactly ``L`` wide,
+so its fundamental ``1/L`` is ``kL`` itself.
+
+Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:`Model`
+(``psd_model.py``; Gaussian topographies of a PSD, the paper's) and :class:`WhiteNoise`
+(``white.py``; independent heights, the extreme-value limit). Beside them, one module per job:
+
+``psd.py``
+    :class:`PSD`, the paper's radial PSD, and its moments in closed form.
+``grid.py``
+    The grid rule (``GRID_RULE``, :func:`smooth_ceil`), :class:`Grid` (the slider's and the
+    track's sizes) and :class:`LatticeBand` (the band's modes on a surface's lattice).
+``domain.py``
+    The dimensionless case's domain: :func:`check_alpha`, :func:`check_b`,
+    :func:`check_L_tilde`, :func:`check_kL_factor`.
+"""
+
+from .base import SurfaceModel
+from .domain import ALPHA_MAX, B_MIN, check_alpha, check_b, check_kL_factor, check_L_tilde
+from .grid import (FFT_SMOOTH_BOUND, GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH,
+                   TRACK_FACTOR, Grid, LatticeBand, smooth_ceil)
+from .psd import PSD
+from .psd_model import Model
+from .white import MIN_WHITE_LS, WhiteNoise
+
+__all__ = ["ALPHA_MAX", "B_MIN", "FFT_SMOOTH_BOUND", "GRID_RULE", "MAX_LS", "MIN_WHITE_LS",
+           "POINTS_PER_SHORTEST_WAVELENGTH", "PSD", "TRACK_FACTOR", "Grid", "LatticeBand",
+           "Model", "SurfaceModel", "WhiteNoise", "check_L_tilde", "check_alpha", "check_b",
+           "check_kL_factor", "smooth_ceil"]

@@ -1,0 +1,33 @@
+"""The dimensionless case's domain: the checks of ``alpha``, ``b``, ``L_tilde`` and ``kL_factor``
+that :meth:`~clrough.model.Model.from_dimensionless` and a campaign's loader apply."""
+
+from __future__ import annotations
+
+from ..errors import real
+
+# The dimensionless case's domain (the paper: 3 <= alpha <= 4, 0.05 <= b <= 1). Within it the
+# PSD's closed forms stay finite in float64 for any slider (b**(2 - alpha) <= 1e216) and
+# lambda0 = 1 is solved by a bracketed root; a case of a bigger grid than MAX_LS is refused.
+ALPHA_MAX = 20.0  # Hurst exponent alpha/2 - 1 <= 9
+B_MIN = 1e-12  # twelve decades of self-affine band
+
+
+def check_alpha(alpha: object, name: str = "alpha") -> float:
+    """The PSD slope as a float, or a ParameterError naming ``name``: finite, in (2, ALPHA_MAX]."""
+    return real(alpha, name, f"a number in (2, {ALPHA_MAX:g}]", lambda a: 2 < a <= ALPHA_MAX)
+
+
+def check_b(b: object, name: str = "b") -> float:
+    """``kl/ks`` as a float, or a ParameterError naming ``name``: finite, in [B_MIN, 1]."""
+    return real(b, name, f"a number in [{B_MIN:g}, 1]", lambda v: B_MIN <= v <= 1)
+
+
+def check_L_tilde(L_tilde: object, name: str = "L_tilde") -> float:
+    """``L/lambda0`` as a float, or a ParameterError naming ``name``: finite, > 0 (the grid
+    then refuses a slider of more than MAX_LS points per side)."""
+    return real(L_tilde, name, "a finite number > 0", lambda v: v > 0)
+
+
+def check_kL_factor(kL_factor: object, name: str = "kL_factor") -> float:
+    """``kL L`` as a float, or a ParameterError naming ``name``: finite, >= 0."""
+    return real(kL_factor, name, "a finite number >= 0", lambda v: v >= 0)

@@ -1,0 +1,152 @@
+"""The paper's model (:class:`Model`): Gaussian topographies of a PSD and the slider side,
+built from physical or dimensionless parameters, with its grid and lattice band."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..errors import ParameterError, real
+from .domain import check_alpha, check_b, check_kL_factor, check_L_tilde
+from .grid import (GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH, TRACK_FACTOR, Grid,
+                   LatticeBand, smooth_ceil)
+from .psd import PSD
+
+
+@dataclass(frozen=True)
+class Model:
+    """A simulation case: the PSD of both surfaces and the slider side ``L`` (length)."""
+
+    psd: PSD
+    L: float
+    track_factor: int = TRACK_FACTOR
+
+    size_name = "L_tilde"
+
+    @classmethod
+    def from_physical(cls, S0: float, kl: float, ks: float, alpha: float, L: float,
+                      kL: float | None = None, track_factor: int = TRACK_FACTOR) -> Model:
+        """Build from S0 (length**4), kl, ks (cycles/length), alpha and L (length).
+
+        ``kL`` defaults to ``1/L``.
+        """
+        real(L, "L", "a finite number > 0", lambda v: v > 0)
+        psd = PSD(S0=S0, kL=1.0 / L if kL is None else kL, kl=kl, ks=ks, alpha=alpha)
+        return cls(psd=psd, L=L, track_factor=track_factor)
+
+    @classmethod
+    def from_dimensionless(cls, alpha: float, b: float, L_tilde: float, kL_factor: float = 1.0,
+                           track_factor: int = TRACK_FACTOR) -> Model:
+        """Build in the units Rq = 1, lambda0 = 1 from alpha, b = kl/ks and L_tilde = L/lambda0.
+
+        ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
+        """
+        alpha, b = check_alpha(alpha), check_b(b)
+        L_tilde, kL_factor = check_L_tilde(L_tilde), check_kL_factor(kL_factor)
+        kL = kL_factor / L_tilde
+
+        def lambda0_minus_one(ks: float) -> float:
+            return PSD(1.0, kL, b * ks, ks, alpha).lambda0 - 1.0
+
+        # kL < kl needs L_tilde above a threshold proportional to kL_factor (closed form,
+        # scale-free): checked first, so that no PSD of an absurd scale is ever evaluated
+        needed = _smallest_L_tilde(alpha, b, kL_factor)
+        ks_min = max(kL / b * (1 + 1e-12), 1e-6)
+        if kL > 0 and (L_tilde < needed * (1 - 1e-6) or lambda0_minus_one(ks_min) <= 0):
+            if kL_factor != 1:
+                raise ParameterError(
+                    "kL_factor", f"< {L_tilde / _smallest_L_tilde(alpha, b, 1.0):.4g} for "
+                    f"alpha={alpha:.12g}, b={b:.12g}, L_tilde={L_tilde:.12g} so that kL < kl",
+                    kL_factor)
+            raise ParameterError(
+                "L_tilde", f"> {needed:.4g} for alpha={alpha:.12g}, b={b:.12g} so that kL < kl",
+                L_tilde)
+        # lambda0 scales as 1/ks without the cut at kL, which only lowers it: the root lies
+        # below the uncut PSD's; the usual bracket's end (1e6) holds it but for very steep,
+        # narrow PSDs (alpha = 20, b = 1e-12: ks ~ 7e11)
+        hi = 1e6
+        if not (ks_min < hi and lambda0_minus_one(hi) < 0):
+            hi = 2 * PSD(1.0, 0.0, b, 1.0, alpha).lambda0  # lambda0 = 1/2 there, uncut
+        ks = brentq(lambda0_minus_one, ks_min, hi, xtol=1e-15, rtol=1e-15)
+        unit = PSD(1.0, kL, b * ks, ks, alpha)
+        psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
+        return cls(psd=psd, L=float(L_tilde), track_factor=track_factor)
+
+    @property
+    def L_tilde(self) -> float:
+        """Slider side in units of lambda0."""
+        return self.L / self.psd.lambda0
+
+    @property
+    def N(self) -> float:
+        """The paper's number of independent patches, ``(4/pi) L_tilde**2``."""
+        return 4 / np.pi * self.L_tilde**2
+
+    @property
+    def Rq(self) -> float:
+        """rms height of the PSD, height units."""
+        return self.psd.Rq
+
+    @property
+    def lambda0(self) -> float:
+        """Central wavelength of the PSD, length units."""
+        return self.psd.lambda0
+
+    @property
+    def delta_z(self) -> float:
+        """Spectral bandwidth of the PSD, in [0, 1]."""
+        return float(self.psd.delta_z)
+
+    @property
+    def L_over_dx_max(self) -> float:
+        """``L / dx_max`` with ``dx_max = 1/(12 ks)``: the paper's points per side (a float)."""
+        return self.L * POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks
+
+    @property
+    def grid(self) -> Grid:
+        """The grid: ``Ls`` the smallest smooth count ``>= L/dx_max`` and ``dx = L/Ls``.
+
+        ``dx <= 1/(12 ks)`` (at least twelve points per shortest wavelength) and the slider is
+        exactly ``L`` wide, so its fundamental modes ``|k| = 1/L`` lie on the lattice at
+        ``kL`` (default ``1/L``); every FFT length (``Ls``, ``track_factor * Ls``) has prime
+        factors ``<= FFT_SMOOTH_BOUND`` when ``track_factor`` has.
+        """
+        points = self.L_over_dx_max
+        if not points <= MAX_LS:
+            raise ParameterError("L_tilde", f"small enough for at most {MAX_LS} points per side "
+                                 f"(L/dx = {points:.4g})", float(f"{self.L_tilde:.12g}"))
+        # a hair of tolerance: L/dx_max = 500.0000000001 from rounding still needs 500 points
+        Ls = smooth_ceil(math.ceil(points * (1 - 1e-12)))
+        return Grid(Ls=Ls, dx=self.L / Ls, track_factor=self.track_factor)
+
+    def params(self, draws: int, seed: int) -> dict:
+        """The ``params`` of ``summary.json``: the case, seed and draws, and the PSD."""
+        psd = self.psd
+        return {"model": "psd", "alpha": psd.alpha, "b": psd.b, "L_tilde": self.L_tilde,
+                "track_factor": self.track_factor, "seed": seed, "draws": draws, "kL": psd.kL,
+                "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": self.L, "Rq": psd.Rq,
+                "lambda0": psd.lambda0}
+
+    def grid_record(self) -> dict:
+        """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""
+        grid, lambda0 = self.grid, self.psd.lambda0
+        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
+                "positions": grid.positions, "dx": grid.dx, "dU": grid.dx / lambda0,
+                "L": grid.L, "dx_max": 1 / (POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks),
+                "L_over_dx_max": self.L_over_dx_max, "ks_tilde": self.psd.ks * lambda0,
+                "rule": GRID_RULE}
+
+    def band(self, shape: tuple[int, int]) -> LatticeBand:
+        """The :class:`LatticeBand` of this model's PSD on a surface of ``shape`` (its grid)."""
+        return LatticeBand.of(self.psd, shape, self.grid.dx)
+
+
+def _smallest_L_tilde(alpha: float, b: float, kL_factor: float) -> float:
+    """The L_tilde at which kL reaches kl (the plateau vanishes), for the error message."""
+    # With kl -> kL the PSD is a pure power law on [kL, kL/b], so lambda0 * kL is fixed.
+    kl = 1.0 + 1e-9
+    with np.errstate(over="ignore"):  # a huge kL_factor: inf, refused
+        return kL_factor / PSD(1.0, 1.0, kl, kl / b, alpha).lambda0
