@@ -8,8 +8,9 @@ import pytest
 
 EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "semiempirical",
                             "table", "theories", "tilt")]
-MODULES = ["evt", *EVT, "analysis", "case", "results", "store", "campaign", "io", "export",
-           "device", "errors"]
+ANALYSIS = ["analysis." + m for m in ("base", "fits", "laws", "spectrum", "statistics")]
+MODULES = ["evt", *EVT, "analysis", *ANALYSIS, "case", "results", "store", "campaign", "io",
+           "export", "device", "errors"]
 
 
 def _public_callables(module):
