@@ -172,11 +172,7 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     """
     shared = not device.is_gpu
     baseline = psutil.Process().memory_info().rss
-    budget = host_budget(max_memory)
-    device_budget = _device_budget(max_memory, device)
-    if max_memory is not None and budget <= baseline:
-        raise ParameterError("--max-memory", f"more than the {baseline} bytes "
-                             f"({baseline / GiB:.3g} GiB) this process already holds", budget)
+    budget, device_budget = _budgets(max_memory, device, baseline)
 
     def peak(rows: int, parts: Sequence[Component] = components) -> Footprint:
         """Peak bytes of slabs of ``rows`` rows: host (with the baseline), device, largest."""
@@ -188,17 +184,8 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
         return (need.host <= budget and (shared or need.device <= device_budget)
                 and need.largest <= device.info["max_alloc_bytes"])
 
-    def fits(rows: int) -> bool:
-        return within(peak(rows))
-
-    Ls, nx = grid.Ls, grid.track_shape[1]
-    target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
-                 * MIN_SLAB_ROWS)
-    sliced = source.streamed and not whole
-    if sliced and not (target >= Ls and fits(Ls)):
-        rows = _tallest(lambda r: r <= target and fits(r), Ls)
-    else:
-        rows = Ls if fits(Ls) else None
+    Ls, sliced = grid.Ls, source.streamed and not whole
+    rows = _slab_rows(grid, sliced, lambda r: within(peak(r)))
     if rows is None:
         rows = min(Ls, MIN_SLAB_ROWS) if sliced else Ls
         _refuse_draws(lambda parts: peak(rows, parts), within, components, budget)
@@ -208,6 +195,30 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
     slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
     return Plan(slab_rows=rows, slabs=slabs, host_bytes=need.host, device_bytes=need.device,
                 baseline_bytes=baseline, budget_bytes=budget)
+
+
+def _budgets(max_memory: float | None, device: Device, baseline: int) -> tuple[int, int]:
+    """The host's and the device's budgets in bytes (:func:`host_budget`,
+    :func:`_device_budget`); refused if an explicit ``max_memory`` is no more than the
+    ``baseline`` the process already holds."""
+    budget = host_budget(max_memory)
+    device_budget = _device_budget(max_memory, device)
+    if max_memory is not None and budget <= baseline:
+        raise ParameterError("--max-memory", f"more than the {baseline} bytes "
+                             f"({baseline / GiB:.3g} GiB) this process already holds", budget)
+    return budget, device_budget
+
+
+def _slab_rows(grid: Grid, sliced: bool, fits: Callable[[int], bool]) -> int | None:
+    """The slab height: all rows when they fit in a slab of about ``SLAB_BYTES`` (or must be
+    one slab: not ``sliced``), else the tallest multiple of MIN_SLAB_ROWS up to that size
+    that ``fits``; None if none does."""
+    Ls, nx = grid.Ls, grid.track_shape[1]
+    target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
+                 * MIN_SLAB_ROWS)
+    if sliced and not (target >= Ls and fits(Ls)):
+        return _tallest(lambda r: r <= target and fits(r), Ls)
+    return Ls if fits(Ls) else None
 
 
 def host_budget(max_memory: float | None) -> int:
