@@ -28,7 +28,7 @@ One module per job:
     :func:`plateau_level`).
 ``laws.py``
     The paper's empirical laws :func:`f1`, :func:`delta_star_law`, :func:`f2` (those that
-    a case's parameters allow: :func:`~clrough.analysis.laws.empirical_laws`).
+    a case's parameters allow: :func:`empirical_laws`).
 
 :func:`analyze` and :func:`analyze_tilt` (here) gather them into one JSON-serialisable dict.
 """
@@ -44,9 +44,10 @@ from .laws import delta_star_law, empirical_laws, f1, f2
 from .spectrum import PSDEstimate, psd, spectral_moments
 from .statistics import RMS_SLOPE, moments, pooled_pdf, support_fractions, tilt_summary
 
-__all__ = ["RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "delta_star_law", "f1", "f2",
-           "fit_kl_star", "fit_tail_exponent", "model_psd", "moments", "plateau_level",
-           "pooled_pdf", "psd", "spectral_moments", "support_fractions", "tilt_summary"]
+__all__ = ["RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "delta_star_law",
+           "empirical_laws", "f1", "f2", "fit_kl_star", "fit_tail_exponent", "model_psd",
+           "moments", "plateau_level", "pooled_pdf", "psd", "spectral_moments",
+           "support_fractions", "tilt_summary"]
 
 
 def _spectral_fits(k: np.ndarray, S: np.ndarray, ks_tilde: float, sigma2: float,
