@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike
 
 from ..device import Device
 from ..errors import ParameterError
+from ..scan_names import METHODS, SLIDER_DOFS
 from .base import MAX_ABS_HEIGHT, Scan, ScanResult, Work, check_shapes
 from .brute import BruteScan
 from .pruned import PrunedScan, Tables, Tiling
@@ -39,8 +40,6 @@ from .slabs import SlabMax, WholeSlab
 from .tilt import TiltResult, TiltScan, tilt_reference
 
 STRATEGIES: dict[str, type[Scan]] = {"pruned": PrunedScan, "brute": BruteScan}
-METHODS = tuple(STRATEGIES)
-SLIDER_DOFS = ("fixed", "tilt")  # the slider's degrees of freedom besides z
 
 __all__ = ["MAX_ABS_HEIGHT", "METHODS", "SLIDER_DOFS", "STRATEGIES", "BruteScan",
            "PrunedScan", "Scan", "ScanResult", "SlabMax", "Tables", "TiltResult", "TiltScan",

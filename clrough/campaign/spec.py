@@ -1,0 +1,275 @@
+"""Campaign files: their parsing and validation, the built-in campaigns, task expansion.
+
+The format and its rules are the package's (:mod:`clrough.campaign`). Nothing here imports
+OpenCL (a campaign naming ``slider_dof = "tilt"`` checks its load point with
+:func:`clrough.scan.tilt.check_load_point`, which does).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..fft import BACKENDS
+from ..model import check_alpha, check_b, check_kL_factor, check_L_tilde
+from ..scan_names import CENTRE, METHODS, SLIDER_DOFS
+
+TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
+            "constraints", "grid"}
+CONSTRAINT_KEYS = {"max_Ls"}
+AXES = ("alpha", "b", "L_tilde")
+AXIS_ALIASES = {"L": "L_tilde"}  # the command line's spelling
+RANGE_KEYS = {"start", "stop", "num", "spacing"}
+MAX_CASES = 10_000  # cases of a campaign (the paper's: 190)
+MAX_TASKS = 100_000  # draws of a campaign in all, one Dask task each (the paper's: 2850)
+MAX_FILE_BYTES = 1 << 20  # a campaign file
+BUILTIN = ("paper", "paper-small", "paper-small-tilt")
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """An expanded campaign: its cases, draws per case and settings."""
+
+    name: str
+    cases: tuple[tuple[float, float, float], ...]  # (alpha, b, L_tilde)
+    skipped: tuple[tuple[float, float, float, str], ...]  # (alpha, b, L_tilde, reason)
+    draws: int
+    seed: int
+    fft: str = "scipy"
+    scan: str = "pruned"
+    kL_factor: float = 1.0
+    slider_dof: str = "fixed"
+    load_point: tuple[float, float] = CENTRE
+
+    def tasks(self) -> list[dict]:
+        """One dict per (case, draw), in the campaign's deterministic order (a tilted
+        campaign's tasks also name the slider's freedom and load point)."""
+        tilt = ({"slider_dof": "tilt", "load_point": list(self.load_point)}
+                if self.slider_dof == "tilt" else {})
+        return [{"alpha": a, "b": b, "L_tilde": L, "draw": d, "seed": self.seed,
+                 "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt}
+                for a, b, L in self.cases for d in range(self.draws)]
+
+
+def task_seed(task: dict) -> int:
+    """The 64-bit seed of one task's surfaces, from the campaign seed, case and draw."""
+    blob = json.dumps([task["seed"], task["alpha"], task["b"], task["L_tilde"], task["draw"]])
+    return int.from_bytes(hashlib.sha256(blob.encode()).digest()[:8], "little")
+
+
+def load_campaign(source: str | Path) -> Campaign:
+    """A :class:`Campaign` from a TOML file path or a built-in name (``paper``, ``paper-small``)."""
+    allowed = f"a TOML file (UTF-8, at most {MAX_FILE_BYTES >> 10} KiB) or one of {BUILTIN}"
+    if str(source) in BUILTIN:
+        text, name = (files("clrough.campaigns") / f"{source}.toml").read_text(), str(source)
+    else:
+        name = str(source)
+        try:
+            if not Path(source).is_file():  # not a folder, nor /dev/zero
+                raise ParameterError("CAMPAIGN", allowed, name)
+            with open(source, "rb") as f:
+                data = f.read(MAX_FILE_BYTES + 1)
+            if len(data) > MAX_FILE_BYTES:
+                raise ParameterError("CAMPAIGN", allowed, name)
+            text = data.decode("utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError("CAMPAIGN", allowed, name) from exc
+    try:
+        spec = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        raise ParameterError(name, f"valid TOML ({exc})") from None
+    return parse_campaign(spec, name)
+
+
+def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
+    """Validate a campaign dict (from TOML) and expand its grids; errors name the key."""
+    settings = _settings(spec, name)
+    max_Ls = settings.pop("max_Ls")
+    grids = spec.get("grid")
+    if not isinstance(grids, list) or not grids:
+        raise ParameterError(f"{name}: grid", "one or more [[grid]] tables with alpha, b, L_tilde")
+    wheres = [f"{name}: grid[{g}]" for g in range(len(grids))]
+    tables = [_grid_table(grid, where) for grid, where in zip(grids, wheres)]
+    _count_cases(tables, wheres, name)
+    cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls)
+    draws = settings["draws"]
+    if len(cases) * draws > MAX_TASKS:
+        raise ParameterError(f"{name}: draws", f"at most {MAX_TASKS // len(cases)} for "
+                             f"{len(cases)} cases (at most {MAX_TASKS} draws in all)", draws)
+    return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), **settings)
+
+
+def _settings(spec: dict, name: str) -> dict:
+    """The campaign's settings but its grids (and ``max_Ls``), each checked, in the order
+    the errors name them: ``draws``, ``seed``, ``fft``, ``scan``, ``kL_factor``,
+    ``slider_dof``, ``load_point``."""
+    _no_unknown(spec, TOP_KEYS, name)
+    constraints = spec.get("constraints", {})
+    _no_unknown(constraints, CONSTRAINT_KEYS, f"{name}: constraints")
+    draws = _integer(spec.get("draws", 15), f"{name}: draws", 1)
+    seed = _integer(spec.get("seed", 0), f"{name}: seed", 0)
+    max_Ls = _integer(constraints.get("max_Ls", 17000), f"{name}: constraints.max_Ls", 2)
+    kL_factor = check_kL_factor(spec.get("kL_factor", 1.0), f"{name}: kL_factor")
+    if draws > MAX_TASKS:
+        raise ParameterError(f"{name}: draws", f"an integer in [1, {MAX_TASKS}]", draws)
+    fft, scan = spec.get("fft", "scipy"), spec.get("scan", "pruned")
+    if fft not in BACKENDS:
+        raise ParameterError(f"{name}: fft", f"one of {BACKENDS}", fft)
+    if scan not in METHODS:
+        raise ParameterError(f"{name}: scan", f"one of {METHODS}", scan)
+    slider_dof = spec.get("slider_dof", "fixed")
+    if slider_dof not in SLIDER_DOFS:
+        raise ParameterError(f"{name}: slider_dof", f"one of {SLIDER_DOFS}", slider_dof)
+    if "load_point" in spec and slider_dof != "tilt":
+        raise ParameterError(f"{name}: load_point", 'given only with slider_dof = "tilt"',
+                             spec["load_point"])
+    return {"draws": draws, "seed": seed, "fft": fft, "scan": scan,
+            "kL_factor": float(kL_factor), "slider_dof": slider_dof, "max_Ls": max_Ls,
+            "load_point": _load_point(spec, slider_dof, name)}
+
+
+def _load_point(spec: dict, slider_dof: str, name: str) -> tuple[float, float]:
+    """The load point of a tilted campaign, checked (:func:`clrough.scan.tilt.check_load_point`,
+    imported only then: it loads OpenCL, which a tilted campaign needs anyway); else the
+    centre, unused."""
+    if slider_dof != "tilt":
+        return CENTRE
+    from ..scan.tilt import check_load_point
+    return check_load_point(spec.get("load_point", CENTRE), f"{name}: load_point")
+
+
+def _count_cases(tables: list[dict], wheres: list[str], name: str) -> None:
+    """A ParameterError if the grids hold more than ``MAX_CASES`` cases, counted in closed
+    form: no axis is expanded before the campaign's size is known."""
+    counted = 0
+    for table, where in zip(tables, wheres):
+        counted += math.prod(_axis_length(table[axis], f"{where}.{axis}") for axis in AXES)
+        if counted > MAX_CASES:
+            raise ParameterError(f"{name}: grid", f"grids of at most {MAX_CASES} cases in all "
+                                 f"(up to {where.rsplit(': ', 1)[-1]}: {counted})")
+
+
+def _expand(tables: list[dict], wheres: list[str], kL_factor: float,
+            max_Ls: int) -> tuple[list[tuple], list[tuple]]:
+    """``(cases, skipped)`` of the grids, in order, each case once; a ParameterError naming
+    a grid none of whose cases meets the constraints."""
+    cases, skipped, accepted, seen = [], [], set(), set()  # sets: no quadratic search
+    for table, where in zip(tables, wheres):
+        axes = [_axis(table, axis, where) for axis in AXES]
+        kept = 0
+        for case in itertools.product(*axes):
+            if case not in seen:  # duplicates run once
+                seen.add(case)
+                reason = _violation(case, kL_factor, max_Ls)
+                if reason:
+                    skipped.append((*case, reason))
+                else:
+                    cases.append(case)
+                    accepted.add(case)
+            kept += case in accepted
+        if not kept:
+            _refuse_grid(where, axes, skipped, max_Ls)
+    return cases, skipped
+
+
+def _refuse_grid(where: str, axes: list[list[float]], skipped: list[tuple],
+                 max_Ls: int) -> None:
+    """The ParameterError of a grid with no admissible case, naming the latest reason one
+    of its cases was skipped for."""
+    listed = set(itertools.product(*axes))
+    why = next((r for *case, r in reversed(skipped) if tuple(case) in listed), "")
+    raise ParameterError(where, "a grid with at least one case meeting the constraints"
+                         f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does"
+                         + (f" (one: {why})" if why else ""))
+
+
+def _no_unknown(table: object, allowed: set[str], where: str) -> None:
+    if not isinstance(table, dict):
+        raise ParameterError(where, "a table")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ParameterError(f"{where}.{unknown[0]}",
+                             f"one of the known keys {sorted(allowed)} (unknown key)")
+
+
+def _integer(value: object, where: str, minimum: int) -> int:
+    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+        raise ParameterError(where, f"an integer >= {minimum}", value)
+    return value
+
+
+CHECKS = {"alpha": check_alpha, "b": check_b, "L_tilde": check_L_tilde}  # the model's domain
+
+
+def _grid_table(grid: object, where: str) -> dict:
+    """A ``[[grid]]`` table with its axes under their names (``L`` read as ``L_tilde``)."""
+    _no_unknown(grid, set(AXES) | set(AXIS_ALIASES), where)
+    table = dict(grid)
+    for alias, axis in AXIS_ALIASES.items():
+        if alias in table:
+            if axis in table:
+                raise ParameterError(f"{where}.{alias}", f"given without {axis} (the same "
+                                     "axis)")
+            table[axis] = table.pop(alias)
+    for axis in AXES:
+        if axis not in table:
+            raise ParameterError(f"{where}.{axis}", "given (a number, a list, or "
+                                 "{start, stop, num})")
+    return table
+
+
+def _axis_length(value: object, key: str) -> int:
+    """How many values an axis lists, from its form alone (``num`` of a range)."""
+    if isinstance(value, list):
+        return len(value)
+    if isinstance(value, dict):
+        _no_unknown(value, RANGE_KEYS, key)
+        return _integer(value.get("num", 0), f"{key}.num", 1)
+    return 1
+
+
+def _axis(grid: dict, axis: str, where: str) -> list[float]:
+    """The values of one axis, each in the model's domain: a number, a list of numbers, or
+    {start, stop, num, spacing} (its size checked by :func:`_axis_length` first)."""
+    key = f"{where}.{axis}"
+    value, check = grid[axis], CHECKS[axis]
+    if isinstance(value, list):
+        if not value:
+            raise ParameterError(key, "a non-empty list of numbers", value)
+        return [check(v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, dict):
+        num = _axis_length(value, key)
+        start = check(value.get("start"), f"{key}.start")
+        stop = check(value.get("stop"), f"{key}.stop")
+        spacing = value.get("spacing", "linear")
+        if start > stop:
+            raise ParameterError(key, "a range with start <= stop (it is empty)", value)
+        if spacing not in ("linear", "log"):
+            raise ParameterError(f"{key}.spacing", "linear or log", spacing)
+        points = (np.geomspace if spacing == "log" else np.linspace)(start, stop, num)
+        # rounded to 10 decimals for tidy keys, but for a tiny value that would round to 0
+        tidy = [float(np.round(v, 10)) for v in points]
+        return [check(t if t > 0 else float(v), key) for t, v in zip(tidy, points)]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return [check(value, key)]
+    raise ParameterError(key, "a number, a list of numbers, or {start, stop, num}", value)
+
+
+def _violation(case: tuple[float, float, float], kL_factor: float, max_Ls: int) -> str | None:
+    """Why a case breaks the constraints, or None."""
+    from ..model import Model
+    alpha, b, L = case
+    try:
+        points = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor).L_over_dx_max
+    except ParameterError as exc:
+        return str(exc)
+    return None if points < max_Ls else f"L/dx_max={points:.0f} >= max_Ls={max_Ls}"
