@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 
 from clrough import store as store_module
+from clrough.store import claims as claims_module  # its socket: the private names moved
+from clrough.store import draws as draws_module  # its _checksum
 from clrough.campaign import load_campaign, sweep
 from clrough.cli import main
 from clrough.store import STORE_FORMAT, STORE_SCHEMA, Store
@@ -156,14 +158,14 @@ def test_a_renewing_holders_claim_is_never_taken(tmp_path, monkeypatch):
     with store.held(TASK) as mine:
         assert mine
         time.sleep(1.5)  # three leases
-        monkeypatch.setattr(store_module.socket, "gethostname", lambda: "elsewhere.example")
+        monkeypatch.setattr(claims_module.socket, "gethostname", lambda: "elsewhere.example")
         assert not store.claim(TASK)
-        monkeypatch.setattr(store_module.socket, "gethostname", real_host)
+        monkeypatch.setattr(claims_module.socket, "gethostname", real_host)
     assert not store.claim_path(TASK).exists()
     monkeypatch.setattr(store_module, "CLAIM_RENEW_S", 60)  # a holder that stopped renewing
     assert store.claim(TASK)
     time.sleep(1)
-    monkeypatch.setattr(store_module.socket, "gethostname", lambda: "elsewhere.example")
+    monkeypatch.setattr(claims_module.socket, "gethostname", lambda: "elsewhere.example")
     assert store.claim(TASK)
 
 
@@ -282,7 +284,7 @@ def test_a_header_promising_more_than_its_member_holds_is_corrupt(copied):
 
 
 def _valid_checksum(meta, arrays):
-    meta["checksum"] = store_module._checksum(meta, arrays)
+    meta["checksum"] = draws_module._checksum(meta, arrays)
 
 
 @pytest.mark.parametrize("change", [
