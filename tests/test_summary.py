@@ -49,3 +49,18 @@ def test_a_summary_missing_what_readers_use_is_refused(edit):
     edit(run)
     with pytest.raises((KeyError, TypeError)):
         Summary.from_json(run)
+
+
+def test_a_store_case_summary_round_trips(tmp_path):
+    """A store's case summary is a Summary too (built by it from its draws), tilted or not."""
+    from clrough.campaign import parse_campaign, sweep
+    from clrough.store import cases
+    for name, tilt in (("fixed", {}), ("tilt", {"slider_dof": "tilt"})):
+        campaign = parse_campaign({"draws": 2, "seed": 4, **tilt, "grid": [
+            {"alpha": 4.0, "b": 0.46, "L_tilde": 6}]}, name)
+        sweep(campaign, tmp_path / name, workers=1, progress=False)
+        [case], rejected = cases(tmp_path / name)
+        assert rejected == [] and case.summary["params"]["draws"] == 2
+        assert case.summary["draw_indices"] == [0, 1] and len(case.summary["task_seeds"]) == 2
+        assert ("tilt" in case.summary) == bool(tilt)
+        round_trips(case.summary)

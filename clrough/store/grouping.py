@@ -1,17 +1,20 @@
 """A store's cases: its draws grouped by (alpha, b, L_tilde), each group one
-:class:`clrough.case.Case`."""
+:class:`clrough.case.Case` whose summary is built by :class:`clrough.summary.Summary`."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 
-from ..analysis import moments, tilt_summary
 from ..case import MOMENTS, TILT_FILES, Case
+from ..summary import Summary
 from .draws import StoredDraw
 from .folder import Store
+
+STATISTICS = ("per_draw", *MOMENTS, "tilt")  # the fields Summary.of computes from the traces
 
 
 def case_key(task: dict) -> tuple[float, float, float]:
@@ -25,8 +28,8 @@ def cases(root: str | Path) -> tuple[list[Case], list[str]]:
 
     A case stacks its finished draws in draw order (contacts None if a draw lacks them); its
     summary is the first draw's, with ``params.draws``, ``per_draw``, ``mean``, ``std``,
-    ``skew`` and ``timings`` recomputed over all of them, and ``draw_indices`` and
-    ``task_seeds`` added.
+    ``skew``, ``tilt`` (when every draw has the tilted slider's arrays) and ``timings``
+    recomputed over all of them, and ``draw_indices`` and ``task_seeds`` added.
     """
     draws, rejected = Store(root).contents()
     groups = {}
@@ -39,21 +42,25 @@ def cases(root: str | Path) -> tuple[list[Case], list[str]]:
 def _case(members: list[StoredDraw]) -> Case:
     """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order."""
     d0 = np.stack([m.d0 for m in members])
-    first = members[0].meta["summary"]
-    summary = json.loads(json.dumps(first))
-    stats = moments(d0)
-    summary["params"]["draws"] = len(members)
-    summary["per_draw"] = [dict(zip(stats["per_draw"], v))
-                           for v in zip(*stats["per_draw"].values())]
-    summary.update({k: stats[k] for k in MOMENTS})
-    summary["timings"] = {k: sum(m.meta["summary"]["timings"][k] for m in members)
-                          for k in summary["timings"]}
-    summary["draw_indices"] = [m.meta["task"]["draw"] for m in members]
-    summary["task_seeds"] = [m.meta["task_seed"] for m in members]
     contacts = [m.contacts for m in members]
     tilt = None
     if all(m.tilt is not None for m in members):
         tilt = {name: np.stack([m.tilt[name] for m in members]) for name in TILT_FILES}
-        summary["tilt"] = tilt_summary(tilt, first["tilt"]["rq_star_over_lambda0"])
-    return Case(d0=d0, summary=summary, tilt=tilt,
+    return Case(d0=d0, summary=_summary(members, d0, tilt).to_json(), tilt=tilt,
                 contacts=None if any(c is None for c in contacts) else np.stack(contacts))
+
+
+def _summary(members: list[StoredDraw], d0: np.ndarray,
+             tilt: dict[str, np.ndarray] | None) -> Summary:
+    """The Summary of a case's draws ``d0`` (and ``tilt``): the first draw's fields but the
+    statistics, those of all of them, their draws, timings summed, draw indices, task seeds."""
+    first = Summary.from_json(json.loads(json.dumps(members[0].meta["summary"])))  # a copy
+    kept = {f.name: getattr(first, f.name) for f in fields(Summary)
+            if f.name not in STATISTICS}
+    kept["params"] = {**first.params, "draws": len(members)}
+    kept["timings"] = {k: sum(m.meta["summary"]["timings"][k] for m in members)
+                       for k in first.timings}
+    kept["draw_indices"] = [m.meta["task"]["draw"] for m in members]
+    kept["task_seeds"] = [m.meta["task_seed"] for m in members]
+    scale = None if tilt is None else first.tilt["rq_star_over_lambda0"]
+    return Summary.of(d0, tilt=tilt, rq_star_over_lambda0=scale, **kept)
