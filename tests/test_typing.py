@@ -8,8 +8,10 @@ import pytest
 
 EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "semiempirical",
                             "table", "theories", "tilt")]
-MODULES = ["evt", *EVT, "analysis", "case", "results", "store", "campaign", "io", "export",
-           "device", "errors"]
+STORE = ["store." + m for m in ("draws", "claims", "folder", "grouping")]
+CAMPAIGN = ["campaign." + m for m in ("spec", "worker", "cluster", "runner")]
+MODULES = ["evt", *EVT, "analysis", "case", "results", "store", *STORE, "campaign", *CAMPAIGN,
+           "io", "export", "device", "errors"]
 
 
 def _public_callables(module):
