@@ -9,8 +9,11 @@ import pytest
 EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "semiempirical",
                             "table", "theories", "tilt")]
 ANALYSIS = ["analysis." + m for m in ("base", "fits", "laws", "spectrum", "statistics")]
-MODULES = ["evt", *EVT, "analysis", *ANALYSIS, "case", "results", "store", "campaign", "io",
-           "export", "device", "errors"]
+STORE = ["store." + m for m in ("draws", "claims", "folder", "grouping")]
+CAMPAIGN = ["campaign." + m for m in ("spec", "worker", "cluster", "runner")]
+IO = ["io." + m for m in ("atomic", "folder", "lock", "read")]
+MODULES = ["evt", *EVT, "analysis", *ANALYSIS, "case", "results", "store", *STORE, "campaign",
+           *CAMPAIGN, "io", *IO, "export", "device", "errors", "summary"]
 
 
 def _public_callables(module):
