@@ -1,7 +1,9 @@
 """OpenCL device choice, one context and queue per device, and kernel programs built by name.
 
 Kernels are the ``.cl`` files of the installed ``clrough.kernels`` package. They are built
-without any fast-math option: the scan must round exactly as IEEE float32 does.
+without any fast-math option: the scan must round exactly as IEEE float32 does. A kernel's
+arguments are declared once, in its C signature: :func:`typed_kernel` takes the host's types
+from the compiler's record of it.
 
 The device is, in this order of precedence: the one named explicitly (``--device``), by
 ``$CLROUGH_DEVICE``, by ``$PYOPENCL_CTX`` (pyopencl's ``PLATFORM[:DEVICE]``), else the first
@@ -21,7 +23,9 @@ import os
 from functools import cached_property
 from importlib.resources import files
 
+import numpy as np
 import pyopencl as cl
+from pyopencl.tools import parse_c_arg
 
 from .errors import ParameterError
 
@@ -185,12 +189,34 @@ class Device:
         if key not in self._programs:
             source = _kernel_source(f"{name}.cl")
             # -w: no compiler warnings on stderr (PoCL's notes on vector ABIs on CPUs without
-            # AVX-512 would print at every first build); errors still fail the build
-            options = ["-w", "-I", _pyopencl_include_dir()]
-            options += [f"-D{k}={v}" for k, v in sorted(defines.items())]
-            log.debug("building kernels/%s.cl %s", name, " ".join(options[3:]))
+            # AVX-512 would print at every first build); errors still fail the build.
+            # -cl-kernel-arg-info: the argument types for typed_kernel
+            options = ["-w", "-cl-kernel-arg-info", "-I", _pyopencl_include_dir()]
+            defined = [f"-D{k}={v}" for k, v in sorted(defines.items())]
+            log.debug("building kernels/%s.cl %s", name, " ".join(defined))
+            options += defined
             self._programs[key] = cl.Program(self.context, source).build(options=options)
         return self._programs[key]
+
+
+def typed_kernel(program: cl.Program, name: str) -> cl.Kernel:
+    """Kernel ``name`` of ``program`` (built by :meth:`Device.program`), its arguments typed
+    as its C signature declares them: a call passes Python numbers for the arguments taken by
+    value, converted to their declared types (``int`` to int32, ``long`` to int64, ``double``
+    to float64, ...), and buffers for the pointers."""
+    kernel = cl.Kernel(program, name)
+    kernel.set_scalar_arg_dtypes(arg_dtypes(kernel))
+    return kernel
+
+
+def arg_dtypes(kernel: cl.Kernel) -> list[np.dtype | None]:
+    """Per argument of ``kernel``, its numpy dtype if it is taken by value, else None (a
+    pointer: a buffer, or local memory), from the compiler's record of its declaration."""
+    info, private = cl.kernel_arg_info, cl.kernel_arg_address_qualifier.PRIVATE
+    return [parse_c_arg(f"{kernel.get_arg_info(k, info.TYPE_NAME)} "
+                        f"{kernel.get_arg_info(k, info.NAME)}").dtype
+            if kernel.get_arg_info(k, info.ADDRESS_QUALIFIER) == private else None
+            for k in range(kernel.num_args)]
 
 
 def _kernel_shape(explicit: str | None, is_gpu: bool) -> str:

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-import pyopencl as cl
 import pyopencl.array as cl_array
 
 from ..errors import ParameterError
@@ -81,17 +80,6 @@ class ScanResult:
         """The result with heights divided by ``height`` (float32 division, as the units of
         Rq* have always been taken) and slopes, which it has none of, by ``slope``."""
         return dataclasses.replace(self, d0=self.d0 / np.float32(height))
-
-
-def typed_kernel(program: cl.Program, name: str, arg_types: str) -> cl.Kernel:
-    """Kernel ``name`` with its scalar argument types declared once: ``arg_types`` has one
-    letter per argument, ``b`` a buffer, ``i`` int32, ``u`` uint32, ``l`` int64, ``f`` float32,
-    ``d`` float64."""
-    kinds = {"b": None, "i": np.int32, "u": np.uint32, "l": np.int64, "f": np.float32,
-             "d": np.float64}
-    kernel = cl.Kernel(program, name)
-    kernel.set_scalar_arg_dtypes([kinds[c] for c in arg_types])
-    return kernel
 
 
 class Scan(ABC):

@@ -7,8 +7,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pyopencl.reduction import ReductionKernel
 
+from ..device import typed_kernel
 from ..memory import FLOAT32
-from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range, typed_kernel
+from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -38,8 +39,8 @@ class BruteScan(Scan):
         self.work_group = WORK_GROUP[device.kernel_shape]
         program = device.program("scan", WG=self.work_group,
                                  SHAPE_GPU=int(device.kernel_shape == "gpu"))
-        self._scan_bands = typed_kernel(program, "scan_brute", "bibiiiibb")
-        self._reduce_bands = typed_kernel(program, "reduce_bands", "bbiibibibb")
+        self._scan_bands = typed_kernel(program, "scan_brute")
+        self._reduce_bands = typed_kernel(program, "reduce_bands")
         self._count_out_of_range = ReductionKernel(
             device.context, np.int64, neutral="0", reduce_expr="a+b",
             map_expr=f"fabs(x[i]) <= {MAX_ABS_HEIGHT:.0e}f ? 0 : 1",

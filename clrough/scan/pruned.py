@@ -10,16 +10,15 @@ positions. Why every bound is safe in float32: see ``kernels/bounds.cl``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
-
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pyopencl.array as cl_array
 
+from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range, typed_kernel
+from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -173,13 +172,12 @@ class PrunedScan(Scan):
         shape = device.kernel_shape
         self.tiling = Tiling.for_shape(shape, **tiling_fields) if tiling is None else tiling
         program = device.program("bounds", **self.tiling.defines())
-        self._column = {name: typed_kernel(program, name, "biiibbi")
+        self._column = {name: typed_kernel(program, name)
                         for name in ("column_max", "column_min")}
-        self._segment_min = typed_kernel(program, "segment_min", "biiib")
-        self._sliding_max = typed_kernel(program, "sliding_max", "biiib")
-        self._super_anchors = typed_kernel(program, "super_anchors", "biibiibiib")
-        self._bb_scan = typed_kernel(program, "bb_scan", "bibiibbbbii" "bbbbii" "bbbb"
-                                     "iii" "bbb")
+        self._segment_min = typed_kernel(program, "segment_min")
+        self._sliding_max = typed_kernel(program, "sliding_max")
+        self._super_anchors = typed_kernel(program, "super_anchors")
+        self._bb_scan = typed_kernel(program, "bb_scan")
         # cpu: one work-item per work-group, so runs spread over the cores (PoCL would put
         # a small global size in one work-group); gpu: the driver's choice
         self._run_local = (1,) if shape == "cpu" else None

@@ -30,9 +30,10 @@ import numpy as np
 import pyopencl.array as cl_array
 from numpy.typing import ArrayLike
 
+from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import ScanResult, Work, check_shapes, typed_kernel  # Work: TiltResult's fields
+from .base import ScanResult, Work, check_shapes  # Work: TiltResult's fields
 from .pruned import PrunedScan, Tiling, _cdiv
 from .slabs import WholeSlab
 
@@ -132,9 +133,8 @@ class TiltScan(PrunedScan):
                                  "tilt", device.info["name"])
         program = device.program("tilt", **{**self.tiling.defines(), "RUN": TILT_RUN},
                                  MAX_PIVOTS=MAX_PIVOTS, MAX_SWEEPS=MAX_SWEEPS)
-        self._tilt = typed_kernel(program, "tilt_scan",
-                                  "bibii" "bbii" "bbbbii" "bbbbiii" "dddd" "iii" "bbbbb")
-        self._abs_max = typed_kernel(program, "abs_max", "bllb")
+        self._tilt = typed_kernel(program, "tilt_scan")
+        self._abs_max = typed_kernel(program, "abs_max")
 
     def __call__(self, track: cl_array.Array, slider: cl_array.Array) -> TiltResult:
         """Fixed and tilted results of device arrays ``track`` (ny, nx), ``slider`` (ny, Ls)."""

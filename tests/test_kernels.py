@@ -1,0 +1,44 @@
+"""The kernels' declarations as the host's one source: argument types from the C signatures."""
+
+import numpy as np
+import pyopencl as cl
+import pyopencl.array as cl_array
+import pytest
+
+from clrough.device import Device, arg_dtypes, typed_kernel
+from clrough.scan import Tiling
+
+I32, I64, F64 = np.dtype(np.int32), np.dtype(np.int64), np.dtype(np.float64)
+
+
+@pytest.fixture(scope="module")
+def device():
+    return Device()
+
+
+def build(device, name):
+    return device.program(name, **Tiling().defines(), MAX_PIVOTS=1, MAX_SWEEPS=1)
+
+
+def test_argument_types_are_the_c_signatures(device):
+    """By value: the declared type (through a macro too: COLUMN_EXTREME); a pointer:
+    None."""
+    bounds = build(device, "bounds")
+    assert arg_dtypes(cl.Kernel(bounds, "column_max")) == [None, I32, I32, I32, None, None,
+                                                            I32]
+    tilted = build(device, "tilt")
+    assert arg_dtypes(cl.Kernel(tilted, "abs_max")) == [None, I64, I64, None]
+    scalars = [d for d in arg_dtypes(cl.Kernel(tilted, "tilt_scan")) if d is not None]
+    # nx, Ls, ny, the tables' six counts, npos; px, py, tol, scale; the corner triangle
+    assert scalars == [I32] * 10 + [F64] * 4 + [I32] * 3
+
+
+def test_a_typed_kernel_takes_python_numbers(device):
+    """abs_max's long arguments given as Python ints (an int32 would be refused)."""
+    kernel = typed_kernel(build(device, "tilt"), "abs_max")
+    z = np.arange(-50, 30, dtype=np.float32)
+    out = cl_array.zeros(device.queue, (2,), np.float32)
+    kernel(device.queue, (2,), None, cl_array.to_device(device.queue, z).data, z.size, 48,
+           out.data)
+    assert out.get().tolist() == [50.0, 29.0]  # max |z| of z[:48], z[48:]
+
