@@ -7,8 +7,9 @@
 // super tiles of KS x KT coarse tiles; edge tiles are smaller when Ls or ny is not a
 // multiple. Fine row block c is rows [c q, min(c q + q, ny)), coarse row block C rows
 // [C KQ q, ...). The host (clrough/scan/pruned.py, Tiling) sets the sizes at build time:
-// p, q = FINE_X, FINE_Y; KP, KQ = COARSE_X, COARSE_Y; KS, KT = SUPER_X, SUPER_Y; and RUN,
-// the positions per work-item of bb_scan.
+// p, q = FINE_X, FINE_Y; KP, KQ = COARSE_X, COARSE_Y; KS, KT = SUPER_X, SUPER_Y (with
+// P = KP p, Q = KQ q, PS = KS P, QS = KT Q: COARSE_W, COARSE_H, SUPER_W, SUPER_H of
+// kernels/tables.h); RUN, the positions per work-item of bb_scan; and its work counters.
 //
 // Bounds (upper). For a pair (j, i) of a tile at position u: track[j, i + u] <= T and
 // slider[j, i] >= S, where T, S are a maximum of the track and a minimum of the slider over
@@ -36,7 +37,7 @@
 //                tighter than one rectangle, and only paid for coarse survivors.
 // Search: bb_scan below, a branch and bound per position (why it is exact: see there).
 
-#include "vec16.h"
+#include "tables.h"
 
 // --- per draw: column extremes of both surfaces, tile minima of the slider --------------
 
@@ -97,7 +98,7 @@ __kernel void super_anchors(__global const float *slider, const int Ls, const in
                             __global const float *smin_s, const int nsx, const int nsy,
                             __global int2 *anchor_s)
 {
-    const int KS = SUPER_X, KT = SUPER_Y, P = COARSE_X * FINE_X, Q = COARSE_Y * FINE_Y;
+    const int KS = SUPER_X, KT = SUPER_Y, P = COARSE_W, Q = COARSE_H;
     const int AS = get_global_id(0), CS = get_global_id(1);
     if (AS >= nsx || CS >= nsy) return;
     const float m = smin_s[CS * nsx + AS];
@@ -140,7 +141,7 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 
 // --- the branch-and-bound scan ---------------------------------------------------------
 //
-// A work-item owns a run of `run` consecutive positions and walks it in groups of 16 (one
+// A work-item owns a run of RUN consecutive positions and walks it in groups of 16 (one
 // float16 of positions: the bounds of one tile at 16 consecutive u are one contiguous load).
 // Per position it keeps the best exact pair found so far, (best, at = j * Ls + i); a pair
 // replaces it if greater, or equal with a smaller at, so the final (best, at) is d0 and the
@@ -155,17 +156,24 @@ __kernel void sliding_max(__global const float *a, const int n, const int nrows,
 //           correlated surfaces, so this is already close to d0); the run's first group
 //           takes for them the best, at its first position, of the super tiles' anchors
 //           (each tile's slider minimum: a likely contact);
-//   super:  one bound per (position, super tile); the tiles that some lane reaches are found
-//           32 at a time without a branch per tile, so their loads overlap (most fail, and a
-//           branch per tile stalls on each load);
+//   super:  one bound per (position, super tile), 32 tiles at a time (FOR_EACH_PASSING);
 //   strip, coarse: the same rectangle bounds inside a surviving super tile;
 //   column: the coarse tile's column bound, then its fine tiles' bounds, then the exact
 //           pairs of fine tiles whose bound reaches best.
 // No atomics, no lists: each position's result is computed by one work-item, so it is
-// deterministic. Work counters per work-item (cnt): exact pairs (seeds included), lanes
-// passing a coarse column bound, fine tiles evaluated exactly (per lane), lanes passing a
-// super-tile bound, lanes whose coarse rectangle bound was computed.
-enum { PAIRS, COARSE_VISITS, FINE_VISITS, SUPER_VISITS, COARSE_BOUNDS, COUNTERS };
+// deterministic. Work counters per work-item: WORK_<NAME> indexes the counter NAME of the
+// host's WORK_COUNTERS (clrough/scan/pruned.py, build options), WORK_COUNTERS their number.
+
+// The search of a group of 16 lanes, positions u0 .. u0 + nl - 1: the surfaces, per lane
+// the best exact pair so far (best, at), best as one float16 (lb) and the work counters.
+typedef struct {
+    __global const float *track, *slider;
+    int nx, Ls, ny, u0, nl;
+    float best[16];
+    uint at[16];
+    float16 lb;
+    ulong cnt[WORK_COUNTERS];
+} group_t;
 
 inline void consider(float v, uint at, float *best, uint *best_at)
 {
@@ -175,30 +183,83 @@ inline void consider(float v, uint at, float *best, uint *best_at)
     }
 }
 
-// The pair of slider point (j, i) at position u, if i is a slider column; returns the
-// number of pairs evaluated (0 or 1).
-inline int consider_point(__global const float *track, int nx, __global const float *slider,
-                          int Ls, int u, int j, int i, float *best, uint *best_at)
+// Lane v considers the pair of slider point (j, i), if i is a slider column.
+inline void consider_point(group_t *G, int v, int j, int i)
 {
-    if (i < 0 || i >= Ls) return 0;
-    consider(track[(size_t)j * nx + i + u] - slider[(size_t)j * Ls + i], (uint)j * Ls + i,
-             best, best_at);
-    return 1;
+    if (i < 0 || i >= G->Ls) return;
+    const int u = G->u0 + v;
+    consider(G->track[(size_t)j * G->nx + i + u] - G->slider[(size_t)j * G->Ls + i],
+             (uint)j * G->Ls + i, &G->best[v], &G->at[v]);
+    ++G->cnt[WORK_EXACT_PAIRS];
 }
 
-// Every pair of the fine tile with corner (j0, i0) at position u; returns their number.
-inline ulong exact_tile(__global const float *track, int nx, __global const float *slider,
-                        int Ls, int ny, int u, int j0, int i0, int p, int q, float *best,
-                        uint *best_at)
+// The group at positions u0 .. u0 + nl - 1, its best from the prior.
+inline void start_group(group_t *G, __global const float *prior, int u0, int nl)
 {
-    const int i1 = min(i0 + p, Ls), j1 = min(j0 + q, ny);
-    for (int j = j0; j < j1; ++j) {
-        __global const float *t = track + (size_t)j * nx + u;
-        __global const float *s = slider + (size_t)j * Ls;
-        for (int i = i0; i < i1; ++i)
-            consider(t[i] - s[i], (uint)j * Ls + i, best, best_at);
+    G->u0 = u0;
+    G->nl = nl;
+    for (int v = 0; v < 16; ++v) {
+        G->best[v] = v < nl ? prior[u0 + v] : -FLT_MAX;
+        G->at[v] = 0;
     }
-    return (ulong)(i1 - i0) * (j1 - j0);
+}
+
+// The run's first group: lane 0 considers the super tiles' anchors; returns its best's
+// slider point, the seed of every lane.
+inline uint best_anchor(group_t *G, const tables_t *T, __global const int2 *anchor_s)
+{
+    for (int t = 0; t < T->nsx * T->nsy; ++t)
+        consider_point(G, 0, anchor_s[t].x, anchor_s[t].y);
+    return G->at[0];
+}
+
+// Every lane considers the contacts prev[n] found at positions prev_u0 + n, each as the same
+// slider point and as the one that meets the same track point.
+inline void seed(group_t *G, const uint *prev, int prev_n, int prev_u0)
+{
+    for (int v = 0; v < G->nl; ++v)
+        for (int n = 0; n < prev_n; ++n) {
+            const int j = prev[n] / G->Ls, i = prev[n] % G->Ls;
+            consider_point(G, v, j, i);
+            consider_point(G, v, j, i + prev_u0 + n - (G->u0 + v));
+        }
+}
+
+// Per lane, whether the rectangle bound of a tile (its level's window table win at row r and
+// column x, its minimum smin) reaches best.
+inline int16 reaches(const group_t *G, __global const float *win, int r, int x, float smin)
+{
+    return bound16(win + (size_t)r * G->nx + x + G->u0, G->nl, smin) >= G->lb;
+}
+
+// Lane v evaluates every pair of the fine tile with corner (j0, i0).
+inline void max_fine_pairs(group_t *G, int v, int j0, int i0)
+{
+    const int i1 = min(i0 + FINE_X, G->Ls), j1 = min(j0 + FINE_Y, G->ny), u = G->u0 + v;
+    for (int j = j0; j < j1; ++j) {
+        __global const float *t = G->track + (size_t)j * G->nx + u;
+        __global const float *s = G->slider + (size_t)j * G->Ls;
+        for (int i = i0; i < i1; ++i)
+            consider(t[i] - s[i], (uint)j * G->Ls + i, &G->best[v], &G->at[v]);
+    }
+    G->cnt[WORK_EXACT_PAIRS] += (ulong)(i1 - i0) * (j1 - j0);
+}
+
+// Fine tile (a, c): its column bound, then the exact pairs of the lanes it reaches.
+inline void max_fine_tile(group_t *G, const tables_t *T, int a, int c)
+{
+    const float16 fb = column_bound16(T->tcol + (size_t)c * G->nx + G->u0,
+                                      T->scol + (size_t)c * G->Ls, a * FINE_X,
+                                      min(a * FINE_X + FINE_X, G->Ls), G->nl, 0, 0);
+    if (!any16(fb >= G->lb)) return;
+    float fs[16];
+    STORE16(fb, fs);
+    for (int v = 0; v < G->nl; ++v) {
+        if (!(fs[v] >= G->best[v])) continue;
+        ++G->cnt[WORK_FINE_VISITS];
+        max_fine_pairs(G, v, c * FINE_Y, a * FINE_X);
+    }
+    G->lb = LOAD16(G->best);
 }
 
 inline ulong lanes_set(int16 m)
@@ -210,152 +271,84 @@ inline ulong lanes_set(int16 m)
     return n;
 }
 
-// Max over columns i in [i0, i1) of tc[i + v] - sc[i], lanes v < nl (-FLT_MAX past them):
-// the column bound of a tile, tc and sc its row block's track maxima (from u0) and slider
-// minima.
-inline float16 column_bound16(__global const float *tc, __global const float *sc, int i0,
-                              int i1, int nl)
+// Coarse tile (A, C): its column bound, then its fine tiles.
+inline void max_coarse_tile(group_t *G, const tables_t *T, int A, int C)
 {
-    float16 b = (float16)(-FLT_MAX);
-    if (nl == 16) {
-        for (int i = i0; i < i1; ++i) b = MAXV(b, GLOAD16(tc + i) - (float16)(sc[i]));
-        return b;
-    }
-    float tmp[16];
-    for (int v = 0; v < 16; ++v) {
-        float m = -FLT_MAX;
-        if (v < nl)
-            for (int i = i0; i < i1; ++i) m = MAXV(m, tc[i + v] - sc[i]);
-        tmp[v] = m;
-    }
-    return LOAD16(tmp);
-}
-
-// Coarse tile (A, C) at positions u0 .. u0 + nl - 1: its column bound, then its fine tiles'
-// bounds, then the exact pairs of the fine tiles whose bound reaches best.
-inline void coarse_tile(__global const float *track, int nx, __global const float *slider,
-                        int Ls, int ny, __global const float *tcol_c,
-                        __global const float *scol_c, __global const float *tcol,
-                        __global const float *scol, int p, int q, int nfx, int nfy, int KP,
-                        int KQ, int A, int C, int u0, int nl, float *best, uint *best_at,
-                        float16 *lb, ulong *cnt)
-{
-    const int P = KP * p;
-    const int16 m = column_bound16(tcol_c + (size_t)C * nx + u0, scol_c + (size_t)C * Ls,
-                                   A * P, min((A + 1) * P, Ls), nl) >= *lb;
+    const int16 m = column_bound16(T->tcol_c + (size_t)C * G->nx + G->u0,
+                                   T->scol_c + (size_t)C * G->Ls, A * COARSE_W,
+                                   min(A * COARSE_W + COARSE_W, G->Ls), G->nl, 0, 0) >= G->lb;
     if (!any16(m)) return;
-    cnt[COARSE_VISITS] += lanes_set(m);
-    const int a1 = min((A + 1) * KP, nfx), c1 = min((C + 1) * KQ, nfy);
-    for (int c = C * KQ; c < c1; ++c) {
-        __global const float *tc = tcol + (size_t)c * nx + u0;
-        __global const float *sc = scol + (size_t)c * Ls;
-        for (int a = A * KP; a < a1; ++a) {
-            const float16 fb = column_bound16(tc, sc, a * p, min(a * p + p, Ls), nl);
-            if (!any16(fb >= *lb)) continue;
-            float fs[16];
-            STORE16(fb, fs);
-            for (int v = 0; v < nl; ++v) {
-                if (!(fs[v] >= best[v])) continue;
-                ++cnt[FINE_VISITS];
-                cnt[PAIRS] += exact_tile(track, nx, slider, Ls, ny, u0 + v, c * q, a * p, p,
-                                         q, best + v, best_at + v);
-            }
-            *lb = LOAD16(best);
-        }
+    G->cnt[WORK_COARSE_VISITS] += lanes_set(m);
+    for (int c = C * COARSE_Y; c < min((C + 1) * COARSE_Y, T->nfy); ++c)
+        for (int a = A * COARSE_X; a < min((A + 1) * COARSE_X, T->nfx); ++a)
+            max_fine_tile(G, T, a, c);
+}
+
+// Super tile (AS, CS), if its bound still reaches some lane's best: its strips, their coarse
+// tiles' rectangle bounds, and the coarse tiles those reach.
+inline void max_super_tile(group_t *G, const tables_t *T, int AS, int CS)
+{
+    const int16 pass = reaches(G, T->ws, CS, AS * SUPER_W, T->smin_s[CS * T->nsx + AS]);
+    if (!any16(pass)) return;  // best has risen since
+    G->cnt[WORK_SUPER_VISITS] += lanes_set(pass);
+    const int C0 = CS * SUPER_Y, C1 = min(C0 + SUPER_Y, T->ncy);
+    for (int A = AS * SUPER_X; A < min((AS + 1) * SUPER_X, T->ncx); ++A) {
+        if (STRIPS && !any16(reaches(G, T->wst, CS, A * COARSE_W, T->smin_st[CS * T->ncx + A])))
+            continue;
+        G->cnt[WORK_COARSE_BOUNDS] += (ulong)G->nl * (C1 - C0);
+        for (int C = C0; C < C1; ++C)
+            if (any16(reaches(G, T->wc, C, A * COARSE_W, T->smin_c[C * T->ncx + A])))
+                max_coarse_tile(G, T, A, C);
     }
 }
 
-__kernel void bb_scan(__global const float *track, const int nx,
-                      __global const float *slider, const int Ls, const int ny,
-                      __global const float *prior,
-                      __global const float *ws, __global const float *smin_s,
-                      __global const int2 *anchor_s, const int nsx, const int nsy,
-                      __global const float *wst, __global const float *smin_st,
-                      __global const float *wc, __global const float *smin_c,
-                      const int ncx, const int ncy,
-                      __global const float *tcol_c, __global const float *scol_c,
-                      __global const float *tcol, __global const float *scol,
-                      const int nfx, const int nfy, const int npos,
-                      __global float *d0, __global int *contact, __global ulong *work)
+// The group's search, from its seeded best: every super tile whose bound reaches it. Lanes
+// past nl never pass: best = FLT_MAX, bounds -FLT_MAX.
+inline void search(group_t *G, const tables_t *T)
 {
-    const int p = FINE_X, q = FINE_Y, KP = COARSE_X, KQ = COARSE_Y, KS = SUPER_X, KT = SUPER_Y;
-    const int run = RUN;
-    const int g = get_global_id(0);
-    const int ubeg = g * run;
-    if (ubeg >= npos) return;
-    const int uend = min(ubeg + run, npos), P = KP * p, PS = KS * P;
-    float best[16];
-    uint best_at[16], prev_at[16];
-    int prev_n = 0, prev_u0 = 0;
-    ulong cnt[COUNTERS] = {0};
-    for (int u0 = ubeg; u0 < uend; u0 += 16) {
-        const int nl = min(16, uend - u0);
-        for (int v = 0; v < 16; ++v) {
-            best[v] = v < nl ? prior[u0 + v] : -FLT_MAX;
-            best_at[v] = 0;
-        }
-        // seed: the run's first group takes the best super anchor at u0 for the previous
-        // group's contacts
-        if (prev_n == 0) {
-            for (int t = 0; t < nsx * nsy; ++t)
-                cnt[PAIRS] += consider_point(track, nx, slider, Ls, u0, anchor_s[t].x,
-                                             anchor_s[t].y, best, best_at);
-            prev_n = 1;
-            prev_u0 = u0;
-            prev_at[0] = best_at[0];
-        }
-        for (int v = 0; v < nl; ++v) {
-            const int u = u0 + v;
-            for (int n = 0; n < prev_n; ++n) {
-                const int j = prev_at[n] / Ls, i = prev_at[n] % Ls, un = prev_u0 + n;
-                cnt[PAIRS] += consider_point(track, nx, slider, Ls, u, j, i, best + v,
-                                             best_at + v)
-                              + consider_point(track, nx, slider, Ls, u, j, i + un - u,
-                                               best + v, best_at + v);
-            }
-        }
-        // lanes past nl never pass: best = FLT_MAX, bounds -FLT_MAX
-        for (int v = nl; v < 16; ++v) best[v] = FLT_MAX;
-        float16 lb = LOAD16(best);
-        for (int CS = 0; CS < nsy; ++CS) {
-            __global const float *wrow = ws + (size_t)CS * nx + u0;
-            __global const float *srow = smin_s + CS * nsx;
-            const int C1 = min((CS + 1) * KT, ncy);
-            for (int AS0 = 0; AS0 < nsx; AS0 += 32) {
-                uint hits = 0;
-                for (int k = 0; k < min(32, nsx - AS0); ++k)
-                    hits |= (uint)any16(bound16(wrow + (AS0 + k) * PS, nl, srow[AS0 + k])
-                                        >= lb) << k;
-                for (; hits; hits &= hits - 1) {
-                    const int AS = AS0 + 31 - clz(hits & -hits);
-                    const int16 pass = bound16(wrow + AS * PS, nl, srow[AS]) >= lb;
-                    if (!any16(pass)) continue;  // best has risen since
-                    cnt[SUPER_VISITS] += lanes_set(pass);
-                    for (int A = AS * KS; A < min((AS + 1) * KS, ncx); ++A) {
-                        if (STRIPS && !any16(bound16(wst + (size_t)CS * nx + A * P + u0, nl,
-                                                     smin_st[CS * ncx + A]) >= lb))
-                            continue;
-                        cnt[COARSE_BOUNDS] += (ulong)nl * (C1 - CS * KT);
-                        for (int C = CS * KT; C < C1; ++C) {
-                            if (!any16(bound16(wc + (size_t)C * nx + A * P + u0, nl,
-                                               smin_c[C * ncx + A]) >= lb))
-                                continue;
-                            coarse_tile(track, nx, slider, Ls, ny, tcol_c, scol_c, tcol,
-                                        scol, p, q, nfx, nfy, KP, KQ, A, C, u0, nl, best,
-                                        best_at, &lb, cnt);
-                        }
-                    }
-                }
-            }
-        }
-        for (int v = 0; v < nl; ++v) {
-            d0[u0 + v] = best[v] + 0.0f;
-            contact[2 * (u0 + v)] = (int)(best_at[v] % (uint)Ls);
-            contact[2 * (u0 + v) + 1] = (int)(best_at[v] / (uint)Ls);
-            prev_at[v] = best_at[v];
-        }
-        prev_n = nl;
-        prev_u0 = u0;
+    for (int v = G->nl; v < 16; ++v) G->best[v] = FLT_MAX;
+    G->lb = LOAD16(G->best);
+    for (int CS = 0; CS < T->nsy; ++CS)
+        FOR_EACH_PASSING(AS, 0, T->nsx,
+                         any16(reaches(G, T->ws, CS, AS * SUPER_W, T->smin_s[CS * T->nsx + AS])),
+                         max_super_tile(G, T, AS, CS));
+}
+
+// d0 (-0 as +0) and contacts (i, j) of the group's positions; their slider points into prev.
+inline void store_group(const group_t *G, __global float *d0, __global int *contact,
+                        uint *prev)
+{
+    for (int v = 0; v < G->nl; ++v) {
+        const int u = G->u0 + v;
+        d0[u] = G->best[v] + 0.0f;
+        contact[2 * u] = (int)(G->at[v] % (uint)G->Ls);
+        contact[2 * u + 1] = (int)(G->at[v] / (uint)G->Ls);
+        prev[v] = G->at[v];
     }
-    for (int k = 0; k < COUNTERS; ++k) work[COUNTERS * g + k] = cnt[k];
+}
+
+// anchor_s: a slider point per super tile (super_anchors); prior: per position, the earlier
+// slabs' maximum; work: the counters of work-item g at work[g * WORK_COUNTERS ...].
+__kernel void bb_scan(__global const float *track, const int nx,
+                      __global const float *slider, const int Ls, const int ny, TABLE_PARAMS,
+                      __global const int2 *anchor_s, __global const float *prior,
+                      const int npos, __global float *d0, __global int *contact,
+                      __global ulong *work)
+{
+    const int g = get_global_id(0), ubeg = g * RUN;
+    if (ubeg >= npos) return;
+    const int uend = min(ubeg + RUN, npos);
+    const tables_t T = TABLES_OF_PARAMS;
+    group_t G = {track, slider, nx, Ls, ny};
+    uint prev[16];
+    int prev_n = 1;
+    for (int u0 = ubeg; u0 < uend; u0 += 16) {
+        start_group(&G, prior, u0, min(16, uend - u0));
+        if (u0 == ubeg) prev[0] = best_anchor(&G, &T, anchor_s);
+        seed(&G, prev, prev_n, u0 == ubeg ? u0 : u0 - 16);
+        search(&G, &T);
+        store_group(&G, d0, contact, prev);
+        prev_n = G.nl;
+    }
+    for (int k = 0; k < WORK_COUNTERS; ++k) work[WORK_COUNTERS * g + k] = G.cnt[k];
 }

@@ -32,14 +32,15 @@
 // are small integers and the load point a multiple of 1/2, so the barycentric numerators are
 // exact in float64: a zero weight (the load point on an edge) is exactly zero.
 //
-// Build options: FINE_X, FINE_Y, COARSE_X, COARSE_Y, SUPER_X, SUPER_Y, STRIPS (as for
-// bounds.cl), RUN (positions per work-item, a multiple of 16), MAX_PIVOTS (per local solve
-// on candidate supports), MAX_SWEEPS (sweeps over the super tiles per group; a position that
-// needs more is counted and reported by the host).
+// Build options: the tiles' (kernels/tables.h), RUN (positions per work-item, a multiple of
+// 16), MAX_PIVOTS (per local solve on candidate supports), MAX_SWEEPS (sweeps over the super
+// tiles per group; a position that needs more is counted and reported by the host), and the
+// work counters: WORK_<NAME> indexes the counter NAME of clrough/scan/tilt.py's
+// WORK_COUNTERS, WORK_COUNTERS their number.
 
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 
-#include "vec16.h"
+#include "tables.h"
 
 #define MARGIN_REL 1e-5
 #define HOT 32    // super tiles searched first, those of the starting planes' largest slack
@@ -52,10 +53,6 @@
 #else
 #define PREFETCH(p)
 #endif
-
-// Work counters (tilt.py's WORK_COUNTERS, in this order), per work-item
-enum { PAIRS, SUPER_BOUNDS, COARSE_BOUNDS, COLUMN_BOUNDS, FINE_BOUNDS, FINE_VISITS, PIVOTS,
-       STUCK, COUNTERS };
 
 typedef struct {
     int at[3];     // slider points j * Ls + i
@@ -221,13 +218,6 @@ inline float16 plane_min16(const lanes16_t *P, float x0, float x1, float y0, flo
     return P->h + lin_min16(P->a, x0, x1) + lin_min16(P->b, y0, y1);
 }
 
-// The pruned scan's tile tables (kernels/bounds.cl) and their counts per level.
-typedef struct {
-    __global const float *ws, *smin_s, *wst, *smin_st, *wc, *smin_c, *tcol_c, *scol_c, *tcol,
-        *scol;
-    int nsx, nsy, ncx, ncy, nfx, nfy;
-} tables_t;
-
 // The search of a group of 16 lanes (positions u0 .. u0 + nl - 1): the surfaces, the load
 // point, the tolerance, the lanes' bases and their float16 view, and the work counters.
 typedef struct {
@@ -249,19 +239,16 @@ inline float hmax16(float16 x)
     return MAXV(c.x, c.y);
 }
 
-// Per lane, whether some pair of the fine tile (f, c) may be above the plane: its column
-// bound (the track's column maxima over the tile's rows minus the slider's column minima)
-// minus the plane, against the threshold.
-inline int16 fine_bound(const search_t *S, const tables_t *T, int f, int c)
+// Per lane, whether some pair of the tile of columns [i0, i0 + w) and rows [j0, j0 + h)
+// (clipped at the slider's edges) may be above the plane: its column bound less the plane,
+// against the threshold; tc, sc: the column extremes of its level, its row block r.
+inline int16 column_test(const search_t *S, __global const float *tc,
+                         __global const float *sc, int r, int i0, int w, int j0, int h)
 {
-    const int i0 = f * FINE_X, i1 = MINV(i0 + FINE_X, S->Ls), j0 = c * FINE_Y,
-              j1 = MINV(j0 + FINE_Y, S->ny);
     const float fx = (float)S->px, fy = (float)S->py;
-    __global const float *tc = T->tcol + (size_t)c * S->nx + S->u0;
-    __global const float *sc = T->scol + (size_t)c * S->Ls;
-    float16 m = (float16)(-INFINITY);
-    for (int i = i0; i < i1; ++i)
-        m = MAXV(m, bound16(tc + i, S->nl, sc[i]) - S->L.a * (i - fx));
+    const int j1 = MINV(j0 + h, S->ny);
+    const float16 m = column_bound16(tc + (size_t)r * S->nx + S->u0, sc + (size_t)r * S->Ls,
+                                     i0, MINV(i0 + w, S->Ls), S->nl, &S->L.a, fx);
     return m - (S->L.h + lin_min16(S->L.b, j0 - fy, j1 - 1 - fy)) > S->L.t;
 }
 
@@ -280,14 +267,15 @@ inline void fine_tile(search_t *S, int f, int c, int16 mask)
     *(intu16 *)pass = mask;
     for (int v = 0; v < S->nl; ++v) {
         if (!pass[v]) continue;
-        ++S->cnt[FINE_VISITS];
+        ++S->cnt[WORK_FINE_VISITS];
         basis_t *B = &S->B[v];
         const int u = S->u0 + v;
         const int at = most_violated_in_tile(S->track, S->nx, S->slider, S->Ls, u, i0, i1, j0,
-                                             j1, B, S->px, S->py, S->tol, &S->cnt[PAIRS]);
+                                             j1, B, S->px, S->py, S->tol,
+                                             &S->cnt[WORK_EXACT_PAIRS]);
         if (at < 0 || !pivot(B, at, S->Ls, S->px, S->py)) continue;
         evaluate(B, S->track, S->nx, S->slider, S->Ls, u, S->px, S->py);
-        ++S->cnt[PIVOTS];
+        ++S->cnt[WORK_PIVOTS];
         S->moved[v] = 1;
         S->floor[v] = S->tol - margin_of(B, S->ex, S->ey, S->scale);
         moved = 1;
@@ -295,30 +283,33 @@ inline void fine_tile(search_t *S, int f, int c, int16 mask)
     if (moved) S->L = lanes_of_bases(S->B, S->floor);
 }
 
+// Per lane, a tile's rectangle bound less the plane's minimum over the tile: columns
+// [x, x + w) and rows [y, y + h), clipped at the slider's edges; win: the window table of its
+// level, its row block r; smin: its minimum.
+inline float16 rect_excess16(const search_t *S, __global const float *win, int r, int x,
+                             int w, int y, int h, float smin)
+{
+    const float fx = (float)S->px, fy = (float)S->py;
+    const float x0 = x - fx, x1 = MINV(x + w, S->Ls) - 1 - fx;
+    const float y0 = y - fy, y1 = MINV(y + h, S->ny) - 1 - fy;
+    return bound16(win + (size_t)r * S->nx + x + S->u0, S->nl, smin)
+           - plane_min16(&S->L, x0, x1, y0, y1);
+}
+
 // Whether some lane may have a pair of coarse tile (A, C) above its plane: the rectangle
 // bound.
 inline int coarse_bound(const search_t *S, const tables_t *T, int A, int C)
 {
-    const int P = COARSE_X * FINE_X, Q = COARSE_Y * FINE_Y;
-    const float fx = (float)S->px, fy = (float)S->py;
-    const float x0 = A * P - fx, x1 = MINV(A * P + P, S->Ls) - 1 - fx;
-    const float y0 = C * Q - fy, y1 = MINV(C * Q + Q, S->ny) - 1 - fy;
-    __global const float *w = T->wc + (size_t)C * S->nx + A * P + S->u0;
-    return any16(bound16(w, S->nl, T->smin_c[C * T->ncx + A])
-                 - plane_min16(&S->L, x0, x1, y0, y1) > S->L.t);
+    return any16(rect_excess16(S, T->wc, C, A * COARSE_W, COARSE_W, C * COARSE_H, COARSE_H,
+                               T->smin_c[C * T->ncx + A]) > S->L.t);
 }
 
 // The same for the strip of coarse column A in super row CS (its SUPER_Y coarse tiles).
 inline int strip_bound(const search_t *S, const tables_t *T, int A, int CS)
 {
-    const int P = COARSE_X * FINE_X, QS = SUPER_Y * COARSE_Y * FINE_Y;
-    const float fx = (float)S->px, fy = (float)S->py;
-    const float x0 = A * P - fx, x1 = MINV(A * P + P, S->Ls) - 1 - fx;
-    const float y0 = CS * QS - fy, y1 = MINV(CS * QS + QS, S->ny) - 1 - fy;
-    if (!STRIPS) return 1;
-    __global const float *w = T->wst + (size_t)CS * S->nx + A * P + S->u0;
-    return any16(bound16(w, S->nl, T->smin_st[CS * T->ncx + A])
-                 - plane_min16(&S->L, x0, x1, y0, y1) > S->L.t);
+    return !STRIPS
+           || any16(rect_excess16(S, T->wst, CS, A * COARSE_W, COARSE_W, CS * SUPER_H, SUPER_H,
+                                  T->smin_st[CS * T->ncx + A]) > S->L.t);
 }
 
 // Coarse tile (A, C), if its rectangle bound still passes: its column bound, then its fine
@@ -326,17 +317,11 @@ inline int strip_bound(const search_t *S, const tables_t *T, int A, int CS)
 // planes as they are then; a lane that pivots in between is re-searched anyway (solve16).
 inline void coarse_tile(search_t *S, const tables_t *T, int A, int C)
 {
-    const int P = COARSE_X * FINE_X, Q = COARSE_Y * FINE_Y;
     if (!coarse_bound(S, T, A, C)) return;  // the planes have risen since
-    const float fx = (float)S->px, fy = (float)S->py;
-    __global const float *tC = T->tcol_c + (size_t)C * S->nx + S->u0;
-    __global const float *sC = T->scol_c + (size_t)C * S->Ls;
-    float16 m = (float16)(-INFINITY);
-    for (int i = A * P; i < MINV(A * P + P, S->Ls); ++i)
-        m = MAXV(m, bound16(tC + i, S->nl, sC[i]) - S->L.a * (i - fx));
-    ++S->cnt[COLUMN_BOUNDS];
-    const float y0 = C * Q - fy, y1 = MINV(C * Q + Q, S->ny) - 1 - fy;
-    if (!any16(m - (S->L.h + lin_min16(S->L.b, y0, y1)) > S->L.t)) return;
+    ++S->cnt[WORK_COLUMN_BOUNDS];
+    if (!any16(column_test(S, T->tcol_c, T->scol_c, C, A * COARSE_W, COARSE_W, C * COARSE_H,
+                           COARSE_H)))
+        return;
     const int f0 = A * COARSE_X, f1 = MINV(f0 + COARSE_X, T->nfx), c0 = C * COARSE_Y,
               c1 = MINV(c0 + COARSE_Y, T->nfy);
     for (int c = c0; c < c1; ++c)
@@ -345,8 +330,9 @@ inline void coarse_tile(search_t *S, const tables_t *T, int A, int C)
     int16 mask[COARSE_X * COARSE_Y];
     for (int c = c0; c < c1; ++c)
         for (int f = f0; f < f1; ++f) {
-            mask[(c - c0) * COARSE_X + f - f0] = fine_bound(S, T, f, c);
-            ++S->cnt[FINE_BOUNDS];
+            mask[(c - c0) * COARSE_X + f - f0] =
+                column_test(S, T->tcol, T->scol, c, f * FINE_X, FINE_X, c * FINE_Y, FINE_Y);
+            ++S->cnt[WORK_FINE_BOUNDS];
         }
     for (int c = c0; c < c1; ++c)
         for (int f = f0; f < f1; ++f)
@@ -358,13 +344,9 @@ inline void coarse_tile(search_t *S, const tables_t *T, int A, int C)
 // over it, minus the threshold (> 0: some lane must look inside).
 inline float super_slack(const search_t *S, const tables_t *T, int AS, int CS)
 {
-    const int PS = SUPER_X * COARSE_X * FINE_X, QS = SUPER_Y * COARSE_Y * FINE_Y;
-    const float fx = (float)S->px, fy = (float)S->py;
-    const float x0 = AS * PS - fx, x1 = MINV(AS * PS + PS, S->Ls) - 1 - fx;
-    const float y0 = CS * QS - fy, y1 = MINV(CS * QS + QS, S->ny) - 1 - fy;
-    __global const float *w = T->ws + (size_t)CS * S->nx + AS * PS + S->u0;
-    return hmax16(bound16(w, S->nl, T->smin_s[CS * T->nsx + AS])
-                  - plane_min16(&S->L, x0, x1, y0, y1) - S->L.t);
+    return hmax16(rect_excess16(S, T->ws, CS, AS * SUPER_W, SUPER_W, CS * SUPER_H, SUPER_H,
+                                T->smin_s[CS * T->nsx + AS])
+                  - S->L.t);
 }
 
 // Super tile (AS, CS), if some lane's slack is still positive: the bounds of its strips,
@@ -372,26 +354,18 @@ inline float super_slack(const search_t *S, const tables_t *T, int AS, int CS)
 // bounds of a level are asked for together, so that their cache misses overlap.
 inline void super_tile(search_t *S, const tables_t *T, int AS, int CS)
 {
-    const int P = COARSE_X * FINE_X;
-    ++S->cnt[SUPER_BOUNDS];
+    ++S->cnt[WORK_SUPER_BOUNDS];
     if (!(super_slack(S, T, AS, CS) > 0)) return;
     const int A0 = AS * SUPER_X, nA = MINV(A0 + SUPER_X, T->ncx) - A0, C0 = CS * SUPER_Y,
               nC = MINV(C0 + SUPER_Y, T->ncy) - C0;
     for (int A = A0; A < A0 + nA && STRIPS; ++A)
-        PREFETCH(T->wst + (size_t)CS * S->nx + A * P + S->u0);
+        PREFETCH(T->wst + (size_t)CS * S->nx + A * COARSE_W + S->u0);
     for (int A = A0; A < A0 + nA; ++A) {
         if (!strip_bound(S, T, A, CS)) continue;
         for (int C = C0; C < C0 + nC; ++C)
-            PREFETCH(T->wc + (size_t)C * S->nx + A * P + S->u0);
-        for (int k0 = C0; k0 < C0 + nC; k0 += 32) {
-            uint hits = 0;
-            for (int C = k0; C < MINV(k0 + 32, C0 + nC); ++C) {
-                ++S->cnt[COARSE_BOUNDS];
-                hits |= (uint)coarse_bound(S, T, A, C) << (C - k0);
-            }
-            for (; hits; hits &= hits - 1)
-                coarse_tile(S, T, A, k0 + 31 - clz(hits & -hits));
-        }
+            PREFETCH(T->wc + (size_t)C * S->nx + A * COARSE_W + S->u0);
+        S->cnt[WORK_COARSE_BOUNDS] += nC;
+        FOR_EACH_PASSING(C, C0, C0 + nC, coarse_bound(S, T, A, C), coarse_tile(S, T, A, C));
     }
 }
 
@@ -403,7 +377,7 @@ inline int hottest(search_t *S, const tables_t *T, int *hot)
     float slack[HOT];
     for (int t = 0; t < T->nsx * T->nsy; ++t) {
         const float s = super_slack(S, T, t % T->nsx, t / T->nsx);
-        ++S->cnt[SUPER_BOUNDS];
+        ++S->cnt[WORK_SUPER_BOUNDS];
         if (!(s > 0) || (n == HOT && !(s > slack[HOT - 1]))) continue;
         int k = MINV(n, HOT - 1);  // insertion
         for (; k > 0 && s > slack[k - 1]; --k) {
@@ -458,7 +432,7 @@ inline void solve16(search_t *S, const tables_t *T)
     const int nhot = hottest(S, T, hot);
     for (int sweep = 0; active; ++sweep) {
         if (sweep == MAX_SWEEPS) {
-            S->cnt[STUCK] += active;
+            S->cnt[WORK_STUCK] += active;
             return;
         }
         for (int k = 0; k < nhot && active; ++k) active = visit(S, T, hot[k], clean, active);
@@ -560,40 +534,32 @@ inline void start16(search_t *S, const basis_t *prev, __global const int *contac
             warm_start(B, &prev[v], 16, track, nx, slider, Ls, u, S->px, S->py);
         }
         if (v >= nl) continue;
-        S->cnt[PIVOTS] += local_solve(B, u, cand_at, cand_from, ncand, track, nx, slider, Ls,
-                                      S->px, S->py, S->tol);
-        S->cnt[PIVOTS] += climb(B, u, track, nx, slider, Ls, S->ny, S->px, S->py, S->tol);
+        S->cnt[WORK_PIVOTS] += local_solve(B, u, cand_at, cand_from, ncand, track, nx, slider,
+                                           Ls, S->px, S->py, S->tol);
+        S->cnt[WORK_PIVOTS] += climb(B, u, track, nx, slider, Ls, S->ny, S->px, S->py,
+                                     S->tol);
     }
 }
 
-// The work counters (the enum above) of work-item g go to work[g * COUNTERS ...]: exact
+// The work counters (WORK_<NAME>) of work-item g go to work[g * WORK_COUNTERS ...]: exact
 // pairs, bounds per level, fine tiles evaluated exactly (per lane), pivots, and the positions
 // that reached MAX_SWEEPS.
 __kernel void tilt_scan(__global const float *track, const int nx,
                         __global const float *slider, const int Ls, const int ny,
-                        __global const float *ws, __global const float *smin_s,
-                        const int nsx, const int nsy,
-                        __global const float *wst, __global const float *smin_st,
-                        __global const float *wc, __global const float *smin_c,
-                        const int ncx, const int ncy,
-                        __global const float *tcol_c, __global const float *scol_c,
-                        __global const float *tcol, __global const float *scol,
-                        const int nfx, const int nfy, const int npos,
+                        TABLE_PARAMS, const int npos,
                         const double px, const double py, const double tol,
-                        const double scale,
-                        const int c0, const int c1, const int c2,
-                        __global const int *contact, __global double *plane, __global int *support,
-                        __global double *weight, __global ulong *work)
+                        const double scale, const int c0, const int c1, const int c2,
+                        __global const int *contact, __global double *plane,
+                        __global int *support, __global double *weight, __global ulong *work)
 {
     const int g = get_global_id(0), ubeg = g * RUN;
     if (ubeg >= npos) return;
     const int uend = min(ubeg + RUN, npos);
     const double ex = fmax(px, Ls - 1 - px), ey = fmax(py, ny - 1 - py);
-    ulong cnt[COUNTERS] = {0};
+    ulong cnt[WORK_COUNTERS] = {0};
     basis_t B[16], prev[16];
     const int corner[3] = {c0, c1, c2};
-    const tables_t T = {ws, smin_s, wst, smin_st, wc, smin_c, tcol_c, scol_c, tcol, scol, nsx,
-                        nsy, ncx, ncy, nfx, nfy};
+    const tables_t T = TABLES_OF_PARAMS;
     search_t S = {track, slider, nx, Ls, ny, 0, 0, px, py, ex, ey, scale, tol, B, cnt};
     for (int u0 = ubeg; u0 < uend; u0 += 16) {
         const int nl = min(16, uend - u0);
@@ -613,7 +579,7 @@ __kernel void tilt_scan(__global const float *track, const int nx,
         }
         for (int v = 0; v < 16; ++v) prev[v] = B[min(v, nl - 1)];
     }
-    for (int k = 0; k < COUNTERS; ++k) work[COUNTERS * g + k] = cnt[k];
+    for (int k = 0; k < WORK_COUNTERS; ++k) work[WORK_COUNTERS * g + k] = cnt[k];
 }
 
 // out[g] = max |z[k]| over k in [g chunk, min(g chunk + chunk, n)): the partial maxima of

@@ -19,12 +19,3 @@ inline int any16(int16 m)
     return (c.x | c.y) != 0;
 }
 
-// Rectangle bounds of one tile at a group of 16 positions: w[v] - s for its nl positions,
-// -FLT_MAX past them (the last group reads nothing past the last position).
-inline float16 bound16(__global const float *w, int nl, float s)
-{
-    if (nl == 16) return GLOAD16(w) - (float16)(s);
-    float tmp[16];
-    for (int v = 0; v < 16; ++v) tmp[v] = v < nl ? w[v] - s : -FLT_MAX;
-    return LOAD16(tmp);
-}

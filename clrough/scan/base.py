@@ -67,6 +67,13 @@ class Work:
         return self.exact_pairs / self.brute_pairs
 
 
+def work_defines(counters: tuple[str, ...]) -> dict[str, int]:
+    """Build options of a kernel's work counters (one uint64 each per work-item, in the order
+    of ``counters``): ``WORK_<NAME>`` the index of each, ``WORK_COUNTERS`` their number."""
+    return {**{f"WORK_{name.upper()}": k for k, name in enumerate(counters)},
+            "WORK_COUNTERS": len(counters)}
+
+
 @dataclass(frozen=True)
 class ScanResult:
     """d0 (host float32, one per position), contact points (host int32 ``(positions, 2)`` =

@@ -18,7 +18,7 @@ import pyopencl.array as cl_array
 from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range
+from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range, work_defines
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 GROUP = 16  # positions per float16 in bb_scan
 ANCHOR_BYTES = 8  # int2 (j, i)
 WORK_COUNTERS = ("exact_pairs", "coarse_visits", "fine_visits", "super_visits",
-                 "coarse_bounds")  # per work-item of bb_scan, uint64 each, in kernel order
+                 "coarse_bounds")  # per work-item of bb_scan (its WORK_<NAME>: work_defines)
 
 
 def _cdiv(a: int, b: int) -> int:
@@ -108,7 +108,7 @@ class Tiling:
         return TileCounts(fine, coarse, supers)
 
     def defines(self) -> dict[str, int]:
-        """Build options of ``kernels/bounds.cl``."""
+        """Build options of ``kernels/bounds.cl`` (the tiles': ``kernels/tables.h``)."""
         (px, py), (cx, cy), (sx, sy) = self.fine, self.coarse, self.super_tile
         return {"FINE_X": px, "FINE_Y": py, "COARSE_X": cx, "COARSE_Y": cy, "SUPER_X": sx,
                 "SUPER_Y": sy, "RUN": self.run, "STRIPS": int(self.strips),
@@ -171,7 +171,8 @@ class PrunedScan(Scan):
             raise ParameterError("tiling", "a Tiling or its fields, not both", tiling_fields)
         shape = device.kernel_shape
         self.tiling = Tiling.for_shape(shape, **tiling_fields) if tiling is None else tiling
-        program = device.program("bounds", **self.tiling.defines())
+        program = device.program("bounds", **self.tiling.defines(),
+                                 **work_defines(WORK_COUNTERS))
         self._column = {name: typed_kernel(program, name)
                         for name in ("column_max", "column_min")}
         self._segment_min = typed_kernel(program, "segment_min")
@@ -213,6 +214,17 @@ class PrunedScan(Scan):
                   for name, shape in tables.shapes.items()}
         return arrays, self.buffers.array("anchors", (tables.anchors, 2), np.int32)
 
+    @staticmethod
+    def _table_args(t: dict[str, cl_array.Array], counts: TileCounts) -> tuple:
+        """The arguments ``TABLE_PARAMS`` of the searches (``kernels/tables.h``), in order:
+        per level the tables ``t`` of :meth:`_table_arrays` and the tile ``counts``."""
+        (nfx, nfy), (ncx, ncy), (nsx, nsy) = counts
+        return (t["window_super"].data, t["tile_min_super"].data, nsx, nsy,
+                t["window_strip"].data, t["tile_min_strip"].data,
+                t["window_coarse"].data, t["tile_min_coarse"].data, ncx, ncy,
+                t["track_max_coarse"].data, t["slider_min_coarse"].data,
+                t["track_max_fine"].data, t["slider_min_fine"].data, nfx, nfy)
+
     def _tables(self, track, slider, bad):
         """The slab's :class:`Tables` on the device (and anchors). Counts the out-of-range
         heights of (slider, track) into device int32 ``bad``: the first pass over each
@@ -249,7 +261,7 @@ class PrunedScan(Scan):
 
     def _scan(self, track, slider, npos, prior):
         (ny, Ls), nx = slider.shape, track.shape[1]
-        (nfx, nfy), (ncx, ncy), (nsx, nsy) = self.tiling.counts(ny, Ls)
+        counts = self.tiling.counts(ny, Ls)
         prior_device = self.buffers.array("prior", (npos,), np.float32)
         prior_device.set(np.ascontiguousarray(prior, np.float32))
         bad = cl_array.zeros(self.device.queue, (2,), np.int32)
@@ -258,15 +270,12 @@ class PrunedScan(Scan):
         d0, contacts = self._results(npos)
         items = _cdiv(npos, self.tiling.run)
         work = self.buffers.array("work", (items, len(WORK_COUNTERS)), np.uint64)
-        self._bb_scan(
-            self.device.queue, (items,), self._run_local, track.data, nx, slider.data, Ls, ny,
-            prior_device.data, t["window_super"].data, t["tile_min_super"].data, anchors.data,
-            nsx, nsy, t["window_strip"].data, t["tile_min_strip"].data, t["window_coarse"].data,
-            t["tile_min_coarse"].data, ncx, ncy, t["track_max_coarse"].data,
-            t["slider_min_coarse"].data, t["track_max_fine"].data, t["slider_min_fine"].data,
-            nfx, nfy, npos, d0.data, contacts.data, work.data)
+        self._bb_scan(self.device.queue, (items,), self._run_local, track.data, nx,
+                      slider.data, Ls, ny, *self._table_args(t, counts), anchors.data,
+                      prior_device.data, npos, d0.data, contacts.data, work.data)
         totals = dict(zip(WORK_COUNTERS, (int(x) for x in work.get().sum(axis=0))))
         fine_per_coarse = self.tiling.coarse[0] * self.tiling.coarse[1]
+        nsx, nsy = counts.super
         tiles = {"super_bounds": npos * nsx * nsy, "super_visits": totals["super_visits"],
                  "coarse_bounds": totals["coarse_bounds"],
                  "coarse_visits": totals["coarse_visits"],

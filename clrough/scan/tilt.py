@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import ScanResult, Work, check_shapes  # Work: TiltResult's fields
+from .base import ScanResult, Work, check_shapes, work_defines  # Work: TiltResult's fields
 from .pruned import PrunedScan, Tiling, _cdiv
 from .slabs import WholeSlab
 
@@ -45,7 +45,7 @@ MAX_PIVOTS = 64  # per local solve on candidate supports
 MAX_SWEEPS = 256  # sweeps over the tiles per group of positions
 TILT_RUN = 256  # positions per work-item (warm starts run along them)
 WORK_COUNTERS = ("exact_pairs", "super_bounds", "coarse_bounds", "column_bounds", "fine_bounds",
-                 "fine_visits", "pivots", "stuck")
+                 "fine_visits", "pivots", "stuck")  # per work-item of tilt_scan (work_defines)
 ABS_MAX_ITEMS = 64  # work-items of the height scale's pass, their partial maxima
 CENTRE = (0.5, 0.5)
 
@@ -132,7 +132,8 @@ class TiltScan(PrunedScan):
             raise ParameterError("--slider-dof", "a device with float64 (cl_khr_fp64) for "
                                  "tilt", device.info["name"])
         program = device.program("tilt", **{**self.tiling.defines(), "RUN": TILT_RUN},
-                                 MAX_PIVOTS=MAX_PIVOTS, MAX_SWEEPS=MAX_SWEEPS)
+                                 **work_defines(WORK_COUNTERS), MAX_PIVOTS=MAX_PIVOTS,
+                                 MAX_SWEEPS=MAX_SWEEPS)
         self._tilt = typed_kernel(program, "tilt_scan")
         self._abs_max = typed_kernel(program, "abs_max")
 
@@ -147,20 +148,15 @@ class TiltScan(PrunedScan):
         t, _ = self._table_arrays(ny, Ls, nx)
         px, py = load_point_indices(self.load_point, ny, Ls)
         scale = self._height_scale(track, slider)
-        (nfx, nfy), (ncx, ncy), (nsx, nsy) = self.tiling.counts(ny, Ls)
         plane = self.buffers.array("plane", (npos, 3), np.float64)
         support = self.buffers.array("support", (npos, 3), np.int32)
         weight = self.buffers.array("weight", (npos, 3), np.float64)
         items = _cdiv(npos, TILT_RUN)
         work = self.buffers.array("tilt_work", (items, len(WORK_COUNTERS)), np.uint64)
         self._tilt(self.device.queue, (items,), self._run_local, track.data, nx, slider.data,
-                   Ls, ny, t["window_super"].data, t["tile_min_super"].data, nsx, nsy,
-                   t["window_strip"].data, t["tile_min_strip"].data, t["window_coarse"].data,
-                   t["tile_min_coarse"].data, ncx, ncy, t["track_max_coarse"].data,
-                   t["slider_min_coarse"].data, t["track_max_fine"].data,
-                   t["slider_min_fine"].data, nfx, nfy, npos, px, py, TOL_REL * scale, scale,
-                   *start_triangle(px, py, ny, Ls), contacts.data, plane.data, support.data, weight.data,
-                   work.data)
+                   Ls, ny, *self._table_args(t, self.tiling.counts(ny, Ls)), npos, px, py,
+                   TOL_REL * scale, scale, *start_triangle(px, py, ny, Ls), contacts.data,
+                   plane.data, support.data, weight.data, work.data)
         tilt_work = dict(zip(WORK_COUNTERS, (int(x) for x in work.get().sum(axis=0))))
         if tilt_work["stuck"]:
             raise RuntimeError(f"tilt: {tilt_work['stuck']} positions reached {MAX_SWEEPS} "
