@@ -10,8 +10,8 @@ import pytest
 from clrough.device import KERNEL_SHAPES, Device
 from clrough.errors import ParameterError
 from clrough.model import Model
-from clrough.scan import scan_reference
-from clrough.scan.tilt import TOL_REL, TiltScan, load_point_indices, tilt_reference
+from clrough.scan import ScanResult, Work, scan_reference
+from clrough.scan.tilt import TOL_REL, TiltResult, TiltScan, load_point_indices, tilt_reference
 from clrough.surface import SurfaceGenerator
 
 RNG = np.random.default_rng(20261215)
@@ -256,3 +256,18 @@ def test_white_noise_tilts(device):
     run = simulate(WhiteNoise(24), draws=1, device=device, slider_dof="tilt")
     assert (run.tilt["support_count"] >= 1).all()
     assert run.tilt["d_tilt"].mean() < run.d0.mean()
+
+
+def test_in_units_divides_heights_and_slopes():
+    """Heights by the height unit (d0 in float32), slopes by the slope unit, the rest kept."""
+    d0, contacts = np.array([3.0], np.float32), np.zeros((1, 2), np.int32)
+    fixed = ScanResult(d0, contacts, Work()).in_units(2.0, 7.0)
+    assert fixed.d0.dtype == np.float32 and fixed.d0.tolist() == [1.5]
+    supports = np.array([[[0, 0], [1, 1], [-1, -1]]], np.int32)
+    tilted = TiltResult(d0, contacts, Work(), d_tilt=np.array([1.0]),
+                        slopes=np.array([[4.0, -8.0]]), supports=supports,
+                        support_count=np.array([2], np.int8), tilt_work={}).in_units(2.0, 4.0)
+    assert tilted.d0.dtype == np.float32 and tilted.d0.tolist() == [1.5]
+    assert tilted.d_tilt.tolist() == [0.5] and tilted.slopes.tolist() == [[1.0, -2.0]]
+    assert tilted.supports is supports and tilted.contacts is contacts
+

@@ -1,8 +1,9 @@
 """What every scan strategy shares: the shape contract, the work record, the buffer pool.
 
 A strategy (:class:`Scan` subclass) implements two hooks, ``_scan`` (device d0, contacts
-and work of one slab) and ``_device_bytes`` (its buffers for a slab); the public methods
-``__call__``, :meth:`Scan.scan_slab` and :meth:`Scan.footprint` are built on them.
+and work of one slab) and ``_device_bytes`` (its buffers for a slab), and names the
+accumulator of its slabs (``slabs.py``); the public methods ``__call__``,
+:meth:`Scan.scan_slab`, :meth:`Scan.slabs` and :meth:`Scan.footprint` are built on them.
 """
 
 from __future__ import annotations
@@ -82,11 +83,17 @@ class ScanResult:
     d0: np.ndarray
     contacts: np.ndarray
     work: Work
+    HEIGHTS: ClassVar[tuple[str, ...]] = ("d0",)  # the fields in height units
+    SLOPES: ClassVar[tuple[str, ...]] = ()  # in height units per grid step (a tilt's)
 
     def in_units(self, height: float, slope: float) -> ScanResult:
-        """The result with heights divided by ``height`` (float32 division, as the units of
-        Rq* have always been taken) and slopes, which it has none of, by ``slope``."""
-        return dataclasses.replace(self, d0=self.d0 / np.float32(height))
+        """The result with its :attr:`HEIGHTS` divided by ``height`` and its :attr:`SLOPES`
+        by ``slope``, each in its own precision (d0 by float32 division, as the units of Rq*
+        have always been taken)."""
+        units = {**dict.fromkeys(self.HEIGHTS, height), **dict.fromkeys(self.SLOPES, slope)}
+        return dataclasses.replace(self, **{
+            name: getattr(self, name) / getattr(self, name).dtype.type(unit)
+            for name, unit in units.items()})
 
 
 class Scan(ABC):
@@ -96,6 +103,7 @@ class Scan(ABC):
     """
 
     method: ClassVar[str]
+    slab_accumulator: ClassVar[type]  # SlabMax, or WholeSlab: the whole slider at once
 
     def __init__(self, device: Device):
         self.device = device
@@ -116,9 +124,10 @@ class Scan(ABC):
         return ScanResult(d0.get(), contacts.get(), work)
 
     def slabs(self, npos: int):
-        """The accumulator of a draw's slabs of rows (:class:`~clrough.scan.SlabMax`)."""
-        from .slabs import SlabMax  # slabs.py builds on this module
-        return SlabMax(self, npos)
+        """The accumulator of a draw's slabs of rows, over ``npos`` positions (an instance of
+        :attr:`slab_accumulator`: :class:`~clrough.scan.SlabMax` or
+        :class:`~clrough.scan.WholeSlab`)."""
+        return self.slab_accumulator(self, npos)
 
     def footprint(self, grid: Grid, rows: int) -> Footprint:
         """Memory of the scan's buffers for a slab of ``rows`` rows of ``grid``."""

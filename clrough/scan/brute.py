@@ -10,6 +10,7 @@ from pyopencl.reduction import ReductionKernel
 from ..device import typed_kernel
 from ..memory import FLOAT32
 from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range
+from .slabs import SlabMax
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -33,6 +34,7 @@ class BruteScan(Scan):
     pass over each surface. Launch shape: the device's ``kernel_shape`` (``kernels/scan.cl``)."""
 
     method = "brute"
+    slab_accumulator = SlabMax
 
     def __init__(self, device: Device):
         super().__init__(device)

@@ -19,6 +19,7 @@ from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
 from .base import MAX_ABS_HEIGHT, Scan, refuse_out_of_range, work_defines
+from .slabs import SlabMax
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -164,6 +165,7 @@ class PrunedScan(Scan):
     Checks its inputs in the first column pass over each surface."""
 
     method = "pruned"
+    slab_accumulator = SlabMax
 
     def __init__(self, device: Device, tiling: Tiling | None = None, **tiling_fields):
         super().__init__(device)

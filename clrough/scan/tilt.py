@@ -22,7 +22,6 @@ slider's corners around the load point).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -70,16 +69,13 @@ class TiltResult(ScanResult):
         Exact pairs, bounds, pivots of the tilted search.
     """
 
-    d_tilt: np.ndarray = None
-    slopes: np.ndarray = None
-    supports: np.ndarray = None
-    support_count: np.ndarray = None
-    tilt_work: dict = None
-
-    def in_units(self, height: float, slope: float) -> TiltResult:
-        """The result with heights divided by ``height`` and slopes by ``slope``."""
-        return dataclasses.replace(super().in_units(height, slope),
-                                   d_tilt=self.d_tilt / height, slopes=self.slopes / slope)
+    d_tilt: np.ndarray
+    slopes: np.ndarray
+    supports: np.ndarray
+    support_count: np.ndarray
+    tilt_work: dict[str, int]
+    HEIGHTS = ("d0", "d_tilt")
+    SLOPES = ("slopes",)
 
 
 def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:
@@ -123,6 +119,7 @@ class TiltScan(PrunedScan):
     """
 
     method = "pruned"  # its d0; the tilted search is its own (summary: params.slider_dof)
+    slab_accumulator = WholeSlab  # the whole slider at once
 
     def __init__(self, device: Device, load_point: tuple[float, float] = CENTRE,
                  tiling: Tiling | None = None):
@@ -177,10 +174,6 @@ class TiltScan(PrunedScan):
                           out.data)
             maxima.append(out)
         return sum(float(m.get().max()) for m in maxima)
-
-    def slabs(self, npos: int) -> WholeSlab:
-        """The tilted slider needs the whole slider at once: one slab of all its rows."""
-        return WholeSlab(self, npos)
 
     def _device_bytes(self, ny, Ls, nx):
         npos = nx - Ls + 1
