@@ -271,3 +271,15 @@ def test_in_units_divides_heights_and_slopes():
     assert tilted.d_tilt.tolist() == [0.5] and tilted.slopes.tolist() == [[1.0, -2.0]]
     assert tilted.supports is supports and tilted.contacts is contacts
 
+
+@pytest.mark.slow
+def test_tilt_skew_is_the_poisson_limits():
+    """TILT_SKEW, the skewness of the limit's rest height Y (clrough.evt), recomputed from 3000
+    fresh draws of the Poisson limit, agrees within 4 bootstrap standard errors (its own
+    error, ~0.03, is smaller)."""
+    from scipy import stats
+    from clrough.evt import TILT_SKEW, poisson_tilt_sample
+    _, rest = poisson_tilt_sample(3000, random_state=8)
+    rng = np.random.default_rng(0)
+    boot = [stats.skew(rest[rng.integers(0, rest.size, rest.size)]) for _ in range(200)]
+    assert abs(stats.skew(rest) - TILT_SKEW) < 4 * np.std(boot)
