@@ -232,16 +232,21 @@ inline int16 reaches(const group_t *G, __global const float *win, int r, int x, 
     return bound16(win + (size_t)r * G->nx + x + G->u0, G->nl, smin) >= G->lb;
 }
 
-// Lane v evaluates every pair of the fine tile with corner (j0, i0).
+// Lane v evaluates every pair of the fine tile with corner (j0, i0). Its best is kept in
+// registers meanwhile: a store into G could alias G's int fields, reloaded after each.
 inline void max_fine_pairs(group_t *G, int v, int j0, int i0)
 {
-    const int i1 = min(i0 + FINE_X, G->Ls), j1 = min(j0 + FINE_Y, G->ny), u = G->u0 + v;
+    const int nx = G->nx, Ls = G->Ls, u = G->u0 + v;
+    const int i1 = min(i0 + FINE_X, Ls), j1 = min(j0 + FINE_Y, G->ny);
+    float best = G->best[v];
+    uint at = G->at[v];
     for (int j = j0; j < j1; ++j) {
-        __global const float *t = G->track + (size_t)j * G->nx + u;
-        __global const float *s = G->slider + (size_t)j * G->Ls;
-        for (int i = i0; i < i1; ++i)
-            consider(t[i] - s[i], (uint)j * G->Ls + i, &G->best[v], &G->at[v]);
+        __global const float *t = G->track + (size_t)j * nx + u;
+        __global const float *s = G->slider + (size_t)j * Ls;
+        for (int i = i0; i < i1; ++i) consider(t[i] - s[i], (uint)j * Ls + i, &best, &at);
     }
+    G->best[v] = best;
+    G->at[v] = at;
     G->cnt[WORK_EXACT_PAIRS] += (ulong)(i1 - i0) * (j1 - j0);
 }
 
