@@ -1,8 +1,9 @@
 """What every scan strategy shares: the shape contract, the work record, the buffer pool.
 
 A strategy (:class:`Scan` subclass) implements two hooks, ``_scan`` (device d0, contacts
-and work of one slab) and ``_device_bytes`` (its buffers for a slab); the public methods
-``__call__``, :meth:`Scan.scan_slab` and :meth:`Scan.footprint` are built on them.
+and work of one slab) and ``_device_bytes`` (its buffers for a slab), and names the
+accumulator of its slabs (``slabs.py``); the public methods ``__call__``,
+:meth:`Scan.scan_slab`, :meth:`Scan.slabs` and :meth:`Scan.footprint` are built on them.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-import pyopencl as cl
 import pyopencl.array as cl_array
 
 from ..errors import ParameterError
@@ -68,6 +68,13 @@ class Work:
         return self.exact_pairs / self.brute_pairs
 
 
+def work_defines(counters: tuple[str, ...]) -> dict[str, int]:
+    """Build options of a kernel's work counters (one uint64 each per work-item, in the order
+    of ``counters``): ``WORK_<NAME>`` the index of each, ``WORK_COUNTERS`` their number."""
+    return {**{f"WORK_{name.upper()}": k for k, name in enumerate(counters)},
+            "WORK_COUNTERS": len(counters)}
+
+
 @dataclass(frozen=True)
 class ScanResult:
     """d0 (host float32, one per position), contact points (host int32 ``(positions, 2)`` =
@@ -76,22 +83,17 @@ class ScanResult:
     d0: np.ndarray
     contacts: np.ndarray
     work: Work
+    HEIGHTS: ClassVar[tuple[str, ...]] = ("d0",)  # the fields in height units
+    SLOPES: ClassVar[tuple[str, ...]] = ()  # in height units per grid step (a tilt's)
 
     def in_units(self, height: float, slope: float) -> ScanResult:
-        """The result with heights divided by ``height`` (float32 division, as the units of
-        Rq* have always been taken) and slopes, which it has none of, by ``slope``."""
-        return dataclasses.replace(self, d0=self.d0 / np.float32(height))
-
-
-def typed_kernel(program: cl.Program, name: str, arg_types: str) -> cl.Kernel:
-    """Kernel ``name`` with its scalar argument types declared once: ``arg_types`` has one
-    letter per argument, ``b`` a buffer, ``i`` int32, ``u`` uint32, ``l`` int64, ``f`` float32,
-    ``d`` float64."""
-    kinds = {"b": None, "i": np.int32, "u": np.uint32, "l": np.int64, "f": np.float32,
-             "d": np.float64}
-    kernel = cl.Kernel(program, name)
-    kernel.set_scalar_arg_dtypes([kinds[c] for c in arg_types])
-    return kernel
+        """The result with its :attr:`HEIGHTS` divided by ``height`` and its :attr:`SLOPES`
+        by ``slope``, each in its own precision (d0 by float32 division, as the units of Rq*
+        have always been taken)."""
+        units = {**dict.fromkeys(self.HEIGHTS, height), **dict.fromkeys(self.SLOPES, slope)}
+        return dataclasses.replace(self, **{
+            name: getattr(self, name) / getattr(self, name).dtype.type(unit)
+            for name, unit in units.items()})
 
 
 class Scan(ABC):
@@ -101,6 +103,7 @@ class Scan(ABC):
     """
 
     method: ClassVar[str]
+    slab_accumulator: ClassVar[type]  # SlabMax, or WholeSlab: the whole slider at once
 
     def __init__(self, device: Device):
         self.device = device
@@ -121,9 +124,10 @@ class Scan(ABC):
         return ScanResult(d0.get(), contacts.get(), work)
 
     def slabs(self, npos: int):
-        """The accumulator of a draw's slabs of rows (:class:`~clrough.scan.SlabMax`)."""
-        from .slabs import SlabMax  # slabs.py builds on this module
-        return SlabMax(self, npos)
+        """The accumulator of a draw's slabs of rows, over ``npos`` positions (an instance of
+        :attr:`slab_accumulator`: :class:`~clrough.scan.SlabMax` or
+        :class:`~clrough.scan.WholeSlab`)."""
+        return self.slab_accumulator(self, npos)
 
     def footprint(self, grid: Grid, rows: int) -> Footprint:
         """Memory of the scan's buffers for a slab of ``rows`` rows of ``grid``."""

@@ -22,7 +22,6 @@ slider's corners around the load point).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -30,9 +29,10 @@ import numpy as np
 import pyopencl.array as cl_array
 from numpy.typing import ArrayLike
 
+from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import ScanResult, Work, check_shapes, typed_kernel  # Work: TiltResult's fields
+from .base import ScanResult, Work, check_shapes, work_defines  # Work: TiltResult's fields
 from .pruned import PrunedScan, Tiling, _cdiv
 from .slabs import WholeSlab
 
@@ -44,7 +44,7 @@ MAX_PIVOTS = 64  # per local solve on candidate supports
 MAX_SWEEPS = 256  # sweeps over the tiles per group of positions
 TILT_RUN = 256  # positions per work-item (warm starts run along them)
 WORK_COUNTERS = ("exact_pairs", "super_bounds", "coarse_bounds", "column_bounds", "fine_bounds",
-                 "fine_visits", "pivots", "stuck")
+                 "fine_visits", "pivots", "stuck")  # per work-item of tilt_scan (work_defines)
 ABS_MAX_ITEMS = 64  # work-items of the height scale's pass, their partial maxima
 CENTRE = (0.5, 0.5)
 
@@ -69,16 +69,13 @@ class TiltResult(ScanResult):
         Exact pairs, bounds, pivots of the tilted search.
     """
 
-    d_tilt: np.ndarray = None
-    slopes: np.ndarray = None
-    supports: np.ndarray = None
-    support_count: np.ndarray = None
-    tilt_work: dict = None
-
-    def in_units(self, height: float, slope: float) -> TiltResult:
-        """The result with heights divided by ``height`` and slopes by ``slope``."""
-        return dataclasses.replace(super().in_units(height, slope),
-                                   d_tilt=self.d_tilt / height, slopes=self.slopes / slope)
+    d_tilt: np.ndarray
+    slopes: np.ndarray
+    supports: np.ndarray
+    support_count: np.ndarray
+    tilt_work: dict[str, int]
+    HEIGHTS = ("d0", "d_tilt")
+    SLOPES = ("slopes",)
 
 
 def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:
@@ -122,6 +119,7 @@ class TiltScan(PrunedScan):
     """
 
     method = "pruned"  # its d0; the tilted search is its own (summary: params.slider_dof)
+    slab_accumulator = WholeSlab  # the whole slider at once
 
     def __init__(self, device: Device, load_point: tuple[float, float] = CENTRE,
                  tiling: Tiling | None = None):
@@ -131,10 +129,10 @@ class TiltScan(PrunedScan):
             raise ParameterError("--slider-dof", "a device with float64 (cl_khr_fp64) for "
                                  "tilt", device.info["name"])
         program = device.program("tilt", **{**self.tiling.defines(), "RUN": TILT_RUN},
-                                 MAX_PIVOTS=MAX_PIVOTS, MAX_SWEEPS=MAX_SWEEPS)
-        self._tilt = typed_kernel(program, "tilt_scan",
-                                  "bibii" "bbii" "bbbbii" "bbbbiii" "dddd" "iii" "bbbbb")
-        self._abs_max = typed_kernel(program, "abs_max", "bllb")
+                                 **work_defines(WORK_COUNTERS), MAX_PIVOTS=MAX_PIVOTS,
+                                 MAX_SWEEPS=MAX_SWEEPS)
+        self._tilt = typed_kernel(program, "tilt_scan")
+        self._abs_max = typed_kernel(program, "abs_max")
 
     def __call__(self, track: cl_array.Array, slider: cl_array.Array) -> TiltResult:
         """Fixed and tilted results of device arrays ``track`` (ny, nx), ``slider`` (ny, Ls)."""
@@ -147,20 +145,15 @@ class TiltScan(PrunedScan):
         t, _ = self._table_arrays(ny, Ls, nx)
         px, py = load_point_indices(self.load_point, ny, Ls)
         scale = self._height_scale(track, slider)
-        (nfx, nfy), (ncx, ncy), (nsx, nsy) = self.tiling.counts(ny, Ls)
         plane = self.buffers.array("plane", (npos, 3), np.float64)
         support = self.buffers.array("support", (npos, 3), np.int32)
         weight = self.buffers.array("weight", (npos, 3), np.float64)
         items = _cdiv(npos, TILT_RUN)
         work = self.buffers.array("tilt_work", (items, len(WORK_COUNTERS)), np.uint64)
         self._tilt(self.device.queue, (items,), self._run_local, track.data, nx, slider.data,
-                   Ls, ny, t["window_super"].data, t["tile_min_super"].data, nsx, nsy,
-                   t["window_strip"].data, t["tile_min_strip"].data, t["window_coarse"].data,
-                   t["tile_min_coarse"].data, ncx, ncy, t["track_max_coarse"].data,
-                   t["slider_min_coarse"].data, t["track_max_fine"].data,
-                   t["slider_min_fine"].data, nfx, nfy, npos, px, py, TOL_REL * scale, scale,
-                   *start_triangle(px, py, ny, Ls), contacts.data, plane.data, support.data, weight.data,
-                   work.data)
+                   Ls, ny, *self._table_args(t, self.tiling.counts(ny, Ls)), npos, px, py,
+                   TOL_REL * scale, scale, *start_triangle(px, py, ny, Ls), contacts.data,
+                   plane.data, support.data, weight.data, work.data)
         tilt_work = dict(zip(WORK_COUNTERS, (int(x) for x in work.get().sum(axis=0))))
         if tilt_work["stuck"]:
             raise RuntimeError(f"tilt: {tilt_work['stuck']} positions reached {MAX_SWEEPS} "
@@ -181,10 +174,6 @@ class TiltScan(PrunedScan):
                           out.data)
             maxima.append(out)
         return sum(float(m.get().max()) for m in maxima)
-
-    def slabs(self, npos: int) -> WholeSlab:
-        """The tilted slider needs the whole slider at once: one slab of all its rows."""
-        return WholeSlab(self, npos)
 
     def _device_bytes(self, ny, Ls, nx):
         npos = nx - Ls + 1
