@@ -153,14 +153,14 @@ def discover(args) -> int:
     print(f"searched for {LIBRARY} (else libnvidia-opencl.so.<version>) in:")
     for folder in search:
         print(f"  {folder}{'' if os.path.isdir(folder) else '  (no such folder)'}")
-    print(f"  ldconfig -p: " + ("not used" if args.no_ldconfig else
+    print("  ldconfig -p: " + ("not used" if args.no_ldconfig else
                                  (", ".join(ldconfig) or "lists no libnvidia-opencl")))
     if libraries:
         for lib in libraries:
             real = f" -> {lib['realpath']}" if lib["realpath"] != lib["path"] else ""
             print(f"FOUND {lib['path']}{real} ({lib['bytes']} bytes; {lib['found_by']})")
     else:
-        print(f"NOT FOUND: no libnvidia-opencl.so* anywhere above: no NVIDIA OpenCL driver here")
+        print("NOT FOUND: no libnvidia-opencl.so* anywhere above: no NVIDIA OpenCL driver here")
     print(f"ICD files in {vendors}" + ("" if os.path.isdir(vendors) else " (no such folder)") + ":")
     for icd in icds:
         mark = "names the NVIDIA driver" if icd["names_nvidia_reachably"] else "other"

@@ -36,6 +36,7 @@ CASES = {  # name: simulate arguments (those of tests/, then L~ = 100 and the wh
     "white64-20000draws": ["--model", "white", "--Ls", "64", "--draws", "20000"],
 }
 
+
 def measure(args, device=None):
     """`clrough simulate ARGS` in a fresh process: (its peak RSS, its memory plan), bytes."""
     summary, peak, _ = simulate_child(args, device)

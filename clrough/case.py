@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .io import read_json, read_npy, verify_folder
-from .summary import MOMENTS, check
+from .summary import check
 
 if TYPE_CHECKING:
     from .scan.tilt import TiltResult

@@ -1,10 +1,76 @@
-"""What each layer loads: reading a campaign file needs no OpenCL (issue 27)."""
+"""Imports run one way, down the architecture: model -> surfaces -> scan -> analysis and
+theory -> runs -> campaigns -> figures -> CLI; and parsing a campaign loads no OpenCL
+(issue 27)."""
 
+import ast
 import subprocess
 import sys
+from pathlib import Path
+
+import clrough
+
+PACKAGE = Path(clrough.__file__).parent
+LAYERS = [
+    {"errors", "memory", "spectral"},
+    {"io", "device", "model", "scan_names"},
+    {"plan", "fft"},
+    {"surface", "topography", "scan"},
+    {"analysis", "evt"},
+    {"summary"},
+    {"case"},
+    {"simulate", "store"},
+    {"measured", "results"},
+    {"export", "campaign", "figures"},
+    {"report"},
+    {"cli"},
+    {"__main__"},
+]
+RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
 
 
-def _loads_pyopencl(code: str) -> bool:
+def unit(path: Path) -> str:
+    """The top-level unit of clrough a file belongs to (``scan`` for scan/pruned.py)."""
+    return path.relative_to(PACKAGE).with_suffix("").parts[0]
+
+
+def imported_units(path: Path) -> set[str]:
+    """The clrough units a file imports at run time (not under ``if TYPE_CHECKING``)."""
+    tree = ast.parse(path.read_text())
+    typing_only = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If)
+                   and "TYPE_CHECKING" in ast.unparse(node.test) for n in ast.walk(node)}
+    inside = path.relative_to(PACKAGE).parent.parts
+    units = set()
+    for node in ast.walk(tree):
+        if id(node) in typing_only or not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        if isinstance(node, ast.ImportFrom) and node.level:
+            parts = [*inside[:len(inside) - node.level + 1], *(node.module or "").split(".")]
+            parts = [p for p in parts if p]
+            names = [parts[0]] if parts else [a.name for a in node.names]
+        else:
+            modules = [node.module] if isinstance(node, ast.ImportFrom) else [
+                a.name for a in node.names]
+            names = [m.split(".")[1] for m in modules if m.startswith("clrough.")]
+        units.update(names)
+    return units - {unit(path)} - {"__version__"}
+
+
+def test_every_unit_has_a_layer():
+    found = {unit(p) for p in PACKAGE.rglob("*.py")} - {"__init__"}
+    assert found - {"campaigns", "kernels"} <= set(RANK), found - set(RANK)
+
+
+def test_imports_run_down_the_layers():
+    upward = []
+    for path in PACKAGE.rglob("*.py"):
+        here = unit(path)
+        for target in imported_units(path):
+            if here in RANK and target in RANK and RANK[target] >= RANK[here]:
+                upward.append(f"{path.relative_to(PACKAGE)} imports {target}")
+    assert not upward, upward
+
+
+def loads_pyopencl(code: str) -> bool:
     """Whether running ``code`` in a fresh interpreter leaves pyopencl in sys.modules."""
     out = subprocess.run([sys.executable, "-c", f"import sys\n{code}\n"
                           "print('pyopencl' in sys.modules)"],
@@ -13,7 +79,8 @@ def _loads_pyopencl(code: str) -> bool:
 
 
 def test_parsing_a_campaign_loads_no_opencl():
-    assert not _loads_pyopencl("import clrough.campaign as c\nc.load_campaign('paper-small')")
+    for name in ("paper-small", "paper-small-tilt"):
+        assert not loads_pyopencl(f"import clrough.campaign as c\nc.load_campaign('{name}')")
 
 
 def test_the_scan_method_names_are_its_strategies():
@@ -22,5 +89,3 @@ def test_the_scan_method_names_are_its_strategies():
     from clrough import scan, scan_names
     assert scan.METHODS is scan_names.METHODS == tuple(scan.STRATEGIES)
     assert scan.SLIDER_DOFS is scan_names.SLIDER_DOFS
-    from clrough.scan.tilt import CENTRE
-    assert scan_names.CENTRE == CENTRE  # the campaign's default load point, the scan's

@@ -21,6 +21,7 @@ from clrough.simulate import simulate
 from clrough.topography import (Topography, level, read_topography, resample,
                                 spectral_moments)
 
+
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
     """What ``clrough simulate --alpha 3.2 --b 0.46 --L 8 --draws 1 --seed 3

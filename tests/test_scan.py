@@ -18,6 +18,7 @@ def device(request):
     too, so their exactness is tested without a GPU."""
     return Device(kernel_shape=request.param)
 
+
 # (Ls, track_nx): Ls = 1 (one row), odd, prime, one past a 256-column chunk, a track exactly
 # one slider long (one position), position counts below, at and past a 512-position block.
 SHAPES = [(1, 1), (1, 7), (2, 3), (3, 15), (13, 67), (31, 31), (64, 575), (100, 612),
@@ -32,6 +33,7 @@ def assert_scan_exact(device, track, slider):
         assert d0.dtype == np.float32 and at.dtype == np.int32
         assert np.array_equal(d0.view(np.uint32), ref.view(np.uint32)), method
         assert np.array_equal(at, ref_at), method
+
 
 def assert_slabs_exact(device, scanner, Ls, nx, rows):
     """Slabs of ``rows`` rows combined by SlabMax equal the numpy reference, d0 bits and

@@ -1,8 +1,7 @@
 """Campaign files: their parsing and validation, the built-in campaigns, task expansion.
 
 The format and its rules are the package's (:mod:`clrough.campaign`). Nothing here imports
-OpenCL (a campaign naming ``slider_dof = "tilt"`` checks its load point with
-:func:`clrough.scan.tilt.check_load_point`, which does).
+OpenCL.
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..fft import BACKENDS
 from ..model import check_alpha, check_b, check_kL_factor, check_L_tilde
-from ..scan_names import CENTRE, METHODS, SLIDER_DOFS
+from ..scan_names import CENTRE, METHODS, SLIDER_DOFS, check_load_point
 
 TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
             "constraints", "grid"}
@@ -138,12 +137,10 @@ def _settings(spec: dict, name: str) -> dict:
 
 
 def _load_point(spec: dict, slider_dof: str, name: str) -> tuple[float, float]:
-    """The load point of a tilted campaign, checked (:func:`clrough.scan.tilt.check_load_point`,
-    imported only then: it loads OpenCL, which a tilted campaign needs anyway); else the
-    centre, unused."""
+    """The load point of a tilted campaign, checked (:func:`clrough.scan_names.check_load_point`);
+    else the centre, unused."""
     if slider_dof != "tilt":
         return CENTRE
-    from ..scan.tilt import check_load_point
     return check_load_point(spec.get("load_point", CENTRE), f"{name}: load_point")
 
 

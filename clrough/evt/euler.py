@@ -158,4 +158,3 @@ class EulerCharacteristic(Distribution):
     def _isf(self, p: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore"):
             return _bisect(self._logsf, np.log(p), self.y1, self._hi(), False)
-

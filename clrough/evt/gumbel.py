@@ -13,7 +13,6 @@ GUMBEL_SKEWNESS = 12.0 * np.sqrt(6.0) * zeta(3.0) / np.pi**3
 """Skewness of the Gumbel distribution, ``12 sqrt(6) zeta(3) / pi**3 ~ 1.1395``."""
 
 
-
 def gumbel_normalisation(N: float) -> tuple[float, float]:
     """Normalising constants of the Gaussian maximum, ``(a_N, b_N)``.
 
@@ -53,4 +52,3 @@ def gumbel_limit(N: float, offset: float = 0.0) -> stats.distributions.rv_frozen
     """
     a_N, b_N = gumbel_normalisation(N)
     return stats.gumbel_r(loc=b_N + offset, scale=a_N)
-

@@ -70,7 +70,6 @@ class MaxGaussian(Distribution):
         return ndtri_exp(-e / self.N) + self.offset
 
 
-
 def N_from_L(L_tilde: ArrayLike) -> np.ndarray | float:
     """The paper's number of independent points, ``N = (4/pi) L_tilde**2`` (Eq. EqN2).
 
@@ -83,4 +82,3 @@ def N_from_L(L_tilde: ArrayLike) -> np.ndarray | float:
     if not np.all(L_tilde > 0):
         raise ParameterError("L_tilde", "> 0", L_tilde.tolist())
     return 4.0 / np.pi * L_tilde**2
-

@@ -58,4 +58,3 @@ class OrderStatistic(Distribution):
     def _isf(self, p: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore"):
             return ndtri_exp(-gammaincinv(self.k, p) / self.N)
-

@@ -49,4 +49,3 @@ def tilt_prediction(N: float, offset: float = 0.0) -> dict[str, float]:
     scale = OrderStatistic(N, 1).mean() - OrderStatistic(N, 2).mean()
     return {"mean": float(MaxGaussian(N, offset).mean() - TILT_GAP * scale),
             "std": float(TILT_STD * scale), "skew": TILT_SKEW}
-

@@ -30,6 +30,7 @@ from .surfaces import (FIG3_SHAPES, FIG4_B, fig1_contact, fig2_psd, fig3_topogra
 from .tilt import fig11_tilt
 
 __all__ = ["FIG3_SHAPES", "FIG4_B", "FIGURES", "FigureSpec", "MissingInput", "analyses_of",
-           "contact_jumps", "fig10_spectral", "fig11_tilt", "fig1_contact", "fig2_psd", "fig3_topographies",
+           "contact_jumps", "fig10_spectral", "fig11_tilt", "fig1_contact", "fig2_psd",
+           "fig3_topographies",
            "fig4_bandwidth", "fig5_trace", "fig6_pdfs", "fig7_moments", "fig8_psd_d0",
            "fig9_kl_star", "make_figures", "save_figure"]

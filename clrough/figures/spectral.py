@@ -139,12 +139,7 @@ def fig10_spectral(cases: Sequence[Case],
                    analyses: Sequence[dict | None] | None = None) -> tuple[Figure, dict]:
     """Fig. 10: (a) delta* against delta_z with the paper's law; (b) lambda0* against f2.
 
-    Parameters
-    ----------
-    cases : sequence of Case
-        At least two runs of the PSD model.
-    analyses : sequence of dict, optional
-        The analysis of each case (``analyses_of``; computed if not given).
+    ``cases`` and ``analyses`` as for :func:`fig9_kl_star`.
 
     Returns
     -------

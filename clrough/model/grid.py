@@ -46,7 +46,6 @@ def smooth_ceil(n: int, bound: int = FFT_SMOOTH_BOUND) -> int:
     return best
 
 
-
 @dataclass(frozen=True)
 class Grid:
     """Sizes of the discretised slider and track (points), and the grid step ``dx`` (length).

@@ -32,21 +32,22 @@ from numpy.typing import ArrayLike
 from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32
-from .base import ScanResult, Work, check_shapes, work_defines  # Work: TiltResult's fields
+from ..scan_names import CENTRE, check_load_point
+from .base import ScanResult, Work, check_shapes, work_defines  # noqa: F401 (Work: the
+# fields of TiltResult, resolved by typing.get_type_hints)
 from .pruned import PrunedScan, Tiling, _cdiv
 from .slabs import WholeSlab
 
 if TYPE_CHECKING:
     from ..device import Device
 
-TOL_REL = 1e-10 # a point is above the plane if by more than TOL_REL * (max|track| + max|slider|)
+TOL_REL = 1e-10  # a point is above the plane if by more than TOL_REL * (max|track| + max|slider|)
 MAX_PIVOTS = 64  # per local solve on candidate supports
 MAX_SWEEPS = 256  # sweeps over the tiles per group of positions
 TILT_RUN = 256  # positions per work-item (warm starts run along them)
 WORK_COUNTERS = ("exact_pairs", "super_bounds", "coarse_bounds", "column_bounds", "fine_bounds",
                  "fine_visits", "pivots", "stuck")  # per work-item of tilt_scan (work_defines)
 ABS_MAX_ITEMS = 64  # work-items of the height scale's pass, their partial maxima
-CENTRE = (0.5, 0.5)
 
 
 @dataclass(frozen=True)
@@ -76,18 +77,6 @@ class TiltResult(ScanResult):
     tilt_work: dict[str, int]
     HEIGHTS = ("d0", "d_tilt")
     SLOPES = ("slopes",)
-
-
-def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:
-    """``(x, y)``: fractions of the slider's extent from its corner (i, j) = (0, 0); a
-    ParameterError names the parameter ``name`` otherwise."""
-    try:
-        x, y = (float(v) for v in load_point)
-    except (TypeError, ValueError):
-        x = y = np.nan
-    if not (0 <= x <= 1 and 0 <= y <= 1):
-        raise ParameterError(name, "two fractions of the slider side in [0, 1]", load_point)
-    return x, y
 
 
 def load_point_indices(load_point: tuple[float, float], ny: int, Ls: int) -> tuple[float, float]:

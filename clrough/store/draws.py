@@ -21,7 +21,7 @@ from ..case import TILT_FILES
 from ..io import read_npz, write_bytes
 
 STORE_SCHEMA = 2  # a draw's meta's and campaign.json's "schema" (1: unmarked, before it)
-RESULT_VERSION = 2  # bump when a code change alters the d0 a task produces (2: smooth grid, dx = L/Ls)
+RESULT_VERSION = 2  # bump when a code change alters a task's d0 (2: smooth grid, dx = L/Ls)
 NOT_RESULT_AFFECTING = ("scan",)  # both scan methods give the same d0, bit for bit
 
 ARRAYS = {"d0": ((), np.float32), "contacts": ((2,), np.int32), **TILT_FILES}
