@@ -14,10 +14,10 @@ import html
 from pathlib import Path
 
 from . import __version__
-from .case import MOMENTS
 from .figures import FIGURES
 from .io import write_bytes
 from .results import relative_difference, theory
+from .summary import MOMENTS
 
 THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic")
 

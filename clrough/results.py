@@ -11,11 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from .analysis import analyze, analyze_tilt
-from .case import MOMENTS, Case
+from .case import Case
 from .errors import ParameterError
 from .evt import OrderStatistic, format_table, predictions, tilt_prediction
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
+from .summary import MOMENTS
 
 log = logging.getLogger(__name__)
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..case import MOMENTS, TILT_FILES, Case
-from ..summary import Summary
+from ..case import TILT_FILES, Case
+from ..summary import MOMENTS, Summary
 from .draws import StoredDraw
 from .folder import Store
 
