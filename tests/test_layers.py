@@ -89,3 +89,17 @@ def test_the_scan_method_names_are_its_strategies():
     from clrough import scan, scan_names
     assert scan.METHODS is scan_names.METHODS == tuple(scan.STRATEGIES)
     assert scan.SLIDER_DOFS is scan_names.SLIDER_DOFS
+
+
+def test_every_module_imports():
+    """Each module of the package imports on its own (the optional FFT backends where their
+    libraries are installed), so a name a module re-exports cannot vanish unnoticed."""
+    import importlib
+    import importlib.util
+    import pkgutil
+    optional = {"clrough.fft.clfft": "gpyfft", "clrough.fft.vkfft": "pyvkfft"}
+    for module in pkgutil.walk_packages(clrough.__path__, "clrough."):
+        needs = optional.get(module.name)
+        if module.name.endswith("__main__") or (needs and not importlib.util.find_spec(needs)):
+            continue
+        importlib.import_module(module.name)
