@@ -25,7 +25,6 @@ from ..errors import ParameterError
 from .atomic import WriteError, check_output_path, fsync_folder, json_bytes, write_bytes
 from .read import open_regular, read_json
 
-
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = "clrough run folder"
 MANIFEST_SCHEMA = 1
@@ -79,7 +78,7 @@ def new_folder(path: str | Path) -> Iterator[Path]:
                      *path.parent.glob(f".{path.name}.old-*")]:
         _remove_owned(leftover)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
-    old = tmp.with_name(tmp.name.replace(".tmp-", ".old-"))
+    old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.tmp-', 1)[1]}")
     try:
         yield tmp
         names = sorted(entry.name for entry in os.scandir(tmp))
