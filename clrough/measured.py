@@ -45,12 +45,24 @@ from .case import TILT_FILES, tilt_outputs
 from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
-from .scan.tilt import CENTRE
+from .scan_names import CENTRE
 from .simulate import Run
 from .summary import Summary
-from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
-                         check_defined, check_rough, cut, level,
-                         moments_record, resample, spectral_moments, to_unit)
+from .topography import (
+    STEP_RTOL,
+    Region,
+    Topography,
+    TopographySource,
+    as_topography,
+    check_defined,
+    check_rough,
+    cut,
+    level,
+    moments_record,
+    resample,
+    spectral_moments,
+    to_unit,
+)
 
 DIRECTIONS = ("x", "y")
 SLIDER_FACES = ("up", "down")

@@ -33,7 +33,7 @@ from .io import check_replaceable, output_lock, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
-from .scan.tilt import CENTRE
+from .scan_names import CENTRE
 from .summary import Summary
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
 

@@ -47,7 +47,7 @@ def _model(args):
 
 def _simulate(args):
     from ..io import output_lock
-    from ..scan.tilt import CENTRE
+    from ..scan_names import CENTRE
     from ..simulate import Simulation, check_run_folder
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
@@ -90,7 +90,7 @@ def _moments(value) -> str:
 def _scan_measured(args):
     from ..io import output_lock
     from ..measured import scan_measured
-    from ..scan.tilt import CENTRE
+    from ..scan_names import CENTRE
     from ..simulate import check_run_folder
     from ..topography import parse_region
     if args.load_point is not None and args.slider_dof != "tilt":
