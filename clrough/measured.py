@@ -48,21 +48,9 @@ from .scan import make_scanner
 from .scan_names import CENTRE
 from .simulate import Run
 from .summary import Summary
-from .topography import (
-    STEP_RTOL,
-    Region,
-    Topography,
-    TopographySource,
-    as_topography,
-    check_defined,
-    check_rough,
-    cut,
-    level,
-    moments_record,
-    resample,
-    spectral_moments,
-    to_unit,
-)
+from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
+                         check_defined, check_rough, cut, level, moments_record, resample,
+                         spectral_moments, to_unit)
 
 DIRECTIONS = ("x", "y")
 SLIDER_FACES = ("up", "down")
