@@ -7,17 +7,8 @@ import math
 from collections.abc import Callable
 
 from .. import __version__
-from .commands import (
-    _analyze,
-    _collect,
-    _devices,
-    _evt,
-    _export,
-    _figures,
-    _scan_measured,
-    _simulate,
-    _sweep,
-)
+from .commands import (_analyze, _collect, _devices, _evt, _export, _figures, _scan_measured,
+                       _simulate, _sweep)
 
 
 def _numbers(count: int, form: str) -> Callable[[str], tuple[float, ...]]:

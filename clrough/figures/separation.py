@@ -14,31 +14,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..case import Case
-from ..evt import (
-    GUMBEL_SKEWNESS,
-    EulerCharacteristic,
-    MaxGaussian,
-    preumont,
-    preumont_kappas,
-)
+from ..evt import (GUMBEL_SKEWNESS, EulerCharacteristic, MaxGaussian, preumont, preumont_kappas)
 from ..summary import MOMENTS
 from .select import analysis_at, pick, psd_cases, two_sizes
-from .style import (
-    D0_LABEL,
-    EC_STYLE,
-    EVT_HALF_STYLE,
-    EVT_STYLE,
-    GUMBEL_STYLE,
-    MOMENT_LABELS,
-    PREUMONT_COLORS,
-    SIZE_COLORS,
-    U_LABEL,
-    case_label,
-    inside_legend,
-    log_ticks,
-    scatter,
-    style_handles,
-)
+from .style import (D0_LABEL, EC_STYLE, EVT_HALF_STYLE, EVT_STYLE, GUMBEL_STYLE, MOMENT_LABELS,
+                    PREUMONT_COLORS, SIZE_COLORS, U_LABEL, case_label, inside_legend, log_ticks,
+                    scatter, style_handles)
 
 
 def contact_jumps(contacts: np.ndarray, min_jump: float) -> np.ndarray:
