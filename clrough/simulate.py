@@ -36,6 +36,7 @@ from .scan import ScanResult, Work, make_scanner
 from .scan.tilt import CENTRE
 from .summary import Summary
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
+from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
 
 
 @dataclass
@@ -107,7 +108,7 @@ class Simulation:
     model : clrough.model.SurfaceModel
         :class:`~clrough.model.Model` or :class:`~clrough.model.WhiteNoise`.
     draws : int
-        Number of independent draws, >= 1.
+        Number of independent draws, >= 1 (with ``target``: ignored, its cap is the most).
     device : clrough.device.Device or str, optional
         A device or its spec (see :func:`clrough.device.find_device`).
     fft, scan : str, optional
@@ -121,12 +122,17 @@ class Simulation:
         (:mod:`clrough.scan.tilt`; the whole slider is scanned in one slab).
     load_point : (float, float)
         With ``tilt``: the load point as fractions of the slider's extent along (x, y).
+    target : clrough.target.Target, optional
+        Draw until the standard error of the mean of d0_tilde reaches it, or its cap (the
+        memory plan is made for the cap).
     """
 
     def __init__(self, model: SurfaceModel, draws: int = 1, device: Device | str | None = None,
                  fft: str | None = None, scan: str = "pruned", max_memory: float | None = None,
                  keep_surfaces: bool = False, slider_dof: str = "fixed",
-                 load_point: tuple[float, float] = CENTRE):
+                 load_point: tuple[float, float] = CENTRE, target: Target | None = None):
+        self.target = target
+        draws = draws if target is None else target.max_draws
         if not (isinstance(draws, (int, np.integer)) and not isinstance(draws, bool)
                 and draws >= 1):
             raise ParameterError("draws", "an integer >= 1", draws)
@@ -148,36 +154,62 @@ class Simulation:
         """Bytes of the run folder that :meth:`Run.write` writes (a bound)."""
         return self.outputs.file_bytes(self.model.grid)
 
-    def params(self, seed: int) -> dict:
-        """The ``params`` that a run of ``seed`` records in ``summary.json`` (a ParameterError
-        if ``seed`` is not an integer in [0, 2**64))."""
+    def params(self, seed: int, draws: int | None = None) -> dict:
+        """The ``params`` that a run of ``seed`` and ``draws`` draws (default: all)
+        records in ``summary.json`` (a ParameterError if ``seed`` is not an integer in
+        [0, 2**64)); with a target, also its record (:meth:`clrough.target.Target.as_dict`)."""
         split_seed(seed)
-        params = self.model.params(self.draws, seed)
+        params = self.model.params(self.draws if draws is None else draws, seed)
+        if self.target is not None:
+            params["target"] = self.target.as_dict()
         if self.tilt:
             params.update(slider_dof="tilt", load_point=list(self.scanner.load_point))
         return params
 
-    def run(self, seed: int = 0, progress: bool = False) -> Run:
-        """Simulate the draws 0 .. draws - 1 of ``seed``; a :class:`Run`."""
+    def run(self, seed: int = 0, progress: bool = False, batch: int = MIN_DRAWS) -> Run:
+        """Simulate the draws 0, 1, ... of ``seed``: all ``draws`` of them, or with a
+        target those up to where its rule stops (:meth:`clrough.target.Target.decide`,
+        tested after every ``batch`` draws: the same draws whatever ``batch``); a
+        :class:`Run`. ``progress``: a bar on stderr (a terminal only), with the current
+        standard error of the mean (Rq*) under a target."""
         split_seed(seed)  # a bad seed is refused before any work
+        if not (isinstance(batch, int) and not isinstance(batch, bool) and batch >= 1):
+            raise ParameterError("batch", "an integer >= 1", batch)
         grid = self.model.grid
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
         tilt = _tilt_arrays(self.draws, grid.positions) if self.tilt else None
-        surfaces, timings, work = [], {"generate_s": 0.0, "scan_s": 0.0}, Work()
-        start = time.perf_counter()
-        for draw in tqdm(range(self.draws), desc="draws", unit="draw",
-                         disable=None if progress else True):
-            result, kept = self.draw(seed, draw, timings)
-            d0[draw], contacts[draw], work = result.d0, result.contacts, work + result.work
-            if tilt is not None:
-                for name, values in tilt_outputs(result).items():
+        surfaces, timings, works = [], {"generate_s": 0.0, "scan_s": 0.0}, []
+        start, done, decision = time.perf_counter(), 0, None
+        bar = tqdm(total=self.draws, desc="draws", unit="draw",
+                   disable=None if progress else True)
+        while done < self.draws and decision is None:
+            for draw in range(done, min(done + batch, self.draws)):
+                result, kept = self.draw(seed, draw, timings)
+                d0[draw], contacts[draw] = result.d0, result.contacts
+                works.append(result.work)
+                for name, values in tilt_outputs(result).items() if tilt else ():
                     tilt[name][draw] = values
-            if kept:
-                surfaces.append(kept)
+                surfaces += [kept] if kept else []
+                done = draw + 1
+                bar.update()
+            decision = self._decide(d0[:done], bar)
+        bar.close()
+        n = decision.draws if decision else done  # draws past a target's stop are dropped
+        tilt = None if tilt is None else {k: v[:n] for k, v in tilt.items()}
         timings["total_s"] = time.perf_counter() - start
-        summary = _summary(self, seed, d0, tilt, work, timings)
-        return Run(d0=d0, summary=summary, surfaces=surfaces, contacts=contacts, tilt=tilt)
+        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings)
+        return Run(d0=d0[:n], summary=summary, surfaces=surfaces[:n], contacts=contacts[:n],
+                   tilt=tilt)
+
+    def _decide(self, d0: np.ndarray, bar: tqdm) -> Decision | None:
+        """The target's stop among the draws ``d0`` so far (None: go on, or no target);
+        their standard error on the progress ``bar``."""
+        if self.target is None:
+            return None
+        means = draw_means(d0)
+        bar.set_postfix_str(f"se {standard_error(means):.3g}")
+        return self.target.decide(means)
 
     def draw(self, seed: int, draw: int, timings: dict) -> tuple[ScanResult, tuple | None]:
         """One draw, generated and scanned slab by slab: its scan result in units of Rq*
@@ -217,13 +249,15 @@ def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
              device: Device | str | None = None, fft: str | None = None, scan: str = "pruned",
              progress: bool = False, keep_surfaces: bool = False,
              max_memory: float | None = None, slider_dof: str = "fixed",
-             load_point: tuple[float, float] = CENTRE) -> Run:
-    """Simulate ``draws`` independent (slider, track) pairs of ``model``: a :class:`Run`.
+             load_point: tuple[float, float] = CENTRE, target: Target | None = None,
+             batch: int = MIN_DRAWS) -> Run:
+    """Simulate ``draws`` independent (slider, track) pairs of ``model`` (with ``target``:
+    until it is reached, ``batch`` draws at a time): a :class:`Run`.
 
     Draw k uses the surfaces (seed, k). See :class:`Simulation` for the other parameters.
     """
     return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces, slider_dof,
-                      load_point).run(seed, progress)
+                      load_point, target).run(seed, progress, batch)
 
 
 def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
@@ -236,8 +270,9 @@ def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work
     model = sim.model
     return Summary.of(
         d0, tilt=tilt, rq_star_over_lambda0=np.sqrt(2.0) * model.Rq / model.lambda0,
-        params=sim.params(seed), grid=model.grid_record(), N=float(model.N),
+        params=sim.params(seed, len(d0)), grid=model.grid_record(), N=float(model.N),
         delta_z=model.delta_z, device=sim.device.info, fft_backend=sim.generator.fft_name,
         scan_method=sim.scanner.method, scan_pairs=work.exact_pairs,
         scan_pairs_fraction=work.fraction, memory_plan=sim.plan.as_dict(),
-        timings=timings).to_json()
+        timings=timings,
+        target=None if sim.target is None else sim.target.record(draw_means(d0))).to_json()

@@ -19,7 +19,7 @@ from .analysis import moments, tilt_summary
 
 SCHEMA_VERSION = 1
 MOMENTS = ("mean", "std", "skew")
-OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds")
+OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target")
 """Fields a summary has only where they apply (absent, not null, otherwise)."""
 
 
@@ -52,6 +52,7 @@ class Summary:
     tilt: dict | None = None
     draw_indices: list[int] | None = None
     task_seeds: list[int] | None = None
+    target: dict | None = None  # a run with a target standard error: clrough.target.Target.record
     version: str = __version__
     schema_version: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict)  # fields of a newer schema, kept as read

@@ -56,18 +56,21 @@ def _simulate(args):
                              ",".join(f"{v:g}" for v in args.load_point))
     if args.out is not None:  # a path that cannot take the run: refused before any work
         check_run_folder(args.out, None)
-    sim = Simulation(_model(args), draws=args.draws, device=args.device, fft=args.fft,
-                     scan=args.scan, max_memory=args.max_memory,
-                     keep_surfaces=args.save_surfaces, slider_dof=args.slider_dof,
-                     load_point=args.load_point or CENTRE)
+    target = _target(args)
+    sim = Simulation(_model(args), draws=15 if args.draws is None else args.draws,
+                     device=args.device, fft=args.fft, scan=args.scan,
+                     max_memory=args.max_memory, keep_surfaces=args.save_surfaces,
+                     slider_dof=args.slider_dof, load_point=args.load_point or CENTRE,
+                     target=target)
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
               f"scan {sim.scanner.method}; nothing computed or written")
         return
     with output_lock(args.out):  # one writer of args.out from the check to the rename
-        check_run_folder(args.out, sim.params(args.seed), args.overwrite,  # before any work
-                         needed_bytes=sim.output_bytes)
+        # before any work (a target run's draws, in its params, are known only after it)
+        check_run_folder(args.out, None if target else sim.params(args.seed),
+                         args.overwrite, needed_bytes=sim.output_bytes)
         run = sim.run(seed=args.seed, progress=not args.quiet)
         run.write(args.out, overwrite=args.overwrite)
     if not args.quiet:
@@ -75,11 +78,30 @@ def _simulate(args):
         print(f"{args.out}: {case.draws} draws, N = {case.N:.6g}, {_moments(case.value)} "
               f"(d0 / Rq*); device {s['device']['name']}, fft {s['fft_backend']}, scan "
               f"{s['scan_method']}, {s['timings']['total_s']:.2f} s")
+        if target is not None:
+            t = s["target"]
+            print(f"target: standard error of the mean {t['standard_error']:.4g} (target "
+                  f"{t['threshold']:.4g}, Rq*): {t['reason']}")
         if case.tilt is not None:
             t = s["tilt"]
             print(f"tilted slider: {_moments(lambda k: t[k]['value'])} (d_tilt / Rq*); "
                   "resting on 1, 2, 3 points: "
                   + ", ".join(f"{100 * f:.1f} %" for f in t["support_fractions"].values()))
+
+
+def _target(args):
+    """The :class:`clrough.target.Target` of ``--target-se`` and ``--max-draws`` (None
+    without a target); a ParameterError for bad values or ``--draws`` beside them."""
+    from ..target import DEFAULT_MAX_DRAWS, parse_target
+    if args.target_se is None:
+        if args.max_draws is not None:
+            raise ParameterError("--max-draws", "given only with --target-se", args.max_draws)
+        return None
+    if args.draws is not None:
+        raise ParameterError("--draws", "given only without --target-se (which decides the "
+                             "draws: --max-draws caps them)", args.draws)
+    cap = DEFAULT_MAX_DRAWS if args.max_draws is None else args.max_draws
+    return parse_target(args.target_se, cap)
 
 
 def _moments(value) -> str:
