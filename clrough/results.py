@@ -17,6 +17,7 @@ from .evt import OrderStatistic, format_table, predictions, tilt_prediction
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
+from .target import draw_means, standard_error
 
 log = logging.getLogger(__name__)
 
@@ -148,11 +149,14 @@ SUMMARY_COLUMNS = [
     "mean", "mean_spread", "std", "std_spread", "skew", "skew_spread",
     "evt_half_mean", "evt_half_std", "evt_half_skew", "preumont_mean", "preumont_std",
     "euler_mean", "euler_std", "euler_skew",
-    "alpha_star", "kl_star", "lambda0_star", "delta_star"]
+    "alpha_star", "kl_star", "lambda0_star", "delta_star",
+    "standard_error", "target_se", "stop_reason"]
 
 
 def summary_row(case: Case) -> dict:
-    """One summary.csv row of a case: statistics, theories and spectral parameters."""
+    """One summary.csv row of a case: statistics, theories, spectral parameters, the
+    standard error of the mean of d0 (Rq*, nan for one draw) and, for a campaign with a
+    target, the target in Rq* and why the case stopped (:mod:`clrough.target`)."""
     result = analyze_case(case)
     th, spectral = result["theory"], result["spectral"]
     row = {"alpha": case.alpha, "b": case.b, "L_tilde": case.L_tilde, "N": case.N,
@@ -166,6 +170,9 @@ def summary_row(case: Case) -> dict:
                 "kl_star": spectral["kl_star_variance"]["value"],
                 "lambda0_star": spectral["lambda0_star"]["value"],
                 "delta_star": spectral["delta_star"]["value"]})
+    target = case.summary.get("target") or {}  # none: the target's columns left empty
+    row.update(standard_error=standard_error(draw_means(case.d0)),
+               target_se=target.get("threshold", ""), stop_reason=target.get("reason", ""))
     return row
 
 

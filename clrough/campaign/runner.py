@@ -13,13 +13,14 @@ from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
 from .cluster import check_workers, connect, embedded_cluster, probe_everywhere
-from .spec import Campaign
+from .rounds import rounds
 from .worker import run_task
 
 if TYPE_CHECKING:
     from distributed import Client
 
     from ..store import Store
+    from .spec import Campaign
 
 log = logging.getLogger(__package__)
 
@@ -86,46 +87,77 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
     refusal is one ParameterError. A task refused on its worker (a case that does not fit its
     memory) is a failure, not retried. ``failures.log`` lists the last sweep's failures only.
 
+    A campaign with a target standard error runs in rounds (:func:`clrough.campaign.rounds.
+    rounds`): each case's draws up to its next checkpoint, until it stops; a rerun with a
+    tighter target reuses the stored draws and adds the rounds it needs.
+
     The embedded cluster's Dask logs are shown at this package's logging level if that is
     INFO or DEBUG (``clrough -v``), else only its errors.
     """
-    from distributed import Client
-
     from ..results import collect
     root = check_store_folder(out)
     workers = check_workers(workers, scheduler)
-    client = connect(scheduler) if scheduler else None
-    cluster = None
+    pool = _Pool(connect(scheduler) if scheduler else None, workers, device)
+    failures, outcomes, recomputed, tasks, seen = [], [], [], [], set()
     try:
-        probe_everywhere(client, device, campaign.fft, f"{campaign.name}: fft")
-        store, tasks = _open_store(root, campaign)  # nothing is written before this point
-        todo, recomputed = _unfinished(store, tasks)
+        probe_everywhere(pool.client, device, campaign.fft, f"{campaign.name}: fft")
+        store = _open_store(root)  # nothing is written before this point
         start = time.perf_counter()
-        failures, outcomes = [], []
-        log.info("%s: %d of %d draws to compute", campaign.name, len(todo), len(tasks))
-        if todo and client is None:
-            cluster = embedded_cluster(workers, device)
-            client = Client(cluster)
-        elif todo:
-            log.info("scheduler %s", scheduler)
-        if todo:
-            failures, outcomes = _run(client, store, todo, len(tasks), device, progress)
+        for tasks in rounds(campaign, store):
+            store.scope(campaign.name, tasks, campaign.target)
+            todo, causes = _unfinished(store, [t for t in tasks if _new(t, seen)])
+            recomputed += causes
+            log.info("%s: %d of %d draws to compute", campaign.name, len(todo), len(tasks))
+            if todo:
+                failed, done = _run(pool.start(), store, todo, len(tasks), device, progress)
+                failures, outcomes = failures + failed, outcomes + done
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        pool.close()
     collect(store.root)
+    computed, claimed = outcomes.count("computed"), outcomes.count("claimed")
     return SweepReport(total=len(tasks),
-                       skipped_done=len(tasks) - len(todo) + outcomes.count("done"),
+                       skipped_done=len(tasks) - computed - claimed - len(failures),
                        recomputed=recomputed, failures=failures,
-                       seconds=time.perf_counter() - start,
-                       computed=outcomes.count("computed"), claimed=outcomes.count("claimed"))
+                       seconds=time.perf_counter() - start, computed=computed,
+                       claimed=claimed)
 
 
-def _open_store(root: Path, campaign: Campaign) -> tuple[Store, list[dict]]:
-    """The store at ``root`` with its ``draws/`` folder, scoped to the campaign's tasks (its
-    ``campaign.json``), the last sweep's ``failures.log`` removed; and those tasks."""
+def _new(task: dict, seen: set[str]) -> bool:
+    """Whether ``task`` is not in ``seen`` (its keys), which it is added to."""
+    from ..store import task_key
+    key = task_key(task)
+    fresh = key not in seen
+    seen.add(key)
+    return fresh
+
+
+class _Pool:
+    """A sweep's Dask client: a running scheduler's (``client``), or that of an embedded
+    cluster of ``workers`` workers on ``device``, started when first needed."""
+
+    def __init__(self, client: Client | None, workers: int | None,
+                 device: str | None) -> None:
+        self.client, self.workers, self.device, self.cluster = client, workers, device, None
+
+    def start(self) -> Client:
+        """The client, the embedded cluster started if there is none yet."""
+        from distributed import Client
+        if self.client is None:
+            self.cluster = embedded_cluster(self.workers, self.device)
+            self.client = Client(self.cluster)
+        return self.client
+
+    def close(self) -> None:
+        """Close the client and the embedded cluster, if any."""
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _open_store(root: Path) -> Store:
+    """The store at ``root`` with its ``draws/`` folder, the last sweep's ``failures.log``
+    removed (its ``campaign.json`` is written by each round)."""
     from ..io import WriteError
     from ..store import FAILURES, Store
     store = Store(root)
@@ -133,10 +165,8 @@ def _open_store(root: Path, campaign: Campaign) -> tuple[Store, list[dict]]:
         store.draws.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise WriteError(store.draws, exc) from exc
-    tasks = campaign.tasks()
-    store.scope(campaign.name, tasks)
     (store.root / FAILURES).unlink(missing_ok=True)  # the last sweep's
-    return store, tasks
+    return store
 
 
 def _unfinished(store: Store, tasks: list[dict]) -> tuple[list[dict], list[str]]:

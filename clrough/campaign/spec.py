@@ -21,9 +21,10 @@ from ..errors import ParameterError
 from ..fft import BACKENDS
 from ..model import check_alpha, check_b, check_kL_factor, check_L_tilde
 from ..scan_names import CENTRE, METHODS, SLIDER_DOFS, check_load_point
+from ..target import DEFAULT_MAX_DRAWS, Target, parse_target
 
 TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
-            "constraints", "grid"}
+            "constraints", "grid", "target_se", "max_draws"}
 CONSTRAINT_KEYS = {"max_Ls"}
 AXES = ("alpha", "b", "L_tilde")
 AXIS_ALIASES = {"L": "L_tilde"}  # the command line's spelling
@@ -48,15 +49,18 @@ class Campaign:
     kL_factor: float = 1.0
     slider_dof: str = "fixed"
     load_point: tuple[float, float] = CENTRE
+    target: Target | None = None  # draws until it is reached (``draws`` is then its cap)
 
-    def tasks(self) -> list[dict]:
+    def tasks(self, counts: dict[tuple, int] | None = None) -> list[dict]:
         """One dict per (case, draw), in the campaign's deterministic order (a tilted
-        campaign's tasks also name the slider's freedom and load point)."""
+        campaign's tasks also name the slider's freedom and load point); ``counts``: the
+        draws of each case (default ``draws`` each)."""
         tilt = ({"slider_dof": "tilt", "load_point": list(self.load_point)}
                 if self.slider_dof == "tilt" else {})
+        counts = counts or dict.fromkeys(self.cases, self.draws)
         return [{"alpha": a, "b": b, "L_tilde": L, "draw": d, "seed": self.seed,
                  "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt}
-                for a, b, L in self.cases for d in range(self.draws)]
+                for a, b, L in self.cases for d in range(counts[a, b, L])]
 
 
 def task_seed(task: dict) -> int:
@@ -102,7 +106,7 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls)
     draws = settings["draws"]
     if len(cases) * draws > MAX_TASKS:
-        raise ParameterError(f"{name}: draws", f"at most {MAX_TASKS // len(cases)} for "
+        raise ParameterError(f"{name}: {'max_draws' if settings['target'] else 'draws'}", f"at most {MAX_TASKS // len(cases)} for "
                              f"{len(cases)} cases (at most {MAX_TASKS} draws in all)", draws)
     return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), **settings)
 
@@ -131,9 +135,26 @@ def _settings(spec: dict, name: str) -> dict:
     if "load_point" in spec and slider_dof != "tilt":
         raise ParameterError(f"{name}: load_point", 'given only with slider_dof = "tilt"',
                              spec["load_point"])
-    return {"draws": draws, "seed": seed, "fft": fft, "scan": scan,
-            "kL_factor": float(kL_factor), "slider_dof": slider_dof, "max_Ls": max_Ls,
-            "load_point": _load_point(spec, slider_dof, name)}
+    target = _target(spec, name)
+    return {"draws": target.max_draws if target else draws, "seed": seed, "fft": fft,
+            "scan": scan, "kL_factor": float(kL_factor), "slider_dof": slider_dof,
+            "max_Ls": max_Ls, "load_point": _load_point(spec, slider_dof, name),
+            "target": target}
+
+
+def _target(spec: dict, name: str) -> Target | None:
+    """The campaign's ``target_se`` and ``max_draws`` (:func:`clrough.target.parse_target`),
+    or None; ``draws`` beside ``target_se``, or ``max_draws`` without it, refused."""
+    if "target_se" not in spec:
+        if "max_draws" in spec:
+            raise ParameterError(f"{name}: max_draws", "given only with target_se",
+                                 spec["max_draws"])
+        return None
+    if "draws" in spec:
+        raise ParameterError(f"{name}: draws", "given only without target_se (which decides "
+                             "the draws: max_draws caps them)", spec["draws"])
+    return parse_target(spec["target_se"], spec.get("max_draws", DEFAULT_MAX_DRAWS),
+                        f"{name}: target_se", f"{name}: max_draws")
 
 
 def _load_point(spec: dict, slider_dof: str, name: str) -> tuple[float, float]:

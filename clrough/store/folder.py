@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from .. import store as _package  # its settings, read when used
 from ..errors import ParameterError
 from ..io import read_json, read_regular, write_bytes
+from ..target import Target
 from .claims import claim, held, release
 from .draws import STORE_SCHEMA, CorruptResult, StoredDraw, read_draw, task_key, write_draw
 
@@ -62,16 +63,27 @@ def is_task(task: object) -> bool:
 def store_schema(record: object) -> int | None:
     """The store schema of a ``campaign.json`` value, or None if clrough did not write it:
     ``{"format": "clrough store", "schema": N, "campaign": name, "tasks": [task, ...]}``
-    (schema 1: ``campaign`` and ``tasks`` alone), every task as :func:`is_task` says."""
+    (schema 1: ``campaign`` and ``tasks`` alone; a campaign with a target standard error
+    also has ``"target"``, :meth:`clrough.target.Target.as_dict`), every task as
+    :func:`is_task` says."""
     if not (isinstance(record, dict) and isinstance(record.get("campaign"), str)
             and isinstance(record.get("tasks"), list) and all(map(is_task, record["tasks"]))):
         return None
     if record.keys() == {"campaign", "tasks"}:
         return 1
-    if (record.keys() == {"format", "schema", "campaign", "tasks"}
-            and record["format"] == STORE_FORMAT and _is_count(record["schema"])):
+    if (record.keys() - {"target"} == {"format", "schema", "campaign", "tasks"}
+            and record["format"] == STORE_FORMAT and _is_count(record["schema"])
+            and _is_target(record.get("target"))):
         return record["schema"]
     return None
+
+
+def _is_target(record: object) -> bool:
+    """Whether ``record`` is absent (None) or a target as :class:`Target` records it."""
+    try:
+        return record is None or bool(Target.from_dict(record))
+    except ParameterError:
+        return False
 
 
 STORE_HINT = (f"a campaign store, a folder whose {CAMPAIGN} clrough wrote (store schema "
@@ -89,12 +101,12 @@ class Store:
         """The file of ``task``'s draw, ``draws/<key>.npz`` (whether or not it exists)."""
         return self.draws / f"{task_key(task)}.npz"
 
-    def scope(self, name: str, tasks: list[dict]) -> None:
+    def scope(self, name: str, tasks: list[dict], target: Target | None = None) -> None:
         """Record the campaign whose draws this store holds (``campaign.json``, with the
-        store's marker): readers return exactly its tasks' draws and report every other
-        file."""
+        store's marker, and its ``target`` if it has one): readers return exactly its
+        tasks' draws and report every other file."""
         record = {"format": STORE_FORMAT, "schema": STORE_SCHEMA, "campaign": name,
-                  "tasks": tasks}
+                  "tasks": tasks, **({"target": target.as_dict()} if target else {})}
         write_bytes(self.root / CAMPAIGN, json.dumps(record, indent=1).encode())
 
     def tasks(self, name: str = "DIR", schemas: tuple[int, ...] = (STORE_SCHEMA,)) -> list[dict]:
@@ -110,6 +122,13 @@ class Store:
             raise ParameterError(name, f"{STORE_HINT} ({_schema_text(path, schema)})",
                                  str(self.root))
         return record["tasks"]
+
+    def target(self) -> Target | None:
+        """The target standard error of the store's campaign (None: it has none), from its
+        ``campaign.json`` validated whole (:meth:`tasks`)."""
+        self.tasks()
+        record = read_json(self.root / CAMPAIGN).get("target")
+        return None if record is None else Target.from_dict(record)
 
     def check_own_files(self, name: str = "DIR") -> None:
         """A ParameterError naming ``name`` unless the ``summary.csv`` and ``failures.log``

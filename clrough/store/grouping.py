@@ -11,6 +11,7 @@ import numpy as np
 
 from ..case import TILT_FILES, Case
 from ..summary import MOMENTS, Summary
+from ..target import Target, draw_means
 from .draws import StoredDraw
 from .folder import Store
 
@@ -31,22 +32,27 @@ def cases(root: str | Path) -> tuple[list[Case], list[str]]:
     ``skew``, ``tilt`` (when every draw has the tilted slider's arrays) and ``timings``
     recomputed over all of them, and ``draw_indices`` and ``task_seeds`` added.
     """
-    draws, rejected = Store(root).contents()
+    store = Store(root)
+    draws, rejected = store.contents()
+    target = store.target()
     groups = {}
     for draw in draws:
         groups.setdefault(case_key(draw.meta["task"]), []).append(draw)
-    return [_case(sorted(groups[key], key=lambda d: d.meta["task"]["draw"]))
+    return [_case(sorted(groups[key], key=lambda d: d.meta["task"]["draw"]), target)
             for key in sorted(groups)], rejected
 
 
-def _case(members: list[StoredDraw]) -> Case:
-    """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order."""
+def _case(members: list[StoredDraw], target: Target | None = None) -> Case:
+    """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order (``target``: the
+    campaign's, recorded in its summary)."""
     d0 = np.stack([m.d0 for m in members])
     contacts = [m.contacts for m in members]
     tilt = None
     if all(m.tilt is not None for m in members):
         tilt = {name: np.stack([m.tilt[name] for m in members]) for name in TILT_FILES}
-    return Case(d0=d0, summary=_summary(members, d0, tilt).to_json(), tilt=tilt,
+    summary = _summary(members, d0, tilt)
+    summary.target = None if target is None else target.record(draw_means(d0))
+    return Case(d0=d0, summary=summary.to_json(), tilt=tilt,
                 contacts=None if any(c is None for c in contacts) else np.stack(contacts))
 
 
