@@ -134,7 +134,7 @@ def comparison_table(result: dict) -> str:
     """The simulation against every theory, as text (and the tilted slider against the top
     order statistics, when the case has one)."""
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
-    table = format_table(result["theory"], measured)
+    table = format_table(result["theory"], measured) + _confidence_line(result)
     if "tilt" not in result:
         return table
     tilt = result["tilt"]
@@ -142,6 +142,19 @@ def comparison_table(result: dict) -> str:
     fractions = ", ".join(f"{100 * f:.1f} %" for f in tilt["support_fractions"].values())
     return (f"{table}\n\ntilted slider (d_tilt / Rq*; resting on 1, 2, 3 points: {fractions})\n"
             + format_table(tilt["theory"], measured))
+
+
+def _confidence_line(result: dict) -> str:
+    """The simulation's moments with their spread over draws and bootstrap interval (a
+    line after the table; none for one draw)."""
+    ci = result.get("confidence")
+    if ci is None:
+        return ""
+    moments = result["moments"]
+    return (f"\nsimulation, spread over draws and {100 * ci['confidence']:g} % bootstrap "
+            "interval: " + "; ".join(
+                f"{k} {moments[k]['value']:.4f} +- {moments[k]['spread']:.2g} "
+                f"[{ci[k]['low']:.4f}, {ci[k]['high']:.4f}]" for k in MOMENTS))
 
 
 SUMMARY_COLUMNS = [

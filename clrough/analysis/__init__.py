@@ -39,12 +39,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .base import check_d0, over_draws
+from .bootstrap import bootstrap_ci
 from .fits import fit_kl_star, fit_tail_exponent, model_psd, plateau_level
 from .laws import delta_star_law, empirical_laws, f1, f2
 from .spectrum import PSDEstimate, psd, spectral_moments
 from .statistics import RMS_SLOPE, moments, pooled_pdf, support_fractions, tilt_summary
 
-__all__ = ["RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "delta_star_law",
+__all__ = ["RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "bootstrap_ci",
+           "delta_star_law",
            "empirical_laws", "f1", "f2", "fit_kl_star", "fit_tail_exponent", "model_psd",
            "moments", "plateau_level", "pooled_pdf", "psd", "spectral_moments",
            "support_fractions", "tilt_summary"]
@@ -88,7 +90,8 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
     Returns
     -------
     dict
-        ``moments``, ``pdf``, ``psd`` (k, S, dk, mean_square, nperseg, m0..m2), ``spectral``
+        ``moments``, ``confidence`` (:func:`bootstrap_ci` of the per-draw moments; None for
+        one draw), ``pdf``, ``psd`` (k, S, dk, mean_square, nperseg, m0..m2), ``spectral``
         (``alpha_star``, ``kl_star_variance``, ``kl_star_paper``, ``lambda0_star``,
         ``delta_star``: each ``{"value"`` from the draw-averaged PSD, ``"spread"`` std over
         per-draw fits``}``) and ``laws`` (whichever the given parameters allow).
@@ -106,6 +109,7 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
     moms = spectral_moments(est.k, est.S)
     return {
         "moments": mom,
+        "confidence": bootstrap_ci(mom["per_draw"]),
         "pdf": _pdf_record(d0, bins),
         "psd": {"k": est.k.tolist(), "S": est.S.tolist(), "dk": est.dk,
                 "mean_square": est.mean_square, "nperseg": est.nperseg,
