@@ -12,7 +12,7 @@ import clrough
 PACKAGE = Path(clrough.__file__).parent
 LAYERS = [
     {"errors", "memory", "spectral"},
-    {"io", "device", "model", "scan_names"},
+    {"io", "device", "model", "scan_names", "target"},
     {"plan", "fft"},
     {"surface", "topography", "scan"},
     {"analysis", "evt"},

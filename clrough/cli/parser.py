@@ -140,8 +140,8 @@ def _add_simulate(command: Command) -> None:
     s.add_argument("--kL-factor", type=float,
                    help="lowest wavenumber kL = factor/L (cycles per length) (default: 1)")
     s.add_argument("--Ls", type=int, help="slider side in points (required with --model white)")
-    s.add_argument("--draws", type=int, help="independent draws (default: 15; not with "
-                   "--target-se)")
+    s.add_argument("--draws", type=int, help="independent draws, not with --target-se "
+                   "(default: 15)")
     s.add_argument("--target-se", help="draw until the standard error of the mean of d0 "
                    "(Rq*; each draw's mean one sample) is at most this, tested at 5, 10, 15, "
                    "... draws: a number > 0, or P%% of the current mean (default: none, "
