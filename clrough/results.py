@@ -17,6 +17,7 @@ from .evt import OrderStatistic, format_table, predictions, tilt_prediction
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
+from .target import draw_means, standard_error
 
 log = logging.getLogger(__name__)
 
@@ -133,7 +134,7 @@ def comparison_table(result: dict) -> str:
     """The simulation against every theory, as text (and the tilted slider against the top
     order statistics, when the case has one)."""
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
-    table = format_table(result["theory"], measured)
+    table = format_table(result["theory"], measured) + _confidence_line(result)
     if "tilt" not in result:
         return table
     tilt = result["tilt"]
@@ -143,16 +144,32 @@ def comparison_table(result: dict) -> str:
             + format_table(tilt["theory"], measured))
 
 
+def _confidence_line(result: dict) -> str:
+    """The simulation's moments with their spread over draws and bootstrap interval (a
+    line after the table; none for one draw)."""
+    ci = result.get("confidence")
+    if ci is None:
+        return ""
+    moments = result["moments"]
+    return (f"\nsimulation, spread over draws and {100 * ci['confidence']:g} % bootstrap "
+            "interval: " + "; ".join(
+                f"{k} {moments[k]['value']:.4f} +- {moments[k]['spread']:.2g} "
+                f"[{ci[k]['low']:.4f}, {ci[k]['high']:.4f}]" for k in MOMENTS))
+
+
 SUMMARY_COLUMNS = [
     "alpha", "b", "L_tilde", "N", "delta_z", "draws",
     "mean", "mean_spread", "std", "std_spread", "skew", "skew_spread",
     "evt_half_mean", "evt_half_std", "evt_half_skew", "preumont_mean", "preumont_std",
     "euler_mean", "euler_std", "euler_skew",
-    "alpha_star", "kl_star", "lambda0_star", "delta_star"]
+    "alpha_star", "kl_star", "lambda0_star", "delta_star",
+    "standard_error", "target_se", "stop_reason"]
 
 
 def summary_row(case: Case) -> dict:
-    """One summary.csv row of a case: statistics, theories and spectral parameters."""
+    """One summary.csv row of a case: statistics, theories, spectral parameters, the
+    standard error of the mean of d0 (Rq*, nan for one draw) and, for a campaign with a
+    target, the target in Rq* and why the case stopped (:mod:`clrough.target`)."""
     result = analyze_case(case)
     th, spectral = result["theory"], result["spectral"]
     row = {"alpha": case.alpha, "b": case.b, "L_tilde": case.L_tilde, "N": case.N,
@@ -166,6 +183,9 @@ def summary_row(case: Case) -> dict:
                 "kl_star": spectral["kl_star_variance"]["value"],
                 "lambda0_star": spectral["lambda0_star"]["value"],
                 "delta_star": spectral["delta_star"]["value"]})
+    target = case.summary.get("target") or {}  # none: the target's columns left empty
+    row.update(standard_error=standard_error(draw_means(case.d0)),
+               target_se=target.get("threshold", ""), stop_reason=target.get("reason", ""))
     return row
 
 
