@@ -106,7 +106,8 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls)
     draws = settings["draws"]
     if len(cases) * draws > MAX_TASKS:
-        raise ParameterError(f"{name}: {'max_draws' if settings['target'] else 'draws'}", f"at most {MAX_TASKS // len(cases)} for "
+        key = "max_draws" if settings["target"] else "draws"
+        raise ParameterError(f"{name}: {key}", f"at most {MAX_TASKS // len(cases)} for "
                              f"{len(cases)} cases (at most {MAX_TASKS} draws in all)", draws)
     return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), **settings)
 
