@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import analyze, analyze_tilt
+from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
 from .evt import OrderStatistic, format_table, predictions, tilt_prediction
@@ -70,13 +70,16 @@ def relative_difference(predicted: dict[str, float],
 
 def analyze_case(case: Case) -> dict:
     """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
-    relative difference ``(theory - simulation)/|simulation|`` from the measured moments."""
+    relative difference ``(theory - simulation)/|simulation|`` from the measured moments,
+    and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`)."""
     result = analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.params.get("b"),
                      L_tilde=case.theory_L_tilde, delta_z=case.delta_z)
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
     result["theory"] = theory(case)
     result["relative_difference"] = {name: relative_difference(row, measured)
                                      for name, row in result["theory"].items()}
+    if case.params.get("model") == "psd":
+        result["grid_bias"] = grid_bias(measured["mean"], case.dU)
     result["run"] = {k: case.summary[k] for k in ("params", "N", "delta_z", "device",
                                                   "fft_backend", "scan_method", "version")}
     if case.tilt is not None:

@@ -26,6 +26,8 @@ One module per job:
 ``fits.py``
     :func:`fit_tail_exponent`, :func:`fit_kl_star` (with :func:`model_psd`,
     :func:`plateau_level`).
+``grid.py``
+    :func:`grid_bias`, the ``dx**2`` law of a grid maximum's shortfall.
 ``laws.py``
     The paper's empirical laws :func:`f1`, :func:`delta_star_law`, :func:`f2` (those that
     a case's parameters allow: :func:`empirical_laws`).
@@ -40,12 +42,14 @@ from numpy.typing import ArrayLike
 
 from .base import check_d0, over_draws
 from .fits import fit_kl_star, fit_tail_exponent, model_psd, plateau_level
+from .grid import grid_bias
 from .laws import delta_star_law, empirical_laws, f1, f2
 from .spectrum import PSDEstimate, psd, spectral_moments
 from .statistics import RMS_SLOPE, moments, pooled_pdf, support_fractions, tilt_summary
 
 __all__ = ["RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "delta_star_law",
-           "empirical_laws", "f1", "f2", "fit_kl_star", "fit_tail_exponent", "model_psd",
+           "empirical_laws", "f1", "f2", "fit_kl_star", "fit_tail_exponent", "grid_bias",
+           "model_psd",
            "moments", "plateau_level", "pooled_pdf", "psd", "spectral_moments",
            "support_fractions", "tilt_summary"]
 

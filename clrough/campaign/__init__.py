@@ -7,9 +7,11 @@ A campaign file (TOML)::
     # fft = "vkfft"        # optional: FFT backend (default "scipy", on every worker: the
     #                      #   same bits wherever a draw runs); scan = "brute" (default "pruned")
     # kL_factor = 1.0      # optional: kL = kL_factor / L
+    # points_per_wavelength = 12  # optional: dx_max = 1/(P ks), an integer in [4, 64]; tasks
+    #                      #   (and store keys) name it only when it is not 12
 
     [constraints]          # optional; cases that break one are skipped
-    max_Ls = 17000         # L/dx_max, dx_max = 1/(12 ks), must stay below this (the paper's limit)
+    max_Ls = 17000         # L/dx_max, dx_max = 1/(P ks), must stay below this (the paper's limit)
 
     [[grid]]               # one or more grids; each is the product of its three axes
     alpha = [3.2, 4.0]                                      # a list of values ...

@@ -19,11 +19,12 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..fft import BACKENDS
-from ..model import check_alpha, check_b, check_kL_factor, check_L_tilde
+from ..model import (POINTS_PER_SHORTEST_WAVELENGTH, check_alpha, check_b, check_kL_factor,
+                     check_L_tilde, check_points_per_wavelength)
 from ..scan_names import CENTRE, METHODS, SLIDER_DOFS, check_load_point
 
 TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
-            "constraints", "grid"}
+            "constraints", "grid", "points_per_wavelength"}
 CONSTRAINT_KEYS = {"max_Ls"}
 AXES = ("alpha", "b", "L_tilde")
 AXIS_ALIASES = {"L": "L_tilde"}  # the command line's spelling
@@ -48,15 +49,21 @@ class Campaign:
     kL_factor: float = 1.0
     slider_dof: str = "fixed"
     load_point: tuple[float, float] = CENTRE
+    points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH
 
     def tasks(self) -> list[dict]:
         """One dict per (case, draw), in the campaign's deterministic order (a tilted
-        campaign's tasks also name the slider's freedom and load point)."""
+        campaign's tasks also name the slider's freedom and load point; a grid of other
+        than 12 points per shortest wavelength, its ``points_per_wavelength``: a default
+        campaign's tasks, and so their store keys, are those before the option)."""
         tilt = ({"slider_dof": "tilt", "load_point": list(self.load_point)}
                 if self.slider_dof == "tilt" else {})
+        points = self.points_per_wavelength
+        grid = ({} if points == POINTS_PER_SHORTEST_WAVELENGTH
+                else {"points_per_wavelength": points})
         return [{"alpha": a, "b": b, "L_tilde": L, "draw": d, "seed": self.seed,
-                 "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt}
-                for a, b, L in self.cases for d in range(self.draws)]
+                 "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt,
+                 **grid} for a, b, L in self.cases for d in range(self.draws)]
 
 
 def task_seed(task: dict) -> int:
@@ -99,7 +106,8 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     wheres = [f"{name}: grid[{g}]" for g in range(len(grids))]
     tables = [_grid_table(grid, where) for grid, where in zip(grids, wheres)]
     _count_cases(tables, wheres, name)
-    cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls)
+    cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls,
+                             settings["points_per_wavelength"])
     draws = settings["draws"]
     if len(cases) * draws > MAX_TASKS:
         raise ParameterError(f"{name}: draws", f"at most {MAX_TASKS // len(cases)} for "
@@ -110,7 +118,7 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
 def _settings(spec: dict, name: str) -> dict:
     """The campaign's settings but its grids (and ``max_Ls``), each checked, in the order
     the errors name them: ``draws``, ``seed``, ``fft``, ``scan``, ``kL_factor``,
-    ``slider_dof``, ``load_point``."""
+    ``slider_dof``, ``load_point``, ``points_per_wavelength``."""
     _no_unknown(spec, TOP_KEYS, name)
     constraints = spec.get("constraints", {})
     _no_unknown(constraints, CONSTRAINT_KEYS, f"{name}: constraints")
@@ -133,7 +141,10 @@ def _settings(spec: dict, name: str) -> dict:
                              spec["load_point"])
     return {"draws": draws, "seed": seed, "fft": fft, "scan": scan,
             "kL_factor": float(kL_factor), "slider_dof": slider_dof, "max_Ls": max_Ls,
-            "load_point": _load_point(spec, slider_dof, name)}
+            "load_point": _load_point(spec, slider_dof, name),
+            "points_per_wavelength": check_points_per_wavelength(
+                spec.get("points_per_wavelength", POINTS_PER_SHORTEST_WAVELENGTH),
+                f"{name}: points_per_wavelength")}
 
 
 def _load_point(spec: dict, slider_dof: str, name: str) -> tuple[float, float]:
@@ -155,8 +166,8 @@ def _count_cases(tables: list[dict], wheres: list[str], name: str) -> None:
                                  f"(up to {where.rsplit(': ', 1)[-1]}: {counted})")
 
 
-def _expand(tables: list[dict], wheres: list[str], kL_factor: float,
-            max_Ls: int) -> tuple[list[tuple], list[tuple]]:
+def _expand(tables: list[dict], wheres: list[str], kL_factor: float, max_Ls: int,
+            points: int) -> tuple[list[tuple], list[tuple]]:
     """``(cases, skipped)`` of the grids, in order, each case once; a ParameterError naming
     a grid none of whose cases meets the constraints."""
     cases, skipped, accepted, seen = [], [], set(), set()  # sets: no quadratic search
@@ -166,7 +177,7 @@ def _expand(tables: list[dict], wheres: list[str], kL_factor: float,
         for case in itertools.product(*axes):
             if case not in seen:  # duplicates run once
                 seen.add(case)
-                reason = _violation(case, kL_factor, max_Ls)
+                reason = _violation(case, kL_factor, max_Ls, points)
                 if reason:
                     skipped.append((*case, reason))
                 else:
@@ -261,12 +272,15 @@ def _axis(grid: dict, axis: str, where: str) -> list[float]:
     raise ParameterError(key, "a number, a list of numbers, or {start, stop, num}", value)
 
 
-def _violation(case: tuple[float, float, float], kL_factor: float, max_Ls: int) -> str | None:
+def _violation(case: tuple[float, float, float], kL_factor: float, max_Ls: int,
+               points_per_wavelength: int) -> str | None:
     """Why a case breaks the constraints, or None."""
     from ..model import Model
     alpha, b, L = case
     try:
-        points = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor).L_over_dx_max
+        points = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor,
+                                          points_per_wavelength=points_per_wavelength
+                                          ).L_over_dx_max
     except ParameterError as exc:
         return str(exc)
     return None if points < max_Ls else f"L/dx_max={points:.0f} >= max_Ls={max_Ls}"

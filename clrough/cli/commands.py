@@ -24,9 +24,11 @@ def _devices(args):
 
 
 def _model(args):
-    from ..model import Model, WhiteNoise
+    from ..model import (POINTS_PER_SHORTEST_WAVELENGTH, Model, WhiteNoise,
+                         check_points_per_wavelength)
     psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
-                "--kL-factor": args.kL_factor}
+                "--kL-factor": args.kL_factor,
+                "--points-per-wavelength": args.points_per_wavelength}
     if args.model == "white":
         if args.Ls is None:
             raise ParameterError("--Ls", "given with --model white (slider side in points)")
@@ -42,7 +44,11 @@ def _model(args):
     if missing:
         raise ParameterError(missing[0], "given with --model psd (with --alpha, --b, --L)")
     kL_factor = 1.0 if args.kL_factor is None else args.kL_factor
-    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor)
+    points = check_points_per_wavelength(
+        POINTS_PER_SHORTEST_WAVELENGTH if args.points_per_wavelength is None
+        else args.points_per_wavelength, "--points-per-wavelength")
+    return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor,
+                                    points_per_wavelength=points)
 
 
 def _simulate(args):
@@ -142,6 +148,10 @@ def _analyze(args):
                                    for k, v in spectral.items()))
     if result["laws"]:
         print("paper's laws: " + ", ".join(f"{k} {v:.4g}" for k, v in result["laws"].items()))
+    if "grid_bias" in result:
+        bias = result["grid_bias"]
+        print(f"grid bias of the mean (dx^2 law, dU = {bias['dU']:.4g}): "
+              f"{bias['mean_bias']:.3g} ({100 * bias['relative']:.2g} %)")
     print(f"wrote {result['written_to']}")
 
 

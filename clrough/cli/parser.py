@@ -139,6 +139,9 @@ def _add_simulate(command: Command) -> None:
                    help="slider side L_tilde = L/lambda0 (required with --model psd)")
     s.add_argument("--kL-factor", type=float,
                    help="lowest wavenumber kL = factor/L (cycles per length) (default: 1)")
+    s.add_argument("--points-per-wavelength", type=float, metavar="P",
+                   help="grid points per shortest wavelength, dx_max = 1/(P ks): an integer in "
+                   "[4, 64] (default: 12, the paper's)")
     s.add_argument("--Ls", type=int, help="slider side in points (required with --model white)")
     s.add_argument("--draws", type=int, default=15, help="independent draws")
     s.add_argument("--seed", type=int, default=0, help="seed of the surfaces")

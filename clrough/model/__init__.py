@@ -5,7 +5,7 @@ Conventions (see ``docs/conventions.md``): wavenumbers in cycles per unit length
 ``Rq = sqrt(M0)``, ``lambda0 = sqrt(M0/M2)/2``, ``delta_z = sqrt(1 - M1**2/(M0*M2))``.
 The PSD is zero below ``kL`` (default ``1/L``) and above ``ks``. The grid (:meth:`Model.grid`):
 ``Ls`` is the smallest FFT-friendly count (prime factors <= ``FFT_SMOOTH_BOUND``) at or above
-``L/dx_max`` with ``dx_max = 1/(12*ks)``, and ``dx = L/Ls``: the slider is exactly ``L`` wide,
+``L/dx_max`` with ``dx_max = 1/(P*ks)`` (``P = points_per_wavelength``, default 12), and ``dx = L/Ls``: the slider is exactly ``L`` wide,
 so its fundamental ``1/L`` is ``kL`` itself.
 
 Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:`Model`
@@ -19,18 +19,20 @@ Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:
     track's sizes) and :class:`LatticeBand` (the band's modes on a surface's lattice).
 ``domain.py``
     The dimensionless case's domain: :func:`check_alpha`, :func:`check_b`,
-    :func:`check_L_tilde`, :func:`check_kL_factor`.
+    :func:`check_L_tilde`, :func:`check_kL_factor`, :func:`check_points_per_wavelength`.
 """
 
 from .base import SurfaceModel
-from .domain import ALPHA_MAX, B_MIN, check_alpha, check_b, check_kL_factor, check_L_tilde
+from .domain import (ALPHA_MAX, B_MIN, POINTS_PER_WAVELENGTH_RANGE, check_alpha, check_b,
+                     check_kL_factor, check_L_tilde, check_points_per_wavelength)
 from .grid import (FFT_SMOOTH_BOUND, GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH,
-                   TRACK_FACTOR, Grid, LatticeBand, smooth_ceil)
+                   TRACK_FACTOR, Grid, LatticeBand, grid_rule, smooth_ceil)
 from .psd import PSD
 from .psd_model import Model
 from .white import MIN_WHITE_LS, WhiteNoise
 
 __all__ = ["ALPHA_MAX", "B_MIN", "FFT_SMOOTH_BOUND", "GRID_RULE", "MAX_LS", "MIN_WHITE_LS",
-           "POINTS_PER_SHORTEST_WAVELENGTH", "PSD", "TRACK_FACTOR", "Grid", "LatticeBand",
-           "Model", "SurfaceModel", "WhiteNoise", "check_L_tilde", "check_alpha", "check_b",
-           "check_kL_factor", "smooth_ceil"]
+           "POINTS_PER_SHORTEST_WAVELENGTH", "POINTS_PER_WAVELENGTH_RANGE", "PSD",
+           "TRACK_FACTOR", "Grid", "LatticeBand", "Model", "SurfaceModel", "WhiteNoise",
+           "check_L_tilde", "check_alpha", "check_b", "check_kL_factor",
+           "check_points_per_wavelength", "grid_rule", "smooth_ceil"]

@@ -1,5 +1,5 @@
-"""The dimensionless case's domain: the checks of ``alpha``, ``b``, ``L_tilde`` and ``kL_factor``
-that :meth:`~clrough.model.Model.from_dimensionless` and a campaign's loader apply."""
+"""The dimensionless case's domain: the checks of ``alpha``, ``b``, ``L_tilde``, ``kL_factor``
+and ``points_per_wavelength`` that :meth:`~clrough.model.Model.from_dimensionless` and a campaign's loader apply."""
 
 from __future__ import annotations
 
@@ -10,6 +10,10 @@ from ..errors import real
 # lambda0 = 1 is solved by a bracketed root; a case of a bigger grid than MAX_LS is refused.
 ALPHA_MAX = 20.0  # Hurst exponent alpha/2 - 1 <= 9
 B_MIN = 1e-12  # twelve decades of self-affine band
+# Points per shortest wavelength P (dx_max = 1/(P ks)), an integer: P >= 4 keeps ks at most
+# half the Nyquist wavenumber 1/(2 dx) (P = 2 puts ks on it, where the kernel zeroes the
+# self-conjugate modes), and P <= 64 bounds the grid at 5.3x the paper's points per side.
+POINTS_PER_WAVELENGTH_RANGE = (4, 64)
 
 
 def check_alpha(alpha: object, name: str = "alpha") -> float:
@@ -31,3 +35,12 @@ def check_L_tilde(L_tilde: object, name: str = "L_tilde") -> float:
 def check_kL_factor(kL_factor: object, name: str = "kL_factor") -> float:
     """``kL L`` as a float, or a ParameterError naming ``name``: finite, >= 0."""
     return real(kL_factor, name, "a finite number >= 0", lambda v: v >= 0)
+
+
+def check_points_per_wavelength(points: object, name: str = "points_per_wavelength") -> int:
+    """Points per shortest wavelength ``P`` (``dx_max = 1/(P ks)``) as an int, or a
+    ParameterError naming ``name``: an integer (an integral float too) in
+    :data:`POINTS_PER_WAVELENGTH_RANGE`, not a bool, not inf or nan."""
+    lo, hi = POINTS_PER_WAVELENGTH_RANGE
+    allowed = f"an integer in [{lo}, {hi}] (points per shortest wavelength)"
+    return int(real(points, name, allowed, lambda v: lo <= v <= hi and v == int(v)))

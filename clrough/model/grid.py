@@ -13,11 +13,19 @@ from numpy.typing import ArrayLike
 from ..errors import ParameterError
 from .psd import PSD
 
-POINTS_PER_SHORTEST_WAVELENGTH = 12  # at least: dx <= 1/(12 ks)
+POINTS_PER_SHORTEST_WAVELENGTH = 12  # the paper's default P: dx <= 1/(P ks)
 TRACK_FACTOR = 5
 FFT_SMOOTH_BOUND = 5  # largest prime factor of a grid count (bench/fftlen.py)
-GRID_RULE = (f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH_BOUND}, "
-             "dx = L/Ls, dx_max = 1/(12 ks); modes kL <= |k| <= ks decided on lattice indices")
+
+
+def grid_rule(points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> str:
+    """The grid rule in words, with ``P`` points per shortest wavelength (``dx_max = 1/(P ks)``)."""
+    return (f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH_BOUND}, "
+            f"dx = L/Ls, dx_max = 1/({points_per_wavelength} ks); modes kL <= |k| <= ks "
+            "decided on lattice indices")
+
+
+GRID_RULE = grid_rule()
 MAX_LS = 2**26  # slider points per side: 5 Ls track columns stay within int32 indices
 
 

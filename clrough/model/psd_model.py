@@ -10,41 +10,49 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ParameterError, real
-from .domain import check_alpha, check_b, check_kL_factor, check_L_tilde
-from .grid import (GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH, TRACK_FACTOR, Grid,
-                   LatticeBand, smooth_ceil)
+from .domain import (check_alpha, check_b, check_kL_factor, check_L_tilde,
+                     check_points_per_wavelength)
+from .grid import (MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH, TRACK_FACTOR, Grid, LatticeBand,
+                   grid_rule, smooth_ceil)
 from .psd import PSD
 
 
 @dataclass(frozen=True)
 class Model:
-    """A simulation case: the PSD of both surfaces and the slider side ``L`` (length)."""
+    """A simulation case: the PSD of both surfaces, the slider side ``L`` (length) and the
+    grid's points per shortest wavelength ``points_per_wavelength`` (``dx_max = 1/(P ks)``)."""
 
     psd: PSD
     L: float
     track_factor: int = TRACK_FACTOR
+    points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH
 
     size_name = "L_tilde"
 
     @classmethod
     def from_physical(cls, S0: float, kl: float, ks: float, alpha: float, L: float,
-                      kL: float | None = None, track_factor: int = TRACK_FACTOR) -> Model:
+                      kL: float | None = None, track_factor: int = TRACK_FACTOR,
+                      points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> Model:
         """Build from S0 (length**4), kl, ks (cycles/length), alpha and L (length).
 
         ``kL`` defaults to ``1/L``.
         """
         real(L, "L", "a finite number > 0", lambda v: v > 0)
         psd = PSD(S0=S0, kL=1.0 / L if kL is None else kL, kl=kl, ks=ks, alpha=alpha)
-        return cls(psd=psd, L=L, track_factor=track_factor)
+        return cls(psd=psd, L=L, track_factor=track_factor,
+                   points_per_wavelength=check_points_per_wavelength(points_per_wavelength))
 
     @classmethod
     def from_dimensionless(cls, alpha: float, b: float, L_tilde: float, kL_factor: float = 1.0,
-                           track_factor: int = TRACK_FACTOR) -> Model:
+                           track_factor: int = TRACK_FACTOR,
+                           points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> Model:
         """Build in the units Rq = 1, lambda0 = 1 from alpha, b = kl/ks and L_tilde = L/lambda0.
 
         ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
+        ``points_per_wavelength`` (P, an integer in [4, 64]) sets ``dx_max = 1/(P ks)``.
         """
         alpha, b = check_alpha(alpha), check_b(b)
+        points = check_points_per_wavelength(points_per_wavelength)
         L_tilde, kL_factor = check_L_tilde(L_tilde), check_kL_factor(kL_factor)
         kL = kL_factor / L_tilde
 
@@ -73,7 +81,8 @@ class Model:
         ks = brentq(lambda0_minus_one, ks_min, hi, xtol=1e-15, rtol=1e-15)
         unit = PSD(1.0, kL, b * ks, ks, alpha)
         psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
-        return cls(psd=psd, L=float(L_tilde), track_factor=track_factor)
+        return cls(psd=psd, L=float(L_tilde), track_factor=track_factor,
+                   points_per_wavelength=points)
 
     @property
     def L_tilde(self) -> float:
@@ -102,14 +111,15 @@ class Model:
 
     @property
     def L_over_dx_max(self) -> float:
-        """``L / dx_max`` with ``dx_max = 1/(12 ks)``: the paper's points per side (a float)."""
-        return self.L * POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks
+        """``L / dx_max`` with ``dx_max = 1/(P ks)``: points per side before rounding (a float;
+        the paper's count at the default ``P = 12``)."""
+        return self.L * self.points_per_wavelength * self.psd.ks
 
     @property
     def grid(self) -> Grid:
         """The grid: ``Ls`` the smallest smooth count ``>= L/dx_max`` and ``dx = L/Ls``.
 
-        ``dx <= 1/(12 ks)`` (at least twelve points per shortest wavelength) and the slider is
+        ``dx <= 1/(P ks)`` (at least P points per shortest wavelength) and the slider is
         exactly ``L`` wide, so its fundamental modes ``|k| = 1/L`` lie on the lattice at
         ``kL`` (default ``1/L``); every FFT length (``Ls``, ``track_factor * Ls``) has prime
         factors ``<= FFT_SMOOTH_BOUND`` when ``track_factor`` has.
@@ -123,21 +133,26 @@ class Model:
         return Grid(Ls=Ls, dx=self.L / Ls, track_factor=self.track_factor)
 
     def params(self, draws: int, seed: int) -> dict:
-        """The ``params`` of ``summary.json``: the case, seed and draws, and the PSD."""
+        """The ``params`` of ``summary.json``: the case, seed and draws, and the PSD; and
+        ``points_per_wavelength`` only when it is not the paper's 12 (a default run's
+        parameters are those of every run before the option)."""
         psd = self.psd
+        points = self.points_per_wavelength
         return {"model": "psd", "alpha": psd.alpha, "b": psd.b, "L_tilde": self.L_tilde,
                 "track_factor": self.track_factor, "seed": seed, "draws": draws, "kL": psd.kL,
                 "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": self.L, "Rq": psd.Rq,
-                "lambda0": psd.lambda0}
+                "lambda0": psd.lambda0,
+                **({} if points == POINTS_PER_SHORTEST_WAVELENGTH
+                   else {"points_per_wavelength": points})}
 
     def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""
         grid, lambda0 = self.grid, self.psd.lambda0
         return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
                 "positions": grid.positions, "dx": grid.dx, "dU": grid.dx / lambda0,
-                "L": grid.L, "dx_max": 1 / (POINTS_PER_SHORTEST_WAVELENGTH * self.psd.ks),
+                "L": grid.L, "dx_max": 1 / (self.points_per_wavelength * self.psd.ks),
                 "L_over_dx_max": self.L_over_dx_max, "ks_tilde": self.psd.ks * lambda0,
-                "rule": GRID_RULE}
+                "rule": grid_rule(self.points_per_wavelength)}
 
     def band(self, shape: tuple[int, int]) -> LatticeBand:
         """The :class:`LatticeBand` of this model's PSD on a surface of ``shape`` (its grid)."""

@@ -47,15 +47,17 @@ def _is_point(value: object) -> bool:
 TASK_FIELDS = {"alpha": _is_real, "b": _is_real, "L_tilde": _is_real, "draw": _is_count,
                "seed": _is_count, "kL_factor": _is_real, "fft": _is_text, "scan": _is_text}
 TILT_TASK_FIELDS = {"slider_dof": _is_text, "load_point": _is_point}  # both or neither
+GRID_TASK_FIELDS = {"points_per_wavelength": _is_count}  # only when not the paper's 12
 
 
 def is_task(task: object) -> bool:
     """Whether ``task`` is a task as :meth:`clrough.campaign.Campaign.tasks` makes them:
     exactly the fields of :data:`TASK_FIELDS` (and of :data:`TILT_TASK_FIELDS`, or none of
-    them), each of its type."""
+    them; and :data:`GRID_TASK_FIELDS`, or not), each of its type."""
     if not isinstance(task, dict):
         return False
-    fields = {**TASK_FIELDS, **(TILT_TASK_FIELDS if "slider_dof" in task else {})}
+    fields = {**TASK_FIELDS, **(TILT_TASK_FIELDS if "slider_dof" in task else {}),
+              **(GRID_TASK_FIELDS if "points_per_wavelength" in task else {})}
     return task.keys() == fields.keys() and all(ok(task[k]) for k, ok in fields.items())
 
 
