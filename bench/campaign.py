@@ -5,7 +5,10 @@
 Runs ``clrough sweep`` into a temporary store, then fits the measured per-draw times against
 the track size (generation ~ a n, scan ~ c n^p, n = track points; with the large cases of
 bench/results/large-*.json for the same device when present) and sums the fit over every
-task of ``paper``. Saves bench/results/campaign-<device>.json.
+task of ``paper``. In the same run, the bare scipy.fft transforms of every case's shapes
+(``common.bare_transforms``, best of 3, once per case, counted once per draw) give the ratio
+draw time / bare transforms (generation + scan over them), a cost that travels between
+machines better than seconds. Saves bench/results/campaign-<device>.json.
 """
 
 import argparse
@@ -18,7 +21,7 @@ import time
 
 import numpy as np
 
-from common import RESULTS, save
+from common import RESULTS, bare_transforms, best_of, save
 from clrough.campaign import load_campaign
 from clrough.device import Device
 from clrough.model import Model
@@ -53,6 +56,12 @@ def large_draws(device_name):
     return np.array(rows).reshape(-1, 3)
 
 
+def bare_fft_s(campaign):
+    """Seconds of the bare transforms of all the campaign's draws: each case's, times draws."""
+    return campaign.draws * sum(best_of(bare_transforms(Model.from_dimensionless(*case)))
+                                for case in campaign.cases)
+
+
 def fit(points):
     """Generation seconds per track point, and the power law of the scan time."""
     n, gen, scan = points.T
@@ -79,7 +88,10 @@ def main():
         small = measured_draws(root)
     points = np.concatenate([small, large_draws(device.info["name"])])
     per_point, c, p = fit(points)
-    tasks = load_campaign(args.campaign).tasks()
+    campaign = load_campaign(args.campaign)
+    tasks = campaign.tasks()
+    bare = bare_fft_s(campaign)
+    ratio = float(small[:, 1:].sum() / bare)
     overhead = (wall - small[:, 1:].sum()) / len(tasks)
     paper = load_campaign("paper")
     n = np.array([track_points(a, b, L) for a, b, L in paper.cases])
@@ -87,14 +99,15 @@ def main():
     estimate = float(per_draw.sum() * paper.draws)
     print(f"{args.campaign}: {len(tasks)} draws in {wall:.1f} s wall "
           f"({small[:, 1].sum():.1f} s generation, {small[:, 2].sum():.1f} s scan, "
-          f"{overhead:.2f} s overhead per draw)")
+          f"{overhead:.2f} s overhead per draw); bare scipy.fft of the same shapes "
+          f"{bare:.1f} s: draw / bare {ratio:.1f}")
     print(f"fit: generation {per_point:.3e} s per track point; scan {c:.3e} n^{p:.3f} s")
     print(f"paper: {len(paper.tasks())} draws of {len(paper.cases)} cases, estimated "
           f"{estimate / 3600:.1f} h on this device")
     save("campaign", device, {
         "campaign": args.campaign, "draws": len(tasks), "wall_s": wall,
         "generate_s": float(small[:, 1].sum()), "scan_s": float(small[:, 2].sum()),
-        "overhead_per_draw_s": overhead,
+        "overhead_per_draw_s": overhead, "bare_fft_s": bare, "draw_over_bare_fft": ratio,
         "fit": {"generate_s_per_track_point": per_point, "scan_s": f"{c:.4e} * n^{p:.4f}"},
         "paper_estimate_s": estimate, "paper_draws": len(paper.tasks()),
         "paper_largest_draw_s": float(per_draw.max())})

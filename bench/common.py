@@ -10,7 +10,11 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
+import scipy.fft
+
 import clrough
+from clrough.fft.host import CHUNK_BYTES
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -39,6 +43,29 @@ def best_of(fn, repeat=3):
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
+
+
+def bare_transforms(model, workers=None):
+    """The bare scipy.fft transforms of a draw's two surfaces, as a function to time: the
+    inverse FFT along y of the band's kept columns (complex64, in place) and the inverse real
+    FFT of every row along x, in chunks of rows, of the slider's and the track's shapes (the
+    least any FFT generator of ``model``'s grid does; ``workers``: scipy's threads, default
+    every core)."""
+    grid, workers = model.grid, workers or os.cpu_count()
+    rng = np.random.default_rng(0)
+    data = []
+    for shape in (grid.slider_shape, grid.track_shape):
+        kept = min(shape[1] // 2 + 1, model.band(shape).columns)
+        columns = rng.standard_normal((shape[0], kept, 2), np.float32)
+        data.append((shape, columns.view(np.complex64)[..., 0]))
+
+    def run():
+        for (ny, nx), columns in data:
+            columns = scipy.fft.ifft(columns, axis=0, workers=workers, overwrite_x=True)
+            chunk = max(1, CHUNK_BYTES // (nx * 4))
+            for y0 in range(0, ny, chunk):  # scipy's threads, a fresh output each chunk
+                scipy.fft.irfft(columns[y0:y0 + chunk], n=nx, axis=1, workers=workers)
+    return run
 
 
 def save(name, device, results):

@@ -15,40 +15,20 @@ import argparse
 import time
 
 import numpy as np
-import scipy.fft
 
-from common import save
+from common import bare_transforms, save
 from clrough.cli import parse_memory
 from clrough.device import Device
 from clrough.model import Model
 from clrough.simulate import Simulation
-from clrough.fft.host import CHUNK_BYTES
 
 ALPHA, B = 4.0, 0.46
-
-
-def bare_transforms(sim):
-    """The bare transforms of both surfaces' band-limited data, as a function to time."""
-    gen, grid, workers = sim.generator, sim.model.grid, sim.generator.fft.workers
-    rng = np.random.default_rng(0)
-    data = []
-    for shape in (grid.slider_shape, grid.track_shape):
-        columns = rng.standard_normal((shape[0], gen.columns(shape), 2), np.float32)
-        data.append((shape, columns.view(np.complex64)[..., 0]))
-
-    def run():
-        for (ny, nx), columns in data:
-            columns = scipy.fft.ifft(columns, axis=0, workers=workers, overwrite_x=True)
-            chunk = max(1, CHUNK_BYTES // (nx * 4))
-            for y0 in range(0, ny, chunk):  # scipy's threads, a fresh output each chunk
-                scipy.fft.irfft(columns[y0:y0 + chunk], n=nx, axis=1, workers=workers)
-    return run
 
 
 def best_times(sim, repeat):
     """Best generation, scan and bare-transform seconds of one draw, timed alternately
     ``repeat`` times after a warm-up of each (timings here swing by tens of per cent)."""
-    bare = bare_transforms(sim)
+    bare = bare_transforms(sim.model, sim.generator.fft.workers)
     sim.draw(0, 0, {"generate_s": 0.0, "scan_s": 0.0})
     bare()
     best = {"generate_s": np.inf, "scan_s": np.inf, "bare_s": np.inf}
