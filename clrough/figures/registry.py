@@ -110,9 +110,10 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         fig8_psd_d0, ("cases", "analyses")),
     FigureSpec(
         "fig9",
-        "Simulated k̃l* against the paper's f₁(b, L̃), both in cycles per λ₀: filled markers "
-        "with the zeroth moment tied to the variance, open markers with the paper's literal "
-        "S₀*; solid line: equality.",
+        "Simulated k̃l* against the paper's f₁(b, L̃), in the paper's unit 2π/λ₀: clrough's "
+        "k̃l* (cycles per λ₀, docs/conventions.md) divided by 2π, the factor by which the "
+        "paper's f₁ sits below it otherwise. Filled markers with the zeroth moment tied to "
+        "the variance, open markers with the paper's literal S₀*; solid line: equality.",
         fig9_kl_star, ("cases", "analyses"), height=3.4),
     FigureSpec(
         "fig10",

@@ -100,6 +100,9 @@ def fig9_kl_star(cases: Sequence[Case],
                  analyses: Sequence[dict | None] | None = None) -> tuple[Figure, dict]:
     """Fig. 9: simulated kl* against the paper's f1(b, L_tilde), with the equality line.
 
+    The paper's f1 is in units of ``2 pi / lambda0``: kl* (cycles per lambda0) is plotted
+    divided by ``2 pi`` (the data stay in cycles per lambda0).
+
     Filled markers: ``kl*`` with the default zeroth-moment tie (variance); open markers: the
     paper's literal tie. Error bars: standard deviation of the per-draw fits.
 
@@ -120,11 +123,14 @@ def fig9_kl_star(cases: Sequence[Case],
     f1 = [p["law_kl_star_f1"] for p in points]
     fig = Figure(layout="constrained")
     ax = fig.subplots()
+    paper = 1 / (2 * np.pi)  # cycles per lambda0 -> the paper's unit, 2 pi / lambda0
     for name, filled in (("kl_star_variance", True), ("kl_star_paper", False)):
-        scatter(ax, f1, [p[name] for p in points], [p[f"{name}_spread"] for p in points],
-                chosen, filled=filled)
-    _equality(ax, f1 + [p[n] for p in points for n in ("kl_star_variance", "kl_star_paper")])
-    ax.set(xlabel=r"$f_1(b, \tilde L)$", ylabel=r"simulated $\tilde k_l^*$")
+        scatter(ax, f1, [paper * p[name] for p in points],
+                [paper * p[f"{name}_spread"] for p in points], chosen, filled=filled)
+    _equality(ax, f1 + [paper * p[n] for p in points
+                        for n in ("kl_star_variance", "kl_star_paper")])
+    ax.set(xlabel=r"$f_1(b, \tilde L)$",
+           ylabel=r"simulated $\tilde k_l^*/2\pi$ (per $2\pi/\lambda_0$)")
     handles = [Line2D([], [], **EQUALITY_STYLE, label="equality"),
                Line2D([], [], ls="", marker="o", ms=5, mfc=to_rgba("0.4", FACE_ALPHA),
                       mec="black", mew=0.5, label="zeroth moment = variance"),
