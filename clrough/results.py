@@ -69,12 +69,13 @@ def relative_difference(predicted: dict[str, float],
     return {k: (predicted[k] - measured[k]) / abs(measured[k]) for k in measured}
 
 
-def analyze_case(case: Case) -> dict:
+def analyze_case(case: Case, **spectral: object) -> dict:
     """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
     relative difference ``(theory - simulation)/|simulation|`` from the measured moments,
-    and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`)."""
+    and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`).
+    ``spectral``: the PSD estimator's choices, ``nperseg`` and ``psd_cut``."""
     result = analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.params.get("b"),
-                     L_tilde=case.theory_L_tilde, delta_z=case.delta_z)
+                     L_tilde=case.theory_L_tilde, delta_z=case.delta_z, **spectral)
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
     result["theory"] = theory(case)
     result["relative_difference"] = {name: relative_difference(row, measured)
@@ -108,13 +109,15 @@ def analyze_tilt_case(case: Case) -> dict:
     return tilt
 
 
-def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None) -> dict:
+def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
+                **spectral: object) -> dict:
     """Analyse a run folder, or one case of a campaign store; write its analysis atomically
     (``analysis.json`` in the run folder, listed in its manifest, the folder locked from the
     read to the write; ``analysis/<case>.json`` in the store) and return its content, with
     ``written_to``.
 
-    ``key``: ``(alpha, b, L_tilde)`` of the store's case (needless if it holds only one).
+    ``key``: ``(alpha, b, L_tilde)`` of the store's case (needless if it holds only one);
+    ``spectral``: the PSD estimator's choices (:func:`analyze_case`).
     """
     path = Path(path)
     if (path / "draws").is_dir():
@@ -122,13 +125,13 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None)
         case = store_case(path, key)
         target = folder / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
         folder.mkdir(exist_ok=True)
-        result = analyze_case(case)
+        result = analyze_case(case, **spectral)
         save_json(target, result)
         return {**result, "written_to": str(target)}
     if key is not None:
         raise ParameterError("--case", "given only for a campaign store", key)
     with output_lock(path, "DIR"):
-        result = analyze_case(Case.read(path))
+        result = analyze_case(Case.read(path), **spectral)
         add_to_folder(path, ANALYSIS, result)
     return {**result, "written_to": str(path / ANALYSIS)}
 

@@ -26,6 +26,9 @@ One module per job:
 ``fits.py``
     :func:`fit_tail_exponent`, :func:`fit_kl_star` (with :func:`model_psd`,
     :func:`plateau_level`).
+``estimators.py``
+    The spectral laws under the estimator's choices (:func:`spectral_fits`) and their
+    sensitivity to them (:func:`spectral_sensitivity`).
 ``grid.py``
     :func:`grid_bias`, the ``dx**2`` law of a grid maximum's shortfall.
 ``laws.py``
@@ -42,26 +45,18 @@ from numpy.typing import ArrayLike
 
 from .base import check_d0, over_draws
 from .bootstrap import bootstrap_ci
+from .estimators import DEFAULT_CUT, PSD_CUTS, spectral_fits, spectral_sensitivity
 from .fits import fit_kl_star, fit_tail_exponent, model_psd, plateau_level
 from .grid import grid_bias
 from .laws import delta_star_law, empirical_laws, f1, f2
 from .spectrum import PSDEstimate, psd, spectral_moments
 from .statistics import RMS_SLOPE, moments, pooled_pdf, support_fractions, tilt_summary
 
-__all__ = ["RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "bootstrap_ci",
+__all__ = ["PSD_CUTS", "RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "bootstrap_ci",
            "delta_star_law", "empirical_laws", "f1", "f2", "fit_kl_star", "fit_tail_exponent",
            "grid_bias", "model_psd",
            "moments", "plateau_level", "pooled_pdf", "psd", "spectral_moments",
-           "support_fractions", "tilt_summary"]
-
-
-def _spectral_fits(k: np.ndarray, S: np.ndarray, ks_tilde: float, sigma2: float,
-                   mean: float) -> dict[str, float]:
-    out = {"alpha_star": fit_tail_exponent(k, S, ks_tilde)}
-    for variant in ("variance", "paper"):
-        out[f"kl_star_{variant}"] = fit_kl_star(k, S, sigma2, mean, variant)[0]
-    out.update({key: spectral_moments(k, S)[key] for key in ("lambda0_star", "delta_star")})
-    return out
+           "spectral_fits", "spectral_sensitivity", "support_fractions", "tilt_summary"]
 
 
 def _pdf_record(values: np.ndarray, bins: int | ArrayLike) -> dict[str, list]:
@@ -72,7 +67,8 @@ def _pdf_record(values: np.ndarray, bins: int | ArrayLike) -> dict[str, list]:
 
 def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
             L_tilde: float | None = None, delta_z: float | None = None,
-            bins: int | ArrayLike = 60, nperseg: int | None = None) -> dict:
+            bins: int | ArrayLike = 60, nperseg: int | None = None,
+            psd_cut: str = DEFAULT_CUT) -> dict:
     """All statistics of a set of ``d0_tilde`` traces, as a JSON-serialisable dict.
 
     Parameters
@@ -89,6 +85,8 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
         Histogram bins for the pooled pdf.
     nperseg : int, optional
         Welch segment length (see ``psd``).
+    psd_cut : str
+        Where the moment integrals of lambda0* and delta* stop (:data:`PSD_CUTS`).
 
     Returns
     -------
@@ -97,15 +95,17 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
         one draw), ``pdf``, ``psd`` (k, S, dk, mean_square, nperseg, m0..m2), ``spectral``
         (``alpha_star``, ``kl_star_variance``, ``kl_star_paper``, ``lambda0_star``,
         ``delta_star``: each ``{"value"`` from the draw-averaged PSD, ``"spread"`` std over
-        per-draw fits``}``) and ``laws`` (whichever the given parameters allow).
+        per-draw fits``}``), ``spectral_options`` (the ``nperseg`` and ``psd_cut`` used),
+        ``spectral_sensitivity`` (:func:`spectral_sensitivity`) and ``laws`` (whichever the
+        given parameters allow).
     """
     d0 = check_d0(d0)
     mom = moments(d0)
     est = psd(d0, dU, nperseg)
     sigma2 = float(np.mean(d0.var(axis=1)))
     mean = mom["mean"]["value"]
-    value = _spectral_fits(est.k, est.S, ks_tilde, sigma2, mean)
-    per = [_spectral_fits(est.k, s, ks_tilde, v, m)
+    value = spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, psd_cut)
+    per = [spectral_fits(est.k, s, ks_tilde, v, m, psd_cut)
            for s, v, m in zip(est.S_per_draw, d0.var(axis=1), d0.mean(axis=1))]
     spectral = {key: {"value": float(value[key]),
                       "spread": over_draws([p[key] for p in per])["spread"]} for key in value}
@@ -118,6 +118,8 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
                 "mean_square": est.mean_square, "nperseg": est.nperseg,
                 "sidedness": "one-sided", **{m: moms[m] for m in ("m0", "m1", "m2")}},
         "spectral": spectral,
+        "spectral_options": {"nperseg": est.nperseg, "psd_cut": psd_cut},
+        "spectral_sensitivity": spectral_sensitivity(d0, dU, ks_tilde),
         "laws": empirical_laws(b, L_tilde, delta_z),
     }
 

@@ -162,12 +162,17 @@ def _evt(args):
 
 
 def _analyze(args):
+    from ..analysis.estimators import check_cut
     from ..results import analyze_run, comparison_table
-    result = analyze_run(args.dir, args.case)
+    check_cut(args.psd_cut)  # before any reading
+    result = analyze_run(args.dir, args.case, psd_cut=args.psd_cut, nperseg=args.nperseg)
     spectral = result["spectral"]
     print(comparison_table(result))
     print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"
                                    for k, v in spectral.items()))
+    ranges = result["spectral_sensitivity"]["range"]
+    print("their range over the estimator's choices: " + ", ".join(
+        f"{k} {r['min']:.4g}..{r['max']:.4g}" for k, r in ranges.items()))
     if result["laws"]:
         print("paper's laws: " + ", ".join(f"{k} {v:.4g}" for k, v in result["laws"].items()))
     if "grid_bias" in result:

@@ -217,6 +217,12 @@ def _add_readers(command: Command) -> None:
                 "of a campaign store")
     a.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
     a.add_argument("--case", type=_case, help=case)
+    a.add_argument("--psd-cut", default="nyquist", metavar="{nyquist,2ks,ks}",
+                   help="where the moment integrals of lambda0* and delta* stop: the Nyquist "
+                   "wavenumber, or 2 or 1 times ks_tilde (analysis.json's "
+                   "spectral_sensitivity tabulates every choice)")
+    a.add_argument("--nperseg", type=int, help="Welch segment length of the d0 PSD, "
+                   "positions (default: a quarter of the trace)")
     a.set_defaults(run=_analyze)
 
     x = command("export", "a run folder, or one case of a store, as netCDF (xarray: dims "

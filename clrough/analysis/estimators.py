@@ -1,0 +1,73 @@
+"""The spectral laws of d0 (alpha*, kl*, lambda0*, delta*) under the estimator's choices, and
+how much they move with them.
+
+The paper leaves two choices open: where the moment integrals of lambda0* and delta* stop
+(:data:`PSD_CUTS`: the Nyquist wavenumber by default, or a multiple of ``ks_tilde``), and the
+PSD estimator's segment length (Welch's ``nperseg``, default a quarter of the trace).
+:func:`spectral_fits` gives the laws for one choice; :func:`spectral_sensitivity` tabulates
+them over the cuts and three segment lengths, with each law's range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from .fits import fit_kl_star, fit_tail_exponent
+from .spectrum import psd, spectral_moments
+
+PSD_CUTS = {"nyquist": None, "2ks": 2.0, "ks": 1.0}
+"""Upper end of the moment integrals: the whole estimate (the default), or this multiple of
+``ks_tilde``. The tail fit (alpha*) and the plateau fit (kl*) do not depend on it."""
+DEFAULT_CUT = "nyquist"
+SEGMENT_DIVISORS = (2, 4, 8)
+"""Welch segment lengths tabulated: the trace's positions over these (4: the default)."""
+LAWS = ("alpha_star", "kl_star_variance", "kl_star_paper", "lambda0_star", "delta_star")
+
+
+def check_cut(psd_cut: str) -> float | None:
+    """The multiple of ``ks_tilde`` where ``psd_cut`` stops the moment integrals (None: the
+    Nyquist wavenumber), or a ParameterError naming ``--psd-cut``."""
+    if psd_cut not in PSD_CUTS:
+        raise ParameterError("--psd-cut", f"one of {', '.join(PSD_CUTS)}", psd_cut)
+    return PSD_CUTS[psd_cut]
+
+
+def spectral_fits(k: np.ndarray, S: np.ndarray, ks_tilde: float, sigma2: float, mean: float,
+                  psd_cut: str = DEFAULT_CUT) -> dict[str, float]:
+    """The laws of one PSD estimate ``S(k)`` (one-sided, ``k`` in cycles per lambda0) of
+    traces of variance ``sigma2`` and mean ``mean`` (Rq* units): ``alpha_star``,
+    ``kl_star_variance``, ``kl_star_paper`` (cycles per lambda0), and ``lambda0_star``
+    (lambda0), ``delta_star`` from the moments up to ``psd_cut`` (:data:`PSD_CUTS`)."""
+    factor = check_cut(psd_cut)
+    out = {"alpha_star": fit_tail_exponent(k, S, ks_tilde)}
+    for variant in ("variance", "paper"):
+        out[f"kl_star_{variant}"] = fit_kl_star(k, S, sigma2, mean, variant)[0]
+    kept = slice(None) if factor is None else k <= factor * ks_tilde
+    moms = spectral_moments(k[kept], S[kept])
+    out.update({key: moms[key] for key in ("lambda0_star", "delta_star")})
+    return out
+
+
+def spectral_sensitivity(d0: np.ndarray, dU: float, ks_tilde: float) -> dict:
+    """The laws of the draw-averaged PSD of ``d0`` (draws, positions; Rq* units, step
+    ``dU`` in lambda0) for every cut and segment length: ``rows`` (one per choice, with
+    ``nperseg`` and ``psd_cut``), and per law its ``min``, ``max`` and ``relative_range``
+    (``(max - min)/|default|``, the default being a quarter-trace segment to the Nyquist)."""
+    sigma2, mean = float(np.mean(d0.var(axis=1))), float(np.mean(d0))
+    n = d0.shape[1]
+    lengths = sorted({max(8, n // d) for d in SEGMENT_DIVISORS} & set(range(8, n + 1)))
+    rows = []
+    for nperseg in lengths:
+        est = psd(d0, dU, nperseg)
+        rows += [{"nperseg": nperseg, "psd_cut": cut,
+                  **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut)}
+                 for cut in PSD_CUTS]
+    default = next(r for r in rows if r["nperseg"] == max(8, n // 4)
+                   and r["psd_cut"] == DEFAULT_CUT)
+    ranges = {}
+    for law in LAWS:
+        values = [r[law] for r in rows]
+        ranges[law] = {"default": default[law], "min": min(values), "max": max(values),
+                       "relative_range": (max(values) - min(values)) / abs(default[law])}
+    return {"rows": rows, "range": ranges}

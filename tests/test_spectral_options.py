@@ -1,0 +1,70 @@
+"""The spectral laws under the estimator's choices: the defaults reproduce the paper's
+estimate, the cut moves lambda0* and delta* the way band-limiting must, and every choice is
+tabulated."""
+
+import numpy as np
+import pytest
+
+from clrough.analysis import PSD_CUTS, analyze, psd, spectral_moments
+from clrough.cli import main
+from clrough.model import Model
+from clrough.simulate import simulate
+
+
+@pytest.fixture(scope="module")
+def run(device):
+    return simulate(Model.from_dimensionless(4.0, 0.46, 20), draws=2, seed=3, device=device)
+
+
+def test_the_defaults_are_the_whole_estimate(run):
+    """Default: moments over the whole Welch estimate of a quarter-trace segment."""
+    case = run.case
+    result = analyze(case.d0, case.dU, case.ks_tilde)
+    est = psd(case.d0, case.dU)
+    whole = spectral_moments(est.k, est.S)
+    for law in ("lambda0_star", "delta_star"):
+        assert result["spectral"][law]["value"] == pytest.approx(whole[law], rel=1e-12)
+    assert result["spectral_options"] == {"nperseg": est.nperseg, "psd_cut": "nyquist"}
+
+
+def test_a_lower_cut_lengthens_lambda0_star_and_narrows_the_band(run):
+    """Dropping the high wavenumbers removes more of m2 than of m0 (k**2 weights them):
+    lambda0* = sqrt(m0/m2)/2 grows and delta* shrinks as the cut goes nyquist -> 2ks -> ks;
+    the tail and plateau fits do not move."""
+    case = run.case
+    results = [analyze(case.d0, case.dU, case.ks_tilde, psd_cut=cut)["spectral"]
+               for cut in ("nyquist", "2ks", "ks")]
+    lam = [r["lambda0_star"]["value"] for r in results]
+    delta = [r["delta_star"]["value"] for r in results]
+    assert lam[0] < lam[1] < lam[2] and delta[0] > delta[1] > delta[2]
+    for law in ("alpha_star", "kl_star_variance", "kl_star_paper"):
+        assert len({r[law]["value"] for r in results}) == 1
+
+
+def test_the_sensitivity_table_covers_every_choice(run):
+    case = run.case
+    table = analyze(case.d0, case.dU, case.ks_tilde)["spectral_sensitivity"]
+    lengths = {row["nperseg"] for row in table["rows"]}
+    assert len(lengths) == 3 and {row["psd_cut"] for row in table["rows"]} == set(PSD_CUTS)
+    assert len(table["rows"]) == 9
+    for law, r in table["range"].items():
+        values = [row[law] for row in table["rows"]]
+        assert r["min"] == min(values) and r["max"] == max(values)
+        assert r["relative_range"] == pytest.approx((r["max"] - r["min"]) / abs(r["default"]))
+        assert r["min"] <= r["default"] <= r["max"]
+
+
+def test_a_bad_cut_is_refused_before_reading(tmp_path, capsys):
+    assert main(["analyze", str(tmp_path / "nothing"), "--psd-cut", "half"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "invalid --psd-cut" in err
+
+
+def test_analyze_records_the_choice(run, tmp_path, capsys):
+    out = tmp_path / "run"
+    run.write(out)
+    assert main(["analyze", str(out), "--psd-cut", "2ks", "--nperseg", "64"]) == 0
+    import json
+    result = json.loads((out / "analysis.json").read_text())
+    assert result["spectral_options"] == {"nperseg": 64, "psd_cut": "2ks"}
+    assert np.isfinite(result["spectral"]["lambda0_star"]["value"])
