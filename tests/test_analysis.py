@@ -147,7 +147,8 @@ def test_analyze_is_json_serialisable():
     out = analyze(d0.astype(np.float32), 1 / 12, ks_tilde=1.0, b=0.46, L_tilde=44,
                   delta_z=0.41)
     json.dumps(out)
-    assert set(out) == {"moments", "pdf", "psd", "spectral", "laws"}
+    assert set(out) == {"moments", "confidence", "pdf", "psd", "spectral", "spectral_options",
+                        "spectral_sensitivity", "laws"}
     assert set(out["spectral"]) == {"alpha_star", "kl_star_variance", "kl_star_paper",
                                     "lambda0_star", "delta_star"}
     assert out["psd"]["m0"] == pytest.approx(out["psd"]["mean_square"], rel=1e-12)

@@ -130,7 +130,7 @@ def fig9_kl_star(cases: Sequence[Case],
     _equality(ax, f1 + [paper * p[n] for p in points
                         for n in ("kl_star_variance", "kl_star_paper")])
     ax.set(xlabel=r"$f_1(b, \tilde L)$",
-           ylabel=r"simulated $\tilde k_l^*/2\pi$ (per $2\pi/\lambda_0$)")
+           ylabel=r"simulated $\tilde k_l^*/2\pi$")  # the caption says why (no unit)
     handles = [Line2D([], [], **EQUALITY_STYLE, label="equality"),
                Line2D([], [], ls="", marker="o", ms=5, mfc=to_rgba("0.4", FACE_ALPHA),
                       mec="black", mew=0.5, label="zeroth moment = variance"),
