@@ -46,6 +46,7 @@ def test_the_sensitivity_table_covers_every_choice(run):
     table = analyze(case.d0, case.dU, case.ks_tilde)["spectral_sensitivity"]
     lengths = {row["nperseg"] for row in table["rows"]}
     assert len(lengths) == 3 and {row["psd_cut"] for row in table["rows"]} == set(PSD_CUTS)
+    assert table["left_out"] == []
     assert len(table["rows"]) == 9
     for law, r in table["range"].items():
         values = [row[law] for row in table["rows"]]
@@ -68,3 +69,15 @@ def test_analyze_records_the_choice(run, tmp_path, capsys):
     result = json.loads((out / "analysis.json").read_text())
     assert result["spectral_options"] == {"nperseg": 64, "psd_cut": "2ks"}
     assert np.isfinite(result["spectral"]["lambda0_star"]["value"])
+
+
+def test_a_short_trace_leaves_out_the_segments_too_short_to_fit(device):
+    """L_tilde = 3, 2 draws: an eighth of the trace holds too few frequencies above ks for
+    the tail fit; that segment length is left out (and said), the others tabulated."""
+    case = simulate(Model.from_dimensionless(4.0, 0.46, 3), draws=2, seed=1,
+                    device=device).case
+    table = analyze(case.d0, case.dU, case.ks_tilde)["spectral_sensitivity"]
+    assert table["left_out"] and all("k_min" in row["why"] for row in table["left_out"])
+    short = {row["nperseg"] for row in table["left_out"]}
+    assert short and not short & {row["nperseg"] for row in table["rows"]}
+    assert len(table["rows"]) == 3 * len({row["nperseg"] for row in table["rows"]})

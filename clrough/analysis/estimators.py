@@ -53,16 +53,21 @@ def spectral_sensitivity(d0: np.ndarray, dU: float, ks_tilde: float) -> dict:
     """The laws of the draw-averaged PSD of ``d0`` (draws, positions; Rq* units, step
     ``dU`` in lambda0) for every cut and segment length: ``rows`` (one per choice, with
     ``nperseg`` and ``psd_cut``), and per law its ``min``, ``max`` and ``relative_range``
-    (``(max - min)/|default|``, the default being a quarter-trace segment to the Nyquist)."""
+    (``(max - min)/|default|``, the default being a quarter-trace segment to the Nyquist).
+    A segment too short for the tail fit (fewer than 3 frequencies from ``ks_tilde`` to
+    half the Nyquist: a short trace's eighth) is left out, and listed in ``left_out``."""
     sigma2, mean = float(np.mean(d0.var(axis=1))), float(np.mean(d0))
     n = d0.shape[1]
     lengths = sorted({max(8, n // d) for d in SEGMENT_DIVISORS} & set(range(8, n + 1)))
-    rows = []
+    rows, left_out = [], []
     for nperseg in lengths:
         est = psd(d0, dU, nperseg)
-        rows += [{"nperseg": nperseg, "psd_cut": cut,
-                  **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut)}
-                 for cut in PSD_CUTS]
+        try:
+            rows += [{"nperseg": nperseg, "psd_cut": cut,
+                      **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut)}
+                     for cut in PSD_CUTS]
+        except ParameterError as exc:  # too few frequencies for a fit: not estimable
+            left_out.append({"nperseg": nperseg, "why": str(exc)})
     default = next(r for r in rows if r["nperseg"] == max(8, n // 4)
                    and r["psd_cut"] == DEFAULT_CUT)
     ranges = {}
@@ -70,4 +75,4 @@ def spectral_sensitivity(d0: np.ndarray, dU: float, ks_tilde: float) -> dict:
         values = [r[law] for r in rows]
         ranges[law] = {"default": default[law], "min": min(values), "max": max(values),
                        "relative_range": (max(values) - min(values)) / abs(default[law])}
-    return {"rows": rows, "range": ranges}
+    return {"rows": rows, "range": ranges, "left_out": left_out}
