@@ -73,7 +73,7 @@ def analyze_case(case: Case, **spectral: object) -> dict:
     """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
     relative difference ``(theory - simulation)/|simulation|`` from the measured moments,
     and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`).
-    ``spectral``: the PSD estimator's choices, ``nperseg`` and ``psd_cut``."""
+    ``spectral``: the PSD estimator's choices, ``nperseg``, ``window`` and ``psd_cut``."""
     result = analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.params.get("b"),
                      L_tilde=case.theory_L_tilde, delta_z=case.delta_z, **spectral)
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}

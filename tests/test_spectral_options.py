@@ -24,7 +24,8 @@ def test_the_defaults_are_the_whole_estimate(run):
     whole = spectral_moments(est.k, est.S)
     for law in ("lambda0_star", "delta_star"):
         assert result["spectral"][law]["value"] == pytest.approx(whole[law], rel=1e-12)
-    assert result["spectral_options"] == {"nperseg": est.nperseg, "psd_cut": "nyquist"}
+    assert result["spectral_options"] == {"nperseg": est.nperseg, "window": "hann",
+                                          "psd_cut": "nyquist"}
 
 
 def test_a_lower_cut_lengthens_lambda0_star_and_narrows_the_band(run):
@@ -46,8 +47,9 @@ def test_the_sensitivity_table_covers_every_choice(run):
     table = analyze(case.d0, case.dU, case.ks_tilde)["spectral_sensitivity"]
     lengths = {row["nperseg"] for row in table["rows"]}
     assert len(lengths) == 3 and {row["psd_cut"] for row in table["rows"]} == set(PSD_CUTS)
+    assert {row["window"] for row in table["rows"]} == {"hann", "boxcar"}
     assert table["left_out"] == []
-    assert len(table["rows"]) == 9
+    assert len(table["rows"]) == 18
     for law, r in table["range"].items():
         values = [row[law] for row in table["rows"]]
         assert r["min"] == min(values) and r["max"] == max(values)
@@ -64,10 +66,13 @@ def test_a_bad_cut_is_refused_before_reading(tmp_path, capsys):
 def test_analyze_records_the_choice(run, tmp_path, capsys):
     out = tmp_path / "run"
     run.write(out)
-    assert main(["analyze", str(out), "--psd-cut", "2ks", "--nperseg", "64"]) == 0
+    assert main(["analyze", str(out), "--psd-cut", "2ks", "--nperseg", "64",
+                 "--psd-window", "blackman"]) == 0
     import json
     result = json.loads((out / "analysis.json").read_text())
-    assert result["spectral_options"] == {"nperseg": 64, "psd_cut": "2ks"}
+    assert result["spectral_options"] == {"nperseg": 64, "window": "blackman", "psd_cut": "2ks"}
+    assert main(["analyze", str(out), "--psd-window", "square"]) == 2
+    assert "invalid --psd-window" in capsys.readouterr().err
     assert np.isfinite(result["spectral"]["lambda0_star"]["value"])
 
 
@@ -80,4 +85,4 @@ def test_a_short_trace_leaves_out_the_segments_too_short_to_fit(device):
     assert table["left_out"] and all("k_min" in row["why"] for row in table["left_out"])
     short = {row["nperseg"] for row in table["left_out"]}
     assert short and not short & {row["nperseg"] for row in table["rows"]}
-    assert len(table["rows"]) == 3 * len({row["nperseg"] for row in table["rows"]})
+    assert len(table["rows"]) == 6 * len({row["nperseg"] for row in table["rows"]})

@@ -68,7 +68,7 @@ def _pdf_record(values: np.ndarray, bins: int | ArrayLike) -> dict[str, list]:
 def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
             L_tilde: float | None = None, delta_z: float | None = None,
             bins: int | ArrayLike = 60, nperseg: int | None = None,
-            psd_cut: str = DEFAULT_CUT) -> dict:
+            psd_cut: str = DEFAULT_CUT, window: str = "hann") -> dict:
     """All statistics of a set of ``d0_tilde`` traces, as a JSON-serialisable dict.
 
     Parameters
@@ -87,6 +87,8 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
         Welch segment length (see ``psd``).
     psd_cut : str
         Where the moment integrals of lambda0* and delta* stop (:data:`PSD_CUTS`).
+    window : str
+        Welch's segment window (``psd``).
 
     Returns
     -------
@@ -95,13 +97,14 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
         one draw), ``pdf``, ``psd`` (k, S, dk, mean_square, nperseg, m0..m2), ``spectral``
         (``alpha_star``, ``kl_star_variance``, ``kl_star_paper``, ``lambda0_star``,
         ``delta_star``: each ``{"value"`` from the draw-averaged PSD, ``"spread"`` std over
-        per-draw fits``}``), ``spectral_options`` (the ``nperseg`` and ``psd_cut`` used),
+        per-draw fits``}``), ``spectral_options`` (the ``nperseg``, ``window`` and ``psd_cut``
+        used),
         ``spectral_sensitivity`` (:func:`spectral_sensitivity`) and ``laws`` (whichever the
         given parameters allow).
     """
     d0 = check_d0(d0)
     mom = moments(d0)
-    est = psd(d0, dU, nperseg)
+    est = psd(d0, dU, nperseg, window)
     sigma2 = float(np.mean(d0.var(axis=1)))
     mean = mom["mean"]["value"]
     value = spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, psd_cut)
@@ -118,7 +121,7 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
                 "mean_square": est.mean_square, "nperseg": est.nperseg,
                 "sidedness": "one-sided", **{m: moms[m] for m in ("m0", "m1", "m2")}},
         "spectral": spectral,
-        "spectral_options": {"nperseg": est.nperseg, "psd_cut": psd_cut},
+        "spectral_options": {"nperseg": est.nperseg, "window": window, "psd_cut": psd_cut},
         "spectral_sensitivity": spectral_sensitivity(d0, dU, ks_tilde),
         "laws": empirical_laws(b, L_tilde, delta_z),
     }

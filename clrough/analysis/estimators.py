@@ -3,9 +3,10 @@ how much they move with them.
 
 The paper leaves two choices open: where the moment integrals of lambda0* and delta* stop
 (:data:`PSD_CUTS`: the Nyquist wavenumber by default, or a multiple of ``ks_tilde``), and the
-PSD estimator's segment length (Welch's ``nperseg``, default a quarter of the trace).
-:func:`spectral_fits` gives the laws for one choice; :func:`spectral_sensitivity` tabulates
-them over the cuts and three segment lengths, with each law's range.
+PSD estimator (Welch's segment length ``nperseg``, default a quarter of the trace, and its
+window, default Hann). :func:`spectral_fits` gives the laws for one choice;
+:func:`spectral_sensitivity` tabulates them over the cuts, three segment lengths and
+:data:`SENSITIVITY_WINDOWS`, with each law's range.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ PSD_CUTS = {"nyquist": None, "2ks": 2.0, "ks": 1.0}
 DEFAULT_CUT = "nyquist"
 SEGMENT_DIVISORS = (2, 4, 8)
 """Welch segment lengths tabulated: the trace's positions over these (4: the default)."""
+SENSITIVITY_WINDOWS = ("hann", "boxcar")
+"""Windows tabulated: the default, and none (the leakage the window is there to avoid)."""
 LAWS = ("alpha_star", "kl_star_variance", "kl_star_paper", "lambda0_star", "delta_star")
 
 
@@ -51,9 +54,10 @@ def spectral_fits(k: np.ndarray, S: np.ndarray, ks_tilde: float, sigma2: float, 
 
 def spectral_sensitivity(d0: np.ndarray, dU: float, ks_tilde: float) -> dict:
     """The laws of the draw-averaged PSD of ``d0`` (draws, positions; Rq* units, step
-    ``dU`` in lambda0) for every cut and segment length: ``rows`` (one per choice, with
-    ``nperseg`` and ``psd_cut``), and per law its ``min``, ``max`` and ``relative_range``
-    (``(max - min)/|default|``, the default being a quarter-trace segment to the Nyquist).
+    ``dU`` in lambda0) for every cut, segment length and window: ``rows`` (one per choice,
+    with ``nperseg``, ``window`` and ``psd_cut``), and per law its ``min``, ``max`` and
+    ``relative_range`` (``(max - min)/|default|``, the default being a quarter-trace Hann
+    segment to the Nyquist).
     A segment too short for the tail fit (fewer than 3 frequencies from ``ks_tilde`` to
     half the Nyquist: a short trace's eighth) is left out, and listed in ``left_out``."""
     sigma2, mean = float(np.mean(d0.var(axis=1))), float(np.mean(d0))
@@ -61,15 +65,16 @@ def spectral_sensitivity(d0: np.ndarray, dU: float, ks_tilde: float) -> dict:
     lengths = sorted({max(8, n // d) for d in SEGMENT_DIVISORS} & set(range(8, n + 1)))
     rows, left_out = [], []
     for nperseg in lengths:
-        est = psd(d0, dU, nperseg)
-        try:
-            rows += [{"nperseg": nperseg, "psd_cut": cut,
-                      **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut)}
-                     for cut in PSD_CUTS]
-        except ParameterError as exc:  # too few frequencies for a fit: not estimable
-            left_out.append({"nperseg": nperseg, "why": str(exc)})
+        for window in SENSITIVITY_WINDOWS:
+            est = psd(d0, dU, nperseg, window)
+            try:
+                rows += [{"nperseg": nperseg, "window": window, "psd_cut": cut,
+                          **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut)}
+                         for cut in PSD_CUTS]
+            except ParameterError as exc:  # too few frequencies for a fit: not estimable
+                left_out.append({"nperseg": nperseg, "window": window, "why": str(exc)})
     default = next(r for r in rows if r["nperseg"] == max(8, n // 4)
-                   and r["psd_cut"] == DEFAULT_CUT)
+                   and r["window"] == "hann" and r["psd_cut"] == DEFAULT_CUT)
     ranges = {}
     for law in LAWS:
         values = [r[law] for r in rows]

@@ -42,7 +42,13 @@ class PSDEstimate:
     nperseg: int
 
 
-def psd(d0: ArrayLike, dU: float, nperseg: int | None = None) -> PSDEstimate:
+WINDOWS = ("hann", "boxcar", "blackman")
+"""Welch's segment windows ``psd`` takes (scipy.signal names; ``hann``, periodic, the
+default)."""
+
+
+def psd(d0: ArrayLike, dU: float, nperseg: int | None = None,
+        window: str = "hann") -> PSDEstimate:
     """Welch estimate of the one-sided PSD of ``d0_tilde(u_tilde)``, averaged over draws.
 
     Parameters
@@ -53,6 +59,8 @@ def psd(d0: ArrayLike, dU: float, nperseg: int | None = None) -> PSDEstimate:
         Step of ``u_tilde`` (units of lambda0).
     nperseg : int, optional
         Segment length (samples); default ``positions // 4`` (7 half-overlapping segments).
+    window : str
+        The segments' window, one of :data:`WINDOWS`.
 
     Returns
     -------
@@ -65,15 +73,18 @@ def psd(d0: ArrayLike, dU: float, nperseg: int | None = None) -> PSDEstimate:
     nperseg = max(8, n // 4) if nperseg is None else int(nperseg)
     if not 8 <= nperseg <= n:
         raise ParameterError("nperseg", f"in [8, {n}]", nperseg)
-    k, S = signal.welch(d0, fs=1.0 / dU, window="hann", nperseg=nperseg,
+    if window not in WINDOWS:
+        raise ParameterError("--psd-window", f"one of {', '.join(WINDOWS)}", window)
+    k, S = signal.welch(d0, fs=1.0 / dU, window=window, nperseg=nperseg,
                         noverlap=nperseg // 2, detrend="constant", scaling="density", axis=-1)
     return PSDEstimate(k=k, S=S.mean(axis=0), S_per_draw=S, dk=float(k[1] - k[0]),
-                       mean_square=_windowed_mean_square(d0, nperseg), nperseg=nperseg)
+                       mean_square=_windowed_mean_square(d0, nperseg, window),
+                       nperseg=nperseg)
 
 
-def _windowed_mean_square(d0: np.ndarray, nperseg: int) -> float:
+def _windowed_mean_square(d0: np.ndarray, nperseg: int, window: str) -> float:
     """Average over draws and Welch segments of ``sum(w**2 (x - xbar)**2) / sum(w**2)``."""
-    w = signal.get_window("hann", nperseg)
+    w = signal.get_window(window, nperseg)
     step = nperseg - nperseg // 2
     starts = range(0, d0.shape[1] - nperseg + 1, step)
     seg = np.stack([d0[:, s:s + nperseg] for s in starts], axis=1)

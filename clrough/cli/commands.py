@@ -165,7 +165,8 @@ def _analyze(args):
     from ..analysis.estimators import check_cut
     from ..results import analyze_run, comparison_table
     check_cut(args.psd_cut)  # before any reading
-    result = analyze_run(args.dir, args.case, psd_cut=args.psd_cut, nperseg=args.nperseg)
+    result = analyze_run(args.dir, args.case, psd_cut=args.psd_cut, nperseg=args.nperseg,
+                         window=args.psd_window)
     spectral = result["spectral"]
     print(comparison_table(result))
     print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"

@@ -223,6 +223,8 @@ def _add_readers(command: Command) -> None:
                    "spectral_sensitivity tabulates every choice)")
     a.add_argument("--nperseg", type=int, help="Welch segment length of the d0 PSD, "
                    "positions (default: a quarter of the trace)")
+    a.add_argument("--psd-window", default="hann", metavar="{hann,boxcar,blackman}",
+                   help="Welch's segment window of the d0 PSD")
     a.set_defaults(run=_analyze)
 
     x = command("export", "a run folder, or one case of a store, as netCDF (xarray: dims "
