@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import rewrite_draw
 
 from clrough import store as store_module
 from clrough.store import claims as claims_module  # its socket: the private names moved
@@ -228,18 +229,6 @@ def _draw_file(root, index=0):
     return sorted((root / "draws").glob("*.npz"))[index]
 
 
-def _rewrite(path, change):
-    """Rewrite the draw at ``path`` with ``change(meta, arrays)`` applied, its checksum as it
-    was (``change`` may recompute it)."""
-    import numpy as np
-    with np.load(path) as f:
-        arrays = {name: f[name] for name in f.files}
-    meta = json.loads(str(arrays.pop("meta")))
-    change(meta, arrays)
-    with open(path, "wb") as f:
-        np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
-
-
 @pytest.mark.parametrize("kind", ["fifo", "dev-zero"])
 def test_a_draw_or_claim_that_is_no_regular_file_never_hangs(copied, capsys, kind):
     victim = _draw_file(copied)
@@ -301,7 +290,7 @@ def _valid_checksum(meta, arrays):
 ], ids=["N", "delta_z", "schema 1", "d0 float64", "d0 short", "d0 NaN", "contacts shape"])
 def test_a_draw_is_used_only_if_all_of_it_checks(copied, tiny_store, capsys, change):
     victim = _draw_file(copied, 1)
-    _rewrite(victim, change)
+    rewrite_draw(victim, change)
     found, rejected = store_module.cases(copied)
     assert len(rejected) == 1 and victim.name in rejected[0]
     assert [c.draws for c in found] == [1]

@@ -16,6 +16,7 @@ from tempfile import TemporaryDirectory
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from conftest import rewrite_draw
 from hypothesis import strategies as st
 
 from clrough import campaign as campaign_module
@@ -605,12 +606,7 @@ def _apply(root, target, how):
     if how[0] != "key":
         path.write_bytes(_corrupt_bytes(path.read_bytes(), how))
         return
-    with np.load(path) as f:
-        arrays = {name: f[name] for name in f.files}
-    meta = json.loads(str(arrays.pop("meta")))
-    _corrupt_record(meta, how)
-    with open(path, "wb") as f:
-        np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+    rewrite_draw(path, lambda meta, arrays: _corrupt_record(meta, how))
 
 
 def _rows(path):
