@@ -19,11 +19,13 @@ A run folder, written whole by :meth:`Run.write` and read by :meth:`clrough.case
 from __future__ import annotations
 
 import json
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyopencl.array as cl_array
 from tqdm import tqdm
 
 from .case import TILT_FILES, Case, tilt_outputs
@@ -36,7 +38,10 @@ from .scan import ScanResult, Work, make_scanner
 from .scan_names import CENTRE
 from .summary import Summary
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
+from .surface.form import FormApplier, SliderForm
 from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -125,13 +130,31 @@ class Simulation:
     target : clrough.target.Target, optional
         Draw until the standard error of the mean of d0_tilde reaches it, or its cap (the
         memory plan is made for the cap).
+    slider_form : clrough.surface.form.SliderForm, optional
+        The slider's form (default: flat, the paper's; ``docs/curved.md``), added to each
+        slab's slider rows on the device before the scan. Not with ``slider_dof = "tilt"``.
+    footprint : {"warn", "refuse"}
+        With a curved form, what a run does when its slider's edge could have held the
+        contact (:func:`footprint_record`): a warning, or a ParameterError naming L_tilde.
     """
 
     def __init__(self, model: SurfaceModel, draws: int = 1, device: Device | str | None = None,
                  fft: str | None = None, scan: str = "pruned", max_memory: float | None = None,
                  keep_surfaces: bool = False, slider_dof: str = "fixed",
-                 load_point: tuple[float, float] = CENTRE, target: Target | None = None):
+                 load_point: tuple[float, float] = CENTRE, target: Target | None = None,
+                 slider_form: SliderForm | None = None, footprint: str = "warn"):
         self.target = target
+        self.form = SliderForm() if slider_form is None else slider_form
+        if not isinstance(self.form, SliderForm):
+            raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", slider_form)
+        if not self.form.flat and slider_dof == "tilt":
+            raise ParameterError("--slider-dof", "fixed with a curved --slider-form (a curved "
+                                 "slider free to tilt is another problem, not implemented)",
+                                 slider_dof)
+        if footprint not in FOOTPRINT_POLICIES:
+            raise ParameterError("--footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
+                                 footprint)
+        self.footprint_policy = footprint
         draws = draws if target is None else target.max_draws
         if not (isinstance(draws, (int, np.integer)) and not isinstance(draws, bool)
                 and draws >= 1):
@@ -144,8 +167,13 @@ class Simulation:
         self.generator = make_source(self.device, model, fft)
         self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
         self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)
+        self.smooth = bool(getattr(model, "smooth_slider", False))
+        grid = model.grid
+        self.applier = None if self.form.flat else FormApplier(
+            self.device, self.form, grid.Ls, model.rq_star, grid.dx / model.lambda0)
+        parts = [self.slab_buffers, self.scanner, self.outputs]
         self.plan = make_plan(
-            model.grid, self.generator, [self.slab_buffers, self.scanner, self.outputs],
+            model.grid, self.generator, parts + ([self.applier] if self.applier else []),
             self.device, max_memory, whole=self.tilt,
             size=(model.size_name, getattr(model, model.size_name, None)))
 
@@ -164,6 +192,9 @@ class Simulation:
             params["target"] = self.target.as_dict()
         if self.tilt:
             params.update(slider_dof="tilt", load_point=list(self.scanner.load_point))
+        params.update(self.form.params())
+        if self.applier is not None and self.applier.table is not None:
+            params["slider_form_sha256"] = self.applier.digest
         return params
 
     def run(self, seed: int = 0, progress: bool = False, batch: int = MIN_DRAWS) -> Run:
@@ -179,13 +210,13 @@ class Simulation:
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
         tilt = _tilt_arrays(self.draws, grid.positions) if self.tilt else None
-        surfaces, timings, works = [], {"generate_s": 0.0, "scan_s": 0.0}, []
+        surfaces, timings, works, ranges = [], {"generate_s": 0.0, "scan_s": 0.0}, [], []
         start, done, decision = time.perf_counter(), 0, None
         bar = tqdm(total=self.draws, desc="draws", unit="draw",
                    disable=None if progress else True)
         while done < self.draws and decision is None:
             for draw in range(done, min(done + batch, self.draws)):
-                result, kept = self.draw(seed, draw, timings)
+                result, kept = self.draw(seed, draw, timings, ranges)
                 d0[draw], contacts[draw] = result.d0, result.contacts
                 works.append(result.work)
                 for name, values in tilt_outputs(result).items() if tilt else ():
@@ -198,7 +229,10 @@ class Simulation:
         n = decision.draws if decision else done  # draws past a target's stop are dropped
         tilt = None if tilt is None else {k: v[:n] for k, v in tilt.items()}
         timings["total_s"] = time.perf_counter() - start
-        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings)
+        footprint = None if self.applier is None else self.check_footprint(
+            footprint_record(self.form, self.model, d0[:n], ranges[:n]))
+        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings,
+                           footprint)
         return Run(d0=d0[:n], summary=summary, surfaces=surfaces[:n], contacts=contacts[:n],
                    tilt=tilt)
 
@@ -211,14 +245,30 @@ class Simulation:
         bar.set_postfix_str(f"se {standard_error(means):.3g}")
         return self.target.decide(means)
 
-    def draw(self, seed: int, draw: int, timings: dict) -> tuple[ScanResult, tuple | None]:
+    def check_footprint(self, record: dict) -> dict:
+        """``record`` (:func:`footprint_record`) if its footprint is ok; else a warning, or
+        with ``footprint = "refuse"`` a ParameterError naming L_tilde (nothing is written)."""
+        if not record["ok"]:
+            text = (f"a larger slider ({self.model.size_name}) than "
+                    f"{getattr(self.model, self.model.size_name, None)!s} for this form: its "
+                    f"edge sag {record['edge_sag']:.4g} Rq* does not exceed the height range "
+                    f"{record['height_range']:.4g} Rq* that could win there")
+            if self.footprint_policy == "refuse":
+                raise ParameterError(self.model.size_name, text)
+            log.warning("%s: %s", self.model.size_name, text)
+        return record
+
+    def draw(self, seed: int, draw: int, timings: dict,
+             ranges: list | None = None) -> tuple[ScanResult, tuple | None]:
         """One draw, generated and scanned slab by slab: its scan result in units of Rq*
         (d0_tilde float32, contacts int32 (positions, 2), work; tilted: also d_tilt and the
-        slopes in Rq*/lambda0) and, if kept, its (slider, track) heights; adds its times to
-        ``timings``."""
+        slopes in Rq*/lambda0) and, if kept, its (slider, track) heights (the slider's with
+        its form); adds its times to ``timings``; with a curved form, appends to ``ranges``
+        the draw's (highest track, lowest slider roughness) height in height units."""
         grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
-        slider = gen.stream(grid.slider_shape, seed, draw, SLIDER, reuse=True)
+        slider = None if self.smooth else gen.stream(grid.slider_shape, seed, draw, SLIDER,
+                                                      reuse=True)
         track = gen.stream(grid.track_shape, seed, draw, TRACK, reuse=True)
         timings["generate_s"] += time.perf_counter() - t0
         slabs = self.scanner.slabs(grid.positions)
@@ -227,11 +277,17 @@ class Simulation:
         kept = tuple(np.empty(shape, np.float32) for shape in (grid.slider_shape,
                                                                 grid.track_shape)
                      ) if self.keep_surfaces else None
+        extremes = [-np.inf, np.inf]
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
             slider_rows, track_rows = (
+                self._zeros(y1 - y0, slab) if stream is None else
                 stream.rows(y0, y1, out=None if slab is None else slab[:y1 - y0])
                 for stream, slab in zip((slider, track), buffers))
+            if self.applier is not None:
+                extremes = [max(extremes[0], cl_array.max(track_rows).get()),
+                            min(extremes[1], cl_array.min(slider_rows).get())]
+                self.applier(slider_rows, y0)
             queue.finish()
             t1 = time.perf_counter()
             slabs.add(track_rows, slider_rows, y0)
@@ -240,9 +296,19 @@ class Simulation:
             if kept is not None:
                 for rows, host in zip((slider_rows, track_rows), kept):
                     rows.get(ary=host[y0:y1])
-        rq_star = np.sqrt(2.0) * self.model.Rq
+        if self.applier is not None and ranges is not None:
+            ranges.append(extremes)
+        rq_star = self.model.rq_star
         # slopes per grid step in units of Rq*/lambda0
         return slabs.result.in_units(rq_star, rq_star * grid.dx / self.model.lambda0), kept
+
+    def _zeros(self, rows: int, slab: cl_array.Array | None) -> cl_array.Array:
+        """A smooth slider's ``rows`` rows: zeros, in ``slab`` if given."""
+        if slab is None:
+            return cl_array.zeros(self.device.queue, (rows, self.model.grid.Ls), np.float32)
+        part = slab[:rows]
+        part.fill(0)
+        return part
 
 
 def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
@@ -250,14 +316,39 @@ def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
              progress: bool = False, keep_surfaces: bool = False,
              max_memory: float | None = None, slider_dof: str = "fixed",
              load_point: tuple[float, float] = CENTRE, target: Target | None = None,
-             batch: int = MIN_DRAWS) -> Run:
+             batch: int = MIN_DRAWS, slider_form: SliderForm | None = None,
+             footprint: str = "warn") -> Run:
     """Simulate ``draws`` independent (slider, track) pairs of ``model`` (with ``target``:
     until it is reached, ``batch`` draws at a time): a :class:`Run`.
 
     Draw k uses the surfaces (seed, k). See :class:`Simulation` for the other parameters.
     """
     return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces, slider_dof,
-                      load_point, target).run(seed, progress, batch)
+                      load_point, target, slider_form, footprint).run(seed, progress, batch)
+
+
+FOOTPRINT_POLICIES = ("warn", "refuse")
+
+
+def footprint_record(form: SliderForm, model: SurfaceModel, d0: np.ndarray,
+                     ranges: list) -> dict:
+    """Whether a curved slider's square was large enough, from the draws' d0 (Rq*) and each
+    draw's (highest track height, lowest slider roughness) ``ranges`` (height units).
+
+    A slider point whose sag is at least ``edge_sag`` (:meth:`SliderForm.edge_sag`: every
+    point beyond the square, along the directions the form curves) reaches at most
+    ``max track - min slider roughness - edge_sag``; where that stays below the lowest d0 of
+    the draw it never held the contact, and a larger square would give the same d0. So
+    ``height_range`` (Rq*) is the span of (track - slider roughness) above the lowest d0,
+    ``max track - min slider - min d0``, the worst draw's; ``margin = edge_sag -
+    height_range`` and ``ok`` when it is > 0 (``docs/curved.md``)."""
+    grid = model.grid
+    edge = form.edge_sag(grid.Ls, grid.dx / model.lambda0)
+    spans = [(top - bottom) / model.rq_star - float(trace.min())
+             for (top, bottom), trace in zip(ranges, d0)]
+    height_range = float(max(spans))
+    return {"edge_sag": edge, "height_range": height_range, "margin": edge - height_range,
+            "ok": bool(edge > height_range)}
 
 
 def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
@@ -266,10 +357,13 @@ def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
 
 
 def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work: Work,
-             timings: dict) -> dict:
+             timings: dict, footprint: dict | None = None) -> dict:
     model = sim.model
+    slider = None if getattr(model, "like_track", True) else {
+        "Rq_star": model.rq_star, "lambda0": model.lambda0, "smooth": sim.smooth}
     return Summary.of(
-        d0, tilt=tilt, rq_star_over_lambda0=np.sqrt(2.0) * model.Rq / model.lambda0,
+        d0, tilt=tilt, rq_star_over_lambda0=model.rq_star / model.lambda0,
+        footprint=footprint, slider=slider,
         params=sim.params(seed, len(d0)), grid=model.grid_record(), N=float(model.N),
         delta_z=model.delta_z, device=sim.device.info, fft_backend=sim.generator.fft_name,
         scan_method=sim.scanner.method, scan_pairs=work.exact_pairs,

@@ -19,7 +19,8 @@ from .analysis import moments, tilt_summary
 
 SCHEMA_VERSION = 1
 MOMENTS = ("mean", "std", "skew")
-OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target")
+OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target",
+            "footprint", "slider")
 """Fields a summary has only where they apply (absent, not null, otherwise)."""
 
 
@@ -53,6 +54,8 @@ class Summary:
     draw_indices: list[int] | None = None
     task_seeds: list[int] | None = None
     target: dict | None = None  # a run with a target standard error: clrough.target.Target.record
+    footprint: dict | None = None  # a curved slider: clrough.simulate.footprint_record
+    slider: dict | None = None  # a slider unlike its track: the composite spectrum's units
     version: str = __version__
     schema_version: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict)  # fields of a newer schema, kept as read

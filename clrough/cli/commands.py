@@ -29,7 +29,10 @@ def _model(args):
     psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
                 "--kL-factor": args.kL_factor,
                 "--points-per-wavelength": args.points_per_wavelength}
+    slider_stats = {"--slider-alpha": args.slider_alpha, "--slider-b": args.slider_b,
+                    "--slider-rq": args.slider_rq}
     if args.model == "white":
+        psd_only.update(slider_stats)
         if args.Ls is None:
             raise ParameterError("--Ls", "given with --model white (slider side in points)")
         given = [name for name, value in psd_only.items() if value is not None]
@@ -48,7 +51,22 @@ def _model(args):
         POINTS_PER_SHORTEST_WAVELENGTH if args.points_per_wavelength is None
         else args.points_per_wavelength, "--points-per-wavelength")
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor,
-                                    points_per_wavelength=points)
+                                    points_per_wavelength=points,
+                                    slider_alpha=args.slider_alpha, slider_b=args.slider_b,
+                                    slider_rq=args.slider_rq)
+
+
+def _slider_form(args):
+    """The :class:`clrough.surface.form.SliderForm` of ``--slider-form``, ``--slider-radius``
+    and ``--slider-form-file``."""
+    from ..surface.form import SliderForm
+    path = getattr(args, "slider_form_file", None)
+    if path is not None:
+        if args.slider_form != "flat" or args.slider_radius is not None:
+            raise ParameterError("--slider-form-file", "given without --slider-form and "
+                                 "--slider-radius (the file is the form)", path)
+        return SliderForm.from_file(path)
+    return SliderForm(args.slider_form, args.slider_radius)
 
 
 def _simulate(args):
@@ -63,11 +81,12 @@ def _simulate(args):
     if args.out is not None:  # a path that cannot take the run: refused before any work
         check_run_folder(args.out, None)
     target = _target(args)
+    form = _slider_form(args)
     sim = Simulation(_model(args), draws=15 if args.draws is None else args.draws,
                      device=args.device, fft=args.fft, scan=args.scan,
                      max_memory=args.max_memory, keep_surfaces=args.save_surfaces,
                      slider_dof=args.slider_dof, load_point=args.load_point or CENTRE,
-                     target=target)
+                     target=target, slider_form=form, footprint=args.footprint)
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "

@@ -97,6 +97,8 @@ Command = Callable[..., argparse.ArgumentParser]
 def _run_options() -> argparse.ArgumentParser:
     """The options ``simulate`` and ``scan`` share: how the run is scanned and written."""
     from ..scan import METHODS, SLIDER_DOFS
+    from ..simulate import FOOTPRINT_POLICIES
+    from ..surface.form import FORMS
     r = argparse.ArgumentParser(add_help=False)
     r.add_argument("--overwrite", action="store_true",
                    help="replace a run folder of other parameters or inputs given as --out")
@@ -112,6 +114,14 @@ def _run_options() -> argparse.ArgumentParser:
     r.add_argument("--load-point", type=_load_point, metavar="X,Y",
                    help="with --slider-dof tilt: the load point, fractions of the slider side "
                         "from its corner (i, j) = (0, 0) (default: its centre, 0.5,0.5)")
+    r.add_argument("--slider-form", default="flat", metavar="{" + ",".join(FORMS) + "}",
+                   help="the slider's form: flat (the paper's), sphere (a paraboloid about its "
+                   "centre), cylinder-x (axis along sliding), cylinder-y (axis across); "
+                   "with --slider-radius")
+    r.add_argument("--footprint", default="warn", choices=FOOTPRINT_POLICIES,
+                   help="with a curved slider whose edge could have held the contact (its "
+                   "square too small, docs/curved.md): warn, or refuse (exit 2, nothing "
+                   "written)")
     r.add_argument("--save-surfaces", action="store_true",
                    help="also write each draw's slider and track heights (slider_XXXX.npy, "
                    "track_XXXX.npy)")
@@ -152,6 +162,17 @@ def _add_simulate(command: Command) -> None:
                    help="memory budget, e.g. 12G (default: 80%% of the memory available)")
     s.add_argument("--dry-run", action="store_true",
                    help="print the plan (grid, slabs, estimated peak memory) and exit")
+    s.add_argument("--slider-form-file", metavar="PATH.npy",
+                   help="the slider's form from a file: its sag (Ls, Ls) [y, x] in units of "
+                   "Rq* (--dry-run prints Ls), instead of --slider-form (default: none)")
+    s.add_argument("--slider-radius", type=float, metavar="R_TILDE",
+                   help="with a curved --slider-form: R_tilde = R Rq*/lambda0**2, the sag is "
+                   "r_tilde**2/(2 R_tilde) in Rq* with r_tilde in lambda0 (docs/curved.md; "
+                   "default: none, required with a curved form)")
+    for stat, text in (("alpha", "PSD slope alpha, > 2"), ("b", "kl/ks, same ks"),
+                       ("rq", "rms over the track's, >= 0; 0: a smooth slider")):
+        s.add_argument(f"--slider-{stat}", type=float,
+                       help=f"the slider's own {text} (default: the track's)")
     s.set_defaults(run=_simulate)
 
 

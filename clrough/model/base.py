@@ -32,6 +32,10 @@ class SurfaceModel(Protocol):
         """rms height, height units."""
 
     @property
+    def rq_star(self) -> float:
+        """The unit of d0, height units (``sqrt(2) Rq`` for two surfaces of one model)."""
+
+    @property
     def lambda0(self) -> float:
         """Central wavelength, length units."""
 

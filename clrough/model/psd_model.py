@@ -20,12 +20,21 @@ from .psd import PSD
 @dataclass(frozen=True)
 class Model:
     """A simulation case: the PSD of both surfaces, the slider side ``L`` (length) and the
-    grid's points per shortest wavelength ``points_per_wavelength`` (``dx_max = 1/(P ks)``)."""
+    grid's points per shortest wavelength ``points_per_wavelength`` (``dx_max = 1/(P ks)``).
+
+    A slider unlike its track (``docs/curved.md``) has its own ``slider_psd`` (same ``kL``
+    and ``ks``: the grid resolves both), or none and ``smooth_slider`` (all heights zero);
+    then the composite spectrum, the sum of the two PSDs, gives ``rq_star``, ``lambda0``,
+    ``delta_z`` and ``N``, as for measured surfaces. Default: the track's PSD, today's case.
+    """
 
     psd: PSD
     L: float
     track_factor: int = TRACK_FACTOR
     points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH
+    slider_psd: PSD | None = None
+    smooth_slider: bool = False
+    slider_stats: tuple[float, float, float] | None = None  # (alpha, b, rq) as given
 
     size_name = "L_tilde"
 
@@ -45,11 +54,17 @@ class Model:
     @classmethod
     def from_dimensionless(cls, alpha: float, b: float, L_tilde: float, kL_factor: float = 1.0,
                            track_factor: int = TRACK_FACTOR,
-                           points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> Model:
-        """Build in the units Rq = 1, lambda0 = 1 from alpha, b = kl/ks and L_tilde = L/lambda0.
+                           points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
+                           slider_alpha: float | None = None, slider_b: float | None = None,
+                           slider_rq: float | None = None) -> Model:
+        """Build in the units Rq = 1, lambda0 = 1 (the track's) from alpha, b = kl/ks and
+        L_tilde = L/lambda0.
 
         ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
         ``points_per_wavelength`` (P, an integer in [4, 64]) sets ``dx_max = 1/(P ks)``.
+        ``slider_alpha``, ``slider_b`` (its ``kl/ks``, the same ``ks``) and ``slider_rq``
+        (its rms over the track's, >= 0; 0: a smooth slider) default to the track's; any of
+        them given and different makes a slider unlike its track (see :class:`Model`).
         """
         alpha, b = check_alpha(alpha), check_b(b)
         points = check_points_per_wavelength(points_per_wavelength)
@@ -82,7 +97,30 @@ class Model:
         unit = PSD(1.0, kL, b * ks, ks, alpha)
         psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
         return cls(psd=psd, L=float(L_tilde), track_factor=track_factor,
-                   points_per_wavelength=points)
+                   points_per_wavelength=points,
+                   **_slider(psd, alpha, b, slider_alpha, slider_b, slider_rq))
+
+    @property
+    def like_track(self) -> bool:
+        """Whether the slider is another draw of the track's PSD (the paper's case)."""
+        return self.slider_stats is None
+
+    def surface_psd(self, surface: int) -> PSD:
+        """The PSD of ``surface`` (0 the slider, 1 the track; see ``clrough.surface``)."""
+        return self.slider_psd if surface == 0 and self.slider_psd is not None else self.psd
+
+    def _moment(self, i: int) -> float:
+        """The composite spectrum's moment ``M_i``: the track's plus the slider's."""
+        return self.psd.moment(i) + (0.0 if self.slider_psd is None
+                                     else self.slider_psd.moment(i))
+
+    @property
+    def rq_star(self) -> float:
+        """The unit of d0, height units: ``sqrt(2) Rq`` for a slider like its track, else
+        the composite spectrum's rms ``sqrt(M0_track + M0_slider)``."""
+        if self.like_track:
+            return float(np.sqrt(2.0) * self.Rq)
+        return float(np.sqrt(self._moment(0)))
 
     @property
     def L_tilde(self) -> float:
@@ -91,8 +129,11 @@ class Model:
 
     @property
     def N(self) -> float:
-        """The paper's number of independent patches, ``(4/pi) L_tilde**2``."""
-        return 4 / np.pi * self.L_tilde**2
+        """The paper's number of independent patches, ``(4/pi) (L/lambda0)**2`` (lambda0 of
+        the composite spectrum for a slider unlike its track; else ``(4/pi) L_tilde**2``)."""
+        if self.like_track:
+            return 4 / np.pi * self.L_tilde**2
+        return 4 / np.pi * (self.L / self.lambda0)**2
 
     @property
     def Rq(self) -> float:
@@ -101,13 +142,20 @@ class Model:
 
     @property
     def lambda0(self) -> float:
-        """Central wavelength of the PSD, length units."""
-        return self.psd.lambda0
+        """Central wavelength of the PSD (of the composite spectrum for a slider unlike its
+        track: ``sqrt(M0/M2)/2``), length units."""
+        if self.like_track:
+            return self.psd.lambda0
+        return float(np.sqrt(self._moment(0) / self._moment(2)) / 2)
 
     @property
     def delta_z(self) -> float:
-        """Spectral bandwidth of the PSD, in [0, 1]."""
-        return float(self.psd.delta_z)
+        """Spectral bandwidth of the PSD (of the composite spectrum for a slider unlike its
+        track), in [0, 1]."""
+        if self.like_track:
+            return float(self.psd.delta_z)
+        m0, m1, m2 = (self._moment(i) for i in range(3))
+        return float(np.sqrt(max(0.0, 1 - m1**2 / (m0 * m2))))
 
     @property
     def L_over_dx_max(self) -> float:
@@ -143,7 +191,9 @@ class Model:
                 "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": self.L, "Rq": psd.Rq,
                 "lambda0": psd.lambda0,
                 **({} if points == POINTS_PER_SHORTEST_WAVELENGTH
-                   else {"points_per_wavelength": points})}
+                   else {"points_per_wavelength": points}),
+                **({} if self.like_track else dict(zip(
+                    ("slider_alpha", "slider_b", "slider_rq"), self.slider_stats)))}
 
     def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""
@@ -157,6 +207,28 @@ class Model:
     def band(self, shape: tuple[int, int]) -> LatticeBand:
         """The :class:`LatticeBand` of this model's PSD on a surface of ``shape`` (its grid)."""
         return LatticeBand.of(self.psd, shape, self.grid.dx)
+
+
+def _slider(psd: PSD, alpha: float, b: float, slider_alpha: float | None,
+            slider_b: float | None, slider_rq: float | None) -> dict:
+    """The slider's fields of a :class:`Model` of track ``psd`` (``alpha``, ``b``): none when
+    the given statistics are the track's."""
+    s_alpha = alpha if slider_alpha is None else check_alpha(slider_alpha, "--slider-alpha")
+    s_b = b if slider_b is None else check_b(slider_b, "--slider-b")
+    rq = 1.0 if slider_rq is None else real(slider_rq, "--slider-rq", "a finite number >= 0 "
+                                            "(rms of the slider over the track's)",
+                                            lambda v: v >= 0)
+    if (s_alpha, s_b, rq) == (alpha, b, 1.0):
+        return {}
+    stats = {"slider_stats": (s_alpha, s_b, rq)}
+    if rq == 0:
+        return {**stats, "smooth_slider": True}
+    if not s_b * psd.ks > psd.kL:
+        raise ParameterError("--slider-b", f"> {psd.kL / psd.ks:.4g} (kL/ks: the slider's PSD "
+                             "needs its plateau, kL < kl)", s_b)
+    shape = PSD(1.0, psd.kL, s_b * psd.ks, psd.ks, s_alpha)
+    return {**stats, "slider_psd": PSD(rq**2 * psd.M0 / shape.M0, psd.kL, s_b * psd.ks,
+                                       psd.ks, s_alpha)}
 
 
 def _smallest_L_tilde(alpha: float, b: float, kL_factor: float) -> float:

@@ -27,6 +27,7 @@ class WhiteNoise:
     track_factor: int = TRACK_FACTOR
 
     Rq = 1.0
+    rq_star = float(np.sqrt(2.0))
     lambda0 = 1.0
     delta_z = None
     size_name = "Ls"

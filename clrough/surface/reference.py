@@ -42,7 +42,7 @@ def spectrum_reference(model: Model, shape: Shape, seed: int, draw: int,
                        surface: int) -> np.ndarray:
     """Numpy twin of ``fill_spectrum`` in float64 (complex128, ``(ny, nx//2 + 1)``)."""
     ny, nx = shape
-    psd, dx = model.psd, model.grid.dx
+    psd, dx = model.surface_psd(surface), model.grid.dx
     ix = np.arange(nx // 2 + 1)[None, :]
     iy = np.arange(ny)[:, None]
     ky = np.where(2 * iy <= ny, iy, iy - ny)

@@ -45,7 +45,7 @@ class SpectralSource(Source):
         ny, nx = shape
         ncols = nx // 2 + 1 if ncols is None else ncols
         pos_rows, nrows = (ny // 2 + 1, ny) if rows is None else rows
-        psd, dx, band = self.model.psd, self.model.grid.dx, self.model.band(shape)
+        psd, dx, band = self.model.surface_psd(surface), self.model.grid.dx, self.model.band(shape)
         if out is None:
             out = cl_array.empty(self.device.queue, (nrows, ncols), np.complex64)
         f32, i32, i64 = np.float32, np.int32, np.int64
