@@ -16,6 +16,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .io import read_json, read_npy, verify_folder
+from .model import CASE_AXES
 from .summary import check
 
 if TYPE_CHECKING:
@@ -106,6 +107,23 @@ class Case:
         """``(alpha, b, L_tilde)``, to 12 significant digits: lambda0 = 1 is solved to
         ~1e-15, so L_tilde = L/lambda0 carries float noise (8.000000000000002)."""
         return tuple(float(f"{self.params[k]:.12g}") for k in ("alpha", "b", "L_tilde"))
+
+    @property
+    def extras(self) -> dict:
+        """What the case is beyond :attr:`key`: its curved ``slider_form`` and the values of
+        the axes of :data:`clrough.model.CASE_AXES` its params record (to 12 significant
+        digits), by axis name; empty for the paper's case."""
+        form = self.params.get("slider_form")
+        out = {} if form is None else {"slider_form": form}
+        return {**out, **{name: float(f"{self.params[axis.param]:.12g}")
+                          for name, axis in CASE_AXES.items() if axis.param in self.params}}
+
+    @property
+    def label(self) -> str:
+        """``ALPHA,B,L_TILDE`` and its :attr:`extras` as ``NAME=VALUE``, as ``--case`` takes it."""
+        return ",".join(["{:g},{:g},{:g}".format(*self.key),
+                         *(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                           for k, v in self.extras.items())])
 
     @property
     def alpha(self) -> float:

@@ -28,6 +28,11 @@ the difference of independent surfaces is the sum of theirs), ``delta_z`` of the
 ``L_tilde = sqrt(Lx Ly)/lambda0`` (the slider's area as a square) and ``N = (4/pi)
 L_tilde**2``. Physical values (unit, Rq*, lambda0, the moments of each surface) are in the
 summary's ``measured`` record; ``d0 * Rq*`` is d0 in the surfaces' unit.
+
+A curved slider (``slider_form``, :mod:`clrough.surface.form`) is given in physical units: its
+radius ``R`` in the surfaces' length unit (metres for files in metres), a table's heights in
+their height unit; the summary records ``R_tilde = R Rq*/lambda0**2`` (measured Rq* and
+lambda0) in ``measured`` and the footprint check in ``footprint`` (``docs/curved.md``).
 """
 
 from __future__ import annotations
@@ -45,9 +50,10 @@ from .case import TILT_FILES, tilt_outputs
 from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
-from .scan_names import CENTRE
+from .scan_names import CENTRE, FOOTPRINT_POLICIES
 from .simulate import Run
 from .summary import Summary
+from .surface.form import FormApplier, SliderForm, check_footprint, footprint_record
 from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
                          check_defined, check_rough, cut, level, moments_record, resample,
                          spectral_moments, to_unit)
@@ -258,7 +264,8 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
                   device: Device | str | None = None, method: str = "pruned",
                   slider_dof: str = "fixed", load_point: tuple[float, float] = CENTRE,
                   window: str = "hann", rq_star: float | None = None,
-                  keep_surfaces: bool = False, **options: object) -> Run:
+                  keep_surfaces: bool = False, slider_form: SliderForm | None = None,
+                  footprint: str = "warn", **options: object) -> Run:
     """d0 of a given track and slider: a :class:`clrough.simulate.Run` of one draw.
 
     ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, slider_face,
@@ -270,12 +277,18 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     model, to compare with ``simulate`` bit for bit). ``out``: also write the run folder there
     (checked before the scan). ``slider_dof``, ``load_point``: the tilting slider, as in
     ``simulate``. Contact indices, the load point and the supports refer to the slider as
-    scanned: turned over, its row ``j`` is the input's row ``ny - 1 - j``.
+    scanned: turned over, its row ``j`` is the input's row ``ny - 1 - j``. ``slider_form``:
+    a curved slider in the surfaces' units (see the module docstring), added to the slider
+    as scanned (its apex the slider's centre); ``footprint`` as in ``simulate``.
     """
+    form = _check_form(slider_form, slider_dof, footprint)
     prepared = prepare(track, slider, **options)
     measured = surface_moments(prepared, window)
     _check_rq_star(rq_star, measured["Rq_star"])
-    params = measured_params(prepared, window, slider_dof, load_point, rq_star)
+    params = {**measured_params(prepared, window, slider_dof, load_point, rq_star),
+              **form.params()}
+    if form.kind == "table":
+        params["slider_form_sha256"] = form.digest(prepared.slider.shape, prepared.track.dx, 1.0)
     if out is not None:
         from .simulate import check_run_folder
         check_run_folder(out, params, overwrite)
@@ -285,15 +298,25 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     start = time.perf_counter()
     t32, s32 = (np.ascontiguousarray(v.heights, np.float32)
                 for v in (prepared.track, prepared.slider))
-    result = scanner(*(cl_array.to_device(device.queue, a) for a in (t32, s32)))
+    track_dev, slider_dev = (cl_array.to_device(device.queue, a) for a in (t32, s32))
+    dx = prepared.track.dx
+    if not form.flat:  # in the surfaces' units: R (length), heights as they are
+        FormApplier(device, form, s32.shape, 1.0, dx)(slider_dev, 0)
+    result = scanner(track_dev, slider_dev)
     seconds = time.perf_counter() - start
     unit = measured["Rq_star"] if rq_star is None else float(rq_star)
-    dx = prepared.track.dx
     result = result.in_units(unit, unit * dx / measured["lambda0"])
+    fp = None if form.flat else check_footprint(
+        footprint_record(form.edge_sag(s32.shape, dx) / unit,
+                         [(t32.max() - s32.min()) / unit - float(result.d0.min())]),
+        footprint, "L_tilde", measured["L_tilde"])
+    if form.R_tilde is not None:
+        measured = {**measured, "R_tilde": form.R_tilde * measured["Rq_star"]
+                    / measured["lambda0"]**2}
     run = _run(result, params, measured, prepared, scanner, device, unit, seconds,
-               slider_dof == "tilt")
+               slider_dof == "tilt", fp)
     if keep_surfaces:
-        run.surfaces.append((s32, t32))
+        run.surfaces.append((s32 if form.flat else slider_dev.get(), t32))
     if out is not None:
         run.write(out, overwrite)
     return run
@@ -314,8 +337,24 @@ def _check_rq_star(rq_star: float | None, measured: float) -> None:
          f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})", lambda v: low <= v <= high)
 
 
+def _check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> SliderForm:
+    """The slider's form (default flat), refused with a tilting slider; ``footprint`` one of
+    :data:`clrough.scan_names.FOOTPRINT_POLICIES`."""
+    form = SliderForm() if form is None else form
+    if not isinstance(form, SliderForm):
+        raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", form)
+    if not form.flat and slider_dof == "tilt":
+        raise ParameterError("--slider-dof", "fixed with a curved --slider-form (a curved "
+                             "slider free to tilt is another problem, not implemented)",
+                             slider_dof)
+    if footprint not in FOOTPRINT_POLICIES:
+        raise ParameterError("--footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
+                             footprint)
+    return form
+
+
 def _run(result, params, measured, prepared, scanner, device, unit, seconds,
-         tilted: bool) -> Run:
+         tilted: bool, footprint: dict | None = None) -> Run:
     d0 = result.d0[None, :]
     ny, Ls = prepared.slider.shape
     dx, lambda0 = prepared.track.dx, measured["lambda0"]
@@ -335,5 +374,5 @@ def _run(result, params, measured, prepared, scanner, device, unit, seconds,
                   if "rq_star" not in params else "given rq_star"},
         device=device.info, fft_backend=None, scan_method=scanner.method,
         scan_pairs=result.work.exact_pairs, scan_pairs_fraction=result.work.fraction,
-        timings={"scan_s": seconds, "total_s": seconds})
+        timings={"scan_s": seconds, "total_s": seconds}, footprint=footprint)
     return Run(d0=d0, summary=summary.to_json(), contacts=result.contacts[None], tilt=tilt)

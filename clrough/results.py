@@ -37,25 +37,33 @@ def load_cases(path: str | Path) -> list[Case]:
     return [Case.read(path)]
 
 
-def store_case(path: str | Path, key: tuple[float, float, float] | None = None) -> Case:
-    """The case ``key = (alpha, b, L_tilde)`` of the store at ``path`` (needless if it holds
-    only one)."""
+def store_case(path: str | Path, key: tuple | None = None) -> Case:
+    """The case ``key = (alpha, b, L_tilde, *(name, value) pairs of its extras)`` of the store
+    at ``path`` (needless if it holds only one; the pairs, if its cases differ in them)."""
     found = load_cases(path)
-    listed = "; ".join("{:g},{:g},{:g}".format(*c.key) for c in sorted(found, key=_key))
+    listed = "; ".join(c.label for c in sorted(found, key=_key))
     if key is None:
         if len(found) != 1:
             raise ParameterError("--case", f"given, ALPHA,B,L: the store holds {len(found)} "
                                  f"cases ({listed})")
         return found[0]
-    hits = [c for c in found if np.allclose(c.key, key, rtol=1e-9, atol=0)]
+    hits = [c for c in found if np.allclose(c.key, key[:3], rtol=1e-9, atol=0)
+            and all(_same(c.extras.get(name), value) for name, value in key[3:])]
     if len(hits) != 1:
-        raise ParameterError("--case", f"one of the store's cases: {listed}",
-                             ",".join(f"{v:g}" for v in key))
+        given = ",".join([*(f"{v:g}" for v in key[:3]), *(f"{k}={v}" for k, v in key[3:])])
+        raise ParameterError("--case", f"one of the store's cases: {listed}", given)
     return hits[0]
 
 
-def _key(case: Case) -> tuple[float, float, float]:
-    return case.key
+def _same(value: object, wanted: object) -> bool:
+    """Whether a case's extra ``value`` is the ``wanted`` one (numbers to 1e-9)."""
+    if isinstance(value, float) and isinstance(wanted, float):
+        return bool(np.isclose(value, wanted, rtol=1e-9, atol=0))
+    return value == wanted
+
+
+def _key(case: Case) -> tuple:
+    return (case.key, case.label)
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
@@ -123,7 +131,9 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
     if (path / "draws").is_dir():
         folder = check_output_path(path / "analysis", "DIR")  # before the analysis
         case = store_case(path, key)
-        target = folder / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
+        extras = "".join(f"-{k}{v:g}" if isinstance(v, float) else f"-{v}"
+                         for k, v in case.extras.items())
+        target = folder / ("alpha{:g}-b{:g}-L{:g}".format(*case.key) + f"{extras}.json")
         folder.mkdir(exist_ok=True)
         result = analyze_case(case, **spectral)
         save_json(target, result)

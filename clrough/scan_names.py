@@ -1,5 +1,5 @@
-"""The scan's names, without OpenCL: its methods, the slider's degrees of freedom and the
-tilted slider's load point.
+"""The scan's names, without OpenCL: its methods, the slider's degrees of freedom, the
+tilted slider's load point and the slider's forms (:mod:`clrough.surface.form`).
 
 :mod:`clrough.scan` re-exports them; they live outside that package, whose ``__init__``
 imports pyopencl, so that reading a campaign file (:mod:`clrough.campaign`) loads no OpenCL.
@@ -10,6 +10,8 @@ from .errors import ParameterError
 METHODS = ("pruned", "brute")  # the keys of clrough.scan.STRATEGIES, the default first
 SLIDER_DOFS = ("fixed", "tilt")  # the slider's degrees of freedom besides z
 CENTRE = (0.5, 0.5)  # the default load point of a slider free to tilt
+FORMS = ("flat", "sphere", "cylinder-x", "cylinder-y")  # the slider's forms; curved: R_tilde
+FOOTPRINT_POLICIES = ("warn", "refuse")  # a curved slider whose edge could hold the contact
 
 
 def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:

@@ -19,7 +19,6 @@ A run folder, written whole by :meth:`Run.write` and read by :meth:`clrough.case
 from __future__ import annotations
 
 import json
-import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,13 +34,11 @@ from .io import check_replaceable, output_lock, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
-from .scan_names import CENTRE
+from .scan_names import CENTRE, FOOTPRINT_POLICIES
 from .summary import Summary
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
-from .surface.form import FormApplier, SliderForm
+from .surface.form import FormApplier, SliderForm, check_footprint, footprint_record
 from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
-
-log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -135,7 +132,8 @@ class Simulation:
         slab's slider rows on the device before the scan. Not with ``slider_dof = "tilt"``.
     footprint : {"warn", "refuse"}
         With a curved form, what a run does when its slider's edge could have held the
-        contact (:func:`footprint_record`): a warning, or a ParameterError naming L_tilde.
+        contact (:func:`clrough.surface.form.footprint_record`): a warning, or a
+        ParameterError naming L_tilde.
     """
 
     def __init__(self, model: SurfaceModel, draws: int = 1, device: Device | str | None = None,
@@ -170,7 +168,7 @@ class Simulation:
         self.smooth = bool(getattr(model, "smooth_slider", False))
         grid = model.grid
         self.applier = None if self.form.flat else FormApplier(
-            self.device, self.form, grid.Ls, model.rq_star, grid.dx / model.lambda0)
+            self.device, self.form, grid.slider_shape, model.rq_star, grid.dx / model.lambda0)
         parts = [self.slab_buffers, self.scanner, self.outputs]
         self.plan = make_plan(
             model.grid, self.generator, parts + ([self.applier] if self.applier else []),
@@ -193,8 +191,10 @@ class Simulation:
         if self.tilt:
             params.update(slider_dof="tilt", load_point=list(self.scanner.load_point))
         params.update(self.form.params())
-        if self.applier is not None and self.applier.table is not None:
-            params["slider_form_sha256"] = self.applier.digest
+        if self.form.kind == "table":
+            grid = self.model.grid
+            params["slider_form_sha256"] = self.form.digest(
+                grid.slider_shape, grid.dx / self.model.lambda0, self.model.rq_star)
         return params
 
     def run(self, seed: int = 0, progress: bool = False, batch: int = MIN_DRAWS) -> Run:
@@ -229,8 +229,7 @@ class Simulation:
         n = decision.draws if decision else done  # draws past a target's stop are dropped
         tilt = None if tilt is None else {k: v[:n] for k, v in tilt.items()}
         timings["total_s"] = time.perf_counter() - start
-        footprint = None if self.applier is None else self.check_footprint(
-            footprint_record(self.form, self.model, d0[:n], ranges[:n]))
+        footprint = None if self.applier is None else self._footprint(d0[:n], ranges[:n])
         summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings,
                            footprint)
         return Run(d0=d0[:n], summary=summary, surfaces=surfaces[:n], contacts=contacts[:n],
@@ -245,18 +244,16 @@ class Simulation:
         bar.set_postfix_str(f"se {standard_error(means):.3g}")
         return self.target.decide(means)
 
-    def check_footprint(self, record: dict) -> dict:
-        """``record`` (:func:`footprint_record`) if its footprint is ok; else a warning, or
-        with ``footprint = "refuse"`` a ParameterError naming L_tilde (nothing is written)."""
-        if not record["ok"]:
-            text = (f"a larger slider ({self.model.size_name}) than "
-                    f"{getattr(self.model, self.model.size_name, None)!s} for this form: its "
-                    f"edge sag {record['edge_sag']:.4g} Rq* does not exceed the height range "
-                    f"{record['height_range']:.4g} Rq* that could win there")
-            if self.footprint_policy == "refuse":
-                raise ParameterError(self.model.size_name, text)
-            log.warning("%s: %s", self.model.size_name, text)
-        return record
+    def _footprint(self, d0: np.ndarray, ranges: list) -> dict:
+        """The run's footprint record (:func:`clrough.surface.form.footprint_record`) from its
+        d0 (Rq*) and each draw's (highest track, lowest slider roughness) ``ranges`` (height
+        units); warned of, or refused (``footprint = "refuse"``), naming L_tilde if not ok."""
+        model, grid = self.model, self.model.grid
+        edge = self.form.edge_sag(grid.slider_shape, grid.dx / model.lambda0)
+        spans = [(top - bottom) / model.rq_star - float(trace.min())
+                 for (top, bottom), trace in zip(ranges, d0)]
+        return check_footprint(footprint_record(edge, spans), self.footprint_policy,
+                               model.size_name, getattr(model, model.size_name, None))
 
     def draw(self, seed: int, draw: int, timings: dict,
              ranges: list | None = None) -> tuple[ScanResult, tuple | None]:
@@ -325,30 +322,6 @@ def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
     """
     return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces, slider_dof,
                       load_point, target, slider_form, footprint).run(seed, progress, batch)
-
-
-FOOTPRINT_POLICIES = ("warn", "refuse")
-
-
-def footprint_record(form: SliderForm, model: SurfaceModel, d0: np.ndarray,
-                     ranges: list) -> dict:
-    """Whether a curved slider's square was large enough, from the draws' d0 (Rq*) and each
-    draw's (highest track height, lowest slider roughness) ``ranges`` (height units).
-
-    A slider point whose sag is at least ``edge_sag`` (:meth:`SliderForm.edge_sag`: every
-    point beyond the square, along the directions the form curves) reaches at most
-    ``max track - min slider roughness - edge_sag``; where that stays below the lowest d0 of
-    the draw it never held the contact, and a larger square would give the same d0. So
-    ``height_range`` (Rq*) is the span of (track - slider roughness) above the lowest d0,
-    ``max track - min slider - min d0``, the worst draw's; ``margin = edge_sag -
-    height_range`` and ``ok`` when it is > 0 (``docs/curved.md``)."""
-    grid = model.grid
-    edge = form.edge_sag(grid.Ls, grid.dx / model.lambda0)
-    spans = [(top - bottom) / model.rq_star - float(trace.min())
-             for (top, bottom), trace in zip(ranges, d0)]
-    height_range = float(max(spans))
-    return {"edge_sag": edge, "height_range": height_range, "margin": edge - height_range,
-            "ok": bool(edge > height_range)}
 
 
 def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:

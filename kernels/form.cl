@@ -4,13 +4,14 @@
 // (SliderForm.sag_rows) rounds each product and sum exactly as written here.
 #pragma OPENCL FP_CONTRACT OFF
 
-// rows[j, i] += cx (i - centre)^2 + cy (y0 + j - centre)^2, for a slab of rows y0 ...
+// rows[j, i] += cx (i - centre_x)^2 + cy (y0 + j - centre_y)^2, for a slab of rows y0 ...
 // of an Ls-wide slider: a parabolic sag, cx and cy in height units per grid step squared.
 __kernel void add_parabola(__global float *rows, const int Ls, const int y0,
-                           const float centre, const float cx, const float cy)
+                           const float centre_x, const float centre_y,
+                           const float cx, const float cy)
 {
     const int i = get_global_id(0), j = get_global_id(1);
-    const float di = (float)i - centre, dj = (float)(y0 + j) - centre;
+    const float di = (float)i - centre_x, dj = (float)(y0 + j) - centre_y;
     const float sag = cx * (di * di) + cy * (dj * dj);
     rows[(size_t)j * Ls + i] += sag;
 }

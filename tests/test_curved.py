@@ -13,7 +13,8 @@ from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import scan_reference
 from clrough.simulate import simulate
-from clrough.surface.form import FORMS, SliderForm
+from clrough.scan_names import FORMS
+from clrough.surface.form import SliderForm
 
 CASE = (4.0, 0.46, 8)  # Ls = 96: a draw in well under a second on one CPU core
 CURVED = [f for f in FORMS if f != "flat"]
@@ -43,7 +44,7 @@ def test_form_is_the_numpy_twin_added_to_the_roughness(device, kind):
     Ls, dx = model.grid.Ls, model.grid.dx
     cx, cy = form.coefficients(model.rq_star, dx)
     assert np.array_equal(track, track2)
-    assert np.array_equal(curved, rough + form.sag_rows(Ls, 0, Ls, cx, cy))
+    assert np.array_equal(curved, rough + form.sag_rows((Ls, Ls), 0, Ls, cx, cy))
     rq_star = np.float32(model.rq_star)
     assert np.array_equal(run.d0[0], scan_reference(track, curved) / rq_star)
     assert run.summary["params"]["slider_form"] == kind
@@ -87,7 +88,7 @@ def test_callable_form_is_the_function_on_the_grid(device):
     sphere = SliderForm("sphere", 2.0)
     table = SliderForm.from_callable(lambda x, y: (x**2 + y**2) / (2 * 2.0))
     Ls, dx = model.grid.Ls, model.grid.dx
-    assert np.allclose(table.sag(Ls, dx), sphere.sag(Ls, dx), rtol=1e-12, atol=0)
+    assert np.allclose(table.sag((Ls, Ls), dx), sphere.sag((Ls, Ls), dx), rtol=1e-12, atol=0)
     runs = [simulate(model, draws=1, seed=1, device=device, slider_form=f)
             for f in (sphere, table)]
     # the same sag rounded differently (float64 table, float32 parabola): a few ulp of d0
@@ -107,7 +108,7 @@ def test_smooth_slider_is_the_grey_dilation_of_the_track(device, kind):
                    slider_form=form)
     slider, track = run.surfaces[0]
     Ls, dx = model.grid.Ls, model.grid.dx
-    sag = (form.sag(Ls, dx) * model.rq_star).astype(np.float32)  # float64 formula
+    sag = (form.sag((Ls, Ls), dx) * model.rq_star).astype(np.float32)  # float64 formula
     assert np.allclose(slider, sag, rtol=2e-7, atol=0)  # smooth: the form alone
     dilated = grey_dilation(track, structure=-sag[::-1, ::-1], mode="constant",
                             cval=-np.inf)
@@ -210,4 +211,37 @@ def test_cli_curved_run_and_refused_footprint(tmp_path, capsys):
                  "refuse", "--out", str(refused)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid L_tilde" in err, err
+    assert not refused.exists() or not any(refused.iterdir())
+
+
+def test_scan_of_given_surfaces_takes_the_radius_in_their_unit(device, tmp_path):
+    """``clrough scan`` of a simulated pair with a sphere of radius R (length unit) is the
+    simulation with R_tilde = R Rq*/lambda0**2 (lambda0 = 1 here): the same d0 up to the
+    rounding of the sag's coefficient, computed in another order (1 ulp of float32)."""
+    model = Model.from_dimensionless(*CASE)
+    flat = simulate(model, draws=1, seed=8, device=device, keep_surfaces=True)
+    slider, track = flat.surfaces[0]
+    R_tilde = 3.0
+    curved = simulate(model, draws=1, seed=8, device=device,
+                      slider_form=SliderForm("sphere", R_tilde))
+    dx = model.grid.dx
+    np.save(tmp_path / "t.npy", track)
+    np.save(tmp_path / "s.npy", slider)
+    out = tmp_path / "scan"
+    R = R_tilde / model.rq_star
+    assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
+                 str(tmp_path / "s.npy"), "--dx", repr(dx), "--slider-face", "down",
+                 "--level", "none", "--rq-star", repr(model.rq_star), "--slider-form",
+                 "sphere", "--slider-radius", repr(R), "--out", str(out)]) == 0
+    d0 = np.load(out / "d0.npy")
+    assert np.allclose(d0, curved.d0, rtol=0, atol=1e-6)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["params"]["slider_radius"] == pytest.approx(R)
+    lambda0, rq = summary["measured"]["lambda0"], summary["measured"]["Rq_star"]
+    assert summary["measured"]["R_tilde"] == pytest.approx(R * rq / lambda0**2)
+    assert summary["footprint"]["ok"] == curved.summary["footprint"]["ok"]
+    refused = tmp_path / "refused"
+    assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
+                 str(tmp_path / "s.npy"), "--dx", repr(dx), "--slider-form", "sphere",
+                 "--slider-radius", "-1", "--out", str(refused)]) == 2
     assert not refused.exists() or not any(refused.iterdir())

@@ -1,4 +1,5 @@
-"""Campaigns: a grid of (alpha, b, L_tilde) cases, one task per draw, run on Dask distributed.
+"""Campaigns: a grid of (alpha, b, L_tilde) cases (and extra axes), one task per draw, run on
+Dask distributed.
 
 A campaign file (TOML)::
 
@@ -18,6 +19,17 @@ A campaign file (TOML)::
     b = 0.46                                                # ... one value ...
     L_tilde = {start = 10, stop = 20, num = 2, spacing = "log"}   # ... or a range
     # (``L`` is accepted for ``L_tilde``, as the command line's ``--L``)
+
+Beyond (alpha, b, L_tilde), a grid may sweep the axes of ``clrough.model.CASE_AXES``
+(``docs/curved.md``), each a one-line registration (``clrough.model.register_axis``):
+``R_tilde`` (a curved slider's radius, with the top-level ``slider_form = "sphere"``,
+``"cylinder-x"`` or ``"cylinder-y"``: then every grid gives it), ``slider_alpha``,
+``slider_b``, ``slider_rq`` (a slider unlike its track; 0: smooth). A case is then
+``(alpha, b, L_tilde, *one value per extra axis the campaign uses)``, None where its grid
+does not give it; a task, its seed (``task_seed``) and its store key name an extra axis, or
+the form, only where given: a campaign without them has the tasks, seeds and keys it always
+had. A store groups its draws by the whole case; ``--case`` names the extras as
+``ALPHA,B,L_TILDE,R_tilde=10``.
 
 Every value must lie in the model's domain (``clrough.model.check_alpha`` and the others:
 finite numbers, not booleans), or the file is refused naming its key. Every case must also

@@ -19,15 +19,18 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..fft import BACKENDS
-from ..model import (POINTS_PER_SHORTEST_WAVELENGTH, check_alpha, check_b, check_kL_factor,
-                     check_L_tilde, check_points_per_wavelength)
-from ..scan_names import CENTRE, METHODS, SLIDER_DOFS, check_load_point
+from ..model import (CASE_AXES, POINTS_PER_SHORTEST_WAVELENGTH, check_alpha, check_b,
+                     check_kL_factor, check_L_tilde, check_points_per_wavelength,
+                     extra_values)
+from ..scan_names import CENTRE, FORMS, METHODS, SLIDER_DOFS, check_load_point
 from ..target import DEFAULT_MAX_DRAWS, Target, parse_target
 
 TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
-            "constraints", "grid", "target_se", "max_draws", "points_per_wavelength"}
+            "constraints", "grid", "target_se", "max_draws", "points_per_wavelength",
+            "slider_form"}
+CURVED_FORMS = FORMS[1:]  # clrough.surface.form's, each with its R_tilde
 CONSTRAINT_KEYS = {"max_Ls"}
-AXES = ("alpha", "b", "L_tilde")
+AXES = ("alpha", "b", "L_tilde")  # every case's; beyond them, clrough.model.CASE_AXES
 AXIS_ALIASES = {"L": "L_tilde"}  # the command line's spelling
 RANGE_KEYS = {"start", "stop", "num", "spacing"}
 MAX_CASES = 10_000  # cases of a campaign (the paper's: 190)
@@ -41,8 +44,8 @@ class Campaign:
     """An expanded campaign: its cases, draws per case and settings."""
 
     name: str
-    cases: tuple[tuple[float, float, float], ...]  # (alpha, b, L_tilde)
-    skipped: tuple[tuple[float, float, float, str], ...]  # (alpha, b, L_tilde, reason)
+    cases: tuple[tuple, ...]  # (alpha, b, L_tilde, *one value per extra axis, None: not given)
+    skipped: tuple[tuple, ...]  # (*case, reason)
     draws: int
     seed: int
     fft: str = "scipy"
@@ -52,27 +55,42 @@ class Campaign:
     load_point: tuple[float, float] = CENTRE
     target: Target | None = None  # draws until it is reached (``draws`` is then its cap)
     points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH
+    extra_axes: tuple[str, ...] = ()  # the clrough.model.CASE_AXES its grids give
+    slider_form: str = "flat"  # a curved form: each case's R_tilde is its radius
+
+    def case_fields(self, case: tuple) -> dict:
+        """A case's task fields: alpha, b, L_tilde, and the extra axes it gives."""
+        alpha, b, L, *extras = case
+        given = {k: v for k, v in zip(self.extra_axes, extras) if v is not None}
+        return {"alpha": alpha, "b": b, "L_tilde": L, **given}
 
     def tasks(self, counts: dict[tuple, int] | None = None) -> list[dict]:
         """One dict per (case, draw), in the campaign's deterministic order (a tilted
         campaign's tasks also name the slider's freedom and load point; a grid of other
-        than 12 points per shortest wavelength, its ``points_per_wavelength``: a default
-        campaign's tasks, and so their store keys, are those before the option); ``counts``:
+        than 12 points per shortest wavelength, its ``points_per_wavelength``; a curved
+        slider, its ``slider_form``; a case of extra axes, their values: a default
+        campaign's tasks, and so their store keys, are those before the options); ``counts``:
         the draws of each case (default ``draws`` each)."""
         tilt = ({"slider_dof": "tilt", "load_point": list(self.load_point)}
                 if self.slider_dof == "tilt" else {})
         points = self.points_per_wavelength
         grid = ({} if points == POINTS_PER_SHORTEST_WAVELENGTH
                 else {"points_per_wavelength": points})
+        form = {} if self.slider_form == "flat" else {"slider_form": self.slider_form}
         counts = counts or dict.fromkeys(self.cases, self.draws)
-        return [{"alpha": a, "b": b, "L_tilde": L, "draw": d, "seed": self.seed,
+        return [{**self.case_fields(case), "draw": d, "seed": self.seed,
                  "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt,
-                 **grid} for a, b, L in self.cases for d in range(counts[a, b, L])]
+                 **grid, **form} for case in self.cases for d in range(counts[case])]
 
 
 def task_seed(task: dict) -> int:
-    """The 64-bit seed of one task's surfaces, from the campaign seed, case and draw."""
-    blob = json.dumps([task["seed"], task["alpha"], task["b"], task["L_tilde"], task["draw"]])
+    """The 64-bit seed of one task's surfaces, from the campaign seed, case and draw (the
+    case's extra axes, and a curved form, only where the task has them: the seeds of a
+    campaign without them are unchanged)."""
+    extras = [[k, v] for k, v in extra_values(task).items()]
+    extras += [["slider_form", task["slider_form"]]] if "slider_form" in task else []
+    blob = json.dumps([task["seed"], task["alpha"], task["b"], task["L_tilde"], task["draw"],
+                       *([extras] if extras else [])])
     return int.from_bytes(hashlib.sha256(blob.encode()).digest()[:8], "little")
 
 
@@ -109,15 +127,34 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
         raise ParameterError(f"{name}: grid", "one or more [[grid]] tables with alpha, b, L_tilde")
     wheres = [f"{name}: grid[{g}]" for g in range(len(grids))]
     tables = [_grid_table(grid, where) for grid, where in zip(grids, wheres)]
+    extra_axes = tuple(a for a in CASE_AXES if any(a in t for t in tables))
+    _check_form(settings["slider_form"], settings["slider_dof"], tables, wheres, name)
     _count_cases(tables, wheres, name)
     cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls,
-                             settings["points_per_wavelength"])
+                             settings["points_per_wavelength"], extra_axes)
     draws = settings["draws"]
     if len(cases) * draws > MAX_TASKS:
         key = "max_draws" if settings["target"] else "draws"
         raise ParameterError(f"{name}: {key}", f"at most {MAX_TASKS // len(cases)} for "
                              f"{len(cases)} cases (at most {MAX_TASKS} draws in all)", draws)
-    return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped), **settings)
+    return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped),
+                    extra_axes=extra_axes, **settings)
+
+
+def _check_form(form: str, slider_dof: str, tables: list[dict], wheres: list[str],
+                name: str) -> None:
+    """A curved ``slider_form`` needs ``R_tilde`` in every grid and a fixed slider; a flat
+    one, none."""
+    for table, where in zip(tables, wheres):
+        if form == "flat" and "R_tilde" in table:
+            raise ParameterError(f"{where}.R_tilde", "given only with a curved slider_form "
+                                 f"(one of {', '.join(CURVED_FORMS)})")
+        if form != "flat" and "R_tilde" not in table:
+            raise ParameterError(f"{where}.R_tilde", f"given with slider_form = {form!r} "
+                                 "(R_tilde = R Rq*/lambda0**2)")
+    if form != "flat" and slider_dof == "tilt":
+        raise ParameterError(f"{name}: slider_dof", "fixed with a curved slider_form (a "
+                             "curved slider free to tilt is not implemented)", slider_dof)
 
 
 def _settings(spec: dict, name: str) -> dict:
@@ -145,7 +182,12 @@ def _settings(spec: dict, name: str) -> dict:
         raise ParameterError(f"{name}: load_point", 'given only with slider_dof = "tilt"',
                              spec["load_point"])
     target = _target(spec, name)
+    slider_form = spec.get("slider_form", "flat")
+    if slider_form not in ("flat", *CURVED_FORMS):
+        raise ParameterError(f"{name}: slider_form", f"one of flat, {', '.join(CURVED_FORMS)}",
+                             slider_form)
     return {"draws": target.max_draws if target else draws, "seed": seed, "fft": fft,
+            "slider_form": slider_form,
             "scan": scan, "kL_factor": float(kL_factor), "slider_dof": slider_dof,
             "max_Ls": max_Ls, "load_point": _load_point(spec, slider_dof, name),
             "target": target, "points_per_wavelength": check_points_per_wavelength(
@@ -181,24 +223,28 @@ def _count_cases(tables: list[dict], wheres: list[str], name: str) -> None:
     form: no axis is expanded before the campaign's size is known."""
     counted = 0
     for table, where in zip(tables, wheres):
-        counted += math.prod(_axis_length(table[axis], f"{where}.{axis}") for axis in AXES)
+        counted += math.prod(_axis_length(table[axis], f"{where}.{axis}")
+                             for axis in (*AXES, *CASE_AXES) if axis in table)
         if counted > MAX_CASES:
             raise ParameterError(f"{name}: grid", f"grids of at most {MAX_CASES} cases in all "
                                  f"(up to {where.rsplit(': ', 1)[-1]}: {counted})")
 
 
 def _expand(tables: list[dict], wheres: list[str], kL_factor: float, max_Ls: int,
-            points: int) -> tuple[list[tuple], list[tuple]]:
-    """``(cases, skipped)`` of the grids, in order, each case once; a ParameterError naming
-    a grid none of whose cases meets the constraints."""
+            points: int, extra_axes: tuple[str, ...] = ()) -> tuple[list[tuple], list[tuple]]:
+    """``(cases, skipped)`` of the grids, in order, each case once (``extra_axes``: a value
+    each after alpha, b, L_tilde, None where a grid does not give it); a ParameterError
+    naming a grid none of whose cases meets the constraints."""
     cases, skipped, accepted, seen = [], [], set(), set()  # sets: no quadratic search
     for table, where in zip(tables, wheres):
-        axes = [_axis(table, axis, where) for axis in AXES]
+        axes = [_axis(table, axis, where) for axis in AXES] + [
+            _axis(table, axis, where) if axis in table else [None] for axis in extra_axes]
         kept = 0
         for case in itertools.product(*axes):
             if case not in seen:  # duplicates run once
                 seen.add(case)
-                reason = _violation(case, kL_factor, max_Ls, points)
+                extras = {k: v for k, v in zip(extra_axes, case[3:]) if v is not None}
+                reason = _violation(case[:3], kL_factor, max_Ls, points, extras)
                 if reason:
                     skipped.append((*case, reason))
                 else:
@@ -241,7 +287,7 @@ CHECKS = {"alpha": check_alpha, "b": check_b, "L_tilde": check_L_tilde}  # the m
 
 def _grid_table(grid: object, where: str) -> dict:
     """A ``[[grid]]`` table with its axes under their names (``L`` read as ``L_tilde``)."""
-    _no_unknown(grid, set(AXES) | set(AXIS_ALIASES), where)
+    _no_unknown(grid, set(AXES) | set(AXIS_ALIASES) | set(CASE_AXES), where)
     table = dict(grid)
     for alias, axis in AXIS_ALIASES.items():
         if alias in table:
@@ -270,7 +316,8 @@ def _axis(grid: dict, axis: str, where: str) -> list[float]:
     """The values of one axis, each in the model's domain: a number, a list of numbers, or
     {start, stop, num, spacing} (its size checked by :func:`_axis_length` first)."""
     key = f"{where}.{axis}"
-    value, check = grid[axis], CHECKS[axis]
+    value = grid[axis]
+    check = CHECKS[axis] if axis in CHECKS else CASE_AXES[axis].check
     if isinstance(value, list):
         if not value:
             raise ParameterError(key, "a non-empty list of numbers", value)
@@ -294,14 +341,14 @@ def _axis(grid: dict, axis: str, where: str) -> list[float]:
 
 
 def _violation(case: tuple[float, float, float], kL_factor: float, max_Ls: int,
-               points_per_wavelength: int) -> str | None:
-    """Why a case breaks the constraints, or None."""
-    from ..model import Model
+               points_per_wavelength: int, extras: dict | None = None) -> str | None:
+    """Why a case (``extras``: its extra axes by name) breaks the constraints, or None."""
+    from ..model import Model, model_options
     alpha, b, L = case
     try:
         points = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor,
-                                          points_per_wavelength=points_per_wavelength
-                                          ).L_over_dx_max
+                                          points_per_wavelength=points_per_wavelength,
+                                          **model_options(extras or {})).L_over_dx_max
     except ParameterError as exc:
         return str(exc)
     return None if points < max_Ls else f"L/dx_max={points:.0f} >= max_Ls={max_Ls}"

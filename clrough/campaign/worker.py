@@ -73,18 +73,22 @@ def _device_for_this_worker(spec: str | None) -> Device:
 def _simulation_for(task: dict, device: Device) -> Simulation:
     """A one-draw Simulation of the task's case, the worker's last one if it is the same case
     (fresh pages are slow to touch: reused buffers make a case's later draws faster)."""
-    from ..model import POINTS_PER_SHORTEST_WAVELENGTH, Model
+    from ..model import POINTS_PER_SHORTEST_WAVELENGTH, Model, extra_values, model_options
     from ..simulate import Simulation
+    from ..surface.form import SliderForm
     dof = task.get("slider_dof", "fixed"), tuple(task.get("load_point", CENTRE))
     points = task.get("points_per_wavelength", POINTS_PER_SHORTEST_WAVELENGTH)
+    extras, form = extra_values(task), task.get("slider_form", "flat")
     key = (task["alpha"], task["b"], task["L_tilde"], task["kL_factor"], points, task["fft"],
-           task["scan"], *dof, device)
+           task["scan"], *dof, form, *extras.items(), device)
     if key not in _WORKER_SIMULATION:
         _WORKER_SIMULATION.clear()  # free the last case's buffers before planning this one
         model = Model.from_dimensionless(task["alpha"], task["b"], task["L_tilde"],
                                          kL_factor=task["kL_factor"],
-                                         points_per_wavelength=points)
-        _WORKER_SIMULATION[key] = Simulation(model, draws=1, device=device, fft=task["fft"],
-                                             scan=task["scan"], slider_dof=dof[0],
-                                             load_point=dof[1])
+                                         points_per_wavelength=points,
+                                         **model_options(extras))
+        _WORKER_SIMULATION[key] = Simulation(
+            model, draws=1, device=device, fft=task["fft"], scan=task["scan"],
+            slider_dof=dof[0], load_point=dof[1],
+            slider_form=SliderForm(form, extras.get("R_tilde")))
     return _WORKER_SIMULATION[key]

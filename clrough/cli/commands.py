@@ -60,7 +60,7 @@ def _slider_form(args):
     """The :class:`clrough.surface.form.SliderForm` of ``--slider-form``, ``--slider-radius``
     and ``--slider-form-file``."""
     from ..surface.form import SliderForm
-    path = getattr(args, "slider_form_file", None)
+    path = args.slider_form_file
     if path is not None:
         if args.slider_form != "flat" or args.slider_radius is not None:
             raise ParameterError("--slider-form-file", "given without --slider-form and "
@@ -143,6 +143,7 @@ def _scan_measured(args):
     if args.load_point is not None and args.slider_dof != "tilt":
         raise ParameterError("--load-point", "given only with --slider-dof tilt",
                              ",".join(f"{v:g}" for v in args.load_point))
+    form = _slider_form(args)
     check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
     with output_lock(args.out):
         run = scan_measured(
@@ -154,7 +155,8 @@ def _scan_measured(args):
             level_method=args.level,
             track_region=parse_region(args.track_region, "--track-region"),
             slider_region=parse_region(args.slider_region, "--slider-region"),
-            resample_method=args.resample, step=args.step)
+            resample_method=args.resample, step=args.step,
+            slider_form=form, footprint=args.footprint)
     if not args.quiet:
         case, m = run.case, run.summary["measured"]
         print(f"{args.out}: {case.d0.shape[1]} positions, N = {case.N:.6g}, "
@@ -206,8 +208,10 @@ def _sweep(args):
     from ..campaign import load_campaign, sweep
     from ..store import CLAIM_LEASE_S
     campaign = load_campaign(args.campaign)
-    for alpha, b, L, reason in campaign.skipped:
-        log.warning("skipped alpha=%g b=%g L_tilde=%g: %s", alpha, b, L, reason)
+    for *case, reason in campaign.skipped:
+        fields = campaign.case_fields(tuple(case))
+        log.warning("skipped %s: %s", " ".join(f"{k}={v:g}" for k, v in fields.items()),
+                    reason)
     report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
                    device=args.device, progress=not args.quiet)
     print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases: "

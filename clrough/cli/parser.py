@@ -24,7 +24,23 @@ def _numbers(count: int, form: str) -> Callable[[str], tuple[float, ...]]:
     return parse
 
 
-_case = _numbers(3, "three numbers ALPHA,B,L_TILDE")  # (alpha, b, L_tilde)
+def _case(text: str) -> tuple:
+    """An argparse type: ``ALPHA,B,L_TILDE`` then ``NAME=VALUE`` for a case's extra axes
+    (``R_tilde=10``, ``slider_form=sphere``): ``(alpha, b, L_tilde, *(name, value))``."""
+    parts = text.split(",")
+    pairs = [p.split("=", 1) for p in parts[3:]]
+    if any(len(p) != 2 for p in pairs):
+        raise argparse.ArgumentTypeError(f"{text!r}: three numbers ALPHA,B,L_TILDE, then "
+                                         "NAME=VALUE for each extra axis")
+    numbers = _numbers(3, "three numbers ALPHA,B,L_TILDE")(",".join(parts[:3]))
+    return (*numbers, *((k, v if k == "slider_form" else _number(v, text)) for k, v in pairs))
+
+
+def _number(value: str, text: str) -> float:
+    try:
+        return float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: {value!r} is not a number") from None
 _load_point = _numbers(2, "two numbers X,Y in [0, 1]")  # fractions of the slider side
 
 
@@ -97,8 +113,7 @@ Command = Callable[..., argparse.ArgumentParser]
 def _run_options() -> argparse.ArgumentParser:
     """The options ``simulate`` and ``scan`` share: how the run is scanned and written."""
     from ..scan import METHODS, SLIDER_DOFS
-    from ..simulate import FOOTPRINT_POLICIES
-    from ..surface.form import FORMS
+    from ..scan_names import FOOTPRINT_POLICIES, FORMS
     r = argparse.ArgumentParser(add_help=False)
     r.add_argument("--overwrite", action="store_true",
                    help="replace a run folder of other parameters or inputs given as --out")
@@ -118,6 +133,11 @@ def _run_options() -> argparse.ArgumentParser:
                    help="the slider's form: flat (the paper's), sphere (a paraboloid about its "
                    "centre), cylinder-x (axis along sliding), cylinder-y (axis across); "
                    "with --slider-radius")
+    r.add_argument("--slider-form-file", metavar="PATH.npy",
+                   help="the slider's form from a file, instead of --slider-form: its sag "
+                   "[y, x] of the slider's shape, in units of Rq* for simulate (shape (Ls, "
+                   "Ls): --dry-run prints Ls), in the surfaces' height unit for scan "
+                   "(default: none)")
     r.add_argument("--footprint", default="warn", choices=FOOTPRINT_POLICIES,
                    help="with a curved slider whose edge could have held the contact (its "
                    "square too small, docs/curved.md): warn, or refuse (exit 2, nothing "
@@ -162,9 +182,6 @@ def _add_simulate(command: Command) -> None:
                    help="memory budget, e.g. 12G (default: 80%% of the memory available)")
     s.add_argument("--dry-run", action="store_true",
                    help="print the plan (grid, slabs, estimated peak memory) and exit")
-    s.add_argument("--slider-form-file", metavar="PATH.npy",
-                   help="the slider's form from a file: its sag (Ls, Ls) [y, x] in units of "
-                   "Rq* (--dry-run prints Ls), instead of --slider-form (default: none)")
     s.add_argument("--slider-radius", type=float, metavar="R_TILDE",
                    help="with a curved --slider-form: R_tilde = R Rq*/lambda0**2, the sag is "
                    "r_tilde**2/(2 R_tilde) in Rq* with r_tilde in lambda0 (docs/curved.md; "
@@ -210,6 +227,10 @@ def _add_scan(command: Command) -> None:
                    help="window of the periodogram giving the spectral moments")
     m.add_argument("--rq-star", type=float, help="unit of d0.npy in the surfaces' unit "
                    "(default: the measured sqrt(Rq_track^2 + Rq_slider^2))")
+    m.add_argument("--slider-radius", type=float, metavar="R",
+                   help="with a curved --slider-form: its radius R in the surfaces' length "
+                   "unit (metres for files in metres; not R_tilde: summary.json's measured "
+                   "record gives R_tilde = R Rq*/lambda0**2) (default: none)")
     m.add_argument("--out", required=True, help="output folder (required): new, empty, or a "
                    "run folder clrough wrote, unchanged, of the same inputs (of any, with "
                    "--overwrite)")
@@ -232,8 +253,9 @@ def _add_evt(command: Command) -> None:
 
 def _add_readers(command: Command) -> None:
     """analyze, export, collect and figures: the commands that read runs and stores."""
-    case = ("ALPHA,B,L_TILDE of the store's case (default: its only case; required if it "
-            "holds several)")
+    case = ("ALPHA,B,L_TILDE of the store's case, then NAME=VALUE for its extra axes where "
+            "cases differ in them, e.g. 4,0.46,100,R_tilde=10 (default: its only case; "
+            "required if it holds several)")
     a = command("analyze", "statistics, spectra and theories of a run folder, or of one case "
                 "of a campaign store")
     a.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
@@ -266,8 +288,8 @@ def _add_readers(command: Command) -> None:
     f.add_argument("--format", default="png", help="comma-separated: png, pdf, svg")
     f.add_argument("--device", help="device for Fig. 3's example topographies (default: as "
                    "for simulate)")
-    f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE: only this case of the store "
-                   "(default: every case)")
+    f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE[,NAME=VALUE...]: only this "
+                   "case of the store (default: every case)")
     f.set_defaults(run=_figures)
 
 

@@ -19,19 +19,27 @@ Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:
     track's sizes) and :class:`LatticeBand` (the band's modes on a surface's lattice).
 ``domain.py``
     The dimensionless case's domain: :func:`check_alpha`, :func:`check_b`,
-    :func:`check_L_tilde`, :func:`check_kL_factor`, :func:`check_points_per_wavelength`.
+    :func:`check_L_tilde`, :func:`check_kL_factor`, :func:`check_points_per_wavelength`,
+    :func:`check_R_tilde`, :func:`check_slider_rq`.
+``axes.py``
+    A case's axes beyond (alpha, b, L_tilde) that a campaign may sweep (:data:`CASE_AXES`,
+    :func:`register_axis`): R_tilde and the slider's statistics.
 """
 
+from .axes import CASE_AXES, CaseAxis, extra_values, model_options, register_axis
 from .base import SurfaceModel
 from .domain import (ALPHA_MAX, B_MIN, POINTS_PER_WAVELENGTH_RANGE, check_alpha, check_b,
-                     check_kL_factor, check_L_tilde, check_points_per_wavelength)
+                     check_kL_factor, check_L_tilde, check_points_per_wavelength,
+                     check_R_tilde, check_slider_rq)
 from .grid import (FFT_SMOOTH_BOUND, GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH,
                    TRACK_FACTOR, Grid, LatticeBand, grid_rule, smooth_ceil)
 from .psd import PSD
 from .psd_model import Model
 from .white import MIN_WHITE_LS, WhiteNoise
 
-__all__ = ["ALPHA_MAX", "B_MIN", "FFT_SMOOTH_BOUND", "GRID_RULE", "MAX_LS", "MIN_WHITE_LS",
+__all__ = ["ALPHA_MAX", "B_MIN", "CASE_AXES", "CaseAxis", "check_R_tilde", "check_slider_rq",
+           "extra_values", "model_options", "register_axis", "FFT_SMOOTH_BOUND",
+           "GRID_RULE", "MAX_LS", "MIN_WHITE_LS",
            "POINTS_PER_SHORTEST_WAVELENGTH", "POINTS_PER_WAVELENGTH_RANGE", "PSD",
            "TRACK_FACTOR", "Grid", "LatticeBand", "Model", "SurfaceModel", "WhiteNoise",
            "check_L_tilde", "check_alpha", "check_b", "check_kL_factor",

@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 
 from ..errors import ParameterError, real
 from .domain import (check_alpha, check_b, check_kL_factor, check_L_tilde,
-                     check_points_per_wavelength)
+                     check_points_per_wavelength, check_slider_rq)
 from .grid import (MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH, TRACK_FACTOR, Grid, LatticeBand,
                    grid_rule, smooth_ceil)
 from .psd import PSD
@@ -215,9 +215,7 @@ def _slider(psd: PSD, alpha: float, b: float, slider_alpha: float | None,
     the given statistics are the track's."""
     s_alpha = alpha if slider_alpha is None else check_alpha(slider_alpha, "--slider-alpha")
     s_b = b if slider_b is None else check_b(slider_b, "--slider-b")
-    rq = 1.0 if slider_rq is None else real(slider_rq, "--slider-rq", "a finite number >= 0 "
-                                            "(rms of the slider over the track's)",
-                                            lambda v: v >= 0)
+    rq = 1.0 if slider_rq is None else check_slider_rq(slider_rq, "--slider-rq")
     if (s_alpha, s_b, rq) == (alpha, b, 1.0):
         return {}
     stats = {"slider_stats": (s_alpha, s_b, rq)}

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from .. import store as _package  # its settings, read when used
 from ..errors import ParameterError
 from ..io import read_json, read_regular, write_bytes
+from ..model import CASE_AXES
 from ..target import Target
 from .claims import claim, held, release
 from .draws import STORE_SCHEMA, CorruptResult, StoredDraw, read_draw, task_key, write_draw
@@ -49,16 +50,20 @@ TASK_FIELDS = {"alpha": _is_real, "b": _is_real, "L_tilde": _is_real, "draw": _i
                "seed": _is_count, "kL_factor": _is_real, "fft": _is_text, "scan": _is_text}
 TILT_TASK_FIELDS = {"slider_dof": _is_text, "load_point": _is_point}  # both or neither
 GRID_TASK_FIELDS = {"points_per_wavelength": _is_count}  # only when not the paper's 12
+CASE_TASK_FIELDS = {"slider_form": _is_text,  # each only where the campaign gives it
+                    **dict.fromkeys(CASE_AXES, _is_real)}
 
 
 def is_task(task: object) -> bool:
     """Whether ``task`` is a task as :meth:`clrough.campaign.Campaign.tasks` makes them:
     exactly the fields of :data:`TASK_FIELDS` (and of :data:`TILT_TASK_FIELDS`, or none of
-    them; and :data:`GRID_TASK_FIELDS`, or not), each of its type."""
+    them; and :data:`GRID_TASK_FIELDS`, or not; any of :data:`CASE_TASK_FIELDS`), each of
+    its type."""
     if not isinstance(task, dict):
         return False
     fields = {**TASK_FIELDS, **(TILT_TASK_FIELDS if "slider_dof" in task else {}),
-              **(GRID_TASK_FIELDS if "points_per_wavelength" in task else {})}
+              **(GRID_TASK_FIELDS if "points_per_wavelength" in task else {}),
+              **{k: ok for k, ok in CASE_TASK_FIELDS.items() if k in task}}
     return task.keys() == fields.keys() and all(ok(task[k]) for k, ok in fields.items())
 
 

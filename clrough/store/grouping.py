@@ -1,4 +1,4 @@
-"""A store's cases: its draws grouped by (alpha, b, L_tilde), each group one
+"""A store's cases: its draws grouped by (alpha, b, L_tilde) and their extra axes, each group one
 :class:`clrough.case.Case` whose summary is built by :class:`clrough.summary.Summary`."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..case import TILT_FILES, Case
+from ..model import extra_values
 from ..summary import MOMENTS, Summary
 from ..target import Target, draw_means
 from .draws import StoredDraw
@@ -18,9 +19,12 @@ from .folder import Store
 STATISTICS = ("per_draw", *MOMENTS, "tilt")  # the fields Summary.of computes from the traces
 
 
-def case_key(task: dict) -> tuple[float, float, float]:
-    """``(alpha, b, L_tilde)`` of a task: the case it is a draw of."""
-    return (task["alpha"], task["b"], task["L_tilde"])
+def case_key(task: dict) -> tuple:
+    """``(alpha, b, L_tilde)`` of a task, then its curved form and extra axes as ``(name,
+    value)`` pairs where it has them: the case it is a draw of."""
+    extras = [("slider_form", task["slider_form"])] if "slider_form" in task else []
+    return (task["alpha"], task["b"], task["L_tilde"],
+            *extras, *extra_values(task).items())
 
 
 def cases(root: str | Path) -> tuple[list[Case], list[str]]:
@@ -43,7 +47,7 @@ def cases(root: str | Path) -> tuple[list[Case], list[str]]:
 
 
 def _case(members: list[StoredDraw], target: Target | None = None) -> Case:
-    """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order (``target``: the
+    """The Case of one case key's stored draws, in draw order (``target``: the
     campaign's, recorded in its summary)."""
     d0 = np.stack([m.d0 for m in members])
     contacts = [m.contacts for m in members]

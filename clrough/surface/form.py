@@ -14,8 +14,10 @@ from its apex, so the contact stays near the apex. The kinds (:data:`FORMS`):
 - ``table``: a given array of the slider's shape, or a callable ``f(x~, y~)`` of the
   coordinates from the slider's centre in lambda0, both in units of Rq*.
 
-The apex (of the analytic forms) is the slider's centre, ``(Ls - 1)/2`` grid steps from its
-first point along each axis. :class:`FormApplier` adds a form to each slab's slider rows on the
+The apex (of the analytic forms) is the slider's centre, ``(n - 1)/2`` grid steps from its
+first point along an axis of ``n`` points. Lengths and heights are those of the caller: the
+simulation's (lambda0 and Rq*: ``R_tilde``), or given surfaces' unit (``clrough scan``: ``R``
+itself, ``rq_star = 1``). :class:`FormApplier` adds a form to each slab's slider rows on the
 device (``kernels/form.cl``) before the scan, so the pruned scan's bounds are those of the
 curved slider; :meth:`SliderForm.sag_rows` is its numpy twin, bit for bit.
 """
@@ -23,7 +25,8 @@ curved slider; :meth:`SliderForm.sag_rows` is its numpy twin, bit for bit.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Callable
+import logging
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -31,14 +34,17 @@ import numpy as np
 import pyopencl.array as cl_array
 
 from ..device import typed_kernel
-from ..errors import ParameterError, real
+from ..errors import ParameterError
 from ..memory import FLOAT32, Footprint
+from ..model import check_R_tilde
+from ..scan_names import FORMS
 
 if TYPE_CHECKING:
     from ..device import Device
     from ..model import Grid
 
-FORMS = ("flat", "sphere", "cylinder-x", "cylinder-y")
+log = logging.getLogger(__name__)
+
 PARABOLAS = {"sphere": (1, 1), "cylinder-x": (0, 1), "cylinder-y": (1, 0)}  # (along x, y)
 TABLE = "table"
 
@@ -77,9 +83,7 @@ class SliderForm:
         if self.R_tilde is None:
             raise ParameterError("--slider-radius", f"given with --slider-form {self.kind} "
                                  "(R_tilde = R Rq*/lambda0**2)")
-        object.__setattr__(self, "R_tilde", real(
-            self.R_tilde, "--slider-radius", "a finite number > 0 (R_tilde = R Rq*/lambda0**2)",
-            lambda v: v > 0))
+        object.__setattr__(self, "R_tilde", check_R_tilde(self.R_tilde, "--slider-radius"))
 
     @classmethod
     def from_array(cls, heights: np.ndarray, name: str = "array") -> SliderForm:
@@ -116,19 +120,29 @@ class SliderForm:
         """Whether there is no form at all (today's slider)."""
         return self.kind == "flat"
 
-    def heights(self, Ls: int, dx_tilde: float) -> np.ndarray:
-        """A table's form (float64 (Ls, Ls), Rq*) on the slider's grid of step ``dx_tilde``
-        (lambda0); a ParameterError if it is not of that shape or not finite."""
+    def heights(self, shape: tuple[int, int], dx_tilde: float) -> np.ndarray:
+        """A table's form (float64 ``shape = (ny, nx)``, Rq*) on the slider's grid of step
+        ``dx_tilde`` (lambda0); a ParameterError if it is not of that shape or not finite."""
         if self.function is not None:
-            x = (np.arange(Ls) - (Ls - 1) / 2) * dx_tilde
-            table = np.asarray(self.function(x[None, :], x[:, None]), np.float64)
-            table = np.broadcast_to(table, (Ls, Ls)) if table.ndim == 2 else table
+            x, y = (_centred(n) * dx_tilde for n in shape[::-1])
+            table = np.asarray(self.function(x[None, :], y[:, None]), np.float64)
+            table = np.broadcast_to(table, shape) if table.ndim == 2 else table
         else:
             table = self.table
-        if table.shape != (Ls, Ls) or not np.all(np.isfinite(table)):
+        if table.shape != tuple(shape) or not np.all(np.isfinite(table)):
             raise ParameterError("--slider-form", f"finite heights of the slider's shape "
-                                 f"({Ls}, {Ls})", f"{self.name} of shape {table.shape}")
+                                 f"{tuple(shape)}", f"{self.name} of shape {table.shape}")
         return table
+
+    def table_heights(self, shape: tuple[int, int], dx_tilde: float,
+                      rq_star: float) -> np.ndarray:
+        """A table's form in height units (float32 ``shape``), as it is added to the slider
+        (``rq_star``: Rq* in height units)."""
+        return (self.heights(shape, dx_tilde) * rq_star).astype(np.float32)
+
+    def digest(self, shape: tuple[int, int], dx_tilde: float, rq_star: float) -> str:
+        """The SHA-256 of a table's :meth:`table_heights`, as ``params`` record it."""
+        return hashlib.sha256(self.table_heights(shape, dx_tilde, rq_star).tobytes()).hexdigest()
 
     def coefficients(self, rq_star: float, dx_tilde: float) -> tuple[np.float32, np.float32]:
         """A parabola's ``(cx, cy)``: sag per grid step squared along x and y, in the height
@@ -137,35 +151,38 @@ class SliderForm:
         ax, ay = PARABOLAS[self.kind]
         return np.float32(ax * c), np.float32(ay * c)
 
-    def sag_rows(self, Ls: int, y0: int, y1: int, cx: np.float32,
+    def sag_rows(self, shape: tuple[int, int], y0: int, y1: int, cx: np.float32,
                  cy: np.float32) -> np.ndarray:
-        """A parabola's sag on rows ``y0 .. y1 - 1`` (float32 (y1 - y0, Ls), height units),
-        rounded as ``kernels/form.cl`` rounds it."""
-        centre = np.float32((Ls - 1) / 2)
-        di = np.arange(Ls, dtype=np.float32) - centre
-        dj = np.arange(y0, y1, dtype=np.float32) - centre
+        """A parabola's sag on rows ``y0 .. y1 - 1`` of a slider of ``shape = (ny, nx)``
+        (float32 (y1 - y0, nx), height units), rounded as ``kernels/form.cl`` rounds it."""
+        ny, nx = shape
+        di = np.arange(nx, dtype=np.float32) - np.float32((nx - 1) / 2)
+        dj = np.arange(y0, y1, dtype=np.float32) - np.float32((ny - 1) / 2)
         return cx * (di * di)[None, :] + cy * (dj * dj)[:, None]
 
-    def sag(self, Ls: int, dx_tilde: float) -> np.ndarray:
-        """The whole form (float64 (Ls, Ls) [y, x], Rq*), for records and tests."""
+    def sag(self, shape: tuple[int, int], dx_tilde: float) -> np.ndarray:
+        """The whole form (float64 ``shape = (ny, nx)`` [y, x], Rq*), for records and tests."""
         if self.kind == TABLE:
-            return self.heights(Ls, dx_tilde)
-        c = np.arange(Ls) - (Ls - 1) / 2
-        ax, ay = (0, 0) if self.flat else PARABOLAS[self.kind]
-        r2 = ax * (c**2)[None, :] + ay * (c**2)[:, None]
-        return r2 * dx_tilde**2 / (2 * self.R_tilde) if not self.flat else r2 * 0.0
+            return self.heights(shape, dx_tilde)
+        x, y = (_centred(n) for n in shape[::-1])
+        if self.flat:
+            return np.zeros(shape)
+        ax, ay = PARABOLAS[self.kind]
+        r2 = ax * (x**2)[None, :] + ay * (y**2)[:, None]
+        return r2 * dx_tilde**2 / (2 * self.R_tilde)
 
-    def edge_sag(self, Ls: int, dx_tilde: float) -> float:
+    def edge_sag(self, shape: tuple[int, int], dx_tilde: float) -> float:
         """The lowest sag (Rq*, above the form's lowest point) on the slider's edges along
         the directions it curves (a parabola; every edge of a table): a slider point outside
         the footprint lies at least this far from the track."""
-        form = self.sag(Ls, dx_tilde)
+        form = self.sag(shape, dx_tilde)
         ax, ay = PARABOLAS.get(self.kind, (1, 1))
         edges = ([form[:, 0], form[:, -1]] if ax else []) + ([form[0], form[-1]] if ay else [])
         return float(min(e.min() for e in edges) - form.min())
 
     def params(self) -> dict:
-        """What ``summary.json``'s params record of the form (nothing for a flat slider)."""
+        """What ``summary.json``'s params record of the form (nothing for a flat slider;
+        ``slider_radius`` is R_tilde, or R in given surfaces' unit)."""
         if self.flat:
             return {}
         if self.kind == TABLE:
@@ -181,20 +198,18 @@ class FormApplier:
     device : clrough.device.Device
     form : SliderForm
         Not flat.
-    Ls : int
-        Slider points per side.
+    shape : (int, int)
+        The slider's ``(ny, nx)`` points.
     rq_star, dx_tilde : float
-        Rq* in height units, and the grid step in lambda0.
+        Rq* in height units, and the grid step in lambda0 (given surfaces: 1, and the step).
     """
 
-    def __init__(self, device: Device, form: SliderForm, Ls: int, rq_star: float,
-                 dx_tilde: float) -> None:
-        self.device, self.form, self.Ls = device, form, Ls
+    def __init__(self, device: Device, form: SliderForm, shape: tuple[int, int],
+                 rq_star: float, dx_tilde: float) -> None:
+        self.device, self.form, self.shape = device, form, tuple(shape)
         program = device.program("form")
         if form.kind == TABLE:
-            table = form.heights(Ls, dx_tilde)
-            self.table = (table * rq_star).astype(np.float32)
-            self.digest = hashlib.sha256(self.table.tobytes()).hexdigest()
+            self.table = form.table_heights(self.shape, dx_tilde, rq_star)
             self._add = typed_kernel(program, "add_rows")
             self._rows: cl_array.Array | None = None
         else:
@@ -211,14 +226,49 @@ class FormApplier:
 
     def __call__(self, rows: cl_array.Array, y0: int) -> None:
         """Add the form to the slider's rows ``y0 ..`` held in ``rows`` (device float32
-        ``(n, Ls)``), in place."""
-        n, queue = rows.shape[0], self.device.queue
+        ``(n, nx)``), in place."""
+        (ny, nx), n, queue = self.shape, rows.shape[0], self.device.queue
         if self.table is None:
-            self._add(queue, (self.Ls, n), None, rows.data, self.Ls, y0,
-                      np.float32((self.Ls - 1) / 2), self.cx, self.cy)
+            self._add(queue, (nx, n), None, rows.data, nx, y0, np.float32((nx - 1) / 2),
+                      np.float32((ny - 1) / 2), self.cx, self.cy)
             return
         if self._rows is None or self._rows.shape[0] < n:
-            self._rows = cl_array.empty(queue, (n, self.Ls), np.float32)
+            self._rows = cl_array.empty(queue, (n, nx), np.float32)
         part = self._rows[:n]
         part.set(self.table[y0:y0 + n])
-        self._add(queue, (n * self.Ls,), None, rows.data, part.data)
+        self._add(queue, (n * nx,), None, rows.data, part.data)
+
+
+def _centred(n: int) -> np.ndarray:
+    """Grid indices ``0 .. n - 1`` from the centre ``(n - 1)/2`` (float64)."""
+    return np.arange(n) - (n - 1) / 2
+
+
+def footprint_record(edge_sag: float, spans: Iterable[float]) -> dict:
+    """Whether a curved slider's square was large enough (``docs/curved.md``): ``edge_sag``
+    (Rq*, :meth:`SliderForm.edge_sag`) against the worst of the draws' ``spans`` (Rq*: ``max
+    track - min slider roughness - min d0`` of each).
+
+    A slider point whose sag is at least ``edge_sag`` (every point beyond the square, along
+    the directions the form curves) reaches at most ``max track - min slider roughness -
+    edge_sag``; where that stays below the lowest d0 of the draw it never held the contact,
+    and a larger square would give the same d0. ``margin = edge_sag - height_range``, ``ok``
+    when it is > 0."""
+    height_range = float(max(spans))
+    return {"edge_sag": float(edge_sag), "height_range": height_range,
+            "margin": float(edge_sag) - height_range, "ok": bool(edge_sag > height_range)}
+
+
+def check_footprint(record: dict, policy: str, name: str, value: object) -> dict:
+    """``record`` (:func:`footprint_record`) if its footprint is ok; else a warning (one line
+    naming ``name``, the slider's size parameter, and its ``value``), or with ``policy =
+    "refuse"`` (one of :data:`clrough.scan_names.FOOTPRINT_POLICIES`, checked by the caller
+    before any work) a ParameterError naming it."""
+    if not record["ok"]:
+        text = (f"a larger slider than {value:.6g} for this form: its edge sag "
+                f"{record['edge_sag']:.4g} Rq* does not exceed the height range "
+                f"{record['height_range']:.4g} Rq* that could win there")
+        if policy == "refuse":
+            raise ParameterError(name, text)
+        log.warning("%s: %s", name, text)
+    return record
