@@ -52,8 +52,8 @@ from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan_names import CENTRE, FOOTPRINT_POLICIES
 from .simulate import Run
-from .summary import Summary
-from .surface.form import FormApplier, SliderForm, check_footprint, footprint_record
+from .summary import Summary, footprint_record
+from .surface.form import FormApplier, SliderForm, check_footprint
 from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
                          check_defined, check_rough, cut, level, moments_record, resample,
                          spectral_moments, to_unit)

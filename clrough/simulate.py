@@ -35,9 +35,9 @@ from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
 from .scan_names import CENTRE, FOOTPRINT_POLICIES
-from .summary import Summary
+from .summary import Summary, footprint_record
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
-from .surface.form import FormApplier, SliderForm, check_footprint, footprint_record
+from .surface.form import FormApplier, SliderForm, check_footprint
 from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
 
 
@@ -132,7 +132,7 @@ class Simulation:
         slab's slider rows on the device before the scan. Not with ``slider_dof = "tilt"``.
     footprint : {"warn", "refuse"}
         With a curved form, what a run does when its slider's edge could have held the
-        contact (:func:`clrough.surface.form.footprint_record`): a warning, or a
+        contact (:func:`clrough.summary.footprint_record`): a warning, or a
         ParameterError naming L_tilde.
     """
 
@@ -245,7 +245,7 @@ class Simulation:
         return self.target.decide(means)
 
     def _footprint(self, d0: np.ndarray, ranges: list) -> dict:
-        """The run's footprint record (:func:`clrough.surface.form.footprint_record`) from its
+        """The run's footprint record (:func:`clrough.summary.footprint_record`) from its
         d0 (Rq*) and each draw's (highest track, lowest slider roughness) ``ranges`` (height
         units); warned of, or refused (``footprint = "refuse"``), naming L_tilde if not ok."""
         model, grid = self.model, self.model.grid

@@ -9,6 +9,7 @@ file's content with :meth:`Summary.from_json`. Its fields are documented once, i
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -54,7 +55,7 @@ class Summary:
     draw_indices: list[int] | None = None
     task_seeds: list[int] | None = None
     target: dict | None = None  # a run with a target standard error: clrough.target.Target.record
-    footprint: dict | None = None  # a curved slider: clrough.simulate.footprint_record
+    footprint: dict | None = None  # a curved slider: footprint_record
     slider: dict | None = None  # a slider unlike its track: the composite spectrum's units
     version: str = __version__
     schema_version: int = SCHEMA_VERSION
@@ -125,3 +126,18 @@ def _finite(value: object) -> bool:
 
 def _positive(value: object) -> bool:
     return _finite(value) and value > 0
+
+
+def footprint_record(edge_sag: float, spans: Iterable[float]) -> dict:
+    """Whether a curved slider's square was large enough (``docs/curved.md``): ``edge_sag``
+    (Rq*, :meth:`clrough.surface.form.SliderForm.edge_sag`) against the worst of the draws'
+    ``spans`` (Rq*: ``max track - min slider roughness - min d0`` of each).
+
+    A slider point whose sag is at least ``edge_sag`` (every point beyond the square, along
+    the directions the form curves) reaches at most ``max track - min slider roughness -
+    edge_sag``; where that stays below the lowest d0 of the draw it never held the contact,
+    and a larger square would give the same d0. ``margin = edge_sag - height_range``, ``ok``
+    when it is > 0."""
+    height_range = float(max(spans))
+    return {"edge_sag": float(edge_sag), "height_range": height_range,
+            "margin": float(edge_sag) - height_range, "ok": bool(edge_sag > height_range)}

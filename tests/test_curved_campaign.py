@@ -68,17 +68,20 @@ def test_curved_sweep_stores_each_case_as_its_simulation(tmp_path, capsys):
     assert report.failures == [] and report.computed == 8
     found, rejected = cases(tmp_path / "store")
     assert rejected == [] and len(found) == 4
-    by_label = {c.label: c for c in found}
-    for case, task in zip(campaign.cases, campaign.tasks()[::2]):
+    tasks = campaign.tasks()
+    for case in campaign.cases:
         fields = campaign.case_fields(case)
         model = Model.from_dimensionless(4.0, 0.46, 8, slider_rq=fields.get("slider_rq"))
-        run = simulate(model, draws=1, seed=task_seed(task),
-                       slider_form=SliderForm("sphere", fields["R_tilde"]))
         stored = next(c for c in found if c.extras.get("R_tilde") == fields["R_tilde"]
                       and c.extras.get("slider_rq", 1.0) == fields.get("slider_rq", 1.0))
-        assert np.array_equal(stored.d0[0], run.d0[0])
-        assert stored.summary["footprint"] == run.summary["footprint"]
-    assert len(by_label) == 4
+        runs = [simulate(model, draws=1, seed=task_seed(t),
+                         slider_form=SliderForm("sphere", fields["R_tilde"]))
+                for t in tasks if {k: t.get(k) for k in fields} == fields]
+        assert np.array_equal(stored.d0, np.concatenate([r.d0 for r in runs]))
+        # the case's footprint: the worst of its draws'
+        assert stored.summary["footprint"]["height_range"] == max(
+            r.summary["footprint"]["height_range"] for r in runs)
+    assert len({c.label for c in found}) == 4
     # analyze picks a case by its extras; the bare (alpha, b, L_tilde) is ambiguous
     store = str(tmp_path / "store")
     assert main(["analyze", store, "--case", "4,0.46,8", "--quiet"]) == 2

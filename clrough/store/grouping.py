@@ -11,7 +11,7 @@ import numpy as np
 
 from ..case import TILT_FILES, Case
 from ..model import extra_values
-from ..summary import MOMENTS, Summary
+from ..summary import MOMENTS, Summary, footprint_record
 from ..target import Target, draw_means
 from .draws import StoredDraw
 from .folder import Store
@@ -63,7 +63,8 @@ def _case(members: list[StoredDraw], target: Target | None = None) -> Case:
 def _summary(members: list[StoredDraw], d0: np.ndarray,
              tilt: dict[str, np.ndarray] | None) -> Summary:
     """The Summary of a case's draws ``d0`` (and ``tilt``): the first draw's fields but the
-    statistics, those of all of them, their draws, timings summed, draw indices, task seeds."""
+    statistics, those of all of them, their draws, timings summed, draw indices, task seeds,
+    and a curved slider's footprint over all of them."""
     first = Summary.from_json(json.loads(json.dumps(members[0].meta["summary"])))  # a copy
     kept = {f.name: getattr(first, f.name) for f in fields(Summary)
             if f.name not in STATISTICS}
@@ -72,5 +73,8 @@ def _summary(members: list[StoredDraw], d0: np.ndarray,
                        for k in first.timings}
     kept["draw_indices"] = [m.meta["task"]["draw"] for m in members]
     kept["task_seeds"] = [m.meta["task_seed"] for m in members]
+    if first.footprint is not None:  # a curved slider: the worst of its draws
+        kept["footprint"] = footprint_record(first.footprint["edge_sag"], [
+            m.meta["summary"]["footprint"]["height_range"] for m in members])
     scale = None if tilt is None else first.tilt["rq_star_over_lambda0"]
     return Summary.of(d0, tilt=tilt, rq_star_over_lambda0=scale, **kept)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -244,26 +244,11 @@ def _centred(n: int) -> np.ndarray:
     return np.arange(n) - (n - 1) / 2
 
 
-def footprint_record(edge_sag: float, spans: Iterable[float]) -> dict:
-    """Whether a curved slider's square was large enough (``docs/curved.md``): ``edge_sag``
-    (Rq*, :meth:`SliderForm.edge_sag`) against the worst of the draws' ``spans`` (Rq*: ``max
-    track - min slider roughness - min d0`` of each).
-
-    A slider point whose sag is at least ``edge_sag`` (every point beyond the square, along
-    the directions the form curves) reaches at most ``max track - min slider roughness -
-    edge_sag``; where that stays below the lowest d0 of the draw it never held the contact,
-    and a larger square would give the same d0. ``margin = edge_sag - height_range``, ``ok``
-    when it is > 0."""
-    height_range = float(max(spans))
-    return {"edge_sag": float(edge_sag), "height_range": height_range,
-            "margin": float(edge_sag) - height_range, "ok": bool(edge_sag > height_range)}
-
-
 def check_footprint(record: dict, policy: str, name: str, value: object) -> dict:
-    """``record`` (:func:`footprint_record`) if its footprint is ok; else a warning (one line
-    naming ``name``, the slider's size parameter, and its ``value``), or with ``policy =
-    "refuse"`` (one of :data:`clrough.scan_names.FOOTPRINT_POLICIES`, checked by the caller
-    before any work) a ParameterError naming it."""
+    """``record`` (:func:`clrough.summary.footprint_record`) if its footprint is ok; else a
+    warning (one line naming ``name``, the slider's size parameter, and its ``value``), or
+    with ``policy = "refuse"`` (one of :data:`clrough.scan_names.FOOTPRINT_POLICIES`,
+    checked by the caller before any work) a ParameterError naming it."""
     if not record["ok"]:
         text = (f"a larger slider than {value:.6g} for this form: its edge sag "
                 f"{record['edge_sag']:.4g} Rq* does not exceed the height range "
