@@ -240,8 +240,29 @@ def test_scan_of_given_surfaces_takes_the_radius_in_their_unit(device, tmp_path)
     lambda0, rq = summary["measured"]["lambda0"], summary["measured"]["Rq_star"]
     assert summary["measured"]["R_tilde"] == pytest.approx(R * rq / lambda0**2)
     assert summary["footprint"]["ok"] == curved.summary["footprint"]["ok"]
-    refused = tmp_path / "refused"
-    assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
-                 str(tmp_path / "s.npy"), "--dx", repr(dx), "--slider-form", "sphere",
-                 "--slider-radius", "-1", "--out", str(refused)]) == 2
-    assert not refused.exists() or not any(refused.iterdir())
+    np.save(tmp_path / "form.npy", np.zeros((4, 4)))  # not the slider's shape
+    for bad in (["--slider-form", "sphere", "--slider-radius", "-1"],
+                ["--slider-form-file", str(tmp_path / "form.npy")],
+                ["--slider-form", "sphere", "--slider-radius", "1", "--slider-dof", "tilt"]):
+        refused = tmp_path / "refused"
+        assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
+                     str(tmp_path / "s.npy"), "--dx", repr(dx), *bad,
+                     "--out", str(refused)]) == 2
+        assert not refused.exists() or not any(refused.iterdir())
+
+
+@pytest.mark.parametrize("stats", [{"slider_alpha": 3.0, "slider_b": 0.2},
+                                   {"slider_rq": 1 / 3}])
+def test_an_unlike_slider_is_drawn_from_its_own_psd(device, stats):
+    """The slider's heights are the numpy twin's of the slider's PSD (float32 tolerance, as
+    for the track in test_surface), the track's those of the track's PSD."""
+    from clrough.surface import SLIDER, TRACK, heights_reference, make_source
+    model = Model.from_dimensionless(*CASE, **stats)
+    gen = make_source(device, model, "scipy")
+    slider, track = gen.slider(4, 1).get(), gen.track(4, 1).get()
+    grid = model.grid
+    assert np.abs(slider - heights_reference(model, grid.slider_shape, 4, 1, SLIDER)).max() \
+        < 1e-5
+    assert np.abs(track - heights_reference(model, grid.track_shape, 4, 1, TRACK)).max() < 1e-5
+    like = make_source(device, Model.from_dimensionless(*CASE), "scipy")
+    assert np.array_equal(track, like.track(4, 1).get())  # the track is today's
