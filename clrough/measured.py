@@ -11,6 +11,9 @@ SurfaceTopography object) into the heights that are scanned, in this order:
 5. resample both to one step when asked (``resample``, ``step``; default step the coarser
    of the two) — steps that differ, or ``dx != dy``, are refused otherwise;
 6. orient: ``direction = "y"`` slides along the file's y (both transposed);
+   refuse a slider that is a copy of a window of the track (:func:`check_not_copy`);
+   with ``high_pass``, remove from both the wavenumbers ``|k| < 1/Lx`` (``Lx`` the
+   slider's length along x: ``simulate``'s ``kL = 1/L``; :func:`clrough.topography.high_pass`);
 7. turn the slider over onto the track (``slider_face = "up"``, the default: the file holds
    its face measured face-up, so seen from the track its heights are ``-h(x, -y)``, turned
    about its centre line along the sliding axis x; ``"down"``: the heights are already its
@@ -20,14 +23,19 @@ A slider and a track cut from one surface (the same file, or equal arrays) must 
 the slider would meet its own copy (:func:`check_distinct`).
 
 :func:`scan_measured` then scans them exactly (:mod:`clrough.scan`) and returns a
-:class:`clrough.simulate.Run` whose folder ``analyze`` reads as any other: d0.npy is
-``d0 / Rq*`` with ``Rq* = sqrt(Rq_track**2 + Rq_slider**2)`` (the rms of the composite
-``track(x + u) - slider(x)``; for two surfaces of one PSD, the paper's ``sqrt(2) Rq``), ``u``
-in units of the composite's ``lambda0 = sqrt((M0_t + M0_s)/(M2_t + M2_s))/2`` (the PSD of
-the difference of independent surfaces is the sum of theirs), ``delta_z`` of the composite,
-``L_tilde = sqrt(Lx Ly)/lambda0`` (the slider's area as a square) and ``N = (4/pi)
-L_tilde**2``. Physical values (unit, Rq*, lambda0, the moments of each surface) are in the
-summary's ``measured`` record; ``d0 * Rq*`` is d0 in the surfaces' unit.
+:class:`clrough.simulate.Run` whose folder ``analyze`` reads as any other. The scales
+(:func:`surface_moments`) come from one estimator, the heights and their slopes
+(:func:`clrough.topography.gradient_moments`: no window): d0.npy is ``d0 / Rq*`` with
+``Rq* = sqrt(Rq_track**2 + Rq_slider**2)`` (the rms of the composite ``track(x + u) -
+slider(x)``; for two surfaces of one PSD, the paper's ``sqrt(2) Rq``), ``u`` in units of the
+composite's ``lambda0 = pi Rq*/Rdq*``, ``Rdq* = sqrt(Rdq_track**2 + Rdq_slider**2)`` (the
+moments of the difference of independent surfaces are the sums of theirs), ``L_tilde =
+sqrt(Lx Ly)/lambda0`` (the slider's area as a square), ``N = (4/pi) L_tilde**2``, the
+composite's gradient covariance (for the Euler characteristic of an anisotropic pair);
+``delta_z``, which needs M1, from the periodogram (``window``). The periodogram's own scales
+(Hann and no window) are kept as alternatives, their spread as a systematic error
+(``measured.scales``). Physical values (unit, Rq*, lambda0, the moments of each surface) are
+in the summary's ``measured`` record; ``d0 * Rq*`` is d0 in the surfaces' unit.
 """
 
 from __future__ import annotations
@@ -46,11 +54,13 @@ from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan_names import CENTRE
+from .spectral import bandwidth
 from .simulate import Run
 from .summary import Summary
-from .topography import (STEP_RTOL, Region, Topography, TopographySource, as_topography,
-                         check_defined, check_rough, cut, level, moments_record, resample,
-                         spectral_moments, to_unit)
+from .topography import (STEP_RTOL, WINDOWS, Region, Topography, TopographySource,
+                         as_topography, check_defined, check_rough, cut, gradient_moments,
+                         high_pass, level, resample, spectral_moments, to_unit,
+                         window_correlation)
 
 DIRECTIONS = ("x", "y")
 SLIDER_FACES = ("up", "down")
@@ -61,11 +71,28 @@ MIN_POSITIONS = 32
 KS_CAP = 0.2
 """``ks_tilde`` is at most this fraction of the d0 trace's sampling rate ``1/dU`` (so the
 tail fit of ``analyze``, from ks_tilde to half the Nyquist, keeps a range)."""
-ESTIMATOR = ("Rq: rms of the levelled heights; M0, M1, M2: sum over the 2-D FFT grid of "
-             "|k|^i S(k) dkx dky, S the periodogram of the levelled heights ({window} "
-             "window, its mean square divided out), k in cycles per length; lambda0 = "
-             "sqrt(M0/M2)/2, delta_z = sqrt(1 - M1^2/(M0 M2)); composite = track + slider "
-             "moments; k_s: the radial wavenumber below which 99 % of M2 lies")
+ESTIMATOR = "gradient"
+"""The estimator of the scales (``measured.scales.estimator``)."""
+ESTIMATORS = {
+    "gradient": "Rq: rms of the levelled heights; Rdq: rms gradient, forward differences "
+                "between neighbouring points (gradient covariance: also the two diagonals); "
+                "M2 = Rdq^2/(2 pi)^2, lambda0 = pi Rq/Rdq (no window); delta_z = sqrt(1 - "
+                "M1^2/(M0 M2)) from the periodogram ({window} window: M1 has no local "
+                "estimate); composite = sum of the track's and the slider's moments",
+    "periodogram": "M0, M1, M2: sum over the 2-D FFT grid of |k|^i S(k) dkx dky, S the "
+                   "periodogram of the levelled heights ({window} window, its mean square "
+                   "divided out), k in cycles per length; Rq* = sqrt(M0), lambda0 = "
+                   "sqrt(M0/M2)/2, delta_z = sqrt(1 - M1^2/(M0 M2)); gradient covariance "
+                   "(2 pi)^2 sum k_i k_j S; composite = sum of the moments"}
+"""Each estimator in words; k_s (analyze's tail fit) is always the periodogram's: the radial
+wavenumber below which 99 % of its M2 lies."""
+SCALES = ("Rq_star", "lambda0", "delta_z", "L_tilde", "N")
+"""The scales each estimator gives, whose spread is their systematic error."""
+COPY_CORRELATION = 0.9999
+"""A slider whose plane-levelled heights correlate with a window of the track's by this
+much or more is a copy of it (:func:`check_not_copy`): copies through float32, unit
+conversion or levelling stay within 1e-7 of 1; independent rough surfaces of even a few
+patches stay far below."""
 
 
 @dataclass(frozen=True)
@@ -82,9 +109,9 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
             unit: str | None = None, track_region: Region | None = None,
             slider_region: Region | None = None, direction: str = "x", slider_face: str = "up",
             level_method: str = "plane", resample_method: str | None = None,
-            step: float | None = None) -> Prepared:
-    """Both surfaces read, cut, checked, levelled, resampled, oriented and the slider turned
-    over onto the track (module docstring).
+            step: float | None = None, high_pass_track: bool = False) -> Prepared:
+    """Both surfaces read, cut, checked, levelled, resampled, oriented, high-passed if asked
+    and the slider turned over onto the track (module docstring).
 
     Parameters
     ----------
@@ -113,21 +140,31 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
         Resample both surfaces to ``step`` (default: the coarsest of their steps).
     step : float, optional
         With ``resample_method``: the common step, the track's unit.
+    high_pass_track : bool
+        Remove from both surfaces their wavenumbers ``|k| < 1/Lx`` (cycles per length; ``Lx``
+        the slider's length along the sliding direction), as ``simulate``'s PSD is zero below
+        ``kL = 1/L``: the track's wavelengths longer than the slider (and the slider's half
+        wave). Default off: d0 then includes the track's long waves (docs/measured.md).
     """
     _check_options(direction, slider_face, resample_method, step)
     t, s = _levelled(track, slider, dx, unit, track_region, slider_region, level_method)
     steps = {"read": {"track": t.record(), "slider": s.record()},
              "track_region": _list(track_region), "slider_region": _list(slider_region),
              "level": level_method, "resample": resample_method, "direction": direction,
-             "slider_face": slider_face}
+             "slider_face": slider_face, "high_pass_track": None}
     if resample_method is not None:
         step = max(t.dx, t.dy, s.dx, s.dy) if step is None else float(step)
         t, s = resample(t, step, resample_method), resample(s, step, resample_method)
         steps["step"] = step
     _check_steps(t, s)
+    check_not_copy(t, s)
     if direction == "y":
         t, s = (replace(v, heights=v.heights.T, dx=v.dy, dy=v.dx) for v in (t, s))
     _check_shapes(t, s)
+    if high_pass_track:
+        k_cut = 1.0 / (s.shape[1] * s.dx)
+        t, s = high_pass(t, k_cut), high_pass(s, k_cut)
+        steps["high_pass_track"] = {"k_cut": k_cut, "method": "DCT-II, |k| < k_cut removed"}
     if slider_face == "up":
         s = turn_over(s)
     return Prepared(t, s, steps)
@@ -189,6 +226,21 @@ def check_distinct(track: Topography, slider: Topography, track_region: Region |
                              _text(slider_region))
 
 
+def check_not_copy(track: Topography, slider: Topography) -> None:
+    """Refuse (ParameterError naming ``slider``) a slider that is a copy of a window of the
+    track: the largest correlation of its plane-levelled heights with a window's
+    (:func:`clrough.topography.window_correlation`) at least ``COPY_CORRELATION`` (one array
+    given twice, or a crop of the track saved to another file, levelled or not). Any face:
+    turned over, it is still the track's own surface."""
+    r, (y0, x0) = window_correlation(track.heights, slider.heights)
+    if r >= COPY_CORRELATION:
+        ny, nx = slider.shape
+        raise ParameterError("slider", f"a surface of its own, not a copy of the track's: "
+                             f"its heights match the track's points {x0}:{x0 + nx},"
+                             f"{y0}:{y0 + ny} (correlation {r:.6f} >= {COPY_CORRELATION}; "
+                             f"it would meet its own copy)", slider.source)
+
+
 def _text(region: Region | None) -> str:
     return "all" if region is None else "{}:{},{}:{}".format(*region)
 
@@ -220,21 +272,82 @@ def _check_shapes(t: Topography, s: Topography) -> None:
 
 
 def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
-    """The spectral moments of each surface and of their composite, and the dimensionless
-    scales: ``Rq_star``, ``lambda0``, ``delta_z``, ``L_tilde``, ``N``, ``ks_tilde``."""
-    t = spectral_moments(prepared.track, window, "track")
-    s = spectral_moments(prepared.slider, window, "slider")
-    comp = moments_record(*(t[m] + s[m] for m in ("M0", "M1", "M2")))
-    lambda0, dx = comp["lambda0"], prepared.track.dx
-    ny, Ls = prepared.slider.shape
-    L_tilde = math.sqrt(Ls * ny) * dx / lambda0
-    ks = max(t["k_s"], s["k_s"])
-    return {"unit": prepared.track.unit, "Rq_star": math.hypot(t["Rq"], s["Rq"]),
-            "lambda0": lambda0, "delta_z": comp["delta_z"], "L_tilde": L_tilde,
-            "N": 4 / math.pi * L_tilde ** 2, "Lx": Ls * dx, "Ly": ny * dx,
+    """The moments of each surface and of their composite, and the dimensionless scales
+    ``Rq_star``, ``lambda0``, ``delta_z``, ``L_tilde``, ``N`` (``ESTIMATOR``: heights and
+    slopes; ``delta_z`` and ``k_s`` from the periodogram with ``window``), with ``scales``:
+    the periodogram's own scales for each window as alternatives, and their spread."""
+    if window not in WINDOWS:
+        raise ParameterError("--window", f"one of {', '.join(WINDOWS)}", window)
+    slopes = {name: gradient_moments(v, name) for name, v in _surfaces(prepared)}
+    spectra = {w: {name: spectral_moments(v, w, name) for name, v in _surfaces(prepared)}
+               for w in WINDOWS}
+    composite = {"M0": sum(m["M0"] for m in slopes.values()),
+                 "gradient_covariance": _sum_matrices(m["gradient_covariance"]
+                                                      for m in slopes.values())}
+    primary = _scales(prepared, composite["M0"], composite["gradient_covariance"],
+                      _delta_z(spectra[window]))
+    alternatives = {f"periodogram, {w} window": _periodogram_scales(prepared, spectra[w])
+                    for w in WINDOWS}
+    ks = max(spectra[window][name]["k_s"] for name in slopes)
+    lambda0, dx = primary["lambda0"], prepared.track.dx
+    return {"unit": prepared.track.unit, **primary,
             "ks_tilde": min(ks * lambda0, KS_CAP * lambda0 / dx), "k_s": ks,
-            "track": t, "slider": s, "composite": comp,
-            "estimator": ESTIMATOR.format(window=window)}
+            **{name: {**slopes[name], "periodogram": spectra[window][name]}
+               for name in slopes},
+            "composite": {**composite, "Rq": primary["Rq_star"], "lambda0": lambda0,
+                          "delta_z": primary["delta_z"]},
+            "scales": _spread(primary, alternatives, window),
+            "estimator": ESTIMATORS[ESTIMATOR].format(window=window)}
+
+
+def _surfaces(prepared: Prepared) -> tuple[tuple[str, Topography], ...]:
+    return ("track", prepared.track), ("slider", prepared.slider)
+
+
+def _sum_matrices(matrices) -> list[list[float]]:
+    return np.sum([np.asarray(m, dtype=np.float64) for m in matrices], axis=0).tolist()
+
+
+def _delta_z(spectra: dict) -> float:
+    """``delta_z`` of the composite of two periodograms' moments (their sums)."""
+    M0, M1, M2 = (sum(m[k] for m in spectra.values()) for k in ("M0", "M1", "M2"))
+    return bandwidth(M0, M1, M2)
+
+
+def _scales(prepared: Prepared, M0: float, gradient: list[list[float]],
+            delta_z: float) -> dict:
+    """The scales of a composite of mean square ``M0`` and gradient covariance
+    ``gradient``: ``lambda0 = pi sqrt(M0/trace)``, ``L_tilde = sqrt(Lx Ly)/lambda0``,
+    ``N = (4/pi) L_tilde**2``; ``Lx, Ly`` the slider's sides (the surfaces' unit)."""
+    ny, nx = prepared.slider.shape
+    Lx, Ly = nx * prepared.slider.dx, ny * prepared.slider.dy
+    lambda0 = math.pi * math.sqrt(M0 / (gradient[0][0] + gradient[1][1]))
+    L_tilde = math.sqrt(Lx * Ly) / lambda0
+    return {"Rq_star": math.sqrt(M0), "lambda0": lambda0, "delta_z": delta_z,
+            "L_tilde": L_tilde, "N": 4 / math.pi * L_tilde ** 2, "Lx": Lx, "Ly": Ly,
+            "gradient_covariance": gradient}
+
+
+def _periodogram_scales(prepared: Prepared, spectra: dict) -> dict:
+    """The scales from the periodogram's own moments alone (its M0 too)."""
+    M0 = sum(m["M0"] for m in spectra.values())
+    gradient = _sum_matrices(m["gradient_covariance"] for m in spectra.values())
+    return _scales(prepared, M0, gradient, _delta_z(spectra))
+
+
+def _spread(primary: dict, alternatives: dict, window: str) -> dict:
+    """``measured.scales``: the estimator, each alternative's scales, and for each scale the
+    range over all estimators (``low``, ``high``) and the largest relative deviation of an
+    alternative from the estimator's value (``relative``), the systematic error."""
+    values = [primary, *alternatives.values()]
+    systematic = {k: {"low": min(v[k] for v in values), "high": max(v[k] for v in values),
+                      "relative": max(abs(v[k] / primary[k] - 1) if primary[k] else 0.0
+                                      for v in alternatives.values())}
+                  for k in SCALES}
+    return {"estimator": ESTIMATOR, "alternatives": alternatives, "systematic": systematic,
+            "descriptions": {ESTIMATOR: ESTIMATORS[ESTIMATOR].format(window=window),
+                             **{name: ESTIMATORS["periodogram"].format(window=w)
+                                for name, w in zip(alternatives, WINDOWS)}}}
 
 
 def measured_params(prepared: Prepared, window: str, slider_dof: str,
@@ -262,8 +375,9 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     """d0 of a given track and slider: a :class:`clrough.simulate.Run` of one draw.
 
     ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, slider_face,
-    level_method, resample_method, step) as :func:`prepare`: by default (``slider_face =
-    "up"``) the slider is turned over about the sliding axis x, ``z_slider(x, y) = -h(x, -y)``;
+    level_method, resample_method, step, high_pass_track) as :func:`prepare`: by default
+    (``slider_face = "up"``) the slider is turned over about the sliding axis x,
+    ``z_slider(x, y) = -h(x, -y)``;
     ``slider_face="down"`` scans its heights as given (as ``simulate``'s slider, already seen
     from the track). ``window`` for the moments (:func:`surface_moments`). ``rq_star`` (the
     surfaces' unit) replaces the measured Rq* as the unit of d0.npy (e.g. ``sqrt(2) Rq`` of a

@@ -13,7 +13,8 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import OrderStatistic, format_table, predictions, tilt_prediction
+from .evt import (OrderStatistic, format_table, predictions, scale_predictions,
+                  scale_systematic, tilt_prediction)
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
@@ -59,8 +60,35 @@ def _key(case: Case) -> tuple[float, float, float]:
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde (given surfaces
+    with measured scales: :func:`clrough.evt.scale_predictions`, the Euler characteristic
+    from their 2-D gradient covariance)."""
+    if _has_scales(case):
+        return scale_predictions(case.summary["measured"])
     return predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+
+
+# --- given surfaces: the spread of the predictions over the estimators of their scales ---
+
+def _has_scales(case: Case) -> bool:
+    """Whether the case is of given surfaces whose summary has ``measured.scales``."""
+    return case.is_measured and "scales" in case.summary.get("measured", {})
+
+
+def scale_errors_text(result: dict) -> str:
+    """The systematic error of each prediction's mean and std over the scale estimators, as
+    lines (empty without one)."""
+    errors = result.get("scale_systematic")
+    if errors is None:
+        return ""
+    names = ", ".join(errors["predictions"])
+    lines = [f"systematic error of the predictions over the scale estimators ({names}; "
+             f"estimator {errors['estimator']}):"]
+    for name, row in errors["spread"].items():
+        lines.append(f"  {name}: " + ", ".join(
+            f"{k} +-{row[k]['systematic']:.3g} ({row[k]['low']:.4f}..{row[k]['high']:.4f})"
+            for k in ("mean", "std")))
+    return "\n".join(lines)
 
 
 def relative_difference(predicted: dict[str, float],
@@ -86,6 +114,8 @@ def analyze_case(case: Case, **spectral: object) -> dict:
                                                   "fft_backend", "scan_method", "version")}
     if case.tilt is not None:
         result["tilt"] = analyze_tilt_case(case)
+    if _has_scales(case):
+        result["scale_systematic"] = scale_systematic(case.summary["measured"])
     return result
 
 

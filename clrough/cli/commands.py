@@ -135,7 +135,8 @@ def _scan_measured(args):
             level_method=args.level,
             track_region=parse_region(args.track_region, "--track-region"),
             slider_region=parse_region(args.slider_region, "--slider-region"),
-            resample_method=args.resample, step=args.step)
+            resample_method=args.resample, step=args.step,
+            high_pass_track=args.high_pass_track)
     if not args.quiet:
         case, m = run.case, run.summary["measured"]
         print(f"{args.out}: {case.d0.shape[1]} positions, N = {case.N:.6g}, "
@@ -163,12 +164,14 @@ def _evt(args):
 
 def _analyze(args):
     from ..analysis.estimators import check_cut
-    from ..results import analyze_run, comparison_table
+    from ..results import analyze_run, comparison_table, scale_errors_text
     check_cut(args.psd_cut)  # before any reading
     result = analyze_run(args.dir, args.case, psd_cut=args.psd_cut, nperseg=args.nperseg,
                          window=args.psd_window)
     spectral = result["spectral"]
     print(comparison_table(result))
+    if "scale_systematic" in result:  # given surfaces: the estimators of their scales
+        print(scale_errors_text(result))
     print("spectral: " + ", ".join(f"{k} {v['value']:.4g} +- {v['spread']:.2g}"
                                    for k, v in spectral.items()))
     ranges = result["spectral_sensitivity"]["range"]

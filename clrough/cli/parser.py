@@ -185,8 +185,13 @@ def _add_scan(command: Command) -> None:
                    "refuse differing steps)")
     m.add_argument("--step", type=float, help="with --resample: the common step (default: the "
                    "coarsest)")
+    m.add_argument("--high-pass-track", action="store_true",
+                   help="remove from both surfaces the wavenumbers |k| < 1/Lx (Lx the "
+                   "slider's length along the sliding direction; simulate's kL = 1/L): the "
+                   "track's wavelengths longer than the slider (default: kept)")
     m.add_argument("--window", choices=("hann", "none"), default="hann",
-                   help="window of the periodogram giving the spectral moments")
+                   help="window of the periodogram giving delta_z and k_s (the other scales "
+                   "come from the heights and slopes, no window)")
     m.add_argument("--rq-star", type=float, help="unit of d0.npy in the surfaces' unit "
                    "(default: the measured sqrt(Rq_track^2 + Rq_slider^2))")
     m.add_argument("--out", required=True, help="output folder (required): new, empty, or a "

@@ -27,7 +27,10 @@ methods, moments by quadrature):
     ``docs/euler_characteristic.md``.
 
 ``predictions`` (``theories.py``) gathers every theory's mean, standard deviation and
-skewness; ``format_table`` (``table.py``) prints them, beside a simulation's.
+skewness; ``scale_predictions`` and ``scale_systematic`` (``scales.py``) do so for given
+surfaces' measured scales (the Euler characteristic from their 2-D gradient covariance,
+``EulerCharacteristic.rectangle``) and over the estimators of those scales;
+``format_table`` (``table.py``) prints them, beside a simulation's.
 
 Accuracy
 --------
@@ -44,6 +47,7 @@ from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
+from .scales import scale_predictions, scale_systematic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
 from .theories import L_TILDE_MAX, predictions
@@ -53,4 +57,4 @@ __all__ = ["GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_
            "TILT_STD", "Distribution", "EulerCharacteristic", "MaxGaussian", "N_from_L",
            "OrderStatistic", "format_table", "gumbel_limit", "gumbel_normalisation",
            "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
-           "tilt_prediction"]
+           "scale_predictions", "scale_systematic", "tilt_prediction"]

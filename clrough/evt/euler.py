@@ -73,14 +73,48 @@ class EulerCharacteristic(Distribution):
             raise ParameterError("lambda2", "a finite number > 0", lambda2)
         if variant not in ("ec", "poisson"):
             raise ParameterError("variant", "'ec' or 'poisson'", variant)
-        self.L, self.lambda2, self.offset = float(L), float(lambda2), float(offset)
-        self.variant = variant
-        self.A = 2.0 * self.L * np.sqrt(self.lambda2) / (2.0 * np.pi)
-        self.B = self.L**2 * self.lambda2 / (2.0 * np.pi) ** 1.5
+        self.L, self.lambda2 = float(L), float(lambda2)
+        self._set(2.0 * self.L * np.sqrt(self.lambda2) / (2.0 * np.pi),
+                  self.L**2 * self.lambda2 / (2.0 * np.pi) ** 1.5, variant, offset)
+
+    def _set(self, A: float, B: float, variant: str, offset: float) -> None:
+        """The coefficients of ``E chi`` and what the variant derives from them."""
+        self.A, self.B, self.offset, self.variant = float(A), float(B), float(offset), variant
         self.y_plus = 1.0 - self.A / (2.0 * self.B)
         self.y1 = self._threshold() if variant == "ec" else self.y_plus
         if variant == "poisson":
             self._atom = (self.y_plus, float(np.exp(-self.expected_ec(self.y_plus))))
+
+    @classmethod
+    def rectangle(cls, Lx: float, Ly: float, gradient_covariance: ArrayLike,
+                  variant: Literal["ec", "poisson"] = "poisson",
+                  offset: float = 0.0) -> EulerCharacteristic:
+        """The prediction over an ``Lx`` x ``Ly`` rectangle (sides along x and y) of a
+        stationary, possibly anisotropic field: ``gradient_covariance`` ``Lambda`` the 2 x 2
+        covariance of the gradient of the unit-variance field (1/length**2, the lengths of
+        ``Lx``, ``Ly``). The kinematic formula's terms (Adler & Taylor 2007, Thm 12.4.2, the
+        rectangle's Lipschitz-Killing curvatures in the metric ``Lambda``): ``A = (Lx
+        sqrt(Lambda_xx) + Ly sqrt(Lambda_yy))/(2 pi)`` (half the perimeter, each side
+        measured by the gradient along it) and ``B = Lx Ly sqrt(det Lambda)/(2 pi)**1.5``
+        (the area). The isotropic form takes ``det`` as ``(trace/2)**2``, which overstates
+        ``B`` by ``(1 + g**2)/(2 g)``, ``g**2 = Lambda_xx/Lambda_yy`` of a lay along an
+        axis. A square of isotropic ``Lambda = lambda2 I`` is ``cls(L, lambda2)``."""
+        lam = np.asarray(gradient_covariance, dtype=float)
+        for name, value in (("Lx", Lx), ("Ly", Ly)):
+            if not (np.isscalar(value) and np.isfinite(value) and value > 0):
+                raise ParameterError(name, "a finite number > 0", value)
+        square = lam.shape == (2, 2) and bool(np.all(np.isfinite(lam)))
+        det = float(np.linalg.det(lam)) if square else float("nan")
+        if not (square and lam[0, 1] == lam[1, 0] and lam[0, 0] > 0 and det > 0):
+            raise ParameterError("gradient_covariance", "a symmetric positive-definite "
+                                 "2 x 2 matrix", lam.tolist())
+        if variant not in ("ec", "poisson"):
+            raise ParameterError("variant", "'ec' or 'poisson'", variant)
+        self = cls.__new__(cls)
+        self.L, self.lambda2 = float(np.sqrt(Lx * Ly)), float(np.sqrt(det))
+        self._set((Lx * np.sqrt(lam[0, 0]) + Ly * np.sqrt(lam[1, 1])) / (2.0 * np.pi),
+                  Lx * Ly * np.sqrt(det) / (2.0 * np.pi) ** 1.5, variant, offset)
+        return self
 
     @classmethod
     def from_moments(cls, M0: float, M2: float, L: float,

@@ -4,7 +4,9 @@ their spectral moments, for :mod:`clrough.measured`.
 A :class:`Topography` (``core.py``) holds heights ``z[y, x]`` (clrough's order: x, the
 sliding direction, is the second, contiguous axis) with its grid steps and length unit;
 heights are in the same unit as lengths. Its grid (``grid.py``): the region used, the checks,
-levelling, resampling; its spectrum (``spectrum.py``): the periodogram and the moments.
+levelling, resampling, the high-pass at a wavenumber; its spectrum (``spectrum.py``): the
+periodogram and the moments; its slopes (``slopes.py``): the moments from the heights and
+their finite differences (no window); ``match.py``: whether one is a window of another.
 
 Formats (:func:`read_topography`, by file suffix; one reader per format under ``readers/``):
 
@@ -27,12 +29,15 @@ and where; cut them out with a region.
 from .core import (STEP_RTOL, UNITS, Region, Topography, TopographySource, check_fits,
                    to_unit)
 from .grid import (LEVELS, RESAMPLERS, ROUNDING_RMS, check_defined, check_rough, cut, level,
-                   parse_region, resample)
+                   high_pass, parse_region, resample)
+from .match import window_correlation, window_correlation_at
 from .readers import TEXT_SUFFIXES, as_topography, read_topography
+from .slopes import gradient_moments
 from .spectrum import M2_FRACTION, WINDOWS, moments_record, periodogram, spectral_moments
 
 __all__ = ["LEVELS", "M2_FRACTION", "RESAMPLERS", "ROUNDING_RMS", "STEP_RTOL", "TEXT_SUFFIXES",
            "UNITS", "WINDOWS", "Region", "Topography", "TopographySource", "as_topography",
-           "check_defined", "check_fits", "check_rough", "cut", "level", "moments_record",
-           "parse_region", "periodogram", "read_topography", "resample", "spectral_moments",
-           "to_unit"]
+           "check_defined", "check_fits", "check_rough", "cut", "gradient_moments", "high_pass",
+           "level", "moments_record", "parse_region", "periodogram", "read_topography",
+           "resample", "spectral_moments", "to_unit", "window_correlation",
+           "window_correlation_at"]

@@ -138,3 +138,26 @@ def _linear_axis(z: np.ndarray, axis: int, old: float, step: float) -> np.ndarra
     shape[axis] = count
     w = w.reshape(shape)
     return a * (1 - w) + b * w
+
+
+def high_pass(topography: Topography, k_cut: float) -> Topography:
+    """``topography`` without its modes of radial wavenumber ``|k| < k_cut`` (cycles per
+    length): a sharp cut, as ``simulate``'s PSD is zero below ``kL``.
+
+    The modes are those of the surface mirrored at its edges (a 2-D DCT-II, ``scipy.fft.dctn``,
+    ``norm="ortho"``: mode ``(m, n)`` is ``cos(pi m (i + 1/2)/nx) cos(pi n (j + 1/2)/ny)``, of
+    wavenumber ``(m/(2 nx dx), n/(2 ny dy))``), so a non-periodic surface is not wrapped onto
+    itself (no jump at its ends, no leakage of it into the kept modes). Mode ``(0, 0)``, the
+    mean, is always removed. Exact to rounding: a sum of such modes keeps exactly those with
+    ``|k| >= k_cut`` (``tests/test_measured.py``)."""
+    from scipy import fft
+    if not (math.isfinite(k_cut) and k_cut > 0):
+        raise ParameterError("high-pass wavenumber", "a finite number > 0", k_cut)
+    z = topography.heights
+    ny, nx = z.shape
+    kx = np.arange(nx) / (2 * nx * topography.dx)
+    ky = np.arange(ny) / (2 * ny * topography.dy)
+    removed = np.hypot(*np.meshgrid(kx, ky)) < k_cut * (1 - STEP_RTOL)
+    coefficients = fft.dctn(z, type=2, norm="ortho")
+    coefficients[removed] = 0.0
+    return replace(topography, heights=fft.idctn(coefficients, type=2, norm="ortho"))

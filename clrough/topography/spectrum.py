@@ -44,17 +44,23 @@ def spectral_moments(topography: Topography, window: str = "hann",
     radial average). ``Rq`` is the rms of the heights themselves; ``lambda0 = sqrt(M0/M2)/2``
     and ``delta_z = sqrt(1 - M1**2/(M0 M2))`` take M0 from the same periodogram.
     ``k_s``: the radial wavenumber below which ``M2_FRACTION`` of M2 lies (cycles per unit
-    length); ``k_nyquist``: ``1/(2 max(dx, dy))``.
+    length); ``k_nyquist``: ``1/(2 max(dx, dy))``; ``gradient_covariance``: ``(2 pi)**2
+    sum k_i k_j S dkx dky`` (i, j = x, y; unit**2/length**2, the covariance of the gradient
+    this periodogram implies).
     """
     kx, ky, S = periodogram(topography, window)
-    k = np.hypot(*np.meshgrid(kx, ky))
+    KX, KY = np.meshgrid(kx, ky)
+    k = np.hypot(KX, KY)
     dk2 = (kx[1] - kx[0]) * (ky[1] - ky[0])
     M = [float(np.sum(k ** i * S) * dk2) for i in range(3)]
+    G = [[float((2 * np.pi) ** 2 * np.sum(a * b * S) * dk2) for b in (KX, KY)]
+         for a in (KX, KY)]
     order = np.argsort(k, axis=None)
     cumulative = np.cumsum((k ** 2 * S).ravel()[order])
     ks = float(k.ravel()[order][np.searchsorted(cumulative, M2_FRACTION * cumulative[-1])])
     return {**moments_record(*M, name=name), "Rq": float(np.sqrt(np.mean(topography.heights ** 2))),
-            "k_s": ks, "k_nyquist": 0.5 / max(topography.dx, topography.dy)}
+            "k_s": ks, "k_nyquist": 0.5 / max(topography.dx, topography.dy),
+            "gradient_covariance": G}
 
 
 def moments_record(M0: float, M1: float, M2: float, name: str = "heights") -> dict:

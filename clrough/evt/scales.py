@@ -1,0 +1,48 @@
+"""The theories for given (measured) surfaces from their measured scales, and the spread of
+the predictions over the estimators of those scales (``clrough scan``'s ``measured`` record,
+docs/measured.md): the systematic error the choice of estimator leaves."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .euler import EulerCharacteristic
+from .theories import predictions
+
+EC_ROWS = (("Euler characteristic", "poisson"), ("EC (1 - E chi)", "ec"))
+
+
+def scale_predictions(scales: dict) -> dict[str, dict[str, float]]:
+    """Every theory's (mean, std, skew) of ``d0 / Rq*`` for one estimator's ``scales``
+    (``N``, ``delta_z``, ``L_tilde``, ``Rq_star``, the slider's sides ``Lx``, ``Ly`` and the
+    composite's ``gradient_covariance``, unit**2/length**2): :func:`predictions`, with the
+    Euler characteristic of the ``Lx`` x ``Ly`` rectangle from the measured 2-D gradient
+    covariance over ``Rq*``**2 (:meth:`EulerCharacteristic.rectangle`: ``sqrt(det)``, not
+    the isotropic ``trace/2``)."""
+    out = predictions(N=scales["N"], delta=scales["delta_z"], L_tilde=scales["L_tilde"])
+    lam = np.asarray(scales["gradient_covariance"], dtype=float) / scales["Rq_star"] ** 2
+    for name, variant in EC_ROWS:
+        out[name] = EulerCharacteristic.rectangle(scales["Lx"], scales["Ly"], lam,
+                                                  variant).summary()
+    return out
+
+
+def scale_systematic(measured: dict) -> dict:
+    """The predictions of each estimator of ``measured.scales`` (the estimator's own, at the
+    record's top level, and each alternative's), in units of the estimator's Rq* (an
+    alternative's mean and std times its ``Rq_star`` over the estimator's; the skewness has
+    no unit), and for each theory and moment their range ``low``, ``high`` and the largest
+    deviation of an alternative from the estimator's (``systematic``)."""
+    record = measured["scales"]
+    rows = {record["estimator"]: scale_predictions(measured)}
+    for name, scales in record["alternatives"].items():
+        factor = scales["Rq_star"] / measured["Rq_star"]
+        rows[name] = {theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
+                      for theory, row in scale_predictions(scales).items()}
+    primary = rows[record["estimator"]]
+    spread = {theory: {k: {"low": min(r[theory][k] for r in rows.values()),
+                           "high": max(r[theory][k] for r in rows.values()),
+                           "systematic": max(abs(r[theory][k] - v) for r in rows.values())}
+                       for k, v in row.items()}
+              for theory, row in primary.items()}
+    return {"estimator": record["estimator"], "predictions": rows, "spread": spread}
