@@ -4,10 +4,11 @@
    SurfaceTopography NetCDF files in micrometres, read back by ``clrough scan`` and scanned:
    d0 equal to ``simulate``'s bit for bit (``--slider-face down --level none --rq-star
    sqrt(2) Rq``: simulate's slider is already seen from the track).
-2. The same pair, on a long track, with its measured moments (default levelling and
-   Rq*, the slider file taken as measured face-up and turned over, the default): the
-   Gaussian theories against it; then with ``--slider-face down`` (another draw of the
-   same law).
+2. The same pair, on a long track, with its measured scales (default levelling, the
+   heights-and-slopes estimator, the slider file taken as measured face-up and turned over,
+   the default): the Gaussian theories against it, with the scales' spread over the
+   estimators and the systematic error it gives each prediction; then with
+   ``--slider-face down`` (another draw of the same law).
 3. The pair clipped like a plateau-honed surface measured face-up (heights above +0.5 Rq
    cut to +0.5 Rq, both surfaces), the slider turned over (the default): the theories,
    from the clipped surfaces' own moments, against it; then the same files with
@@ -28,7 +29,7 @@ from SurfaceTopography import Topography
 from clrough.case import Case
 from clrough.cli import main
 from clrough.model import Model
-from clrough.results import analyze_run, comparison_table
+from clrough.results import analyze_run, comparison_table, scale_errors_text
 from clrough.simulate import simulate
 
 CLIP = 0.5  # plateau level, in Rq
@@ -58,11 +59,17 @@ def describe(label: str, result: dict, case: Case, z: np.ndarray) -> dict:
           f"{m['delta_z']:.4f}, L_tilde {m['L_tilde']:.3f}, N {case.N:.1f}, "
           f"positions {case.d0.shape[1]}")
     print(comparison_table(result))
+    systematic = m["scales"]["systematic"]
+    print("scales over the estimators (relative): " + ", ".join(
+        f"{k} {100 * v['relative']:.1f} %" for k, v in systematic.items()))
+    print(scale_errors_text(result))
     return {"Rsk": float(stats.skew(z.ravel())), "Rku": float(stats.kurtosis(z.ravel()) + 3),
             "Rq_star": m["Rq_star"], "lambda0": m["lambda0"], "delta_z": m["delta_z"],
             "L_tilde": m["L_tilde"], "N": case.N, "positions": case.d0.shape[1],
             "moments": {k: result["moments"][k]["value"] for k in ("mean", "std", "skew")},
-            "theory": result["theory"], "relative_difference": result["relative_difference"]}
+            "theory": result["theory"], "relative_difference": result["relative_difference"],
+            "scales_systematic": systematic,
+            "prediction_systematic": result["scale_systematic"]["spread"]}
 
 
 def main_example(root: Path) -> dict:

@@ -51,14 +51,14 @@ def test_gradient_moments_of_a_plane_wave():
 def test_gradient_scales_match_the_model():
     """Generated draws (alpha 3.2, b 0.46, L_tilde 16, 12 points per lambda0): Rq and lambda0
     from the heights and slopes match the model's. Tolerance: the forward difference's sinc**2
-    lowers M2, raising lambda0 by at most (pi ks dx)**2/6 = 2.0 % here, plus the sampling
+    lowers M2, raising lambda0 by at most (pi ks dx)**2/6 = 1.0 % here, plus the sampling
     error of 3 sliders of ~330 patches each (~2 % on lambda0, 1.5 % on Rq): 5 %."""
     model = Model.from_dimensionless(3.2, 0.46, 16)
     run = simulate(model, draws=3, seed=4, keep_surfaces=True)
     dx = model.grid.dx
     found = [gradient_moments(Topography(s.astype(float), dx, dx)) for s, _ in run.surfaces]
     bias = (math.pi * model.psd.ks * dx) ** 2 / 6
-    assert bias < 0.025
+    assert bias < 0.011
     for key, expected in (("Rq", model.psd.Rq), ("lambda0", model.psd.lambda0)):
         value = np.mean([m[key] for m in found])
         assert abs(value / expected - 1) < 0.05, (key, value, expected)

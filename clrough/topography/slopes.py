@@ -14,8 +14,9 @@ gradient of a mode ``exp(2 pi i k.x)`` is ``2 pi i k``), so ``lambda0 = sqrt(M0/
 pi Rq/Rdq``.
 
 A forward difference measures the mode ``k`` with the factor ``sinc(k dx)`` (numpy's
-``sin(pi k dx)/(pi k dx)``): ``Gxx`` is ``(2 pi)**2 sum kx**2 sinc(kx dx)**2 S`` (on a
-surface sampled at 12 points per lambda0, 2-3 % below the spectral moment).
+``sin(pi k dx)/(pi k dx)``): ``Gxx`` is ``(2 pi)**2 sum kx**2 sinc(kx dx)**2 S``, below
+the spectral moment by at most ``(pi k_max dx)**2/3`` (on ``simulate``'s grids, ``ks dx``
+about 0.08: M2 0.7 % below, lambda0 0.36 % above).
 """
 
 from __future__ import annotations
