@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from clrough.case import Case
 from clrough.cli import main
 from clrough.errors import ParameterError
 from clrough.evt import EulerCharacteristic, scale_predictions
@@ -322,3 +323,16 @@ def test_a_copied_slider_file_exits_2_and_writes_nothing(pair, tmp_path, capsys)
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid slider=" in err and "copy" in err, err
     assert not out.exists()
+
+
+def test_high_pass_track_on_the_command_line(pair, tmp_path):
+    """``--high-pass-track`` reaches the scan: the summary records the cut 1/Lx."""
+    t, s, dx = pair
+    np.save(tmp_path / "t.npy", t)
+    np.save(tmp_path / "s.npy", s)
+    for flag, out in (([], tmp_path / "off"), (["--high-pass-track"], tmp_path / "on")):
+        assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
+                     str(tmp_path / "s.npy"), "--dx", repr(dx), *flag, "--out", str(out)]) == 0
+    on = Case.read(tmp_path / "on").summary["params"]["high_pass_track"]
+    assert on["k_cut"] == pytest.approx(1 / (s.shape[1] * dx), rel=1e-12)
+    assert Case.read(tmp_path / "off").summary["params"]["high_pass_track"] is None
