@@ -12,7 +12,7 @@ SurfaceTopography object) into the heights that are scanned, in this order:
    of the two) — steps that differ, or ``dx != dy``, are refused otherwise;
 6. orient: ``direction = "y"`` slides along the file's y (both transposed);
    refuse a slider that is a copy of a window of the track (:func:`check_not_copy`);
-   with ``high_pass``, remove from both the wavenumbers ``|k| < 1/Lx`` (``Lx`` the
+   with ``high_pass_track``, remove from both the wavenumbers ``|k| < 1/Lx`` (``Lx`` the
    slider's length along x: ``simulate``'s ``kL = 1/L``; :func:`clrough.topography.high_pass`);
 7. turn the slider over onto the track (``slider_face = "up"``, the default: the file holds
    its face measured face-up, so seen from the track its heights are ``-h(x, -y)``, turned
@@ -54,8 +54,8 @@ from .device import Device
 from .errors import ParameterError, real
 from .scan import make_scanner
 from .scan_names import CENTRE
-from .spectral import bandwidth
 from .simulate import Run
+from .spectral import bandwidth
 from .summary import Summary
 from .topography import (STEP_RTOL, WINDOWS, Region, Topography, TopographySource,
                          as_topography, check_defined, check_rough, cut, gradient_moments,
@@ -294,7 +294,8 @@ def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
             "ks_tilde": min(ks * lambda0, KS_CAP * lambda0 / dx), "k_s": ks,
             **{name: {**slopes[name], "periodogram": spectra[window][name]}
                for name in slopes},
-            "composite": {**composite, "Rq": primary["Rq_star"], "lambda0": lambda0,
+            "composite": {**composite, "Rq": primary["Rq_star"],
+                          "Rdq": math.pi * primary["Rq_star"] / lambda0, "lambda0": lambda0,
                           "delta_z": primary["delta_z"]},
             "scales": _spread(primary, alternatives, window),
             "estimator": ESTIMATORS[ESTIMATOR].format(window=window)}
