@@ -284,8 +284,8 @@ def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
     composite = {"M0": sum(m["M0"] for m in slopes.values()),
                  "gradient_covariance": _sum_matrices(m["gradient_covariance"]
                                                       for m in slopes.values())}
-    primary = _scales(prepared, composite["M0"], composite["gradient_covariance"],
-                      _delta_z(spectra[window]))
+    primary = _scales(prepared, math.hypot(*(m["Rq"] for m in slopes.values())),
+                      composite["gradient_covariance"], _delta_z(spectra[window]))
     alternatives = {f"periodogram, {w} window": _periodogram_scales(prepared, spectra[w])
                     for w in WINDOWS}
     ks = max(spectra[window][name]["k_s"] for name in slopes)
@@ -315,25 +315,25 @@ def _delta_z(spectra: dict) -> float:
     return bandwidth(M0, M1, M2)
 
 
-def _scales(prepared: Prepared, M0: float, gradient: list[list[float]],
+def _scales(prepared: Prepared, rq_star: float, gradient: list[list[float]],
             delta_z: float) -> dict:
-    """The scales of a composite of mean square ``M0`` and gradient covariance
-    ``gradient``: ``lambda0 = pi sqrt(M0/trace)``, ``L_tilde = sqrt(Lx Ly)/lambda0``,
-    ``N = (4/pi) L_tilde**2``; ``Lx, Ly`` the slider's sides (the surfaces' unit)."""
+    """The scales of a composite of rms ``rq_star`` and gradient covariance ``gradient``:
+    ``lambda0 = pi rq_star/sqrt(trace)``, ``L_tilde = sqrt(Lx Ly)/lambda0``, ``N = (4/pi)
+    L_tilde**2``; ``Lx, Ly`` the slider's sides (the surfaces' unit)."""
     ny, nx = prepared.slider.shape
     Lx, Ly = nx * prepared.slider.dx, ny * prepared.slider.dy
-    lambda0 = math.pi * math.sqrt(M0 / (gradient[0][0] + gradient[1][1]))
+    lambda0 = math.pi * rq_star / math.sqrt(gradient[0][0] + gradient[1][1])
     L_tilde = math.sqrt(Lx * Ly) / lambda0
-    return {"Rq_star": math.sqrt(M0), "lambda0": lambda0, "delta_z": delta_z,
+    return {"Rq_star": rq_star, "lambda0": lambda0, "delta_z": delta_z,
             "L_tilde": L_tilde, "N": 4 / math.pi * L_tilde ** 2, "Lx": Lx, "Ly": Ly,
             "gradient_covariance": gradient}
 
 
 def _periodogram_scales(prepared: Prepared, spectra: dict) -> dict:
     """The scales from the periodogram's own moments alone (its M0 too)."""
-    M0 = sum(m["M0"] for m in spectra.values())
+    rq_star = math.hypot(*(math.sqrt(m["M0"]) for m in spectra.values()))
     gradient = _sum_matrices(m["gradient_covariance"] for m in spectra.values())
-    return _scales(prepared, M0, gradient, _delta_z(spectra))
+    return _scales(prepared, rq_star, gradient, _delta_z(spectra))
 
 
 def _spread(primary: dict, alternatives: dict, window: str) -> dict:

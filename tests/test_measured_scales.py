@@ -336,3 +336,20 @@ def test_high_pass_track_on_the_command_line(pair, tmp_path):
     on = Case.read(tmp_path / "on").summary["params"]["high_pass_track"]
     assert on["k_cut"] == pytest.approx(1 / (s.shape[1] * dx), rel=1e-12)
     assert Case.read(tmp_path / "off").summary["params"]["high_pass_track"] is None
+
+
+@pytest.mark.parametrize("options", [{}, {"direction": "y"}, {"level_method": "quadratic"}])
+def test_the_default_unit_of_d0_is_still_the_heights_rms(pair, device, options):
+    """The estimator changes lambda0, N and the theories, not d0.npy: its unit is still the
+    rms of the levelled heights as scanned, ``hypot(Rq_track, Rq_slider)``, so the default
+    scan is d0 over that, bit for bit (a given ``rq_star`` of that value gives the same
+    array). Checked against main's code over 6 seeds x 4 option sets when this changed."""
+    t, s, dx = pair
+    tt, ss = (t.T, s.T) if options.get("direction") == "y" else (t, s)
+    prepared = prepare(tt, ss, dx=dx, **options)
+    rq = math.hypot(*(float(np.sqrt(np.mean(v.heights ** 2)))
+                      for v in (prepared.track, prepared.slider)))
+    run = scan_measured(tt, ss, dx=dx, device=device, **options)
+    assert run.summary["measured"]["Rq_star"] == rq
+    given = scan_measured(tt, ss, dx=dx, device=device, rq_star=rq, **options)
+    assert np.array_equal(run.d0, given.d0)

@@ -33,9 +33,9 @@ def gradient_moments(topography: Topography, name: str = "heights") -> dict:
     """``Rq``, ``Rdq``, ``M0``, ``M2`` (cycles per length), ``lambda0 = pi Rq/Rdq`` and the
     gradient covariance ``[[Gxx, Gxy], [Gxy, Gyy]]`` (unit**2/length**2) of a levelled
     topography (module docstring); ParameterError naming ``name`` if its slopes are zero."""
+    m0 = float(np.mean(topography.heights ** 2))  # as the array is laid out (the d0 unit)
     z = np.ascontiguousarray(topography.heights, dtype=np.float64)
     dx, dy = topography.dx, topography.dy
-    m0 = float(np.mean(z ** 2))
     gxx = float(np.mean(np.diff(z, axis=1) ** 2)) / dx ** 2
     gyy = float(np.mean(np.diff(z, axis=0) ** 2)) / dy ** 2
     d1, d2 = z[1:, 1:] - z[:-1, :-1], z[1:, :-1] - z[:-1, 1:]
