@@ -34,29 +34,32 @@ def window_correlation(track: np.ndarray, slider: np.ndarray) -> tuple[float, tu
     """The largest :func:`window_correlation_at` over every window of ``track`` of
     ``slider``'s shape, and its ``(y0, x0)``; ``(0.0, (0, 0))`` if the slider does not fit.
 
-    By FFT (``scipy.signal.fftconvolve``): with ``s'`` the slider less its plane and ``b`` an
-    orthonormal basis of the planes, ``<s', w'> = <s', w>`` and ``|w'|**2 = |w|**2 - sum_b
-    <b, w>**2``, each a correlation of the track with a fixed array. The peak found is
-    recomputed directly (:func:`window_correlation_at`), so the value is not the FFT's
-    rounding."""
-    from scipy.signal import fftconvolve
+    By FFT (``scipy.fft``): with ``s'`` the slider less its plane and ``b`` an orthonormal
+    basis of the planes, ``<s', w'> = <s', w>`` and ``|w'|**2 = |w|**2 - sum_b <b, w>**2``,
+    each a correlation of the track (or its square) with a fixed array: circular on the
+    track's own grid, which no window that fits wraps. The peak found is recomputed directly
+    (:func:`window_correlation_at`), so the value is not the FFT's rounding."""
+    from scipy import fft
     track = np.asarray(track, dtype=np.float64)
     slider = np.asarray(slider, dtype=np.float64)
     if any(s > t for s, t in zip(slider.shape, track.shape)):
         return 0.0, (0, 0)
-    given, track = track, _residual(track)  # a window's plane absorbs the track's
     s = _residual(slider)
     if not np.linalg.norm(s) > 0:
         return 0.0, (0, 0)
+    levelled = _residual(track)  # a window's plane absorbs the track's: only rounding changes
+    shape = [fft.next_fast_len(n, real=True) for n in track.shape]
+    valid = tuple(slice(0, t - n + 1) for t, n in zip(track.shape, slider.shape))
 
-    def correlate(a: np.ndarray, template: np.ndarray) -> np.ndarray:
-        return fftconvolve(a, template[::-1, ::-1], mode="valid")
+    def correlate(spectrum: np.ndarray, template: np.ndarray) -> np.ndarray:
+        return fft.irfft2(spectrum * np.conj(fft.rfft2(template, shape)), shape)[valid]
 
-    numerator = correlate(track, s)
-    power = correlate(track ** 2, np.ones(slider.shape))
-    power -= sum(correlate(track, b) ** 2 for b in _basis(slider.shape))
+    heights, squares = fft.rfft2(levelled, shape), fft.rfft2(levelled ** 2, shape)
+    numerator = correlate(heights, s)
+    power = correlate(squares, np.ones(slider.shape))
+    power -= sum(correlate(heights, b) ** 2 for b in _basis(slider.shape))
     scale = np.linalg.norm(s) * np.sqrt(np.maximum(power, 0.0))
     floor = 1e-9 * np.linalg.norm(s) * np.sqrt(max(float(power.max()), 0.0))
     r = np.where(scale > floor, numerator / np.maximum(scale, floor), 0.0)
     y0, x0 = (int(v) for v in np.unravel_index(np.argmax(r), r.shape))
-    return window_correlation_at(given, slider, y0, x0), (y0, x0)
+    return window_correlation_at(track, slider, y0, x0), (y0, x0)
