@@ -21,6 +21,10 @@ from .style import (D0_LABEL, EC_STYLE, EVT_HALF_STYLE, EVT_STYLE, GUMBEL_STYLE,
                     PREUMONT_COLORS, SIZE_COLORS, U_LABEL, case_label, inside_legend, log_ticks,
                     scatter, style_handles)
 
+FIG6_SHAPE = (3.2, 0.46)
+"""The paper's Fig. 6 shape (alpha, b): Fig. 6 draws the campaign's (alpha, b) nearest it
+(:func:`~clrough.figures.select.two_sizes`)."""
+
 
 def contact_jumps(contacts: np.ndarray, min_jump: float) -> np.ndarray:
     """Positions p where the contact point jumps from p - 1 by more than ``min_jump``.
@@ -115,7 +119,7 @@ def fig6_pdfs(cases: Sequence[Case],
         Data per size: ``centres, density, error`` (the analysis' pooled pdf), the theory
         grid ``x`` (Rq*) with ``evt_half_pdf`` and ``ec_pdf`` (1/Rq*).
     """
-    pair = two_sizes(cases, psd_cases(cases, "Fig. 6"), (3.2, 0.46), "Fig. 6")
+    pair = two_sizes(cases, psd_cases(cases, "Fig. 6"), FIG6_SHAPE, "Fig. 6")
     fig = Figure(layout="constrained")
     ax = fig.subplots()
     sizes = [_draw_size_pdf(ax, cases[i], analysis_at(cases, analyses, i)["pdf"], color)
