@@ -34,12 +34,12 @@ author = "the clrough authors"
 copyright = "the clrough authors, MIT licence"
 release = version = __version__
 
-extensions = ["myst_nb", "sphinx.ext.autodoc", "sphinx.ext.napoleon", "sphinx.ext.mathjax"]
+extensions = ["myst_nb", "sphinx.ext.autodoc", "sphinx.ext.napoleon"]  # no MathJax: no CDN
 exclude_patterns = ["_build", "_generated/*.md", "api", "runs", "report", "jupyter_execute",
                     "**/.ipynb_checkpoints", "measured_example.py"]
 source_suffix = {".md": "myst-nb", ".rst": "restructuredtext"}
 
-myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
+myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3  # [text](page.md#a-heading) is checked: a missing heading warns
 suppress_warnings: list[str] = []  # nothing hidden: every warning fails the build
 
@@ -96,7 +96,20 @@ def pdoc_reference(app, exception) -> None:
         sys.modules.pop(name, None)
 
 
+def execution_times(app, exception) -> None:
+    """Print how long each executed page (the tutorial) took, on every build."""
+    if exception is not None:
+        return
+    from myst_nb.sphinx_ import NbMetadataCollector
+
+    for docname in sorted(app.env.found_docs):
+        data = NbMetadataCollector.get_exec_data(app.env, docname)
+        if data and data.get("runtime") is not None:
+            print(f"{docname}: executed in {data['runtime']:.1f} s ({data['method']})")
+
+
 def setup(app):
     app.connect("source-read", optional_pages)
     app.connect("builder-inited", write_citation)
     app.connect("build-finished", pdoc_reference)
+    app.connect("build-finished", execution_times)

@@ -111,3 +111,23 @@ def test_ci_runs_the_set_up_commands_readme_shows():
     assert len(commands) == 2
     for command in commands:
         assert command in ci, command
+
+
+def _slug(heading: str) -> str:
+    """A heading's anchor as GitHub and myst (``myst_heading_anchors``) write it."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def test_readme_links_resolve():
+    """Each relative link and image of README names a file of the repository, and a link's
+    ``#anchor`` a heading of that file (the long description's links stay whole)."""
+    text = (ROOT / "README.md").read_text("utf-8")
+    targets = re.findall(r"\]\(([^)\s]+)\)", text)
+    local = [t for t in targets if "://" not in t]
+    assert local, "README links to no page"
+    for target in local:
+        path, _, anchor = target.partition("#")
+        assert (ROOT / path).is_file(), target
+        if anchor:
+            headings = re.findall(r"^#+ (.+)$", (ROOT / path).read_text("utf-8"), re.M)
+            assert anchor in {_slug(h) for h in headings}, target
