@@ -43,11 +43,16 @@ def _cells(rows_html: str) -> dict[str, list[str]]:
     return out
 
 
-def _summary_rows() -> list[tuple[tuple[float, float, float], str, dict[str, list[str]]]]:
-    """(key, N as printed, rows) of each case of the report's summary table."""
+def _summary_rows() -> list[tuple[tuple[str, str, str], str, dict[str, list[str]]]]:
+    """(alpha, b, L_tilde as printed), N as printed and the rows of each case of the
+    report's summary table."""
     page = (REPORT / "report.html").read_text("utf-8")
-    return [((float(a), float(b), float(L)), N, _cells(rest))
-            for _, a, b, L, N, rest in ROW.findall(page)]
+    return [((a, b, L), N, _cells(rest)) for _, a, b, L, N, rest in ROW.findall(page)]
+
+
+def _label(point: dict) -> tuple[str, str, str]:
+    """A case's (alpha, b, L_tilde) as the report prints them (``clrough.report._label``)."""
+    return f"{point['alpha']:g}", f"{point['b']:g}", f"{point['L_tilde']:.4g}"
 
 
 def test_the_manifest_lists_every_file_unchanged():
@@ -76,13 +81,14 @@ def test_report_table_is_fig7_data():
     formats them (mean over draws to 4 decimals, spread to 2 significant digits)."""
     rows = _summary_rows()
     points = _points()
-    assert [key for key, _, _ in rows] == [(p["alpha"], p["b"], p["L_tilde"]) for p in points]
+    assert [key for key, _, _ in rows] == [_label(p) for p in points]
     for (key, N, cells), p in zip(rows, points):
         assert N == f"{p['N']:.6g}", key
         expected = [f"{p[m]:.4f} ± {p[m + '_spread']:.2g}" for m in MOMENTS]
         assert cells["simulation"][:3] == expected, key
 
 
+@pytest.mark.slow
 def test_report_theories_are_todays():
     """Each theory row is what clrough.evt predicts today for the case's N, delta_z and
     L_tilde (4 decimals as printed), and its relative error is against the simulation's."""
