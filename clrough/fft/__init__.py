@@ -45,7 +45,7 @@ def available_backends() -> list[str]:
 
 
 def default_backend_name(device: Device) -> str:
-    """The measured default for the device type (README: "FFT backends").
+    """The measured default for the device type (docs/devices.md: "FFT backends").
 
     The host transform wins on CPU devices (scipy's pocketfft with threads beats the OpenCL
     FFTs running through PoCL, and the heights go to host memory for free); on a GPU the
