@@ -92,6 +92,8 @@ def pdoc_reference(app, exception) -> None:
     target = Path(app.outdir) / "reference"
     shutil.rmtree(target, ignore_errors=True)
     shutil.copytree(build_api.OUT, target)
+    if not (target / "clrough.html").is_file():  # api.md links to it
+        raise RuntimeError(f"pdoc wrote no {target / 'clrough.html'}")
     for name in replaced:
         sys.modules.pop(name, None)
 
