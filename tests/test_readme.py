@@ -7,6 +7,7 @@ gives the same d0 as the Python API for the same seed; README's set-up commands 
 CI (``.ci/run``) runs.
 """
 
+import json
 import os
 import re
 import shlex
@@ -131,3 +132,22 @@ def test_readme_links_resolve():
         if anchor:
             headings = re.findall(r"^#+ (.+)$", (ROOT / path).read_text("utf-8"), re.M)
             assert anchor in {_slug(h) for h in headings}, target
+
+
+def test_readme_speed_is_its_benchmark_json():
+    """README's speed headline is the benchmark results it names: each draw/bare-FFT ratio
+    (to the one decimal shown), the campaign's wall and bare-FFT seconds, the machine's CPU
+    and the OpenCL driver the JSON recorded."""
+    text = section(ROOT / "README.md", "Speed")
+    names = re.findall(r"bench/results/[\w.-]+\.json", text)
+    assert names, "README's speed section names no benchmark result"
+    for name in names:
+        result = json.loads((ROOT / name).read_text("utf-8"))
+        assert result["machine"]["cpu"] in text, name
+        assert f"PoCL {result['device']['driver']}" in text, name
+        runs = result["results"].get("cases", [result["results"]])
+        for run in runs:
+            assert f"**{run['draw_over_bare_fft']:.1f}×**" in text, (name, run.get("L_tilde"))
+        if result["benchmark"] == "campaign":
+            assert f"{runs[0]['wall_s']:.1f} s wall" in text
+            assert f"against {runs[0]['bare_fft_s']:.1f} s" in text
