@@ -274,5 +274,5 @@ def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work
         delta_z=model.delta_z, device=sim.device.info, fft_backend=sim.generator.fft_name,
         scan_method=sim.scanner.method, scan_pairs=work.exact_pairs,
         scan_pairs_fraction=work.fraction, memory_plan=sim.plan.as_dict(),
-        timings=timings,
+        timings=timings, heights=None if model.marginal is None else model.marginal.record(),
         target=None if sim.target is None else sim.target.record(draw_means(d0))).to_json()

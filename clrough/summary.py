@@ -19,7 +19,8 @@ from .analysis import moments, tilt_summary
 
 SCHEMA_VERSION = 1
 MOMENTS = ("mean", "std", "skew")
-OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target")
+OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target",
+            "heights")
 """Fields a summary has only where they apply (absent, not null, otherwise)."""
 
 
@@ -53,6 +54,7 @@ class Summary:
     draw_indices: list[int] | None = None
     task_seeds: list[int] | None = None
     target: dict | None = None  # a run with a target standard error: clrough.target.Target.record
+    heights: dict | None = None  # non-Gaussian heights: clrough.model.Johnson.record
     version: str = __version__
     schema_version: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict)  # fields of a newer schema, kept as read

@@ -24,7 +24,7 @@ def _devices(args):
 
 
 def _model(args):
-    from ..model import (POINTS_PER_SHORTEST_WAVELENGTH, Model, WhiteNoise,
+    from ..model import (POINTS_PER_SHORTEST_WAVELENGTH, Model, WhiteNoise, check_heights,
                          check_points_per_wavelength)
     psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
                 "--kL-factor": args.kL_factor,
@@ -36,7 +36,7 @@ def _model(args):
         if given:
             raise ParameterError(given[0], "given only with --model psd (white noise has "
                                  "no spectrum: its size is --Ls)")
-        return WhiteNoise(args.Ls)
+        return WhiteNoise(args.Ls, marginal=check_heights(*_heights(args)))
     if args.Ls is not None:
         raise ParameterError("--Ls", "given only with --model white (the PSD model's size "
                              "is --L)")
@@ -47,8 +47,16 @@ def _model(args):
     points = check_points_per_wavelength(
         POINTS_PER_SHORTEST_WAVELENGTH if args.points_per_wavelength is None
         else args.points_per_wavelength, "--points-per-wavelength")
+    skewness, kurtosis = _heights(args)
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor,
-                                    points_per_wavelength=points)
+                                    points_per_wavelength=points, skewness=skewness,
+                                    kurtosis=kurtosis)
+
+
+def _heights(args) -> tuple[float, float]:
+    """``--skewness`` and ``--kurtosis`` (default the Gaussian's, 0 and 3)."""
+    return (0.0 if args.skewness is None else args.skewness,
+            3.0 if args.kurtosis is None else args.kurtosis)
 
 
 def _simulate(args):

@@ -133,6 +133,12 @@ def _add_simulate(command: Command) -> None:
     s.add_argument("--points-per-wavelength", type=float, metavar="P",
                    help="grid points per shortest wavelength, dx_max = 1/(P ks): an integer in "
                    "[4, 64] (default: 12, the paper's)")
+    s.add_argument("--skewness", type=float, metavar="S",
+                   help="skewness of both surfaces' heights, each seen from outside it "
+                   "(default 0: Gaussian); Johnson's translation, docs/nongaussian.md")
+    s.add_argument("--kurtosis", type=float, metavar="K",
+                   help="kurtosis of both surfaces' heights (default 3: Gaussian; "
+                   "K > 1 + S**2 + 0.055 to 0.23, K <= 12, |S| <= 3)")
     s.add_argument("--Ls", type=int, help="slider side in points (required with --model white)")
     s.add_argument("--draws", type=int, help="independent draws, not with --target-se "
                    "(default: 15)")

@@ -17,6 +17,9 @@ Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:
 ``grid.py``
     The grid rule (``GRID_RULE``, :func:`smooth_ceil`), :class:`Grid` (the slider's and the
     track's sizes) and :class:`LatticeBand` (the band's modes on a surface's lattice).
+``johnson.py``
+    Non-Gaussian heights: :class:`Johnson`, the translation of the Gaussian field fitted to a
+    skewness and kurtosis, and :func:`check_heights`, its domain.
 ``domain.py``
     The dimensionless case's domain: :func:`check_alpha`, :func:`check_b`,
     :func:`check_L_tilde`, :func:`check_kL_factor`, :func:`check_points_per_wavelength`.
@@ -25,6 +28,7 @@ Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:
 from .base import SurfaceModel
 from .domain import (ALPHA_MAX, B_MIN, POINTS_PER_WAVELENGTH_RANGE, check_alpha, check_b,
                      check_kL_factor, check_L_tilde, check_points_per_wavelength)
+from .johnson import Johnson, check_heights
 from .grid import (FFT_SMOOTH_BOUND, GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH,
                    TRACK_FACTOR, Grid, LatticeBand, grid_rule, smooth_ceil)
 from .psd import PSD
@@ -33,6 +37,6 @@ from .white import MIN_WHITE_LS, WhiteNoise
 
 __all__ = ["ALPHA_MAX", "B_MIN", "FFT_SMOOTH_BOUND", "GRID_RULE", "MAX_LS", "MIN_WHITE_LS",
            "POINTS_PER_SHORTEST_WAVELENGTH", "POINTS_PER_WAVELENGTH_RANGE", "PSD",
-           "TRACK_FACTOR", "Grid", "LatticeBand", "Model", "SurfaceModel", "WhiteNoise",
-           "check_L_tilde", "check_alpha", "check_b", "check_kL_factor",
+           "TRACK_FACTOR", "Grid", "Johnson", "LatticeBand", "Model", "SurfaceModel", "WhiteNoise",
+           "check_L_tilde", "check_alpha", "check_b", "check_heights", "check_kL_factor",
            "check_points_per_wavelength", "grid_rule", "smooth_ceil"]

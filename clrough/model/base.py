@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from .grid import Grid
+from .johnson import Johnson
 
 
 class SurfaceModel(Protocol):
@@ -34,6 +35,10 @@ class SurfaceModel(Protocol):
     @property
     def lambda0(self) -> float:
         """Central wavelength, length units."""
+
+    @property
+    def marginal(self) -> Johnson | None:
+        """The heights' translation from the Gaussian's (None: Gaussian heights)."""
 
     @property
     def delta_z(self) -> float | None:

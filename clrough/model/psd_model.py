@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 from ..errors import ParameterError, real
 from .domain import (check_alpha, check_b, check_kL_factor, check_L_tilde,
                      check_points_per_wavelength)
+from .johnson import Johnson, check_heights, heights_params
 from .grid import (MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH, TRACK_FACTOR, Grid, LatticeBand,
                    grid_rule, smooth_ceil)
 from .psd import PSD
@@ -19,39 +20,51 @@ from .psd import PSD
 
 @dataclass(frozen=True)
 class Model:
-    """A simulation case: the PSD of both surfaces, the slider side ``L`` (length) and the
-    grid's points per shortest wavelength ``points_per_wavelength`` (``dx_max = 1/(P ks)``)."""
+    """A simulation case: the PSD of both surfaces, the slider side ``L`` (length), the
+    grid's points per shortest wavelength ``points_per_wavelength`` (``dx_max = 1/(P ks)``)
+    and the heights' distribution: Gaussian (``marginal`` None), or Johnson's translation of
+    the Gaussian field (:func:`~clrough.model.johnson.check_heights`; ``docs/nongaussian.md``).
+    """
 
     psd: PSD
     L: float
     track_factor: int = TRACK_FACTOR
     points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH
+    marginal: Johnson | None = None
 
     size_name = "L_tilde"
 
     @classmethod
     def from_physical(cls, S0: float, kl: float, ks: float, alpha: float, L: float,
                       kL: float | None = None, track_factor: int = TRACK_FACTOR,
-                      points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> Model:
+                      points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
+                      skewness: float = 0.0, kurtosis: float = 3.0) -> Model:
         """Build from S0 (length**4), kl, ks (cycles/length), alpha and L (length).
 
-        ``kL`` defaults to ``1/L``.
+        ``kL`` defaults to ``1/L``. ``skewness``, ``kurtosis``: of the heights (default the
+        Gaussian's, 0 and 3; see :func:`~clrough.model.johnson.check_heights`).
         """
         real(L, "L", "a finite number > 0", lambda v: v > 0)
+        marginal = check_heights(skewness, kurtosis)
         psd = PSD(S0=S0, kL=1.0 / L if kL is None else kL, kl=kl, ks=ks, alpha=alpha)
         return cls(psd=psd, L=L, track_factor=track_factor,
-                   points_per_wavelength=check_points_per_wavelength(points_per_wavelength))
+                   points_per_wavelength=check_points_per_wavelength(points_per_wavelength),
+                   marginal=marginal)
 
     @classmethod
     def from_dimensionless(cls, alpha: float, b: float, L_tilde: float, kL_factor: float = 1.0,
                            track_factor: int = TRACK_FACTOR,
-                           points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> Model:
+                           points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
+                           skewness: float = 0.0, kurtosis: float = 3.0) -> Model:
         """Build in the units Rq = 1, lambda0 = 1 from alpha, b = kl/ks and L_tilde = L/lambda0.
 
         ``kL = kL_factor / L``. ``ks`` is solved so that lambda0 = 1, then S0 so that Rq = 1.
         ``points_per_wavelength`` (P, an integer in [4, 64]) sets ``dx_max = 1/(P ks)``.
+        ``skewness``, ``kurtosis``: of the heights (default the Gaussian's, 0 and 3; see
+        :func:`~clrough.model.johnson.check_heights`).
         """
         alpha, b = check_alpha(alpha), check_b(b)
+        marginal = check_heights(skewness, kurtosis)
         points = check_points_per_wavelength(points_per_wavelength)
         L_tilde, kL_factor = check_L_tilde(L_tilde), check_kL_factor(kL_factor)
         kL = kL_factor / L_tilde
@@ -82,7 +95,7 @@ class Model:
         unit = PSD(1.0, kL, b * ks, ks, alpha)
         psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
         return cls(psd=psd, L=float(L_tilde), track_factor=track_factor,
-                   points_per_wavelength=points)
+                   points_per_wavelength=points, marginal=marginal)
 
     @property
     def L_tilde(self) -> float:
@@ -134,8 +147,9 @@ class Model:
 
     def params(self, draws: int, seed: int) -> dict:
         """The ``params`` of ``summary.json``: the case, seed and draws, and the PSD; and
-        ``points_per_wavelength`` only when it is not the paper's 12 (a default run's
-        parameters are those of every run before the option)."""
+        ``points_per_wavelength`` only when it is not the paper's 12, ``skewness`` and
+        ``kurtosis`` only when the heights are not Gaussian (a default run's parameters are
+        those of every run before these options)."""
         psd = self.psd
         points = self.points_per_wavelength
         return {"model": "psd", "alpha": psd.alpha, "b": psd.b, "L_tilde": self.L_tilde,
@@ -143,7 +157,7 @@ class Model:
                 "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": self.L, "Rq": psd.Rq,
                 "lambda0": psd.lambda0,
                 **({} if points == POINTS_PER_SHORTEST_WAVELENGTH
-                   else {"points_per_wavelength": points})}
+                   else {"points_per_wavelength": points}), **heights_params(self.marginal)}
 
     def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""

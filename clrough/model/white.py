@@ -8,6 +8,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .grid import MAX_LS, TRACK_FACTOR, Grid
+from .johnson import Johnson, heights_params
 
 MIN_WHITE_LS = 16
 """Smallest white-noise slider side: its 4 Ls + 1 = 65 positions give the analysis's PSD
@@ -21,10 +22,13 @@ class WhiteNoise:
     The extreme-value limit of the problem: d0 then follows EVT exactly with N = Ls**2.
     ``Ls`` is the slider side in points; the grid step is 1, the unit of length, and so is
     ``lambda0`` (positions ``u_tilde`` count grid steps). ``delta_z`` is None: no spectrum.
+    ``marginal``: Johnson's translation of each height (None: Gaussian; build it with
+    :func:`~clrough.model.johnson.check_heights`), which leaves the heights independent.
     """
 
     Ls: int
     track_factor: int = TRACK_FACTOR
+    marginal: Johnson | None = None
 
     Rq = 1.0
     lambda0 = 1.0
@@ -47,9 +51,10 @@ class WhiteNoise:
         return float(self.Ls) ** 2
 
     def params(self, draws: int, seed: int) -> dict:
-        """The ``params`` of ``summary.json``: the slider side, seed and draws."""
+        """The ``params`` of ``summary.json``: the slider side, seed and draws (and the
+        heights' ``skewness`` and ``kurtosis`` when they are not Gaussian)."""
         return {"model": "white", "Ls": int(self.Ls), "track_factor": self.track_factor,
-                "seed": seed, "draws": draws}
+                "seed": seed, "draws": draws, **heights_params(self.marginal)}
 
     def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json`` (lengths in grid steps)."""

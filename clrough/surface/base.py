@@ -12,6 +12,7 @@ import numpy as np
 import pyopencl.array as cl_array
 
 from ..errors import ParameterError
+from .translate import Translation
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -47,6 +48,8 @@ class Source(ABC):
     def __init__(self, device: Device, model: SurfaceModel) -> None:
         self.device, self.model = device, model
         self._workspaces: dict[Shape, Workspace] = {}
+        marginal = model.marginal
+        self.translation = None if marginal is None else Translation(device, marginal, model.Rq)
 
     @property
     @abstractmethod
@@ -98,7 +101,9 @@ class Source(ABC):
 
 
 class Stream:
-    """One surface, produced in slabs of rows ``[y0, y1)`` (device float32 arrays).
+    """One surface, produced in slabs of rows ``[y0, y1)`` (device float32 arrays), the
+    model's non-Gaussian heights translated from the Gaussian's slab by slab
+    (:class:`~clrough.surface.translate.Translation`).
 
     ``held`` is what its source keeps between slabs: the transformed band's columns (host),
     the whole surface (device), or nothing (white noise).
@@ -123,7 +128,13 @@ class Stream:
             raise RuntimeError("this stream's buffers were taken by a newer stream")
         if out is not None and out.shape != (y1 - y0, nx):
             raise ParameterError("out", f"a device array of shape {(y1 - y0, nx)}", out.shape)
-        return self.source._slab(self, y0, y1, out)
+        rows = self.source._slab(self, y0, y1, out)
+        translation = self.source.translation
+        if translation is None:  # Gaussian heights: as they are, no kernel run at all
+            return rows
+        if rows is self.held:  # the whole surface held (clFFT) stays Gaussian: a copy
+            rows = rows.copy()
+        return translation.apply(rows, -1.0 if self.key[2] == SLIDER else 1.0)
 
 
 class Workspace:
