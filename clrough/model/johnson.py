@@ -181,6 +181,20 @@ def check_heights(skewness: object = 0.0, kurtosis: object = 3.0) -> Johnson | N
     return Johnson.fit(s, k)
 
 
+def check_skewness(skewness: object, name: str = "skewness") -> float:
+    """The heights' skewness as a float (a campaign axis), or a ParameterError naming ``name``:
+    finite, ``|skewness| <= 3`` (with the kurtosis: :func:`check_heights`)."""
+    return real(skewness, name, f"a number in [-{SKEWNESS_MAX:g}, {SKEWNESS_MAX:g}]",
+                lambda v: abs(v) <= SKEWNESS_MAX)
+
+
+def check_kurtosis(kurtosis: object, name: str = "kurtosis") -> float:
+    """The heights' kurtosis as a float (a campaign axis), or a ParameterError naming ``name``:
+    finite, in ``(1, 12]`` (with the skewness: :func:`check_heights`)."""
+    return real(kurtosis, name, f"a number in (1, {KURTOSIS_MAX:g}]",
+                lambda v: 1 < v <= KURTOSIS_MAX)
+
+
 def heights_params(marginal: Johnson | None) -> dict:
     """The heights' entries of a model's ``params`` (``summary.json``): ``skewness`` and
     ``kurtosis``, none for Gaussian heights (so their params are those of every run before)."""

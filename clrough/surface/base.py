@@ -49,7 +49,13 @@ class Source(ABC):
         self.device, self.model = device, model
         self._workspaces: dict[Shape, Workspace] = {}
         marginal = model.marginal
-        self.translation = None if marginal is None else Translation(device, marginal, model.Rq)
+        self.translation = None if marginal is None else Translation(device, marginal)
+
+    def surface_rq(self, surface: int) -> float:
+        """The rms of ``surface``'s Gaussian heights (height units): its own PSD's, where the
+        model gives the slider one (``surface_psd``), else the model's ``Rq``."""
+        psd_of = getattr(self.model, "surface_psd", None)
+        return self.model.Rq if psd_of is None else psd_of(surface).Rq
 
     @property
     @abstractmethod
@@ -134,7 +140,9 @@ class Stream:
             return rows
         if rows is self.held:  # the whole surface held (clFFT) stays Gaussian: a copy
             rows = rows.copy()
-        return translation.apply(rows, -1.0 if self.key[2] == SLIDER else 1.0)
+        surface = self.key[2]
+        return translation.apply(rows, -1.0 if surface == SLIDER else 1.0,
+                                 self.source.surface_rq(surface))
 
 
 class Workspace:
