@@ -220,3 +220,33 @@ def test_nongaussian_sweep_stores_each_case_as_its_simulation(tmp_path):
         runs = [simulate(model, draws=1, seed=task_seed(t)) for t in campaign.tasks()
                 if (t["skewness"], t["kurtosis"]) == case[3:]]
         assert np.array_equal(stored.d0, np.concatenate([r.d0 for r in runs]))
+
+
+@pytest.mark.slow
+def test_realised_skewness_and_kurtosis_are_within_sampling_error_over_the_grid(device):
+    """Over S in [-3, 1] x K in [3, 10] where the family admits them, the realised moments of
+    the track T(g) and of the slider seen outward, -(-T(-g)), averaged over 16 draws, lie
+    within 5 standard errors of the targets. The standard error is estimated from the draws
+    themselves (sd over draws / 4), as a correlated field's sample moments scatter more than
+    i.i.d. heights': at K = 10 a draw's kurtosis has sd ~1.7 on this track (512k heights),
+    against 1.2 for as many independent ones (sqrt((mu8 - mu4**2)/n), mu8 = 7.4e5 for SU
+    at S = 0, K = 10: the kurtosis is driven by the 8th moment). docs/nongaussian.md tabulates
+    the same over 24 draws of another seed (largest deviation 3.7 standard errors)."""
+    draws = 16
+    admitted = [(s, k) for s in (-3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0)
+                for k in (3.0, 4.0, 6.0, 8.0, 10.0) if k > sb_kurtosis_min(s) and (s, k) != (0, 3)]
+    assert len(admitted) == 27  # S = -3 admits no K <= 10, S = -2 only K >= 5.13
+    for s, k in admitted:
+        model = Model.from_dimensionless(3.5, 0.2, 16, skewness=s, kurtosis=k)
+        source = make_source(device, model)
+        for surface, shape, outward in ((TRACK, model.grid.track_shape, 1.0),
+                                        (SLIDER, model.grid.slider_shape, -1.0)):
+            moments = []
+            for draw in range(draws):
+                h = outward * source.heights(shape, 11, draw, surface).get().astype(float)
+                z = (h - h.mean()) / h.std()
+                moments.append(((z**3).mean(), (z**4).mean()))
+            mean, sd = np.mean(moments, axis=0), np.std(moments, axis=0, ddof=1)
+            se = sd / np.sqrt(draws)
+            assert abs(mean[0] - s) <= 5 * se[0] + 1e-3, (s, k, surface, mean, se)
+            assert abs(mean[1] - k) <= 5 * se[1] + 1e-3, (s, k, surface, mean, se)

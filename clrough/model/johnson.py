@@ -128,6 +128,24 @@ class Johnson:
         a, b, c, d = self.coefficients(1.0)
         return a * _KERNEL_F[self.form](b * np.asarray(z, float) + c) + d
 
+    def slope(self, z: np.ndarray) -> np.ndarray:
+        """``T'(z)``: the derivative of :meth:`transform` (float64)."""
+        a, b, c, _ = self.coefficients(1.0)
+        return a * b * _KERNEL_DF[self.form](b * np.asarray(z, float) + c)
+
+    @cached_property
+    def spectral_factors(self) -> dict[str, float]:
+        """What the translation does to the spectrum of a Gaussian field of unit variance
+        (Hermite expansion ``T(z) = sum_n c_n He_n(z)``, the field's autocorrelation ``rho``
+        becoming ``sum_n n! c_n**2 rho**n``): ``linear``, ``c_1**2 = E[T(Z) Z]**2``, the
+        fraction of the variance left in the Gaussian's own spectrum (the rest goes to its
+        self-convolutions, out to ``n ks``); ``slope``, ``E[T'(Z)**2]``, the translated
+        field's ``M2`` over the Gaussian's (the height and the gradient of a Gaussian field
+        are independent at a point), so ``lambda0`` becomes ``lambda0 / sqrt(slope)``."""
+        z, weight = _nodes(200)
+        return {"linear": float(weight @ (self.transform(z) * z)) ** 2,
+                "slope": float(weight @ self.slope(z) ** 2)}
+
     def cdf(self, x: np.ndarray) -> np.ndarray:
         """``P(h <= x)`` of the heights ``h`` (mean 0, rms 1) of this translation."""
         y = self._y(x)
@@ -154,7 +172,9 @@ class Johnson:
         mean, std = self.y_moments[:2]
         return {"family": self.family, "gamma": self.gamma, "delta": self.delta,
                 "sign": self.sign, "y_mean": mean, "y_std": std,
-                "skewness": self.skewness, "kurtosis": self.kurtosis}
+                "skewness": self.skewness, "kurtosis": self.kurtosis,
+                "linear_fraction": self.spectral_factors["linear"],
+                "slope_factor": self.spectral_factors["slope"]}
 
 
 def check_heights(skewness: object = 0.0, kurtosis: object = 3.0) -> Johnson | None:
@@ -204,6 +224,8 @@ def heights_params(marginal: Johnson | None) -> dict:
 
 
 _KERNEL_F = {"sinh": np.sinh, "tanh": np.tanh, "expm1": np.expm1, "logistic": expit}
+_KERNEL_DF = {"sinh": np.cosh, "tanh": lambda u: 1 - np.tanh(u) ** 2, "expm1": np.exp,
+              "logistic": lambda u: expit(u) * expit(-u)}
 
 
 def _forward(family: str, y: np.ndarray) -> np.ndarray:

@@ -41,6 +41,6 @@ class Translation:
             self._coefficients[key] = tuple(
                 np.float32(v) for v in self.marginal.coefficients(Rq, outward))
         n = rows.size
-        self._kernel(self.device.queue, (n,), None, rows.data, n,
+        self._kernel(self.device.queue, ((n + 15) // 16,), None, rows.data, n,
                      FORMS.index(self.marginal.form), *self._coefficients[key])
         return rows
