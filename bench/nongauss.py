@@ -7,15 +7,15 @@ slab by slab into the run's slab buffers exactly as ``Simulation.draw`` makes th
 plan), Gaussian and translated (S = -2, K = 8: SB, the logistic form; S = 0, K = 6: SU), timed
 alternately, best of --repeat after a warm-up, so the ratios are measured in one run on the
 same load. Also the translation kernel alone on the same slabs (``queue.finish`` around
-each), and a bare in-place pass (pyopencl's scaling by 1), the floor of any separate pass
-over the heights. The translation must cost at most 5 % of generation. Saves
+each), and a bare pass (a device copy of each slab), the floor of any separate pass over
+the heights. The translation must cost at most 5 % of generation. Saves
 bench/results/nongauss-<device>.json.
 """
 
 import argparse
 import time
 
-import numpy as np
+import pyopencl as cl
 
 from common import save
 from clrough.device import Device
@@ -40,11 +40,12 @@ def generate(sim: Simulation, draw: int) -> None:
 
 
 def pass_only(sim: Simulation, translate: bool) -> float:
-    """Seconds of one in-place pass over a draw's slabs (the buffers as they are): the
-    translation kernel, or (``translate`` False) pyopencl's in-place scaling by 1, the floor
-    of any pass that reads and writes every height once."""
+    """Seconds of one pass over a draw's slabs (the buffers as they are): the translation
+    kernel in place, or (``translate`` False) a device copy of each slab, the floor of any
+    pass that reads and writes every height once."""
     grid, gen = sim.model.grid, sim.generator
     buffers = sim.slab_buffers.arrays(grid, sim.plan.slab_rows)
+    scratch = cl.Buffer(sim.device.context, cl.mem_flags.READ_WRITE, buffers[1].nbytes)
     total = 0.0
     for y0, y1 in sim.plan.slabs:
         for slab, surface in zip(buffers, (SLIDER, TRACK)):
@@ -54,7 +55,7 @@ def pass_only(sim: Simulation, translate: bool) -> float:
             if translate:
                 gen.translation.apply(rows, -1.0 if surface == SLIDER else 1.0, 1.0)
             else:
-                rows *= np.float32(1.0)
+                cl.enqueue_copy(sim.device.queue, scratch, rows.data, byte_count=rows.nbytes)
             sim.device.queue.finish()
             total += time.perf_counter() - t0
     return total
@@ -93,7 +94,7 @@ def main():
                  if name in kernel else {})}
              for name in sims]
     floor_s = min(floor)
-    print(f"a bare pass (scaling by 1): {floor_s:.4f} s = {100 * floor_s / base:.2f} % of "
+    print(f"a bare pass (a device copy): {floor_s:.4f} s = {100 * floor_s / base:.2f} % of "
           "Gaussian generation")
     for c in cases:
         extra = (f", kernel alone {c['translate_kernel_s']:.4f} s = "

@@ -6,7 +6,7 @@ seeds, the Gaussian fields they were translated from, so the PSD ratio is paired
 phases): the realised spectrum of T(g) over the realised spectrum of g, per band, free of
 g's own sampling noise. Prints Markdown and writes the numbers as JSON::
 
-    python docs/nongaussian_tables.py --out docs/runs/nongaussian_tables.json
+    python docs/nongaussian_tables.py --out docs/nongaussian_tables.json
 """
 
 from __future__ import annotations
