@@ -21,7 +21,7 @@ from .analysis import moments, tilt_summary
 SCHEMA_VERSION = 1
 MOMENTS = ("mean", "std", "skew")
 OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target",
-            "footprint", "slider")
+            "footprint", "slider", "heights")
 """Fields a summary has only where they apply (absent, not null, otherwise)."""
 
 
@@ -57,6 +57,7 @@ class Summary:
     target: dict | None = None  # a run with a target standard error: clrough.target.Target.record
     footprint: dict | None = None  # a curved slider: footprint_record
     slider: dict | None = None  # a slider unlike its track: the composite spectrum's units
+    heights: dict | None = None  # non-Gaussian heights: clrough.model.Johnson.record
     version: str = __version__
     schema_version: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict)  # fields of a newer schema, kept as read

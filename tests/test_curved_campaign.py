@@ -43,7 +43,7 @@ def test_every_registered_axis_is_a_grid_key_checked_by_its_domain():
         extra = {} if name == "R_tilde" else {"R_tilde": 5.0}
         with pytest.raises(ParameterError) as err:
             parse_campaign({"slider_form": "sphere", **form,
-                            "grid": [{**GRID, **extra, name: -1.0}]})
+                            "grid": [{**GRID, **extra, name: -100.0}]})
         assert name in err.value.name
 
 

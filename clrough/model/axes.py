@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .domain import check_alpha, check_b, check_R_tilde, check_slider_rq
+from .johnson import check_kurtosis, check_skewness
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,9 @@ register_axis(CaseAxis("R_tilde", check_R_tilde, "slider_radius", "form"))
 register_axis(CaseAxis("slider_alpha", check_alpha, "slider_alpha"))
 register_axis(CaseAxis("slider_b", check_b, "slider_b"))
 register_axis(CaseAxis("slider_rq", check_slider_rq, "slider_rq"))
+# non-Gaussian heights (docs/nongaussian.md): a pair outside Johnson's family is skipped
+register_axis(CaseAxis("skewness", check_skewness, "skewness"))
+register_axis(CaseAxis("kurtosis", check_kurtosis, "kurtosis"))
 
 
 def model_options(values: dict) -> dict:
