@@ -13,7 +13,7 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import OrderStatistic, format_table, predictions, tilt_prediction
+from .evt import FORMS, OrderStatistic, format_table, predictions, tilt_prediction
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
@@ -59,8 +59,17 @@ def _key(case: Case) -> tuple[float, float, float]:
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
-    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde, and for a
+    curved slider of a parabolic form its form and R_tilde (``clrough.evt.curved``). A
+    slider unlike its track: L_tilde in the composite spectrum's lambda0, sqrt(pi N/4)."""
+    L_tilde = case.theory_L_tilde
+    if L_tilde is not None and "slider" in case.summary:
+        L_tilde = float(np.sqrt(np.pi * case.N / 4.0))
+    form = case.params.get("slider_form", "flat")
+    if form not in FORMS:  # a table: no prediction knows its form
+        form = "flat"
+    return predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
+                       R_tilde=case.params.get("slider_radius"))
 
 
 def relative_difference(predicted: dict[str, float],

@@ -26,6 +26,11 @@ methods, moments by quadrature):
     continuous 2-D difference field over the slider; its derivation is
     ``docs/euler_characteristic.md``.
 
+``CurvedMaxGaussian(form)``, ``CurvedEulerCharacteristic(form)`` (``curved.py``)
+    New: the two above for a curved slider (``SliderForm``, ``form.py``: a sphere or a
+    cylinder of radius ``R_tilde``), the level raised by the sag away from the apex; exact
+    for the flat form and for ``R_tilde -> 0``. Derivation: ``docs/curved.md``, Theory.
+
 ``predictions`` (``theories.py``) gathers every theory's mean, standard deviation and
 skewness; ``format_table`` (``table.py``) prints them, beside a simulation's.
 
@@ -40,17 +45,21 @@ quantiles; the neglected tail mass is below ``1e-28`` and the results are accura
 """
 
 from .base import Distribution
+from .curved import CurvedEulerCharacteristic, CurvedMaxGaussian, large_sphere_ec
 from .euler import LAMBDA2_TILDE, EulerCharacteristic
+from .form import FORMS, SliderForm
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
-from .theories import L_TILDE_MAX, predictions
+from .theories import L_TILDE_MAX, curved_predictions, predictions
 from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
 
-__all__ = ["GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
-           "TILT_STD", "Distribution", "EulerCharacteristic", "MaxGaussian", "N_from_L",
+__all__ = ["FORMS", "GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
+           "TILT_STD", "CurvedEulerCharacteristic", "CurvedMaxGaussian", "Distribution",
+           "EulerCharacteristic", "MaxGaussian", "N_from_L", "SliderForm",
+           "curved_predictions", "large_sphere_ec",
            "OrderStatistic", "format_table", "gumbel_limit", "gumbel_normalisation",
            "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
            "tilt_prediction"]

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError, real
+from .curved import CurvedEulerCharacteristic, CurvedMaxGaussian
 from .euler import EulerCharacteristic
+from .form import SliderForm
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
@@ -14,7 +16,8 @@ L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
 
 def predictions(N: float | None = None, delta: float | None = None,
-                L_tilde: float | None = None) -> dict[str, dict[str, float]]:
+                L_tilde: float | None = None, form: str = "flat",
+                R_tilde: float | None = None) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness of ``d0_tilde`` from every theory.
 
     Parameters
@@ -25,6 +28,13 @@ def predictions(N: float | None = None, delta: float | None = None,
         Spectral bandwidth (``delta_z``); adds ``"Preumont"``.
     L_tilde : float, optional
         Slider side over ``lambda0``; adds ``"Euler characteristic"`` and ``"EC (1 - E chi)"``.
+    form : str, optional
+        The slider's form (:data:`clrough.evt.form.FORMS`); with a curved one (and
+        ``L_tilde`` and ``R_tilde`` given) adds the curved predictions
+        (:mod:`clrough.evt.curved`): ``"EVT curved"``, ``"EVT+1/2 curved"``, ``"EC curved"``.
+        The flat ones stay, for comparison: they are the ``R_tilde -> oo`` limit.
+    R_tilde : float, optional
+        The form's radius ``R Rq*/lambda0**2``.
 
     Returns
     -------
@@ -49,4 +59,24 @@ def predictions(N: float | None = None, delta: float | None = None,
     if L_tilde is not None:
         out["Euler characteristic"] = EulerCharacteristic(L_tilde).summary()
         out["EC (1 - E chi)"] = EulerCharacteristic(L_tilde, variant="ec").summary()
+    if form != "flat":
+        out.update(curved_predictions(SliderForm.of(form, _given(L_tilde, "L_tilde"),
+                                                    R_tilde)))
     return out
+
+
+def _given(value: float | None, name: str) -> float:
+    if value is None:
+        raise ParameterError(name, "given with a curved slider form")
+    return value
+
+
+def curved_predictions(form: SliderForm) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and skewness (Rq*) of ``d0_tilde`` for a curved slider:
+    ``"EVT curved"``, ``"EVT+1/2 curved"`` (:class:`CurvedMaxGaussian`) and ``"EC curved"``
+    (:class:`CurvedEulerCharacteristic`, its default variant)."""
+    evt = CurvedMaxGaussian(form)
+    half = {**evt.summary()}
+    half["mean"] += 0.5
+    return {"EVT curved": evt.summary(), "EVT+1/2 curved": half,
+            "EC curved": CurvedEulerCharacteristic(form).summary()}
