@@ -5,10 +5,12 @@ R_tilde from the stylus regime to flat, the smooth tip, and unlike (slider, trac
 Each case is simulated by ``clrough simulate`` (alpha = 4, b = 0.46) until the standard error
 of the mean of d0_tilde is 0.5 % of the mean (``--target-se 0.5%``, at most ``MAX_DRAWS``), then
 set beside every prediction (``clrough.evt.predictions`` with the case's form, radius and the
-composite spectrum's N). Writes ``bench/results/curved_theory.json`` and prints the markdown
-table pasted into docs/curved.md.
+composite spectrum's N), the simulation's moments pooled over draws and positions (the
+one-position marginal the theories predict) with jackknife standard errors. Writes
+``bench/results/curved_theory.json`` and prints the markdown table pasted into
+docs/curved.md.
 
-    python bench/curved_theory.py            # the whole table (about 20 min on 2 cores)
+    python bench/curved_theory.py            # the whole table (about 5 min on 2 cores)
     python bench/curved_theory.py --only 3   # the cases whose label contains "3"
 """
 
@@ -21,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from clrough.analysis import grid_bias
 from clrough.evt import predictions
@@ -29,9 +32,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import RESULTS, machine  # noqa: E402
 
 MAX_DRAWS = 1000
+JACKKNIFE_GROUPS = 20
 TARGET = "0.5%"  # half the issue's 1 %: the sequential stop's standard error is itself noisy
 BASE = ["--alpha", "4", "--b", "0.46"]
 CASES = [  # label, L_tilde, extra simulate options
+    ("sphere R=0.3", 8, ["--slider-form", "sphere", "--slider-radius", "0.3"]),
     ("sphere R=1", 8, ["--slider-form", "sphere", "--slider-radius", "1"]),
     ("sphere R=3", 16, ["--slider-form", "sphere", "--slider-radius", "3"]),
     ("sphere R=10", 16, ["--slider-form", "sphere", "--slider-radius", "10"]),
@@ -61,7 +66,7 @@ def simulate(L_tilde: float, extra: list[str], folder: Path) -> dict:
     subprocess.run(command, check=True)
     summary = json.loads((folder / "summary.json").read_text())
     return {"command": " ".join(command[2:]), "wall_s": time.perf_counter() - t0,
-            "summary": summary}
+            "summary": summary, "d0": np.load(folder / "d0.npy")}
 
 
 def theory(summary: dict) -> dict:
@@ -74,24 +79,45 @@ def theory(summary: dict) -> dict:
                        R_tilde=params.get("slider_radius"))
 
 
+def pooled(d0: np.ndarray) -> dict:
+    """Mean, std and skewness of every value of ``d0`` (draws, positions) together: the
+    one-position marginal the theories predict (a draw's own std misses the spread of its
+    mean: its slider's roughness near the apex is fixed along u)."""
+    x = d0.astype(np.float64).ravel()
+    return {"mean": float(x.mean()), "std": float(x.std()), "skew": float(stats.skew(x))}
+
+
+def jackknife(d0: np.ndarray, groups: int = JACKKNIFE_GROUPS) -> dict:
+    """Standard errors of :func:`pooled`'s moments, by the delete-a-group jackknife over
+    the draws (independent; the positions of a draw are not)."""
+    parts = np.array_split(np.arange(len(d0)), min(groups, len(d0)))
+    leave = [pooled(np.delete(d0, part, axis=0)) for part in parts]
+    g = len(parts)
+    return {k: float(np.sqrt((g - 1) / g * np.sum((np.array([r[k] for r in leave])
+                                                    - np.mean([r[k] for r in leave])) ** 2)))
+            for k in ("mean", "std", "skew")}
+
+
 def record(label: str, L_tilde: float, run: dict) -> dict:
     """What the table keeps of a simulated case."""
     s = run["summary"]
     draws = s["params"]["draws"]
-    measured = {k: s[k]["value"] for k in ("mean", "std", "skew")}
-    se = {k: s[k]["spread"] / np.sqrt(draws) for k in ("mean", "std", "skew")}
+    measured, se = pooled(run["d0"]), jackknife(run["d0"])
     return {"label": label, "L_tilde": L_tilde, "draws": draws,
             "R_tilde": s["params"].get("slider_radius"),
             "form": s["params"].get("slider_form", "flat"),
             "summary": {k: s.get(k) for k in ("params", "N", "delta_z", "footprint", "slider",
                                               "device", "grid")},
             "measured": measured, "standard_error": se,
+            "per_draw_moments": {k: s[k] for k in ("mean", "std", "skew")},
             "grid_bias": grid_bias(measured["mean"], s["grid"]["dU"])["mean_bias"],
             "command": run["command"], "wall_s": run["wall_s"]}
 
 
 def markdown(rows: list[dict]) -> str:
-    """The table: per case the simulation (± standard error) and each shown prediction."""
+    """The table: per case the simulation's pooled moments (± standard error) and each
+    shown prediction; † marks a square whose edge is within the contact's reach (the
+    footprint check's warning: the theories take the finite square exactly)."""
     head = ("| case | L̃ | draws | simulation mean / std / skew | "
             + " | ".join(SHOWN) + " |")
     lines = [head, "|" + "---|" * (4 + len(SHOWN))]
@@ -105,7 +131,7 @@ def markdown(rows: list[dict]) -> str:
             cells.append("—" if t is None else
                          f"{t['mean']:.3f} / {t['std']:.3f} / {t['skew']:.2f}")
         footprint = r["summary"]["footprint"]
-        flag = "" if not footprint or footprint["ok"] else " (edge)"
+        flag = "" if not footprint or footprint["ok"] else " †"
         lines.append(f"| {r['label']}{flag} | {r['L_tilde']:g} | {r['draws']} | {sim} | "
                      + " | ".join(cells) + " |")
     return "\n".join(lines)

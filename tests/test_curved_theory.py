@@ -230,3 +230,45 @@ def test_curved_ec_matches_monte_carlo_of_a_continuous_field():
     assert abs(x.mean() - d.mean()) < 4 * x.std() / math.sqrt(x.size) + 0.01
     se_std = x.std() / math.sqrt(2 * x.size) * math.sqrt(1 + stats.kurtosis(x) / 2)
     assert abs(x.std() - d.std()) < 4 * se_std
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("R, stats_", [(10.0, {}), (30.0, {"slider_rq": 0.0})])
+def test_simulation_matches_the_curved_ec(device, R, stats_):
+    # the simulated sphere (and a smooth tip, in the composite's units) on alpha = 4,
+    # b = 0.46, L_tilde = 16 against the EC prediction of the same finite square
+    from clrough.analysis import grid_bias
+    from clrough.model import Model
+    from clrough.simulate import simulate
+    from clrough.surface.form import SliderForm as Form
+    run = simulate(Model.from_dimensionless(4.0, 0.46, 16.0, **stats_), draws=40, seed=7,
+                   device=device, slider_form=Form("sphere", R))
+    d0 = run.d0.astype(float)
+    means = d0.mean(axis=1)  # the draws are independent, the positions of one are not
+    se = means.std(ddof=1) / math.sqrt(len(means))
+    d = CurvedEulerCharacteristic(SliderForm.of("sphere", 16.0, R))
+    bias = abs(grid_bias(d0.mean(), run.summary["grid"]["dU"])["mean_bias"])
+    # 4 standard errors of the mean, plus the grid maximum's estimated shortfall
+    assert abs(d0.mean() - d.mean()) < 4 * se + bias
+
+
+def test_analyze_lists_the_curved_predictions(device):
+    # a curved run's analysis holds the curved theories with their relative differences; a
+    # slider unlike its track is predicted in the composite spectrum's lambda0
+    from clrough.model import Model
+    from clrough.results import analyze_case, theory
+    from clrough.simulate import simulate
+    from clrough.surface.form import SliderForm as Form
+    curved = simulate(Model.from_dimensionless(4.0, 0.46, 6.0), draws=2, seed=3,
+                      device=device, slider_form=Form("cylinder-y", 5.0)).case
+    result = analyze_case(curved)
+    want = predictions(L_tilde=6.0, form="cylinder-y", R_tilde=5.0)
+    for name in ("EVT curved", "EVT+1/2 curved", "EC curved"):
+        assert result["theory"][name] == pytest.approx(want[name], rel=1e-12)
+        assert name in result["relative_difference"]
+    unlike = simulate(Model.from_dimensionless(4.0, 0.46, 8.0, slider_alpha=3.0, slider_b=0.2),
+                      draws=1, seed=3, device=device).case
+    L_c = math.sqrt(math.pi * unlike.N / 4)
+    assert L_c != pytest.approx(8.0, rel=1e-3)  # the composite's lambda0 is not the track's
+    assert theory(unlike)["Euler characteristic"] == pytest.approx(
+        EulerCharacteristic(L_c).summary(), rel=1e-12)

@@ -23,19 +23,23 @@ from clrough.model import Model
 from clrough.report import write_report
 from clrough.results import theory
 from clrough.simulate import simulate
+from clrough.surface.form import SliderForm
 from clrough.model import WhiteNoise
 
-FIGURES = [f"fig{i}" for i in range(1, 12)]
+FIGURES = [f"fig{i}" for i in range(1, 14)]
 
 
 @pytest.fixture(scope="session")
 def campaign(device):
     """Every (alpha, b, L_tilde) of alpha in {3.2, 4}, b in {0.3, 0.46}, L_tilde in {6, 10},
-    and two with a slider free to tilt (L_tilde 5 and 8, alpha 4, b 0.46)."""
+    two with a slider free to tilt (L_tilde 5 and 8, alpha 4, b 0.46) and two spheres
+    (L_tilde 7, R_tilde 2 and 50: Figs. 12-13, left out of the paper's)."""
     runs = [simulate(Model.from_dimensionless(a, b, L), draws=2, seed=11, device=device)
             for a in (3.2, 4.0) for b in (0.3, 0.46) for L in (6.0, 10.0)]
     runs += [simulate(Model.from_dimensionless(4.0, 0.46, L), draws=2, seed=11, device=device,
                       slider_dof="tilt") for L in (5.0, 8.0)]
+    runs += [simulate(Model.from_dimensionless(4.0, 0.46, 7.0), draws=2, seed=11, device=device,
+                      slider_form=SliderForm("sphere", R)) for R in (2.0, 50.0)]
     return [run.case for run in runs]
 
 
@@ -64,7 +68,7 @@ def _find(campaign, point):
 
 
 def test_every_figure_renders(rendered):
-    """All ten figures, as PNG (magic bytes) and PDF, each with its non-empty JSON data."""
+    """Every figure, as PNG (magic bytes) and PDF, each with its non-empty JSON data."""
     out, results, _ = rendered
     assert list(results) == FIGURES
     for name in FIGURES:
@@ -156,7 +160,7 @@ def test_rcparams_are_unchanged_and_progress_is_logged(campaign, device, tmp_pat
 
 
 def test_registry_holds_every_figure_with_a_caption():
-    """The registry lists the ten figures in order, each with a caption and a maker that takes
+    """The registry lists the figures in order, each with a caption and a maker that takes
     the inputs it names, all among those make_figures supplies."""
     assert list(registry.FIGURES) == FIGURES
     for name, spec in registry.FIGURES.items():
@@ -248,7 +252,7 @@ def test_fig9_fig10_data_are_the_analysis(rendered, campaign, figure):
 
 
 def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_path):
-    """One fixed run: Figs. 6, 9, 10, 11 name what they lack, the seven others render. White
+    """One fixed run: Figs. 6, 9-13 name what they lack, the seven others render. White
     noise only: every run-based figure names what it lacks; Figs. 1-4 still render."""
     one = make_figures(campaign[:1], tmp_path / "one", device=device)
     assert "two slider sizes" in one["fig6"]["missing"]
@@ -256,7 +260,9 @@ def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_pat
     for name in ("fig9", "fig10"):
         assert "at least 2 run(s) of the PSD model" in one[name]["missing"]
     assert "free to tilt" in one["fig11"]["missing"]
-    for name in sorted(set(FIGURES) - {"fig6", "fig9", "fig10", "fig11"}):
+    for name in ("fig12", "fig13"):
+        assert "curved slider" in one[name]["missing"]
+    for name in sorted(set(FIGURES) - {"fig6", "fig9", "fig10", "fig11", "fig12", "fig13"}):
         assert (tmp_path / "one" / f"{name}.png").stat().st_size > 0, name
     assert not (tmp_path / "one" / "fig6.png").exists()
 

@@ -38,9 +38,9 @@ POINT_DENSITY = 4.0 / np.pi
 """The paper's independent points per lambda0**2 (``N = (4/pi) L_tilde**2``)."""
 Y_MIN = -40.0
 """Lowest level the quantile searches start from (Rq*); ``Phi(Y_MIN) = 0`` in float64."""
-PANELS, PANEL_NODES = 48, 16
+PANELS, PANEL_NODES = 32, 16
 """Gauss-Legendre panels and nodes per panel of the moments' quadrature."""
-SCAN_STEP = 0.02
+SCAN_STEP = 0.05
 """Step (Rq*) of the downward scan for the lower end ``y_+`` of a variant's valid range."""
 
 
@@ -275,12 +275,12 @@ class CurvedEulerCharacteristic(_Curved):
 
         interior = f.area_integral(lambda v, x1, x2: np.exp(
             -((k1 * x1) ** 2 + (k2 * x2) ** 2) / (2 * lam)) * bulk(v + f.sag(x1, x2)),
-            y) / (2 * np.pi * lam)
+            y, lam) / (2 * np.pi * lam)
         total = interior
         for k_t, k_n in ((k1, k2), (k2, k1)):  # edges along x (x2 = +-h), then along y
             total = total + 2.0 * _psi(np.array(k_n * h / root)) / root * f.edge_integral(
                 lambda v, t: _phi(k_t * t / root) * rim(v + 0.5 * (k_t * t**2 + k_n * h**2),
-                                                        k_t), k_t, y)
+                                                        k_t), k_t, y, lam)
         u_c = y + f.sag(np.array(h), np.array(h))
         corner = 4.0 * _psi(np.array(k1 * h / root)) * _psi(np.array(k2 * h / root))
         total = total + corner * np.stack([_psi(u_c), -_phi(u_c)])

@@ -21,7 +21,7 @@ FORMS = ("flat", "sphere", "cylinder-x", "cylinder-y")
 """The slider forms the curved predictions know (those of ``clrough simulate --slider-form``
 with a parabolic sag)."""
 
-NODES = 64
+NODES = 48
 """Gauss-Legendre nodes per axis of each quadrature."""
 SAG_CUT = 14.0
 """Sag (Rq*) beyond ``max(0, -y)`` past which the integrands are dropped: the Gaussian factor
@@ -29,6 +29,9 @@ SAG_CUT = 14.0
 
 CHUNK = 64
 """Levels per block of the area quadrature."""
+
+SLOPE_CUT = 40.0
+"""``-log`` of the slope factor of the Euler-characteristic integrands where they are cut."""
 
 _T, _W = np.polynomial.legendre.leggauss(NODES)
 _T, _W = 0.5 * (_T + 1.0), 0.5 * _W  # on [0, 1]
@@ -72,23 +75,28 @@ class SliderForm:
         """``s(x1, x2)`` (Rq*) at in-plane positions from the apex (lambda0)."""
         return 0.5 * (self.k1 * x1**2 + self.k2 * x2**2)
 
-    def reach(self, k: float, y: np.ndarray) -> np.ndarray:
+    def reach(self, k: float, y: np.ndarray, lambda2: float | None = None) -> np.ndarray:
         """Half-width along an axis of curvature ``k`` beyond which the integrands vanish:
-        where the sag exceeds ``max(0, -y) + SAG_CUT``, or the square's edge."""
+        where the sag exceeds ``max(0, -y) + SAG_CUT``, or (``lambda2`` given: an integrand
+        with the factor ``exp(-(k x)**2/(2 lambda2))``) where that factor is below
+        ``exp(-SLOPE_CUT)``, or the square's edge."""
         if k == 0.0:
             return np.full(y.shape, self.h)
-        return np.minimum(self.h, np.sqrt(2.0 * (np.maximum(0.0, -y) + SAG_CUT) / k))
+        out = np.minimum(self.h, np.sqrt(2.0 * (np.maximum(0.0, -y) + SAG_CUT) / k))
+        return out if lambda2 is None else np.minimum(out, np.sqrt(2 * lambda2 * SLOPE_CUT) / k)
 
     def area_integral(self, f: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-                      y: np.ndarray) -> np.ndarray:
+                      y: np.ndarray, lambda2: float | None = None) -> np.ndarray:
         """``int f(y, x1, x2) d^2x`` over the square for each level ``y`` (1-D array),
         ``f`` even in ``x1`` and ``x2`` (4 times the quadrant), broadcasting over
         ``(y, x1, x2)`` of shapes ``(n, 1, 1)``, ``(n, NODES, 1)`` and ``(n, 1, NODES)``;
-        ``f`` may stack several integrands on leading axes (the result's leading axes)."""
+        ``f`` may stack several integrands on leading axes (the result's leading axes);
+        ``lambda2``: as :meth:`reach`."""
         parts = []
         for start in range(0, y.size, CHUNK):  # bounded memory: CHUNK * NODES**2 values
             part = y[start:start + CHUNK]
-            a1, a2 = self.reach(self.k1, part)[:, None], self.reach(self.k2, part)[:, None]
+            a1 = self.reach(self.k1, part, lambda2)[:, None]
+            a2 = self.reach(self.k2, part, lambda2)[:, None]
             x1, x2 = a1 * _T, a2 * _T
             w = (a1 * _W)[:, :, None] * (a2 * _W)[:, None, :]
             values = f(part[:, None, None], x1[:, :, None], x2[:, None, :])
@@ -96,9 +104,9 @@ class SliderForm:
         return np.concatenate(parts, axis=-1)
 
     def edge_integral(self, f: Callable[[np.ndarray, np.ndarray], np.ndarray], k: float,
-                      y: np.ndarray) -> np.ndarray:
+                      y: np.ndarray, lambda2: float | None = None) -> np.ndarray:
         """``int f(y, t) dt`` along an edge whose tangential curvature is ``k``, ``t`` from
         the edge's midpoint, ``f`` even in ``t``; shapes ``(n, 1)`` and ``(n, NODES)``, leading
         axes as :meth:`area_integral`."""
-        a = self.reach(k, y)[:, None]
+        a = self.reach(k, y, lambda2)[:, None]
         return 2.0 * np.sum(a * _W * f(y[:, None], a * _T), axis=-1)

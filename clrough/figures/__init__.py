@@ -14,7 +14,8 @@ records the reason for each figure it had to skip.
 Modules: :mod:`.style` (line styles, labels, legend and tick helpers), :mod:`.select` (which
 cases a figure draws, their analyses), :mod:`.surfaces` (Figs. 1-4, models and theory only),
 :mod:`.separation` (Figs. 5-7, d0_tilde and its moments), :mod:`.spectral` (Figs. 8-10, the
-spectrum of d0_tilde), :mod:`.registry` (:data:`FIGURES`: names, captions, makers),
+spectrum of d0_tilde), :mod:`.tilt` (Fig. 11), :mod:`.curved` (Figs. 12-13, curved sliders),
+:mod:`.registry` (:data:`FIGURES`: names, captions, makers),
 :mod:`.save` (:func:`save_figure`) and :mod:`.batch` (:func:`make_figures`). Only Fig. 3
 imports OpenCL, when it is made.
 """
@@ -27,10 +28,12 @@ from .separation import contact_jumps, fig5_trace, fig6_pdfs, fig7_moments
 from .spectral import fig8_psd_d0, fig9_kl_star, fig10_spectral
 from .surfaces import (FIG3_SHAPES, FIG4_B, fig1_contact, fig2_psd, fig3_topographies,
                        fig4_bandwidth)
+from .curved import fig12_curved_moments, fig13_tip_psd
 from .tilt import fig11_tilt
 
 __all__ = ["FIG3_SHAPES", "FIG4_B", "FIGURES", "FigureSpec", "MissingInput", "analyses_of",
-           "contact_jumps", "fig10_spectral", "fig11_tilt", "fig1_contact", "fig2_psd",
+           "contact_jumps", "fig10_spectral", "fig11_tilt", "fig12_curved_moments",
+           "fig13_tip_psd", "fig1_contact", "fig2_psd",
            "fig3_topographies",
            "fig4_bandwidth", "fig5_trace", "fig6_pdfs", "fig7_moments", "fig8_psd_d0",
            "fig9_kl_star", "make_figures", "save_figure"]

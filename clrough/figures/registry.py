@@ -18,6 +18,7 @@ from .separation import fig5_trace, fig6_pdfs, fig7_moments
 from .spectral import fig8_psd_d0, fig9_kl_star, fig10_spectral
 from .style import Width, journal_style
 from .surfaces import fig1_contact, fig2_psd, fig3_topographies, fig4_bandwidth
+from .curved import fig12_curved_moments, fig13_tip_psd
 from .tilt import fig11_tilt
 
 INPUTS = ("cases", "analyses", "device")
@@ -130,4 +131,20 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         "(c) The tilt angles' std over the topographies' rms slope (π/2 Rq*/λ₀) against L̃, "
         "and the fraction of positions resting on three points.",
         fig11_tilt, ("cases",), width="double", height=2.6),
+    FigureSpec(
+        "fig12",
+        "New: a curved slider (sphere or cylinder of radius R̃ = R·Rq*/λ₀², docs/curved.md). "
+        "(a) Mean, (b) standard deviation and (c) skewness of d̃₀ (Rq*) against R̃ for every "
+        "curved run (bars: standard error over draws; open markers: a smooth slider, the "
+        "stylus). Lines: the Euler-characteristic and EVT predictions with the sag raising the "
+        "level away from the apex (EVT + 1/2 on the mean), for the campaign's most common form "
+        "and L̃; dotted: the flat slider's, their R̃ → ∞ limit.",
+        fig12_curved_moments, ("cases",), width="double", height=2.6),
+    FigureSpec(
+        "fig13",
+        "New: one-sided PSD of d̃₀(ũ) for the sharpest tip of the campaign (smallest R̃) "
+        "against its flattest slider, with a k̃⁻⁴ guide through the tip's tail (the cusps of "
+        "the sliding maximum: Church & Takacs) and the topographies' highest wavenumber k̃s; "
+        "k̃ = kλ₀ in cycles per λ₀.",
+        fig13_tip_psd, ("cases", "analyses")),
 )})

@@ -18,17 +18,19 @@ class MissingInput(ValueError):
 
 
 def psd_cases(cases: Sequence[Case], figure: str, needed: int = 1) -> list[int]:
-    """Indices of the PSD-model cases.
+    """Indices of the PSD-model cases of the paper's geometry (flat slider like its track:
+    no :attr:`~clrough.case.Case.extras`; curved ones are Figs. 12-13's).
 
     Raises
     ------
     MissingInput
         If there are fewer than ``needed``; ``figure`` (e.g. ``"Fig. 6"``) starts the message.
     """
-    index = [i for i, case in enumerate(cases) if case.is_psd]
+    index = [i for i, case in enumerate(cases) if case.is_psd and not case.extras]
     if len(index) < needed:
         raise MissingInput(f"{figure} needs at least {needed} run(s) of the PSD model "
-                           f"(alpha, b, L_tilde); the campaign has {len(index)}")
+                           "(alpha, b, L_tilde) with the paper's flat slider like its track; "
+                           f"the campaign has {len(index)}")
     return index
 
 
