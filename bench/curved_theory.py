@@ -31,7 +31,7 @@ from clrough.evt import predictions
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import RESULTS, machine  # noqa: E402
 
-MAX_DRAWS = 1000
+MAX_DRAWS = 3000
 JACKKNIFE_GROUPS = 20
 TARGET = "0.5%"  # half the 1 %: the sequential stop's standard error is itself noisy
 BASE = ["--alpha", "4", "--b", "0.46"]

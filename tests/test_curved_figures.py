@@ -31,7 +31,8 @@ def test_fig12_points_are_the_cases_and_lines_the_theory(curved):
     assert len(data["points"]) == 4 and (data["form"], data["L_tilde"]) == ("sphere", 7.0)
     for point, case in zip(data["points"], curved):
         assert point["R_tilde"] == case.params["slider_radius"]
-        assert point["mean"] == pytest.approx(case.value("mean"))
+        assert point["mean"] == pytest.approx(case.value("mean"))  # equal positions per draw
+        assert point["std"] == pytest.approx(np.std(case.d0.astype(float)))
         assert point["mean_se"] == pytest.approx(case.spread("mean") / np.sqrt(2))
     assert [p["smooth"] for p in data["points"]] == [False, False, False, True]
     lines = data["lines"]

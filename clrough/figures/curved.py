@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+from scipy import stats
 
 from ..case import Case
 from ..evt import FORMS, SliderForm, curved_predictions, predictions
@@ -23,7 +24,7 @@ MOMENTS = ("mean", "std", "skew")
 CURVES = {"EC curved": EC_STYLE, "EVT+1/2 curved": EVT_HALF_STYLE, "EVT curved": EVT_STYLE}
 FLAT = {"Euler characteristic": ("EC, flat", EC_STYLE["color"]),
         "EVT+1/2": ("EVT + 1/2, flat", EVT_HALF_STYLE["color"])}  # the R_tilde -> oo limits
-LINE_POINTS = 7  # R_tilde values of each theory line (each costs a few seconds)
+LINE_POINTS = 9  # R_tilde values of each theory line (each costs a few seconds)
 
 
 def curved_cases(cases: Sequence[Case], figure: str, needed: int = 1) -> list[int]:
@@ -51,8 +52,9 @@ def fig12_curved_moments(cases: Sequence[Case]) -> tuple[Figure, dict]:
     """Fig. 12: mean, std and skewness of d0_tilde against R_tilde, with the curved EC and
     EVT predictions for the most common (form, L_tilde) and the flat slider's as R -> oo.
 
-    Points: each curved case's ``value`` with error bars the standard error over draws
-    (``spread / sqrt(draws)``); open markers: a smooth slider (the stylus).
+    Points: each curved case's moments pooled over draws and positions, with error bars the
+    standard error of the draws' own (``spread / sqrt(draws)``); open markers: a smooth
+    slider (the stylus).
 
     Returns
     -------
@@ -94,10 +96,15 @@ def fig12_curved_moments(cases: Sequence[Case]) -> tuple[Figure, dict]:
 
 
 def _point(case: Case) -> dict:
+    """A case's moments pooled over its draws and positions: the one-position marginal the
+    theories predict (a draw's own std and skewness miss the spread of its mean, set by its
+    slider's roughness near the apex, fixed along u)."""
+    d0 = np.asarray(case.d0, dtype=np.float64)
+    pooled = {"mean": float(d0.mean()), "std": float(d0.std()),
+              "skew": float(stats.skew(d0, axis=None))}
     se = 1.0 / np.sqrt(case.draws)
     return {"form": case.params["slider_form"], "L_tilde": case.L_tilde, "R_tilde": _R(case),
-            "smooth": _smooth(case), "draws": case.draws,
-            **{k: case.value(k) for k in MOMENTS},
+            "smooth": _smooth(case), "draws": case.draws, **pooled,
             **{f"{k}_se": case.spread(k) * se for k in MOMENTS}}
 
 

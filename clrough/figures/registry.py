@@ -135,10 +135,11 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         "fig12",
         "New: a curved slider (sphere or cylinder of radius R̃ = R·Rq*/λ₀², docs/curved.md). "
         "(a) Mean, (b) standard deviation and (c) skewness of d̃₀ (Rq*) against R̃ for every "
-        "curved run (bars: standard error over draws; open markers: a smooth slider, the "
-        "stylus). Lines: the Euler-characteristic and EVT predictions with the sag raising the "
-        "level away from the apex (EVT + 1/2 on the mean), for the campaign's most common form "
-        "and L̃; dotted: the flat slider's, their R̃ → ∞ limit.",
+        "curved run, pooled over draws and positions (bars: standard error of the draws' own; "
+        "open markers: a smooth slider, the stylus). Lines: the Euler-characteristic and EVT "
+        "predictions with the sag raising the level away from the apex (EVT + 1/2 on the "
+        "mean), for the campaign's most common form and L̃; dotted: the flat slider's, their "
+        "R̃ → ∞ limit.",
         fig12_curved_moments, ("cases",), width="double", height=2.6),
     FigureSpec(
         "fig13",
