@@ -19,7 +19,7 @@ from .io import write_bytes
 from .results import relative_difference, theory
 from .summary import MOMENTS
 
-THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic")
+THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic", "EVT+1/2 curved", "EC curved")
 
 STYLE = """
 body { font-family: sans-serif; max-width: 70em; margin: 2em auto; padding: 0 1em;
@@ -60,7 +60,9 @@ def _label(case):
         return f"given surfaces, L&#771; = {case.L_tilde:.4g}"
     if not case.is_psd:
         return f"white noise, Ls = {case.params['Ls']}"
-    return f"&alpha; = {case.alpha:g}, b = {case.b:g}, L&#771; = {case.L_tilde:.4g}"
+    extras = "".join(f", {_esc(k)} = {v:g}" if isinstance(v, float) else f", {_esc(v)}"
+                     for k, v in case.extras.items())
+    return f"&alpha; = {case.alpha:g}, b = {case.b:g}, L&#771; = {case.L_tilde:.4g}{extras}"
 
 
 def parameters_table(cases):

@@ -189,6 +189,7 @@ def test_predictions_list_the_curved_theories():
     lambda: SliderForm.of("sphere", 10.0, -1.0), lambda: SliderForm.of("sphere", 10.0, np.inf),
     lambda: SliderForm.of("sphere", np.nan, 1.0),
     lambda: predictions(N=100.0, form="sphere", R_tilde=1.0),
+    lambda: predictions(L_tilde=10.0, R_tilde=1.0),
     lambda: CurvedEulerCharacteristic(SliderForm.of("flat", 5.0), variant="ec")])
 def test_bad_input_raises(call):
     with pytest.raises(ParameterError):
@@ -272,3 +273,15 @@ def test_analyze_lists_the_curved_predictions(device):
     assert L_c != pytest.approx(8.0, rel=1e-3)  # the composite's lambda0 is not the track's
     assert theory(unlike)["Euler characteristic"] == pytest.approx(
         EulerCharacteristic(L_c).summary(), rel=1e-12)
+
+
+def test_evt_command_prints_the_curved_predictions(capsys):
+    from clrough.cli import main
+    assert main(["evt", "--L", "12", "--slider-form", "cylinder-x", "--slider-radius", "4"]) == 0
+    table = capsys.readouterr().out
+    want = predictions(L_tilde=12.0, form="cylinder-x", R_tilde=4.0)["EC curved"]
+    assert f"{'EC curved':<22}{want['mean']:>10.4f}" in table
+    for bad in (["--slider-form", "sphere"], ["--slider-radius", "3"],
+                ["--slider-form", "sphere", "--slider-radius", "-1"]):
+        assert main(["evt", "--L", "12", *bad]) == 2
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1

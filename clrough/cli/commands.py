@@ -179,7 +179,8 @@ def _evt(args):
             raise ParameterError("--delta", "given only without --alpha and --b (they set "
                                  "delta = delta_z)", delta)
         delta = Model.from_dimensionless(args.alpha, args.b, args.L).psd.delta_z
-    print(format_table(predictions(N=args.N, delta=delta, L_tilde=args.L)))
+    print(format_table(predictions(N=args.N, delta=delta, L_tilde=args.L,
+                                   form=args.slider_form, R_tilde=args.slider_radius)))
 
 
 def _analyze(args):

@@ -248,6 +248,11 @@ def _add_evt(command: Command) -> None:
     e.add_argument("--alpha", type=float, help="PSD slope, with --b and --L: delta = delta_z "
                    "(default: none)")
     e.add_argument("--b", type=float, help="kl/ks, with --alpha (default: none)")
+    e.add_argument("--slider-form", default="flat",
+                   help="with --L and --slider-radius: a curved slider's predictions too, "
+                   "sphere, cylinder-x or cylinder-y (docs/curved.md; default: flat)")
+    e.add_argument("--slider-radius", type=float, metavar="R_TILDE",
+                   help="R_tilde = R Rq*/lambda0**2 of --slider-form (default: none)")
     e.set_defaults(run=_evt)
 
 

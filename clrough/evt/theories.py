@@ -59,6 +59,8 @@ def predictions(N: float | None = None, delta: float | None = None,
     if L_tilde is not None:
         out["Euler characteristic"] = EulerCharacteristic(L_tilde).summary()
         out["EC (1 - E chi)"] = EulerCharacteristic(L_tilde, variant="ec").summary()
+    if form == "flat" and R_tilde is not None:
+        raise ParameterError("R_tilde", "given only with a curved slider form", R_tilde)
     if form != "flat":
         out.update(curved_predictions(SliderForm.of(form, _given(L_tilde, "L_tilde"),
                                                     R_tilde)))
