@@ -68,3 +68,18 @@ def test_paper_figures_leave_curved_cases_out_and_name_what_they_lack(curved, de
         registry.FIGURES["fig12"].make({"cases": curved[-1:]})
     with pytest.raises(MissingInput, match="flat slider or a second"):
         registry.FIGURES["fig13"].make({"cases": curved[:1], "analyses": None})
+
+
+def test_curved_small_campaign_spans_the_stylus_to_the_flat_slider():
+    import subprocess
+    import sys
+
+    from clrough.campaign import load_campaign
+    c = load_campaign("curved-small")
+    assert c.slider_form == "sphere" and c.extra_axes == ("R_tilde", "slider_rq")
+    radii = sorted({case[3] for case in c.cases})
+    assert radii[0] <= 1.0 and radii[-1] >= 1e6 and len(radii) >= 6  # Fig. 12's range
+    assert sum(case[4] == 0.0 for case in c.cases) >= 1  # a smooth tip, for Fig. 13
+    code = ("import sys, clrough.campaign as c; c.load_campaign('curved-small'); "
+            "assert 'pyopencl' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
