@@ -54,7 +54,8 @@ CASES = [  # label, L_tilde, extra simulate options
     ("flat, slider rq 3", 16, ["--slider-rq", "3"]),
     ("flat, slider alpha 3 b 0.2", 16, ["--slider-alpha", "3", "--slider-b", "0.2"]),
 ]
-SHOWN = ("EVT+1/2", "Euler characteristic", "EVT curved", "EVT+1/2 curved", "EC curved")
+SHOWN = ("EVT+1/2", "Euler characteristic", "EVT curved", "EVT+1/2 curved",
+         "EVT curved + EC shift", "EC curved")
 
 
 def simulate(L_tilde: float, extra: list[str], folder: Path) -> dict:

@@ -19,7 +19,8 @@ from .io import write_bytes
 from .results import relative_difference, theory
 from .summary import MOMENTS
 
-THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic", "EVT+1/2 curved", "EC curved")
+THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic", "EVT+1/2 curved",
+            "EVT curved + EC shift", "EC curved")
 
 STYLE = """
 body { font-family: sans-serif; max-width: 70em; margin: 2em auto; padding: 0 1em;

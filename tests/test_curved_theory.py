@@ -178,8 +178,12 @@ def test_moments_are_monotone_in_the_radius():
 
 def test_predictions_list_the_curved_theories():
     p = predictions(L_tilde=16.0, delta=0.4, form="sphere", R_tilde=10.0)
-    assert {"EVT curved", "EVT+1/2 curved", "EC curved"} <= set(p)
+    assert {"EVT curved", "EVT+1/2 curved", "EVT curved + EC shift", "EC curved"} <= set(p)
     assert p["EVT+1/2 curved"]["mean"] == pytest.approx(p["EVT curved"]["mean"] + 0.5)
+    # the shift is the flat EC's excess over the flat EVT: 0.5-0.6 Rq* (euler_characteristic.md)
+    shift = p["EVT curved + EC shift"]["mean"] - p["EVT curved"]["mean"]
+    assert shift == pytest.approx(p["Euler characteristic"]["mean"] - p["EVT"]["mean"])
+    assert 0.5 < shift < 0.7
     assert p["EC curved"]["mean"] < p["Euler characteristic"]["mean"]
     assert "EC curved" not in predictions(L_tilde=16.0)
 

@@ -53,13 +53,13 @@ from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
-from .theories import L_TILDE_MAX, curved_predictions, predictions
+from .theories import L_TILDE_MAX, curved_predictions, ec_shift, predictions
 from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
 
 __all__ = ["FORMS", "GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
            "TILT_STD", "CurvedEulerCharacteristic", "CurvedMaxGaussian", "Distribution",
            "EulerCharacteristic", "MaxGaussian", "N_from_L", "SliderForm",
-           "curved_predictions", "large_sphere_ec",
+           "curved_predictions", "ec_shift", "large_sphere_ec",
            "OrderStatistic", "format_table", "gumbel_limit", "gumbel_normalisation",
            "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
            "tilt_prediction"]

@@ -31,7 +31,8 @@ def predictions(N: float | None = None, delta: float | None = None,
     form : str, optional
         The slider's form (:data:`clrough.evt.form.FORMS`); with a curved one (and
         ``L_tilde`` and ``R_tilde`` given) adds the curved predictions
-        (:mod:`clrough.evt.curved`): ``"EVT curved"``, ``"EVT+1/2 curved"``, ``"EC curved"``.
+        (:mod:`clrough.evt.curved`): ``"EVT curved"``, ``"EVT+1/2 curved"``,
+        ``"EVT curved + EC shift"``, ``"EC curved"`` (:func:`curved_predictions`).
         The flat ones stay, for comparison: they are the ``R_tilde -> oo`` limit.
     R_tilde : float, optional
         The form's radius ``R Rq*/lambda0**2``.
@@ -75,10 +76,17 @@ def _given(value: float | None, name: str) -> float:
 
 def curved_predictions(form: SliderForm) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness (Rq*) of ``d0_tilde`` for a curved slider:
-    ``"EVT curved"``, ``"EVT+1/2 curved"`` (:class:`CurvedMaxGaussian`) and ``"EC curved"``
-    (:class:`CurvedEulerCharacteristic`, its default variant)."""
-    evt = CurvedMaxGaussian(form)
-    half = {**evt.summary()}
-    half["mean"] += 0.5
-    return {"EVT curved": evt.summary(), "EVT+1/2 curved": half,
+    ``"EVT curved"``, ``"EVT+1/2 curved"`` (:class:`CurvedMaxGaussian`), ``"EC curved"``
+    (:class:`CurvedEulerCharacteristic`, its default variant) and ``"EVT curved + EC shift"``:
+    the curved EVT shifted by the flat slider's continuous-field correction, the flat EC's
+    mean less the flat EVT's on the same square (``ec_shift``; a heuristic, docs/curved.md)."""
+    evt = CurvedMaxGaussian(form).summary()
+    return {"EVT curved": evt, "EVT+1/2 curved": {**evt, "mean": evt["mean"] + 0.5},
+            "EVT curved + EC shift": {**evt, "mean": evt["mean"] + ec_shift(form.L)},
             "EC curved": CurvedEulerCharacteristic(form).summary()}
+
+
+def ec_shift(L_tilde: float) -> float:
+    """``<d0>`` of the flat EC less the flat EVT's (Rq*) for a square of side ``L_tilde``:
+    what the continuous field adds to ``N`` independent points (0.61 at ``L_tilde = 16``)."""
+    return float(EulerCharacteristic(L_tilde).mean() - MaxGaussian(N_from_L(L_tilde)).mean())

@@ -21,7 +21,9 @@ from .style import (EC_STYLE, EVT_HALF_STYLE, EVT_STYLE, K_LABEL, MOMENT_LABELS,
                     inside_legend, mark_wavenumber)
 
 MOMENTS = ("mean", "std", "skew")
-CURVES = {"EC curved": EC_STYLE, "EVT+1/2 curved": EVT_HALF_STYLE, "EVT curved": EVT_STYLE}
+CURVES = {"EC curved": EC_STYLE, "EVT curved + EC shift": {**EC_STYLE, "ls": "-."},
+          "EVT+1/2 curved": EVT_HALF_STYLE, "EVT curved": EVT_STYLE}
+SHIFTED = ("EVT+1/2 curved", "EVT curved + EC shift")  # the EVT's std and skewness
 FLAT = {"Euler characteristic": ("EC, flat", EC_STYLE["color"]),
         "EVT+1/2": ("EVT + 1/2, flat", EVT_HALF_STYLE["color"])}  # the R_tilde -> oo limits
 LINE_POINTS = 9  # R_tilde values of each theory line (each costs a few seconds)
@@ -74,8 +76,8 @@ def fig12_curved_moments(cases: Sequence[Case]) -> tuple[Figure, dict]:
     fig = Figure(layout="constrained")
     for ax, moment, panel in zip(fig.subplots(1, 3, sharex=True), MOMENTS, "abc"):
         for name, style in CURVES.items():
-            if moment != "mean" and name == "EVT+1/2 curved":
-                continue  # the offset moves the mean only
+            if moment != "mean" and name in SHIFTED:
+                continue  # the offsets move the mean only
             ax.plot(R, lines[name][moment], **style, label=name.replace("+1/2", " + 1/2"))
         for name, (label, color) in FLAT.items():
             ax.axhline(flat[name][moment], color=color, ls=":", lw=0.8, label=label)
@@ -89,7 +91,9 @@ def fig12_curved_moments(cases: Sequence[Case]) -> tuple[Figure, dict]:
                             label="smooth slider" if smooth else "simulation")
         ax.set(xscale="log", xlabel=r"$\tilde R = R\,R_q^*/\lambda_0^2$",
                ylabel=MOMENT_LABELS[moment], title=f"({panel})")
-    inside_legend(fig.axes[0], loc="lower right", title=rf"{form}, $\tilde L$ = {L_tilde:g}")
+    handles, labels = fig.axes[0].get_legend_handles_labels()  # (a) draws every line
+    fig.legend(handles, labels, loc="outside lower center", ncols=4, frameon=False,
+               title=rf"{form}, $\tilde L$ = {L_tilde:g}")
     return fig, {"points": points, "form": form, "L_tilde": L_tilde, "lines": lines,
                  "flat": {name: flat[name] for name in FLAT},
                  "units": "mean and std in Rq*, skewness dimensionless, R_tilde = R Rq*/lambda0^2"}

@@ -137,10 +137,10 @@ FIGURES: Mapping[str, FigureSpec] = MappingProxyType({spec.name: spec for spec i
         "(a) Mean, (b) standard deviation and (c) skewness of d̃₀ (Rq*) against R̃ for every "
         "curved run, pooled over draws and positions (bars: standard error of the draws' own; "
         "open markers: a smooth slider, the stylus). Lines: the Euler-characteristic and EVT "
-        "predictions with the sag raising the level away from the apex (EVT + 1/2 on the "
-        "mean), for the campaign's most common form and L̃; dotted: the flat slider's, their "
-        "R̃ → ∞ limit.",
-        fig12_curved_moments, ("cases",), width="double", height=2.6),
+        "predictions with the sag raising the level away from the apex (EVT + 1/2 and EVT + "
+        "the flat EC's shift over the EVT on the mean), for the campaign's most common form "
+        "and L̃; dotted: the flat slider's, their R̃ → ∞ limit.",
+        fig12_curved_moments, ("cases",), width="double", height=3.3),
     FigureSpec(
         "fig13",
         "New: one-sided PSD of d̃₀(ũ) for the sharpest tip of the campaign (smallest R̃) "
