@@ -60,6 +60,11 @@ def _analysis(case):
                             L_tilde=case.L_tilde, delta_z=case.delta_z)
 
 
+def _paper(campaign):
+    """The runs of the paper's geometry: a flat slider like its track (Figs. 5-10)."""
+    return [c for c in campaign if not c.extras]
+
+
 def _find(campaign, point):
     """The case whose (alpha, b, L_tilde) are the point's."""
     (case,) = [c for c in campaign
@@ -206,9 +211,11 @@ def test_fig6_data_are_the_analysis_pdfs(rendered, campaign):
 
 
 def test_fig7_data_are_the_summaries(rendered, campaign):
-    """Fig. 7: one point per run, mean/std/skew and their spreads from its summary; the lines
-    are EVT, EVT + 1/2 and Preumont at the campaign's smallest and largest delta_z."""
+    """Fig. 7: one point per run of the paper's geometry (the curved ones are Fig. 12's),
+    mean/std/skew and their spreads from its summary; the lines are EVT, EVT + 1/2 and
+    Preumont at those runs' smallest and largest delta_z."""
     data = _data(rendered[0], "fig7")
+    campaign = _paper(campaign)
     assert len(data["points"]) == len(campaign)
     for point in data["points"]:
         summary = _find(campaign, point).summary
@@ -237,6 +244,7 @@ def test_fig9_fig10_data_are_the_analysis(rendered, campaign, figure):
     """Figs. 9 and 10: kl* (both zeroth-moment ties), delta*, lambda0* and their spreads from
     the analysis of each run; f1, the delta* law and f2 at the run's parameters."""
     points = _data(rendered[0], figure)["points"]
+    campaign = _paper(campaign)
     assert len(points) == len(campaign)
     for point in points:
         case = _find(campaign, point)
