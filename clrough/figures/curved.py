@@ -21,7 +21,8 @@ from .style import (EC_STYLE, EVT_HALF_STYLE, EVT_STYLE, K_LABEL, MOMENT_LABELS,
                     inside_legend, mark_wavenumber)
 
 MOMENTS = ("mean", "std", "skew")
-CURVES = {"EC curved": EC_STYLE, "EVT curved + EC shift": {**EC_STYLE, "ls": "-."},
+SHIFT_STYLE = {"color": "tab:blue", "ls": "-.", "lw": 1.1}
+CURVES = {"EC curved": EC_STYLE, "EVT curved + EC shift": SHIFT_STYLE,
           "EVT+1/2 curved": EVT_HALF_STYLE, "EVT curved": EVT_STYLE}
 SHIFTED = ("EVT+1/2 curved", "EVT curved + EC shift")  # the EVT's std and skewness
 FLAT = {"Euler characteristic": ("EC, flat", EC_STYLE["color"]),
