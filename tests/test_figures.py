@@ -288,7 +288,7 @@ def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_pat
 def test_fig5_marks_contact_jumps(campaign):
     """With contacts, Fig. 5 lists the positions where the contact point jumps to another
     asperity; the one-step drift of a contact riding one asperity is not a jump."""
-    case = campaign[-1]
+    case = _paper(campaign)[-1]
     d0 = case.d0
     contacts = np.zeros(d0.shape + (2,), np.int32)
     contacts[0, :, 0] = np.arange(d0.shape[1]) % 7  # drifts by one step, jumps back by 6
