@@ -68,16 +68,20 @@ def _key(case: Case) -> tuple:
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
     """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde, and for a
-    curved slider of a parabolic form its form and R_tilde (``clrough.evt.curved``). A
-    slider unlike its track: L_tilde in the composite spectrum's lambda0, sqrt(pi N/4)."""
+    curved slider of a parabolic form its form and R_tilde (``clrough.evt.curved``; given
+    surfaces: the square of side L_tilde). A slider unlike its track: L_tilde in the
+    composite spectrum's lambda0, sqrt(pi N/4)."""
     L_tilde = case.theory_L_tilde
     if L_tilde is not None and "slider" in case.summary:
         L_tilde = float(np.sqrt(np.pi * case.N / 4.0))
     form = case.params.get("slider_form", "flat")
     if form not in FORMS:  # a table: no prediction knows its form
         form = "flat"
+    # given surfaces record R in their unit, and R_tilde (their Rq*, lambda0) in "measured"
+    R_tilde = (case.summary["measured"].get("R_tilde") if case.is_measured
+               else case.params.get("slider_radius"))
     return predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
-                       R_tilde=case.params.get("slider_radius"))
+                       R_tilde=None if form == "flat" else R_tilde)
 
 
 def relative_difference(predicted: dict[str, float],

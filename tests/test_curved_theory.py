@@ -289,3 +289,15 @@ def test_evt_command_prints_the_curved_predictions(capsys):
                 ["--slider-form", "sphere", "--slider-radius", "-1"]):
         assert main(["evt", "--L", "12", *bad]) == 2
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_given_surfaces_are_predicted_with_their_R_tilde():
+    # clrough scan records R in the surfaces' unit in params, R_tilde in "measured"
+    from clrough.case import Case
+    from clrough.results import theory
+    summary = {"params": {"model": "measured", "slider_form": "sphere", "slider_radius": 0.5},
+               "measured": {"L_tilde": 12.0, "R_tilde": 4.0}, "N": N_from_L(12.0),
+               "delta_z": 0.4}
+    got = theory(Case(np.zeros((1, 4), np.float32), summary))["EC curved"]
+    assert got == pytest.approx(predictions(L_tilde=12.0, form="sphere",
+                                            R_tilde=4.0)["EC curved"], rel=1e-12)
