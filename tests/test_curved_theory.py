@@ -79,6 +79,13 @@ def test_large_sphere_closed_form():
         np.testing.assert_allclose(got, large_sphere_ec(y, R), rtol=1e-10, atol=1e-300)
 
 
+def test_square_larger_than_the_footprint_does_not_matter():
+    # once the sag at the edge is out of reach, doubling L_tilde changes nothing (to the
+    # quadrature's cut, exp(-98)): L_tilde is then a numerical parameter, as in the simulation
+    a, b = (CurvedEulerCharacteristic(SliderForm.of("sphere", L, 2.0)) for L in (24.0, 48.0))
+    np.testing.assert_allclose(a.stats(), b.stats(), rtol=1e-10)
+
+
 def test_effective_N_of_a_large_sphere():
     # the EVT's log P(d0 <= y) = (4/pi) 2 pi R int_0^oo log Phi(y + s) ds: N(y) -> 8 R / y
     R = 40.0
