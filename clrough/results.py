@@ -13,7 +13,7 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import (OrderStatistic, format_table, predictions, scale_predictions,
+from .evt import (FORMS, OrderStatistic, format_table, predictions, scale_predictions,
                   scale_systematic, tilt_prediction)
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
@@ -68,12 +68,26 @@ def _key(case: Case) -> tuple:
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde (given surfaces
-    with measured scales: :func:`clrough.evt.scale_predictions`, the Euler characteristic
-    from their 2-D gradient covariance)."""
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde, and for a
+    curved slider of a parabolic form its form and R_tilde (``clrough.evt.curved``; given
+    surfaces: the square of side L_tilde). A slider unlike its track: L_tilde in the
+    composite spectrum's lambda0, sqrt(pi N/4). Given surfaces with measured scales:
+    :func:`clrough.evt.scale_predictions`, the Euler characteristic from their 2-D gradient
+    covariance."""
+    form = case.params.get("slider_form", "flat")
+    if form not in FORMS:  # a table: no prediction knows its form
+        form = "flat"
+    # given surfaces record R in their unit, and R_tilde (their Rq*, lambda0) in "measured"
+    R_tilde = (case.summary["measured"].get("R_tilde") if case.is_measured
+               else case.params.get("slider_radius"))
+    R_tilde = None if form == "flat" else R_tilde
     if _has_scales(case):
-        return scale_predictions(case.summary["measured"])
-    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+        return scale_predictions(case.summary["measured"], form=form, R_tilde=R_tilde)
+    L_tilde = case.theory_L_tilde
+    if L_tilde is not None and "slider" in case.summary:
+        L_tilde = float(np.sqrt(np.pi * case.N / 4.0))
+    return predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
+                       R_tilde=R_tilde)
 
 
 # --- given surfaces: the spread of the predictions over the estimators of their scales ---

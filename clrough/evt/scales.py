@@ -12,14 +12,17 @@ from .theories import predictions
 EC_ROWS = (("Euler characteristic", "poisson"), ("EC (1 - E chi)", "ec"))
 
 
-def scale_predictions(scales: dict) -> dict[str, dict[str, float]]:
+def scale_predictions(scales: dict, form: str = "flat",
+                      R_tilde: float | None = None) -> dict[str, dict[str, float]]:
     """Every theory's (mean, std, skew) of ``d0 / Rq*`` for one estimator's ``scales``
     (``N``, ``delta_z``, ``L_tilde``, ``Rq_star``, the slider's sides ``Lx``, ``Ly`` and the
     composite's ``gradient_covariance``, unit**2/length**2): :func:`predictions`, with the
     Euler characteristic of the ``Lx`` x ``Ly`` rectangle from the measured 2-D gradient
     covariance over ``Rq*``**2 (:meth:`EulerCharacteristic.rectangle`: ``sqrt(det)``, not
-    the isotropic ``trace/2``)."""
-    out = predictions(N=scales["N"], delta=scales["delta_z"], L_tilde=scales["L_tilde"])
+    the isotropic ``trace/2``). ``form``, ``R_tilde``: a curved slider's, whose predictions
+    (:func:`predictions`) are added."""
+    out = predictions(N=scales["N"], delta=scales["delta_z"], L_tilde=scales["L_tilde"],
+                      form=form, R_tilde=R_tilde)
     lam = np.asarray(scales["gradient_covariance"], dtype=float) / scales["Rq_star"] ** 2
     for name, variant in EC_ROWS:
         out[name] = EulerCharacteristic.rectangle(scales["Lx"], scales["Ly"], lam,
