@@ -26,8 +26,20 @@ methods, moments by quadrature):
     continuous 2-D difference field over the slider; its derivation is
     ``docs/euler_characteristic.md``.
 
-``predictions`` (``theories.py``) gathers every theory's mean, standard deviation and
-skewness; ``format_table`` (``table.py``) prints them, beside a simulation's.
+Non-Gaussian heights (``docs/nongaussian.md``, section Theory), each body's outward height
+distribution a :class:`Marginal` (``heights.py``: ``Translated`` of a ``scipy.stats`` law,
+``johnson`` of a Johnson fit's record, ``EmpiricalHeights`` of measured heights with a
+generalised Pareto tail):
+
+``MaxComposite(CompositeHeights(track, slider), N, offset)`` (``composite.py``)
+    The non-Gaussian EVT: ``G(y) = F_c(y)**N``, ``F_c`` the composite's cdf, the
+    convolution of the track's and the turned slider's outward heights.
+``TranslatedEC(track, slider, L_tilde)`` (``translated.py``)
+    The Euler-characteristic prediction of translated fields: the Gaussian kinematic formula
+    for the composite, a function of two Gaussian fields.
+
+``predictions`` and ``nongaussian_predictions`` (``theories.py``) gather every theory's mean,
+standard deviation and skewness; ``format_table`` (``table.py``) prints them, beside a simulation's.
 
 Accuracy
 --------
@@ -40,17 +52,22 @@ quantiles; the neglected tail mass is below ``1e-28`` and the results are accura
 """
 
 from .base import Distribution
+from .composite import CompositeHeights, MaxComposite
 from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
+from .heights import EmpiricalHeights, Marginal, Translated, gaussian, johnson
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
-from .theories import L_TILDE_MAX, predictions
+from .theories import L_TILDE_MAX, nongaussian_predictions, predictions
 from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
+from .translated import TranslatedEC
 
 __all__ = ["GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
-           "TILT_STD", "Distribution", "EulerCharacteristic", "MaxGaussian", "N_from_L",
-           "OrderStatistic", "format_table", "gumbel_limit", "gumbel_normalisation",
+           "TILT_STD", "CompositeHeights", "Distribution", "EmpiricalHeights",
+           "EulerCharacteristic", "Marginal", "MaxComposite", "MaxGaussian", "N_from_L",
+           "OrderStatistic", "Translated", "TranslatedEC", "format_table", "gaussian",
+           "gumbel_limit", "gumbel_normalisation", "johnson", "nongaussian_predictions",
            "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
            "tilt_prediction"]

@@ -1,14 +1,18 @@
-"""Every theory's mean, standard deviation and skewness of ``d0_tilde`` for one case."""
+"""Every theory's mean, standard deviation and skewness of ``d0_tilde`` for one case: the
+Gaussian ones (:func:`predictions`) and the non-Gaussian ones (:func:`nongaussian_predictions`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..errors import ParameterError, real
-from .euler import EulerCharacteristic
+from .composite import CompositeHeights, MaxComposite
+from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
+from .heights import Marginal, Translated
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
+from .translated import TranslatedEC
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
@@ -49,4 +53,36 @@ def predictions(N: float | None = None, delta: float | None = None,
     if L_tilde is not None:
         out["Euler characteristic"] = EulerCharacteristic(L_tilde).summary()
         out["EC (1 - E chi)"] = EulerCharacteristic(L_tilde, variant="ec").summary()
+    return out
+
+
+def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
+                            L_tilde: float | None = None,
+                            lambda2: float = LAMBDA2_TILDE) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and skewness of ``d0_tilde`` from the non-Gaussian theories.
+
+    Parameters
+    ----------
+    track, slider : Marginal
+        The bodies' outward heights, units of d0's unit (:mod:`clrough.evt.heights`).
+    N : float
+        Number of independent points.
+    L_tilde : float, optional
+        Slider side over ``lambda0``; with two :class:`Translated` marginals adds ``"NG EC"``.
+    lambda2 : float, optional
+        The underlying Gaussian fields' gradient variance per ``lambda0**-2``
+        (:class:`TranslatedEC`).
+
+    Returns
+    -------
+    dict
+        ``{name: {"mean", "std", "skew"}}`` for ``"NG EVT"`` (:class:`MaxComposite`),
+        ``"NG EVT+1/2"`` (the same shifted by 0.5 Rq*) and ``"NG EC"``
+        (:class:`TranslatedEC`).
+    """
+    composite = CompositeHeights(track, slider)
+    out = {"NG EVT": MaxComposite(composite, N).summary(),
+           "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary()}
+    if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
+        out["NG EC"] = TranslatedEC(track, slider, L_tilde, lambda2, composite).summary()
     return out
