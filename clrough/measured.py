@@ -44,6 +44,7 @@ import pyopencl.array as cl_array
 from .case import TILT_FILES, tilt_outputs
 from .device import Device
 from .errors import ParameterError, real
+from .evt.heights import MIN_EXCEEDANCES, TAIL_FRACTION, EmpiricalHeights
 from .scan import make_scanner
 from .scan_names import CENTRE
 from .simulate import Run
@@ -288,6 +289,7 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     result = scanner(*(cl_array.to_device(device.queue, a) for a in (t32, s32)))
     seconds = time.perf_counter() - start
     unit = measured["Rq_star"] if rq_star is None else float(rq_star)
+    measured["heights"] = outward_heights(prepared, unit)
     dx = prepared.track.dx
     result = result.in_units(unit, unit * dx / measured["lambda0"])
     run = _run(result, params, measured, prepared, scanner, device, unit, seconds,
@@ -297,6 +299,22 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     if out is not None:
         run.write(out, overwrite)
     return run
+
+
+def outward_heights(prepared: Prepared, unit: float) -> dict:
+    """The bodies' outward height distributions in units of d0's unit, the non-Gaussian
+    theories' input (:class:`clrough.evt.EmpiricalHeights` records): the track's heights and
+    minus the slider's as scanned (its outward heights: turned over if face up, so
+    ``d = track - slider`` is their sum). ``{"omitted": reason}`` for a surface too small for
+    the tail fit."""
+    small = [f"the {name} has {v.heights.size}" for name, v in
+             (("track", prepared.track), ("slider", prepared.slider))
+             if v.heights.size * TAIL_FRACTION < MIN_EXCEEDANCES]
+    if small:
+        return {"omitted": f"{'; '.join(small)} points; the tail fit needs >= "
+                           f"{MIN_EXCEEDANCES / TAIL_FRACTION:.0f}"}
+    return {"track": EmpiricalHeights.fit(prepared.track.heights / unit).record(),
+            "slider": EmpiricalHeights.fit(-prepared.slider.heights / unit).record()}
 
 
 RQ_STAR_RANGE = 1e6

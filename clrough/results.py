@@ -13,7 +13,8 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import OrderStatistic, format_table, predictions, tilt_prediction
+from .evt import (EmpiricalHeights, Marginal, OrderStatistic, format_table, johnson,
+                  nongaussian_predictions, predictions, tilt_prediction)
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
@@ -59,8 +60,36 @@ def _key(case: Case) -> tuple[float, float, float]:
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
-    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde; for
+    non-Gaussian heights (:func:`height_marginals`) the non-Gaussian theories beside them
+    (:func:`clrough.evt.nongaussian_predictions`)."""
+    out = predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+    marginals = height_marginals(case)
+    if marginals is not None:
+        out.update(nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde))
+    return out
+
+
+def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
+    """The track's and the slider's outward heights in units of d0's unit, or None (Gaussian
+    heights, or a measured run's summary without them).
+
+    A measured run: the :class:`clrough.evt.EmpiricalHeights` of ``summary["measured"]
+    ["heights"]``. A synthetic run of skewness and kurtosis other than (0, 3): both bodies
+    the Johnson translation of ``params`` (``clrough.model.johnson``), each of rms
+    ``1/sqrt(2)`` Rq* (the slider seen from the track ``-T(-g)``: outward ``T(-g)``, the law
+    of ``T(g)``)."""
+    if case.is_measured:
+        record = case.summary["measured"].get("heights", {"omitted": "an older run"})
+        if "omitted" in record:
+            return None
+        return tuple(EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
+    from .model.johnson import check_heights
+    fit = check_heights(case.params.get("skewness", 0.0), case.params.get("kurtosis", 3.0))
+    if fit is None:
+        return None
+    body = johnson(fit.record(), 1 / np.sqrt(2.0))
+    return body, body
 
 
 def relative_difference(predicted: dict[str, float],

@@ -16,7 +16,9 @@ increasing translation ``Q(Phi(z))`` of a standard normal ``z``):
     ``BULK_QUANTILES`` probabilities, linear between them) up to the threshold ``u``, the
     sample's ``1 - TAIL_FRACTION`` quantile; above ``u`` a generalised Pareto law
     (``scipy.stats.genpareto``) fitted by maximum likelihood to the exceedances, where the
-    sample is too thin for its own quantiles.
+    sample is too thin for its own quantiles. A sample whose top is tied (a plateau: fewer
+    than ``MIN_EXCEEDANCES`` heights above ``u``) has no tail to fit: its own quantiles are
+    used up to its maximum, a bounded law with an atom there.
 """
 
 from __future__ import annotations
@@ -149,43 +151,47 @@ class EmpiricalHeights(Marginal):
         last is the threshold ``u``.
     tail_fraction : float
         ``P(X > u)``.
-    shape, scale : float
+    shape, scale : float or None
         The generalised Pareto law of ``X - u`` given ``X > u`` (``scipy.stats.genpareto``'s
-        ``c`` and ``scale``).
+        ``c`` and ``scale``); None with ``tail_fraction = 0`` (the quantiles reach the
+        maximum).
     n : int
         Sample size (recorded).
     """
 
-    def __init__(self, quantiles: ArrayLike, tail_fraction: float, shape: float,
-                 scale: float, n: int) -> None:
+    def __init__(self, quantiles: ArrayLike, tail_fraction: float, shape: float | None,
+                 scale: float | None, n: int) -> None:
         self.q = np.asarray(quantiles, dtype=float)
         self.tail_fraction, self.n = float(tail_fraction), int(n)
         self.p = np.linspace(0.0, 1.0 - self.tail_fraction, self.q.size)
         self.threshold = float(self.q[-1])
-        self.gpd = stats.genpareto(shape, loc=self.threshold, scale=scale)
-        self.shape, self.scale = float(shape), float(scale)
+        self.shape, self.scale = shape, scale
+        self.gpd = None if shape is None else stats.genpareto(shape, loc=self.threshold,
+                                                              scale=scale)
 
     @classmethod
     def fit(cls, heights: ArrayLike, tail_fraction: float = TAIL_FRACTION) -> EmpiricalHeights:
         """The model of a sample of heights (any shape; units of d0's unit).
 
         The threshold is the sample's ``1 - tail_fraction`` quantile; the exceedances are
-        fitted by maximum likelihood (``genpareto.fit`` with its location at the threshold).
-        A ParameterError (``heights``) if fewer than ``MIN_EXCEEDANCES`` exceed it, or a
-        height is not finite.
+        fitted by maximum likelihood (``genpareto.fit`` with its location at the threshold);
+        a tied top (fewer than ``MIN_EXCEEDANCES`` exceedances) keeps the sample's quantiles
+        to its maximum instead. A ParameterError (``heights``) for fewer than
+        ``MIN_EXCEEDANCES / tail_fraction`` heights, or a height not finite.
         """
         x = np.sort(np.asarray(heights, dtype=float).ravel())
         if not np.all(np.isfinite(x)):
             raise ParameterError("heights", "finite values", "non-finite values")
-        p = np.linspace(0.0, 1.0 - tail_fraction, BULK_QUANTILES)
-        q = np.quantile(x, p)
+        if x.size * tail_fraction < MIN_EXCEEDANCES:
+            raise ParameterError("heights", f"at least {MIN_EXCEEDANCES / tail_fraction:.0f} "
+                                 "values (for the tail fit)", f"{x.size} values")
+        q = np.quantile(x, np.linspace(0.0, 1.0 - tail_fraction, BULK_QUANTILES))
         excess = x[x > q[-1]] - q[-1]
-        if excess.size < MIN_EXCEEDANCES:
-            raise ParameterError("heights", f"at least {MIN_EXCEEDANCES} values above the "
-                                 f"{1 - tail_fraction:g} quantile (for the tail fit)",
-                                 f"{excess.size} of {x.size}")
+        if excess.size < MIN_EXCEEDANCES:  # a plateau: the top is the sample's own
+            return cls(np.quantile(x, np.linspace(0.0, 1.0, BULK_QUANTILES)), 0.0, None, None,
+                       x.size)
         shape, _, scale = stats.genpareto.fit(excess, floc=0.0)
-        return cls(q, tail_fraction, shape, scale, x.size)
+        return cls(q, tail_fraction, float(shape), float(scale), x.size)
 
     @classmethod
     def from_record(cls, record: dict) -> EmpiricalHeights:
@@ -200,21 +206,26 @@ class EmpiricalHeights(Marginal):
                 "gpd_scale": self.scale, "n": self.n,
                 "model": "empirical quantiles (linear between) up to the threshold, the "
                          "sample's 1 - tail_fraction quantile; a generalised Pareto law "
-                         "(maximum likelihood) above it"}
+                         "(maximum likelihood) above it (none: a tied top, tail_fraction "
+                         "0, the quantiles to the maximum)"}
 
     def cdf(self, x: ArrayLike) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        bulk = np.interp(x, self.q, self.p, left=0.0)
+        bulk = np.interp(x, self.q, self.p, left=0.0, right=1.0)
         return np.where(x <= self.threshold, bulk, 1.0 - self.sf(x))
 
     def sf(self, x: ArrayLike) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        bulk = 1.0 - np.interp(x, self.q, self.p, left=0.0)
+        bulk = 1.0 - np.interp(x, self.q, self.p, left=0.0, right=1.0)
+        if self.gpd is None:
+            return bulk
         return np.where(x <= self.threshold, bulk, self.tail_fraction * self.gpd.sf(x))
 
     def quantile(self, z: ArrayLike) -> np.ndarray:
         z = np.asarray(z, dtype=float)
+        bulk = np.interp(ndtr(z), self.p, self.q)
+        if self.gpd is None:
+            return bulk
         p_hi = ndtr(-z)  # P(X > x)
         tail = self.gpd.isf(np.minimum(p_hi / self.tail_fraction, 1.0))
-        bulk = np.interp(ndtr(z), self.p, self.q)
         return np.where(p_hi < self.tail_fraction, tail, bulk)

@@ -1,0 +1,206 @@
+"""The non-Gaussian theories (clrough.evt: heights, composite, translated): exact limits
+(Gaussian heights give MaxGaussian and EulerCharacteristic), the convolution's accuracy
+against closed forms, the maximum of N i.i.d. composite heights by Monte Carlo, the
+generalised Pareto tail fit, and measured heights turned over."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from clrough.errors import ParameterError
+from clrough.evt import (CompositeHeights, EmpiricalHeights, EulerCharacteristic,
+                         MaxComposite, MaxGaussian, Translated, TranslatedEC, gaussian, johnson,
+                         nongaussian_predictions)
+from clrough.measured import outward_heights, prepare
+from clrough.model import Model
+from clrough.simulate import simulate
+
+HALF = 1 / math.sqrt(2.0)  # each body's rms in units of Rq* = sqrt(2) Rq
+
+# The grid's error: Sheppard's correction makes the composite's variance high by
+# step**2/4 = 2.5e-7 (step 1e-3); the maximum's moments move by the same order.
+GRID_RTOL = 1e-6
+
+
+@pytest.mark.parametrize("N", [1.0, 10.0, 343.5, 1e4])
+def test_gaussian_heights_give_max_gaussian(N):
+    """T the identity: the composite of two N(0, 1/2) is N(0, 1), so the non-Gaussian EVT is
+    the paper's, with and without the +1/2, to the grid's O(step**2)."""
+    c = CompositeHeights(gaussian(HALF), gaussian(HALF))
+    for offset in (0.0, 0.5):
+        got, want = MaxComposite(c, N, offset).summary(), MaxGaussian(N, offset).summary()
+        assert got["mean"] == pytest.approx(want["mean"], rel=GRID_RTOL, abs=GRID_RTOL)
+        assert got["std"] == pytest.approx(want["std"], rel=GRID_RTOL)
+        # skewness: a ratio of central moments, each O(step**2): 2e-6 absolute
+        assert got["skew"] == pytest.approx(want["skew"], abs=2e-6)
+    y = MaxGaussian(N).ppf([0.1, 0.5, 0.9])
+    assert np.allclose(MaxComposite(c, N).cdf(y), [0.1, 0.5, 0.9], atol=1e-6)
+
+
+@pytest.mark.parametrize("L", [10.0, 30.0])
+def test_gaussian_heights_give_euler_characteristic(L):
+    """T the identity: D_y is a half-plane, M1 = phi(y), M2 = y phi(y): E chi and the Poisson
+    distribution are EulerCharacteristic's (the boundary quadrature to 1e-8; the moments
+    to the grid's step)."""
+    g = gaussian(HALF)
+    ec, ref = TranslatedEC(g, g, L), EulerCharacteristic(L)
+    y = np.array([1.5, 2.5, 3.5, 4.5])
+    assert np.allclose(ec.expected_ec(y), ref.expected_ec(y), rtol=1e-8, atol=0)
+    got, want = ec.summary(), ref.summary()
+    for k in ("mean", "std"):
+        assert got[k] == pytest.approx(want[k], rel=GRID_RTOL)
+    assert got["skew"] == pytest.approx(want["skew"], abs=2e-6)
+
+
+def test_convolution_against_closed_forms():
+    """Exp(1) + Exp(1) is Gamma(2); U(0,1) + U(0,1) is triangular (a kinked, bounded density);
+    an atom (a mixture) shifts the other's law: the composite's cdf to O(step)."""
+    expon = Translated(stats.expon(), 0.0, 1.0)  # mean 0: the composite is Gamma(2) - 0
+    c = CompositeHeights(expon, expon)
+    y = np.linspace(0.05, 30.0, 50)
+    assert np.allclose(c.cdf(y), stats.gamma(2).cdf(y), atol=2e-6)
+    # the upper tail relative to itself: the sf summed from the top
+    assert np.allclose(c.sf(y), stats.gamma(2).sf(y), rtol=2e-3)
+    unif = Translated(stats.uniform(), 0.0, 1.0)
+    c = CompositeHeights(unif, unif)
+    y = np.linspace(0.0, 2.0, 41)
+    assert np.allclose(c.cdf(y), stats.triang(0.5, scale=2).cdf(y), atol=2e-6)
+    mean, std, skew, kurt = c.moments()
+    assert (mean, std**2, skew, kurt) == pytest.approx((1.0, 1 / 6, 0.0, 2.4), abs=1e-6)
+
+
+@pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
+                                                       ("SB", 0.5, 0.8, -1.0),
+                                                       ("SU", -0.4, 2.0, 1.0)])
+def test_johnson_record_and_composite_moments(family, gamma, delta, sign):
+    """:func:`johnson` is scipy's Johnson law standardised (mean 0, rms ``scale``), and
+    the sum of two copies has skewness S/sqrt(2) and kurtosis 3 + (K - 3)/2."""
+    dist = {"SU": stats.johnsonsu, "SB": stats.johnsonsb}[family](gamma, delta)
+    mean, var, s, k = (float(v) for v in dist.stats("mvsk"))
+    record = {"family": family, "gamma": gamma, "delta": delta, "sign": sign,
+              "y_mean": mean, "y_std": math.sqrt(var)}
+    body = johnson(record, HALF)
+    x = np.linspace(-3, 3, 13)
+    y = mean + sign * x * math.sqrt(var) / HALF
+    want = dist.cdf(y) if sign > 0 else dist.sf(y)
+    assert np.allclose(body.cdf(x), want, atol=1e-12)
+    z = np.linspace(-8, 8, 33)
+    q = body.quantile(z)
+    assert np.all(np.diff(q) > 0) and np.allclose(body.cdf(q), stats.norm.cdf(z), atol=1e-12)
+    m, sd, skew, kurt = CompositeHeights(body, body).moments()
+    # the grid truncates at the 1e-20 quantiles and bins: 1e-4 covers both (SU's tails)
+    assert (m, sd, skew, kurt) == pytest.approx((0.0, 1.0, sign * s / math.sqrt(2),
+                                                 3 + k / 2), abs=2e-3, rel=1e-3)
+
+
+@pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
+                                                       ("SB", 0.0, 0.6, 1.0)])
+def test_max_of_iid_composite_heights(family, gamma, delta, sign):
+    """The maximum of N = 127 i.i.d. composite heights T(Z1) + T(Z2), 20000 times: its mean
+    and std within 4 standard errors of MaxComposite's (se of the mean sd/sqrt(n), of the
+    std sd sqrt((kurtosis - 1)/(4 n)) from the sample's kurtosis)."""
+    dist = {"SU": stats.johnsonsu, "SB": stats.johnsonsb}[family](gamma, delta)
+    mean, var = (float(v) for v in dist.stats("mv"))
+    body = Translated(dist, mean, math.sqrt(var), sign, HALF)
+    rng = np.random.default_rng(20)
+    n, N = 20000, 127
+    z = rng.standard_normal((2, n, N))
+    top = (body.quantile(z[0]) + body.quantile(z[1])).max(axis=1)
+    theory = MaxComposite(CompositeHeights(body, body), N)
+    sd = top.std()
+    se_mean, se_std = sd / math.sqrt(n), sd * math.sqrt((stats.kurtosis(top) + 2) / (4 * n))
+    assert abs(top.mean() - theory.mean()) < 4 * se_mean
+    assert abs(sd - theory.std()) < 4 * se_std
+
+
+def test_gpd_fit_recovers_a_known_tail():
+    """Heights whose upper tail is exactly generalised Pareto (a GPD sample: its exceedances
+    of any threshold are GPD of the same shape, scale sigma + c u): the fit's shape within 4
+    standard errors ((1 + c)/sqrt(n_u), the maximum-likelihood asymptotics), its scale and
+    the modelled quantiles far beyond the sample's own within their error."""
+    c, sigma = -0.2, 1.0
+    x = stats.genpareto(c, scale=sigma).rvs(200_000, random_state=np.random.default_rng(5))
+    fit = EmpiricalHeights.fit(x)
+    n_u = 0.05 * x.size
+    assert abs(fit.shape - c) < 4 * (1 + c) / math.sqrt(n_u)
+    assert fit.scale == pytest.approx(sigma + c * fit.threshold, rel=0.05)
+    p = np.array([1e-4, 1e-6])  # 1e-6: 5x beyond the sample
+    far = stats.genpareto(c, scale=sigma).isf(p)
+    # the quantiles: near the bound 1/|c| = 5 the sf is steep in the shape; the quantiles
+    # move by (d x/d c) * se(c) ~ 0.03 at 1e-6: 0.05 is about 2 standard errors
+    assert np.allclose(fit.quantile(stats.norm.isf(p)), far, atol=0.05)
+    back = EmpiricalHeights.from_record(fit.record())
+    assert np.array_equal(back.sf(far), fit.sf(far))
+    with pytest.raises(ParameterError, match="heights"):
+        EmpiricalHeights.fit(x[:999])
+    plateau = EmpiricalHeights.fit(np.minimum(x, np.quantile(x, 0.9)))  # a tied top
+    assert plateau.gpd is None and plateau.sf(plateau.q[-1]) == 0.0
+    assert plateau.cdf(np.nextafter(plateau.q[-1], 0)) == pytest.approx(0.9, abs=1e-3)
+    with pytest.raises(ParameterError, match="heights"):
+        EmpiricalHeights.fit(np.append(x, np.nan))
+
+
+def test_empirical_gaussian_heights_give_the_gaussian_evt():
+    """A large i.i.d. normal sample as measured heights: the non-Gaussian EVT of its
+    empirical bulk and fitted tail is the paper's within the sample's error (the mean of the
+    maximum of N = 343 moves with the 1 - 1/N quantile: 0.02 Rq* covers it at n = 2e5)."""
+    rng = np.random.default_rng(8)
+    bodies = [EmpiricalHeights.fit(HALF * rng.standard_normal(200_000)) for _ in range(2)]
+    got = nongaussian_predictions(*bodies, N=343.5)
+    want = MaxGaussian(343.5).summary()
+    assert got["NG EVT"]["mean"] == pytest.approx(want["mean"], abs=0.02)
+    assert got["NG EVT"]["std"] == pytest.approx(want["std"], rel=0.05)
+    assert got["NG EVT+1/2"]["mean"] == pytest.approx(got["NG EVT"]["mean"] + 0.5, abs=1e-9)
+    assert "NG EC" not in got  # the EC prediction needs smooth (translated) marginals
+
+
+PAIRS = 12
+
+
+@pytest.fixture(scope="module")
+def pairs():
+    """``PAIRS`` Gaussian (slider, track) pairs of clrough's generator (alpha 3.2, b 0.46,
+    L 8: slider 90 x 90, track twice as long), float64, and their step."""
+    model = Model.from_dimensionless(3.2, 0.46, 8, track_factor=2)
+    run = simulate(model, draws=PAIRS, seed=4, keep_surfaces=True)
+    return [(s.astype(float), t.astype(float)) for s, t in run.surfaces], model.grid.dx
+
+
+def _ng_evt(track, slider, dx, face, N=100.0, level="plane"):
+    prepared = prepare(track, slider, dx=dx, slider_face=face, level_method=level)
+    unit = math.hypot(prepared.track.heights.std(), prepared.slider.heights.std())
+    record = outward_heights(prepared, unit)
+    bodies = [EmpiricalHeights.from_record(record[b]) for b in ("track", "slider")]
+    return nongaussian_predictions(*bodies, N=N)["NG EVT"]
+
+
+def test_turned_slider_changes_the_prediction_only_when_non_gaussian(pairs):
+    """Measured heights through ``prepare``: turning a Gaussian slider over mirrors its
+    heights, which leaves the non-Gaussian EVT where it was within sampling error (each
+    draw's slider has its own upper and lower tail: the paired differences up - down over
+    12 draws have mean within 4 standard errors, t with 11 dof beyond 4 has probability 2e-3),
+    while a plateau (clipped) slider turned over meets the track plateau to plateau: the EVT
+    then puts d0 at the sum of the plateaus (mean levelling keeps them flat) with almost no
+    spread (one grid bin), and face down (valleys towards the track) well above it and
+    broad."""
+    surfaces, dx = pairs
+    diff = []
+    for s, t in surfaces:
+        up, down = _ng_evt(t, s, dx, "up"), _ng_evt(t, s, dx, "down")
+        diff.append([up[k] - down[k] for k in ("mean", "std")])
+    diff = np.array(diff)
+    se = diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
+    assert np.all(np.abs(diff.mean(axis=0)) < 4 * se), (diff.mean(axis=0), se)
+    assert se[0] < 0.1  # resolving a shift of 0.4 Rq* (the plateaus' below: > 1)
+    s, t = (np.minimum(z, 0.5 * z.std()) for z in surfaces[0])
+    up, down = (_ng_evt(t, s, dx, face, level="mean") for face in ("up", "down"))
+    prepared = prepare(t, s, dx=dx, slider_face="up", level_method="mean")
+    unit = math.hypot(prepared.track.heights.std(), prepared.slider.heights.std())
+    plateaus = (prepared.track.heights.max() - prepared.slider.heights.min()) / unit
+    assert up["mean"] == pytest.approx(plateaus, abs=2e-3)
+    assert up["std"] < 2e-3 and down["std"] > 5 * up["std"]
+    assert down["mean"] > up["mean"] + 1.0
