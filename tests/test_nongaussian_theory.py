@@ -204,3 +204,44 @@ def test_turned_slider_changes_the_prediction_only_when_non_gaussian(pairs):
     assert up["mean"] == pytest.approx(plateaus, abs=2e-3)
     assert up["std"] < 2e-3 and down["std"] > 5 * up["std"]
     assert down["mean"] > up["mean"] + 1.0
+
+
+def _gaussian_fields(rng, n, corr, count):
+    """``count`` unit-variance Gaussian fields on an ``n x n`` periodic grid of Gaussian
+    covariance (length ``corr`` grid steps), and their gradient variance per component."""
+    k = np.fft.fftfreq(n)
+    kx, ky = np.meshgrid(k, k)
+    H = np.exp(-(kx**2 + ky**2) * (math.pi * corr) ** 2)
+    lambda2 = float(((2 * math.pi * kx) ** 2 * H**2).sum() / (H**2).sum())
+    w = rng.standard_normal((count, n, n))
+    return np.fft.ifft2(np.fft.fft2(w) * H).real * n / math.sqrt((H**2).sum()), lambda2
+
+
+def _euler_characteristic(above: np.ndarray) -> int:
+    """Euler characteristic of a sampled excursion set: the lattice's vertices above, minus
+    its edges, plus its squares with all corners above (Adler 1981, Worsley 1995)."""
+    edges = (above[:, 1:] & above[:, :-1]).sum() + (above[1:] & above[:-1]).sum()
+    squares = (above[1:, 1:] & above[1:, :-1] & above[:-1, 1:] & above[:-1, :-1]).sum()
+    return int(above.sum() - edges + squares)
+
+
+@pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
+                                                       ("SB", 0.5, 0.8, 1.0)])
+def test_gkf_expected_euler_characteristic_by_monte_carlo(family, gamma, delta, sign):
+    """E chi of the excursion sets of d = Q(g1) + Q(g2) (two independent smooth Gaussian
+    fields, 16 windows of 384 x 384 points, correlation length 6 points) against the
+    formula's, curvature term included: within 4 standard errors of the 16 windows' mean
+    (the lattice's own bias, O(1/corr**2), is below one here)."""
+    dist = {"SU": stats.johnsonsu, "SB": stats.johnsonsb}[family](gamma, delta)
+    mean, var = (float(v) for v in dist.stats("mv"))
+    body = Translated(dist, mean, math.sqrt(var), sign, HALF)
+    rng = np.random.default_rng(3)
+    n, m, count = 512, 384, 16
+    (g1, lambda2), (g2, _) = (_gaussian_fields(rng, n, 6.0, count) for _ in range(2))
+    d = body.quantile(g1[:, :m, :m]) + body.quantile(g2[:, :m, :m])
+    levels = np.array([0.5, 1.0, 1.5, 2.0, 2.5])
+    chi = np.array([[_euler_characteristic(x > y) for y in levels] for x in d])
+    L = m - 1.0  # the window's side, in grid steps
+    ec = TranslatedEC(body, body, L, lambda2).expected_ec(levels)
+    se = chi.std(axis=0, ddof=1) / math.sqrt(count)
+    assert np.all(np.abs(chi.mean(axis=0) - ec) < 4 * se), (chi.mean(axis=0), ec, se)
