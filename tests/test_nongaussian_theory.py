@@ -15,6 +15,7 @@ from clrough.errors import ParameterError
 from clrough.evt import (CompositeHeights, EmpiricalHeights, EulerCharacteristic,
                          MaxComposite, MaxGaussian, Translated, TranslatedEC, gaussian, johnson,
                          nongaussian_predictions)
+from clrough.evt.composite import resolved
 from clrough.measured import outward_heights, prepare
 from clrough.model import Model
 from clrough.simulate import simulate
@@ -98,11 +99,14 @@ def test_johnson_record_and_composite_moments(family, gamma, delta, sign):
 
 
 @pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
-                                                       ("SB", 0.0, 0.6, 1.0)])
+                                                       ("SB", 0.0, 0.6, 1.0),
+                                                       ("SB", 1.626, 0.349, -1.0)])
 def test_max_of_iid_composite_heights(family, gamma, delta, sign):
     """The maximum of N = 127 i.i.d. composite heights T(Z1) + T(Z2), 20000 times: its mean
     and std within 4 standard errors of MaxComposite's (se of the mean sd/sqrt(n), of the
-    std sd sqrt((kurtosis - 1)/(4 n)) from the sample's kurtosis)."""
+    std sd sqrt((kurtosis - 1)/(4 n)) from the sample's kurtosis). The last case (Johnson's
+    fit of S = -3, K = 12) is pinned within ~1e-3 Rq* of its bound: the refined grid
+    (``resolved``) resolves it."""
     dist = {"SU": stats.johnsonsu, "SB": stats.johnsonsb}[family](gamma, delta)
     mean, var = (float(v) for v in dist.stats("mv"))
     body = Translated(dist, mean, math.sqrt(var), sign, HALF)
@@ -110,7 +114,7 @@ def test_max_of_iid_composite_heights(family, gamma, delta, sign):
     n, N = 20000, 127
     z = rng.standard_normal((2, n, N))
     top = (body.quantile(z[0]) + body.quantile(z[1])).max(axis=1)
-    theory = MaxComposite(CompositeHeights(body, body), N)
+    theory = MaxComposite(resolved(body, body, N), N)
     sd = top.std()
     se_mean, se_std = sd / math.sqrt(n), sd * math.sqrt((stats.kurtosis(top) + 2) / (4 * n))
     assert abs(top.mean() - theory.mean()) < 4 * se_mean

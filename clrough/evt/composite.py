@@ -67,6 +67,10 @@ class CompositeHeights:
         The two bodies' outward heights (units of d0's unit).
     step : float, optional
         Grid step (coarsened if a marginal would need more than ``MAX_BINS`` bins).
+    above : float, optional
+        Only ``d > above`` is wanted: each marginal's grid starts at ``above`` minus the
+        other's top (its mass below in the first bin), so a fine step costs only the
+        window; ``F`` and ``S`` are then exact (to the grid) from ``above + 2 step`` up.
 
     Attributes
     ----------
@@ -78,10 +82,14 @@ class CompositeHeights:
         ``P(d <= edge)``, ``P(d > edge)`` at the edges (``S`` summed from the top).
     """
 
-    def __init__(self, track: Marginal, slider: Marginal, step: float = STEP) -> None:
+    def __init__(self, track: Marginal, slider: Marginal, step: float = STEP,
+                 above: float | None = None) -> None:
         if not (np.isfinite(step) and step > 0):
             raise ParameterError("step", "a finite number > 0", step)
         ranges = [m.quantile_range(TAIL_CUT) for m in (track, slider)]
+        if above is not None:
+            (lo1, hi1), (lo2, hi2) = ranges
+            ranges = [(max(lo1, above - hi2), hi1), (max(lo2, above - hi1), hi2)]
         step = max(step, max(hi - lo for lo, hi in ranges) / MAX_BINS)
         grids = [step * np.arange(np.floor(lo / step) - 1, np.ceil(hi / step) + 2)
                  for lo, hi in ranges]
@@ -178,3 +186,21 @@ class MaxComposite(Gridded):
         keep = (F > 1e-300) | (np.arange(F.size) == F.size - 1)
         first = max(int(np.argmax(keep)) - 1, 0)  # one empty edge below the mass
         super().__init__(composite.edges[first:], F[first:], S[first:], offset)
+
+
+RESOLVE = 100
+"""A maximum's distribution narrower than ``RESOLVE`` grid steps (std) is recomputed on a
+finer grid (:func:`resolved`)."""
+
+
+def resolved(track: Marginal, slider: Marginal, N: float) -> CompositeHeights:
+    """The composite on a grid fine enough for the maximum of ``N``: the default step, or,
+    where that maximum's std is below ``RESOLVE`` steps (bounded heights pinned at their
+    top: Johnson SB of strong skewness, plateaus), a step of std/``RESOLVE`` on the window
+    above the maximum's ``1e-12`` quantile (:class:`CompositeHeights`'s ``above``)."""
+    coarse = CompositeHeights(track, slider)
+    top = MaxComposite(coarse, N)
+    if top.std() >= RESOLVE * coarse.step:
+        return coarse
+    step = max(top.std(), 1e-3 * coarse.step) / RESOLVE
+    return CompositeHeights(track, slider, step, above=float(top.ppf(1e-12)) - 4 * coarse.step)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError, real
-from .composite import CompositeHeights, MaxComposite
+from .composite import MaxComposite, resolved
 from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
 from .heights import Marginal, Translated
@@ -80,7 +80,7 @@ def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
         ``"NG EVT+1/2"`` (the same shifted by 0.5 Rq*) and ``"NG EC"``
         (:class:`TranslatedEC`).
     """
-    composite = CompositeHeights(track, slider)
+    composite = resolved(track, slider, N)
     out = {"NG EVT": MaxComposite(composite, N).summary(),
            "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary()}
     if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):

@@ -115,7 +115,8 @@ class TranslatedEC(Gridded):
         self.L2 = L_tilde**2 * lambda2
         comp = CompositeHeights(track, slider) if composite is None else composite
         self.track, self.slider, self.composite = track, slider, comp
-        lo = float(np.interp(0.5, comp.F, comp.edges))  # E chi peaks above the median
+        # E chi peaks above the median (a windowed composite: above its window's start)
+        lo = max(float(np.interp(0.5, comp.F, comp.edges)), float(comp.edges[2]))
         hi = float(np.interp(1e-14, comp.S[::-1], comp.edges[::-1]))
         nodes = np.linspace(lo, hi, Y_NODES)
         ec = self.expected_ec(nodes)
