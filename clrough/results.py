@@ -76,19 +76,18 @@ def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
 
     A measured run: the :class:`clrough.evt.EmpiricalHeights` of ``summary["measured"]
     ["heights"]``. A synthetic run of skewness and kurtosis other than (0, 3): both bodies
-    the Johnson translation of ``params`` (``clrough.model.johnson``), each of rms
-    ``1/sqrt(2)`` Rq* (the slider seen from the track ``-T(-g)``: outward ``T(-g)``, the law
-    of ``T(g)``)."""
+    the Johnson translation that ran (``summary["heights"]``, :func:`clrough.evt.johnson`),
+    each of rms ``1/sqrt(2)`` Rq* (the slider seen from the track ``-T(-g)``: outward
+    ``T(-g)``, the law of ``T(g)``)."""
     if case.is_measured:
         record = case.summary["measured"].get("heights", {"omitted": "an older run"})
         if "omitted" in record:
             return None
         return tuple(EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
-    from .model.johnson import check_heights
-    fit = check_heights(case.params.get("skewness", 0.0), case.params.get("kurtosis", 3.0))
-    if fit is None:
+    record = case.summary.get("heights")
+    if record is None:
         return None
-    body = johnson(fit.record(), 1 / np.sqrt(2.0))
+    body = johnson(record, 1 / np.sqrt(2.0))
     return body, body
 
 
