@@ -79,8 +79,8 @@ def markdown(rows: list[dict]) -> str:
     for r in rows:
         sim, se = r["simulation"], r["standard_error"]
         cells = [f"{r['skewness']:g}", f"{r['kurtosis']:g}", f"{r['L_tilde']:g}",
-                 " / ".join(f"{sim[k]:.3f} ± {se[k]:.3f}" for k in ("mean", "std", "skew"))]
-        cells += [" / ".join(f"{r['theory'][t][k]:.3f}" for k in ("mean", "std", "skew"))
+                 " / ".join(f"{sim[k]:.4g} ± {se[k]:.2g}" for k in ("mean", "std", "skew"))]
+        cells += [" / ".join(f"{r['theory'][t][k]:.4g}" for k in ("mean", "std", "skew"))
                   for t in THEORIES]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -90,7 +90,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", nargs="?", default=str(Path(__file__).with_name(
         "nongaussian_table.json")))
-    parser.add_argument("--draws", type=int, default=48)
+    parser.add_argument("--draws", type=int, default=96)
     args = parser.parse_args()
     rows = []
     for i, (L_tilde, (s, k)) in enumerate((L, c) for L in L_TILDES for c in CASES):

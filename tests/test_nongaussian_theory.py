@@ -17,7 +17,9 @@ from clrough.evt import (CompositeHeights, EmpiricalHeights, EulerCharacteristic
                          nongaussian_predictions)
 from clrough.evt.composite import resolved
 from clrough.measured import outward_heights, prepare
-from clrough.model import Model
+from clrough.case import Case
+from clrough.model import Model, WhiteNoise, check_heights
+from clrough.results import analyze_run
 from clrough.simulate import simulate
 
 HALF = 1 / math.sqrt(2.0)  # each body's rms in units of Rq* = sqrt(2) Rq
@@ -249,3 +251,46 @@ def test_gkf_expected_euler_characteristic_by_monte_carlo(family, gamma, delta, 
     ec = TranslatedEC(body, body, L, lambda2).expected_ec(levels)
     se = chi.std(axis=0, ddof=1) / math.sqrt(count)
     assert np.all(np.abs(chi.mean(axis=0) - ec) < 4 * se), (chi.mean(axis=0), ec, se)
+
+
+@pytest.mark.parametrize("skewness, kurtosis", [(-2.0, 9.0), (1.0, 4.0)])
+def test_white_noise_d0_follows_the_nongaussian_evt(skewness, kurtosis, device, tmp_path):
+    """i.i.d. translated heights (``WhiteNoise`` with a Johnson marginal: track T(g), slider
+    seen from the track -T(-g)): each position's d0 is exactly the maximum of N = Ls**2
+    i.i.d. composite heights, so ``analyze``'s ``NG EVT`` must hold within sampling error,
+    end to end (the slider's sign included: without the turn, T(g1) - T(g2), the composite
+    would be symmetric and its maximum 2.4 Rq* higher at S = -2). 48 draws of 257 positions;
+    standard errors by the delete-one-draw jackknife of the pooled mean and std (positions
+    within a draw share heights); 4 of them. (Johnson SB cases, both signs of S: with an SU
+    heavy tail one slider height sets d0 for a whole draw, and 48 draws would not give a
+    reliable standard error.)"""
+    model = WhiteNoise(16, track_factor=17, marginal=check_heights(skewness, kurtosis))
+    simulate(model, draws=48, seed=9, device=device).write(tmp_path / "run")
+    result = analyze_run(tmp_path / "run")
+    d0 = Case.read(tmp_path / "run").d0
+    theory = result["theory"]["NG EVT"]
+    for k, stat in (("mean", np.mean), ("std", np.std)):
+        values = np.array([stat(np.delete(d0, i, axis=0)) for i in range(len(d0))])
+        se = math.sqrt((len(d0) - 1) * values.var())
+        assert abs(stat(d0) - theory[k]) < 4 * se, (k, stat(d0), theory[k], se)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("skewness, kurtosis", [(-2.0, 9.0), (1.0, 4.0)])
+def test_simulated_fields_follow_the_translated_ec(skewness, kurtosis, device, tmp_path):
+    """``simulate`` at L_tilde = 10 (alpha 3.2, b 0.46; 24 draws of 481 positions) against
+    ``analyze``'s ``NG EC``: mean and std within 4 jackknife standard errors (delete one
+    draw) plus the heuristic's own error, 1 % of the mean and 5 % of the std (its error for
+    Gaussian heights: 3.214 against 3.241 +- 0.021 at L_tilde = 10, docs/nongaussian.md).
+    The N-point EVT without the offset is far below (> 5 %): the continuous field's excess
+    is there for non-Gaussian heights too, but it is not the paper's +1/2."""
+    model = Model.from_dimensionless(3.2, 0.46, 10, skewness=skewness, kurtosis=kurtosis)
+    simulate(model, draws=24, seed=21, device=device).write(tmp_path / "run")
+    theory = analyze_run(tmp_path / "run")["theory"]
+    d0 = Case.read(tmp_path / "run").d0
+    for k, stat, model_error in (("mean", np.mean, 0.01), ("std", np.std, 0.05)):
+        values = np.array([stat(np.delete(d0, i, axis=0)) for i in range(len(d0))])
+        se = math.sqrt((len(d0) - 1) * values.var())
+        tolerance = 4 * se + model_error * theory["NG EC"][k]
+        assert abs(stat(d0) - theory["NG EC"][k]) < tolerance, (k, stat(d0), theory["NG EC"])
+    assert theory["NG EVT"]["mean"] < 0.95 * d0.mean()
