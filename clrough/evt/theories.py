@@ -12,7 +12,7 @@ from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
 from .heights import Marginal, Translated
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
-from .translated import TranslatedEC
+from .translated import resolved_ec
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
@@ -78,11 +78,12 @@ def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
     dict
         ``{name: {"mean", "std", "skew"}}`` for ``"NG EVT"`` (:class:`MaxComposite`),
         ``"NG EVT+1/2"`` (the same shifted by 0.5 Rq*) and ``"NG EC"``
-        (:class:`TranslatedEC`).
+        (:class:`TranslatedEC`), each on a grid that resolves it (``resolved``,
+        ``resolved_ec``).
     """
     composite = resolved(track, slider, N)
     out = {"NG EVT": MaxComposite(composite, N).summary(),
            "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary()}
     if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
-        out["NG EC"] = TranslatedEC(track, slider, L_tilde, lambda2, composite).summary()
+        out["NG EC"] = resolved_ec(track, slider, L_tilde, lambda2, composite).summary()
     return out

@@ -32,7 +32,7 @@ from scipy.special import ndtri
 from scipy.stats import norm
 
 from ..errors import ParameterError
-from .composite import CompositeHeights, Gridded
+from .composite import RESOLVE, CompositeHeights, Gridded
 from .euler import LAMBDA2_TILDE
 from .heights import Translated
 
@@ -135,3 +135,20 @@ class TranslatedEC(Gridded):
         m1, m2 = minkowski(self.track, self.slider, np.asarray(y, dtype=float))
         return (self.composite.sf(y) + self.L1 * m1 / np.sqrt(2 * np.pi)
                 + self.L2 * m2 / (2 * np.pi))
+
+
+def resolved_ec(track: Translated, slider: Translated, L_tilde: float,
+                lambda2: float = LAMBDA2_TILDE,
+                composite: CompositeHeights | None = None) -> TranslatedEC:
+    """:class:`TranslatedEC` on a grid fine enough for it: ``composite`` (default the
+    default grid's), or, where the prediction's std is below ``RESOLVE`` of its steps
+    (bounded heights pinned at their top), a composite of step std/``RESOLVE`` on the
+    window above the prediction's ``1e-12`` quantile (as
+    :func:`clrough.evt.composite.resolved` for the EVT)."""
+    comp = CompositeHeights(track, slider) if composite is None else composite
+    ec = TranslatedEC(track, slider, L_tilde, lambda2, comp)
+    if ec.std() >= RESOLVE * comp.step:
+        return ec
+    step = max(ec.std(), 1e-3 * comp.step) / RESOLVE
+    fine = CompositeHeights(track, slider, step, above=float(ec.ppf(1e-12)) - 4 * comp.step)
+    return TranslatedEC(track, slider, L_tilde, lambda2, fine)
