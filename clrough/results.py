@@ -70,6 +70,10 @@ def theory(case: Case) -> dict[str, dict[str, float]]:
     return out
 
 
+UNLIKE_TRACK = {"slider_alpha", "slider_b", "slider_rq"}
+"""Parameters of a slider whose PSD is not its track's."""
+
+
 def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
     """The track's and the slider's outward heights in units of d0's unit, or None (Gaussian
     heights, or a measured run's summary without them).
@@ -78,14 +82,15 @@ def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
     ["heights"]``. A synthetic run of skewness and kurtosis other than (0, 3): both bodies
     the Johnson translation that ran (``summary["heights"]``, :func:`clrough.evt.johnson`),
     each of rms ``1/sqrt(2)`` Rq* (the slider seen from the track ``-T(-g)``: outward
-    ``T(-g)``, the law of ``T(g)``)."""
+    ``T(-g)``, the law of ``T(g)``); None for a slider of its own PSD (``UNLIKE_TRACK``: the
+    theories assume two bodies of one law)."""
     if case.is_measured:
         record = case.summary["measured"].get("heights", {"omitted": "an older run"})
         if "omitted" in record:
             return None
         return tuple(EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
     record = case.summary.get("heights")
-    if record is None:
+    if record is None or UNLIKE_TRACK & set(case.params):
         return None
     body = johnson(record, 1 / np.sqrt(2.0))
     return body, body
