@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from clrough.campaign import parse_campaign, sweep, task_seed
 from clrough.cli import main
 from clrough.errors import ParameterError
 from clrough.model import Model, WhiteNoise, check_heights
@@ -15,6 +16,7 @@ from clrough.model.johnson import (KURTOSIS_MAX, Johnson, _sb_moments, _su_momen
                                    sb_kurtosis_min)
 from clrough.scan import scan_reference
 from clrough.simulate import simulate
+from clrough.store import cases
 from clrough.surface import SLIDER, TRACK, make_source
 
 SMALL = ["--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2", "--quiet"]
@@ -184,3 +186,67 @@ def test_cli_refuses_heights_outside_the_family(tmp_path, capsys, values):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid skewness, kurtosis" in err
     assert not out.exists()
+
+
+NONGAUSS = {"draws": 2, "seed": 1, "grid": [{"alpha": 4.0, "b": 0.46, "L_tilde": 8,
+                                             "skewness": [0.0, -2.0],
+                                             "kurtosis": [3.0, 4.0, 8.0]}]}
+
+
+def test_campaign_sweeps_skewness_and_kurtosis_skipping_pairs_outside_the_family():
+    campaign = parse_campaign(NONGAUSS)
+    assert campaign.extra_axes == ("skewness", "kurtosis")
+    assert [case[3:] for case in campaign.cases] == [(0.0, 3.0), (0.0, 4.0), (0.0, 8.0),
+                                                     (-2.0, 8.0)]
+    # (-2, 3) and (-2, 4) lie below the fitted domain's kurtosis (5.13 at |S| = 2)
+    assert [s[3:5] for s in campaign.skipped] == [(-2.0, 3.0), (-2.0, 4.0)]
+    assert all("invalid skewness, kurtosis" in s[5] for s in campaign.skipped)
+
+
+@pytest.mark.slow
+def test_nongaussian_sweep_stores_each_case_as_its_simulation(tmp_path):
+    campaign = parse_campaign(NONGAUSS)
+    report = sweep(campaign, tmp_path / "store", workers=1, progress=False)
+    assert report.failures == [] and report.computed == 8
+    found, rejected = cases(tmp_path / "store")
+    assert rejected == [] and len(found) == 4
+    for case in campaign.cases:
+        fields = campaign.case_fields(case)
+        model = Model.from_dimensionless(4.0, 0.46, 8, skewness=fields["skewness"],
+                                         kurtosis=fields["kurtosis"])
+        # the Gaussian pair (0, 3) is today's case: its params carry neither key
+        stored = next(c for c in found if c.extras.get("skewness", 0.0) == fields["skewness"]
+                      and c.extras.get("kurtosis", 3.0) == fields["kurtosis"])
+        runs = [simulate(model, draws=1, seed=task_seed(t)) for t in campaign.tasks()
+                if (t["skewness"], t["kurtosis"]) == case[3:]]
+        assert np.array_equal(stored.d0, np.concatenate([r.d0 for r in runs]))
+
+
+@pytest.mark.slow
+def test_realised_skewness_and_kurtosis_are_within_sampling_error_over_the_grid(device):
+    """Over S in [-3, 1] x K in [3, 10] where the family admits them, the realised moments of
+    the track T(g) and of the slider seen outward, -(-T(-g)), averaged over 16 draws, lie
+    within 5 standard errors of the targets. The standard error is estimated from the draws
+    themselves (sd over draws / 4), as a correlated field's sample moments scatter more than
+    i.i.d. heights': at K = 10 a draw's kurtosis has sd ~1.7 on this track (512k heights),
+    against 1.2 for as many independent ones (sqrt((mu8 - mu4**2)/n), mu8 = 7.4e5 for SU
+    at S = 0, K = 10: the kurtosis is driven by the 8th moment). docs/nongaussian.md tabulates
+    the same over 24 draws of another seed (largest deviation 3.7 standard errors)."""
+    draws = 16
+    admitted = [(s, k) for s in (-3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0)
+                for k in (3.0, 4.0, 6.0, 8.0, 10.0) if k > sb_kurtosis_min(s) and (s, k) != (0, 3)]
+    assert len(admitted) == 27  # S = -3 admits no K <= 10, S = -2 only K >= 5.13
+    for s, k in admitted:
+        model = Model.from_dimensionless(3.5, 0.2, 16, skewness=s, kurtosis=k)
+        source = make_source(device, model)
+        for surface, shape, outward in ((TRACK, model.grid.track_shape, 1.0),
+                                        (SLIDER, model.grid.slider_shape, -1.0)):
+            moments = []
+            for draw in range(draws):
+                h = outward * source.heights(shape, 11, draw, surface).get().astype(float)
+                z = (h - h.mean()) / h.std()
+                moments.append(((z**3).mean(), (z**4).mean()))
+            mean, sd = np.mean(moments, axis=0), np.std(moments, axis=0, ddof=1)
+            se = sd / np.sqrt(draws)
+            assert abs(mean[0] - s) <= 5 * se[0] + 1e-3, (s, k, surface, mean, se)
+            assert abs(mean[1] - k) <= 5 * se[1] + 1e-3, (s, k, surface, mean, se)

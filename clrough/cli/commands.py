@@ -29,7 +29,10 @@ def _model(args):
     psd_only = {"--alpha": args.alpha, "--b": args.b, "--L": args.L,
                 "--kL-factor": args.kL_factor,
                 "--points-per-wavelength": args.points_per_wavelength}
+    slider_stats = {"--slider-alpha": args.slider_alpha, "--slider-b": args.slider_b,
+                    "--slider-rq": args.slider_rq}
     if args.model == "white":
+        psd_only.update(slider_stats)
         if args.Ls is None:
             raise ParameterError("--Ls", "given with --model white (slider side in points)")
         given = [name for name, value in psd_only.items() if value is not None]
@@ -49,7 +52,9 @@ def _model(args):
         else args.points_per_wavelength, "--points-per-wavelength")
     skewness, kurtosis = _heights(args)
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor,
-                                    points_per_wavelength=points, skewness=skewness,
+                                    points_per_wavelength=points,
+                                    slider_alpha=args.slider_alpha, slider_b=args.slider_b,
+                                    slider_rq=args.slider_rq, skewness=skewness,
                                     kurtosis=kurtosis)
 
 
@@ -57,6 +62,19 @@ def _heights(args) -> tuple[float, float]:
     """``--skewness`` and ``--kurtosis`` (default the Gaussian's, 0 and 3)."""
     return (0.0 if args.skewness is None else args.skewness,
             3.0 if args.kurtosis is None else args.kurtosis)
+
+
+def _slider_form(args):
+    """The :class:`clrough.surface.form.SliderForm` of ``--slider-form``, ``--slider-radius``
+    and ``--slider-form-file``."""
+    from ..surface.form import SliderForm
+    path = args.slider_form_file
+    if path is not None:
+        if args.slider_form != "flat" or args.slider_radius is not None:
+            raise ParameterError("--slider-form-file", "given without --slider-form and "
+                                 "--slider-radius (the file is the form)", path)
+        return SliderForm.from_file(path)
+    return SliderForm(args.slider_form, args.slider_radius)
 
 
 def _simulate(args):
@@ -71,11 +89,12 @@ def _simulate(args):
     if args.out is not None:  # a path that cannot take the run: refused before any work
         check_run_folder(args.out, None)
     target = _target(args)
+    form = _slider_form(args)
     sim = Simulation(_model(args), draws=15 if args.draws is None else args.draws,
                      device=args.device, fft=args.fft, scan=args.scan,
                      max_memory=args.max_memory, keep_surfaces=args.save_surfaces,
                      slider_dof=args.slider_dof, load_point=args.load_point or CENTRE,
-                     target=target)
+                     target=target, slider_form=form, footprint=args.footprint)
     if args.dry_run:
         print(sim.plan.describe(sim.model.grid))
         print(f"device {sim.device.info['name']}, fft {sim.generator.fft_name}, "
@@ -132,6 +151,7 @@ def _scan_measured(args):
     if args.load_point is not None and args.slider_dof != "tilt":
         raise ParameterError("--load-point", "given only with --slider-dof tilt",
                              ",".join(f"{v:g}" for v in args.load_point))
+    form = _slider_form(args)
     check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
     with output_lock(args.out):
         run = scan_measured(
@@ -143,7 +163,8 @@ def _scan_measured(args):
             level_method=args.level,
             track_region=parse_region(args.track_region, "--track-region"),
             slider_region=parse_region(args.slider_region, "--slider-region"),
-            resample_method=args.resample, step=args.step)
+            resample_method=args.resample, step=args.step,
+            slider_form=form, footprint=args.footprint)
     if not args.quiet:
         case, m = run.case, run.summary["measured"]
         print(f"{args.out}: {case.d0.shape[1]} positions, N = {case.N:.6g}, "
@@ -195,8 +216,10 @@ def _sweep(args):
     from ..campaign import load_campaign, sweep
     from ..store import CLAIM_LEASE_S
     campaign = load_campaign(args.campaign)
-    for alpha, b, L, reason in campaign.skipped:
-        log.warning("skipped alpha=%g b=%g L_tilde=%g: %s", alpha, b, L, reason)
+    for *case, reason in campaign.skipped:
+        fields = campaign.case_fields(tuple(case))
+        log.warning("skipped %s: %s", " ".join(f"{k}={v:g}" for k, v in fields.items()),
+                    reason)
     report = sweep(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
                    device=args.device, progress=not args.quiet)
     print(f"{args.out}: {report.total} draws of {len(campaign.cases)} cases: "

@@ -8,7 +8,7 @@ increasing translation ``Q(Phi(z))`` of a standard normal ``z``):
 :class:`Translated`
     A ``scipy.stats`` distribution ``Y``, standardised and scaled: ``X = scale * sign *
     (Y - mean)/std``. :func:`johnson` builds it from a Johnson fit's record (``family``,
-    ``gamma``, ``delta``, ``sign``, ``y_mean``, ``y_std``, as ``simulate`` writes it):
+    ``gamma``, ``delta``, ``sign``, as ``simulate`` writes it in ``summary.json``):
     ``scipy.stats.johnsonsu``/``johnsonsb``/``lognorm`` are Johnson's SU/SB/SL.
     :func:`gaussian` is the identity translation.
 :class:`EmpiricalHeights`
@@ -125,7 +125,8 @@ def johnson(record: dict, scale: float = 1.0) -> Translated:
     ----------
     record : dict
         ``family`` (``"SU"``, ``"SB"`` or ``"SL"``), ``gamma``, ``delta`` (Johnson's
-        ``Y = f^-1((Z - gamma)/delta)``), ``sign``, ``y_mean``, ``y_std``.
+        ``Y = f^-1((Z - gamma)/delta)``) and ``sign``; ``Y``'s mean and standard deviation
+        are scipy's (the record's ``y_mean`` is that of ``Y`` less the kernel's shift).
     scale : float
         The heights' rms (units of d0's unit).
     """
@@ -136,7 +137,7 @@ def johnson(record: dict, scale: float = 1.0) -> Translated:
         dist = JOHNSON_FAMILIES[family](gamma, delta)
     else:
         raise ParameterError("family", "SU, SB or SL", family)
-    return Translated(dist, record["y_mean"], record["y_std"], float(record["sign"]), scale)
+    return Translated(dist, sign=float(record["sign"]), scale=scale)
 
 
 class EmpiricalHeights(Marginal):

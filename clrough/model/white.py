@@ -31,6 +31,7 @@ class WhiteNoise:
     marginal: Johnson | None = None
 
     Rq = 1.0
+    rq_star = float(np.sqrt(2.0))
     lambda0 = 1.0
     delta_z = None
     size_name = "Ls"

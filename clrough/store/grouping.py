@@ -1,4 +1,4 @@
-"""A store's cases: its draws grouped by (alpha, b, L_tilde), each group one
+"""A store's cases: its draws grouped by (alpha, b, L_tilde) and their extra axes, each group one
 :class:`clrough.case.Case` whose summary is built by :class:`clrough.summary.Summary`."""
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ..case import TILT_FILES, Case
-from ..summary import MOMENTS, Summary
+from ..model import extra_values
+from ..summary import MOMENTS, Summary, footprint_record
 from ..target import Target, draw_means
 from .draws import StoredDraw
 from .folder import Store
@@ -18,9 +19,12 @@ from .folder import Store
 STATISTICS = ("per_draw", *MOMENTS, "tilt")  # the fields Summary.of computes from the traces
 
 
-def case_key(task: dict) -> tuple[float, float, float]:
-    """``(alpha, b, L_tilde)`` of a task: the case it is a draw of."""
-    return (task["alpha"], task["b"], task["L_tilde"])
+def case_key(task: dict) -> tuple:
+    """``(alpha, b, L_tilde)`` of a task, then its curved form and extra axes as ``(name,
+    value)`` pairs where it has them: the case it is a draw of."""
+    extras = [("slider_form", task["slider_form"])] if "slider_form" in task else []
+    return (task["alpha"], task["b"], task["L_tilde"],
+            *extras, *extra_values(task).items())
 
 
 def cases(root: str | Path) -> tuple[list[Case], list[str]]:
@@ -43,7 +47,7 @@ def cases(root: str | Path) -> tuple[list[Case], list[str]]:
 
 
 def _case(members: list[StoredDraw], target: Target | None = None) -> Case:
-    """The Case of one (alpha, b, L_tilde)'s stored draws, in draw order (``target``: the
+    """The Case of one case key's stored draws, in draw order (``target``: the
     campaign's, recorded in its summary)."""
     d0 = np.stack([m.d0 for m in members])
     contacts = [m.contacts for m in members]
@@ -59,7 +63,8 @@ def _case(members: list[StoredDraw], target: Target | None = None) -> Case:
 def _summary(members: list[StoredDraw], d0: np.ndarray,
              tilt: dict[str, np.ndarray] | None) -> Summary:
     """The Summary of a case's draws ``d0`` (and ``tilt``): the first draw's fields but the
-    statistics, those of all of them, their draws, timings summed, draw indices, task seeds."""
+    statistics, those of all of them, their draws, timings summed, draw indices, task seeds,
+    and a curved slider's footprint over all of them."""
     first = Summary.from_json(json.loads(json.dumps(members[0].meta["summary"])))  # a copy
     kept = {f.name: getattr(first, f.name) for f in fields(Summary)
             if f.name not in STATISTICS}
@@ -68,5 +73,8 @@ def _summary(members: list[StoredDraw], d0: np.ndarray,
                        for k in first.timings}
     kept["draw_indices"] = [m.meta["task"]["draw"] for m in members]
     kept["task_seeds"] = [m.meta["task_seed"] for m in members]
+    if first.footprint is not None:  # a curved slider: the worst of its draws
+        kept["footprint"] = footprint_record(first.footprint["edge_sag"], [
+            m.meta["summary"]["footprint"]["height_range"] for m in members])
     scale = None if tilt is None else first.tilt["rq_star_over_lambda0"]
     return Summary.of(d0, tilt=tilt, rq_star_over_lambda0=scale, **kept)

@@ -25,19 +25,22 @@ if TYPE_CHECKING:
 
 
 class Translation:
-    """The translation ``T`` of Gaussian heights of rms ``Rq`` (height units) on ``device``."""
+    """The translation ``T`` of Gaussian heights on ``device``."""
 
-    def __init__(self, device: Device, marginal: Johnson, Rq: float) -> None:
+    def __init__(self, device: Device, marginal: Johnson) -> None:
         self.device, self.marginal = device, marginal
         self._kernel = typed_kernel(device.program("translate"), "translate")
-        self._coefficients = {outward: tuple(np.float32(v) for v in marginal.coefficients(
-            Rq, outward)) for outward in (-1.0, 1.0)}
+        self._coefficients: dict[tuple[float, float], tuple[np.float32, ...]] = {}
 
-    def apply(self, rows: cl_array.Array, outward: float) -> cl_array.Array:
-        """Translate the Gaussian ``rows`` (device float32, contiguous) in place: ``T(g)``
-        with ``outward = 1`` (the track), ``-T(-g)`` with ``outward = -1`` (the slider);
-        returns ``rows``."""
+    def apply(self, rows: cl_array.Array, outward: float, Rq: float) -> cl_array.Array:
+        """Translate the Gaussian ``rows`` (device float32, contiguous) of rms ``Rq`` (height
+        units, > 0) in place: ``T(g)`` with ``outward = 1`` (the track), ``-T(-g)`` with
+        ``outward = -1`` (the slider); returns ``rows``."""
+        key = (outward, Rq)
+        if key not in self._coefficients:
+            self._coefficients[key] = tuple(
+                np.float32(v) for v in self.marginal.coefficients(Rq, outward))
         n = rows.size
-        self._kernel(self.device.queue, (n,), None, rows.data, n,
-                     FORMS.index(self.marginal.form), *self._coefficients[outward])
+        self._kernel(self.device.queue, ((n + 15) // 16,), None, rows.data, n,
+                     FORMS.index(self.marginal.form), *self._coefficients[key])
         return rows
