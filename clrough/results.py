@@ -13,9 +13,12 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import (EmpiricalHeights, Marginal, OrderStatistic, format_table, johnson,
-                  nongaussian_predictions, predictions, tilt_prediction)
+from .evt import (LAMBDA2_TILDE, EmpiricalHeights, Marginal, OrderStatistic, Translated,
+                  format_table, gaussian, johnson, nongaussian_predictions, predictions,
+                  tilt_prediction)
+from .evt.translated import resolved_ec
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
+from .model import check_heights
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
 from .target import draw_means, standard_error
@@ -70,12 +73,39 @@ def _key(case: Case) -> tuple:
 def theory(case: Case) -> dict[str, dict[str, float]]:
     """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde; for
     non-Gaussian heights (:func:`height_marginals`) the non-Gaussian theories beside them
-    (:func:`clrough.evt.nongaussian_predictions`)."""
+    (:func:`clrough.evt.nongaussian_predictions`), and for measured ones the EC of their
+    Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``."""
     out = predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
     marginals = height_marginals(case)
     if marginals is not None:
         out.update(nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde))
+    models = johnson_models(marginals) if case.is_measured and marginals else None
+    if models is not None:
+        out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], case.L_tilde, models[2]).summary()
     return out
+
+
+def johnson_models(marginals: tuple[EmpiricalHeights, EmpiricalHeights]
+                   ) -> tuple[Translated, Translated, float] | None:
+    """Measured heights as translated fields, for the EC prediction: each body the Johnson
+    translation of its sample's skewness and kurtosis (:func:`clrough.model.check_heights`)
+    at its rms, and the gradient variance ``lambda2`` of the underlying Gaussian fields per
+    ``lambda0**-2``, taken equal for both (the GKF's assumption) and matched to the measured
+    composite's: ``(pi**2/2) sum(s**2) / sum(s**2 E[T'(Z)**2])``, ``s`` each body's rms.
+    None where a body's moments are outside Johnson's domain or not recorded."""
+    bodies, weights = [], []
+    for m in marginals:
+        if m.moments is None:
+            return None
+        try:
+            fit = check_heights(m.moments["skewness"], m.moments["kurtosis"])
+        except ParameterError:  # outside the family: no translated-field model of it
+            return None
+        std = m.moments["std"]
+        bodies.append(gaussian(std) if fit is None else johnson(fit.record(), std))
+        weights.append((std**2, std**2 * (1.0 if fit is None else fit.record()["slope_factor"])))
+    lambda2 = LAMBDA2_TILDE * sum(w[0] for w in weights) / sum(w[1] for w in weights)
+    return bodies[0], bodies[1], lambda2
 
 
 UNLIKE_TRACK = {"slider_alpha", "slider_b", "slider_rq"}

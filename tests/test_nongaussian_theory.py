@@ -294,3 +294,29 @@ def test_simulated_fields_follow_the_translated_ec(skewness, kurtosis, device, t
         tolerance = 4 * se + model_error * theory["NG EC"][k]
         assert abs(stat(d0) - theory["NG EC"][k]) < tolerance, (k, stat(d0), theory["NG EC"])
     assert theory["NG EVT"]["mean"] < 0.95 * d0.mean()
+
+
+def test_measured_johnson_models_recover_the_translation(device):
+    """``scan``'s Johnson models of measured heights, on a translated pair of ``simulate``
+    (S = -1, K = 5, L_tilde 16, track 4 sliders long; ``--slider-face down``: simulate's
+    slider is already seen from the track): each body's sample skewness within 0.35 of -1,
+    the Gaussian fields' lambda2 within 5 % of pi**2/2 (the translation's own E[T'**2]
+    divided out), and the EC of the models within 5 % of the true translation's. One
+    surface's moments are a sample of a few hundred correlated patches: over seeds 6, 7, 8
+    the skewness spreads by 0.23 and the models' EC mean by 3 %, lambda2 by 1 %."""
+    from clrough.evt import LAMBDA2_TILDE
+    from clrough.results import johnson_models
+
+    model = Model.from_dimensionless(3.2, 0.46, 16, track_factor=4, skewness=-1.0,
+                                     kurtosis=5.0)
+    (s, t), = simulate(model, draws=1, seed=6, device=device, keep_surfaces=True).surfaces
+    prepared = prepare(t.astype(float), s.astype(float), dx=model.grid.dx,
+                       slider_face="down", level_method="none")
+    record = outward_heights(prepared, math.sqrt(2.0) * model.Rq)
+    bodies = [EmpiricalHeights.from_record(record[b]) for b in ("track", "slider")]
+    assert all(abs(b.moments["skewness"] + 1.0) < 0.35 for b in bodies)
+    track, slider, lambda2 = johnson_models(bodies)
+    assert lambda2 == pytest.approx(LAMBDA2_TILDE, rel=0.05)
+    truth = johnson(model.marginal.record(), HALF)
+    want = TranslatedEC(truth, truth, 16.0).mean()
+    assert TranslatedEC(track, slider, 16.0, lambda2).mean() == pytest.approx(want, rel=0.05)
