@@ -15,7 +15,7 @@ from .case import Case
 from .errors import ParameterError
 from .evt import (LAMBDA2_TILDE, EmpiricalHeights, Marginal, OrderStatistic, Translated,
                   format_table, gaussian, johnson, nongaussian_predictions, predictions,
-                  tilt_prediction)
+                  scale_predictions, scale_systematic, tilt_prediction)
 from .evt.translated import resolved_ec
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .model import check_heights
@@ -71,11 +71,16 @@ def _key(case: Case) -> tuple:
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde; for
-    non-Gaussian heights (:func:`height_marginals`) the non-Gaussian theories beside them
-    (:func:`clrough.evt.nongaussian_predictions`), and for measured ones the EC of their
-    Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``."""
-    out = predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde (given surfaces
+    with measured scales: :func:`clrough.evt.scale_predictions`, the Euler characteristic
+    from their 2-D gradient covariance); for non-Gaussian heights (:func:`height_marginals`)
+    the non-Gaussian theories beside them (:func:`clrough.evt.nongaussian_predictions`), and
+    for measured ones the EC of their Johnson models (:func:`johnson_models`) as
+    ``"NG EC (Johnson fit)"``."""
+    if _has_scales(case):
+        out = scale_predictions(case.summary["measured"])
+    else:
+        out = predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
     marginals = height_marginals(case)
     if marginals is not None:
         out.update(nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde))
@@ -137,6 +142,29 @@ def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
     return body, body
 
 
+# --- given surfaces: the spread of the predictions over the estimators of their scales ---
+
+def _has_scales(case: Case) -> bool:
+    """Whether the case is of given surfaces whose summary has ``measured.scales``."""
+    return case.is_measured and "scales" in case.summary.get("measured", {})
+
+
+def scale_errors_text(result: dict) -> str:
+    """The systematic error of each prediction's mean and std over the scale estimators, as
+    lines (empty without one)."""
+    errors = result.get("scale_systematic")
+    if errors is None:
+        return ""
+    names = ", ".join(errors["predictions"])
+    lines = [f"systematic error of the predictions over the scale estimators ({names}; "
+             f"estimator {errors['estimator']}):"]
+    for name, row in errors["spread"].items():
+        lines.append(f"  {name}: " + ", ".join(
+            f"{k} +-{row[k]['systematic']:.3g} ({row[k]['low']:.4f}..{row[k]['high']:.4f})"
+            for k in ("mean", "std")))
+    return "\n".join(lines)
+
+
 def relative_difference(predicted: dict[str, float],
                         measured: dict[str, float]) -> dict[str, float]:
     """``(theory - simulation)/|simulation|`` of each moment the simulation measured."""
@@ -160,6 +188,8 @@ def analyze_case(case: Case, **spectral: object) -> dict:
                                                   "fft_backend", "scan_method", "version")}
     if case.tilt is not None:
         result["tilt"] = analyze_tilt_case(case)
+    if _has_scales(case):
+        result["scale_systematic"] = scale_systematic(case.summary["measured"])
     return result
 
 

@@ -39,7 +39,10 @@ generalised Pareto tail):
     for the composite, a function of two Gaussian fields.
 
 ``predictions`` and ``nongaussian_predictions`` (``theories.py``) gather every theory's mean,
-standard deviation and skewness; ``format_table`` (``table.py``) prints them, beside a simulation's.
+standard deviation and skewness; ``scale_predictions`` and ``scale_systematic`` (``scales.py``)
+do so for given surfaces' measured scales (the Euler characteristic from their 2-D gradient
+covariance, ``EulerCharacteristic.rectangle``) and over the estimators of those scales;
+``format_table`` (``table.py``) prints them, beside a simulation's.
 
 Accuracy
 --------
@@ -58,6 +61,7 @@ from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
 from .heights import EmpiricalHeights, Marginal, Translated, gaussian, johnson
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
+from .scales import scale_predictions, scale_systematic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
 from .theories import L_TILDE_MAX, nongaussian_predictions, predictions
@@ -70,4 +74,4 @@ __all__ = ["GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_
            "OrderStatistic", "Translated", "TranslatedEC", "format_table", "gaussian",
            "gumbel_limit", "gumbel_normalisation", "johnson", "nongaussian_predictions",
            "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
-           "tilt_prediction"]
+           "scale_predictions", "scale_systematic", "tilt_prediction"]
