@@ -101,7 +101,8 @@ def test_analyze_reports_the_systematic_error_of_the_predictions(gauss_run, tmp_
     run, result, _ = gauss_run
     errors = result["scale_systematic"]
     m = run.summary["measured"]
-    assert errors["predictions"]["gradient"] == result["theory"] == scale_predictions(m)
+    gaussian = {name: result["theory"][name] for name in scale_predictions(m)}  # and NG rows
+    assert errors["predictions"]["gradient"] == gaussian == scale_predictions(m)
     hann = m["scales"]["alternatives"]["periodogram, hann window"]
     factor = hann["Rq_star"] / m["Rq_star"]
     alt = errors["predictions"]["periodogram, hann window"]["EVT+1/2"]
