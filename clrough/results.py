@@ -13,9 +13,12 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import (FORMS, OrderStatistic, format_table, predictions, scale_predictions,
-                  scale_systematic, tilt_prediction)
+from .evt import (FORMS, LAMBDA2_TILDE, EmpiricalHeights, Marginal, OrderStatistic,
+                  Translated, format_table, gaussian, johnson, nongaussian_predictions,
+                  predictions, scale_predictions, scale_systematic, tilt_prediction)
+from .evt.translated import resolved_ec
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
+from .model import check_heights
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
 from .target import draw_means, standard_error
@@ -68,26 +71,99 @@ def _key(case: Case) -> tuple:
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde, and for a
-    curved slider of a parabolic form its form and R_tilde (``clrough.evt.curved``; given
-    surfaces: the square of side L_tilde). A slider unlike its track: L_tilde in the
-    composite spectrum's lambda0, sqrt(pi N/4). Given surfaces with measured scales:
-    :func:`clrough.evt.scale_predictions`, the Euler characteristic from their 2-D gradient
-    covariance."""
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde: for a curved
+    slider of a parabolic form also the curved ones (:func:`slider_form`); given surfaces with
+    measured scales: :func:`clrough.evt.scale_predictions` (the Euler characteristic from
+    their 2-D gradient covariance); non-Gaussian heights: the non-Gaussian theories beside
+    them (:func:`nongaussian_theory`)."""
+    form, R_tilde = slider_form(case)
+    if _has_scales(case):
+        out = scale_predictions(case.summary["measured"], form=form, R_tilde=R_tilde)
+    else:
+        L_tilde = case.theory_L_tilde
+        if L_tilde is not None and "slider" in case.summary:
+            L_tilde = float(np.sqrt(np.pi * case.N / 4.0))  # the composite spectrum's
+        out = predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
+                          R_tilde=R_tilde)
+    return {**out, **nongaussian_theory(case)}
+
+
+def slider_form(case: Case) -> tuple[str, float | None]:
+    """The slider's form name as the theories know it (a table: ``flat``, no prediction knows
+    its form) and its ``R_tilde`` (None when flat; given surfaces record R in their unit and
+    ``R_tilde`` from their Rq* and lambda0 in ``measured``)."""
     form = case.params.get("slider_form", "flat")
-    if form not in FORMS:  # a table: no prediction knows its form
-        form = "flat"
-    # given surfaces record R in their unit, and R_tilde (their Rq*, lambda0) in "measured"
+    if form not in FORMS:
+        return "flat", None
     R_tilde = (case.summary["measured"].get("R_tilde") if case.is_measured
                else case.params.get("slider_radius"))
-    R_tilde = None if form == "flat" else R_tilde
-    if _has_scales(case):
-        return scale_predictions(case.summary["measured"], form=form, R_tilde=R_tilde)
-    L_tilde = case.theory_L_tilde
-    if L_tilde is not None and "slider" in case.summary:
-        L_tilde = float(np.sqrt(np.pi * case.N / 4.0))
-    return predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
-                       R_tilde=R_tilde)
+    return form, None if form == "flat" else R_tilde
+
+
+def nongaussian_theory(case: Case) -> dict[str, dict[str, float]]:
+    """The non-Gaussian theories of the case's heights (:func:`height_marginals`; none for
+    Gaussian ones): :func:`clrough.evt.nongaussian_predictions`, and for measured heights the
+    EC of their Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``."""
+    marginals = height_marginals(case)
+    if marginals is None:
+        return {}
+    out = nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde)
+    models = johnson_models(marginals) if case.is_measured else None
+    if models is not None:
+        out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], case.L_tilde, models[2]).summary()
+    return out
+
+
+def johnson_models(marginals: tuple[EmpiricalHeights, EmpiricalHeights]
+                   ) -> tuple[Translated, Translated, float] | None:
+    """Measured heights as translated fields, for the EC prediction: each body the Johnson
+    translation of its sample's skewness and kurtosis (:func:`clrough.model.check_heights`)
+    at its rms, and the gradient variance ``lambda2`` of the underlying Gaussian fields per
+    ``lambda0**-2``, taken equal for both (the GKF's assumption) and matched to the measured
+    composite's: ``(pi**2/2) sum(s**2) / sum(s**2 E[T'(Z)**2])``, ``s`` each body's rms.
+    None where a body's moments are outside Johnson's domain or not recorded."""
+    bodies, weights = [], []
+    for m in marginals:
+        if m.moments is None:
+            return None
+        try:
+            fit = check_heights(m.moments["skewness"], m.moments["kurtosis"])
+        except ParameterError:  # outside the family: no translated-field model of it
+            return None
+        std = m.moments["std"]
+        bodies.append(gaussian(std) if fit is None else johnson(fit.record(), std))
+        weights.append((std**2, std**2 * (1.0 if fit is None else fit.record()["slope_factor"])))
+    lambda2 = LAMBDA2_TILDE * sum(w[0] for w in weights) / sum(w[1] for w in weights)
+    return bodies[0], bodies[1], lambda2
+
+
+UNLIKE_TRACK = {"slider_alpha", "slider_b", "slider_rq"}
+"""Parameters of a slider whose PSD is not its track's."""
+
+
+def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
+    """The track's and the slider's outward heights in units of d0's unit, or None (Gaussian
+    heights, or a measured run's summary without them).
+
+    A measured run: the :class:`clrough.evt.EmpiricalHeights` of ``summary["measured"]
+    ["heights"]``. A synthetic run of skewness and kurtosis other than (0, 3): both bodies
+    the Johnson translation that ran (``summary["heights"]``, :func:`clrough.evt.johnson`),
+    each of rms ``1/sqrt(2)`` Rq* (the slider seen from the track ``-T(-g)``: outward
+    ``T(-g)``, the law of ``T(g)``); None for a slider of its own PSD (``UNLIKE_TRACK``: the
+    theories assume two bodies of one law) or a curved one (its form, not its heights'
+    distribution, sets d0)."""
+    if case.summary.get("footprint") is not None:  # a curved slider: its form decides d0
+        return None
+    if case.is_measured:
+        record = case.summary["measured"].get("heights", {"omitted": "an older run"})
+        if "omitted" in record:
+            return None
+        return tuple(EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
+    record = case.summary.get("heights")
+    if record is None or UNLIKE_TRACK & set(case.params):
+        return None
+    body = johnson(record, 1 / np.sqrt(2.0))
+    return body, body
 
 
 # --- given surfaces: the spread of the predictions over the estimators of their scales ---

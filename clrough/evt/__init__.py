@@ -31,10 +31,22 @@ methods, moments by quadrature):
     cylinder of radius ``R_tilde``), the level raised by the sag away from the apex; exact
     for the flat form and for ``R_tilde -> 0``. Derivation: ``docs/curved.md``, Theory.
 
-``predictions`` (``theories.py``) gathers every theory's mean, standard deviation and
-skewness; ``scale_predictions`` and ``scale_systematic`` (``scales.py``) do so for given
-surfaces' measured scales (the Euler characteristic from their 2-D gradient covariance,
-``EulerCharacteristic.rectangle``) and over the estimators of those scales;
+Non-Gaussian heights (``docs/nongaussian.md``, section Theory), each body's outward height
+distribution a :class:`Marginal` (``heights.py``: ``Translated`` of a ``scipy.stats`` law,
+``johnson`` of a Johnson fit's record, ``EmpiricalHeights`` of measured heights with a
+generalised Pareto tail):
+
+``MaxComposite(CompositeHeights(track, slider), N, offset)`` (``composite.py``)
+    The non-Gaussian EVT: ``G(y) = F_c(y)**N``, ``F_c`` the composite's cdf, the
+    convolution of the track's and the turned slider's outward heights.
+``TranslatedEC(track, slider, L_tilde)`` (``translated.py``)
+    The Euler-characteristic prediction of translated fields: the Gaussian kinematic formula
+    for the composite, a function of two Gaussian fields.
+
+``predictions`` and ``nongaussian_predictions`` (``theories.py``) gather every theory's mean,
+standard deviation and skewness; ``scale_predictions`` and ``scale_systematic`` (``scales.py``)
+do so for given surfaces' measured scales (the Euler characteristic from their 2-D gradient
+covariance, ``EulerCharacteristic.rectangle``) and over the estimators of those scales;
 ``format_table`` (``table.py``) prints them, beside a simulation's.
 
 Accuracy
@@ -49,21 +61,27 @@ quantiles; the neglected tail mass is below ``1e-28`` and the results are accura
 
 from .base import Distribution
 from .curved import CurvedEulerCharacteristic, CurvedMaxGaussian, large_sphere_ec
+from .composite import CompositeHeights, MaxComposite
 from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .form import FORMS, SliderForm
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
+from .heights import EmpiricalHeights, Marginal, Translated, gaussian, johnson
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
 from .scales import scale_predictions, scale_systematic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
-from .theories import L_TILDE_MAX, curved_predictions, ec_shift, predictions
+from .theories import (L_TILDE_MAX, curved_predictions, ec_shift, nongaussian_predictions,
+                       predictions)
 from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
+from .translated import TranslatedEC
 
 __all__ = ["FORMS", "GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
-           "TILT_STD", "CurvedEulerCharacteristic", "CurvedMaxGaussian", "Distribution",
-           "EulerCharacteristic", "MaxGaussian", "N_from_L", "SliderForm",
-           "curved_predictions", "ec_shift", "large_sphere_ec",
-           "OrderStatistic", "format_table", "gumbel_limit", "gumbel_normalisation",
+           "TILT_STD", "CompositeHeights", "CurvedEulerCharacteristic", "CurvedMaxGaussian",
+           "Distribution", "EmpiricalHeights", "EulerCharacteristic", "Marginal",
+           "MaxComposite", "MaxGaussian", "N_from_L", "OrderStatistic", "SliderForm",
+           "Translated", "TranslatedEC", "curved_predictions", "ec_shift", "format_table",
+           "gaussian", "gumbel_limit", "gumbel_normalisation", "johnson", "large_sphere_ec",
+           "nongaussian_predictions",
            "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
            "scale_predictions", "scale_systematic", "tilt_prediction"]

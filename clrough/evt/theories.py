@@ -1,16 +1,20 @@
-"""Every theory's mean, standard deviation and skewness of ``d0_tilde`` for one case."""
+"""Every theory's mean, standard deviation and skewness of ``d0_tilde`` for one case: the
+Gaussian ones (:func:`predictions`) and the non-Gaussian ones (:func:`nongaussian_predictions`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..errors import ParameterError, real
+from .composite import MaxComposite, resolved
 from .curved import CurvedEulerCharacteristic, CurvedMaxGaussian
-from .euler import EulerCharacteristic
+from .euler import LAMBDA2_TILDE, EulerCharacteristic
 from .form import SliderForm
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
+from .heights import Marginal, Translated
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
+from .translated import resolved_ec
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
@@ -90,3 +94,36 @@ def ec_shift(L_tilde: float) -> float:
     """``<d0>`` of the flat EC less the flat EVT's (Rq*) for a square of side ``L_tilde``:
     what the continuous field adds to ``N`` independent points (0.61 at ``L_tilde = 16``)."""
     return float(EulerCharacteristic(L_tilde).mean() - MaxGaussian(N_from_L(L_tilde)).mean())
+
+
+def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
+                            L_tilde: float | None = None,
+                            lambda2: float = LAMBDA2_TILDE) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and skewness of ``d0_tilde`` from the non-Gaussian theories.
+
+    Parameters
+    ----------
+    track, slider : Marginal
+        The bodies' outward heights, units of d0's unit (:mod:`clrough.evt.heights`).
+    N : float
+        Number of independent points.
+    L_tilde : float, optional
+        Slider side over ``lambda0``; with two :class:`Translated` marginals adds ``"NG EC"``.
+    lambda2 : float, optional
+        The underlying Gaussian fields' gradient variance per ``lambda0**-2``
+        (:class:`TranslatedEC`).
+
+    Returns
+    -------
+    dict
+        ``{name: {"mean", "std", "skew"}}`` for ``"NG EVT"`` (:class:`MaxComposite`),
+        ``"NG EVT+1/2"`` (the same shifted by 0.5 Rq*) and ``"NG EC"``
+        (:class:`TranslatedEC`), each on a grid that resolves it (``resolved``,
+        ``resolved_ec``).
+    """
+    composite = resolved(track, slider, N)
+    out = {"NG EVT": MaxComposite(composite, N).summary(),
+           "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary()}
+    if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
+        out["NG EC"] = resolved_ec(track, slider, L_tilde, lambda2, composite).summary()
+    return out
