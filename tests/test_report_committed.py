@@ -94,7 +94,9 @@ def test_report_theories_are_todays():
     L_tilde (4 decimals as printed), and its relative error is against the simulation's."""
     for (key, _, cells), p in zip(_summary_rows(), _points()):
         theory = predictions(N=p["N"], delta=p["delta_z"], L_tilde=p["L_tilde"])
-        for name in THEORIES:
+        shown = [name for name in THEORIES if name in theory]  # flat cases: no curved rows
+        assert set(cells) - {"simulation"} == set(shown), key
+        for name in shown:
             values = [f"{theory[name][m]:.4f}" for m in MOMENTS]
             errors = [f"{100 * (theory[name][m] - p[m]) / abs(p[m]):+.2f} %" for m in MOMENTS]
             assert cells[name] == values + errors, (key, name)
