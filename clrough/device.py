@@ -90,12 +90,12 @@ def find_device(spec: str | int | None = None) -> cl.Device:
     ------
     ParameterError
         If the spec that applies names no device; the error names where it came from
-        (``--device``, ``$CLROUGH_DEVICE``, ``$PYOPENCL_CTX``) and lists the devices.
+        (``device``, ``$CLROUGH_DEVICE``, ``$PYOPENCL_CTX``) and lists the devices.
     NoPlatformError
         If no OpenCL platform is installed.
     """
     devices = all_devices()
-    for source, value in (("--device", spec), (f"${ENV_DEVICE}", os.environ.get(ENV_DEVICE)),
+    for source, value in (("device", spec), (f"${ENV_DEVICE}", os.environ.get(ENV_DEVICE)),
                           (f"${ENV_PYOPENCL}", os.environ.get(ENV_PYOPENCL))):
         value = "" if value is None else str(value).strip()
         if value:
@@ -123,8 +123,8 @@ def _from_spec(devices: list[cl.Device], spec: str, source: str) -> cl.Device:
     names = "; ".join(f"{i}: {d.platform.name.strip()}: {d.name.strip()}"
                       for i, d in enumerate(devices))
     allowed = f"an index or a name substring of one of [{names}]"
-    if source != "--device":
-        allowed = f"as for --device: {allowed}"
+    if source != "device":
+        allowed = f"as for {{device}}: {allowed}"
     raise ParameterError(source, allowed, spec)
 
 

@@ -77,15 +77,15 @@ def export(path: str | Path, out: str | Path,
     from .io import WriteError, check_output_file
     from .results import store_case
     path = Path(path)
-    out = check_output_file(out, "--out", ".nc")
+    out = check_output_file(out, "out", ".nc")
     if (path / "draws").is_dir():
         found = store_case(path, case)
     else:
         if case is not None:
-            raise ParameterError("--case", "given only for a campaign store", case)
+            raise ParameterError("case", "given only for a campaign store", case)
         found = Case.read(path)
     dataset = to_dataset(found)
-    check_output_file(out, "--out", ".nc", needed_bytes=2 * dataset.nbytes)
+    check_output_file(out, "out", ".nc", needed_bytes=2 * dataset.nbytes)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:

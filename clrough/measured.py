@@ -37,6 +37,7 @@ import math
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyopencl.array as cl_array
@@ -116,7 +117,7 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
     """
     _check_options(direction, slider_face, resample_method, step)
     t, s = _levelled(track, slider, dx, unit, track_region, slider_region, level_method)
-    steps = {"read": {"track": t.record(), "slider": s.record()},
+    steps: dict[str, object] = {"read": {"track": t.record(), "slider": s.record()},
              "track_region": _list(track_region), "slider_region": _list(slider_region),
              "level": level_method, "resample": resample_method, "direction": direction,
              "slider_face": slider_face}
@@ -137,12 +138,12 @@ def _check_options(direction: str, slider_face: str, resample_method: str | None
                    step: float | None) -> None:
     """Refuse (ParameterError) options :func:`prepare` cannot take, before reading."""
     if direction not in DIRECTIONS:
-        raise ParameterError("--direction", "x or y", direction)
+        raise ParameterError("direction", "x or y", direction)
     if slider_face not in SLIDER_FACES:
-        raise ParameterError("--slider-face", "up (measured face-up: turned over onto the "
+        raise ParameterError("slider_face", "up (measured face-up: turned over onto the "
                              "track) or down (already facing the track)", slider_face)
     if step is not None and resample_method is None:
-        raise ParameterError("--step", "given only with --resample", step)
+        raise ParameterError("step", "given only with {resample_method}", step)
 
 
 def _levelled(track: TopographySource, slider: TopographySource, dx: float | None,
@@ -183,7 +184,7 @@ def check_distinct(track: Topography, slider: Topography, track_region: Region |
     (tx0, tx1, ty0, ty1), (sx0, sx1, sy0, sy1) = (
         (0, nx, 0, ny) if r is None else r for r in (track_region, slider_region))
     if max(tx0, sx0) < min(tx1, sx1) and max(ty0, sy0) < min(ty1, sy1):
-        raise ParameterError("--slider-region", f"disjoint from --track-region "
+        raise ParameterError("slider_region", f"disjoint from {{track_region}} "
                              f"({_text(track_region)}) when the slider and the track are one "
                              f"surface ({track.source}): the slider would meet its own copy",
                              _text(slider_region))
@@ -201,17 +202,17 @@ def _check_steps(t: Topography, s: Topography) -> None:
     steps = {"track dx": t.dx, "track dy": t.dy, "slider dx": s.dx, "slider dy": s.dy}
     if not all(math.isclose(v, t.dx, rel_tol=STEP_RTOL) for v in steps.values()):
         shown = ", ".join(f"{k} {v:g}" for k, v in steps.items())
-        raise ParameterError("--resample", f"given when the grid steps differ ({shown} "
-                             f"{t.unit}): fourier or linear, to --step (default the coarsest)")
+        raise ParameterError("resample_method", f"given when the grid steps differ ({shown} "
+                             f"{t.unit}): fourier or linear, to {{step}} (default the coarsest)")
 
 
 def _check_shapes(t: Topography, s: Topography) -> None:
     (ny_t, nx_t), (ny_s, nx_s) = t.shape, s.shape
     if ny_t != ny_s:
-        raise ParameterError("--track-region", f"as many rows across the sliding direction "
+        raise ParameterError("track_region", f"as many rows across the sliding direction "
                              f"as the slider ({ny_s}; the track has {ny_t})")
     if nx_s >= nx_t:
-        raise ParameterError("--slider-region", f"shorter than the track along the sliding "
+        raise ParameterError("slider_region", f"shorter than the track along the sliding "
                              f"direction ({nx_t} points; the slider has {nx_s})")
     if nx_t - nx_s + 1 < MIN_POSITIONS:
         raise ParameterError("track", f"at least {MIN_POSITIONS - 1} points longer than the "
@@ -258,7 +259,7 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
                   device: Device | str | None = None, method: str = "pruned",
                   slider_dof: str = "fixed", load_point: tuple[float, float] = CENTRE,
                   window: str = "hann", rq_star: float | None = None,
-                  keep_surfaces: bool = False, **options: object) -> Run:
+                  keep_surfaces: bool = False, **options: Any) -> Run:
     """d0 of a given track and slider: a :class:`clrough.simulate.Run` of one draw.
 
     ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, slider_face,
@@ -310,7 +311,7 @@ def _check_rq_star(rq_star: float | None, measured: float) -> None:
     if rq_star is None:
         return
     low, high = measured / RQ_STAR_RANGE, measured * RQ_STAR_RANGE
-    real(rq_star, "--rq-star", f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
+    real(rq_star, "rq_star", f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
          f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})", lambda v: low <= v <= high)
 
 

@@ -204,7 +204,7 @@ def _budgets(max_memory: float | None, device: Device, baseline: int) -> tuple[i
     budget = host_budget(max_memory)
     device_budget = _device_budget(max_memory, device)
     if max_memory is not None and budget <= baseline:
-        raise ParameterError("--max-memory", f"more than the {baseline} bytes "
+        raise ParameterError("max_memory", f"more than the {baseline} bytes "
                              f"({baseline / GiB:.3g} GiB) this process already holds", budget)
     return budget, device_budget
 
@@ -226,11 +226,11 @@ def host_budget(max_memory: float | None) -> int:
     ``SAFE_FRACTION`` of that)."""
     available = psutil.virtual_memory().available
     if max_memory is not None:
-        max_memory = real(max_memory, "--max-memory", "a finite number of bytes > 0",
+        max_memory = real(max_memory, "max_memory", "a finite number of bytes > 0",
                           lambda v: v > 0)
     budget = int(max_memory if max_memory is not None else SAFE_FRACTION * available)
     if budget > available:
-        raise ParameterError("--max-memory", f"at most the {available / GiB:.1f} GiB available",
+        raise ParameterError("max_memory", f"at most the {available / GiB:.1f} GiB available",
                              f"{budget / GiB:.1f} GiB")
     return budget
 
@@ -281,7 +281,7 @@ def _refuse(need: Footprint, budgets: tuple[int, int], shared: bool, device: Dev
     """Raise the ParameterError that names the first limit ``need`` passes (``budgets``:
     host, device)."""
     budget, device_budget = budgets
-    explicit = " by --max-memory" if explicit_budget else ""
+    explicit = " by {max_memory}" if explicit_budget else ""
     if need.host > budget:
         what, amount, have = "host memory", need.host, budget
         by = explicit or f" ({SAFE_FRACTION:.0%} of the available)"

@@ -7,6 +7,7 @@ import csv
 import io
 import logging
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,12 +45,12 @@ def store_case(path: str | Path, key: tuple[float, float, float] | None = None) 
     listed = "; ".join("{:g},{:g},{:g}".format(*c.key) for c in sorted(found, key=_key))
     if key is None:
         if len(found) != 1:
-            raise ParameterError("--case", f"given, ALPHA,B,L: the store holds {len(found)} "
+            raise ParameterError("key", f"given, ALPHA,B,L: the store holds {len(found)} "
                                  f"cases ({listed})")
         return found[0]
     hits = [c for c in found if np.allclose(c.key, key, rtol=1e-9, atol=0)]
     if len(hits) != 1:
-        raise ParameterError("--case", f"one of the store's cases: {listed}",
+        raise ParameterError("key", f"one of the store's cases: {listed}",
                              ",".join(f"{v:g}" for v in key))
     return hits[0]
 
@@ -69,7 +70,7 @@ def relative_difference(predicted: dict[str, float],
     return {k: (predicted[k] - measured[k]) / abs(measured[k]) for k in measured}
 
 
-def analyze_case(case: Case, **spectral: object) -> dict:
+def analyze_case(case: Case, **spectral: Any) -> dict:
     """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
     relative difference ``(theory - simulation)/|simulation|`` from the measured moments,
     and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`).
@@ -97,8 +98,10 @@ def analyze_tilt_case(case: Case) -> dict:
     of the k-th highest of the case's N independent points (``OrderStatistic``, k = 1, 2, 3:
     for scale) and the Poisson-limit prediction ``clrough.evt.tilt_prediction`` (with and
     without the paper's +1/2), with their relative differences."""
-    tilt = analyze_tilt(case.tilt["d_tilt"], case.tilt["tilt_angles"],
-                        case.tilt["support_count"], case.dU)
+    arrays = case.tilt
+    assert arrays is not None  # analyze_case calls it for a tilted case only
+    tilt = analyze_tilt(arrays["d_tilt"], arrays["tilt_angles"], arrays["support_count"],
+                        case.dU)
     measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
     tilt["theory"] = {"EVT tilt": tilt_prediction(case.N),
                       "EVT+1/2 tilt": tilt_prediction(case.N, offset=0.5),
@@ -129,7 +132,7 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
         save_json(target, result)
         return {**result, "written_to": str(target)}
     if key is not None:
-        raise ParameterError("--case", "given only for a campaign store", key)
+        raise ParameterError("key", "given only for a campaign store", key)
     with output_lock(path, "DIR"):
         result = analyze_case(Case.read(path), **spectral)
         add_to_folder(path, ANALYSIS, result)

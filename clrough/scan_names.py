@@ -12,7 +12,7 @@ SLIDER_DOFS = ("fixed", "tilt")  # the slider's degrees of freedom besides z
 CENTRE = (0.5, 0.5)  # the default load point of a slider free to tilt
 
 
-def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:
+def check_load_point(load_point, name: str = "load_point") -> tuple[float, float]:
     """``(x, y)``: fractions of the slider's extent from its corner (i, j) = (0, 0); a
     ParameterError names the parameter ``name`` otherwise."""
     try:

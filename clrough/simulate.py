@@ -78,14 +78,14 @@ class Run:
 
 
 def check_run_folder(out, params, overwrite=False, needed_bytes=0):
-    """Refuse (ParameterError naming ``--out``) to write a run of ``params`` to ``out`` where
+    """Refuse (ParameterError naming ``out``) to write a run of ``params`` to ``out`` where
     that would lose data or cannot be done: ``out`` must be a folder clrough may replace
     (:func:`clrough.io.check_replaceable`: new, empty, or written by clrough and unchanged,
     whatever ``overwrite`` says; with ``needed_bytes`` free), and an existing run must be
     of the same parameters (of any, with ``overwrite``; ``params`` None: the path alone is
     checked). Call it before computing, so a refusal costs nothing, and again under the
     folder's lock before writing."""
-    out = check_replaceable(out, "--out", needed_bytes)
+    out = check_replaceable(out, "out", needed_bytes)
     if not out.exists() or not any(out.iterdir()):
         return
     try:
@@ -93,8 +93,8 @@ def check_run_folder(out, params, overwrite=False, needed_bytes=0):
     except (OSError, ValueError, KeyError, TypeError):
         old = None  # a run folder whose summary is not a run's: replace it only when asked
     if params is not None and old != json.loads(json.dumps(params)) and not overwrite:
-        raise ParameterError("--out", "a new folder, or a run of the same parameters (this "
-                             "one holds another run: --overwrite replaces it)", str(out))
+        raise ParameterError("out", "a new folder, or a run of the same parameters (this "
+                             "one holds another run: {overwrite} replaces it)", str(out))
 
 
 class Simulation:

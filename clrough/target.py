@@ -76,9 +76,9 @@ class Target:
     relative: bool = False
     max_draws: int = DEFAULT_MAX_DRAWS
 
-    def threshold(self, means: np.ndarray) -> float:
+    def threshold(self, means: ArrayLike) -> float:
         """The target in Rq* for the draws' ``means``: ``se``, or ``se |mean(means)|``."""
-        return self.se * abs(float(np.mean(means))) if self.relative else self.se
+        return self.se * abs(float(np.mean(np.asarray(means)))) if self.relative else self.se
 
     def checkpoint_after(self, n: int) -> int:
         """The first checkpoint past ``n`` draws (capped at ``max_draws``)."""
@@ -126,7 +126,7 @@ class Target:
 
 
 def parse_target(value: object, max_draws: object = DEFAULT_MAX_DRAWS,
-                 name: str = "--target-se", cap_name: str = "--max-draws") -> Target:
+                 name: str = "target_se", cap_name: str = "max_draws") -> Target:
     """A :class:`Target` of ``value`` (a number > 0 in Rq*, or text: such a number, or a
     percentage ``P%`` of the mean, 0 < P < 100) and ``max_draws`` (an integer >=
     ``MIN_DRAWS``); a ParameterError naming ``name`` or ``cap_name`` otherwise."""
@@ -144,7 +144,7 @@ def parse_target(value: object, max_draws: object = DEFAULT_MAX_DRAWS,
                   check_max_draws(max_draws, cap_name))
 
 
-def check_max_draws(value: object, name: str = "--max-draws") -> int:
+def check_max_draws(value: object, name: str = "max_draws") -> int:
     """``value`` if it is an integer >= ``MIN_DRAWS`` (text: its digits), else a
     ParameterError naming ``name``."""
     number = value

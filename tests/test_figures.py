@@ -332,5 +332,5 @@ def test_unknown_format_is_refused_before_drawing(campaign, tmp_path, formats):
     from clrough.errors import ParameterError
     with pytest.raises(ParameterError) as err:
         make_figures(campaign, tmp_path / "figs", formats=formats)
-    assert err.value.name == "--format"
+    assert err.value.name == "formats"
     assert not (tmp_path / "figs").exists()

@@ -227,14 +227,15 @@ def test_bad_input_exits_2_and_writes_nothing(sim, tmp_path, capsys):
 
 def test_bad_input_python(sim):
     _, _, track, slider = sim
-    with pytest.raises(ParameterError, match="--resample"):
+    with pytest.raises(ParameterError,
+                       match="invalid resample_method: must be given when the grid steps differ"):
         prepare(Topography(track.astype(float), 0.1, 0.1), Topography(slider.astype(float),
                                                                       0.2, 0.2))
     bad = slider.astype(float)
     bad[0, 0] = np.nan
     with pytest.raises(ParameterError, match="slider.*1 of 8100 points undefined"):
         prepare(track, bad, dx=0.1)
-    with pytest.raises(ParameterError, match="--slider-region"):
+    with pytest.raises(ParameterError, match="invalid slider_region=.*disjoint from track_region"):
         prepare(slider, track, dx=0.1)
     with pytest.raises(ParameterError, match="slider"):
         read_topography("/nonexistent.npy", "slider", dx=1.0)
@@ -290,10 +291,10 @@ def test_turning_a_plateau_slider_over_meets_plateau_to_plateau(draws, device):
     """Both surfaces clipped at +0.5 Rq (plateau-honed-like: flat peaks, deep valleys), plane
     levelled. Turned over (up), the slider's plateaus face the track's: d0 stays near the
     sum of the two plateau heights, its std a small fraction of the face-down one (only the
-    levelling's tilt of each plateau moves it, by up to 10 %). As given (down), its valleys face the track:
-    d0 is higher and fluctuates; both differences are many times their sampling error (the
-    spread over the 16 draws over sqrt(16)). Mean levelling keeps the plateaus flat: d0 is
-    then constant, which the scan refuses in one line (nothing to analyse)."""
+    levelling's tilt of each plateau moves it, by up to 10 %). As given (down), its valleys face
+    the track: d0 is higher and fluctuates; both differences are many times their sampling
+    error (the spread over the 16 draws over sqrt(16)). Mean levelling keeps the plateaus flat:
+    d0 is then constant, which the scan refuses in one line (nothing to analyse)."""
     pairs, dx = draws
     clipped = [tuple(np.minimum(z, 0.5 * z.std()) for z in pair) for pair in pairs]
     up = _stats(_d0(clipped, dx, "up", device, level_method="plane", rq_star=1.0))
@@ -327,7 +328,7 @@ def test_face_up_is_face_down_of_the_turned_array(draws, device, tmp_path):
         assert run.summary["measured"] == up.summary["measured"]
     assert up.summary["params"]["slider_face"] == "up"
     assert turned.summary["params"]["slider_face"] == "down"
-    with pytest.raises(ParameterError, match="--out.*another run"):
+    with pytest.raises(ParameterError, match="invalid out=.*another run: overwrite replaces it"):
         scan_measured(t, s, out=tmp_path / "up", slider_face="down", **options)
 
 
@@ -344,7 +345,7 @@ def test_bad_slider_face_exits_2_and_writes_nothing(sim, tmp_path, capsys, face)
     assert len(err.splitlines()) == 1
     assert err.startswith(f"clrough: error: invalid --slider-face={face!r}: must be up ")
     assert "or down" in err and not out.exists()
-    with pytest.raises(ParameterError, match="--slider-face"):  # before any file is read
+    with pytest.raises(ParameterError, match="invalid slider_face="):  # before any file is read
         prepare("/nonexistent.npy", "/nonexistent.npy", slider_face=face)
 
 
@@ -375,5 +376,5 @@ def test_disjoint_regions_of_one_surface_are_accepted(sim, tmp_path):
     assert Case.read(out).d0.shape == (1, 300 - 90 + 1)
     prepare(track, track, dx=0.1, track_region=(0, 450, 0, 45), slider_region=(0, 90, 45, 90))
     for other in (track, track.copy()):  # one array, or an equal copy: one surface
-        with pytest.raises(ParameterError, match="--slider-region='0:90,0:90'"):
+        with pytest.raises(ParameterError, match="slider_region='0:90,0:90'"):
             prepare(track, other, dx=0.1, slider_region=(0, 90, 0, 90))

@@ -9,8 +9,6 @@ from clrough.scan import METHODS, SlabMax, Tiling, Work, make_scanner, scan, sca
 from clrough.model import WhiteNoise
 from clrough.surface import make_source
 
-RNG = np.random.default_rng(20261213)
-
 
 @pytest.fixture(scope="module", params=KERNEL_SHAPES)
 def device(request):
@@ -35,11 +33,11 @@ def assert_scan_exact(device, track, slider):
         assert np.array_equal(at, ref_at), method
 
 
-def assert_slabs_exact(device, scanner, Ls, nx, rows):
+def assert_slabs_exact(device, rng, scanner, Ls, nx, rows):
     """Slabs of ``rows`` rows combined by SlabMax equal the numpy reference, d0 bits and
     contacts, on Gaussian and on integer heights (exact ties across slabs)."""
-    for track, slider in [(RNG.standard_normal((Ls, nx)), RNG.standard_normal((Ls, Ls))),
-                          (RNG.integers(-2, 3, (Ls, nx)), RNG.integers(-2, 3, (Ls, Ls)))]:
+    for track, slider in [(rng.standard_normal((Ls, nx)), rng.standard_normal((Ls, Ls))),
+                          (rng.integers(-2, 3, (Ls, nx)), rng.integers(-2, 3, (Ls, Ls)))]:
         track, slider = track.astype(np.float32), slider.astype(np.float32)
         ref_d0, ref_at = scan_reference(track, slider, contacts=True)
         slabs = SlabMax(scanner, nx - Ls + 1)
@@ -62,14 +60,14 @@ def assert_scanner_exact(device, track, slider, **options):
 
 
 @pytest.mark.parametrize("Ls, nx", SHAPES)
-def test_kernel_equals_reference_on_random_arrays(device, Ls, nx):
-    track = RNG.standard_normal((Ls, nx)).astype(np.float32)
-    slider = RNG.standard_normal((Ls, Ls)).astype(np.float32)
+def test_kernel_equals_reference_on_random_arrays(device, rng, Ls, nx):
+    track = rng.standard_normal((Ls, nx)).astype(np.float32)
+    slider = rng.standard_normal((Ls, Ls)).astype(np.float32)
     assert_scan_exact(device, track, slider)
 
 
 @pytest.mark.parametrize("field", ["constant", "step", "spike", "integers"])
-def test_kernel_equals_reference_with_ties(device, field):
+def test_kernel_equals_reference_with_ties(device, rng, field):
     Ls, nx = 40, 203
     track = np.zeros((Ls, nx), np.float32)
     slider = np.zeros((Ls, Ls), np.float32)
@@ -81,8 +79,8 @@ def test_kernel_equals_reference_with_ties(device, field):
     elif field == "spike":
         track[17, 101] = 7.0
     else:  # many exact ties at every position
-        track = RNG.integers(-3, 4, (Ls, nx)).astype(np.float32)
-        slider = RNG.integers(-3, 4, (Ls, Ls)).astype(np.float32)
+        track = rng.integers(-3, 4, (Ls, nx)).astype(np.float32)
+        slider = rng.integers(-3, 4, (Ls, Ls)).astype(np.float32)
     assert_scan_exact(device, track, slider)
 
 
@@ -132,10 +130,10 @@ def test_pruned_super_tilings_all_equal(device, fine, coarse, sup, run):
 
 @pytest.mark.parametrize("sup", [(1, 1), (2, 2), (3, 5)])
 @pytest.mark.parametrize("rows", [1, 7, 40])
-def test_pruned_super_tiles_on_slabs_and_ties(device, sup, rows):
+def test_pruned_super_tiles_on_slabs_and_ties(device, rng, sup, rows):
     """Super tiles with slabs of rows (prior from SlabMax) and integer heights (ties)."""
     scanner = make_scanner(device, "pruned", fine=(4, 4), coarse=(2, 2), super_tile=sup, run=32)
-    assert_slabs_exact(device, scanner, 40, 250, rows)
+    assert_slabs_exact(device, rng, scanner, 40, 250, rows)
 
 
 @pytest.mark.parametrize("strips", [True, False])
@@ -152,11 +150,11 @@ def test_pruned_white_noise_contacts(device):
 
 @pytest.mark.parametrize("Ls, nx", [(1, 1), (1, 40), (2, 2), (2, 9), (3, 3), (3, 13)])
 @pytest.mark.parametrize("field", ["constant", "random"])
-def test_tiny_sliders(device, Ls, nx, field):
+def test_tiny_sliders(device, rng, Ls, nx, field):
     track = (np.full((Ls, nx), -2.0) if field == "constant"
-             else RNG.standard_normal((Ls, nx))).astype(np.float32)
+             else rng.standard_normal((Ls, nx))).astype(np.float32)
     slider = (np.full((Ls, Ls), 0.5) if field == "constant"
-              else RNG.standard_normal((Ls, Ls))).astype(np.float32)
+              else rng.standard_normal((Ls, Ls))).astype(np.float32)
     assert_scan_exact(device, track, slider)
 
 
@@ -207,12 +205,12 @@ def test_bad_tilings_are_refused(fields):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_one_scanner_for_changing_shapes(device, method):
+def test_one_scanner_for_changing_shapes(device, rng, method):
     """A scanner reuses its buffers: scans that grow, shrink and grow again all stay exact."""
     scanner = make_scanner(device, method)
     for Ls, nx in [(60, 400), (9, 30), (130, 500), (60, 400)]:
-        track = RNG.standard_normal((Ls, nx)).astype(np.float32)
-        slider = RNG.standard_normal((Ls, Ls)).astype(np.float32)
+        track = rng.standard_normal((Ls, nx)).astype(np.float32)
+        slider = rng.standard_normal((Ls, Ls)).astype(np.float32)
         ref, ref_at = scan_reference(track, slider, contacts=True)
         put = [cl_array.to_device(device.queue, a) for a in (track, slider)]
         result = scanner(*put)
@@ -267,21 +265,21 @@ def test_bad_shapes_are_refused(device, track_shape, slider_shape):
 def test_unknown_method_is_refused(device):
     with pytest.raises(ParameterError) as err:
         make_scanner(device, "magic")
-    assert err.value.name == "--scan"
+    assert err.value.name == "scan"
 
 
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("rows", [1, 5, 16, 33])
-def test_slabs_of_rows_combine_to_the_whole_scan(device, method, rows):
+def test_slabs_of_rows_combine_to_the_whole_scan(device, rng, method, rows):
     """Scanning row slabs with SlabMax gives the whole scan's d0 and contacts, bit for bit,
     ties included (integer heights: many exact ties across slabs)."""
-    assert_slabs_exact(device, make_scanner(device, method), 40, 170, rows)
+    assert_slabs_exact(device, rng, make_scanner(device, method), 40, 170, rows)
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_rectangular_slider(device, method):
-    track = RNG.standard_normal((9, 120)).astype(np.float32)
-    slider = RNG.standard_normal((9, 31)).astype(np.float32)
+def test_rectangular_slider(device, rng, method):
+    track = rng.standard_normal((9, 120)).astype(np.float32)
+    slider = rng.standard_normal((9, 31)).astype(np.float32)
     d0, at = scan(track, slider, method=method, device=device, contacts=True)
     ref_d0, ref_at = scan_reference(track, slider, contacts=True)
     assert np.array_equal(d0, ref_d0) and np.array_equal(at, ref_at)

@@ -5,6 +5,7 @@ import pyopencl as cl
 import pytest
 
 from clrough.cli import main
+from clrough.errors import ParameterError
 from clrough.model import Model
 from clrough.scan import scan_reference
 from clrough.simulate import simulate
@@ -84,7 +85,7 @@ def test_device_from_environment(monkeypatch, device):
     from clrough.device import Device
     assert Device().info["name"] == device.info["name"]
     monkeypatch.setenv("CLROUGH_DEVICE", "99")
-    with pytest.raises(Exception, match="--device"):
+    with pytest.raises(ParameterError, match=r"invalid \$CLROUGH_DEVICE=.*as for device: "):
         Device()
 
 

@@ -14,8 +14,6 @@ from clrough.scan import ScanResult, Work, scan_reference
 from clrough.scan.tilt import TOL_REL, TiltResult, TiltScan, load_point_indices, tilt_reference
 from clrough.surface import make_source
 
-RNG = np.random.default_rng(20261215)
-
 
 @pytest.fixture(scope="module", params=KERNEL_SHAPES)
 def device(request):
@@ -60,11 +58,11 @@ def assert_rest_position(track, slider, result, load_point):
 @pytest.mark.parametrize("ny, Ls, nx", [(2, 2, 5), (5, 5, 20), (12, 12, 40), (9, 31, 60),
                                         (16, 7, 300), (20, 20, 80)])
 @pytest.mark.parametrize("load_point", [(0.5, 0.5), (0.3, 0.8), (1.0, 0.25)])
-def test_tilt_equals_the_dense_linear_program(device, ny, Ls, nx, load_point):
+def test_tilt_equals_the_dense_linear_program(device, rng, ny, Ls, nx, load_point):
     """Same height (to rounding) and same supports as HiGHS on the dense program, on
     Gaussian heights; 16 x 7 x 300 spans several groups of 16 and runs of positions."""
-    track = RNG.standard_normal((ny, nx)).astype(np.float32)
-    slider = RNG.standard_normal((ny, Ls)).astype(np.float32)
+    track = rng.standard_normal((ny, nx)).astype(np.float32)
+    slider = rng.standard_normal((ny, Ls)).astype(np.float32)
     result = tilt(device, track, slider, load_point)
     ref = tilt_reference(track, slider, load_point)
     scale = np.abs(track).max() + np.abs(slider).max()
@@ -89,10 +87,10 @@ def best_triangle(D, px, py):
 
 
 @pytest.mark.parametrize("load_point", [(0.5, 0.5), (0.0, 0.0), (0.4, 1.0)])
-def test_tilt_equals_brute_force_over_triangles(device, load_point):
+def test_tilt_equals_brute_force_over_triangles(device, rng, load_point):
     ny, Ls = 3, 4
-    track = RNG.standard_normal((ny, 10)).astype(np.float32)
-    slider = RNG.standard_normal((ny, Ls)).astype(np.float32)
+    track = rng.standard_normal((ny, 10)).astype(np.float32)
+    slider = rng.standard_normal((ny, Ls)).astype(np.float32)
     result = tilt(device, track, slider, load_point)
     px, py = load_point_indices(load_point, ny, Ls)
     for u in range(7):
@@ -100,11 +98,11 @@ def test_tilt_equals_brute_force_over_triangles(device, load_point):
         assert result.d_tilt[u] == pytest.approx(best_triangle(D, px, py), abs=1e-12)
 
 
-def test_load_point_at_a_corner_rests_on_that_point(device):
+def test_load_point_at_a_corner_rests_on_that_point(device, rng):
     """Loaded at a corner point, the slider tilts away from every other point: it rests on
     that point alone, at its own D."""
-    track = RNG.standard_normal((6, 30)).astype(np.float32)
-    slider = RNG.standard_normal((6, 6)).astype(np.float32)
+    track = rng.standard_normal((6, 30)).astype(np.float32)
+    slider = rng.standard_normal((6, 6)).astype(np.float32)
     result = tilt(device, track, slider, (0.0, 0.0))
     assert (result.support_count == 1).all() and (result.supports[:, 0] == 0).all()
     D00 = (track[0, :25] - slider[0, 0]).astype(np.float64)
@@ -120,29 +118,29 @@ def test_flat_surfaces_keep_the_starting_triangle(device):
     assert (result.supports[:, :2] == [[0, 0], [7, 7]]).all()
 
 
-def test_integer_heights_ties(device):
+def test_integer_heights_ties(device, rng):
     """Many exact ties (integer heights): the same height as the dense program, and a valid
     rest position whatever supports the ties allow."""
-    track = RNG.integers(-3, 4, (10, 70)).astype(np.float32)
-    slider = RNG.integers(-3, 4, (10, 10)).astype(np.float32)
+    track = rng.integers(-3, 4, (10, 70)).astype(np.float32)
+    slider = rng.integers(-3, 4, (10, 10)).astype(np.float32)
     result = tilt(device, track, slider)
     ref = tilt_reference(track, slider)
     assert np.abs(result.d_tilt - ref["d_tilt"]).max() <= 1e-9
     assert_rest_position(track, slider, result, (0.5, 0.5))
 
 
-def test_fixed_part_is_the_pruned_scan(device):
-    track = RNG.standard_normal((15, 90)).astype(np.float32)
-    slider = RNG.standard_normal((15, 15)).astype(np.float32)
+def test_fixed_part_is_the_pruned_scan(device, rng):
+    track = rng.standard_normal((15, 90)).astype(np.float32)
+    slider = rng.standard_normal((15, 15)).astype(np.float32)
     result = tilt(device, track, slider)
     ref_d0, ref_at = scan_reference(track, slider, contacts=True)
     assert np.array_equal(result.d0.view(np.uint32), ref_d0.view(np.uint32))
     assert np.array_equal(result.contacts, ref_at)
 
 
-def test_repeatable(device):
-    track = RNG.integers(-2, 3, (12, 200)).astype(np.float32)
-    slider = RNG.integers(-2, 3, (12, 12)).astype(np.float32)
+def test_repeatable(device, rng):
+    track = rng.integers(-2, 3, (12, 200)).astype(np.float32)
+    slider = rng.integers(-2, 3, (12, 12)).astype(np.float32)
     first, second = tilt(device, track, slider), tilt(device, track, slider)
     assert np.array_equal(first.d_tilt, second.d_tilt)
     assert np.array_equal(first.supports, second.supports)
@@ -166,12 +164,12 @@ def test_tilt_on_correlated_surfaces(device):
 
 
 @pytest.mark.parametrize("ny, Ls, nx", [(2, 2, 5), (7, 9, 1031), (64, 40, 2000)])
-def test_height_scale_is_the_largest_magnitudes(device, ny, Ls, nx):
+def test_height_scale_is_the_largest_magnitudes(device, rng, ny, Ls, nx):
     """The tolerance's scale is max|track| + max|slider| exactly, whatever the sizes (a
     negative extreme, sizes that split unevenly over the pass's work-items)."""
-    track = RNG.standard_normal((ny, nx)).astype(np.float32)
-    slider = RNG.standard_normal((ny, Ls)).astype(np.float32)
-    track.flat[RNG.integers(track.size)] = -7.5
+    track = rng.standard_normal((ny, nx)).astype(np.float32)
+    slider = rng.standard_normal((ny, Ls)).astype(np.float32)
+    track.flat[rng.integers(track.size)] = -7.5
     put = [cl_array.to_device(device.queue, a) for a in (track, slider)]
     scale = TiltScan(device)._height_scale(*put)
     assert scale == float(np.abs(track).max()) + float(np.abs(slider).max())
@@ -188,7 +186,7 @@ def test_tilt_needs_two_rows_and_columns(device, shape):
 def test_load_point_outside_the_slider_is_refused(device, load_point):
     with pytest.raises(ParameterError) as err:
         load_point_indices(load_point, 10, 10)
-    assert err.value.name == "--load-point"
+    assert err.value.name == "load_point"
 
 
 # --- the tilted slider in runs ----------------------------------------------------------

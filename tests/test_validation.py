@@ -484,7 +484,7 @@ def test_a_refused_task_is_returned_not_raised(tmp_path):
     task = {"alpha": 3.2, "b": 0.46, "L_tilde": 8.0, "draw": 0, "seed": 0, "kL_factor": 1.0,
             "fft": "scipy", "scan": "pruned"}
     outcome = run_task(task, tmp_path / "store", device_spec="99")
-    assert outcome.startswith("failed: invalid --device='99'")
+    assert outcome.startswith("failed: invalid device='99'")
     assert not list((tmp_path / "store" / "draws").glob("*.claim"))
 
 

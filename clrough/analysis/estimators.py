@@ -30,9 +30,9 @@ LAWS = ("alpha_star", "kl_star_variance", "kl_star_paper", "lambda0_star", "delt
 
 def check_cut(psd_cut: str) -> float | None:
     """The multiple of ``ks_tilde`` where ``psd_cut`` stops the moment integrals (None: the
-    Nyquist wavenumber), or a ParameterError naming ``--psd-cut``."""
+    Nyquist wavenumber), or a ParameterError naming ``psd_cut``."""
     if psd_cut not in PSD_CUTS:
-        raise ParameterError("--psd-cut", f"one of {', '.join(PSD_CUTS)}", psd_cut)
+        raise ParameterError("psd_cut", f"one of {', '.join(PSD_CUTS)}", psd_cut)
     return PSD_CUTS[psd_cut]
 
 

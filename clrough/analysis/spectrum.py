@@ -74,7 +74,7 @@ def psd(d0: ArrayLike, dU: float, nperseg: int | None = None,
     if not 8 <= nperseg <= n:
         raise ParameterError("nperseg", f"in [8, {n}]", nperseg)
     if window not in WINDOWS:
-        raise ParameterError("--psd-window", f"one of {', '.join(WINDOWS)}", window)
+        raise ParameterError("window", f"one of {', '.join(WINDOWS)}", window)
     k, S = signal.welch(d0, fs=1.0 / dU, window=window, nperseg=nperseg,
                         noverlap=nperseg // 2, detrend="constant", scaling="density", axis=-1)
     return PSDEstimate(k=k, S=S.mean(axis=0), S_per_draw=S, dk=float(k[1] - k[0]),

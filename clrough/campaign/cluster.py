@@ -80,22 +80,22 @@ def _probe_here(device: str | None, fft: str, where: str) -> tuple | None:
     except ParameterError as exc:
         return exc.name, exc.allowed, exc.value
     except NoPlatformError as exc:
-        return "--device", f"on a worker with an OpenCL platform ({exc})", None
+        return "device", f"on a worker with an OpenCL platform ({exc})", None
     return None
 
 
 def check_workers(workers: object, scheduler: str | None) -> int | None:
     """The embedded cluster's worker count (None: the default), or a ParameterError naming
-    ``--workers``: an integer in [1, 4 x cores], and only without ``--scheduler``."""
+    ``workers``: an integer in [1, 4 x cores], and only without ``scheduler``."""
     if workers is None:
         return None
     if scheduler:
-        raise ParameterError("--workers", "given only without --scheduler (a running "
+        raise ParameterError("workers", "given only without {scheduler} (a running "
                              "cluster has its own workers)", workers)
     most = 4 * (os.cpu_count() or 1)
     if not (isinstance(workers, int) and not isinstance(workers, bool)
             and 1 <= workers <= most):
-        raise ParameterError("--workers", f"an integer in [1, {most}]", workers)
+        raise ParameterError("workers", f"an integer in [1, {most}]", workers)
     return workers
 
 
@@ -113,7 +113,7 @@ def connect(scheduler: str) -> Client:
         client.wait_for_workers(1, timeout=workers_s)
     except TimeoutError:
         client.close()
-        raise ParameterError("--scheduler", f"{SCHEDULER_HINT} with at least one worker (none "
+        raise ParameterError("scheduler", f"{SCHEDULER_HINT} with at least one worker (none "
                              f"joined within {workers_s} s)", scheduler) from None
     return client
 
@@ -132,15 +132,15 @@ def _check_scheduler_answers(scheduler: str) -> None:
         scheme, location = parse_address(scheduler)
         host, port = parse_host_port(location)
     except (ValueError, TypeError):
-        raise ParameterError("--scheduler", SCHEDULER_HINT, scheduler) from None
+        raise ParameterError("scheduler", SCHEDULER_HINT, scheduler) from None
     if scheme != "tcp":
-        raise ParameterError("--scheduler", f"{SCHEDULER_HINT} (only tcp:// is supported, "
+        raise ParameterError("scheduler", f"{SCHEDULER_HINT} (only tcp:// is supported, "
                              f"not {scheme}://)", scheduler)
     deadline = time.monotonic() + timeout
     try:
         socket.create_connection((host, port), timeout=timeout).close()
     except OSError as exc:
-        raise ParameterError("--scheduler", f"{SCHEDULER_HINT} (nothing accepted a connection "
+        raise ParameterError("scheduler", f"{SCHEDULER_HINT} (nothing accepted a connection "
                              f"there within {timeout} s: {exc.strerror or exc})",
                              scheduler) from None
     try:
@@ -149,7 +149,7 @@ def _check_scheduler_answers(scheduler: str) -> None:
     except (OSError, TimeoutError, ValueError):
         identity = None
     if not (isinstance(identity, dict) and identity.get("type") == "Scheduler"):
-        raise ParameterError("--scheduler", f"{SCHEDULER_HINT} (what listens there did not "
+        raise ParameterError("scheduler", f"{SCHEDULER_HINT} (what listens there did not "
                              f"answer as a Dask scheduler within {timeout} s)", scheduler)
 
 

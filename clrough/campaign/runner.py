@@ -50,15 +50,15 @@ def check_store_folder(out: str | Path) -> Path:
     (:meth:`clrough.store.Store.check_own_files`): nothing of the user's is replaced."""
     from ..io import check_output_path
     from ..store import STORE_SCHEMA, Store
-    root = check_output_path(out, "--out", inside=True)
+    root = check_output_path(out, "out", inside=True)
     if root.is_dir() and any(root.iterdir()):
         store = Store(root)
         try:
-            store.tasks("--out", schemas=(1, STORE_SCHEMA))
+            store.tasks("out", schemas=(1, STORE_SCHEMA))
         except ParameterError as exc:
-            raise ParameterError("--out", f"a new or empty folder, or {exc.allowed}",
+            raise ParameterError("out", f"a new or empty folder, or {exc.allowed}",
                                  str(out)) from None
-        store.check_own_files("--out")
+        store.check_own_files("out")
     return root
 
 

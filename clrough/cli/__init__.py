@@ -84,7 +84,10 @@ def main(argv: list[str] | None = None) -> int:
         try:
             with _terminate_on_sigterm():
                 return args.run(args) or 0
-        except (ParameterError, NoPlatformError) as exc:
+        except ParameterError as exc:  # named as the command line spells it
+            print(f"clrough: error: {exc.message(args.flags)}", file=sys.stderr)
+            return 2
+        except NoPlatformError as exc:
             print(f"clrough: error: {exc}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:

@@ -20,7 +20,7 @@ def _devices(args):
     try:
         find_device()  # logs (-v) which device a command without --device gets, and why
     except ParameterError as exc:
-        log.warning("%s", exc)
+        log.warning("%s", exc.message(args.flags | {"device": "--device"}))
 
 
 def _model(args):
@@ -46,7 +46,7 @@ def _model(args):
     kL_factor = 1.0 if args.kL_factor is None else args.kL_factor
     points = check_points_per_wavelength(
         POINTS_PER_SHORTEST_WAVELENGTH if args.points_per_wavelength is None
-        else args.points_per_wavelength, "--points-per-wavelength")
+        else args.points_per_wavelength)
     return Model.from_dimensionless(args.alpha, args.b, args.L, kL_factor=kL_factor,
                                     points_per_wavelength=points)
 
@@ -133,8 +133,8 @@ def _scan_measured(args):
             keep_surfaces=args.save_surfaces, dx=args.dx, unit=args.unit,
             direction=args.direction, slider_face=args.slider_face,
             level_method=args.level,
-            track_region=parse_region(args.track_region, "--track-region"),
-            slider_region=parse_region(args.slider_region, "--slider-region"),
+            track_region=parse_region(args.track_region, "track_region"),
+            slider_region=parse_region(args.slider_region, "slider_region"),
             resample_method=args.resample, step=args.step)
     if not args.quiet:
         case, m = run.case, run.summary["measured"]

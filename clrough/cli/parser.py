@@ -82,13 +82,42 @@ def parser() -> argparse.ArgumentParser:
 
     def command(name: str, text: str,
                 *parents: argparse.ArgumentParser) -> argparse.ArgumentParser:
-        return sub.add_parser(name, help=text, description=text, parents=[common, *parents],
+        made = sub.add_parser(name, help=text, description=text, parents=[common, *parents],
                               formatter_class=_HelpFormatter)
+        made.set_defaults(python_names={})
+        return made
 
     command("devices", "list OpenCL platforms and devices").set_defaults(run=_devices)
     for add in (_add_simulate, _add_scan, _add_evt, _add_readers, _add_sweep):
         add(command)
+    for each in sub.choices.values():
+        each.set_defaults(flags=flags(each))
     return p
+
+
+SAME_NAMES = frozenset({"alpha", "b", "L_tilde", "kL_factor", "Ls", "N", "delta", "draws",
+                        "seed", "nperseg", "track", "slider"})
+"""The case's physics and inputs: named on the command line as in Python and the paper
+(``invalid alpha=1.5``, ``invalid L_tilde=...``), not as their flags."""
+
+
+def flags(command: argparse.ArgumentParser) -> dict[str, str]:
+    """The flag of each Python parameter name a command's options stand for: an option's
+    ``dest`` and each of its spellings, dashes made underscores (``max_memory``:
+    ``--max-memory``), plus the command's ``python_names`` (a Python keyword: the dest it is
+    given, ``method``: ``scan``), but for :data:`SAME_NAMES`. The CLI shows a
+    :class:`~clrough.errors.ParameterError` in these names."""
+    spelling = {}
+    for action in command._actions:  # argparse lists a parser's options only here
+        flag = next((s for s in action.option_strings if s.startswith("--")), None)
+        if flag is None or action.dest == "help":
+            continue
+        for name in (action.dest, *(s.lstrip("-").replace("-", "_")
+                                    for s in action.option_strings)):
+            spelling.setdefault(name, flag)
+    for name, dest in command.get_default("python_names").items():
+        spelling[name] = spelling[dest]
+    return {name: flag for name, flag in spelling.items() if name not in SAME_NAMES}
 
 
 Command = Callable[..., argparse.ArgumentParser]
@@ -192,7 +221,8 @@ def _add_scan(command: Command) -> None:
     m.add_argument("--out", required=True, help="output folder (required): new, empty, or a "
                    "run folder clrough wrote, unchanged, of the same inputs (of any, with "
                    "--overwrite)")
-    m.set_defaults(run=_scan_measured)
+    m.set_defaults(run=_scan_measured, python_names={
+        "method": "scan", "level_method": "level", "resample_method": "resample"})
 
 
 def _add_evt(command: Command) -> None:
@@ -225,7 +255,7 @@ def _add_readers(command: Command) -> None:
                    "positions (default: a quarter of the trace)")
     a.add_argument("--psd-window", default="hann", metavar="{hann,boxcar,blackman}",
                    help="Welch's segment window of the d0 PSD")
-    a.set_defaults(run=_analyze)
+    a.set_defaults(run=_analyze, python_names={"key": "case", "window": "psd_window"})
 
     x = command("export", "a run folder, or one case of a store, as netCDF (xarray: dims "
                 "draw, u)")
@@ -247,13 +277,14 @@ def _add_readers(command: Command) -> None:
                    "for simulate)")
     f.add_argument("--case", type=_case, help="ALPHA,B,L_TILDE: only this case of the store "
                    "(default: every case)")
-    f.set_defaults(run=_figures)
+    f.set_defaults(run=_figures, python_names={"key": "case", "formats": "format"})
 
 
 def _add_sweep(command: Command) -> None:
     w = command("sweep", "run a campaign on Dask into a results store")
-    w.add_argument("campaign", help="a campaign TOML file, or a built-in: paper, paper-small, "
-                   "paper-small-tilt")
+    from ..campaign.spec import BUILTIN
+    w.add_argument("campaign", help="a campaign TOML file, or a built-in: "
+                   + ", ".join(BUILTIN))
     w.add_argument("--out", required=True, help="the store folder, shared by all workers "
                    "(required)")
     w.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://host:port "

@@ -56,7 +56,7 @@ def default_backend_name(device: Device) -> str:
     return "scipy"
 
 
-def check_backend(name: object, where: str = "--fft") -> str:
+def check_backend(name: object, where: str = "fft") -> str:
     """``name`` if it is a backend installed here, else a ParameterError naming ``where``."""
     if not isinstance(name, str) or name not in BACKENDS:
         raise ParameterError(where, f"one of {', '.join(BACKENDS)}", name)

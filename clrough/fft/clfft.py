@@ -40,7 +40,7 @@ class ClFFT:
     def irfft2(self, spectrum: cl_array.Array, shape: tuple[int, int]) -> cl_array.Array:
         """The real field (device, float32, ``shape``) of the half spectrum (device, complex64)."""
         if not all(clfft_supports(n) for n in shape):
-            raise ParameterError("--fft", "scipy or vkfft for this grid: clFFT takes only sizes "
+            raise ParameterError("fft", "scipy or vkfft for this grid: clFFT takes only sizes "
                                  f"whose prime factors are in {RADICES}", f"clfft on {shape}")
         z = cl_array.empty(self.device.queue, shape, np.float32)
         if shape not in self._plans:

@@ -25,7 +25,7 @@ def check_formats(formats: Sequence[str]) -> tuple[str, ...]:
     supported = sorted(FigureCanvasAgg.get_supported_filetypes())
     for fmt in formats:
         if fmt not in supported:
-            raise ParameterError("--format", "comma-separated formats among "
+            raise ParameterError("formats", "comma-separated formats among "
                                  f"{', '.join(supported)}", fmt)
     return tuple(formats)
 

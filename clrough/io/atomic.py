@@ -37,7 +37,7 @@ def size_text(n: float) -> str:
     return f"{int(n)} bytes"
 
 
-def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int = 0,
+def check_output_path(path: str | Path, name: str = "out", needed_bytes: int = 0,
                       inside: bool = False) -> Path:
     """``path`` as a Path if it can take an output folder, else a ParameterError naming
     ``name``: a non-empty path, not a file, under a folder where a probe folder can be made
@@ -53,7 +53,7 @@ def check_output_path(path: str | Path, name: str = "--out", needed_bytes: int =
     return path
 
 
-def check_output_file(path: str | Path, name: str = "--out", suffix: str = "",
+def check_output_file(path: str | Path, name: str = "out", suffix: str = "",
                       needed_bytes: int = 0) -> Path:
     """``path`` as a Path if a file can be written there whole (:func:`write_bytes`'s
     temporary name, then the rename), else a ParameterError naming ``name``: a name ending

@@ -30,7 +30,7 @@ MANIFEST_FORMAT = "clrough run folder"
 MANIFEST_SCHEMA = 1
 
 
-def check_replaceable(path: str | Path, name: str = "--out", needed_bytes: int = 0) -> Path:
+def check_replaceable(path: str | Path, name: str = "out", needed_bytes: int = 0) -> Path:
     """``path`` as a Path if a folder written whole (:func:`write_folder`,
     :func:`new_folder`) may take its place, else a ParameterError naming ``name``: a path
     :func:`check_output_path` accepts, not the current folder or one above it, and new,
@@ -173,7 +173,7 @@ def _is_plain_name(name: object) -> bool:
             and "\x00" not in name)
 
 
-def owned_files(path: str | Path, name: str = "--out") -> dict[str, str]:
+def owned_files(path: str | Path, name: str = "out") -> dict[str, str]:
     """The manifest of folder ``path`` if clrough can prove it wrote the folder: every entry
     in it is a regular file its manifest lists, with the SHA-256 listed. Else a
     ParameterError naming ``name``, so that nothing of anyone else's is ever replaced."""

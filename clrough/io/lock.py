@@ -15,7 +15,7 @@ _HELD: set[Path] = set()  # the outputs whose lock this process holds
 
 
 @contextlib.contextmanager
-def output_lock(path: str | Path, name: str = "--out") -> Iterator[None]:
+def output_lock(path: str | Path, name: str = "out") -> Iterator[None]:
     """Hold the lock of output ``path`` (the file ``.NAME.lock`` beside it): a second writer
     of the same output, in this or another process, is refused with a ParameterError naming
     ``name`` instead of waiting or mixing its files with the first's. The lock dies with its

@@ -54,12 +54,12 @@ def make_scanner(device: Device, method: str = "pruned", slider_dof: str = "fixe
     ``options`` go to the class (``pruned``: a :class:`Tiling` or its fields; ``tilt``:
     ``load_point``)."""
     if method not in STRATEGIES:
-        raise ParameterError("--scan", f"one of {', '.join(METHODS)}", method)
+        raise ParameterError("scan", f"one of {', '.join(METHODS)}", method)
     if slider_dof not in SLIDER_DOFS:
-        raise ParameterError("--slider-dof", f"one of {', '.join(SLIDER_DOFS)}", slider_dof)
+        raise ParameterError("slider_dof", f"one of {', '.join(SLIDER_DOFS)}", slider_dof)
     if slider_dof == "tilt":
         if method != "pruned":
-            raise ParameterError("--scan", "pruned with --slider-dof tilt (its tables bound "
+            raise ParameterError("scan", "pruned with {slider_dof} tilt (its tables bound "
                                  "the tilted search)", method)
         return TiltScan(device, **options)
     return STRATEGIES[method](device, **options)

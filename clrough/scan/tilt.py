@@ -115,7 +115,7 @@ class TiltScan(PrunedScan):
         super().__init__(device, tiling)
         self.load_point = check_load_point(load_point)
         if not device.cl_device.double_fp_config:
-            raise ParameterError("--slider-dof", "a device with float64 (cl_khr_fp64) for "
+            raise ParameterError("slider_dof", "a device with float64 (cl_khr_fp64) for "
                                  "tilt", device.info["name"])
         program = device.program("tilt", **{**self.tiling.defines(), "RUN": TILT_RUN},
                                  **work_defines(WORK_COUNTERS), MAX_PIVOTS=MAX_PIVOTS,

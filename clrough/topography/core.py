@@ -73,7 +73,7 @@ def grid_steps(name: str, dx: float | None, dy: float | None,
     """``(dx, dy)`` (``dy`` default ``dx``), or a ParameterError naming ``name``: given,
     finite, > 0."""
     if dx is None:
-        raise ParameterError(f"{name} grid step (--dx)", "given for a file or array that "
+        raise ParameterError(f"{name} grid step ({{dx}})", "given for a file or array that "
                              "does not state it", source)
     dy = dx if dy is None else dy
     for label, step in (("dx", dx), ("dy", dy)):

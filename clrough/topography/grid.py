@@ -33,7 +33,7 @@ def cut(topography: Topography, region: Region | None, name: str) -> Topography:
     x0, x1, y0, y1 = region
     ny, nx = topography.shape
     if not (0 <= x0 < x1 <= nx and 0 <= y0 < y1 <= ny and x1 - x0 >= 2 and y1 - y0 >= 2):
-        raise ParameterError(f"--{name}-region", f"X0:X1,Y0:Y1 inside the file's {nx} x {ny} "
+        raise ParameterError(f"{name}_region", f"X0:X1,Y0:Y1 inside the file's {nx} x {ny} "
                              "points, at least 2 x 2", region)
     return replace(topography, heights=topography.heights[y0:y1, x0:x1])
 
@@ -73,7 +73,7 @@ def level(topography: Topography, method: str = "plane") -> Topography:
     mean), ``mean`` (degree 0), ``quadratic`` (degree 2: also form/curvature), ``none``."""
     degree = {"none": None, "mean": 0, "plane": 1, "quadratic": 2}
     if method not in degree:
-        raise ParameterError("--level", f"one of {', '.join(LEVELS)}", method)
+        raise ParameterError("level_method", f"one of {', '.join(LEVELS)}", method)
     if degree[method] is None:
         return topography
     z = topography.heights
@@ -98,15 +98,15 @@ def resample(topography: Topography, step: float, method: str = "fourier") -> To
     new one when coarsening.
     """
     if method not in RESAMPLERS:
-        raise ParameterError("--resample", f"one of {', '.join(RESAMPLERS)}", method)
+        raise ParameterError("resample_method", f"one of {', '.join(RESAMPLERS)}", method)
     if not (math.isfinite(step) and step > 0):
-        raise ParameterError("--step", "a finite step > 0", step)
+        raise ParameterError("step", "a finite step > 0", step)
     z = topography.heights
     extent = (z.shape[0] * topography.dy, z.shape[1] * topography.dx)
     try:  # the heights and scipy's complex spectra of them
         check_fits(tuple(max(n, round(e / step)) for n, e in zip(z.shape, extent)), copies=6)
     except ValueError as exc:
-        raise ParameterError("--step", str(exc), step) from None
+        raise ParameterError("step", str(exc), step) from None
     for axis, old in ((1, topography.dx), (0, topography.dy)):
         if math.isclose(old, step, rel_tol=STEP_RTOL):
             continue
@@ -119,8 +119,8 @@ def _fourier_axis(z: np.ndarray, axis: int, old: float, step: float) -> np.ndarr
     n = z.shape[axis]
     new = n * old / step
     if abs(new - round(new)) > 1e-6 * new or round(new) < 2:
-        raise ParameterError("--step", f"a step that divides the extent {n * old:g} into a "
-                             "whole number of points (Fourier resampling), or --resample "
+        raise ParameterError("step", f"a step that divides the extent {n * old:g} into a "
+                             "whole number of points (Fourier resampling), or {resample_method} "
                              "linear", step)
     return signal.resample(z, int(round(new)), axis=axis)
 
@@ -129,7 +129,7 @@ def _linear_axis(z: np.ndarray, axis: int, old: float, step: float) -> np.ndarra
     n = z.shape[axis]
     count = int(math.floor((n - 1) * old / step * (1 + 1e-12))) + 1
     if count < 2:
-        raise ParameterError("--step", f"at most the extent {(n - 1) * old:g}", step)
+        raise ParameterError("step", f"at most the extent {(n - 1) * old:g}", step)
     pos = np.arange(count) * (step / old)
     i0 = np.minimum(np.floor(pos).astype(int), n - 2)
     w = pos - i0

@@ -21,7 +21,7 @@ def periodogram(topography: Topography,
     ``sum(S) dkx dky`` is the mean square of the heights (exactly, with ``window="none"``;
     with ``hann`` the separable Hann window's mean square is divided out)."""
     if window not in WINDOWS:
-        raise ParameterError("--window", f"one of {', '.join(WINDOWS)}", window)
+        raise ParameterError("window", f"one of {', '.join(WINDOWS)}", window)
     from scipy import signal
     z = topography.heights
     ny, nx = z.shape
