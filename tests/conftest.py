@@ -1,4 +1,5 @@
 import json
+import zlib
 
 import numpy as np
 import pytest
@@ -21,3 +22,10 @@ def rewrite_draw(path, change):
 def device():
     """The default device (on CI: the PoCL CPU device)."""
     return Device()
+
+
+@pytest.fixture
+def rng(request):
+    """A generator seeded by the test's own id (its parameters included): each test draws
+    the same data whether run alone (``-k``), in any order, or under xdist."""
+    return np.random.default_rng(zlib.crc32(request.node.nodeid.encode()))

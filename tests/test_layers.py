@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import clrough
 
 PACKAGE = Path(clrough.__file__).parent
@@ -78,8 +80,41 @@ def loads_pyopencl(code: str) -> bool:
     return out.strip().splitlines()[-1] == "True"
 
 
+def test_importing_clrough_loads_no_opencl():
+    """The public API is imported lazily (PEP 562): ``import clrough``, listing it and the
+    theory (``clrough.evt``) load no OpenCL; a name that needs it does, when first used."""
+    assert not loads_pyopencl("import clrough\ndir(clrough)\nclrough.__version__")
+    assert not loads_pyopencl("import clrough as cr\ncr.evt.predictions(N=100.0)\n"
+                              "cr.ParameterError")
+    assert loads_pyopencl("import clrough as cr\ncr.simulate")
+    assert not loads_pyopencl("import clrough.errors\nimport clrough as cr\n"
+                              "assert cr.ParameterError is clrough.errors.ParameterError")
+
+
+def test_every_public_name_resolves():
+    """Each name of ``clrough.__all__`` is what its module defines (the function
+    ``simulate``, not the submodule of that name, even once the submodule is imported), and
+    ``dir`` lists it."""
+    import importlib
+    homes = {name: module for module in ("case", "errors", "measured", "model", "results",
+                                         "simulate")
+             for name in dir(importlib.import_module(f"clrough.{module}"))}
+    for name in clrough.__all__:
+        value = getattr(clrough, name)
+        if name == "evt":
+            assert value is importlib.import_module("clrough.evt")
+        elif name != "__version__":
+            home = importlib.import_module(f"clrough.{homes[name]}")
+            assert value is getattr(home, name), name
+    assert clrough.simulate.__name__ == "simulate" and callable(clrough.simulate)
+    assert set(clrough.__all__) <= set(dir(clrough))
+    assert len(clrough.__all__) == len(set(clrough.__all__))
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        clrough.nothing  # noqa: B018
+
+
 def test_parsing_a_campaign_loads_no_opencl():
-    for name in ("paper-small", "paper-small-tilt"):
+    for name in ("paper-small", "paper-small-tilt", "smoke"):
         assert not loads_pyopencl(f"import clrough.campaign as c\nc.load_campaign('{name}')")
 
 
