@@ -33,7 +33,7 @@ RANGE_KEYS = {"start", "stop", "num", "spacing"}
 MAX_CASES = 10_000  # cases of a campaign (the paper's: 190)
 MAX_TASKS = 100_000  # draws of a campaign in all, one Dask task each (the paper's: 2850)
 MAX_FILE_BYTES = 1 << 20  # a campaign file
-BUILTIN = ("paper", "paper-small", "paper-small-tilt")
+BUILTIN = ("paper", "paper-small", "paper-small-tilt", "smoke")
 
 
 @dataclass(frozen=True)
