@@ -1,4 +1,5 @@
-"""bench/gpu.sh's helper: find the NVIDIA OpenCL driver, list the OpenCL platforms, write the record.
+"""bench/gpu.sh's helper: find the NVIDIA OpenCL driver, list the OpenCL platforms, write the
+record.
 
     python3 bench/gpu_icd.py discover --work DIR --json FILE [--search DIR ...] [--no-ldconfig]
                                       [--vendors DIR]
@@ -53,7 +54,8 @@ ALPHA, B = 4.0, 0.46  # compare-methods: bench/scan.py's and bench/large.py's fa
 
 def ldconfig_paths(name_prefix: str) -> list[str]:
     """Paths that ``ldconfig -p`` lists for libraries whose name starts with ``name_prefix``."""
-    exe = shutil.which("ldconfig") or ("/sbin/ldconfig" if os.path.exists("/sbin/ldconfig") else None)
+    exe = shutil.which("ldconfig") or (
+        "/sbin/ldconfig" if os.path.exists("/sbin/ldconfig") else None)
     if exe is None:
         return []
     try:
@@ -169,7 +171,8 @@ def discover(args) -> int:
         print("  none")
     smi = record["nvidia_smi"]
     print("nvidia-smi: " + ("not here" if not smi["present"] else
-                            "; ".join(smi.get("gpus") or [smi.get("error") or smi.get("stderr") or "no GPUs listed"])))
+                            "; ".join(smi.get("gpus") or [smi.get("error") or smi.get("stderr")
+                                                           or "no GPUs listed"])))
     if libraries and not any(icd["names_nvidia_reachably"] for icd in icds):
         folder = Path(args.work) / "icd"
         folder.mkdir(parents=True, exist_ok=True)

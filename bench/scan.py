@@ -23,6 +23,7 @@ Saves bench/results/scan-<device>.json.
 import argparse
 import sys
 import time
+from functools import partial
 
 import numpy as np
 import psutil
@@ -71,7 +72,8 @@ def case_streamed(device, L, check_positions, max_memory, brute_rate):
     gen, queue, pruned = sim.generator, device.queue, sim.scanner
     brute = make_scanner(device, "brute")
     m = min(npos, check_positions)
-    warm = [cl_array.to_device(queue, np.zeros(shape, np.float32)) for shape in ((40, 300), (40, 40))]
+    warm = [cl_array.to_device(queue, np.zeros(shape, np.float32))
+            for shape in ((40, 300), (40, 40))]
     pruned(*warm), brute(*warm)  # kernels built and compiled before the timing
     slider, track = (gen.stream(shape, 0, 0, which) for shape, which in
                      ((grid.slider_shape, SLIDER), (grid.track_shape, TRACK)))
@@ -80,11 +82,11 @@ def case_streamed(device, L, check_positions, max_memory, brute_rate):
     for y0, y1 in sim.plan.slabs:
         slider_rows, track_rows = slider.rows(y0, y1), track.rows(y0, y1)
         queue.finish()
-        (_, t) = timed(lambda: slabs.add(track_rows, slider_rows, y0))
+        (_, t) = timed(partial(slabs.add, track_rows, slider_rows, y0))
         pruned_s += t
         sub = first_columns(device, track_rows, Ls + m - 1)
         queue.finish()
-        (_, t) = timed(lambda: checks.add(sub, slider_rows, y0))
+        (_, t) = timed(partial(checks.add, sub, slider_rows, y0))
         brute_s += t
         del slider_rows, track_rows, sub
     same = (np.array_equal(checks.d0.view(np.uint32), slabs.d0[:m].view(np.uint32))
@@ -199,7 +201,8 @@ def main():
             print(f"L~={L:g} Ls={row['Ls']}: streamed in {len(row['slabs'])} slabs; pruned "
                   f"{row['pruned_s']:.2f} s, fraction {row['pruned_fraction']:.2e}; brute "
                   f"{row['brute_s'] or float('nan'):.0f} s ({row['brute_estimate_note']}), "
-                  f"speed-up {row['speedup'] or float('nan'):.0f}x; brute on the first {row['brute_check_positions']} "
+                  f"speed-up {row['speedup'] or float('nan'):.0f}x; brute on the first "
+                  f"{row['brute_check_positions']} "
                   f"positions: {row['brute_check_pairs_per_s']:.3e} pairs/s (speed-up "
                   f"{row['speedup_from_check_rate']:.0f}x at that rate), identical there: "
                   f"{row['identical']}")

@@ -153,7 +153,8 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     assert "stale" in caplog.text  # collect names what it left out (a warning)
 
 
-@pytest.mark.parametrize("change", [("seed = 4", "seed = 5"), ("draws = 3", "draws = 3\nkL_factor = 1.2")])
+@pytest.mark.parametrize("change", [("seed = 4", "seed = 5"),
+                                    ("draws = 3", "draws = 3\nkL_factor = 1.2")])
 def test_a_store_returns_only_its_campaigns_draws(tmp_path, reference, change):
     """Another campaign swept into the same store (another seed, another kL factor): its
     cases hold exactly its own draws; the first campaign's files are reported as foreign."""

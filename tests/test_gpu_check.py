@@ -29,7 +29,8 @@ def clean_env(tmp_path, **extra):
     """This environment without the variables the check reads, its temporary files in tmp_path."""
     env = {k: v for k, v in os.environ.items()
            if k not in ("OCL_ICD_VENDORS", "CLROUGH_DEVICE", "PYOPENCL_CTX", "OUT",
-                        "CLROUGH_GPU_LIB_DIRS", "CLROUGH_GPU_NO_LDCONFIG", "CLROUGH_OPENCL_VENDORS")}
+                        "CLROUGH_GPU_LIB_DIRS", "CLROUGH_GPU_NO_LDCONFIG",
+                        "CLROUGH_OPENCL_VENDORS")}
     env["TMPDIR"] = str(tmp_path)
     env.update(extra)
     return env

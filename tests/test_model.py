@@ -8,7 +8,8 @@ from clrough.model import PSD, Model
 
 def quad_moment(psd, i):
     """M_i = 2 pi int k^(i+1) S(k) dk by adaptive quadrature, piece by piece."""
-    f = lambda k: 2 * np.pi * k ** (i + 1) * float(psd(k))
+    def f(k):
+        return 2 * np.pi * k ** (i + 1) * float(psd(k))
     pieces = [(psd.kL, psd.kl), (psd.kl, psd.ks)]
     return sum(quad(f, a, b, epsabs=0, epsrel=1e-13, limit=200)[0] for a, b in pieces if b > a)
 

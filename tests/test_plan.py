@@ -116,8 +116,8 @@ vkfft = pytest.mark.skipif("vkfft" not in __import__("clrough.fft").fft.availabl
 @vkfft
 def test_a_draw_larger_than_the_gpu_streams_in_slabs_there(device):
     """With VkFFT the surfaces stream on the device: a GPU too small for the whole draw
-    (L~ = 1389: planned, not allocated) gets slabs whose device peak is within its budget (80 % of its memory, or --max-memory),
-    instead of a refusal; the slabs stay a multiple of 64 rows."""
+    (L~ = 1389: planned, not allocated) gets slabs whose device peak is within its budget (80 %
+    of its memory, or --max-memory), instead of a refusal; the slabs stay a multiple of 64 rows."""
     roomy = _gpu_plan(device, FakeGPU(64 << 30, 16 << 30))
     small = FakeGPU(roomy.device_bytes, 16 << 30)
     plan = _gpu_plan(device, small)

@@ -14,7 +14,8 @@ MODEL = Model.from_dimensionless(3.2, 0.46, 20)
 def test_philox_known_answers():
     """Random123's published known-answer vectors for philox4x32-10."""
     def run(ctr, key):
-        return [int(x) for x in philox4x32([np.uint32(c) for c in ctr], [np.uint32(k) for k in key])]
+        return [int(x) for x in philox4x32([np.uint32(c) for c in ctr],
+                                           [np.uint32(k) for k in key])]
     assert run([0] * 4, [0] * 2) == [0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8]
     assert run([0xFFFFFFFF] * 4, [0xFFFFFFFF] * 2) == [0x408F276D, 0x41C83B0E, 0xA20BC7C6,
                                                         0x6D5451FD]
