@@ -105,7 +105,8 @@ class Case:
     def key(self) -> tuple[float, float, float]:
         """``(alpha, b, L_tilde)``, to 12 significant digits: lambda0 = 1 is solved to
         ~1e-15, so L_tilde = L/lambda0 carries float noise (8.000000000000002)."""
-        return tuple(float(f"{self.params[k]:.12g}") for k in ("alpha", "b", "L_tilde"))
+        alpha, b, L_tilde = (float(f"{self.params[k]:.12g}") for k in ("alpha", "b", "L_tilde"))
+        return alpha, b, L_tilde
 
     @property
     def alpha(self) -> float:
