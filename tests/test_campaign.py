@@ -89,6 +89,7 @@ def test_builtin_campaigns_expand():
     assert len(load_campaign("paper-small").tasks()) < len(paper.tasks())
 
 
+@pytest.mark.slow
 def test_store_and_summary_do_not_depend_on_workers_or_halves(tmp_path, reference):
     campaign = load_campaign(write(tmp_path, SMALL))
     two = tmp_path / "two"
@@ -116,6 +117,7 @@ def test_summary_csv_rows(reference):
     assert main(["collect", str(reference)]) == 0
 
 
+@pytest.mark.slow
 def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, caplog):
     root = tmp_path / "store"
     campaign = load_campaign(write(tmp_path, SMALL))
@@ -128,6 +130,7 @@ def test_truncated_result_is_detected_and_recomputed(tmp_path, reference, caplog
     assert stored(root) == stored(reference)
 
 
+@pytest.mark.slow
 def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypatch, caplog):
     """A store filled by an older clrough (another grid) is recomputed, not merged: its draws
     are reported as stale and left out of the cases and summary.csv."""
@@ -153,6 +156,7 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     assert "stale" in caplog.text  # collect names what it left out (a warning)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change", [("seed = 4", "seed = 5"),
                                     ("draws = 3", "draws = 3\nkL_factor = 1.2")])
 def test_a_store_returns_only_its_campaigns_draws(tmp_path, reference, change):
@@ -197,6 +201,7 @@ def _claim(root, task, pid):
     return path
 
 
+@pytest.mark.slow
 def test_a_draw_claimed_by_a_live_sweep_is_left_to_it(tmp_path):
     root = tmp_path / "store"
     campaign = load_campaign(write(tmp_path, SMALL))
@@ -209,6 +214,7 @@ def test_a_draw_claimed_by_a_live_sweep_is_left_to_it(tmp_path):
     assert not list((root / "draws").glob("*.claim"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("reaped", [True, False])
 def test_a_claim_left_by_a_dead_process_is_taken_over(tmp_path, reference, reaped):
     """Its process is gone, or a zombie (killed, its parent killed too, not yet reaped)."""
@@ -259,6 +265,7 @@ def test_analyze_one_case_of_a_store(tmp_path, reference, capsys):
     assert "invalid --case" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_figures_of_one_case_of_a_store(tmp_path, reference, capsys):
     figs = tmp_path / "figs"
     assert main(["figures", str(reference), "--out", str(figs), "--case", "4,0.46,10"]) == 0
@@ -272,6 +279,7 @@ def _sweep_command(campaign, out, *extra):
             "--quiet", *extra]
 
 
+@pytest.mark.slow
 def test_killed_sweep_resumes_to_the_same_results(tmp_path):
     text = SMALL.replace("draws = 3", "draws = 8")
     campaign = write(tmp_path, text)
@@ -299,6 +307,7 @@ def _free_port():
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_external_scheduler_and_worker(tmp_path, reference):
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
@@ -331,6 +340,7 @@ def test_scan_method_does_not_change_the_store_key():
     assert task_key(pruned[0]) != task_key({**pruned[0], "fft": "vkfft"})
 
 
+@pytest.mark.slow
 def test_tilted_campaign_stores_both_sliders(tmp_path, reference):
     """A tilted campaign: the same fixed d0 as the fixed campaign's draws (same seeds), the
     tilted slider's arrays in every stored draw and case, and fixed campaigns' task keys

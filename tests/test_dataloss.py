@@ -331,6 +331,7 @@ def pristine(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @settings(deadline=15_000, max_examples=150, database=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(corruptions())

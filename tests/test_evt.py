@@ -235,6 +235,7 @@ def _parabolic_gain(sq, a, b):
     return gain
 
 
+@pytest.mark.slow
 def test_ec_poisson_matches_monte_carlo_of_a_continuous_field():
     rng = np.random.default_rng(2024)
     x = _max_of_gaussian_field(n=512, lam0_px=8, side=128, draws=150, rng=rng)

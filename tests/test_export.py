@@ -27,6 +27,7 @@ def test_a_run_as_netcdf(tmp_path):
     assert not list(tmp_path.glob(".run.nc.tmp-*"))
 
 
+@pytest.mark.slow
 def test_a_store_case_as_netcdf(tmp_path, capsys):
     from clrough.campaign import parse_campaign, sweep
     campaign = parse_campaign({"draws": 3, "seed": 4, "grid": [

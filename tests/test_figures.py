@@ -25,6 +25,10 @@ from clrough.results import theory
 from clrough.simulate import simulate
 from clrough.model import WhiteNoise
 
+# the figure set (its session fixtures simulate ten cases and render every figure, ~40 s):
+# the full suite only
+pytestmark = pytest.mark.slow
+
 FIGURES = [f"fig{i}" for i in range(1, 12)]
 
 

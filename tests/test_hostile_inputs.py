@@ -194,6 +194,7 @@ def test_figures_refuse_a_bad_target_or_device_before_drawing(small_run, tmp_pat
     assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"]
 
 
+@pytest.mark.slow
 def test_figures_are_written_as_a_whole_set_or_not_at_all(small_run, tmp_path, capsys,
                                                          monkeypatch):
     """A disk that fills after two figures leaves no half set: the old set stays whole."""

@@ -79,6 +79,7 @@ def test_evt_cli_table(capsys):
         assert name in out
 
 
+@pytest.mark.slow
 def test_figures_cli_on_a_single_run(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2",

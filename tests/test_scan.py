@@ -100,6 +100,7 @@ def test_kernel_equals_reference_on_white_noise(device):
                           scan_reference(track.get(), slider.get()))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("alpha, b, L", [(4.0, 0.46, 12), (3.2, 0.46, 8), (3.6, 0.1, 10),
                                          (3.0, 1.0, 6), (4.0, 0.05, 14), (3.0, 0.3, 4)])
 def test_pruned_equals_brute_on_correlated_surfaces(device, alpha, b, L):
@@ -107,6 +108,7 @@ def test_pruned_equals_brute_on_correlated_surfaces(device, alpha, b, L):
     assert_scanner_exact(device, gen.track(3, 1), gen.slider(3, 1))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fine, coarse, run", [((8, 8), (4, 4), 256), ((3, 5), (2, 3), 16),
                                                ((1, 1), (1, 1), 32), ((16, 4), (3, 1), 48)])
 def test_pruned_tilings_all_equal(device, fine, coarse, run):
@@ -116,6 +118,7 @@ def test_pruned_tilings_all_equal(device, fine, coarse, run):
                          run=run)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fine, coarse, sup, run", [((8, 8), (4, 4), (4, 4), 256),
                                                     ((3, 5), (2, 3), (3, 2), 16),
                                                     ((1, 1), (1, 1), (1, 1), 32),

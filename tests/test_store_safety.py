@@ -181,6 +181,7 @@ def _counts(line):
     return counts, total
 
 
+@pytest.mark.slow
 def test_the_end_line_adds_up_after_a_restart(tmp_path, capsys):
     """A draw held by a live sweep elsewhere: left to it, then (its lease lapsed) computed;
     each end line's counts sum to the draws."""
@@ -276,6 +277,7 @@ def _valid_checksum(meta, arrays):
     meta["checksum"] = draws_module._checksum(meta, arrays)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change", [
     lambda meta, arrays: meta["summary"].update(N=1e9),  # an edited meta
     lambda meta, arrays: meta["summary"].update(delta_z=0.9),
@@ -384,6 +386,7 @@ def test_the_environment_is_checked_before_anything(tmp_path, capsys, monkeypatc
     _sweep_refused(tmp_path, capsys, ["--workers", "1"], f"${variable}")
 
 
+@pytest.mark.slow
 def test_quiet_means_quiet(copied, capsys):
     """-q: no store warning (a corrupt draw left out, recomputed), no Dask port warning
     (the port of Dask's HTTP server, 8787, taken)."""

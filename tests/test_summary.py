@@ -51,6 +51,7 @@ def test_a_summary_missing_what_readers_use_is_refused(edit):
         Summary.from_json(run)
 
 
+@pytest.mark.slow
 def test_a_store_case_summary_round_trips(tmp_path):
     """A store's case summary is a Summary too (built by it from its draws), tilted or not."""
     from clrough.campaign import parse_campaign, sweep

@@ -60,6 +60,7 @@ def _files(root):
     return {p.name: p.read_bytes() for p in (root / "draws").glob("*.npz")}
 
 
+@pytest.mark.slow
 def test_sweep_same_draws_for_1_and_2_workers_and_a_tighter_rerun_adds(tmp_path):
     one, two = tmp_path / "one", tmp_path / "two"
     sweep(_campaign("3%"), one, workers=1, progress=False)

@@ -55,6 +55,7 @@ def assert_rest_position(track, slider, result, load_point):
         assert np.allclose(A @ w, [px, py, 1.0], atol=1e-9) and (w > -1e-9).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ny, Ls, nx", [(2, 2, 5), (5, 5, 20), (12, 12, 40), (9, 31, 60),
                                         (16, 7, 300), (20, 20, 80)])
 @pytest.mark.parametrize("load_point", [(0.5, 0.5), (0.3, 0.8), (1.0, 0.25)])
@@ -191,6 +192,7 @@ def test_load_point_outside_the_slider_is_refused(device, load_point):
 
 # --- the tilted slider in runs ----------------------------------------------------------
 
+@pytest.mark.slow
 def test_tilted_run_folder_round_trip(device, tmp_path):
     """A tilted run keeps the fixed run's d0 bit for bit, writes the tilt arrays, reads them
     back unchanged, and `analyze` reports them against the top order statistics."""

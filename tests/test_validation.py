@@ -122,6 +122,7 @@ SIMULATE_VALUES = {
 SIMULATE_WIDE = perturbed([PSD, WHITE], SIMULATE_VALUES, ["--save-surfaces"])
 
 
+@pytest.mark.slow
 @settings(FAST, max_examples=250)
 @given(SIMULATE_WIDE)
 def test_simulate_dry_run_with_any_values(capsys, args):
@@ -165,6 +166,7 @@ SMALL_VALUES = {
 SIMULATE_SMALL = perturbed([PSD, WHITE], SMALL_VALUES, ["--save-surfaces", "--overwrite"])
 
 
+@pytest.mark.slow
 @settings(FAST, max_examples=100)
 @given(SIMULATE_SMALL, st.sampled_from(OUT_KINDS))
 def test_simulate_small_runs_write_all_or_nothing(capsys, args, kind):
@@ -189,6 +191,7 @@ EVT = perturbed([{"--N": "2423"}, {"--L": "44"}, {"--L": "44", "--alpha": "3.2",
                  {"--N": "100", "--delta": "0.41"}], EVT_VALUES)
 
 
+@pytest.mark.slow
 @settings(FAST, max_examples=200)
 @given(EVT)
 def test_evt_with_any_values(capsys, args):
@@ -270,6 +273,7 @@ def toml(spec):
     return "".join(f"{k} = {toml_value(v)}\n" for k, v in spec.items())
 
 
+@pytest.mark.slow
 @settings(FAST, max_examples=300)
 @given(st.one_of(campaign_specs().map(toml), campaign_specs().map(toml),
                  st.text(max_size=200), st.binary(max_size=200)))
@@ -488,6 +492,7 @@ def test_a_refused_task_is_returned_not_raised(tmp_path):
     assert not list((tmp_path / "store" / "draws").glob("*.claim"))
 
 
+@pytest.mark.slow
 def test_failures_log_lists_the_last_sweep_only(tmp_path, capsys):
     path = tmp_path / "c.toml"
     path.write_text("draws = 1\nseed = 3\n[[grid]]\nalpha = 4.0\nb = 0.46\nL_tilde = 6\n")
@@ -614,6 +619,7 @@ def _rows(path):
     return [dict(zip(lines[0].split(","), line.split(","))) for line in lines[1:]]
 
 
+@pytest.mark.slow
 @settings(FAST, max_examples=50)
 @given(store_corruptions())
 def test_a_store_corrupted_at_random(capsys, small_store, corruption):
