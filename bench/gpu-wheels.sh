@@ -6,7 +6,7 @@
 #   bench/gpu-wheels.sh --print-requirements     (the list below, then exit: nothing fetched)
 #
 # Run it on a machine that reaches PyPI. It writes DIR (default bench/wheels/, ignored by git):
-#   *.whl             clrough's runtime needs for the GPU check, pytest, setuptools + wheel
+#   *.whl             clrough's runtime needs for the GPU check, pytest, its build-system's (setuptools)
 #                     (so that `pip install --no-build-isolation -e .` works offline), pip,
 #                     and pyvkfft when it can be had (below)
 #   requirements.txt  the names bench/gpu.sh installs (one a line)

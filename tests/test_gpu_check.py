@@ -116,8 +116,7 @@ def test_wheel_list_leaves_out_pocl_numpy_and_what_the_check_does_not_import(tmp
     proc = run([WHEELS_SH, "--print-requirements"], clean_env(tmp_path))
     assert proc.returncode == 0, proc.stderr
     names = {line.split(">")[0].split("=")[0].strip().lower() for line in proc.stdout.split()}
-    assert {"pyopencl", "scipy", "mako", "psutil", "tqdm", "pytest", "setuptools",
-            "wheel"} <= names
+    assert {"pyopencl", "scipy", "mako", "psutil", "tqdm", "pytest", "setuptools"} <= names
     assert not names & {"pocl-binary-distribution", "numpy", "distributed", "matplotlib"}
     assert "left out: pocl-binary-distribution" in proc.stderr
 

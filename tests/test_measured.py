@@ -107,6 +107,7 @@ def test_python_api_arrays_objects_and_direction(sim):
     assert np.array_equal(scan_measured(*objects, **down).d0, reference)
 
 
+@pytest.mark.slow
 def test_analyze_and_tilt_on_measured(sim, tmp_path):
     _, summary, track, slider = sim
     dx = summary["grid"]["dx"]
@@ -235,7 +236,8 @@ def test_bad_input_python(sim):
     bad[0, 0] = np.nan
     with pytest.raises(ParameterError, match="slider.*1 of 8100 points undefined"):
         prepare(track, bad, dx=0.1)
-    with pytest.raises(ParameterError, match="invalid slider_region=.*disjoint from track_region"):
+    with pytest.raises(ParameterError, match="invalid slider_region: must be shorter than the "
+                       "track"):
         prepare(slider, track, dx=0.1)
     with pytest.raises(ParameterError, match="slider"):
         read_topography("/nonexistent.npy", "slider", dx=1.0)

@@ -31,6 +31,7 @@ def run_child(args, case=CASE):
     return proc.returncode, "\n".join(lines[:-1]), peak
 
 
+@pytest.mark.slow
 def test_plan_is_not_below_the_peak(tmp_path):
     """L_tilde = 100, one draw (the issue's case): the plan is not more than 10 % below the
     process's measured peak, nor far above it (bench/plan.py: within 10 % on the tests'

@@ -92,6 +92,7 @@ def test_figures_cli_on_a_single_run(tmp_path, capsys):
     assert (figs / "fig7.png").stat().st_size > 0 and (figs / "fig7.json").exists()
 
 
+@pytest.mark.slow
 def test_figures_from_stored_data_need_no_opencl(tmp_path, capsys, monkeypatch):
     """Without any OpenCL platform, `figures` still draws every figure of stored data; only
     Fig. 3 (topographies generated on a device) says why it is not drawn."""
