@@ -14,8 +14,12 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import OrderStatistic, format_table, predictions, tilt_prediction
+from .evt import (FORMS, LAMBDA2_TILDE, EmpiricalHeights, Marginal, OrderStatistic,
+                  Translated, format_table, gaussian, johnson, nongaussian_predictions,
+                  predictions, scale_predictions, scale_systematic, tilt_prediction)
+from .evt.translated import resolved_ec
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
+from .model import check_heights
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
 from .target import draw_means, standard_error
@@ -38,30 +42,153 @@ def load_cases(path: str | Path) -> list[Case]:
     return [Case.read(path)]
 
 
-def store_case(path: str | Path, key: tuple[float, float, float] | None = None) -> Case:
-    """The case ``key = (alpha, b, L_tilde)`` of the store at ``path`` (needless if it holds
-    only one)."""
+def store_case(path: str | Path, key: tuple | None = None) -> Case:
+    """The case ``key = (alpha, b, L_tilde, *(name, value) pairs of its extras)`` of the store
+    at ``path`` (needless if it holds only one; the pairs, if its cases differ in them)."""
     found = load_cases(path)
-    listed = "; ".join("{:g},{:g},{:g}".format(*c.key) for c in sorted(found, key=_key))
+    listed = "; ".join(c.label for c in sorted(found, key=_key))
     if key is None:
         if len(found) != 1:
             raise ParameterError("key", f"given, ALPHA,B,L: the store holds {len(found)} "
                                  f"cases ({listed})")
         return found[0]
-    hits = [c for c in found if np.allclose(c.key, key, rtol=1e-9, atol=0)]
+    hits = [c for c in found if np.allclose(c.key, key[:3], rtol=1e-9, atol=0)
+            and all(_same(c.extras.get(name), value) for name, value in key[3:])]
     if len(hits) != 1:
-        raise ParameterError("key", f"one of the store's cases: {listed}",
-                             ",".join(f"{v:g}" for v in key))
+        given = ",".join([*(f"{v:g}" for v in key[:3]), *(f"{k}={v}" for k, v in key[3:])])
+        raise ParameterError("key", f"one of the store's cases: {listed}", given)
     return hits[0]
 
 
-def _key(case: Case) -> tuple[float, float, float]:
-    return case.key
+def _same(value: object, wanted: object) -> bool:
+    """Whether a case's extra ``value`` is the ``wanted`` one (numbers to 1e-9)."""
+    if isinstance(value, float) and isinstance(wanted, float):
+        return bool(np.isclose(value, wanted, rtol=1e-9, atol=0))
+    return value == wanted
+
+
+def _key(case: Case) -> tuple:
+    return (case.key, case.label)
 
 
 def theory(case: Case) -> dict[str, dict[str, float]]:
-    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde."""
-    return predictions(N=case.N, delta=case.delta_z, L_tilde=case.theory_L_tilde)
+    """Every theory's (mean, std, skew) for the case's N, delta_z and L_tilde: for a curved
+    slider of a parabolic form also the curved ones (:func:`slider_form`); given surfaces with
+    measured scales: :func:`clrough.evt.scale_predictions` (the Euler characteristic from
+    their 2-D gradient covariance); non-Gaussian heights: the non-Gaussian theories beside
+    them (:func:`nongaussian_theory`)."""
+    form, R_tilde = slider_form(case)
+    if _has_scales(case):
+        out = scale_predictions(case.summary["measured"], form=form, R_tilde=R_tilde)
+    else:
+        L_tilde = case.theory_L_tilde
+        if L_tilde is not None and "slider" in case.summary:
+            L_tilde = float(np.sqrt(np.pi * case.N / 4.0))  # the composite spectrum's
+        out = predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
+                          R_tilde=R_tilde)
+    return {**out, **nongaussian_theory(case)}
+
+
+def slider_form(case: Case) -> tuple[str, float | None]:
+    """The slider's form name as the theories know it (a table: ``flat``, no prediction knows
+    its form) and its ``R_tilde`` (None when flat; given surfaces record R in their unit and
+    ``R_tilde`` from their Rq* and lambda0 in ``measured``)."""
+    form = case.params.get("slider_form", "flat")
+    if form not in FORMS:
+        return "flat", None
+    R_tilde = (case.summary["measured"].get("R_tilde") if case.is_measured
+               else case.params.get("slider_radius"))
+    return form, None if form == "flat" else R_tilde
+
+
+def nongaussian_theory(case: Case) -> dict[str, dict[str, float]]:
+    """The non-Gaussian theories of the case's heights (:func:`height_marginals`; none for
+    Gaussian ones): :func:`clrough.evt.nongaussian_predictions`, and for measured heights the
+    EC of their Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``."""
+    marginals = height_marginals(case)
+    if marginals is None:
+        return {}
+    out = nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde)
+    models = johnson_models(marginals) if case.is_measured else None  # type: ignore[arg-type]
+    if models is not None:
+        out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], case.L_tilde, models[2]).summary()
+    return out
+
+
+def johnson_models(marginals: tuple[EmpiricalHeights, EmpiricalHeights]
+                   ) -> tuple[Translated, Translated, float] | None:
+    """Measured heights as translated fields, for the EC prediction: each body the Johnson
+    translation of its sample's skewness and kurtosis (:func:`clrough.model.check_heights`)
+    at its rms, and the gradient variance ``lambda2`` of the underlying Gaussian fields per
+    ``lambda0**-2``, taken equal for both (the GKF's assumption) and matched to the measured
+    composite's: ``(pi**2/2) sum(s**2) / sum(s**2 E[T'(Z)**2])``, ``s`` each body's rms.
+    None where a body's moments are outside Johnson's domain or not recorded."""
+    bodies, weights = [], []
+    for m in marginals:
+        if m.moments is None:
+            return None
+        try:
+            fit = check_heights(m.moments["skewness"], m.moments["kurtosis"])
+        except ParameterError:  # outside the family: no translated-field model of it
+            return None
+        std = m.moments["std"]
+        bodies.append(gaussian(std) if fit is None else johnson(fit.record(), std))
+        weights.append((std**2, std**2 * (1.0 if fit is None else fit.record()["slope_factor"])))
+    lambda2 = LAMBDA2_TILDE * sum(w[0] for w in weights) / sum(w[1] for w in weights)
+    return bodies[0], bodies[1], lambda2
+
+
+UNLIKE_TRACK = {"slider_alpha", "slider_b", "slider_rq"}
+"""Parameters of a slider whose PSD is not its track's."""
+
+
+def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
+    """The track's and the slider's outward heights in units of d0's unit, or None (Gaussian
+    heights, or a measured run's summary without them).
+
+    A measured run: the :class:`clrough.evt.EmpiricalHeights` of ``summary["measured"]
+    ["heights"]``. A synthetic run of skewness and kurtosis other than (0, 3): both bodies
+    the Johnson translation that ran (``summary["heights"]``, :func:`clrough.evt.johnson`),
+    each of rms ``1/sqrt(2)`` Rq* (the slider seen from the track ``-T(-g)``: outward
+    ``T(-g)``, the law of ``T(g)``); None for a slider of its own PSD (``UNLIKE_TRACK``: the
+    theories assume two bodies of one law) or a curved one (its form, not its heights'
+    distribution, sets d0)."""
+    if case.summary.get("footprint") is not None:  # a curved slider: its form decides d0
+        return None
+    if case.is_measured:
+        record = case.summary["measured"].get("heights", {"omitted": "an older run"})
+        if "omitted" in record:
+            return None
+        track, slider = (EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
+        return track, slider
+    record = case.summary.get("heights")
+    if record is None or UNLIKE_TRACK & set(case.params):
+        return None
+    body = johnson(record, 1 / np.sqrt(2.0))
+    return body, body
+
+
+# --- given surfaces: the spread of the predictions over the estimators of their scales ---
+
+def _has_scales(case: Case) -> bool:
+    """Whether the case is of given surfaces whose summary has ``measured.scales``."""
+    return case.is_measured and "scales" in case.summary.get("measured", {})
+
+
+def scale_errors_text(result: dict) -> str:
+    """The systematic error of each prediction's mean and std over the scale estimators, as
+    lines (empty without one)."""
+    errors = result.get("scale_systematic")
+    if errors is None:
+        return ""
+    names = ", ".join(errors["predictions"])
+    lines = [f"systematic error of the predictions over the scale estimators ({names}; "
+             f"estimator {errors['estimator']}):"]
+    for name, row in errors["spread"].items():
+        lines.append(f"  {name}: " + ", ".join(
+            f"{k} +-{row[k]['systematic']:.3g} ({row[k]['low']:.4f}..{row[k]['high']:.4f})"
+            for k in ("mean", "std")))
+    return "\n".join(lines)
 
 
 def relative_difference(predicted: dict[str, float],
@@ -87,6 +214,8 @@ def analyze_case(case: Case, **spectral: Any) -> dict:
                                                   "fft_backend", "scan_method", "version")}
     if case.tilt is not None:
         result["tilt"] = analyze_tilt_case(case)
+    if _has_scales(case):
+        result["scale_systematic"] = scale_systematic(case.summary["measured"])
     return result
 
 
@@ -126,7 +255,9 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
     if (path / "draws").is_dir():
         folder = check_output_path(path / "analysis", "DIR")  # before the analysis
         case = store_case(path, key)
-        target = folder / "alpha{:g}-b{:g}-L{:g}.json".format(*case.key)
+        extras = "".join(f"-{k}{v:g}" if isinstance(v, float) else f"-{v}"
+                         for k, v in case.extras.items())
+        target = folder / ("alpha{:g}-b{:g}-L{:g}".format(*case.key) + f"{extras}.json")
         folder.mkdir(exist_ok=True)
         result = analyze_case(case, **spectral)
         save_json(target, result)

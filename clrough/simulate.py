@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyopencl.array as cl_array
 from tqdm import tqdm
 
 from .case import TILT_FILES, Case, tilt_outputs
@@ -33,9 +34,10 @@ from .io import check_replaceable, output_lock, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
-from .scan_names import CENTRE
-from .summary import Summary
+from .scan_names import CENTRE, FOOTPRINT_POLICIES
+from .summary import Summary, footprint_record
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
+from .surface.form import FormApplier, SliderForm, check_footprint
 from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
 
 
@@ -125,13 +127,32 @@ class Simulation:
     target : clrough.target.Target, optional
         Draw until the standard error of the mean of d0_tilde reaches it, or its cap (the
         memory plan is made for the cap).
+    slider_form : clrough.surface.form.SliderForm, optional
+        The slider's form (default: flat, the paper's; ``docs/curved.md``), added to each
+        slab's slider rows on the device before the scan. Not with ``slider_dof = "tilt"``.
+    footprint : {"warn", "refuse"}
+        With a curved form, what a run does when its slider's edge could have held the
+        contact (:func:`clrough.summary.footprint_record`): a warning, or a
+        ParameterError naming L_tilde.
     """
 
     def __init__(self, model: SurfaceModel, draws: int = 1, device: Device | str | None = None,
                  fft: str | None = None, scan: str = "pruned", max_memory: float | None = None,
                  keep_surfaces: bool = False, slider_dof: str = "fixed",
-                 load_point: tuple[float, float] = CENTRE, target: Target | None = None):
+                 load_point: tuple[float, float] = CENTRE, target: Target | None = None,
+                 slider_form: SliderForm | None = None, footprint: str = "warn"):
         self.target = target
+        self.form = SliderForm() if slider_form is None else slider_form
+        if not isinstance(self.form, SliderForm):
+            raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", slider_form)
+        if not self.form.flat and slider_dof == "tilt":
+            raise ParameterError("slider_dof", "fixed with a curved {slider_form} (a curved "
+                                 "slider free to tilt is another problem, not implemented)",
+                                 slider_dof)
+        if footprint not in FOOTPRINT_POLICIES:
+            raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
+                                 footprint)
+        self.footprint_policy = footprint
         draws = draws if target is None else target.max_draws
         if not (isinstance(draws, (int, np.integer)) and not isinstance(draws, bool)
                 and draws >= 1):
@@ -144,8 +165,13 @@ class Simulation:
         self.generator = make_source(self.device, model, fft)
         self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
         self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)
+        self.smooth = bool(getattr(model, "smooth_slider", False))
+        grid = model.grid
+        self.applier = None if self.form.flat else FormApplier(
+            self.device, self.form, grid.slider_shape, model.rq_star, grid.dx / model.lambda0)
+        parts = [self.slab_buffers, self.scanner, self.outputs]
         self.plan = make_plan(
-            model.grid, self.generator, [self.slab_buffers, self.scanner, self.outputs],
+            model.grid, self.generator, parts + ([self.applier] if self.applier else []),
             self.device, max_memory, whole=self.tilt,
             size=(model.size_name, getattr(model, model.size_name, None)))
 
@@ -164,6 +190,11 @@ class Simulation:
             params["target"] = self.target.as_dict()
         if self.tilt:
             params.update(slider_dof="tilt", load_point=list(self.scanner.load_point))
+        params.update(self.form.params())
+        if self.form.kind == "table":
+            grid = self.model.grid
+            params["slider_form_sha256"] = self.form.digest(
+                grid.slider_shape, grid.dx / self.model.lambda0, self.model.rq_star)
         return params
 
     def run(self, seed: int = 0, progress: bool = False, batch: int = MIN_DRAWS) -> Run:
@@ -179,13 +210,13 @@ class Simulation:
         d0 = np.empty((self.draws, grid.positions), np.float32)
         contacts = np.empty((self.draws, grid.positions, 2), np.int32)
         tilt = _tilt_arrays(self.draws, grid.positions) if self.tilt else None
-        surfaces, timings, works = [], {"generate_s": 0.0, "scan_s": 0.0}, []
+        surfaces, timings, works, ranges = [], {"generate_s": 0.0, "scan_s": 0.0}, [], []
         start, done, decision = time.perf_counter(), 0, None
         bar = tqdm(total=self.draws, desc="draws", unit="draw",
                    disable=None if progress else True)
         while done < self.draws and decision is None:
             for draw in range(done, min(done + batch, self.draws)):
-                result, kept = self.draw(seed, draw, timings)
+                result, kept = self.draw(seed, draw, timings, ranges)
                 d0[draw], contacts[draw] = result.d0, result.contacts
                 works.append(result.work)
                 for name, values in tilt_outputs(result).items() if tilt else ():
@@ -198,7 +229,9 @@ class Simulation:
         n = decision.draws if decision else done  # draws past a target's stop are dropped
         tilt = None if tilt is None else {k: v[:n] for k, v in tilt.items()}
         timings["total_s"] = time.perf_counter() - start
-        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings)
+        footprint = None if self.applier is None else self._footprint(d0[:n], ranges[:n])
+        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings,
+                           footprint)
         return Run(d0=d0[:n], summary=summary, surfaces=surfaces[:n], contacts=contacts[:n],
                    tilt=tilt)
 
@@ -211,14 +244,28 @@ class Simulation:
         bar.set_postfix_str(f"se {standard_error(means):.3g}")
         return self.target.decide(means)
 
-    def draw(self, seed: int, draw: int, timings: dict) -> tuple[ScanResult, tuple | None]:
+    def _footprint(self, d0: np.ndarray, ranges: list) -> dict:
+        """The run's footprint record (:func:`clrough.summary.footprint_record`) from its
+        d0 (Rq*) and each draw's (highest track, lowest slider roughness) ``ranges`` (height
+        units); warned of, or refused (``footprint = "refuse"``), naming L_tilde if not ok."""
+        model, grid = self.model, self.model.grid
+        edge = self.form.edge_sag(grid.slider_shape, grid.dx / model.lambda0)
+        spans = [(top - bottom) / model.rq_star - float(trace.min())
+                 for (top, bottom), trace in zip(ranges, d0)]
+        return check_footprint(footprint_record(edge, spans), self.footprint_policy,
+                               model.size_name, getattr(model, model.size_name, None))
+
+    def draw(self, seed: int, draw: int, timings: dict,
+             ranges: list | None = None) -> tuple[ScanResult, tuple | None]:
         """One draw, generated and scanned slab by slab: its scan result in units of Rq*
         (d0_tilde float32, contacts int32 (positions, 2), work; tilted: also d_tilt and the
-        slopes in Rq*/lambda0) and, if kept, its (slider, track) heights; adds its times to
-        ``timings``."""
+        slopes in Rq*/lambda0) and, if kept, its (slider, track) heights (the slider's with
+        its form); adds its times to ``timings``; with a curved form, appends to ``ranges``
+        the draw's (highest track, lowest slider roughness) height in height units."""
         grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
-        slider = gen.stream(grid.slider_shape, seed, draw, SLIDER, reuse=True)
+        slider = None if self.smooth else gen.stream(grid.slider_shape, seed, draw, SLIDER,
+                                                      reuse=True)
         track = gen.stream(grid.track_shape, seed, draw, TRACK, reuse=True)
         timings["generate_s"] += time.perf_counter() - t0
         slabs = self.scanner.slabs(grid.positions)
@@ -227,11 +274,17 @@ class Simulation:
         kept = tuple(np.empty(shape, np.float32) for shape in (grid.slider_shape,
                                                                 grid.track_shape)
                      ) if self.keep_surfaces else None
+        extremes = [-np.inf, np.inf]
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
             slider_rows, track_rows = (
+                self._zeros(y1 - y0, slab) if stream is None else
                 stream.rows(y0, y1, out=None if slab is None else slab[:y1 - y0])
                 for stream, slab in zip((slider, track), buffers))
+            if self.applier is not None:
+                extremes = [max(extremes[0], cl_array.max(track_rows).get()),
+                            min(extremes[1], cl_array.min(slider_rows).get())]
+                self.applier(slider_rows, y0)
             queue.finish()
             t1 = time.perf_counter()
             slabs.add(track_rows, slider_rows, y0)
@@ -240,9 +293,19 @@ class Simulation:
             if kept is not None:
                 for rows, host in zip((slider_rows, track_rows), kept):
                     rows.get(ary=host[y0:y1])
-        rq_star = np.sqrt(2.0) * self.model.Rq
+        if self.applier is not None and ranges is not None:
+            ranges.append(extremes)
+        rq_star = self.model.rq_star
         # slopes per grid step in units of Rq*/lambda0
         return slabs.result.in_units(rq_star, rq_star * grid.dx / self.model.lambda0), kept
+
+    def _zeros(self, rows: int, slab: cl_array.Array | None) -> cl_array.Array:
+        """A smooth slider's ``rows`` rows: zeros, in ``slab`` if given."""
+        if slab is None:
+            return cl_array.zeros(self.device.queue, (rows, self.model.grid.Ls), np.float32)
+        part = slab[:rows]
+        part.fill(0)
+        return part
 
 
 def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
@@ -250,14 +313,15 @@ def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
              progress: bool = False, keep_surfaces: bool = False,
              max_memory: float | None = None, slider_dof: str = "fixed",
              load_point: tuple[float, float] = CENTRE, target: Target | None = None,
-             batch: int = MIN_DRAWS) -> Run:
+             batch: int = MIN_DRAWS, slider_form: SliderForm | None = None,
+             footprint: str = "warn") -> Run:
     """Simulate ``draws`` independent (slider, track) pairs of ``model`` (with ``target``:
     until it is reached, ``batch`` draws at a time): a :class:`Run`.
 
     Draw k uses the surfaces (seed, k). See :class:`Simulation` for the other parameters.
     """
     return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces, slider_dof,
-                      load_point, target).run(seed, progress, batch)
+                      load_point, target, slider_form, footprint).run(seed, progress, batch)
 
 
 def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
@@ -266,13 +330,16 @@ def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
 
 
 def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work: Work,
-             timings: dict) -> dict:
+             timings: dict, footprint: dict | None = None) -> dict:
     model = sim.model
+    slider = None if getattr(model, "like_track", True) else {
+        "Rq_star": model.rq_star, "lambda0": model.lambda0, "smooth": sim.smooth}
     return Summary.of(
-        d0, tilt=tilt, rq_star_over_lambda0=np.sqrt(2.0) * model.Rq / model.lambda0,
+        d0, tilt=tilt, rq_star_over_lambda0=model.rq_star / model.lambda0,
+        footprint=footprint, slider=slider,
         params=sim.params(seed, len(d0)), grid=model.grid_record(), N=float(model.N),
         delta_z=model.delta_z, device=sim.device.info, fft_backend=sim.generator.fft_name,
         scan_method=sim.scanner.method, scan_pairs=work.exact_pairs,
         scan_pairs_fraction=work.fraction, memory_plan=sim.plan.as_dict(),
-        timings=timings,
+        timings=timings, heights=None if model.marginal is None else model.marginal.record(),
         target=None if sim.target is None else sim.target.record(draw_means(d0))).to_json()

@@ -1,20 +1,27 @@
-"""Every theory's mean, standard deviation and skewness of ``d0_tilde`` for one case."""
+"""Every theory's mean, standard deviation and skewness of ``d0_tilde`` for one case: the
+Gaussian ones (:func:`predictions`) and the non-Gaussian ones (:func:`nongaussian_predictions`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..errors import ParameterError, real
-from .euler import EulerCharacteristic
+from .composite import MaxComposite, resolved
+from .curved import CurvedEulerCharacteristic, CurvedMaxGaussian
+from .euler import LAMBDA2_TILDE, EulerCharacteristic
+from .form import SliderForm
 from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
+from .heights import Marginal, Translated
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
+from .translated import resolved_ec
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
 
 def predictions(N: float | None = None, delta: float | None = None,
-                L_tilde: float | None = None) -> dict[str, dict[str, float]]:
+                L_tilde: float | None = None, form: str = "flat",
+                R_tilde: float | None = None) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness of ``d0_tilde`` from every theory.
 
     Parameters
@@ -25,6 +32,14 @@ def predictions(N: float | None = None, delta: float | None = None,
         Spectral bandwidth (``delta_z``); adds ``"Preumont"``.
     L_tilde : float, optional
         Slider side over ``lambda0``; adds ``"Euler characteristic"`` and ``"EC (1 - E chi)"``.
+    form : str, optional
+        The slider's form (:data:`clrough.evt.form.FORMS`); with a curved one (and
+        ``L_tilde`` and ``R_tilde`` given) adds the curved predictions
+        (:mod:`clrough.evt.curved`): ``"EVT curved"``, ``"EVT+1/2 curved"``,
+        ``"EVT curved + EC shift"``, ``"EC curved"`` (:func:`curved_predictions`).
+        The flat ones stay, for comparison: they are the ``R_tilde -> oo`` limit.
+    R_tilde : float, optional
+        The form's radius ``R Rq*/lambda0**2``.
 
     Returns
     -------
@@ -49,4 +64,66 @@ def predictions(N: float | None = None, delta: float | None = None,
     if L_tilde is not None:
         out["Euler characteristic"] = EulerCharacteristic(L_tilde).summary()
         out["EC (1 - E chi)"] = EulerCharacteristic(L_tilde, variant="ec").summary()
+    if form == "flat" and R_tilde is not None:
+        raise ParameterError("R_tilde", "given only with a curved slider form", R_tilde)
+    if form != "flat":
+        out.update(curved_predictions(SliderForm.of(form, _given(L_tilde, "L_tilde"),
+                                                    R_tilde)))
+    return out
+
+
+def _given(value: float | None, name: str) -> float:
+    if value is None:
+        raise ParameterError(name, "given with a curved slider form")
+    return value
+
+
+def curved_predictions(form: SliderForm) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and skewness (Rq*) of ``d0_tilde`` for a curved slider:
+    ``"EVT curved"``, ``"EVT+1/2 curved"`` (:class:`CurvedMaxGaussian`), ``"EC curved"``
+    (:class:`CurvedEulerCharacteristic`, its default variant) and ``"EVT curved + EC shift"``:
+    the curved EVT shifted by the flat slider's continuous-field correction, the flat EC's
+    mean less the flat EVT's on the same square (``ec_shift``; a heuristic, docs/curved.md)."""
+    evt = CurvedMaxGaussian(form).summary()
+    return {"EVT curved": evt, "EVT+1/2 curved": {**evt, "mean": evt["mean"] + 0.5},
+            "EVT curved + EC shift": {**evt, "mean": evt["mean"] + ec_shift(form.L)},
+            "EC curved": CurvedEulerCharacteristic(form).summary()}
+
+
+def ec_shift(L_tilde: float) -> float:
+    """``<d0>`` of the flat EC less the flat EVT's (Rq*) for a square of side ``L_tilde``:
+    what the continuous field adds to ``N`` independent points (0.61 at ``L_tilde = 16``)."""
+    return float(EulerCharacteristic(L_tilde).mean() - MaxGaussian(N_from_L(L_tilde)).mean())
+
+
+def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
+                            L_tilde: float | None = None,
+                            lambda2: float = LAMBDA2_TILDE) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and skewness of ``d0_tilde`` from the non-Gaussian theories.
+
+    Parameters
+    ----------
+    track, slider : Marginal
+        The bodies' outward heights, units of d0's unit (:mod:`clrough.evt.heights`).
+    N : float
+        Number of independent points.
+    L_tilde : float, optional
+        Slider side over ``lambda0``; with two :class:`Translated` marginals adds ``"NG EC"``.
+    lambda2 : float, optional
+        The underlying Gaussian fields' gradient variance per ``lambda0**-2``
+        (:class:`TranslatedEC`).
+
+    Returns
+    -------
+    dict
+        ``{name: {"mean", "std", "skew"}}`` for ``"NG EVT"`` (:class:`MaxComposite`),
+        ``"NG EVT+1/2"`` (the same shifted by 0.5 Rq*) and ``"NG EC"``
+        (:class:`TranslatedEC`), each on a grid that resolves it (``resolved``,
+        ``resolved_ec``).
+    """
+    composite = resolved(track, slider, N)
+    out = {"NG EVT": MaxComposite(composite, N).summary(),
+           "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary()}
+    if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
+        out["NG EC"] = resolved_ec(track, slider, L_tilde, lambda2, composite).summary()
     return out

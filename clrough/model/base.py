@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from .grid import Grid
+from .johnson import Johnson
 
 
 class SurfaceModel(Protocol):
@@ -32,8 +33,16 @@ class SurfaceModel(Protocol):
         """rms height, height units."""
 
     @property
+    def rq_star(self) -> float:
+        """The unit of d0, height units (``sqrt(2) Rq`` for two surfaces of one model)."""
+
+    @property
     def lambda0(self) -> float:
         """Central wavelength, length units."""
+
+    @property
+    def marginal(self) -> Johnson | None:
+        """The heights' translation from the Gaussian's (None: Gaussian heights)."""
 
     @property
     def delta_z(self) -> float | None:
