@@ -36,7 +36,8 @@ release = version = __version__
 
 extensions = ["myst_nb", "sphinx.ext.autodoc", "sphinx.ext.napoleon"]  # no MathJax: no CDN
 exclude_patterns = ["_build", "_generated/*.md", "api", "runs", "report", "jupyter_execute",
-                    "**/.ipynb_checkpoints", "measured_example.py"]
+                    "**/.ipynb_checkpoints", "measured_example.py",
+                    "long-description.md"]  # the package index's page (pyproject readme)
 source_suffix = {".md": "myst-nb", ".rst": "restructuredtext"}
 
 myst_enable_extensions = ["colon_fence", "deflist"]
