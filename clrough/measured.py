@@ -50,6 +50,7 @@ import math
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyopencl.array as cl_array
@@ -155,7 +156,7 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
     """
     _check_options(direction, slider_face, resample_method, step)
     t, s = _levelled(track, slider, dx, unit, track_region, slider_region, level_method)
-    steps = {"read": {"track": t.record(), "slider": s.record()},
+    steps: dict[str, object] = {"read": {"track": t.record(), "slider": s.record()},
              "track_region": _list(track_region), "slider_region": _list(slider_region),
              "level": level_method, "resample": resample_method, "direction": direction,
              "slider_face": slider_face, "high_pass_track": None}
@@ -181,12 +182,12 @@ def _check_options(direction: str, slider_face: str, resample_method: str | None
                    step: float | None) -> None:
     """Refuse (ParameterError) options :func:`prepare` cannot take, before reading."""
     if direction not in DIRECTIONS:
-        raise ParameterError("--direction", "x or y", direction)
+        raise ParameterError("direction", "x or y", direction)
     if slider_face not in SLIDER_FACES:
-        raise ParameterError("--slider-face", "up (measured face-up: turned over onto the "
+        raise ParameterError("slider_face", "up (measured face-up: turned over onto the "
                              "track) or down (already facing the track)", slider_face)
     if step is not None and resample_method is None:
-        raise ParameterError("--step", "given only with --resample", step)
+        raise ParameterError("step", "given only with {resample_method}", step)
 
 
 def _levelled(track: TopographySource, slider: TopographySource, dx: float | None,
@@ -227,7 +228,7 @@ def check_distinct(track: Topography, slider: Topography, track_region: Region |
     (tx0, tx1, ty0, ty1), (sx0, sx1, sy0, sy1) = (
         (0, nx, 0, ny) if r is None else r for r in (track_region, slider_region))
     if max(tx0, sx0) < min(tx1, sx1) and max(ty0, sy0) < min(ty1, sy1):
-        raise ParameterError("--slider-region", f"disjoint from --track-region "
+        raise ParameterError("slider_region", f"disjoint from {{track_region}} "
                              f"({_text(track_region)}) when the slider and the track are one "
                              f"surface ({track.source}): the slider would meet its own copy",
                              _text(slider_region))
@@ -260,17 +261,17 @@ def _check_steps(t: Topography, s: Topography) -> None:
     steps = {"track dx": t.dx, "track dy": t.dy, "slider dx": s.dx, "slider dy": s.dy}
     if not all(math.isclose(v, t.dx, rel_tol=STEP_RTOL) for v in steps.values()):
         shown = ", ".join(f"{k} {v:g}" for k, v in steps.items())
-        raise ParameterError("--resample", f"given when the grid steps differ ({shown} "
-                             f"{t.unit}): fourier or linear, to --step (default the coarsest)")
+        raise ParameterError("resample_method", f"given when the grid steps differ ({shown} "
+                             f"{t.unit}): fourier or linear, to {{step}} (default the coarsest)")
 
 
 def _check_shapes(t: Topography, s: Topography) -> None:
     (ny_t, nx_t), (ny_s, nx_s) = t.shape, s.shape
     if ny_t != ny_s:
-        raise ParameterError("--track-region", f"as many rows across the sliding direction "
+        raise ParameterError("track_region", f"as many rows across the sliding direction "
                              f"as the slider ({ny_s}; the track has {ny_t})")
     if nx_s >= nx_t:
-        raise ParameterError("--slider-region", f"shorter than the track along the sliding "
+        raise ParameterError("slider_region", f"shorter than the track along the sliding "
                              f"direction ({nx_t} points; the slider has {nx_s})")
     if nx_t - nx_s + 1 < MIN_POSITIONS:
         raise ParameterError("track", f"at least {MIN_POSITIONS - 1} points longer than the "
@@ -284,7 +285,7 @@ def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
     slopes; ``delta_z`` and ``k_s`` from the periodogram with ``window``), with ``scales``:
     the periodogram's own scales for each window as alternatives, and their spread."""
     if window not in WINDOWS:
-        raise ParameterError("--window", f"one of {', '.join(WINDOWS)}", window)
+        raise ParameterError("window", f"one of {', '.join(WINDOWS)}", window)
     slopes = {name: gradient_moments(v, name) for name, v in _surfaces(prepared)}
     spectra = {w: {name: spectral_moments(v, w, name) for name, v in _surfaces(prepared)}
                for w in WINDOWS}
@@ -380,7 +381,7 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
                   slider_dof: str = "fixed", load_point: tuple[float, float] = CENTRE,
                   window: str = "hann", rq_star: float | None = None,
                   keep_surfaces: bool = False, slider_form: SliderForm | None = None,
-                  footprint: str = "warn", **options: object) -> Run:
+                  footprint: str = "warn", **options: Any) -> Run:
     """d0 of a given track and slider: a :class:`clrough.simulate.Run` of one draw.
 
     ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, slider_face,
@@ -466,7 +467,7 @@ def _check_rq_star(rq_star: float | None, measured: float) -> None:
     if rq_star is None:
         return
     low, high = measured / RQ_STAR_RANGE, measured * RQ_STAR_RANGE
-    real(rq_star, "--rq-star", f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
+    real(rq_star, "rq_star", f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
          f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})", lambda v: low <= v <= high)
 
 
@@ -477,11 +478,11 @@ def _check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> Sli
     if not isinstance(form, SliderForm):
         raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", form)
     if not form.flat and slider_dof == "tilt":
-        raise ParameterError("--slider-dof", "fixed with a curved --slider-form (a curved "
+        raise ParameterError("slider_dof", "fixed with a curved {slider_form} (a curved "
                              "slider free to tilt is another problem, not implemented)",
                              slider_dof)
     if footprint not in FOOTPRINT_POLICIES:
-        raise ParameterError("--footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
+        raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
                              footprint)
     return form
 

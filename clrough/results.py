@@ -7,6 +7,7 @@ import csv
 import io
 import logging
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,14 +49,14 @@ def store_case(path: str | Path, key: tuple | None = None) -> Case:
     listed = "; ".join(c.label for c in sorted(found, key=_key))
     if key is None:
         if len(found) != 1:
-            raise ParameterError("--case", f"given, ALPHA,B,L: the store holds {len(found)} "
+            raise ParameterError("key", f"given, ALPHA,B,L: the store holds {len(found)} "
                                  f"cases ({listed})")
         return found[0]
     hits = [c for c in found if np.allclose(c.key, key[:3], rtol=1e-9, atol=0)
             and all(_same(c.extras.get(name), value) for name, value in key[3:])]
     if len(hits) != 1:
         given = ",".join([*(f"{v:g}" for v in key[:3]), *(f"{k}={v}" for k, v in key[3:])])
-        raise ParameterError("--case", f"one of the store's cases: {listed}", given)
+        raise ParameterError("key", f"one of the store's cases: {listed}", given)
     return hits[0]
 
 
@@ -108,7 +109,7 @@ def nongaussian_theory(case: Case) -> dict[str, dict[str, float]]:
     if marginals is None:
         return {}
     out = nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde)
-    models = johnson_models(marginals) if case.is_measured else None
+    models = johnson_models(marginals) if case.is_measured else None  # type: ignore[arg-type]
     if models is not None:
         out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], case.L_tilde, models[2]).summary()
     return out
@@ -158,7 +159,8 @@ def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
         record = case.summary["measured"].get("heights", {"omitted": "an older run"})
         if "omitted" in record:
             return None
-        return tuple(EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
+        track, slider = (EmpiricalHeights.from_record(record[body]) for body in ("track", "slider"))
+        return track, slider
     record = case.summary.get("heights")
     if record is None or UNLIKE_TRACK & set(case.params):
         return None
@@ -195,7 +197,7 @@ def relative_difference(predicted: dict[str, float],
     return {k: (predicted[k] - measured[k]) / abs(measured[k]) for k in measured}
 
 
-def analyze_case(case: Case, **spectral: object) -> dict:
+def analyze_case(case: Case, **spectral: Any) -> dict:
     """:func:`clrough.analysis.analyze` of a case, with each theory's prediction and its
     relative difference ``(theory - simulation)/|simulation|`` from the measured moments,
     and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`).
@@ -225,8 +227,10 @@ def analyze_tilt_case(case: Case) -> dict:
     of the k-th highest of the case's N independent points (``OrderStatistic``, k = 1, 2, 3:
     for scale) and the Poisson-limit prediction ``clrough.evt.tilt_prediction`` (with and
     without the paper's +1/2), with their relative differences."""
-    tilt = analyze_tilt(case.tilt["d_tilt"], case.tilt["tilt_angles"],
-                        case.tilt["support_count"], case.dU)
+    arrays = case.tilt
+    assert arrays is not None  # analyze_case calls it for a tilted case only
+    tilt = analyze_tilt(arrays["d_tilt"], arrays["tilt_angles"], arrays["support_count"],
+                        case.dU)
     measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
     tilt["theory"] = {"EVT tilt": tilt_prediction(case.N),
                       "EVT+1/2 tilt": tilt_prediction(case.N, offset=0.5),
@@ -259,7 +263,7 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
         save_json(target, result)
         return {**result, "written_to": str(target)}
     if key is not None:
-        raise ParameterError("--case", "given only for a campaign store", key)
+        raise ParameterError("key", "given only for a campaign store", key)
     with output_lock(path, "DIR"):
         result = analyze_case(Case.read(path), **spectral)
         add_to_folder(path, ANALYSIS, result)

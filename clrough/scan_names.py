@@ -14,7 +14,7 @@ FORMS = ("flat", "sphere", "cylinder-x", "cylinder-y")  # the slider's forms; cu
 FOOTPRINT_POLICIES = ("warn", "refuse")  # a curved slider whose edge could hold the contact
 
 
-def check_load_point(load_point, name: str = "--load-point") -> tuple[float, float]:
+def check_load_point(load_point, name: str = "load_point") -> tuple[float, float]:
     """``(x, y)``: fractions of the slider's extent from its corner (i, j) = (0, 0); a
     ParameterError names the parameter ``name`` otherwise."""
     try:

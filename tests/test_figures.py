@@ -26,6 +26,10 @@ from clrough.simulate import simulate
 from clrough.surface.form import SliderForm
 from clrough.model import WhiteNoise
 
+# the figure set (its session fixtures simulate ten cases and render every figure, ~40 s):
+# the full suite only
+pytestmark = pytest.mark.slow
+
 FIGURES = [f"fig{i}" for i in range(1, 14)]
 
 
@@ -346,5 +350,5 @@ def test_unknown_format_is_refused_before_drawing(campaign, tmp_path, formats):
     from clrough.errors import ParameterError
     with pytest.raises(ParameterError) as err:
         make_figures(campaign, tmp_path / "figs", formats=formats)
-    assert err.value.name == "--format"
+    assert err.value.name == "formats"
     assert not (tmp_path / "figs").exists()

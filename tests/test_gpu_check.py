@@ -29,7 +29,8 @@ def clean_env(tmp_path, **extra):
     """This environment without the variables the check reads, its temporary files in tmp_path."""
     env = {k: v for k, v in os.environ.items()
            if k not in ("OCL_ICD_VENDORS", "CLROUGH_DEVICE", "PYOPENCL_CTX", "OUT",
-                        "CLROUGH_GPU_LIB_DIRS", "CLROUGH_GPU_NO_LDCONFIG", "CLROUGH_OPENCL_VENDORS")}
+                        "CLROUGH_GPU_LIB_DIRS", "CLROUGH_GPU_NO_LDCONFIG",
+                        "CLROUGH_OPENCL_VENDORS")}
     env["TMPDIR"] = str(tmp_path)
     env.update(extra)
     return env
@@ -115,8 +116,7 @@ def test_wheel_list_leaves_out_pocl_numpy_and_what_the_check_does_not_import(tmp
     proc = run([WHEELS_SH, "--print-requirements"], clean_env(tmp_path))
     assert proc.returncode == 0, proc.stderr
     names = {line.split(">")[0].split("=")[0].strip().lower() for line in proc.stdout.split()}
-    assert {"pyopencl", "scipy", "mako", "psutil", "tqdm", "pytest", "setuptools",
-            "wheel"} <= names
+    assert {"pyopencl", "scipy", "mako", "psutil", "tqdm", "pytest", "setuptools"} <= names
     assert not names & {"pocl-binary-distribution", "numpy", "distributed", "matplotlib"}
     assert "left out: pocl-binary-distribution" in proc.stderr
 

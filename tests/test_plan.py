@@ -31,6 +31,7 @@ def run_child(args, case=CASE):
     return proc.returncode, "\n".join(lines[:-1]), peak
 
 
+@pytest.mark.slow
 def test_plan_is_not_below_the_peak(tmp_path):
     """L_tilde = 100, one draw (the issue's case): the plan is not more than 10 % below the
     process's measured peak, nor far above it (bench/plan.py: within 10 % on the tests'
@@ -116,8 +117,8 @@ vkfft = pytest.mark.skipif("vkfft" not in __import__("clrough.fft").fft.availabl
 @vkfft
 def test_a_draw_larger_than_the_gpu_streams_in_slabs_there(device):
     """With VkFFT the surfaces stream on the device: a GPU too small for the whole draw
-    (L~ = 1389: planned, not allocated) gets slabs whose device peak is within its budget (80 % of its memory, or --max-memory),
-    instead of a refusal; the slabs stay a multiple of 64 rows."""
+    (L~ = 1389: planned, not allocated) gets slabs whose device peak is within its budget (80 %
+    of its memory, or --max-memory), instead of a refusal; the slabs stay a multiple of 64 rows."""
     roomy = _gpu_plan(device, FakeGPU(64 << 30, 16 << 30))
     small = FakeGPU(roomy.device_bytes, 16 << 30)
     plan = _gpu_plan(device, small)

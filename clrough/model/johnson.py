@@ -27,6 +27,7 @@ the same with ``delta`` outside and ``gamma`` inside.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
@@ -224,8 +225,9 @@ def heights_params(marginal: Johnson | None) -> dict:
 
 
 _KERNEL_F = {"sinh": np.sinh, "tanh": np.tanh, "expm1": np.expm1, "logistic": expit}
-_KERNEL_DF = {"sinh": np.cosh, "tanh": lambda u: 1 - np.tanh(u) ** 2, "expm1": np.exp,
-              "logistic": lambda u: expit(u) * expit(-u)}
+_KERNEL_DF: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "sinh": np.cosh, "tanh": lambda u: 1 - np.tanh(u) ** 2, "expm1": np.exp,
+    "logistic": lambda u: expit(u) * expit(-u)}
 
 
 def _forward(family: str, y: np.ndarray) -> np.ndarray:

@@ -208,7 +208,7 @@ class Model:
                 **({} if points == POINTS_PER_SHORTEST_WAVELENGTH
                    else {"points_per_wavelength": points}),
                 **({} if self.like_track else dict(zip(
-                    ("slider_alpha", "slider_b", "slider_rq"), self.slider_stats))),
+                    ("slider_alpha", "slider_b", "slider_rq"), self.slider_stats or ()))),
                 **heights_params(self.marginal)}
 
     def grid_record(self) -> dict:
@@ -229,16 +229,16 @@ def _slider(psd: PSD, alpha: float, b: float, slider_alpha: float | None,
             slider_b: float | None, slider_rq: float | None) -> dict:
     """The slider's fields of a :class:`Model` of track ``psd`` (``alpha``, ``b``): none when
     the given statistics are the track's."""
-    s_alpha = alpha if slider_alpha is None else check_alpha(slider_alpha, "--slider-alpha")
-    s_b = b if slider_b is None else check_b(slider_b, "--slider-b")
-    rq = 1.0 if slider_rq is None else check_slider_rq(slider_rq, "--slider-rq")
+    s_alpha = alpha if slider_alpha is None else check_alpha(slider_alpha, "slider_alpha")
+    s_b = b if slider_b is None else check_b(slider_b, "slider_b")
+    rq = 1.0 if slider_rq is None else check_slider_rq(slider_rq, "slider_rq")
     if (s_alpha, s_b, rq) == (alpha, b, 1.0):
         return {}
     stats = {"slider_stats": (s_alpha, s_b, rq)}
     if rq == 0:
         return {**stats, "smooth_slider": True}
     if not s_b * psd.ks > psd.kL:
-        raise ParameterError("--slider-b", f"> {psd.kL / psd.ks:.4g} (kL/ks: the slider's PSD "
+        raise ParameterError("slider_b", f"> {psd.kL / psd.ks:.4g} (kL/ks: the slider's PSD "
                              "needs its plateau, kL < kl)", s_b)
     shape = PSD(1.0, psd.kL, s_b * psd.ks, psd.ks, s_alpha)
     return {**stats, "slider_psd": PSD(rq**2 * psd.M0 / shape.M0, psd.kL, s_b * psd.ks,

@@ -73,17 +73,17 @@ class SliderForm:
                 raise ParameterError("slider_form", "a table from an array or a callable")
             return
         if self.kind not in FORMS:
-            raise ParameterError("--slider-form", f"one of {', '.join(FORMS)} (or a table)",
+            raise ParameterError("slider_form", f"one of {', '.join(FORMS)} (or a table)",
                                  self.kind)
         if self.kind == "flat":
             if self.R_tilde is not None:
-                raise ParameterError("--slider-radius", "given only with a curved "
-                                     "--slider-form", self.R_tilde)
+                raise ParameterError("slider_radius", "given only with a curved "
+                                     "{slider_form}", self.R_tilde)
             return
         if self.R_tilde is None:
-            raise ParameterError("--slider-radius", f"given with --slider-form {self.kind} "
+            raise ParameterError("slider_radius", f"given with {{slider_form}} {self.kind} "
                                  "(R_tilde = R Rq*/lambda0**2)")
-        object.__setattr__(self, "R_tilde", check_R_tilde(self.R_tilde, "--slider-radius"))
+        object.__setattr__(self, "R_tilde", check_R_tilde(self.R_tilde, "slider_radius"))
 
     @classmethod
     def from_array(cls, heights: np.ndarray, name: str = "array") -> SliderForm:
@@ -91,7 +91,7 @@ class SliderForm:
         heights = np.asarray(heights)
         if heights.ndim != 2 or not np.issubdtype(heights.dtype, np.number) \
                 or not np.all(np.isfinite(heights)):
-            raise ParameterError("--slider-form", "a 2-D array of finite heights (Rq*) of "
+            raise ParameterError("slider_form", "a 2-D array of finite heights (Rq*) of "
                                  "the slider's shape", f"{name} {heights.dtype} {heights.shape}")
         return cls(kind=TABLE, table=np.array(heights, np.float64), name=name)
 
@@ -102,7 +102,7 @@ class SliderForm:
         try:
             heights = np.load(path, allow_pickle=False)
         except (OSError, ValueError) as exc:
-            raise ParameterError("--slider-form", "a .npy file of the slider's form (Rq*)",
+            raise ParameterError("slider_form", "a .npy file of the slider's form (Rq*)",
                                  f"{path} ({exc})") from None
         return cls.from_array(heights, name=str(path))
 
@@ -130,7 +130,7 @@ class SliderForm:
         else:
             table = self.table
         if table.shape != tuple(shape) or not np.all(np.isfinite(table)):
-            raise ParameterError("--slider-form", f"finite heights of the slider's shape "
+            raise ParameterError("slider_form", f"finite heights of the slider's shape "
                                  f"{tuple(shape)}", f"{self.name} of shape {table.shape}")
         return table
 
