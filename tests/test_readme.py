@@ -20,9 +20,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", ROOT / "docs" / "quickstart.md", ROOT / "docs" / "index.md"]
-# cr_names.install() puts the curated names on clrough while clrough.__init__ lacks them;
-# it does nothing once clrough has __all__ (docs/cr_names.py)
-PRELUDE = "import sys; sys.path.insert(0, {docs!r}); import cr_names; cr_names.install()\n"
 
 
 def fenced(text: str, language: str) -> list[str]:
@@ -60,9 +57,8 @@ def test_the_pages_have_a_quick_start():
 def test_quick_start_runs_as_written(page, code, tmp_path):
     """The block runs in a fresh interpreter in an empty folder; a block that saves a figure
     leaves a PNG (its signature) there."""
-    script = PRELUDE.format(docs=str(ROOT / "docs")) + code
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, check=True,
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, check=True,
                    timeout=600)
     for name in re.findall(r"savefig\(\"([^\"]+)\"\)", code):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", (page, name)
