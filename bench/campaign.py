@@ -39,8 +39,9 @@ def measured_draws(root):
     for draw in Store(root).contents()[0]:
         meta = draw.meta
         t, task = meta["summary"]["timings"], meta["task"]
-        rows.append((track_points(task["alpha"], task["b"], task["L_tilde"]),
-                     t["generate_s"], t["scan_s"]))
+        rows.append(
+            (track_points(task["alpha"], task["b"], task["L_tilde"]), t["generate_s"], t["scan_s"])
+        )
     return np.array(rows)
 
 
@@ -58,8 +59,9 @@ def large_draws(device_name):
 
 def bare_fft_s(campaign):
     """Seconds of the bare transforms of all the campaign's draws: each case's, times draws."""
-    return campaign.draws * sum(best_of(bare_transforms(Model.from_dimensionless(*case)))
-                                for case in campaign.cases)
+    return campaign.draws * sum(
+        best_of(bare_transforms(Model.from_dimensionless(*case))) for case in campaign.cases
+    )
 
 
 def fit(points):
@@ -79,9 +81,11 @@ def main():
     args = parser.parse_args()
     device = Device(args.device)
     with tempfile.TemporaryDirectory() as root:
-        cmd = [sys.executable, "-m", "clrough.cli", "sweep", args.campaign, "--out", root,
-               "--quiet"] + (["--device", args.device] if args.device else []) \
+        cmd = (
+            [sys.executable, "-m", "clrough.cli", "sweep", args.campaign, "--out", root, "--quiet"]
+            + (["--device", args.device] if args.device else [])
             + (["--workers", str(args.workers)] if args.workers else [])
+        )
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True)
         wall = time.perf_counter() - t0
@@ -97,20 +101,35 @@ def main():
     n = np.array([track_points(a, b, L) for a, b, L in paper.cases])
     per_draw = per_point * n + c * n**p + overhead
     estimate = float(per_draw.sum() * paper.draws)
-    print(f"{args.campaign}: {len(tasks)} draws in {wall:.1f} s wall "
-          f"({small[:, 1].sum():.1f} s generation, {small[:, 2].sum():.1f} s scan, "
-          f"{overhead:.2f} s overhead per draw); bare scipy.fft of the same shapes "
-          f"{bare:.1f} s: draw / bare {ratio:.1f}")
+    print(
+        f"{args.campaign}: {len(tasks)} draws in {wall:.1f} s wall "
+        f"({small[:, 1].sum():.1f} s generation, {small[:, 2].sum():.1f} s scan, "
+        f"{overhead:.2f} s overhead per draw); bare scipy.fft of the same shapes "
+        f"{bare:.1f} s: draw / bare {ratio:.1f}"
+    )
     print(f"fit: generation {per_point:.3e} s per track point; scan {c:.3e} n^{p:.3f} s")
-    print(f"paper: {len(paper.tasks())} draws of {len(paper.cases)} cases, estimated "
-          f"{estimate / 3600:.1f} h on this device")
-    save("campaign", device, {
-        "campaign": args.campaign, "draws": len(tasks), "wall_s": wall,
-        "generate_s": float(small[:, 1].sum()), "scan_s": float(small[:, 2].sum()),
-        "overhead_per_draw_s": overhead, "bare_fft_s": bare, "draw_over_bare_fft": ratio,
-        "fit": {"generate_s_per_track_point": per_point, "scan_s": f"{c:.4e} * n^{p:.4f}"},
-        "paper_estimate_s": estimate, "paper_draws": len(paper.tasks()),
-        "paper_largest_draw_s": float(per_draw.max())})
+    print(
+        f"paper: {len(paper.tasks())} draws of {len(paper.cases)} cases, estimated "
+        f"{estimate / 3600:.1f} h on this device"
+    )
+    save(
+        "campaign",
+        device,
+        {
+            "campaign": args.campaign,
+            "draws": len(tasks),
+            "wall_s": wall,
+            "generate_s": float(small[:, 1].sum()),
+            "scan_s": float(small[:, 2].sum()),
+            "overhead_per_draw_s": overhead,
+            "bare_fft_s": bare,
+            "draw_over_bare_fft": ratio,
+            "fit": {"generate_s_per_track_point": per_point, "scan_s": f"{c:.4e} * n^{p:.4f}"},
+            "paper_estimate_s": estimate,
+            "paper_draws": len(paper.tasks()),
+            "paper_largest_draw_s": float(per_draw.max()),
+        },
+    )
 
 
 if __name__ == "__main__":

@@ -30,8 +30,14 @@ def machine():
     except OSError:
         pass
     import psutil
-    return {"cpu": cpu, "cores": os.cpu_count(), "memory_bytes": psutil.virtual_memory().total,
-            "system": platform.platform(), "python": platform.python_version()}
+
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "memory_bytes": psutil.virtual_memory().total,
+        "system": platform.platform(),
+        "python": platform.python_version(),
+    }
 
 
 def best_of(fn, repeat=3):
@@ -64,16 +70,22 @@ def bare_transforms(model, workers=None):
             columns = scipy.fft.ifft(columns, axis=0, workers=workers, overwrite_x=True)
             chunk = max(1, CHUNK_BYTES // (nx * 4))
             for y0 in range(0, ny, chunk):  # scipy's threads, a fresh output each chunk
-                scipy.fft.irfft(columns[y0:y0 + chunk], n=nx, axis=1, workers=workers)
+                scipy.fft.irfft(columns[y0 : y0 + chunk], n=nx, axis=1, workers=workers)
+
     return run
 
 
 def save(name, device, results):
     """Write ``bench/results/<name>-<device>.json`` with the machine and device, and print it."""
     RESULTS.mkdir(exist_ok=True)
-    record = {"benchmark": name, "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-              "clrough": clrough.__version__, "machine": machine(), "device": device.info,
-              "results": results}
+    record = {
+        "benchmark": name,
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "clrough": clrough.__version__,
+        "machine": machine(),
+        "device": device.info,
+        "results": results,
+    }
     tag = "".join(c if c.isalnum() else "-" for c in device.info["name"])[:40].strip("-")
     path = RESULTS / f"{name}-{tag}.json"
     path.write_text(json.dumps(record, indent=2) + "\n")

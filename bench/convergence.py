@@ -31,8 +31,11 @@ CASES = [(4.0, 0.46, 8.0), (3.2, 0.46, 12.0), (3.8, 1.0, 16.0)]
 def per_draw(d0):
     """Per-draw mean, std (ddof 0) and skewness (bias=True) of d0 (draws, positions)."""
     d0 = d0.astype(np.float64)
-    return {"mean": d0.mean(axis=1), "std": d0.std(axis=1),
-            "skew": stats.skew(d0, axis=1, bias=True)}
+    return {
+        "mean": d0.mean(axis=1),
+        "std": d0.std(axis=1),
+        "skew": stats.skew(d0, axis=1, bias=True),
+    }
 
 
 def fit_dx2(dU, diff, se):
@@ -50,8 +53,12 @@ def study_case(case, points, draws, seed, device):
         model = Model.from_dimensionless(*case, points_per_wavelength=P)
         t0 = time.perf_counter()
         run = simulate(model, draws=draws, seed=seed, device=device)
-        stats_at[P] = (model.grid.dx / model.lambda0, per_draw(run.d0),
-                       time.perf_counter() - t0, model.grid.Ls)
+        stats_at[P] = (
+            model.grid.dx / model.lambda0,
+            per_draw(run.d0),
+            time.perf_counter() - t0,
+            model.grid.Ls,
+        )
     finest = stats_at[max(points)][1]
     for P in points:
         dU, s, seconds, Ls = stats_at[P]
@@ -62,8 +69,11 @@ def study_case(case, points, draws, seed, device):
             row[f"{key}_minus_finest"] = float(diff.mean())
             row[f"{key}_minus_finest_se"] = float(diff.std(ddof=1) / math.sqrt(draws))
         rows.append(row)
-    return {"case": dict(zip(("alpha", "b", "L_tilde"), case)), "rows": rows,
-            "fits": {key: _fit(rows, key) for key in ("mean", "std", "skew")}}
+    return {
+        "case": dict(zip(("alpha", "b", "L_tilde"), case)),
+        "rows": rows,
+        "fits": {key: _fit(rows, key) for key in ("mean", "std", "skew")},
+    }
 
 
 def _fit(rows, key):
@@ -76,13 +86,19 @@ def _fit(rows, key):
     c, a, se_c, se_a = fit_dx2(dU, diff, se)
     finest = next(r[key] for r in rows if r[f"{key}_minus_finest_se"] == 0)
     at12 = next(r for r in rows if r["P"] == 12)
-    out = {"continuum": finest + c, "continuum_se": se_c, "slope_dU2": a, "slope_dU2_se": se_a,
-           "bias_P12": at12[key] - (finest + c), "bias_P12_se": math.hypot(
-               at12[f"{key}_minus_finest_se"], se_c)}
+    out = {
+        "continuum": finest + c,
+        "continuum_se": se_c,
+        "slope_dU2": a,
+        "slope_dU2_se": se_a,
+        "bias_P12": at12[key] - (finest + c),
+        "bias_P12_se": math.hypot(at12[f"{key}_minus_finest_se"], se_c),
+    }
     if key == "mean":
         law = grid_bias(finest + c, 1.0)["mean_bias"]  # slope of the law per dU**2
-        out.update({"law_slope_dU2": law, "law_bias_P12": grid_bias(at12[key], at12["dU"])[
-            "mean_bias"]})
+        out.update(
+            {"law_slope_dU2": law, "law_bias_P12": grid_bias(at12[key], at12["dU"])["mean_bias"]}
+        )
     return out
 
 
@@ -94,15 +110,21 @@ def main():
     args = parser.parse_args()
     points = sorted(int(p) for p in args.P.split(","))
     device = Device()
-    results = {"draws": args.draws, "seed": args.seed, "points_per_wavelength": points,
-               "cases": [study_case(c, points, args.draws, args.seed, device) for c in CASES]}
+    results = {
+        "draws": args.draws,
+        "seed": args.seed,
+        "points_per_wavelength": points,
+        "cases": [study_case(c, points, args.draws, args.seed, device) for c in CASES],
+    }
     for case in results["cases"]:
         print(case["case"])
         for r in case["rows"]:
-            print("  P={P:2d} Ls={Ls:4d} dU={dU:.4f} mean={mean:.4f} ({mean_minus_finest:+.5f}"
-                  " +- {mean_minus_finest_se:.5f}) std={std:.4f} ({std_minus_finest:+.5f} +- "
-                  "{std_minus_finest_se:.5f}) skew={skew:.4f} ({skew_minus_finest:+.5f} +- "
-                  "{skew_minus_finest_se:.5f}) {seconds:.1f} s".format(**r))
+            print(
+                "  P={P:2d} Ls={Ls:4d} dU={dU:.4f} mean={mean:.4f} ({mean_minus_finest:+.5f}"
+                " +- {mean_minus_finest_se:.5f}) std={std:.4f} ({std_minus_finest:+.5f} +- "
+                "{std_minus_finest_se:.5f}) skew={skew:.4f} ({skew_minus_finest:+.5f} +- "
+                "{skew_minus_finest_se:.5f}) {seconds:.1f} s".format(**r)
+            )
         for key, fit in case["fits"].items():
             print(f"  {key}: " + ", ".join(f"{k} {v:.5g}" for k, v in fit.items()))
     save("convergence", device, results)

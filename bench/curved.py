@@ -25,8 +25,11 @@ from clrough.surface import make_source
 from clrough.surface.form import FormApplier, SliderForm
 
 ALPHA, B = 4.0, 0.46
-SLIDERS = {"sphere R_tilde=10": (10.0, True), "sphere R_tilde=1000": (1000.0, True),
-           "smooth tip R_tilde=10": (10.0, False)}  # (R_tilde, rough)
+SLIDERS = {
+    "sphere R_tilde=10": (10.0, True),
+    "sphere R_tilde=1000": (1000.0, True),
+    "smooth tip R_tilde=10": (10.0, False),
+}  # (R_tilde, rough)
 
 
 def sliders(device, model, rough):
@@ -35,8 +38,13 @@ def sliders(device, model, rough):
     out = {"flat": rough}
     for name, (R_tilde, has_roughness) in SLIDERS.items():
         slider = rough.copy() if has_roughness else cl_array.zeros_like(rough)
-        FormApplier(device, SliderForm("sphere", R_tilde), grid.slider_shape, model.rq_star,
-                    grid.dx / model.lambda0)(slider, 0)
+        FormApplier(
+            device,
+            SliderForm("sphere", R_tilde),
+            grid.slider_shape,
+            model.rq_star,
+            grid.dx / model.lambda0,
+        )(slider, 0)
         out[name] = slider
     device.queue.finish()
     return out
@@ -63,16 +71,35 @@ def main():
             times[name].append(time.perf_counter() - t0)
     best = {name: min(t) for name, t in times.items()}
     rq_star = np.float32(model.rq_star)
-    cases = [{"slider": name, "scan_s": best[name], "ratio_to_flat": best[name] / best["flat"],
-              "times": times[name], "pairs_fraction": results[name].work.fraction,
-              "mean_d0_tilde": float((results[name].d0 / rq_star).mean())}
-             for name in every]
+    cases = [
+        {
+            "slider": name,
+            "scan_s": best[name],
+            "ratio_to_flat": best[name] / best["flat"],
+            "times": times[name],
+            "pairs_fraction": results[name].work.fraction,
+            "mean_d0_tilde": float((results[name].d0 / rq_star).mean()),
+        }
+        for name in every
+    ]
     for c in cases:
-        print(f"{c['slider']:>22}: {c['scan_s']:.3f} s, {c['ratio_to_flat']:.3f} x flat, "
-              f"pairs {c['pairs_fraction']:.2e} of brute, <d0> {c['mean_d0_tilde']:.4f}")
-    save("curved", device, {"alpha": ALPHA, "b": B, "L_tilde": args.L, "Ls": model.grid.Ls,
-                            "positions": model.grid.positions, "repeat": args.repeat,
-                            "cases": cases})
+        print(
+            f"{c['slider']:>22}: {c['scan_s']:.3f} s, {c['ratio_to_flat']:.3f} x flat, "
+            f"pairs {c['pairs_fraction']:.2e} of brute, <d0> {c['mean_d0_tilde']:.4f}"
+        )
+    save(
+        "curved",
+        device,
+        {
+            "alpha": ALPHA,
+            "b": B,
+            "L_tilde": args.L,
+            "Ls": model.grid.Ls,
+            "positions": model.grid.positions,
+            "repeat": args.repeat,
+            "cases": cases,
+        },
+    )
 
 
 if __name__ == "__main__":

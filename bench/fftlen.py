@@ -47,16 +47,24 @@ def track_seconds(Ls, workers):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--targets", type=int, nargs="+",
-                   default=[317, 499, 709, 1013, 1511, 2203, 3089, 3989, 5557, 8081, 11003,
-                            14143, 16909])
+    p.add_argument(
+        "--targets",
+        type=int,
+        nargs="+",
+        default=[317, 499, 709, 1013, 1511, 2203, 3089, 3989, 5557, 8081, 11003, 14143, 16909],
+    )
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args()
     rows, totals = [], {b: 0.0 for b in ("target", *BOUNDS)}
     for target in args.targets:
         seconds, ns_x, ns_y = track_seconds(target, args.workers)
-        row = {"target": target, "factors": prime_factors(target), "target_s": seconds,
-               "target_ns_x": ns_x, "target_ns_y": ns_y}
+        row = {
+            "target": target,
+            "factors": prime_factors(target),
+            "target_s": seconds,
+            "target_ns_x": ns_x,
+            "target_ns_y": ns_y,
+        }
         totals["target"] += seconds
         line = f"{target:6d} {str(prime_factors(target)):>22}: {seconds:7.3f} s"
         for bound in BOUNDS:
@@ -67,10 +75,18 @@ def main():
             line += f" | {bound}: {Ls:6d} {seconds:7.3f} s ({ns_x:.2f}/{ns_y:.2f} ns)"
         rows.append(row)
         print(line, flush=True)
-    print("sum over targets: " + ", ".join(
-        f"{k}: {v:.2f} s" for k, v in totals.items()))
-    save("fftlen", Device(None), {"workers": args.workers, "rows": ROWS, "columns": COLUMNS,
-                                  "cases": rows, "total_s": {str(k): v for k, v in totals.items()}})
+    print("sum over targets: " + ", ".join(f"{k}: {v:.2f} s" for k, v in totals.items()))
+    save(
+        "fftlen",
+        Device(None),
+        {
+            "workers": args.workers,
+            "rows": ROWS,
+            "columns": COLUMNS,
+            "cases": rows,
+            "total_s": {str(k): v for k, v in totals.items()},
+        },
+    )
 
 
 if __name__ == "__main__":

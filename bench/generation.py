@@ -45,8 +45,12 @@ def best_times(sim, repeat):
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--L", type=float, nargs="+", default=[327, 1389])
-    p.add_argument("--repeat", type=int, default=6,
-                   help="timed draws per case (half of them, at least 2, for L~ >= 1000)")
+    p.add_argument(
+        "--repeat",
+        type=int,
+        default=6,
+        help="timed draws per case (half of them, at least 2, for L~ >= 1000)",
+    )
     p.add_argument("--max-memory", type=parse_memory, default=parse_memory("12G"))
     p.add_argument("--device")
     args = p.parse_args()
@@ -59,22 +63,34 @@ def main():
         bare = best["bare_s"]
         grid = model.grid
         track_points = grid.track_shape[0] * grid.track_shape[1]
-        row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": grid.Ls,
-               "track_shape": list(grid.track_shape), "slabs": len(sim.plan.slabs),
-               "slab_rows": sim.plan.slab_rows, "generate_s": best["generate_s"],
-               "scan_s": best["scan_s"], "bare_scipy_s": bare,
-               "generate_ns_per_track_point": best["generate_s"] / track_points * 1e9,
-               "bare_ns_per_track_point": bare / track_points * 1e9,
-               "generation_over_bare": best["generate_s"] / bare}
+        row = {
+            "alpha": ALPHA,
+            "b": B,
+            "L_tilde": L,
+            "Ls": grid.Ls,
+            "track_shape": list(grid.track_shape),
+            "slabs": len(sim.plan.slabs),
+            "slab_rows": sim.plan.slab_rows,
+            "generate_s": best["generate_s"],
+            "scan_s": best["scan_s"],
+            "bare_scipy_s": bare,
+            "generate_ns_per_track_point": best["generate_s"] / track_points * 1e9,
+            "bare_ns_per_track_point": bare / track_points * 1e9,
+            "generation_over_bare": best["generate_s"] / bare,
+        }
         rows.append(row)
-        print(f"L~={L:g} Ls={grid.Ls} ({row['slabs']} slabs of {row['slab_rows']} rows): "
-              f"generation {best['generate_s']:.2f} s "
-              f"({row['generate_ns_per_track_point']:.2f} ns per track point), bare scipy.fft "
-              f"{bare:.2f} s ({row['bare_ns_per_track_point']:.2f} ns) -> "
-              f"{row['generation_over_bare']:.2f}x; scan {best['scan_s']:.2f} s", flush=True)
+        print(
+            f"L~={L:g} Ls={grid.Ls} ({row['slabs']} slabs of {row['slab_rows']} rows): "
+            f"generation {best['generate_s']:.2f} s "
+            f"({row['generate_ns_per_track_point']:.2f} ns per track point), bare scipy.fft "
+            f"{bare:.2f} s ({row['bare_ns_per_track_point']:.2f} ns) -> "
+            f"{row['generation_over_bare']:.2f}x; scan {best['scan_s']:.2f} s",
+            flush=True,
+        )
         del sim
-    save("generation", device, {"repeat": args.repeat, "max_memory": args.max_memory,
-                                "cases": rows})
+    save(
+        "generation", device, {"repeat": args.repeat, "max_memory": args.max_memory, "cases": rows}
+    )
 
 
 if __name__ == "__main__":

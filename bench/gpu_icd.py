@@ -43,9 +43,16 @@ from pathlib import Path
 
 LIBRARY = "libnvidia-opencl.so.1"
 DEFAULT_SEARCH = [
-    "/usr/local/nvidia/lib64", "/usr/local/nvidia/lib", "/usr/lib/x86_64-linux-gnu",
-    "/usr/lib/x86_64-linux-gnu/nvidia/current", "/lib/x86_64-linux-gnu", "/usr/lib64",
-    "/lib64", "/usr/lib", "/usr/local/cuda/compat", "/usr/local/cuda/lib64",
+    "/usr/local/nvidia/lib64",
+    "/usr/local/nvidia/lib",
+    "/usr/lib/x86_64-linux-gnu",
+    "/usr/lib/x86_64-linux-gnu/nvidia/current",
+    "/lib/x86_64-linux-gnu",
+    "/usr/lib64",
+    "/lib64",
+    "/usr/lib",
+    "/usr/local/cuda/compat",
+    "/usr/local/cuda/lib64",
     "/usr/lib/wsl/lib",
 ]
 DEFAULT_VENDORS = "/etc/OpenCL/vendors"
@@ -55,7 +62,8 @@ ALPHA, B = 4.0, 0.46  # compare-methods: bench/scan.py's and bench/large.py's fa
 def ldconfig_paths(name_prefix: str) -> list[str]:
     """Paths that ``ldconfig -p`` lists for libraries whose name starts with ``name_prefix``."""
     exe = shutil.which("ldconfig") or (
-        "/sbin/ldconfig" if os.path.exists("/sbin/ldconfig") else None)
+        "/sbin/ldconfig" if os.path.exists("/sbin/ldconfig") else None
+    )
     if exe is None:
         return []
     try:
@@ -82,8 +90,14 @@ def find_libraries(search: list[str], use_ldconfig: bool) -> tuple[list[dict], l
         if key in seen:
             return
         seen.add(key)
-        found.append({"path": key, "realpath": os.path.realpath(path),
-                      "bytes": os.path.getsize(path), "found_by": where})
+        found.append(
+            {
+                "path": key,
+                "realpath": os.path.realpath(path),
+                "bytes": os.path.getsize(path),
+                "found_by": where,
+            }
+        )
 
     for folder in search:
         for path in sorted(glob.glob(os.path.join(folder, "libnvidia-opencl.so*"))):
@@ -116,9 +130,11 @@ def icd_reaches(icd: dict, libraries: list[dict], ldconfig: list[str], ld_path: 
     if os.path.isabs(name):
         return os.path.isfile(name)
     dirs = {os.path.dirname(p) for p in ldconfig} | set(ld_path)
-    return any(os.path.basename(lib["path"]) == name and
-               (os.path.dirname(lib["path"]) in dirs or lib["found_by"] == "ldconfig -p")
-               for lib in libraries)
+    return any(
+        os.path.basename(lib["path"]) == name
+        and (os.path.dirname(lib["path"]) in dirs or lib["found_by"] == "ldconfig -p")
+        for lib in libraries
+    )
 
 
 def nvidia_smi() -> dict:
@@ -127,13 +143,21 @@ def nvidia_smi() -> dict:
     if exe is None:
         return {"present": False}
     try:
-        proc = subprocess.run([exe, "--query-gpu=name,driver_version,memory.total",
-                               "--format=csv,noheader"], capture_output=True, text=True, timeout=20)
+        proc = subprocess.run(
+            [exe, "--query-gpu=name,driver_version,memory.total", "--format=csv,noheader"],
+            capture_output=True,
+            text=True,
+            timeout=20,
+        )
     except (OSError, subprocess.SubprocessError) as exc:
         return {"present": True, "error": str(exc)}
-    return {"present": True, "path": exe, "rc": proc.returncode,
-            "gpus": [line.strip() for line in proc.stdout.splitlines() if line.strip()],
-            "stderr": proc.stderr.strip()[-500:]}
+    return {
+        "present": True,
+        "path": exe,
+        "rc": proc.returncode,
+        "gpus": [line.strip() for line in proc.stdout.splitlines() if line.strip()],
+        "stderr": proc.stderr.strip()[-500:],
+    }
 
 
 def discover(args) -> int:
@@ -146,17 +170,25 @@ def discover(args) -> int:
     for icd in icds:
         icd["names_nvidia_reachably"] = icd_reaches(icd, libraries, ldconfig, ld_path)
     record = {
-        "library_name": LIBRARY, "search_folders": search, "ldconfig_used": not args.no_ldconfig,
-        "libraries_found": libraries, "vendors_folder": vendors,
-        "vendors_folder_exists": os.path.isdir(vendors), "icd_files": icds,
-        "OCL_ICD_VENDORS_before": env_vendors or None, "icd_written": None,
-        "OCL_ICD_VENDORS": env_vendors or None, "nvidia_smi": nvidia_smi(),
+        "library_name": LIBRARY,
+        "search_folders": search,
+        "ldconfig_used": not args.no_ldconfig,
+        "libraries_found": libraries,
+        "vendors_folder": vendors,
+        "vendors_folder_exists": os.path.isdir(vendors),
+        "icd_files": icds,
+        "OCL_ICD_VENDORS_before": env_vendors or None,
+        "icd_written": None,
+        "OCL_ICD_VENDORS": env_vendors or None,
+        "nvidia_smi": nvidia_smi(),
     }
     print(f"searched for {LIBRARY} (else libnvidia-opencl.so.<version>) in:")
     for folder in search:
         print(f"  {folder}{'' if os.path.isdir(folder) else '  (no such folder)'}")
-    print("  ldconfig -p: " + ("not used" if args.no_ldconfig else
-                                 (", ".join(ldconfig) or "lists no libnvidia-opencl")))
+    print(
+        "  ldconfig -p: "
+        + ("not used" if args.no_ldconfig else (", ".join(ldconfig) or "lists no libnvidia-opencl"))
+    )
     if libraries:
         for lib in libraries:
             real = f" -> {lib['realpath']}" if lib["realpath"] != lib["path"] else ""
@@ -170,9 +202,16 @@ def discover(args) -> int:
     if not icds:
         print("  none")
     smi = record["nvidia_smi"]
-    print("nvidia-smi: " + ("not here" if not smi["present"] else
-                            "; ".join(smi.get("gpus") or [smi.get("error") or smi.get("stderr")
-                                                           or "no GPUs listed"])))
+    print(
+        "nvidia-smi: "
+        + (
+            "not here"
+            if not smi["present"]
+            else "; ".join(
+                smi.get("gpus") or [smi.get("error") or smi.get("stderr") or "no GPUs listed"]
+            )
+        )
+    )
     if libraries and not any(icd["names_nvidia_reachably"] for icd in icds):
         folder = Path(args.work) / "icd"
         folder.mkdir(parents=True, exist_ok=True)
@@ -180,11 +219,16 @@ def discover(args) -> int:
             shutil.copy(icd["path"], folder / os.path.basename(icd["path"]))
         target = folder / "clrough-nvidia.icd"
         target.write_text(libraries[0]["path"] + "\n")
-        record["icd_written"] = {"path": str(target), "library": libraries[0]["path"],
-                                 "copied": [icd["path"] for icd in icds]}
+        record["icd_written"] = {
+            "path": str(target),
+            "library": libraries[0]["path"],
+            "copied": [icd["path"] for icd in icds],
+        }
         record["OCL_ICD_VENDORS"] = str(folder)
-        print(f"WROTE {target} naming {libraries[0]['path']}"
-              + (f" (with copies of the {len(icds)} ICD file(s) of {vendors})" if icds else ""))
+        print(
+            f"WROTE {target} naming {libraries[0]['path']}"
+            + (f" (with copies of the {len(icds)} ICD file(s) of {vendors})" if icds else "")
+        )
         print(f"OCL_ICD_VENDORS={folder}")
     elif libraries:
         print("an ICD file already names the NVIDIA driver: none written")
@@ -194,10 +238,16 @@ def discover(args) -> int:
     if libraries:
         folder = os.path.dirname(libraries[0]["path"])
         if folder not in {os.path.dirname(p) for p in ldconfig} | set(ld_path) | {
-                "/lib", "/usr/lib", "/lib64", "/usr/lib64"}:
+            "/lib",
+            "/usr/lib",
+            "/lib64",
+            "/usr/lib64",
+        }:
             record["LD_LIBRARY_PATH_add"] = folder
-            print(f"{folder} is not in ldconfig's cache nor in $LD_LIBRARY_PATH: "
-                  f"LD_LIBRARY_PATH={folder}:$LD_LIBRARY_PATH (for the driver's own libraries)")
+            print(
+                f"{folder} is not in ldconfig's cache nor in $LD_LIBRARY_PATH: "
+                f"LD_LIBRARY_PATH={folder}:$LD_LIBRARY_PATH (for the driver's own libraries)"
+            )
     record["gpu_driver_found"] = bool(libraries)
     Path(args.json).write_text(json.dumps(record, indent=2) + "\n")
     return 0 if libraries else 1
@@ -205,34 +255,49 @@ def discover(args) -> int:
 
 def platforms(args) -> int:
     """clinfo-like list through pyopencl, and clrough's choice of device."""
-    record: dict = {"platforms": [], "selected": None, "error": None,
-                    "CLROUGH_DEVICE": os.environ.get("CLROUGH_DEVICE"),
-                    "OCL_ICD_VENDORS": os.environ.get("OCL_ICD_VENDORS")}
+    record: dict = {
+        "platforms": [],
+        "selected": None,
+        "error": None,
+        "CLROUGH_DEVICE": os.environ.get("CLROUGH_DEVICE"),
+        "OCL_ICD_VENDORS": os.environ.get("OCL_ICD_VENDORS"),
+    }
     try:
         from importlib.metadata import version
         import pyopencl as cl
+
         record["pyopencl"] = version("pyopencl")
         for p in cl.get_platforms():
-            entry = {"name": p.name.strip(), "vendor": p.vendor.strip(),
-                     "version": p.version.strip(), "devices": []}
+            entry = {
+                "name": p.name.strip(),
+                "vendor": p.vendor.strip(),
+                "version": p.version.strip(),
+                "devices": [],
+            }
             print(f"platform: {entry['name']} ({entry['vendor']}; {entry['version']})")
             for d in p.get_devices():
-                dev = {"name": d.name.strip(), "type": cl.device_type.to_string(d.type),
-                       "version": d.version.strip(), "driver": d.driver_version.strip(),
-                       "compute_units": d.max_compute_units,
-                       "max_clock_mhz": d.max_clock_frequency,
-                       "global_mem_bytes": d.global_mem_size,
-                       "max_alloc_bytes": d.max_mem_alloc_size,
-                       "local_mem_bytes": d.local_mem_size,
-                       "max_work_group_size": d.max_work_group_size,
-                       "fp64": "cl_khr_fp64" in d.extensions}
+                dev = {
+                    "name": d.name.strip(),
+                    "type": cl.device_type.to_string(d.type),
+                    "version": d.version.strip(),
+                    "driver": d.driver_version.strip(),
+                    "compute_units": d.max_compute_units,
+                    "max_clock_mhz": d.max_clock_frequency,
+                    "global_mem_bytes": d.global_mem_size,
+                    "max_alloc_bytes": d.max_mem_alloc_size,
+                    "local_mem_bytes": d.local_mem_size,
+                    "max_work_group_size": d.max_work_group_size,
+                    "fp64": "cl_khr_fp64" in d.extensions,
+                }
                 entry["devices"].append(dev)
-                print(f"  device: {dev['name']} [{dev['type']}] {dev['version']}, driver "
-                      f"{dev['driver']}, {dev['compute_units']} compute units at "
-                      f"{dev['max_clock_mhz']} MHz, {dev['global_mem_bytes'] / 2**30:.1f} GiB "
-                      f"global (max alloc {dev['max_alloc_bytes'] / 2**30:.1f} GiB), "
-                      f"{dev['local_mem_bytes'] // 1024} KiB local, work group <= "
-                      f"{dev['max_work_group_size']}")
+                print(
+                    f"  device: {dev['name']} [{dev['type']}] {dev['version']}, driver "
+                    f"{dev['driver']}, {dev['compute_units']} compute units at "
+                    f"{dev['max_clock_mhz']} MHz, {dev['global_mem_bytes'] / 2**30:.1f} GiB "
+                    f"global (max alloc {dev['max_alloc_bytes'] / 2**30:.1f} GiB), "
+                    f"{dev['local_mem_bytes'] // 1024} KiB local, work group <= "
+                    f"{dev['max_work_group_size']}"
+                )
             record["platforms"].append(entry)
     except Exception as exc:  # recorded, not hidden: the caller fails on it
         record["error"] = f"{type(exc).__name__}: {exc}"
@@ -240,15 +305,19 @@ def platforms(args) -> int:
     if record["error"] is None:
         try:
             from clrough.device import describe, find_device
+
             device = find_device()
             record["selected"] = describe(device)
-            print(f"clrough's device (CLROUGH_DEVICE={record['CLROUGH_DEVICE']!r}): "
-                  f"{record['selected']['platform']}: {record['selected']['name']}")
+            print(
+                f"clrough's device (CLROUGH_DEVICE={record['CLROUGH_DEVICE']!r}): "
+                f"{record['selected']['platform']}: {record['selected']['name']}"
+            )
         except Exception as exc:
             record["error"] = f"{type(exc).__name__}: {exc}"
             print(f"NO DEVICE for CLROUGH_DEVICE={record['CLROUGH_DEVICE']!r}: {record['error']}")
     try:
         from clrough.fft import available_backends
+
         record["fft_backends"] = available_backends()
         print(f"FFT backends importable: {', '.join(record['fft_backends'])}")
     except Exception as exc:
@@ -274,33 +343,50 @@ def record(args) -> int:
         name, status, rc, seconds, limit, command, log = line.split("\t")
         tail = []
         if log and Path(log).exists():
-            tail = Path(log).read_text(errors="replace").splitlines()[-args.tail:]
-        steps.append({"name": name, "status": status, "rc": None if rc == "" else int(rc),
-                      "seconds": float(seconds), "limit_s": None if limit == "" else int(limit),
-                      "command": command, "log_tail": tail})
+            tail = Path(log).read_text(errors="replace").splitlines()[-args.tail :]
+        steps.append(
+            {
+                "name": name,
+                "status": status,
+                "rc": None if rc == "" else int(rc),
+                "seconds": float(seconds),
+                "limit_s": None if limit == "" else int(limit),
+                "command": command,
+                "log_tail": tail,
+            }
+        )
     options = read_json(work / "options.json") or {}
     listing = read_json(work / "platforms.json")
-    problems = [f"step {s['name']}: {s['status']}" for s in steps
-                if s["status"] not in ("passed", "skipped (not asked for)")]
+    problems = [
+        f"step {s['name']}: {s['status']}"
+        for s in steps
+        if s["status"] not in ("passed", "skipped (not asked for)")
+    ]
     if args.stopped is not None:
-        problems.insert(0, f"bench/gpu.sh stopped early (exit {args.stopped}): the steps after "
-                           "the last one listed did not run")
+        problems.insert(
+            0,
+            f"bench/gpu.sh stopped early (exit {args.stopped}): the steps after "
+            "the last one listed did not run",
+        )
     wanted = options.get("device")
     if listing is None or not listing.get("selected"):
-        problems.insert(0, f"the device asked for ({wanted!r}) was NOT found"
-                        + (f": {listing['error']}" if listing and listing.get("error") else ""))
+        problems.insert(
+            0,
+            f"the device asked for ({wanted!r}) was NOT found"
+            + (f": {listing['error']}" if listing and listing.get("error") else ""),
+        )
     out = {
         "check": "clrough GPU check (bench/gpu.sh)",
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "host": {"node": platform.node(), "system": platform.platform(),
-                 "cores": os.cpu_count()},
+        "host": {"node": platform.node(), "system": platform.platform(), "cores": os.cpu_count()},
         "options": options,
         "discovery": read_json(work / "discovery.json"),
         "opencl": listing,
         "steps": steps,
         "scan_methods": [read_json(p) for p in sorted(work.glob("methods-L*.json"))],
         "results_copied": (work / "copied.txt").read_text().split()
-        if (work / "copied.txt").exists() else [],
+        if (work / "copied.txt").exists()
+        else [],
         "ok": not problems,
         "problems": problems,
     }
@@ -313,17 +399,42 @@ def compare_methods(args) -> int:
     """One draw simulated twice, ``--scan pruned`` and ``--scan brute`` (``clrough simulate`` on
     the device of $CLROUGH_DEVICE): d0 and contacts compared bit for bit, the times of each."""
     import numpy as np
+
     work = Path(args.work)
     L = f"{args.L:g}"
-    record = {"alpha": ALPHA, "b": B, "L_tilde": args.L, "draws": args.draws, "seed": 0,
-              "methods": {}}
+    record = {
+        "alpha": ALPHA,
+        "b": B,
+        "L_tilde": args.L,
+        "draws": args.draws,
+        "seed": 0,
+        "methods": {},
+    }
     runs = {}
     for method in ("pruned", "brute"):
         out = work / f"methods-L{L}-{method}"
         shutil.rmtree(out, ignore_errors=True)
-        cmd = [sys.executable, "-m", "clrough.cli", "simulate", "--alpha", str(ALPHA), "--b",
-               str(B), "--L", L, "--draws", str(args.draws), "--seed", "0", "--out", str(out),
-               "--quiet", "--scan", method]
+        cmd = [
+            sys.executable,
+            "-m",
+            "clrough.cli",
+            "simulate",
+            "--alpha",
+            str(ALPHA),
+            "--b",
+            str(B),
+            "--L",
+            L,
+            "--draws",
+            str(args.draws),
+            "--seed",
+            "0",
+            "--out",
+            str(out),
+            "--quiet",
+            "--scan",
+            method,
+        ]
         print("$ " + " ".join(cmd), flush=True)
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -337,26 +448,40 @@ def compare_methods(args) -> int:
         summary = json.loads((out / "summary.json").read_text())
         runs[method] = out
         record["methods"][method] = {
-            "wall_s": wall, **summary["timings"], "scan_method": summary["scan_method"],
+            "wall_s": wall,
+            **summary["timings"],
+            "scan_method": summary["scan_method"],
             "scan_pairs_fraction": summary.get("scan_pairs_fraction"),
-            "fft_backend": summary["fft_backend"], "device": summary["device"]["name"],
-            "positions": summary["grid"]["positions"], "Ls": summary["grid"]["slider_shape"][0]}
+            "fft_backend": summary["fft_backend"],
+            "device": summary["device"]["name"],
+            "positions": summary["grid"]["positions"],
+            "Ls": summary["grid"]["slider_shape"][0],
+        }
         m = record["methods"][method]
-        print(f"  {method}: scan {m['scan_s']:.3f} s, generation {m['generate_s']:.3f} s, "
-              f"process {wall:.1f} s; device {m['device']}, fft {m['fft_backend']}", flush=True)
+        print(
+            f"  {method}: scan {m['scan_s']:.3f} s, generation {m['generate_s']:.3f} s, "
+            f"process {wall:.1f} s; device {m['device']}, fft {m['fft_backend']}",
+            flush=True,
+        )
     same = {}
     for name in ("d0", "contacts"):
         a, b = (np.load(runs[m] / f"{name}.npy") for m in ("pruned", "brute"))
-        same[name] = bool(a.shape == b.shape and np.array_equal(
-            a.view(np.uint32) if a.dtype == np.float32 else a,
-            b.view(np.uint32) if b.dtype == np.float32 else b))
+        same[name] = bool(
+            a.shape == b.shape
+            and np.array_equal(
+                a.view(np.uint32) if a.dtype == np.float32 else a,
+                b.view(np.uint32) if b.dtype == np.float32 else b,
+            )
+        )
     record["identical"] = all(same.values())
     record["identical_arrays"] = same
     p, bf = record["methods"]["pruned"]["scan_s"], record["methods"]["brute"]["scan_s"]
     record["brute_over_pruned_scan_s"] = bf / p if p > 0 else None
-    print(f"L~={L}: pruned and brute force {'IDENTICAL' if record['identical'] else 'DIFFER'} "
-          f"(d0 bits {same['d0']}, contacts {same['contacts']}); scan time brute / pruned "
-          f"{bf:.3f} / {p:.3f} s")
+    print(
+        f"L~={L}: pruned and brute force {'IDENTICAL' if record['identical'] else 'DIFFER'} "
+        f"(d0 bits {same['d0']}, contacts {same['contacts']}); scan time brute / pruned "
+        f"{bf:.3f} / {p:.3f} s"
+    )
     Path(work / f"methods-L{L}.json").write_text(json.dumps(record, indent=2) + "\n")
     return 0 if record["identical"] else 1
 
@@ -369,8 +494,11 @@ def main() -> int:
     d.add_argument("--json", required=True)
     d.add_argument("--search", nargs="*", help="folders to search instead of the usual ones")
     d.add_argument("--no-ldconfig", action="store_true")
-    d.add_argument("--vendors", help="ICD vendors folder to read (default: $OCL_ICD_VENDORS "
-                                     f"if a folder, else {DEFAULT_VENDORS})")
+    d.add_argument(
+        "--vendors",
+        help="ICD vendors folder to read (default: $OCL_ICD_VENDORS "
+        f"if a folder, else {DEFAULT_VENDORS})",
+    )
     pl = sub.add_parser("platforms")
     pl.add_argument("--json", required=True)
     r = sub.add_parser("record")
@@ -383,8 +511,12 @@ def main() -> int:
     c.add_argument("--draws", type=int, default=1)
     c.add_argument("--work", required=True)
     args = p.parse_args()
-    return {"discover": discover, "platforms": platforms, "record": record,
-            "compare-methods": compare_methods}[args.command](args)
+    return {
+        "discover": discover,
+        "platforms": platforms,
+        "record": record,
+        "compare-methods": compare_methods,
+    }[args.command](args)
 
 
 if __name__ == "__main__":

@@ -31,11 +31,13 @@ def generate(sim: Simulation, draw: int) -> None:
     """The draw's slider and track rows, slab by slab into the slab buffers (as a run)."""
     grid, gen = sim.model.grid, sim.generator
     buffers = sim.slab_buffers.arrays(grid, sim.plan.slab_rows)
-    streams = [gen.stream(shape, 0, draw, surface, reuse=True) for shape, surface in
-               ((grid.slider_shape, SLIDER), (grid.track_shape, TRACK))]
+    streams = [
+        gen.stream(shape, 0, draw, surface, reuse=True)
+        for shape, surface in ((grid.slider_shape, SLIDER), (grid.track_shape, TRACK))
+    ]
     for y0, y1 in sim.plan.slabs:
         for stream, slab in zip(streams, buffers):
-            stream.rows(y0, y1, out=None if slab is None else slab[:y1 - y0])
+            stream.rows(y0, y1, out=None if slab is None else slab[: y1 - y0])
     sim.device.queue.finish()
 
 
@@ -49,7 +51,7 @@ def pass_only(sim: Simulation, translate: bool) -> float:
     total = 0.0
     for y0, y1 in sim.plan.slabs:
         for slab, surface in zip(buffers, (SLIDER, TRACK)):
-            rows = slab[:y1 - y0]
+            rows = slab[: y1 - y0]
             sim.device.queue.finish()
             t0 = time.perf_counter()
             if translate:
@@ -68,8 +70,12 @@ def main():
     p.add_argument("--device")
     args = p.parse_args()
     device = Device(args.device)
-    sims = {name: Simulation(Model.from_dimensionless(ALPHA, B, args.L, skewness=s, kurtosis=k),
-                             device=device) for name, (s, k) in CASES.items()}
+    sims = {
+        name: Simulation(
+            Model.from_dimensionless(ALPHA, B, args.L, skewness=s, kurtosis=k), device=device
+        )
+        for name, (s, k) in CASES.items()
+    }
     for sim in sims.values():
         generate(sim, 0)  # warm-up: kernels built, pages touched
     times = {name: [] for name in sims}
@@ -86,30 +92,61 @@ def main():
                 floor.append(pass_only(sim, False))
     best = {name: min(t) for name, t in times.items()}
     base = best["gaussian"]
-    cases = [{"case": name, "skewness": CASES[name][0], "kurtosis": CASES[name][1],
-              "generate_s": best[name], "times": times[name],
-              "ratio_to_gaussian": best[name] / base,
-              **({"translate_kernel_s": min(kernel[name]), "kernel_times": kernel[name],
-                  "kernel_fraction_of_generation": min(kernel[name]) / base}
-                 if name in kernel else {})}
-             for name in sims]
+    cases = [
+        {
+            "case": name,
+            "skewness": CASES[name][0],
+            "kurtosis": CASES[name][1],
+            "generate_s": best[name],
+            "times": times[name],
+            "ratio_to_gaussian": best[name] / base,
+            **(
+                {
+                    "translate_kernel_s": min(kernel[name]),
+                    "kernel_times": kernel[name],
+                    "kernel_fraction_of_generation": min(kernel[name]) / base,
+                }
+                if name in kernel
+                else {}
+            ),
+        }
+        for name in sims
+    ]
     floor_s = min(floor)
-    print(f"a bare pass (a device copy): {floor_s:.4f} s = {100 * floor_s / base:.2f} % of "
-          "Gaussian generation")
+    print(
+        f"a bare pass (a device copy): {floor_s:.4f} s = {100 * floor_s / base:.2f} % of "
+        "Gaussian generation"
+    )
     for c in cases:
-        extra = (f", kernel alone {c['translate_kernel_s']:.4f} s = "
-                 f"{100 * c['kernel_fraction_of_generation']:.2f} % of Gaussian generation"
-                 if "translate_kernel_s" in c else "")
-        print(f"{c['case']:>15}: generate {c['generate_s']:.3f} s, "
-              f"{c['ratio_to_gaussian']:.4f} x Gaussian{extra}")
+        extra = (
+            f", kernel alone {c['translate_kernel_s']:.4f} s = "
+            f"{100 * c['kernel_fraction_of_generation']:.2f} % of Gaussian generation"
+            if "translate_kernel_s" in c
+            else ""
+        )
+        print(
+            f"{c['case']:>15}: generate {c['generate_s']:.3f} s, "
+            f"{c['ratio_to_gaussian']:.4f} x Gaussian{extra}"
+        )
     grid = sims["gaussian"].model.grid
-    save("nongauss", device, {"alpha": ALPHA, "b": B, "L_tilde": args.L, "Ls": grid.Ls,
-                              "track_shape": list(grid.track_shape),
-                              "slab_rows": sims["gaussian"].plan.slab_rows,
-                              "fft": sims["gaussian"].generator.fft_name,
-                              "repeat": args.repeat, "cases": cases,
-                              "bare_pass_s": floor_s, "bare_pass_times": floor,
-                              "bare_pass_fraction_of_generation": floor_s / base})
+    save(
+        "nongauss",
+        device,
+        {
+            "alpha": ALPHA,
+            "b": B,
+            "L_tilde": args.L,
+            "Ls": grid.Ls,
+            "track_shape": list(grid.track_shape),
+            "slab_rows": sims["gaussian"].plan.slab_rows,
+            "fft": sims["gaussian"].generator.fft_name,
+            "repeat": args.repeat,
+            "cases": cases,
+            "bare_pass_s": floor_s,
+            "bare_pass_times": floor,
+            "bare_pass_fraction_of_generation": floor_s / base,
+        },
+    )
 
 
 if __name__ == "__main__":

@@ -53,14 +53,23 @@ def main():
     for name in args.cases:
         measure(CASES[name], args.device)  # warm-up: kernels built for these work sizes
         peak, plan = measure(CASES[name], args.device)
-        row = {"case": name, "args": CASES[name], "peak_rss_bytes": peak,
-               "planned_host_bytes": plan["host_bytes"], "baseline_bytes": plan["baseline_bytes"],
-               "plan_error": plan["host_bytes"] / peak - 1, "slabs": plan["slabs"],
-               "slab_rows": plan["slab_rows"]}
+        row = {
+            "case": name,
+            "args": CASES[name],
+            "peak_rss_bytes": peak,
+            "planned_host_bytes": plan["host_bytes"],
+            "baseline_bytes": plan["baseline_bytes"],
+            "plan_error": plan["host_bytes"] / peak - 1,
+            "slabs": plan["slabs"],
+            "slab_rows": plan["slab_rows"],
+        }
         rows.append(row)
-        print(f"{name:<22} measured {peak / 2**20:7.1f} MiB, planned "
-              f"{plan['host_bytes'] / 2**20:7.1f} MiB ({100 * row['plan_error']:+5.1f} %), "
-              f"baseline {plan['baseline_bytes'] / 2**20:.1f} MiB", flush=True)
+        print(
+            f"{name:<22} measured {peak / 2**20:7.1f} MiB, planned "
+            f"{plan['host_bytes'] / 2**20:7.1f} MiB ({100 * row['plan_error']:+5.1f} %), "
+            f"baseline {plan['baseline_bytes'] / 2**20:.1f} MiB",
+            flush=True,
+        )
     worst = max(rows, key=lambda r: abs(r["plan_error"]))
     print(f"worst: {worst['case']} {100 * worst['plan_error']:+.1f} %")
     save("plan", device, {"cases": rows})

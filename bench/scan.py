@@ -50,16 +50,28 @@ def timed(fn):
 
 def stats_row(work, tiling):
     """The pruned scan's work record (a ``clrough.scan.Work``) as result-row fields."""
-    return {"pruned_exact_pairs": work.exact_pairs, "pruned_fraction": work.fraction,
-            **{f"pruned_{k}": v for k, v in work.tiles.items()}, "tiles": tiling.as_dict()}
+    return {
+        "pruned_exact_pairs": work.exact_pairs,
+        "pruned_fraction": work.fraction,
+        **{f"pruned_{k}": v for k, v in work.tiles.items()},
+        "tiles": tiling.as_dict(),
+    }
 
 
 def first_columns(device, rows, ncols):
     """Device copy of the first ``ncols`` columns of device array ``rows`` (ny, nx)."""
     ny, nx = rows.shape
     out = cl_array.empty(device.queue, (ny, ncols), np.float32)
-    cl.enqueue_copy(device.queue, out.data, rows.data, src_origin=(0, 0), dst_origin=(0, 0),
-                    region=(ncols * 4, ny), src_pitches=(nx * 4,), dst_pitches=(ncols * 4,))
+    cl.enqueue_copy(
+        device.queue,
+        out.data,
+        rows.data,
+        src_origin=(0, 0),
+        dst_origin=(0, 0),
+        region=(ncols * 4, ny),
+        src_pitches=(nx * 4,),
+        dst_pitches=(ncols * 4,),
+    )
     return out
 
 
@@ -72,11 +84,14 @@ def case_streamed(device, L, check_positions, max_memory, brute_rate):
     gen, queue, pruned = sim.generator, device.queue, sim.scanner
     brute = make_scanner(device, "brute")
     m = min(npos, check_positions)
-    warm = [cl_array.to_device(queue, np.zeros(shape, np.float32))
-            for shape in ((40, 300), (40, 40))]
+    warm = [
+        cl_array.to_device(queue, np.zeros(shape, np.float32)) for shape in ((40, 300), (40, 40))
+    ]
     pruned(*warm), brute(*warm)  # kernels built and compiled before the timing
-    slider, track = (gen.stream(shape, 0, 0, which) for shape, which in
-                     ((grid.slider_shape, SLIDER), (grid.track_shape, TRACK)))
+    slider, track = (
+        gen.stream(shape, 0, 0, which)
+        for shape, which in ((grid.slider_shape, SLIDER), (grid.track_shape, TRACK))
+    )
     slabs, checks = SlabMax(pruned, npos), SlabMax(brute, m)
     pruned_s = brute_s = 0.0
     for y0, y1 in sim.plan.slabs:
@@ -89,25 +104,36 @@ def case_streamed(device, L, check_positions, max_memory, brute_rate):
         (_, t) = timed(partial(checks.add, sub, slider_rows, y0))
         brute_s += t
         del slider_rows, track_rows, sub
-    same = (np.array_equal(checks.d0.view(np.uint32), slabs.d0[:m].view(np.uint32))
-            and np.array_equal(checks.contacts, slabs.contacts[:m]))
+    same = np.array_equal(
+        checks.d0.view(np.uint32), slabs.d0[:m].view(np.uint32)
+    ) and np.array_equal(checks.contacts, slabs.contacts[:m])
     brute_pairs = npos * Ls * Ls
     row = {
-        "alpha": ALPHA, "b": B, "L_tilde": L, "Ls": Ls, "positions": npos,
-        "slabs": [list(s) for s in sim.plan.slabs], "brute_pairs": int(brute_pairs),
+        "alpha": ALPHA,
+        "b": B,
+        "L_tilde": L,
+        "Ls": Ls,
+        "positions": npos,
+        "slabs": [list(s) for s in sim.plan.slabs],
+        "brute_pairs": int(brute_pairs),
         "brute_estimated": True,
         "brute_s": brute_pairs / brute_rate["pairs_per_s"] if brute_rate else None,
         "brute_estimate_note": (
             f"ESTIMATE: brute pairs/s measured at L_tilde = {brute_rate['L_tilde']:g} in this "
-            "run times this case's pair count; not timed" if brute_rate else
-            "no one-piece case in this run to take the brute rate from"),
+            "run times this case's pair count; not timed"
+            if brute_rate
+            else "no one-piece case in this run to take the brute rate from"
+        ),
         "brute_rate_from_L_tilde": brute_rate["L_tilde"] if brute_rate else None,
         "brute_pairs_per_s": brute_rate["pairs_per_s"] if brute_rate else None,
-        "brute_check_positions": m, "brute_check_s": brute_s,
+        "brute_check_positions": m,
+        "brute_check_s": brute_s,
         "brute_check_pairs_per_s": m * Ls * Ls / brute_s,
         "brute_s_from_check_rate": brute_pairs / (m * Ls * Ls / brute_s),
-        "pruned_s": pruned_s, **stats_row(slabs.work, pruned.tiling),
-        "identical": bool(same), "identical_positions": m,
+        "pruned_s": pruned_s,
+        **stats_row(slabs.work, pruned.tiling),
+        "identical": bool(same),
+        "identical_positions": m,
     }
     row["speedup"] = row["brute_s"] / pruned_s if row["brute_s"] else None
     row["speedup_from_check_rate"] = row["brute_s_from_check_rate"] / pruned_s
@@ -132,25 +158,35 @@ def case(device, L, brute_positions, micro):
     pruned_s = best_of(lambda: pruned(track, slider), repeat=2)
 
     m = min(npos, brute_positions)
-    sub = track if m == npos else cl_array.to_device(
-        device.queue, np.ascontiguousarray(track.get()[:, :Ls + m - 1]))
+    sub = (
+        track
+        if m == npos
+        else cl_array.to_device(device.queue, np.ascontiguousarray(track.get()[:, : Ls + m - 1]))
+    )
     brute = make_scanner(device, "brute")
     check, _ = timed(lambda: brute(sub, slider))
     db, ab = check.d0, check.contacts
     brute_s = best_of(lambda: brute(sub, slider), repeat=3 if m * Ls * Ls < 1e10 else 1)
-    same = (np.array_equal(db.view(np.uint32), d0[:m].view(np.uint32))
-            and np.array_equal(ab, at[:m]))
+    same = np.array_equal(db.view(np.uint32), d0[:m].view(np.uint32)) and np.array_equal(ab, at[:m])
     brute_pairs = npos * Ls * Ls
     brute_full_s = brute_s * npos / m
     return {
-        "alpha": ALPHA, "b": B, "L_tilde": L, "Ls": Ls, "positions": npos,
+        "alpha": ALPHA,
+        "b": B,
+        "L_tilde": L,
+        "Ls": Ls,
+        "positions": npos,
         "brute_pairs": int(brute_pairs),
-        "brute_timed_positions": m, "brute_extrapolated": m < npos,
-        "brute_s": brute_full_s, "brute_pairs_per_s": m * Ls * Ls / brute_s,
+        "brute_timed_positions": m,
+        "brute_extrapolated": m < npos,
+        "brute_s": brute_full_s,
+        "brute_pairs_per_s": m * Ls * Ls / brute_s,
         "brute_over_micro": m * Ls * Ls / brute_s / micro,
-        "pruned_s": pruned_s, **stats_row(result.work, pruned.tiling),
+        "pruned_s": pruned_s,
+        **stats_row(result.work, pruned.tiling),
         "speedup": brute_full_s / pruned_s,
-        "identical": bool(same), "identical_positions": m,
+        "identical": bool(same),
+        "identical_positions": m,
     }
 
 
@@ -163,30 +199,52 @@ def estimate_largest(rows):
     per_pos = np.array([r["pruned_s"] / r["positions"] for r in done])
     slope = np.polyfit(np.log(Ls), np.log(per_pos), 1)[0]
     big = Model.from_dimensionless(ALPHA, B, LARGEST).grid
-    seconds = done[-1]["pruned_s"] / done[-1]["positions"] * (big.Ls / Ls[-1]) ** slope \
-        * big.positions
-    return {"L_tilde": LARGEST, "Ls": big.Ls, "positions": big.positions,
-            "per_position_exponent": float(slope), "pruned_s_estimate": float(seconds),
-            "note": "ESTIMATE: power-law extrapolation of the measured pruned seconds per "
-                    "position in Ls, not a measurement"}
+    seconds = (
+        done[-1]["pruned_s"] / done[-1]["positions"] * (big.Ls / Ls[-1]) ** slope * big.positions
+    )
+    return {
+        "L_tilde": LARGEST,
+        "Ls": big.Ls,
+        "positions": big.positions,
+        "per_position_exponent": float(slope),
+        "pruned_s_estimate": float(seconds),
+        "note": "ESTIMATE: power-law extrapolation of the measured pruned seconds per "
+        "position in Ls, not a measurement",
+    }
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--device")
     p.add_argument("--L", type=float, nargs="+", default=[44, 327, LARGEST])
-    p.add_argument("--brute-positions", type=int, default=4096,
-                   help="time brute force on at most this many positions, then extrapolate")
-    p.add_argument("--check-positions", type=int, default=512,
-                   help="streamed cases: brute force on this many positions (one full 512-"
-                        "position block), to check and for a direct rate")
-    p.add_argument("--max-memory", default="11G",
-                   help="streamed cases: memory budget of the slab plan (default 11G)")
-    p.add_argument("--stream-from", type=float, default=float("inf"),
-                   help="stream the cases of L_tilde >= this even if they fit in one piece")
+    p.add_argument(
+        "--brute-positions",
+        type=int,
+        default=4096,
+        help="time brute force on at most this many positions, then extrapolate",
+    )
+    p.add_argument(
+        "--check-positions",
+        type=int,
+        default=512,
+        help="streamed cases: brute force on this many positions (one full 512-"
+        "position block), to check and for a direct rate",
+    )
+    p.add_argument(
+        "--max-memory",
+        default="11G",
+        help="streamed cases: memory budget of the slab plan (default 11G)",
+    )
+    p.add_argument(
+        "--stream-from",
+        type=float,
+        default=float("inf"),
+        help="stream the cases of L_tilde >= this even if they fit in one piece",
+    )
     args = p.parse_args()
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1]))
     from clrough.cli import parse_memory
+
     max_memory = parse_memory(args.max_memory)
     device = Device(args.device)
     micro = micro_pairs_per_s(device)
@@ -198,28 +256,38 @@ def main():
         if row is None:
             row = case_streamed(device, L, args.check_positions, max_memory, brute_rate)
             rows.append(row)
-            print(f"L~={L:g} Ls={row['Ls']}: streamed in {len(row['slabs'])} slabs; pruned "
-                  f"{row['pruned_s']:.2f} s, fraction {row['pruned_fraction']:.2e}; brute "
-                  f"{row['brute_s'] or float('nan'):.0f} s ({row['brute_estimate_note']}), "
-                  f"speed-up {row['speedup'] or float('nan'):.0f}x; brute on the first "
-                  f"{row['brute_check_positions']} "
-                  f"positions: {row['brute_check_pairs_per_s']:.3e} pairs/s (speed-up "
-                  f"{row['speedup_from_check_rate']:.0f}x at that rate), identical there: "
-                  f"{row['identical']}")
+            print(
+                f"L~={L:g} Ls={row['Ls']}: streamed in {len(row['slabs'])} slabs; pruned "
+                f"{row['pruned_s']:.2f} s, fraction {row['pruned_fraction']:.2e}; brute "
+                f"{row['brute_s'] or float('nan'):.0f} s ({row['brute_estimate_note']}), "
+                f"speed-up {row['speedup'] or float('nan'):.0f}x; brute on the first "
+                f"{row['brute_check_positions']} "
+                f"positions: {row['brute_check_pairs_per_s']:.3e} pairs/s (speed-up "
+                f"{row['speedup_from_check_rate']:.0f}x at that rate), identical there: "
+                f"{row['identical']}"
+            )
             continue
         rows.append(row)
         brute_rate = {"L_tilde": L, "pairs_per_s": row["brute_pairs_per_s"]}
-        note = (f" (brute timed on {row['brute_timed_positions']} of {row['positions']} "
-                "positions, extrapolated)" if row["brute_extrapolated"] else "")
-        print(f"L~={L:g} Ls={row['Ls']}: brute {row['brute_s']:.3f} s, "
-              f"{row['brute_pairs_per_s']:.3e} pairs/s = {100 * row['brute_over_micro']:.0f} % "
-              f"of micro{note}; pruned {row['pruned_s']:.3f} s, fraction "
-              f"{row['pruned_fraction']:.2e}, speed-up {row['speedup']:.1f}x, "
-              f"identical: {row['identical']}")
+        note = (
+            f" (brute timed on {row['brute_timed_positions']} of {row['positions']} "
+            "positions, extrapolated)"
+            if row["brute_extrapolated"]
+            else ""
+        )
+        print(
+            f"L~={L:g} Ls={row['Ls']}: brute {row['brute_s']:.3f} s, "
+            f"{row['brute_pairs_per_s']:.3e} pairs/s = {100 * row['brute_over_micro']:.0f} % "
+            f"of micro{note}; pruned {row['pruned_s']:.3f} s, fraction "
+            f"{row['pruned_fraction']:.2e}, speed-up {row['speedup']:.1f}x, "
+            f"identical: {row['identical']}"
+        )
     estimate = estimate_largest(rows) if LARGEST not in args.L else None
     if estimate:
-        print(f"L~={LARGEST} Ls={estimate['Ls']}: pruned ~{estimate['pruned_s_estimate']:.0f} s "
-              f"({estimate['note']})")
+        print(
+            f"L~={LARGEST} Ls={estimate['Ls']}: pruned ~{estimate['pruned_s_estimate']:.0f} s "
+            f"({estimate['note']})"
+        )
     save("scan", device, {"micro_pairs_per_s": micro, "cases": rows, "largest": estimate})
 
 

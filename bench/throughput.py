@@ -32,6 +32,7 @@ def micro_pairs_per_s(device):
     def run():
         kernel(device.queue, (items,), (64,), out, np.int32(iterations), np.float32(0.5))
         device.queue.finish()
+
     return items * iterations * 64 / best_of(run)
 
 
@@ -41,6 +42,7 @@ def generation(device, model, fft):
     def run():
         gen.slider(0, 0), gen.track(0, 0)
         device.queue.finish()
+
     points = sum(np.prod(s) for s in (model.grid.slider_shape, model.grid.track_shape))
     return points / best_of(run)
 
@@ -57,8 +59,11 @@ def scan_rates(devices, model, numpy_reference):
         t, s = (cl_array.to_device(other.queue, a.get()) for a in (track, slider))
         scanner = make_scanner(other, "brute")
         by_shape[other.kernel_shape] = pairs / best_of(lambda: scanner(t, s))
-    out = {"pairs": int(pairs), "brute_pairs_per_s": by_shape[device.kernel_shape],
-           "brute_pairs_per_s_by_kernel_shape": by_shape}
+    out = {
+        "pairs": int(pairs),
+        "brute_pairs_per_s": by_shape[device.kernel_shape],
+        "brute_pairs_per_s_by_kernel_shape": by_shape,
+    }
     if numpy_reference:
         t, s = track.get(), slider.get()
         out["numpy_pairs_per_s"] = pairs / best_of(lambda: scan_reference(t, s), repeat=1)
@@ -69,33 +74,46 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--device")
     p.add_argument("--L", type=float, nargs="+", default=[8, 20, 44])
-    p.add_argument("--numpy-up-to", type=float, default=44,
-                   help="largest L_tilde for the (slow) numpy loop")
+    p.add_argument(
+        "--numpy-up-to", type=float, default=44, help="largest L_tilde for the (slow) numpy loop"
+    )
     args = p.parse_args()
     device = Device(args.device)
-    devices = [device] + [Device(args.device, kernel_shape=shape) for shape in KERNEL_SHAPES
-                          if shape != device.kernel_shape]
+    devices = [device] + [
+        Device(args.device, kernel_shape=shape)
+        for shape in KERNEL_SHAPES
+        if shape != device.kernel_shape
+    ]
     micro = micro_pairs_per_s(device)
     print(f"device: {device.info['platform']}: {device.info['name']}")
     print(f"subtract+max micro-kernel: {micro:.3e} pairs/s")
     rows = []
     for L in args.L:
         model = Model.from_dimensionless(ALPHA, B, L)
-        row = {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": model.grid.Ls,
-               **scan_rates(devices, model, L <= args.numpy_up_to)}
+        row = {
+            "alpha": ALPHA,
+            "b": B,
+            "L_tilde": L,
+            "Ls": model.grid.Ls,
+            **scan_rates(devices, model, L <= args.numpy_up_to),
+        }
         row["brute_over_micro"] = row["brute_pairs_per_s"] / micro
         if "numpy_pairs_per_s" in row:
             row["brute_over_numpy"] = row["brute_pairs_per_s"] / row["numpy_pairs_per_s"]
-        row["generation_points_per_s"] = {f: generation(device, model, f)
-                                          for f in available_backends()}
+        row["generation_points_per_s"] = {
+            f: generation(device, model, f) for f in available_backends()
+        }
         rows.append(row)
         gen = ", ".join(f"{f} {v:.3e}" for f, v in row["generation_points_per_s"].items())
-        shapes = ", ".join(f"{k} shape {v:.3e}"
-                           for k, v in row["brute_pairs_per_s_by_kernel_shape"].items())
-        print(f"L~={L:g} Ls={row['Ls']}: brute {row['brute_pairs_per_s']:.3e} pairs/s "
-              f"({shapes}; {100 * row['brute_over_micro']:.0f} % of micro"
-              + (f", {row['brute_over_numpy']:.0f}x numpy" if "brute_over_numpy" in row else "")
-              + f"); generation points/s: {gen}")
+        shapes = ", ".join(
+            f"{k} shape {v:.3e}" for k, v in row["brute_pairs_per_s_by_kernel_shape"].items()
+        )
+        print(
+            f"L~={L:g} Ls={row['Ls']}: brute {row['brute_pairs_per_s']:.3e} pairs/s "
+            f"({shapes}; {100 * row['brute_over_micro']:.0f} % of micro"
+            + (f", {row['brute_over_numpy']:.0f}x numpy" if "brute_over_numpy" in row else "")
+            + f"); generation points/s: {gen}"
+        )
     save("throughput", device, {"micro_pairs_per_s": micro, "cases": rows})
 
 

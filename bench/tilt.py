@@ -47,13 +47,21 @@ def case(device, L, repeat):
     best = {k: min(v) for k, v in times.items()}
     counts = np.bincount(result.support_count, minlength=4)[1:]
     rq_star = np.sqrt(2) * model.Rq
-    return {"alpha": ALPHA, "b": B, "L_tilde": L, "Ls": model.grid.Ls, "positions": npos,
-            **best, "ratio": best["tilt_s"] / best["fixed_s"], "times": times,
-            "identical_fixed_d0": bool(np.array_equal(result.d0, fixed(track, slider).d0)),
-            "tilt_work_per_position": {k: v / npos for k, v in result.tilt_work.items()},
-            "support_fractions": (counts / counts.sum()).tolist(),
-            "mean_d0_tilde": float(result.d0.mean() / rq_star),
-            "mean_d_tilt_tilde": float(result.d_tilt.mean() / rq_star)}
+    return {
+        "alpha": ALPHA,
+        "b": B,
+        "L_tilde": L,
+        "Ls": model.grid.Ls,
+        "positions": npos,
+        **best,
+        "ratio": best["tilt_s"] / best["fixed_s"],
+        "times": times,
+        "identical_fixed_d0": bool(np.array_equal(result.d0, fixed(track, slider).d0)),
+        "tilt_work_per_position": {k: v / npos for k, v in result.tilt_work.items()},
+        "support_fractions": (counts / counts.sum()).tolist(),
+        "mean_d0_tilde": float(result.d0.mean() / rq_star),
+        "mean_d_tilt_tilde": float(result.d_tilt.mean() / rq_star),
+    }
 
 
 def main():
@@ -69,10 +77,12 @@ def main():
         row = case(device, L, args.repeat)
         rows.append(row)
         work = row["tilt_work_per_position"]
-        print(f"L~={L:g} Ls={row['Ls']}: fixed {row['fixed_s']:.3f} s, tilted "
-              f"{row['tilt_s']:.3f} s, ratio {row['ratio']:.2f}; per position "
-              f"{work['pivots']:.2f} pivots, {work['exact_pairs']:.0f} exact pairs; supports "
-              f"1/2/3: {', '.join(f'{100 * f:.1f} %' for f in row['support_fractions'])}")
+        print(
+            f"L~={L:g} Ls={row['Ls']}: fixed {row['fixed_s']:.3f} s, tilted "
+            f"{row['tilt_s']:.3f} s, ratio {row['ratio']:.2f}; per position "
+            f"{work['pivots']:.2f} pivots, {work['exact_pairs']:.0f} exact pairs; supports "
+            f"1/2/3: {', '.join(f'{100 * f:.1f} %' for f in row['support_fractions'])}"
+        )
     save("tilt", device, {"cases": rows})
 
 

@@ -29,9 +29,14 @@ from typing import TYPE_CHECKING
 __version__ = _version("clrough")
 
 _HOMES = {
-    "Model": "model", "WhiteNoise": "model",
-    "simulate": "simulate", "Simulation": "simulate", "Run": "simulate",
-    "Case": "case", "load_cases": "results", "store_case": "results",
+    "Model": "model",
+    "WhiteNoise": "model",
+    "simulate": "simulate",
+    "Simulation": "simulate",
+    "Run": "simulate",
+    "Case": "case",
+    "load_cases": "results",
+    "store_case": "results",
     "analyze_case": "results",
     "scan_measured": "measured",
     "ParameterError": "errors",
@@ -39,9 +44,21 @@ _HOMES = {
 """Each public name (but the modules) and the module of clrough it comes from."""
 _MODULES = ("evt",)
 
-__all__ = ["Case", "Model", "ParameterError", "Run", "Simulation", "WhiteNoise",
-           "__version__", "analyze_case", "evt", "load_cases", "scan_measured", "simulate",
-           "store_case"]
+__all__ = [
+    "Case",
+    "Model",
+    "ParameterError",
+    "Run",
+    "Simulation",
+    "WhiteNoise",
+    "__version__",
+    "analyze_case",
+    "evt",
+    "load_cases",
+    "scan_measured",
+    "simulate",
+    "store_case",
+]
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
     from . import evt

@@ -22,8 +22,12 @@ from .summary import check
 if TYPE_CHECKING:
     from .scan.tilt import TiltResult
 
-TILT_FILES = {"d_tilt": ((), np.float32), "tilt_angles": ((2,), np.float32),
-              "supports": ((3, 2), np.int32), "support_count": ((), np.int8)}
+TILT_FILES = {
+    "d_tilt": ((), np.float32),
+    "tilt_angles": ((2,), np.float32),
+    "supports": ((3, 2), np.int32),
+    "support_count": ((), np.int8),
+}
 """The tilted slider's arrays (``<name>.npy``): trailing shape after (draws, positions),
 dtype; see :mod:`clrough.simulate`."""
 
@@ -31,12 +35,15 @@ dtype; see :mod:`clrough.simulate`."""
 def tilt_outputs(result: TiltResult) -> dict[str, np.ndarray]:
     """A tilted scan's arrays of one draw (:class:`clrough.scan.TiltResult`) by their name in
     :data:`TILT_FILES`; the slopes are ``tilt_angles``."""
-    return {"d_tilt": result.d_tilt, "tilt_angles": result.slopes,
-            "supports": result.supports, "support_count": result.support_count}
+    return {
+        "d_tilt": result.d_tilt,
+        "tilt_angles": result.slopes,
+        "supports": result.supports,
+        "support_count": result.support_count,
+    }
 
 
-RUN_HINT = ("a folder written by `clrough simulate` (with summary.json, d0.npy and "
-            "manifest.json)")
+RUN_HINT = "a folder written by `clrough simulate` (with summary.json, d0.npy and manifest.json)"
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,8 +73,11 @@ class Case:
         path = Path(path)
         if not path.is_dir():
             raise ParameterError("DIR", RUN_HINT, str(path))
-        verify_folder(path, ["summary.json", "d0.npy"],
-                      ["contacts.npy", *(f"{name}.npy" for name in TILT_FILES)])
+        verify_folder(
+            path,
+            ["summary.json", "d0.npy"],
+            ["contacts.npy", *(f"{name}.npy" for name in TILT_FILES)],
+        )
         try:
             summary = read_json(path / "summary.json")
             shape = (summary["params"]["draws"], summary["grid"]["positions"])
@@ -76,14 +86,16 @@ class Case:
             raise ParameterError("DIR", RUN_HINT, str(path)) from exc
         d0 = _load(path / "d0.npy", f"a float32 array of shape {shape} as summary.json says")
         if d0.dtype != np.float32 or d0.shape != shape or not np.isfinite(d0).all():
-            raise ParameterError("d0.npy", f"a float32 array of shape {shape}, finite",
-                                 str(path / "d0.npy"))
+            raise ParameterError(
+                "d0.npy", f"a float32 array of shape {shape}, finite", str(path / "d0.npy")
+            )
         contacts = None
         if (path / "contacts.npy").exists():
             contacts = _load(path / "contacts.npy", "an int32 array as clrough simulate writes")
             if contacts.shape != (*shape, 2):
-                raise ParameterError("contacts.npy", f"of shape {(*shape, 2)}",
-                                     str(path / "contacts.npy"))
+                raise ParameterError(
+                    "contacts.npy", f"of shape {(*shape, 2)}", str(path / "contacts.npy")
+                )
         tilt = _read_tilt(path, shape) if "tilt" in summary else None
         return cls(d0=d0, summary=summary, contacts=contacts, tilt=tilt)
 
@@ -116,15 +128,27 @@ class Case:
         digits), by axis name; empty for the paper's case."""
         form = self.params.get("slider_form")
         out = {} if form is None else {"slider_form": form}
-        return {**out, **{name: float(f"{self.params[axis.param]:.12g}")
-                          for name, axis in CASE_AXES.items() if axis.param in self.params}}
+        return {
+            **out,
+            **{
+                name: float(f"{self.params[axis.param]:.12g}")
+                for name, axis in CASE_AXES.items()
+                if axis.param in self.params
+            },
+        }
 
     @property
     def label(self) -> str:
         """``ALPHA,B,L_TILDE`` and its :attr:`extras` as ``NAME=VALUE``, as ``--case`` takes it."""
-        return ",".join(["{:g},{:g},{:g}".format(*self.key),
-                         *(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
-                           for k, v in self.extras.items())])
+        return ",".join(
+            [
+                "{:g},{:g},{:g}".format(*self.key),
+                *(
+                    f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                    for k, v in self.extras.items()
+                ),
+            ]
+        )
 
     @property
     def alpha(self) -> float:

@@ -37,7 +37,8 @@ ENV_KERNEL_SHAPE = "CLROUGH_KERNEL_SHAPE"
 KERNEL_SHAPES = ("cpu", "gpu")
 NO_PLATFORM_HINT = (
     "no OpenCL platform found: `pip install pocl-binary-distribution` gives a CPU device, "
-    "or install your GPU vendor's OpenCL driver")
+    "or install your GPU vendor's OpenCL driver"
+)
 
 
 class NoPlatformError(RuntimeError):
@@ -53,8 +54,10 @@ def all_devices() -> list[cl.Device]:
     devices = [d for p in platforms for d in p.get_devices()]
     if not devices:
         raise NoPlatformError(NO_PLATFORM_HINT)
-    log.debug("OpenCL platforms: %s", "; ".join(
-        f"{p.name.strip()}: {len(p.get_devices())} device(s)" for p in platforms))
+    log.debug(
+        "OpenCL platforms: %s",
+        "; ".join(f"{p.name.strip()}: {len(p.get_devices())} device(s)" for p in platforms),
+    )
     return devices
 
 
@@ -95,19 +98,35 @@ def find_device(spec: str | int | None = None) -> cl.Device:
         If no OpenCL platform is installed.
     """
     devices = all_devices()
-    for source, value in (("device", spec), (f"${ENV_DEVICE}", os.environ.get(ENV_DEVICE)),
-                          (f"${ENV_PYOPENCL}", os.environ.get(ENV_PYOPENCL))):
+    for source, value in (
+        ("device", spec),
+        (f"${ENV_DEVICE}", os.environ.get(ENV_DEVICE)),
+        (f"${ENV_PYOPENCL}", os.environ.get(ENV_PYOPENCL)),
+    ):
         value = "" if value is None else str(value).strip()
         if value:
-            device = (_from_pyopencl_ctx(value) if source == f"${ENV_PYOPENCL}"
-                      else _from_spec(devices, value, source))
-            log.info("device %s: %s (from %s=%r)", device.platform.name.strip(),
-                     device.name.strip(), source, value)
+            device = (
+                _from_pyopencl_ctx(value)
+                if source == f"${ENV_PYOPENCL}"
+                else _from_spec(devices, value, source)
+            )
+            log.info(
+                "device %s: %s (from %s=%r)",
+                device.platform.name.strip(),
+                device.name.strip(),
+                source,
+                value,
+            )
             return device
     gpus = [d for d in devices if d.type & cl.device_type.GPU]
     device = (gpus or devices)[0]
-    log.info("device %s: %s (the default: no --device, $%s or $%s)",
-             device.platform.name.strip(), device.name.strip(), ENV_DEVICE, ENV_PYOPENCL)
+    log.info(
+        "device %s: %s (the default: no --device, $%s or $%s)",
+        device.platform.name.strip(),
+        device.name.strip(),
+        ENV_DEVICE,
+        ENV_PYOPENCL,
+    )
     return device
 
 
@@ -120,8 +139,9 @@ def _from_spec(devices: list[cl.Device], spec: str, source: str) -> cl.Device:
         hits = [d for d in devices if spec.lower() in f"{d.platform.name}: {d.name}".lower()]
         if hits:
             return hits[0]
-    names = "; ".join(f"{i}: {d.platform.name.strip()}: {d.name.strip()}"
-                      for i, d in enumerate(devices))
+    names = "; ".join(
+        f"{i}: {d.platform.name.strip()}: {d.name.strip()}" for i, d in enumerate(devices)
+    )
     allowed = f"an index or a name substring of one of [{names}]"
     if source != "device":
         allowed = f"as for {{device}}: {allowed}"
@@ -134,14 +154,23 @@ def _from_pyopencl_ctx(value: str) -> cl.Device:
     platforms = cl.get_platforms()
     parts = value.split(":")
     platform = _pick(platforms, parts[0]) if len(parts) <= 2 else None
-    device = None if platform is None else _pick(platform.get_devices(),
-                                                 parts[1] if len(parts) == 2 else "")
+    device = (
+        None
+        if platform is None
+        else _pick(platform.get_devices(), parts[1] if len(parts) == 2 else "")
+    )
     if device is not None:
         return device
-    names = "; ".join(f"{p}:{d}: {pf.name.strip()}: {dev.name.strip()}"
-                      for p, pf in enumerate(platforms) for d, dev in enumerate(pf.get_devices()))
-    raise ParameterError(f"${ENV_PYOPENCL}", "PLATFORM[:DEVICE] (indices or name substrings) "
-                         f"naming one of [{names}]", value)
+    names = "; ".join(
+        f"{p}:{d}: {pf.name.strip()}: {dev.name.strip()}"
+        for p, pf in enumerate(platforms)
+        for d, dev in enumerate(pf.get_devices())
+    )
+    raise ParameterError(
+        f"${ENV_PYOPENCL}",
+        f"PLATFORM[:DEVICE] (indices or name substrings) naming one of [{names}]",
+        value,
+    )
 
 
 def _pick(items: list, part: str) -> object | None:
@@ -213,16 +242,22 @@ def arg_dtypes(kernel: cl.Kernel) -> list[np.dtype | None]:
     """Per argument of ``kernel``, its numpy dtype if it is taken by value, else None (a
     pointer: a buffer, or local memory), from the compiler's record of its declaration."""
     info, private = cl.kernel_arg_info, cl.kernel_arg_address_qualifier.PRIVATE
-    return [parse_c_arg(f"{kernel.get_arg_info(k, info.TYPE_NAME)} "
-                        f"{kernel.get_arg_info(k, info.NAME)}").dtype
-            if kernel.get_arg_info(k, info.ADDRESS_QUALIFIER) == private else None
-            for k in range(kernel.num_args)]
+    return [
+        parse_c_arg(
+            f"{kernel.get_arg_info(k, info.TYPE_NAME)} {kernel.get_arg_info(k, info.NAME)}"
+        ).dtype
+        if kernel.get_arg_info(k, info.ADDRESS_QUALIFIER) == private
+        else None
+        for k in range(kernel.num_args)
+    ]
 
 
 def _kernel_shape(explicit: str | None, is_gpu: bool) -> str:
     """The kernel shape named by ``explicit`` or ``$CLROUGH_KERNEL_SHAPE``, else the type's."""
-    for source, value in (("kernel_shape", explicit),
-                          (f"${ENV_KERNEL_SHAPE}", os.environ.get(ENV_KERNEL_SHAPE))):
+    for source, value in (
+        ("kernel_shape", explicit),
+        (f"${ENV_KERNEL_SHAPE}", os.environ.get(ENV_KERNEL_SHAPE)),
+    ):
         value = "" if value is None else str(value).strip()
         if value:
             if value not in KERNEL_SHAPES:
@@ -244,8 +279,10 @@ def check_environment() -> cl.Device:
 def _kernel_source(filename: str) -> str:
     """The text of ``kernels/<filename>`` with its local includes expanded."""
     lines = (files("clrough.kernels") / filename).read_text().splitlines(keepends=True)
-    return "".join(_kernel_source(line.split('"')[1]) if line.startswith('#include "')
-                   else line for line in lines)
+    return "".join(
+        _kernel_source(line.split('"')[1]) if line.startswith('#include "') else line
+        for line in lines
+    )
 
 
 def _pyopencl_include_dir() -> str:

@@ -41,8 +41,10 @@ class ParameterError(ValueError):
         maps its Python name (default: the Python names themselves)."""
         value = self.value.item() if isinstance(self.value, np.generic) else self.value
         shown = "" if value is None else f"={_shorten(repr(value))}"  # np.float64(2.5): 2.5
-        return (f"invalid {_spell(self.name, spelling or {})}{shown}: must be "
-                f"{_spell(self.allowed, spelling or {}, whole=False)}")
+        return (
+            f"invalid {_spell(self.name, spelling or {})}{shown}: must be "
+            f"{_spell(self.allowed, spelling or {}, whole=False)}"
+        )
 
     def __reduce__(self):  # pickled whole (Dask returns a worker's exceptions)
         return ParameterError, (self.name, self.allowed, self.value)
@@ -63,15 +65,17 @@ SHOWN_CHARS = 120
 def _shorten(text: str) -> str:
     if len(text) <= SHOWN_CHARS:
         return text
-    return f"{text[:SHOWN_CHARS - 40]}... ({len(text)} characters)"
+    return f"{text[: SHOWN_CHARS - 40]}... ({len(text)} characters)"
 
 
-def real(value: object, name: str, allowed: str,
-         ok: Callable[[float], bool] = lambda v: True) -> float:
+def real(
+    value: object, name: str, allowed: str, ok: Callable[[float], bool] = lambda v: True
+) -> float:
     """``value`` as a float if it is a finite real number (not a bool, not text) for which
     ``ok(value)`` holds; else a ParameterError naming ``name``, its value and ``allowed``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
-                                                                      np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         raise ParameterError(name, allowed, value)
     try:
         number = float(value)

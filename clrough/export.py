@@ -29,8 +29,7 @@ def _xarray() -> ModuleType:
     try:
         import xarray
     except ImportError as exc:
-        raise ParameterError("export", "xarray installed: pip install 'clrough[xarray]'") \
-            from exc
+        raise ParameterError("export", "xarray installed: pip install 'clrough[xarray]'") from exc
     return xarray
 
 
@@ -42,12 +41,16 @@ def to_dataset(case: Case) -> xarray.Dataset:
         "draw": ("draw", np.asarray(draws, np.int32), {"long_name": "draw index"}),
         "u": ("u", case.u, {"long_name": "slider position u/lambda0", "units": "1"}),
     }
-    variables = {"d0": (("draw", "u"), case.d0, {"long_name": "separation d0/(sqrt(2) Rq)",
-                                                  "units": "1"})}
+    variables = {
+        "d0": (("draw", "u"), case.d0, {"long_name": "separation d0/(sqrt(2) Rq)", "units": "1"})
+    }
     if case.contacts is not None:
         for axis, name in enumerate(("contact_i", "contact_j")):
-            variables[name] = (("draw", "u"), case.contacts[..., axis].astype(np.int32),
-                               {"long_name": f"slider {'xy'[axis]} index of the contact point"})
+            variables[name] = (
+                ("draw", "u"),
+                case.contacts[..., axis].astype(np.int32),
+                {"long_name": f"slider {'xy'[axis]} index of the contact point"},
+            )
     return xr.Dataset(variables, coords=coords, attrs=_attributes(case.summary))
 
 
@@ -60,14 +63,15 @@ def _attributes(summary: dict) -> dict[str, str | int | float]:
             name = key if sub is None else f"{key}_{sub}"
             if isinstance(v, bool) or v is None or isinstance(v, (list, dict)):
                 v = json.dumps(v)
-            elif isinstance(v, int) and not -2**31 <= v < 2**31:
+            elif isinstance(v, int) and not -(2**31) <= v < 2**31:
                 v = str(v)  # netCDF-3 integers are 32-bit: 64-bit seeds go as text
             out[name] = v
     return out
 
 
-def export(path: str | Path, out: str | Path,
-           case: tuple[float, float, float] | None = None) -> Path:
+def export(
+    path: str | Path, out: str | Path, case: tuple[float, float, float] | None = None
+) -> Path:
     """Write the run folder (or one case of the store) at ``path`` to the netCDF file ``out``.
 
     ``case``: ``(alpha, b, L_tilde)`` of a store's case (needless if it holds only one).
@@ -76,6 +80,7 @@ def export(path: str | Path, out: str | Path,
     from .case import Case
     from .io import WriteError, check_output_file
     from .results import store_case
+
     path = Path(path)
     out = check_output_file(out, "out", ".nc")
     if (path / "draws").is_dir():

@@ -65,10 +65,24 @@ from .simulate import Run
 from .spectral import bandwidth
 from .summary import Summary, footprint_record
 from .surface.form import FormApplier, SliderForm, check_footprint
-from .topography import (STEP_RTOL, WINDOWS, Region, Topography, TopographySource,
-                         as_topography, check_defined, check_rough, cut, gradient_moments,
-                         high_pass, level, resample, spectral_moments, to_unit,
-                         window_correlation)
+from .topography import (
+    STEP_RTOL,
+    WINDOWS,
+    Region,
+    Topography,
+    TopographySource,
+    as_topography,
+    check_defined,
+    check_rough,
+    cut,
+    gradient_moments,
+    high_pass,
+    level,
+    resample,
+    spectral_moments,
+    to_unit,
+    window_correlation,
+)
 
 DIRECTIONS = ("x", "y")
 SLIDER_FACES = ("up", "down")
@@ -83,15 +97,16 @@ ESTIMATOR = "gradient"
 """The estimator of the scales (``measured.scales.estimator``)."""
 ESTIMATORS = {
     "gradient": "Rq: rms of the levelled heights; Rdq: rms gradient, forward differences "
-                "between neighbouring points (gradient covariance: also the two diagonals); "
-                "M2 = Rdq^2/(2 pi)^2, lambda0 = pi Rq/Rdq (no window); delta_z = sqrt(1 - "
-                "M1^2/(M0 M2)) from the periodogram ({window} window: M1 has no local "
-                "estimate); composite = sum of the track's and the slider's moments",
+    "between neighbouring points (gradient covariance: also the two diagonals); "
+    "M2 = Rdq^2/(2 pi)^2, lambda0 = pi Rq/Rdq (no window); delta_z = sqrt(1 - "
+    "M1^2/(M0 M2)) from the periodogram ({window} window: M1 has no local "
+    "estimate); composite = sum of the track's and the slider's moments",
     "periodogram": "M0, M1, M2: sum over the 2-D FFT grid of |k|^i S(k) dkx dky, S the "
-                   "periodogram of the levelled heights ({window} window, its mean square "
-                   "divided out), k in cycles per length; Rq* = sqrt(M0), lambda0 = "
-                   "sqrt(M0/M2)/2, delta_z = sqrt(1 - M1^2/(M0 M2)); gradient covariance "
-                   "(2 pi)^2 sum k_i k_j S; composite = sum of the moments"}
+    "periodogram of the levelled heights ({window} window, its mean square "
+    "divided out), k in cycles per length; Rq* = sqrt(M0), lambda0 = "
+    "sqrt(M0/M2)/2, delta_z = sqrt(1 - M1^2/(M0 M2)); gradient covariance "
+    "(2 pi)^2 sum k_i k_j S; composite = sum of the moments",
+}
 """Each estimator in words; k_s (analyze's tail fit) is always the periodogram's: the radial
 wavenumber below which 99 % of its M2 lies."""
 SCALES = ("Rq_star", "lambda0", "delta_z", "L_tilde", "N")
@@ -113,11 +128,21 @@ class Prepared:
     steps: dict
 
 
-def prepare(track: TopographySource, slider: TopographySource, *, dx: float | None = None,
-            unit: str | None = None, track_region: Region | None = None,
-            slider_region: Region | None = None, direction: str = "x", slider_face: str = "up",
-            level_method: str = "plane", resample_method: str | None = None,
-            step: float | None = None, high_pass_track: bool = False) -> Prepared:
+def prepare(
+    track: TopographySource,
+    slider: TopographySource,
+    *,
+    dx: float | None = None,
+    unit: str | None = None,
+    track_region: Region | None = None,
+    slider_region: Region | None = None,
+    direction: str = "x",
+    slider_face: str = "up",
+    level_method: str = "plane",
+    resample_method: str | None = None,
+    step: float | None = None,
+    high_pass_track: bool = False,
+) -> Prepared:
     """Both surfaces read, cut, checked, levelled, resampled, oriented, high-passed if asked
     and the slider turned over onto the track (module docstring).
 
@@ -156,10 +181,16 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
     """
     _check_options(direction, slider_face, resample_method, step)
     t, s = _levelled(track, slider, dx, unit, track_region, slider_region, level_method)
-    steps: dict[str, object] = {"read": {"track": t.record(), "slider": s.record()},
-             "track_region": _list(track_region), "slider_region": _list(slider_region),
-             "level": level_method, "resample": resample_method, "direction": direction,
-             "slider_face": slider_face, "high_pass_track": None}
+    steps: dict[str, object] = {
+        "read": {"track": t.record(), "slider": s.record()},
+        "track_region": _list(track_region),
+        "slider_region": _list(slider_region),
+        "level": level_method,
+        "resample": resample_method,
+        "direction": direction,
+        "slider_face": slider_face,
+        "high_pass_track": None,
+    }
     if resample_method is not None:
         step = max(t.dx, t.dy, s.dx, s.dy) if step is None else float(step)
         t, s = resample(t, step, resample_method), resample(s, step, resample_method)
@@ -178,21 +209,31 @@ def prepare(track: TopographySource, slider: TopographySource, *, dx: float | No
     return Prepared(t, s, steps)
 
 
-def _check_options(direction: str, slider_face: str, resample_method: str | None,
-                   step: float | None) -> None:
+def _check_options(
+    direction: str, slider_face: str, resample_method: str | None, step: float | None
+) -> None:
     """Refuse (ParameterError) options :func:`prepare` cannot take, before reading."""
     if direction not in DIRECTIONS:
         raise ParameterError("direction", "x or y", direction)
     if slider_face not in SLIDER_FACES:
-        raise ParameterError("slider_face", "up (measured face-up: turned over onto the "
-                             "track) or down (already facing the track)", slider_face)
+        raise ParameterError(
+            "slider_face",
+            "up (measured face-up: turned over onto the track) or down (already facing the track)",
+            slider_face,
+        )
     if step is not None and resample_method is None:
         raise ParameterError("step", "given only with {resample_method}", step)
 
 
-def _levelled(track: TopographySource, slider: TopographySource, dx: float | None,
-              unit: str | None, track_region: Region | None, slider_region: Region | None,
-              level_method: str) -> tuple[Topography, Topography]:
+def _levelled(
+    track: TopographySource,
+    slider: TopographySource,
+    dx: float | None,
+    unit: str | None,
+    track_region: Region | None,
+    slider_region: Region | None,
+    level_method: str,
+) -> tuple[Topography, Topography]:
     """Both surfaces read (the slider in the track's unit), cut to their regions, checked
     (distinct, defined) and levelled, each then checked rough."""
     t = as_topography(track, "track", dx, None, unit)
@@ -214,24 +255,30 @@ def turn_over(slider: Topography) -> Topography:
     return replace(slider, heights=-slider.heights[::-1, :])
 
 
-def check_distinct(track: Topography, slider: Topography, track_region: Region | None,
-                   slider_region: Region | None) -> None:
+def check_distinct(
+    track: Topography, slider: Topography, track_region: Region | None, slider_region: Region | None
+) -> None:
     """Refuse (ParameterError naming ``--slider-region``) a slider whose region overlaps the
     track's region of the same surface: a slider cut from the track's own points meets its
     own copy (face down: d0 = 0 at the aligned position). The same surface: equal heights
     and shape (one file given twice, one array, or a copy of it); ``None`` regions are
     the whole surface. Disjoint regions of one file are accepted."""
-    if track.shape != slider.shape or not np.array_equal(track.heights, slider.heights,
-                                                         equal_nan=True):
+    if track.shape != slider.shape or not np.array_equal(
+        track.heights, slider.heights, equal_nan=True
+    ):
         return
     ny, nx = track.shape
     (tx0, tx1, ty0, ty1), (sx0, sx1, sy0, sy1) = (
-        (0, nx, 0, ny) if r is None else r for r in (track_region, slider_region))
+        (0, nx, 0, ny) if r is None else r for r in (track_region, slider_region)
+    )
     if max(tx0, sx0) < min(tx1, sx1) and max(ty0, sy0) < min(ty1, sy1):
-        raise ParameterError("slider_region", f"disjoint from {{track_region}} "
-                             f"({_text(track_region)}) when the slider and the track are one "
-                             f"surface ({track.source}): the slider would meet its own copy",
-                             _text(slider_region))
+        raise ParameterError(
+            "slider_region",
+            f"disjoint from {{track_region}} "
+            f"({_text(track_region)}) when the slider and the track are one "
+            f"surface ({track.source}): the slider would meet its own copy",
+            _text(slider_region),
+        )
 
 
 def check_not_copy(track: Topography, slider: Topography) -> None:
@@ -243,10 +290,14 @@ def check_not_copy(track: Topography, slider: Topography) -> None:
     r, (y0, x0) = window_correlation(track.heights, slider.heights)
     if r >= COPY_CORRELATION:
         ny, nx = slider.shape
-        raise ParameterError("slider", f"a surface of its own, not a copy of the track's: "
-                             f"its heights match the track's points {x0}:{x0 + nx},"
-                             f"{y0}:{y0 + ny} (correlation {r:.6f} >= {COPY_CORRELATION}; "
-                             f"it would meet its own copy)", slider.source)
+        raise ParameterError(
+            "slider",
+            f"a surface of its own, not a copy of the track's: "
+            f"its heights match the track's points {x0}:{x0 + nx},"
+            f"{y0}:{y0 + ny} (correlation {r:.6f} >= {COPY_CORRELATION}; "
+            f"it would meet its own copy)",
+            slider.source,
+        )
 
 
 def _text(region: Region | None) -> str:
@@ -261,22 +312,34 @@ def _check_steps(t: Topography, s: Topography) -> None:
     steps = {"track dx": t.dx, "track dy": t.dy, "slider dx": s.dx, "slider dy": s.dy}
     if not all(math.isclose(v, t.dx, rel_tol=STEP_RTOL) for v in steps.values()):
         shown = ", ".join(f"{k} {v:g}" for k, v in steps.items())
-        raise ParameterError("resample_method", f"given when the grid steps differ ({shown} "
-                             f"{t.unit}): fourier or linear, to {{step}} (default the coarsest)")
+        raise ParameterError(
+            "resample_method",
+            f"given when the grid steps differ ({shown} "
+            f"{t.unit}): fourier or linear, to {{step}} (default the coarsest)",
+        )
 
 
 def _check_shapes(t: Topography, s: Topography) -> None:
     (ny_t, nx_t), (ny_s, nx_s) = t.shape, s.shape
     if ny_t != ny_s:
-        raise ParameterError("track_region", f"as many rows across the sliding direction "
-                             f"as the slider ({ny_s}; the track has {ny_t})")
+        raise ParameterError(
+            "track_region",
+            f"as many rows across the sliding direction "
+            f"as the slider ({ny_s}; the track has {ny_t})",
+        )
     if nx_s >= nx_t:
-        raise ParameterError("slider_region", f"shorter than the track along the sliding "
-                             f"direction ({nx_t} points; the slider has {nx_s})")
+        raise ParameterError(
+            "slider_region",
+            f"shorter than the track along the sliding "
+            f"direction ({nx_t} points; the slider has {nx_s})",
+        )
     if nx_t - nx_s + 1 < MIN_POSITIONS:
-        raise ParameterError("track", f"at least {MIN_POSITIONS - 1} points longer than the "
-                             f"slider along the sliding direction (>= {MIN_POSITIONS} "
-                             f"positions; {nx_t} vs {nx_s} gives {nx_t - nx_s + 1})")
+        raise ParameterError(
+            "track",
+            f"at least {MIN_POSITIONS - 1} points longer than the "
+            f"slider along the sliding direction (>= {MIN_POSITIONS} "
+            f"positions; {nx_t} vs {nx_s} gives {nx_t - nx_s + 1})",
+        )
 
 
 def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
@@ -287,26 +350,40 @@ def surface_moments(prepared: Prepared, window: str = "hann") -> dict:
     if window not in WINDOWS:
         raise ParameterError("window", f"one of {', '.join(WINDOWS)}", window)
     slopes = {name: gradient_moments(v, name) for name, v in _surfaces(prepared)}
-    spectra = {w: {name: spectral_moments(v, w, name) for name, v in _surfaces(prepared)}
-               for w in WINDOWS}
-    composite = {"M0": sum(m["M0"] for m in slopes.values()),
-                 "gradient_covariance": _sum_matrices(m["gradient_covariance"]
-                                                      for m in slopes.values())}
-    primary = _scales(prepared, math.hypot(*(m["Rq"] for m in slopes.values())),
-                      composite["gradient_covariance"], _delta_z(spectra[window]))
-    alternatives = {f"periodogram, {w} window": _periodogram_scales(prepared, spectra[w])
-                    for w in WINDOWS}
+    spectra = {
+        w: {name: spectral_moments(v, w, name) for name, v in _surfaces(prepared)} for w in WINDOWS
+    }
+    composite = {
+        "M0": sum(m["M0"] for m in slopes.values()),
+        "gradient_covariance": _sum_matrices(m["gradient_covariance"] for m in slopes.values()),
+    }
+    primary = _scales(
+        prepared,
+        math.hypot(*(m["Rq"] for m in slopes.values())),
+        composite["gradient_covariance"],
+        _delta_z(spectra[window]),
+    )
+    alternatives = {
+        f"periodogram, {w} window": _periodogram_scales(prepared, spectra[w]) for w in WINDOWS
+    }
     ks = max(spectra[window][name]["k_s"] for name in slopes)
     lambda0, dx = primary["lambda0"], prepared.track.dx
-    return {"unit": prepared.track.unit, **primary,
-            "ks_tilde": min(ks * lambda0, KS_CAP * lambda0 / dx), "k_s": ks,
-            **{name: {**slopes[name], "periodogram": spectra[window][name]}
-               for name in slopes},
-            "composite": {**composite, "Rq": primary["Rq_star"],
-                          "Rdq": math.pi * primary["Rq_star"] / lambda0, "lambda0": lambda0,
-                          "delta_z": primary["delta_z"]},
-            "scales": _spread(primary, alternatives, window),
-            "estimator": ESTIMATORS[ESTIMATOR].format(window=window)}
+    return {
+        "unit": prepared.track.unit,
+        **primary,
+        "ks_tilde": min(ks * lambda0, KS_CAP * lambda0 / dx),
+        "k_s": ks,
+        **{name: {**slopes[name], "periodogram": spectra[window][name]} for name in slopes},
+        "composite": {
+            **composite,
+            "Rq": primary["Rq_star"],
+            "Rdq": math.pi * primary["Rq_star"] / lambda0,
+            "lambda0": lambda0,
+            "delta_z": primary["delta_z"],
+        },
+        "scales": _spread(primary, alternatives, window),
+        "estimator": ESTIMATORS[ESTIMATOR].format(window=window),
+    }
 
 
 def _surfaces(prepared: Prepared) -> tuple[tuple[str, Topography], ...]:
@@ -323,8 +400,9 @@ def _delta_z(spectra: dict) -> float:
     return bandwidth(M0, M1, M2)
 
 
-def _scales(prepared: Prepared, rq_star: float, gradient: list[list[float]],
-            delta_z: float) -> dict:
+def _scales(
+    prepared: Prepared, rq_star: float, gradient: list[list[float]], delta_z: float
+) -> dict:
     """The scales of a composite of rms ``rq_star`` and gradient covariance ``gradient``:
     ``lambda0 = pi rq_star/sqrt(trace)``, ``L_tilde = sqrt(Lx Ly)/lambda0``, ``N = (4/pi)
     L_tilde**2``; ``Lx, Ly`` the slider's sides (the surfaces' unit)."""
@@ -332,9 +410,16 @@ def _scales(prepared: Prepared, rq_star: float, gradient: list[list[float]],
     Lx, Ly = nx * prepared.slider.dx, ny * prepared.slider.dy
     lambda0 = math.pi * rq_star / math.sqrt(gradient[0][0] + gradient[1][1])
     L_tilde = math.sqrt(Lx * Ly) / lambda0
-    return {"Rq_star": rq_star, "lambda0": lambda0, "delta_z": delta_z,
-            "L_tilde": L_tilde, "N": 4 / math.pi * L_tilde ** 2, "Lx": Lx, "Ly": Ly,
-            "gradient_covariance": gradient}
+    return {
+        "Rq_star": rq_star,
+        "lambda0": lambda0,
+        "delta_z": delta_z,
+        "L_tilde": L_tilde,
+        "N": 4 / math.pi * L_tilde**2,
+        "Lx": Lx,
+        "Ly": Ly,
+        "gradient_covariance": gradient,
+    }
 
 
 def _periodogram_scales(prepared: Prepared, spectra: dict) -> dict:
@@ -349,25 +434,49 @@ def _spread(primary: dict, alternatives: dict, window: str) -> dict:
     range over all estimators (``low``, ``high``) and the largest relative deviation of an
     alternative from the estimator's value (``relative``), the systematic error."""
     values = [primary, *alternatives.values()]
-    systematic = {k: {"low": min(v[k] for v in values), "high": max(v[k] for v in values),
-                      "relative": max(abs(v[k] / primary[k] - 1) if primary[k] else 0.0
-                                      for v in alternatives.values())}
-                  for k in SCALES}
-    return {"estimator": ESTIMATOR, "alternatives": alternatives, "systematic": systematic,
-            "descriptions": {ESTIMATOR: ESTIMATORS[ESTIMATOR].format(window=window),
-                             **{name: ESTIMATORS["periodogram"].format(window=w)
-                                for name, w in zip(alternatives, WINDOWS)}}}
+    systematic = {
+        k: {
+            "low": min(v[k] for v in values),
+            "high": max(v[k] for v in values),
+            "relative": max(
+                abs(v[k] / primary[k] - 1) if primary[k] else 0.0 for v in alternatives.values()
+            ),
+        }
+        for k in SCALES
+    }
+    return {
+        "estimator": ESTIMATOR,
+        "alternatives": alternatives,
+        "systematic": systematic,
+        "descriptions": {
+            ESTIMATOR: ESTIMATORS[ESTIMATOR].format(window=window),
+            **{
+                name: ESTIMATORS["periodogram"].format(window=w)
+                for name, w in zip(alternatives, WINDOWS)
+            },
+        },
+    }
 
 
-def measured_params(prepared: Prepared, window: str, slider_dof: str,
-                    load_point: tuple[float, float],
-                    rq_star: float | None) -> dict:
+def measured_params(
+    prepared: Prepared,
+    window: str,
+    slider_dof: str,
+    load_point: tuple[float, float],
+    rq_star: float | None,
+) -> dict:
     """The ``params`` of the summary: the inputs (with the SHA-256 of the scanned heights)
     and every choice that made them, so a folder of another input is another run."""
-    params = {"model": "measured", "draws": 1, **prepared.steps, "window": window,
-              "heights_sha256": {name: hashlib.sha256(np.ascontiguousarray(
-                  v.heights, np.float32).tobytes()).hexdigest()
-                  for name, v in (("track", prepared.track), ("slider", prepared.slider))}}
+    params = {
+        "model": "measured",
+        "draws": 1,
+        **prepared.steps,
+        "window": window,
+        "heights_sha256": {
+            name: hashlib.sha256(np.ascontiguousarray(v.heights, np.float32).tobytes()).hexdigest()
+            for name, v in (("track", prepared.track), ("slider", prepared.slider))
+        },
+    }
     if rq_star is not None:
         params["rq_star"] = float(rq_star)
     if slider_dof == "tilt":
@@ -375,13 +484,23 @@ def measured_params(prepared: Prepared, window: str, slider_dof: str,
     return params
 
 
-def scan_measured(track: TopographySource, slider: TopographySource, *,
-                  out: str | Path | None = None, overwrite: bool = False,
-                  device: Device | str | None = None, method: str = "pruned",
-                  slider_dof: str = "fixed", load_point: tuple[float, float] = CENTRE,
-                  window: str = "hann", rq_star: float | None = None,
-                  keep_surfaces: bool = False, slider_form: SliderForm | None = None,
-                  footprint: str = "warn", **options: Any) -> Run:
+def scan_measured(
+    track: TopographySource,
+    slider: TopographySource,
+    *,
+    out: str | Path | None = None,
+    overwrite: bool = False,
+    device: Device | str | None = None,
+    method: str = "pruned",
+    slider_dof: str = "fixed",
+    load_point: tuple[float, float] = CENTRE,
+    window: str = "hann",
+    rq_star: float | None = None,
+    keep_surfaces: bool = False,
+    slider_form: SliderForm | None = None,
+    footprint: str = "warn",
+    **options: Any,
+) -> Run:
     """d0 of a given track and slider: a :class:`clrough.simulate.Run` of one draw.
 
     ``track``, ``slider`` and ``options`` (dx, unit, regions, direction, slider_face,
@@ -402,19 +521,21 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     prepared = prepare(track, slider, **options)
     measured = surface_moments(prepared, window)
     _check_rq_star(rq_star, measured["Rq_star"])
-    params = {**measured_params(prepared, window, slider_dof, load_point, rq_star),
-              **form.params()}
+    params = {**measured_params(prepared, window, slider_dof, load_point, rq_star), **form.params()}
     if form.kind == "table":
         params["slider_form_sha256"] = form.digest(prepared.slider.shape, prepared.track.dx, 1.0)
     if out is not None:
         from .simulate import check_run_folder
+
         check_run_folder(out, params, overwrite)
     device = device if isinstance(device, Device) else Device(device)
-    scanner = make_scanner(device, method, slider_dof,
-                           **({"load_point": load_point} if slider_dof == "tilt" else {}))
+    scanner = make_scanner(
+        device, method, slider_dof, **({"load_point": load_point} if slider_dof == "tilt" else {})
+    )
     start = time.perf_counter()
-    t32, s32 = (np.ascontiguousarray(v.heights, np.float32)
-                for v in (prepared.track, prepared.slider))
+    t32, s32 = (
+        np.ascontiguousarray(v.heights, np.float32) for v in (prepared.track, prepared.slider)
+    )
     track_dev, slider_dev = (cl_array.to_device(device.queue, a) for a in (t32, s32))
     dx = prepared.track.dx
     if not form.flat:  # in the surfaces' units: R (length), heights as they are
@@ -424,15 +545,27 @@ def scan_measured(track: TopographySource, slider: TopographySource, *,
     unit = measured["Rq_star"] if rq_star is None else float(rq_star)
     measured["heights"] = outward_heights(prepared, unit)
     result = result.in_units(unit, unit * dx / measured["lambda0"])
-    fp = None if form.flat else check_footprint(
-        footprint_record(form.edge_sag(s32.shape, dx) / unit,
-                         [(t32.max() - s32.min()) / unit - float(result.d0.min())]),
-        footprint, "L_tilde", measured["L_tilde"])
+    fp = (
+        None
+        if form.flat
+        else check_footprint(
+            footprint_record(
+                form.edge_sag(s32.shape, dx) / unit,
+                [(t32.max() - s32.min()) / unit - float(result.d0.min())],
+            ),
+            footprint,
+            "L_tilde",
+            measured["L_tilde"],
+        )
+    )
     if form.R_tilde is not None:
-        measured = {**measured, "R_tilde": form.R_tilde * measured["Rq_star"]
-                    / measured["lambda0"]**2}
-    run = _run(result, params, measured, prepared, scanner, device, unit, seconds,
-               slider_dof == "tilt", fp)
+        measured = {
+            **measured,
+            "R_tilde": form.R_tilde * measured["Rq_star"] / measured["lambda0"] ** 2,
+        }
+    run = _run(
+        result, params, measured, prepared, scanner, device, unit, seconds, slider_dof == "tilt", fp
+    )
     if keep_surfaces:
         run.surfaces.append((s32 if form.flat else slider_dev.get(), t32))
     if out is not None:
@@ -446,14 +579,20 @@ def outward_heights(prepared: Prepared, unit: float) -> dict:
     minus the slider's as scanned (its outward heights: turned over if face up, so
     ``d = track - slider`` is their sum). ``{"omitted": reason}`` for a surface too small for
     the tail fit."""
-    small = [f"the {name} has {v.heights.size}" for name, v in
-             (("track", prepared.track), ("slider", prepared.slider))
-             if v.heights.size * TAIL_FRACTION < MIN_EXCEEDANCES]
+    small = [
+        f"the {name} has {v.heights.size}"
+        for name, v in (("track", prepared.track), ("slider", prepared.slider))
+        if v.heights.size * TAIL_FRACTION < MIN_EXCEEDANCES
+    ]
     if small:
-        return {"omitted": f"{'; '.join(small)} points; the tail fit needs >= "
-                           f"{MIN_EXCEEDANCES / TAIL_FRACTION:.0f}"}
-    return {"track": EmpiricalHeights.fit(prepared.track.heights / unit).record(),
-            "slider": EmpiricalHeights.fit(-prepared.slider.heights / unit).record()}
+        return {
+            "omitted": f"{'; '.join(small)} points; the tail fit needs >= "
+            f"{MIN_EXCEEDANCES / TAIL_FRACTION:.0f}"
+        }
+    return {
+        "track": EmpiricalHeights.fit(prepared.track.heights / unit).record(),
+        "slider": EmpiricalHeights.fit(-prepared.slider.heights / unit).record(),
+    }
 
 
 RQ_STAR_RANGE = 1e6
@@ -467,8 +606,13 @@ def _check_rq_star(rq_star: float | None, measured: float) -> None:
     if rq_star is None:
         return
     low, high = measured / RQ_STAR_RANGE, measured * RQ_STAR_RANGE
-    real(rq_star, "rq_star", f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
-         f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})", lambda v: low <= v <= high)
+    real(
+        rq_star,
+        "rq_star",
+        f"a height in [{low:.3g}, {high:.3g}] (the measured Rq* "
+        f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})",
+        lambda v: low <= v <= high,
+    )
 
 
 def _check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> SliderForm:
@@ -478,35 +622,66 @@ def _check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> Sli
     if not isinstance(form, SliderForm):
         raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", form)
     if not form.flat and slider_dof == "tilt":
-        raise ParameterError("slider_dof", "fixed with a curved {slider_form} (a curved "
-                             "slider free to tilt is another problem, not implemented)",
-                             slider_dof)
+        raise ParameterError(
+            "slider_dof",
+            "fixed with a curved {slider_form} (a curved "
+            "slider free to tilt is another problem, not implemented)",
+            slider_dof,
+        )
     if footprint not in FOOTPRINT_POLICIES:
-        raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
-                             footprint)
+        raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}", footprint)
     return form
 
 
-def _run(result, params, measured, prepared, scanner, device, unit, seconds,
-         tilted: bool, footprint: dict | None = None) -> Run:
+def _run(
+    result,
+    params,
+    measured,
+    prepared,
+    scanner,
+    device,
+    unit,
+    seconds,
+    tilted: bool,
+    footprint: dict | None = None,
+) -> Run:
     d0 = result.d0[None, :]
     ny, Ls = prepared.slider.shape
     dx, lambda0 = prepared.track.dx, measured["lambda0"]
-    grid = {"slider_shape": [ny, Ls], "track_shape": list(prepared.track.shape),
-            "positions": int(d0.shape[1]), "dx": dx, "dU": dx / lambda0, "L": Ls * dx,
-            "ks_tilde": measured["ks_tilde"], "nyquist_tilde": 0.5 * lambda0 / dx,
-            "unit": measured["unit"],
-            "rule": "given surfaces: their own step (after resampling, if asked)"}
+    grid = {
+        "slider_shape": [ny, Ls],
+        "track_shape": list(prepared.track.shape),
+        "positions": int(d0.shape[1]),
+        "dx": dx,
+        "dU": dx / lambda0,
+        "L": Ls * dx,
+        "ks_tilde": measured["ks_tilde"],
+        "nyquist_tilde": 0.5 * lambda0 / dx,
+        "unit": measured["unit"],
+        "rule": "given surfaces: their own step (after resampling, if asked)",
+    }
     tilt = None
     if tilted:
-        tilt = {k: np.asarray(v, TILT_FILES[k][1])[None]
-                for k, v in tilt_outputs(result).items()}
+        tilt = {k: np.asarray(v, TILT_FILES[k][1])[None] for k, v in tilt_outputs(result).items()}
     summary = Summary.of(
-        d0, tilt=tilt, rq_star_over_lambda0=unit / lambda0, params=params, grid=grid,
-        N=measured["N"], delta_z=measured["delta_z"],
-        measured={**measured, "d0_unit": unit, "d0_unit_is": "measured Rq*"
-                  if "rq_star" not in params else "given rq_star"},
-        device=device.info, fft_backend=None, scan_method=scanner.method,
-        scan_pairs=result.work.exact_pairs, scan_pairs_fraction=result.work.fraction,
-        timings={"scan_s": seconds, "total_s": seconds}, footprint=footprint)
+        d0,
+        tilt=tilt,
+        rq_star_over_lambda0=unit / lambda0,
+        params=params,
+        grid=grid,
+        N=measured["N"],
+        delta_z=measured["delta_z"],
+        measured={
+            **measured,
+            "d0_unit": unit,
+            "d0_unit_is": "measured Rq*" if "rq_star" not in params else "given rq_star",
+        },
+        device=device.info,
+        fft_backend=None,
+        scan_method=scanner.method,
+        scan_pairs=result.work.exact_pairs,
+        scan_pairs_fraction=result.work.fraction,
+        timings={"scan_s": seconds, "total_s": seconds},
+        footprint=footprint,
+    )
     return Run(d0=d0, summary=summary.to_json(), contacts=result.contacts[None], tilt=tilt)

@@ -37,8 +37,9 @@ class Footprint:
     largest: int = 0
 
     def __add__(self, other: Footprint) -> Footprint:
-        return Footprint(self.host + other.host, self.device + other.device,
-                         max(self.largest, other.largest))
+        return Footprint(
+            self.host + other.host, self.device + other.device, max(self.largest, other.largest)
+        )
 
 
 class Buffers:
@@ -52,12 +53,14 @@ class Buffers:
     def array(self, name: str, shape: tuple[int, ...], dtype) -> cl_array.Array:
         import pyopencl as cl
         import pyopencl.array as cl_array
+
         nbytes = max(1, int(np.prod(shape)) * np.dtype(dtype).itemsize)
         buffer = self._buffers.get(name)
         if buffer is None or buffer.size < nbytes:
             self._buffers[name] = None  # free the old one first
-            buffer = self._buffers[name] = cl.Buffer(self.device.context,
-                                                     cl.mem_flags.READ_WRITE, nbytes)
+            buffer = self._buffers[name] = cl.Buffer(
+                self.device.context, cl.mem_flags.READ_WRITE, nbytes
+            )
         return cl_array.Array(self.device.queue, shape, dtype, data=buffer)
 
     @property

@@ -103,8 +103,12 @@ class Outputs:
         """Bytes of the run folder's files (a bound: headers and the summary's fixed part
         rounded up)."""
         surfaces = self.draws * FLOAT32 * self._points(grid) if self.keep_surfaces else 0
-        return (self.draws * grid.positions * self._per_position() + surfaces
-                + self.draws * SUMMARY_JSON_BYTES_PER_DRAW + FILE_OVERHEAD_BYTES)
+        return (
+            self.draws * grid.positions * self._per_position()
+            + surfaces
+            + self.draws * SUMMARY_JSON_BYTES_PER_DRAW
+            + FILE_OVERHEAD_BYTES
+        )
 
     def footprint(self, grid: Grid, rows: int) -> Footprint:
         """Host bytes of all draws' outputs and what their summary and writing hold at
@@ -112,10 +116,10 @@ class Outputs:
         values = self.draws * grid.positions
         traces = values * self._per_position()
         surfaces = self.draws * FLOAT32 * self._points(grid) if self.keep_surfaces else 0
-        statistics = (min(values, MOMENTS_BLOCK_VALUES) * MOMENTS_BYTES_PER_VALUE
-                      + (values * TILT_SUMMARY_BYTES_PER_POSITION if self.tilt else 0))
-        return Footprint(host=traces + surfaces + self.draws * SUMMARY_BYTES_PER_DRAW
-                         + statistics)
+        statistics = min(values, MOMENTS_BLOCK_VALUES) * MOMENTS_BYTES_PER_VALUE + (
+            values * TILT_SUMMARY_BYTES_PER_POSITION if self.tilt else 0
+        )
+        return Footprint(host=traces + surfaces + self.draws * SUMMARY_BYTES_PER_DRAW + statistics)
 
 
 @dataclass(frozen=True)
@@ -131,25 +135,40 @@ class Plan:
 
     def as_dict(self) -> dict:
         """The plan as ``summary.json`` records it."""
-        return {"slab_rows": self.slab_rows, "slabs": len(self.slabs),
-                "host_bytes": self.host_bytes, "device_bytes": self.device_bytes,
-                "baseline_bytes": self.baseline_bytes, "budget_bytes": self.budget_bytes}
+        return {
+            "slab_rows": self.slab_rows,
+            "slabs": len(self.slabs),
+            "host_bytes": self.host_bytes,
+            "device_bytes": self.device_bytes,
+            "baseline_bytes": self.baseline_bytes,
+            "budget_bytes": self.budget_bytes,
+        }
 
     def describe(self, grid: Grid) -> str:
         """The plan in words (``clrough simulate --dry-run``)."""
-        return "\n".join([
-            f"slider {grid.slider_shape[0]} x {grid.slider_shape[1]} points, track "
-            f"{grid.track_shape[0]} x {grid.track_shape[1]}, {grid.positions} positions",
-            f"slabs: {len(self.slabs)} of up to {self.slab_rows} rows",
-            f"estimated peak host memory {self.host_bytes / GiB:.2f} GiB "
-            f"(of which {self.baseline_bytes / GiB:.2f} GiB already in use by this process), "
-            f"device memory {self.device_bytes / GiB:.2f} GiB; budget {self.budget_bytes / GiB:.2f}"
-            " GiB"])
+        return "\n".join(
+            [
+                f"slider {grid.slider_shape[0]} x {grid.slider_shape[1]} points, track "
+                f"{grid.track_shape[0]} x {grid.track_shape[1]}, {grid.positions} positions",
+                f"slabs: {len(self.slabs)} of up to {self.slab_rows} rows",
+                f"estimated peak host memory {self.host_bytes / GiB:.2f} GiB "
+                f"(of which {self.baseline_bytes / GiB:.2f} GiB already in use by this process), "
+                f"device memory {self.device_bytes / GiB:.2f} GiB; budget "
+                f"{self.budget_bytes / GiB:.2f}"
+                " GiB",
+            ]
+        )
 
 
-def make_plan(grid: Grid, source: Source, components: Sequence[Component], device: Device,
-              max_memory: float | None = None, whole: bool = False,
-              size: tuple[str, object] = ("L_tilde", None)) -> Plan:
+def make_plan(
+    grid: Grid,
+    source: Source,
+    components: Sequence[Component],
+    device: Device,
+    max_memory: float | None = None,
+    whole: bool = False,
+    size: tuple[str, object] = ("L_tilde", None),
+) -> Plan:
     """Plan a run; refuse it (ParameterError) if no slab height fits.
 
     Parameters
@@ -181,20 +200,28 @@ def make_plan(grid: Grid, source: Source, components: Sequence[Component], devic
         return Footprint(host=int(host), device=int(total.device), largest=total.largest)
 
     def within(need: Footprint) -> bool:
-        return (need.host <= budget and (shared or need.device <= device_budget)
-                and need.largest <= device.info["max_alloc_bytes"])
+        return (
+            need.host <= budget
+            and (shared or need.device <= device_budget)
+            and need.largest <= device.info["max_alloc_bytes"]
+        )
 
     Ls, sliced = grid.Ls, source.streamed and not whole
     rows = _slab_rows(grid, sliced, lambda r: within(peak(r)))
     if rows is None:
         rows = min(Ls, MIN_SLAB_ROWS) if sliced else Ls
         _refuse_draws(lambda parts: peak(rows, parts), within, components, budget)
-        _refuse(peak(rows), (budget, device_budget), shared, device, size,
-                max_memory is not None)
+        _refuse(peak(rows), (budget, device_budget), shared, device, size, max_memory is not None)
     need = peak(rows)
     slabs = tuple((y0, min(y0 + rows, Ls)) for y0 in range(0, Ls, rows))
-    return Plan(slab_rows=rows, slabs=slabs, host_bytes=need.host, device_bytes=need.device,
-                baseline_bytes=baseline, budget_bytes=budget)
+    return Plan(
+        slab_rows=rows,
+        slabs=slabs,
+        host_bytes=need.host,
+        device_bytes=need.device,
+        baseline_bytes=baseline,
+        budget_bytes=budget,
+    )
 
 
 def _budgets(max_memory: float | None, device: Device, baseline: int) -> tuple[int, int]:
@@ -204,8 +231,11 @@ def _budgets(max_memory: float | None, device: Device, baseline: int) -> tuple[i
     budget = host_budget(max_memory)
     device_budget = _device_budget(max_memory, device)
     if max_memory is not None and budget <= baseline:
-        raise ParameterError("max_memory", f"more than the {baseline} bytes "
-                             f"({baseline / GiB:.3g} GiB) this process already holds", budget)
+        raise ParameterError(
+            "max_memory",
+            f"more than the {baseline} bytes ({baseline / GiB:.3g} GiB) this process already holds",
+            budget,
+        )
     return budget, device_budget
 
 
@@ -214,8 +244,9 @@ def _slab_rows(grid: Grid, sliced: bool, fits: Callable[[int], bool]) -> int | N
     one slab: not ``sliced``), else the tallest multiple of MIN_SLAB_ROWS up to that size
     that ``fits``; None if none does."""
     Ls, nx = grid.Ls, grid.track_shape[1]
-    target = max(MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS
-                 * MIN_SLAB_ROWS)
+    target = max(
+        MIN_SLAB_ROWS, SLAB_BYTES // ((nx + Ls) * FLOAT32) // MIN_SLAB_ROWS * MIN_SLAB_ROWS
+    )
     if sliced and not (target >= Ls and fits(Ls)):
         return _tallest(lambda r: r <= target and fits(r), Ls)
     return Ls if fits(Ls) else None
@@ -226,12 +257,14 @@ def host_budget(max_memory: float | None) -> int:
     ``SAFE_FRACTION`` of that)."""
     available = psutil.virtual_memory().available
     if max_memory is not None:
-        max_memory = real(max_memory, "max_memory", "a finite number of bytes > 0",
-                          lambda v: v > 0)
+        max_memory = real(max_memory, "max_memory", "a finite number of bytes > 0", lambda v: v > 0)
     budget = int(max_memory if max_memory is not None else SAFE_FRACTION * available)
     if budget > available:
-        raise ParameterError("max_memory", f"at most the {available / GiB:.1f} GiB available",
-                             f"{budget / GiB:.1f} GiB")
+        raise ParameterError(
+            "max_memory",
+            f"at most the {available / GiB:.1f} GiB available",
+            f"{budget / GiB:.1f} GiB",
+        )
     return budget
 
 
@@ -251,9 +284,12 @@ def _tallest(fits: Callable[[int], bool], Ls: int) -> int | None:
     return lo * MIN_SLAB_ROWS or None
 
 
-def _refuse_draws(peak: Callable[[Sequence[Component]], Footprint],
-                  within: Callable[[Footprint], bool], components: Sequence[Component],
-                  budget: int) -> None:
+def _refuse_draws(
+    peak: Callable[[Sequence[Component]], Footprint],
+    within: Callable[[Footprint], bool],
+    components: Sequence[Component],
+    budget: int,
+) -> None:
     """If fewer draws would fit (``within`` the limits), the ParameterError that names
     ``draws`` with the most that fit (a bisection over draws: their footprint grows with
     them)."""
@@ -271,13 +307,23 @@ def _refuse_draws(peak: Callable[[Sequence[Component]], Footprint],
     while hi - lo > 1:
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if fits(mid) else (lo, mid)
-    raise ParameterError("draws", f"at most {lo} for host memory: {out.draws} draws need "
-                         f"{peak(components).host / GiB:.3g} GiB, {budget / GiB:.3g} GiB "
-                         "allowed", out.draws)
+    raise ParameterError(
+        "draws",
+        f"at most {lo} for host memory: {out.draws} draws need "
+        f"{peak(components).host / GiB:.3g} GiB, {budget / GiB:.3g} GiB "
+        "allowed",
+        out.draws,
+    )
 
 
-def _refuse(need: Footprint, budgets: tuple[int, int], shared: bool, device: Device,
-            size: tuple[str, object], explicit_budget: bool) -> None:
+def _refuse(
+    need: Footprint,
+    budgets: tuple[int, int],
+    shared: bool,
+    device: Device,
+    size: tuple[str, object],
+    explicit_budget: bool,
+) -> None:
     """Raise the ParameterError that names the first limit ``need`` passes (``budgets``:
     host, device)."""
     budget, device_budget = budgets
@@ -294,5 +340,8 @@ def _refuse(need: Footprint, budgets: tuple[int, int], shared: bool, device: Dev
     name, value = size
     if isinstance(value, float):
         value = float(f"{value:.12g}")  # 2778, not 2778.0000000000005
-    raise ParameterError(name, f"small enough for {what}: needs {amount / GiB:.3g} GiB, "
-                         f"{have / GiB:.3g} GiB allowed{by}", value)
+    raise ParameterError(
+        name,
+        f"small enough for {what}: needs {amount / GiB:.3g} GiB, {have / GiB:.3g} GiB allowed{by}",
+        value,
+    )

@@ -19,8 +19,14 @@ from .io import write_bytes
 from .results import relative_difference, theory
 from .summary import MOMENTS
 
-THEORIES = ("EVT+1/2", "Preumont", "Euler characteristic", "EVT+1/2 curved",
-            "EVT curved + EC shift", "EC curved")
+THEORIES = (
+    "EVT+1/2",
+    "Preumont",
+    "Euler characteristic",
+    "EVT+1/2 curved",
+    "EVT curved + EC shift",
+    "EC curved",
+)
 
 STYLE = """
 body { font-family: sans-serif; max-width: 70em; margin: 2em auto; padding: 0 1em;
@@ -61,23 +67,44 @@ def _label(case):
         return f"given surfaces, L&#771; = {case.L_tilde:.4g}"
     if not case.is_psd:
         return f"white noise, Ls = {case.params['Ls']}"
-    extras = "".join(f", {_esc(k)} = {v:g}" if isinstance(v, float) else f", {_esc(v)}"
-                     for k, v in case.extras.items())
+    extras = "".join(
+        f", {_esc(k)} = {v:g}" if isinstance(v, float) else f", {_esc(v)}"
+        for k, v in case.extras.items()
+    )
     return f"&alpha; = {case.alpha:g}, b = {case.b:g}, L&#771; = {case.L_tilde:.4g}{extras}"
 
 
 def parameters_table(cases):
     """HTML table of every run's parameters."""
-    header = ["run", "model", "N", "&delta;<sub>z</sub>", "draws", "seed", "k<sub>L</sub> "
-              "(1/&lambda;<sub>0</sub>)", "slider (points)", "positions", "&Delta;u&#771; "
-              "(&lambda;<sub>0</sub>)"]
+    header = [
+        "run",
+        "model",
+        "N",
+        "&delta;<sub>z</sub>",
+        "draws",
+        "seed",
+        "k<sub>L</sub> (1/&lambda;<sub>0</sub>)",
+        "slider (points)",
+        "positions",
+        "&Delta;u&#771; (&lambda;<sub>0</sub>)",
+    ]
     rows = []
     for i, c in enumerate(cases):
         p, g = c.params, c.grid
-        rows.append([f"{i}: {_label(c)}", _esc(p.get("model", "psd")), _fmt(c.N, 6),
-                     _fmt(c.delta_z), _fmt(c.draws), _fmt(p.get("seed")),
-                     _fmt(p.get("kL")), " &times; ".join(str(int(n)) for n in g["slider_shape"]),
-                     _fmt(g["positions"]), _fmt(g["dU"])])
+        rows.append(
+            [
+                f"{i}: {_label(c)}",
+                _esc(p.get("model", "psd")),
+                _fmt(c.N, 6),
+                _fmt(c.delta_z),
+                _fmt(c.draws),
+                _fmt(p.get("seed")),
+                _fmt(p.get("kL")),
+                " &times; ".join(str(int(n)) for n in g["slider_shape"]),
+                _fmt(g["positions"]),
+                _fmt(g["dU"]),
+            ]
+        )
     return _table(header, rows)
 
 
@@ -100,23 +127,38 @@ def comparison_rows(case):
 def summary_table(cases):
     """One HTML table, four rows per run: simulation (value &plusmn; spread over draws), then
     EVT + 1/2, Preumont and the Euler characteristic with their relative errors."""
-    header = ["run", "", "mean (R<sub>q</sub>*)", "std (R<sub>q</sub>*)", "skewness",
-              "&Delta; mean", "&Delta; std", "&Delta; skewness"]
+    header = [
+        "run",
+        "",
+        "mean (R<sub>q</sub>*)",
+        "std (R<sub>q</sub>*)",
+        "skewness",
+        "&Delta; mean",
+        "&Delta; std",
+        "&Delta; skewness",
+    ]
     head = "".join(f"<th>{h}</th>" for h in header)
     body = []
     for i, case in enumerate(cases):
         rows = comparison_rows(case)
         for j, (name, values, errors) in enumerate(rows):
             if name == "simulation":
-                cells = [f"{values[k]:.4f} &plusmn; {case.spread(k):.2g}"
-                         for k in MOMENTS] + ["", "", ""]
+                cells = [f"{values[k]:.4f} &plusmn; {case.spread(k):.2g}" for k in MOMENTS] + [
+                    "",
+                    "",
+                    "",
+                ]
             else:
                 cells = [f"{values[k]:.4f}" for k in MOMENTS]
                 cells += [f"{100 * errors[k]:+.2f} %" for k in MOMENTS]
-            first = (f'<th rowspan="{len(rows)}">{i}: {_label(case)}<br>'
-                     f"N = {case.N:.6g}</th>") if j == 0 else ""
-            body.append("<tr>" + first + "".join(f"<td>{c}</td>" for c in [_esc(name), *cells])
-                        + "</tr>")
+            first = (
+                (f'<th rowspan="{len(rows)}">{i}: {_label(case)}<br>N = {case.N:.6g}</th>')
+                if j == 0
+                else ""
+            )
+            body.append(
+                "<tr>" + first + "".join(f"<td>{c}</td>" for c in [_esc(name), *cells]) + "</tr>"
+            )
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
@@ -128,8 +170,15 @@ def provenance_table(cases):
         s = c.summary
         d = s.get("device", {})
         device = f"{d.get('platform', '?')}: {d.get('name', '?')} [{d.get('type', '?')}]"
-        rows.append([f"{i}: {_label(c)}", _esc(device), _esc(s.get("fft_backend")),
-                     _esc(s.get("scan_method")), _esc(s.get("version"))])
+        rows.append(
+            [
+                f"{i}: {_label(c)}",
+                _esc(device),
+                _esc(s.get("fft_backend")),
+                _esc(s.get("scan_method")),
+                _esc(s.get("version")),
+            ]
+        )
     return _table(header, rows)
 
 
@@ -137,27 +186,31 @@ def _figure_html(name, result):
     caption = _esc(FIGURES[name].caption)
     title = f"Fig. {name.removeprefix('fig')}"
     if isinstance(result, dict):
-        return (f'<p class="missing"><b>{title}</b> not drawn: '
-                f"{_esc(result['missing'])}</p>")
+        return f'<p class="missing"><b>{title}</b> not drawn: {_esc(result["missing"])}</p>'
     png = Path(result)
     data = base64.b64encode(png.read_bytes()).decode("ascii")
-    return (f'<figure><img alt="{title}" src="data:image/png;base64,{data}">'
-            f"<figcaption><b>{title}.</b> {caption} Data: {_esc(png.stem)}.json.</figcaption>"
-            "</figure>")
+    return (
+        f'<figure><img alt="{title}" src="data:image/png;base64,{data}">'
+        f"<figcaption><b>{title}.</b> {caption} Data: {_esc(png.stem)}.json.</figcaption>"
+        "</figure>"
+    )
 
 
 def report_html(cases, fig_results):
     """The report page as a string (see the module docstring)."""
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
-        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-        "<title>clrough report</title>", f"<style>{STYLE}</style></head><body>",
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        "<title>clrough report</title>",
+        f"<style>{STYLE}</style></head><body>",
         "<h1>Separation at single-point contact: simulation and theory</h1>",
         f"<p>Written {now} by clrough {_esc(__version__)} from {len(cases)} run(s). "
         "d&#771;<sub>0</sub> = d<sub>0</sub>/(&radic;2 R<sub>q</sub>) in R<sub>q</sub>*, "
         "u&#771; in &lambda;<sub>0</sub>, k&#771; in cycles per &lambda;<sub>0</sub>; "
         "N = (4/&pi;) L&#771;&sup2;.</p>",
-        "<h2>Runs</h2>", parameters_table(cases),
+        "<h2>Runs</h2>",
+        parameters_table(cases),
         "<h2>Statistics of d&#771;<sub>0</sub> against the theories</h2>",
         "<p>Simulation: mean over draws &plusmn; standard deviation over draws. "
         "&Delta;: relative error (theory &minus; simulation)/|simulation|. Preumont's skewness "

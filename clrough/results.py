@@ -14,9 +14,22 @@ import numpy as np
 from .analysis import analyze, analyze_tilt, grid_bias
 from .case import Case
 from .errors import ParameterError
-from .evt import (FORMS, LAMBDA2_TILDE, EmpiricalHeights, Marginal, OrderStatistic,
-                  Translated, format_table, gaussian, johnson, nongaussian_predictions,
-                  predictions, scale_predictions, scale_systematic, tilt_prediction)
+from .evt import (
+    FORMS,
+    LAMBDA2_TILDE,
+    EmpiricalHeights,
+    Marginal,
+    OrderStatistic,
+    Translated,
+    format_table,
+    gaussian,
+    johnson,
+    nongaussian_predictions,
+    predictions,
+    scale_predictions,
+    scale_systematic,
+    tilt_prediction,
+)
 from .evt.translated import resolved_ec
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .model import check_heights
@@ -49,11 +62,16 @@ def store_case(path: str | Path, key: tuple | None = None) -> Case:
     listed = "; ".join(c.label for c in sorted(found, key=_key))
     if key is None:
         if len(found) != 1:
-            raise ParameterError("key", f"given, ALPHA,B,L: the store holds {len(found)} "
-                                 f"cases ({listed})")
+            raise ParameterError(
+                "key", f"given, ALPHA,B,L: the store holds {len(found)} cases ({listed})"
+            )
         return found[0]
-    hits = [c for c in found if np.allclose(c.key, key[:3], rtol=1e-9, atol=0)
-            and all(_same(c.extras.get(name), value) for name, value in key[3:])]
+    hits = [
+        c
+        for c in found
+        if np.allclose(c.key, key[:3], rtol=1e-9, atol=0)
+        and all(_same(c.extras.get(name), value) for name, value in key[3:])
+    ]
     if len(hits) != 1:
         given = ",".join([*(f"{v:g}" for v in key[:3]), *(f"{k}={v}" for k, v in key[3:])])
         raise ParameterError("key", f"one of the store's cases: {listed}", given)
@@ -84,8 +102,7 @@ def theory(case: Case) -> dict[str, dict[str, float]]:
         L_tilde = case.theory_L_tilde
         if L_tilde is not None and "slider" in case.summary:
             L_tilde = float(np.sqrt(np.pi * case.N / 4.0))  # the composite spectrum's
-        out = predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form,
-                          R_tilde=R_tilde)
+        out = predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form, R_tilde=R_tilde)
     return {**out, **nongaussian_theory(case)}
 
 
@@ -96,8 +113,11 @@ def slider_form(case: Case) -> tuple[str, float | None]:
     form = case.params.get("slider_form", "flat")
     if form not in FORMS:
         return "flat", None
-    R_tilde = (case.summary["measured"].get("R_tilde") if case.is_measured
-               else case.params.get("slider_radius"))
+    R_tilde = (
+        case.summary["measured"].get("R_tilde")
+        if case.is_measured
+        else case.params.get("slider_radius")
+    )
     return form, None if form == "flat" else R_tilde
 
 
@@ -115,8 +135,9 @@ def nongaussian_theory(case: Case) -> dict[str, dict[str, float]]:
     return out
 
 
-def johnson_models(marginals: tuple[EmpiricalHeights, EmpiricalHeights]
-                   ) -> tuple[Translated, Translated, float] | None:
+def johnson_models(
+    marginals: tuple[EmpiricalHeights, EmpiricalHeights],
+) -> tuple[Translated, Translated, float] | None:
     """Measured heights as translated fields, for the EC prediction: each body the Johnson
     translation of its sample's skewness and kurtosis (:func:`clrough.model.check_heights`)
     at its rms, and the gradient variance ``lambda2`` of the underlying Gaussian fields per
@@ -170,6 +191,7 @@ def height_marginals(case: Case) -> tuple[Marginal, Marginal] | None:
 
 # --- given surfaces: the spread of the predictions over the estimators of their scales ---
 
+
 def _has_scales(case: Case) -> bool:
     """Whether the case is of given surfaces whose summary has ``measured.scales``."""
     return case.is_measured and "scales" in case.summary.get("measured", {})
@@ -182,17 +204,24 @@ def scale_errors_text(result: dict) -> str:
     if errors is None:
         return ""
     names = ", ".join(errors["predictions"])
-    lines = [f"systematic error of the predictions over the scale estimators ({names}; "
-             f"estimator {errors['estimator']}):"]
+    lines = [
+        f"systematic error of the predictions over the scale estimators ({names}; "
+        f"estimator {errors['estimator']}):"
+    ]
     for name, row in errors["spread"].items():
-        lines.append(f"  {name}: " + ", ".join(
-            f"{k} +-{row[k]['systematic']:.3g} ({row[k]['low']:.4f}..{row[k]['high']:.4f})"
-            for k in ("mean", "std")))
+        lines.append(
+            f"  {name}: "
+            + ", ".join(
+                f"{k} +-{row[k]['systematic']:.3g} ({row[k]['low']:.4f}..{row[k]['high']:.4f})"
+                for k in ("mean", "std")
+            )
+        )
     return "\n".join(lines)
 
 
-def relative_difference(predicted: dict[str, float],
-                        measured: dict[str, float]) -> dict[str, float]:
+def relative_difference(
+    predicted: dict[str, float], measured: dict[str, float]
+) -> dict[str, float]:
     """``(theory - simulation)/|simulation|`` of each moment the simulation measured."""
     return {k: (predicted[k] - measured[k]) / abs(measured[k]) for k in measured}
 
@@ -202,16 +231,26 @@ def analyze_case(case: Case, **spectral: Any) -> dict:
     relative difference ``(theory - simulation)/|simulation|`` from the measured moments,
     and (the PSD model's runs) the grid's estimated bias (:func:`clrough.analysis.grid_bias`).
     ``spectral``: the PSD estimator's choices, ``nperseg``, ``window`` and ``psd_cut``."""
-    result = analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.params.get("b"),
-                     L_tilde=case.theory_L_tilde, delta_z=case.delta_z, **spectral)
+    result = analyze(
+        case.d0,
+        case.dU,
+        ks_tilde=case.ks_tilde,
+        b=case.params.get("b"),
+        L_tilde=case.theory_L_tilde,
+        delta_z=case.delta_z,
+        **spectral,
+    )
     measured = {k: result["moments"][k]["value"] for k in MOMENTS}
     result["theory"] = theory(case)
-    result["relative_difference"] = {name: relative_difference(row, measured)
-                                     for name, row in result["theory"].items()}
+    result["relative_difference"] = {
+        name: relative_difference(row, measured) for name, row in result["theory"].items()
+    }
     if case.params.get("model") == "psd":
         result["grid_bias"] = grid_bias(measured["mean"], case.dU)
-    result["run"] = {k: case.summary[k] for k in ("params", "N", "delta_z", "device",
-                                                  "fft_backend", "scan_method", "version")}
+    result["run"] = {
+        k: case.summary[k]
+        for k in ("params", "N", "delta_z", "device", "fft_backend", "scan_method", "version")
+    }
     if case.tilt is not None:
         result["tilt"] = analyze_tilt_case(case)
     if _has_scales(case):
@@ -229,20 +268,26 @@ def analyze_tilt_case(case: Case) -> dict:
     without the paper's +1/2), with their relative differences."""
     arrays = case.tilt
     assert arrays is not None  # analyze_case calls it for a tilted case only
-    tilt = analyze_tilt(arrays["d_tilt"], arrays["tilt_angles"], arrays["support_count"],
-                        case.dU)
+    tilt = analyze_tilt(arrays["d_tilt"], arrays["tilt_angles"], arrays["support_count"], case.dU)
     measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
-    tilt["theory"] = {"EVT tilt": tilt_prediction(case.N),
-                      "EVT+1/2 tilt": tilt_prediction(case.N, offset=0.5),
-                      **{f"k = {k} highest": OrderStatistic(case.N, k).summary()
-                         for k in TILT_RANKS if k <= case.N}}
-    tilt["relative_difference"] = {name: relative_difference(row, measured)
-                                   for name, row in tilt["theory"].items()}
+    tilt["theory"] = {
+        "EVT tilt": tilt_prediction(case.N),
+        "EVT+1/2 tilt": tilt_prediction(case.N, offset=0.5),
+        **{
+            f"k = {k} highest": OrderStatistic(case.N, k).summary()
+            for k in TILT_RANKS
+            if k <= case.N
+        },
+    }
+    tilt["relative_difference"] = {
+        name: relative_difference(row, measured) for name, row in tilt["theory"].items()
+    }
     return tilt
 
 
-def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
-                **spectral: object) -> dict:
+def analyze_run(
+    path: str | Path, key: tuple[float, float, float] | None = None, **spectral: object
+) -> dict:
     """Analyse a run folder, or one case of a campaign store; write its analysis atomically
     (``analysis.json`` in the run folder, listed in its manifest, the folder locked from the
     read to the write; ``analysis/<case>.json`` in the store) and return its content, with
@@ -255,8 +300,9 @@ def analyze_run(path: str | Path, key: tuple[float, float, float] | None = None,
     if (path / "draws").is_dir():
         folder = check_output_path(path / "analysis", "DIR")  # before the analysis
         case = store_case(path, key)
-        extras = "".join(f"-{k}{v:g}" if isinstance(v, float) else f"-{v}"
-                         for k, v in case.extras.items())
+        extras = "".join(
+            f"-{k}{v:g}" if isinstance(v, float) else f"-{v}" for k, v in case.extras.items()
+        )
         target = folder / ("alpha{:g}-b{:g}-L{:g}".format(*case.key) + f"{extras}.json")
         folder.mkdir(exist_ok=True)
         result = analyze_case(case, **spectral)
@@ -280,8 +326,10 @@ def comparison_table(result: dict) -> str:
     tilt = result["tilt"]
     measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
     fractions = ", ".join(f"{100 * f:.1f} %" for f in tilt["support_fractions"].values())
-    return (f"{table}\n\ntilted slider (d_tilt / Rq*; resting on 1, 2, 3 points: {fractions})\n"
-            + format_table(tilt["theory"], measured))
+    return (
+        f"{table}\n\ntilted slider (d_tilt / Rq*; resting on 1, 2, 3 points: {fractions})\n"
+        + format_table(tilt["theory"], measured)
+    )
 
 
 def _confidence_line(result: dict) -> str:
@@ -291,19 +339,46 @@ def _confidence_line(result: dict) -> str:
     if ci is None:
         return ""
     moments = result["moments"]
-    return (f"\nsimulation, spread over draws and {100 * ci['confidence']:g} % bootstrap "
-            "interval: " + "; ".join(
-                f"{k} {moments[k]['value']:.4f} +- {moments[k]['spread']:.2g} "
-                f"[{ci[k]['low']:.4f}, {ci[k]['high']:.4f}]" for k in MOMENTS))
+    return (
+        f"\nsimulation, spread over draws and {100 * ci['confidence']:g} % bootstrap "
+        "interval: "
+        + "; ".join(
+            f"{k} {moments[k]['value']:.4f} +- {moments[k]['spread']:.2g} "
+            f"[{ci[k]['low']:.4f}, {ci[k]['high']:.4f}]"
+            for k in MOMENTS
+        )
+    )
 
 
 SUMMARY_COLUMNS = [
-    "alpha", "b", "L_tilde", "N", "delta_z", "draws",
-    "mean", "mean_spread", "std", "std_spread", "skew", "skew_spread",
-    "evt_half_mean", "evt_half_std", "evt_half_skew", "preumont_mean", "preumont_std",
-    "euler_mean", "euler_std", "euler_skew",
-    "alpha_star", "kl_star", "lambda0_star", "delta_star",
-    "standard_error", "target_se", "stop_reason"]
+    "alpha",
+    "b",
+    "L_tilde",
+    "N",
+    "delta_z",
+    "draws",
+    "mean",
+    "mean_spread",
+    "std",
+    "std_spread",
+    "skew",
+    "skew_spread",
+    "evt_half_mean",
+    "evt_half_std",
+    "evt_half_skew",
+    "preumont_mean",
+    "preumont_std",
+    "euler_mean",
+    "euler_std",
+    "euler_skew",
+    "alpha_star",
+    "kl_star",
+    "lambda0_star",
+    "delta_star",
+    "standard_error",
+    "target_se",
+    "stop_reason",
+]
 
 
 def summary_row(case: Case) -> dict:
@@ -312,20 +387,33 @@ def summary_row(case: Case) -> dict:
     target, the target in Rq* and why the case stopped (:mod:`clrough.target`)."""
     result = analyze_case(case)
     th, spectral = result["theory"], result["spectral"]
-    row = {"alpha": case.alpha, "b": case.b, "L_tilde": case.L_tilde, "N": case.N,
-           "delta_z": case.delta_z, "draws": case.draws}
+    row = {
+        "alpha": case.alpha,
+        "b": case.b,
+        "L_tilde": case.L_tilde,
+        "N": case.N,
+        "delta_z": case.delta_z,
+        "draws": case.draws,
+    }
     for k in MOMENTS:
         row[k], row[f"{k}_spread"] = case.value(k), case.spread(k)
         row[f"evt_half_{k}"] = th["EVT+1/2"][k]
         row[f"euler_{k}"] = th["Euler characteristic"][k]
     row["preumont_mean"], row["preumont_std"] = th["Preumont"]["mean"], th["Preumont"]["std"]
-    row.update({"alpha_star": spectral["alpha_star"]["value"],
-                "kl_star": spectral["kl_star_variance"]["value"],
-                "lambda0_star": spectral["lambda0_star"]["value"],
-                "delta_star": spectral["delta_star"]["value"]})
+    row.update(
+        {
+            "alpha_star": spectral["alpha_star"]["value"],
+            "kl_star": spectral["kl_star_variance"]["value"],
+            "lambda0_star": spectral["lambda0_star"]["value"],
+            "delta_star": spectral["delta_star"]["value"],
+        }
+    )
     target = case.summary.get("target") or {}  # none: the target's columns left empty
-    row.update(standard_error=standard_error(draw_means(case.d0)),
-               target_se=target.get("threshold", ""), stop_reason=target.get("reason", ""))
+    row.update(
+        standard_error=standard_error(draw_means(case.d0)),
+        target_se=target.get("threshold", ""),
+        stop_reason=target.get("reason", ""),
+    )
     return row
 
 
@@ -343,8 +431,9 @@ def collect(root: str | Path) -> Path:
     writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
     writer.writeheader()
     for case in found:
-        writer.writerow({k: f"{v:.10g}" if isinstance(v, float) else v
-                         for k, v in summary_row(case).items()})
+        writer.writerow(
+            {k: f"{v:.10g}" if isinstance(v, float) else v for k, v in summary_row(case).items()}
+        )
     path = Path(root) / SUMMARY
     write_bytes(path, buffer.getvalue().encode())
     return path

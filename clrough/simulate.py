@@ -95,8 +95,12 @@ def check_run_folder(out, params, overwrite=False, needed_bytes=0):
     except (OSError, ValueError, KeyError, TypeError):
         old = None  # a run folder whose summary is not a run's: replace it only when asked
     if params is not None and old != json.loads(json.dumps(params)) and not overwrite:
-        raise ParameterError("out", "a new folder, or a run of the same parameters (this "
-                             "one holds another run: {overwrite} replaces it)", str(out))
+        raise ParameterError(
+            "out",
+            "a new folder, or a run of the same parameters (this "
+            "one holds another run: {overwrite} replaces it)",
+            str(out),
+        )
 
 
 class Simulation:
@@ -136,26 +140,39 @@ class Simulation:
         ParameterError naming L_tilde.
     """
 
-    def __init__(self, model: SurfaceModel, draws: int = 1, device: Device | str | None = None,
-                 fft: str | None = None, scan: str = "pruned", max_memory: float | None = None,
-                 keep_surfaces: bool = False, slider_dof: str = "fixed",
-                 load_point: tuple[float, float] = CENTRE, target: Target | None = None,
-                 slider_form: SliderForm | None = None, footprint: str = "warn"):
+    def __init__(
+        self,
+        model: SurfaceModel,
+        draws: int = 1,
+        device: Device | str | None = None,
+        fft: str | None = None,
+        scan: str = "pruned",
+        max_memory: float | None = None,
+        keep_surfaces: bool = False,
+        slider_dof: str = "fixed",
+        load_point: tuple[float, float] = CENTRE,
+        target: Target | None = None,
+        slider_form: SliderForm | None = None,
+        footprint: str = "warn",
+    ):
         self.target = target
         self.form = SliderForm() if slider_form is None else slider_form
         if not isinstance(self.form, SliderForm):
             raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", slider_form)
         if not self.form.flat and slider_dof == "tilt":
-            raise ParameterError("slider_dof", "fixed with a curved {slider_form} (a curved "
-                                 "slider free to tilt is another problem, not implemented)",
-                                 slider_dof)
+            raise ParameterError(
+                "slider_dof",
+                "fixed with a curved {slider_form} (a curved "
+                "slider free to tilt is another problem, not implemented)",
+                slider_dof,
+            )
         if footprint not in FOOTPRINT_POLICIES:
-            raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}",
-                                 footprint)
+            raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}", footprint)
         self.footprint_policy = footprint
         draws = draws if target is None else target.max_draws
-        if not (isinstance(draws, (int, np.integer)) and not isinstance(draws, bool)
-                and draws >= 1):
+        if not (
+            isinstance(draws, (int, np.integer)) and not isinstance(draws, bool) and draws >= 1
+        ):
             raise ParameterError("draws", "an integer >= 1", draws)
         self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
         self.device = device if isinstance(device, Device) else Device(device)
@@ -167,13 +184,23 @@ class Simulation:
         self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)
         self.smooth = bool(getattr(model, "smooth_slider", False))
         grid = model.grid
-        self.applier = None if self.form.flat else FormApplier(
-            self.device, self.form, grid.slider_shape, model.rq_star, grid.dx / model.lambda0)
+        self.applier = (
+            None
+            if self.form.flat
+            else FormApplier(
+                self.device, self.form, grid.slider_shape, model.rq_star, grid.dx / model.lambda0
+            )
+        )
         parts = [self.slab_buffers, self.scanner, self.outputs]
         self.plan = make_plan(
-            model.grid, self.generator, parts + ([self.applier] if self.applier else []),
-            self.device, max_memory, whole=self.tilt,
-            size=(model.size_name, getattr(model, model.size_name, None)))
+            model.grid,
+            self.generator,
+            parts + ([self.applier] if self.applier else []),
+            self.device,
+            max_memory,
+            whole=self.tilt,
+            size=(model.size_name, getattr(model, model.size_name, None)),
+        )
 
     @property
     def output_bytes(self) -> int:
@@ -194,7 +221,8 @@ class Simulation:
         if self.form.kind == "table":
             grid = self.model.grid
             params["slider_form_sha256"] = self.form.digest(
-                grid.slider_shape, grid.dx / self.model.lambda0, self.model.rq_star)
+                grid.slider_shape, grid.dx / self.model.lambda0, self.model.rq_star
+            )
         return params
 
     def run(self, seed: int = 0, progress: bool = False, batch: int = MIN_DRAWS) -> Run:
@@ -212,8 +240,7 @@ class Simulation:
         tilt = _tilt_arrays(self.draws, grid.positions) if self.tilt else None
         surfaces, timings, works, ranges = [], {"generate_s": 0.0, "scan_s": 0.0}, [], []
         start, done, decision = time.perf_counter(), 0, None
-        bar = tqdm(total=self.draws, desc="draws", unit="draw",
-                   disable=None if progress else True)
+        bar = tqdm(total=self.draws, desc="draws", unit="draw", disable=None if progress else True)
         while done < self.draws and decision is None:
             for draw in range(done, min(done + batch, self.draws)):
                 result, kept = self.draw(seed, draw, timings, ranges)
@@ -230,10 +257,10 @@ class Simulation:
         tilt = None if tilt is None else {k: v[:n] for k, v in tilt.items()}
         timings["total_s"] = time.perf_counter() - start
         footprint = None if self.applier is None else self._footprint(d0[:n], ranges[:n])
-        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings,
-                           footprint)
-        return Run(d0=d0[:n], summary=summary, surfaces=surfaces[:n], contacts=contacts[:n],
-                   tilt=tilt)
+        summary = _summary(self, seed, d0[:n], tilt, sum(works[:n], Work()), timings, footprint)
+        return Run(
+            d0=d0[:n], summary=summary, surfaces=surfaces[:n], contacts=contacts[:n], tilt=tilt
+        )
 
     def _decide(self, d0: np.ndarray, bar: tqdm) -> Decision | None:
         """The target's stop among the draws ``d0`` so far (None: go on, or no target);
@@ -250,13 +277,20 @@ class Simulation:
         units); warned of, or refused (``footprint = "refuse"``), naming L_tilde if not ok."""
         model, grid = self.model, self.model.grid
         edge = self.form.edge_sag(grid.slider_shape, grid.dx / model.lambda0)
-        spans = [(top - bottom) / model.rq_star - float(trace.min())
-                 for (top, bottom), trace in zip(ranges, d0)]
-        return check_footprint(footprint_record(edge, spans), self.footprint_policy,
-                               model.size_name, getattr(model, model.size_name, None))
+        spans = [
+            (top - bottom) / model.rq_star - float(trace.min())
+            for (top, bottom), trace in zip(ranges, d0)
+        ]
+        return check_footprint(
+            footprint_record(edge, spans),
+            self.footprint_policy,
+            model.size_name,
+            getattr(model, model.size_name, None),
+        )
 
-    def draw(self, seed: int, draw: int, timings: dict,
-             ranges: list | None = None) -> tuple[ScanResult, tuple | None]:
+    def draw(
+        self, seed: int, draw: int, timings: dict, ranges: list | None = None
+    ) -> tuple[ScanResult, tuple | None]:
         """One draw, generated and scanned slab by slab: its scan result in units of Rq*
         (d0_tilde float32, contacts int32 (positions, 2), work; tilted: also d_tilt and the
         slopes in Rq*/lambda0) and, if kept, its (slider, track) heights (the slider's with
@@ -264,26 +298,33 @@ class Simulation:
         the draw's (highest track, lowest slider roughness) height in height units."""
         grid, gen, queue = self.model.grid, self.generator, self.device.queue
         t0 = time.perf_counter()
-        slider = None if self.smooth else gen.stream(grid.slider_shape, seed, draw, SLIDER,
-                                                      reuse=True)
+        slider = (
+            None if self.smooth else gen.stream(grid.slider_shape, seed, draw, SLIDER, reuse=True)
+        )
         track = gen.stream(grid.track_shape, seed, draw, TRACK, reuse=True)
         timings["generate_s"] += time.perf_counter() - t0
         slabs = self.scanner.slabs(grid.positions)
         buffers = self.slab_buffers.arrays(grid, self.plan.slab_rows)
         # kept heights go straight from each slab into the draw's host arrays: no copies
-        kept = tuple(np.empty(shape, np.float32) for shape in (grid.slider_shape,
-                                                                grid.track_shape)
-                     ) if self.keep_surfaces else None
+        kept = (
+            tuple(np.empty(shape, np.float32) for shape in (grid.slider_shape, grid.track_shape))
+            if self.keep_surfaces
+            else None
+        )
         extremes = [-np.inf, np.inf]
         for y0, y1 in self.plan.slabs:
             t0 = time.perf_counter()
             slider_rows, track_rows = (
-                self._zeros(y1 - y0, slab) if stream is None else
-                stream.rows(y0, y1, out=None if slab is None else slab[:y1 - y0])
-                for stream, slab in zip((slider, track), buffers))
+                self._zeros(y1 - y0, slab)
+                if stream is None
+                else stream.rows(y0, y1, out=None if slab is None else slab[: y1 - y0])
+                for stream, slab in zip((slider, track), buffers)
+            )
             if self.applier is not None:
-                extremes = [max(extremes[0], cl_array.max(track_rows).get()),
-                            min(extremes[1], cl_array.min(slider_rows).get())]
+                extremes = [
+                    max(extremes[0], cl_array.max(track_rows).get()),
+                    min(extremes[1], cl_array.min(slider_rows).get()),
+                ]
                 self.applier(slider_rows, y0)
             queue.finish()
             t1 = time.perf_counter()
@@ -308,38 +349,83 @@ class Simulation:
         return part
 
 
-def simulate(model: SurfaceModel, draws: int = 1, seed: int = 0,
-             device: Device | str | None = None, fft: str | None = None, scan: str = "pruned",
-             progress: bool = False, keep_surfaces: bool = False,
-             max_memory: float | None = None, slider_dof: str = "fixed",
-             load_point: tuple[float, float] = CENTRE, target: Target | None = None,
-             batch: int = MIN_DRAWS, slider_form: SliderForm | None = None,
-             footprint: str = "warn") -> Run:
+def simulate(
+    model: SurfaceModel,
+    draws: int = 1,
+    seed: int = 0,
+    device: Device | str | None = None,
+    fft: str | None = None,
+    scan: str = "pruned",
+    progress: bool = False,
+    keep_surfaces: bool = False,
+    max_memory: float | None = None,
+    slider_dof: str = "fixed",
+    load_point: tuple[float, float] = CENTRE,
+    target: Target | None = None,
+    batch: int = MIN_DRAWS,
+    slider_form: SliderForm | None = None,
+    footprint: str = "warn",
+) -> Run:
     """Simulate ``draws`` independent (slider, track) pairs of ``model`` (with ``target``:
     until it is reached, ``batch`` draws at a time): a :class:`Run`.
 
     Draw k uses the surfaces (seed, k). See :class:`Simulation` for the other parameters.
     """
-    return Simulation(model, draws, device, fft, scan, max_memory, keep_surfaces, slider_dof,
-                      load_point, target, slider_form, footprint).run(seed, progress, batch)
+    return Simulation(
+        model,
+        draws,
+        device,
+        fft,
+        scan,
+        max_memory,
+        keep_surfaces,
+        slider_dof,
+        load_point,
+        target,
+        slider_form,
+        footprint,
+    ).run(seed, progress, batch)
 
 
 def _tilt_arrays(draws: int, positions: int) -> dict[str, np.ndarray]:
-    return {name: np.empty((draws, positions, *tail), dtype)
-            for name, (tail, dtype) in TILT_FILES.items()}
+    return {
+        name: np.empty((draws, positions, *tail), dtype)
+        for name, (tail, dtype) in TILT_FILES.items()
+    }
 
 
-def _summary(sim: Simulation, seed: int, d0: np.ndarray, tilt: dict | None, work: Work,
-             timings: dict, footprint: dict | None = None) -> dict:
+def _summary(
+    sim: Simulation,
+    seed: int,
+    d0: np.ndarray,
+    tilt: dict | None,
+    work: Work,
+    timings: dict,
+    footprint: dict | None = None,
+) -> dict:
     model = sim.model
-    slider = None if getattr(model, "like_track", True) else {
-        "Rq_star": model.rq_star, "lambda0": model.lambda0, "smooth": sim.smooth}
+    slider = (
+        None
+        if getattr(model, "like_track", True)
+        else {"Rq_star": model.rq_star, "lambda0": model.lambda0, "smooth": sim.smooth}
+    )
     return Summary.of(
-        d0, tilt=tilt, rq_star_over_lambda0=model.rq_star / model.lambda0,
-        footprint=footprint, slider=slider,
-        params=sim.params(seed, len(d0)), grid=model.grid_record(), N=float(model.N),
-        delta_z=model.delta_z, device=sim.device.info, fft_backend=sim.generator.fft_name,
-        scan_method=sim.scanner.method, scan_pairs=work.exact_pairs,
-        scan_pairs_fraction=work.fraction, memory_plan=sim.plan.as_dict(),
-        timings=timings, heights=None if model.marginal is None else model.marginal.record(),
-        target=None if sim.target is None else sim.target.record(draw_means(d0))).to_json()
+        d0,
+        tilt=tilt,
+        rq_star_over_lambda0=model.rq_star / model.lambda0,
+        footprint=footprint,
+        slider=slider,
+        params=sim.params(seed, len(d0)),
+        grid=model.grid_record(),
+        N=float(model.N),
+        delta_z=model.delta_z,
+        device=sim.device.info,
+        fft_backend=sim.generator.fft_name,
+        scan_method=sim.scanner.method,
+        scan_pairs=work.exact_pairs,
+        scan_pairs_fraction=work.fraction,
+        memory_plan=sim.plan.as_dict(),
+        timings=timings,
+        heights=None if model.marginal is None else model.marginal.record(),
+        target=None if sim.target is None else sim.target.record(draw_means(d0)),
+    ).to_json()

@@ -18,4 +18,4 @@ def central_wavelength(M0: float, M2: float) -> float:
 
 def bandwidth(M0: float, M1: float, M2: float) -> float:
     """``delta = sqrt(1 - M1**2/(M0 M2))``, 0 where rounding makes the square negative."""
-    return math.sqrt(max(0.0, 1.0 - M1 ** 2 / (M0 * M2)))
+    return math.sqrt(max(0.0, 1.0 - M1**2 / (M0 * M2)))

@@ -20,8 +20,17 @@ from .analysis import moments, tilt_summary
 
 SCHEMA_VERSION = 1
 MOMENTS = ("mean", "std", "skew")
-OPTIONAL = ("memory_plan", "measured", "tilt", "draw_indices", "task_seeds", "target",
-            "footprint", "slider", "heights")
+OPTIONAL = (
+    "memory_plan",
+    "measured",
+    "tilt",
+    "draw_indices",
+    "task_seeds",
+    "target",
+    "footprint",
+    "slider",
+    "heights",
+)
 """Fields a summary has only where they apply (absent, not null, otherwise)."""
 
 
@@ -63,25 +72,32 @@ class Summary:
     extra: dict = field(default_factory=dict)  # fields of a newer schema, kept as read
 
     @classmethod
-    def of(cls, d0: np.ndarray, *, tilt: dict[str, np.ndarray] | None = None,
-           rq_star_over_lambda0: float | None = None, **values: Any) -> Summary:
+    def of(
+        cls,
+        d0: np.ndarray,
+        *,
+        tilt: dict[str, np.ndarray] | None = None,
+        rq_star_over_lambda0: float | None = None,
+        **values: Any,
+    ) -> Summary:
         """The summary of traces ``d0`` (float32 (draws, positions), units of Rq*), their
         tilted slider's arrays ``tilt`` (the factor ``rq_star_over_lambda0`` makes its
         angles radians) and the other fields ``values``."""
         stats = moments(d0)
-        per_draw = [dict(zip(stats["per_draw"], row))
-                    for row in zip(*stats["per_draw"].values())]
+        per_draw = [dict(zip(stats["per_draw"], row)) for row in zip(*stats["per_draw"].values())]
         record = None if tilt is None else tilt_summary(tilt, rq_star_over_lambda0)
-        return cls(per_draw=per_draw, **{k: stats[k] for k in MOMENTS}, tilt=record,
-                   **values)
+        return cls(per_draw=per_draw, **{k: stats[k] for k in MOMENTS}, tilt=record, **values)
 
     def to_json(self) -> dict:
         """The ``summary.json`` content: every field that is set, in the schema's order."""
         out = {"schema_version": self.schema_version, "version": self.version}
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name not in out and f.name != "extra" and not (
-                    f.name in OPTIONAL and value is None):
+            if (
+                f.name not in out
+                and f.name != "extra"
+                and not (f.name in OPTIONAL and value is None)
+            ):
                 out[f.name] = value
         return {**out, **self.extra}
 
@@ -91,8 +107,10 @@ class Summary:
         what every reader takes of it (see :func:`check`)."""
         check(obj)
         names = {f.name for f in fields(cls)} - {"extra"}
-        return cls(**{k: v for k, v in obj.items() if k in names},
-                   extra={k: v for k, v in obj.items() if k not in names})
+        return cls(
+            **{k: v for k, v in obj.items() if k in names},
+            extra={k: v for k, v in obj.items() if k not in names},
+        )
 
 
 def check(summary: dict) -> None:
@@ -101,13 +119,20 @@ def check(summary: dict) -> None:
     (finite numbers > 0), the provenance (``version``, ``scan_method`` text, ``device`` a
     table with its ``name``, ``fft_backend`` text or null), the moments (tables with a
     ``value`` and a ``spread``)."""
-    if not isinstance(summary, dict) or not isinstance(summary.get("params"), dict) \
-            or not isinstance(summary["grid"], dict):
+    if (
+        not isinstance(summary, dict)
+        or not isinstance(summary.get("params"), dict)
+        or not isinstance(summary["grid"], dict)
+    ):
         raise TypeError("params and grid must be tables")
     device, fft = summary["device"], summary["fft_backend"]
-    if not (isinstance(summary["version"], str) and isinstance(summary["scan_method"], str)
-            and isinstance(device, dict) and isinstance(device.get("name"), str)
-            and (fft is None or isinstance(fft, str))):
+    if not (
+        isinstance(summary["version"], str)
+        and isinstance(summary["scan_method"], str)
+        and isinstance(device, dict)
+        and isinstance(device.get("name"), str)
+        and (fft is None or isinstance(fft, str))
+    ):
         raise TypeError("version, scan_method, device and fft_backend must be as written")
     for value in (summary["params"]["draws"], summary["grid"]["positions"]):
         if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
@@ -121,8 +146,9 @@ def check(summary: dict) -> None:
 
 
 def _finite(value: object) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and bool(np.isfinite(value)))
+    return (
+        isinstance(value, (int, float)) and not isinstance(value, bool) and bool(np.isfinite(value))
+    )
 
 
 def _positive(value: object) -> bool:
@@ -140,5 +166,9 @@ def footprint_record(edge_sag: float, spans: Iterable[float]) -> dict:
     and a larger square would give the same d0. ``margin = edge_sag - height_range``, ``ok``
     when it is > 0."""
     height_range = float(max(spans))
-    return {"edge_sag": float(edge_sag), "height_range": height_range,
-            "margin": float(edge_sag) - height_range, "ok": bool(edge_sag > height_range)}
+    return {
+        "edge_sag": float(edge_sag),
+        "height_range": height_range,
+        "margin": float(edge_sag) - height_range,
+        "ok": bool(edge_sag > height_range),
+    }

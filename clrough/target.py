@@ -32,8 +32,9 @@ DEFAULT_MAX_DRAWS = 1000
 TARGET_REACHED, MAX_DRAWS, NOT_REACHED = "target reached", "max draws", "not reached"
 """Stopping reasons (``not reached``: a campaign's case whose draws stopped short, e.g. a
 failed or interrupted sweep)."""
-TARGET_HINT = ("a finite number > 0 (Rq*), or a percentage of the mean in (0%, 100%), "
-               "e.g. 0.01 or 1%")
+TARGET_HINT = (
+    "a finite number > 0 (Rq*), or a percentage of the mean in (0%, 100%), e.g. 0.01 or 1%"
+)
 
 
 def draw_means(d0: ArrayLike) -> np.ndarray:
@@ -101,10 +102,15 @@ class Target:
     def record(self, means: ArrayLike) -> dict:
         """The summary's ``target`` record of a run whose draws have ``means`` (Rq*)."""
         decision = self.decide(means)
-        return {"target_se": self.se, "relative": self.relative,
-                "threshold": self.threshold(means), "standard_error": standard_error(means),
-                "max_draws": self.max_draws, "min_draws": MIN_DRAWS,
-                "reason": decision.reason if decision else NOT_REACHED}
+        return {
+            "target_se": self.se,
+            "relative": self.relative,
+            "threshold": self.threshold(means),
+            "standard_error": standard_error(means),
+            "max_draws": self.max_draws,
+            "min_draws": MIN_DRAWS,
+            "reason": decision.reason if decision else NOT_REACHED,
+        }
 
     def as_dict(self) -> dict:
         """The target as a store records it (:meth:`from_dict` reads it back)."""
@@ -113,20 +119,23 @@ class Target:
     @classmethod
     def from_dict(cls, record: dict) -> Target:
         """The target of :meth:`as_dict`'s record; ParameterError if it is not one."""
-        if not isinstance(record, dict) or record.keys() != {"target_se", "relative",
-                                                             "max_draws"}:
+        if not isinstance(record, dict) or record.keys() != {"target_se", "relative", "max_draws"}:
             raise ParameterError("target", "a record of target_se, relative, max_draws")
-        target = parse_target(record["target_se"], record["max_draws"], "target",
-                              "target.max_draws")
+        target = parse_target(
+            record["target_se"], record["max_draws"], "target", "target.max_draws"
+        )
         relative = record["relative"]
         if not isinstance(relative, bool) or (relative and target.se >= 1):
-            raise ParameterError("target.relative", "true (a fraction < 1) or false",
-                                 relative)
+            raise ParameterError("target.relative", "true (a fraction < 1) or false", relative)
         return cls(target.se, relative, target.max_draws)
 
 
-def parse_target(value: object, max_draws: object = DEFAULT_MAX_DRAWS,
-                 name: str = "target_se", cap_name: str = "max_draws") -> Target:
+def parse_target(
+    value: object,
+    max_draws: object = DEFAULT_MAX_DRAWS,
+    name: str = "target_se",
+    cap_name: str = "max_draws",
+) -> Target:
     """A :class:`Target` of ``value`` (a number > 0 in Rq*, or text: such a number, or a
     percentage ``P%`` of the mean, 0 < P < 100) and ``max_draws`` (an integer >=
     ``MIN_DRAWS``); a ParameterError naming ``name`` or ``cap_name`` otherwise."""
@@ -137,11 +146,17 @@ def parse_target(value: object, max_draws: object = DEFAULT_MAX_DRAWS,
             number = float(value.strip().removesuffix("%"))
         except ValueError:
             raise ParameterError(name, TARGET_HINT, value) from None
-    if isinstance(number, bool) or not isinstance(number, (int, float)) \
-            or not math.isfinite(number) or number <= 0 or (relative and number >= 100):
+    if (
+        isinstance(number, bool)
+        or not isinstance(number, (int, float))
+        or not math.isfinite(number)
+        or number <= 0
+        or (relative and number >= 100)
+    ):
         raise ParameterError(name, TARGET_HINT, value)
-    return Target(number / 100 if relative else float(number), relative,
-                  check_max_draws(max_draws, cap_name))
+    return Target(
+        number / 100 if relative else float(number), relative, check_max_draws(max_draws, cap_name)
+    )
 
 
 def check_max_draws(value: object, name: str = "max_draws") -> int:
@@ -151,6 +166,7 @@ def check_max_draws(value: object, name: str = "max_draws") -> int:
     if isinstance(value, str):
         number = int(value) if value.strip().isdigit() else None
     if isinstance(number, bool) or not isinstance(number, int) or number < MIN_DRAWS:
-        raise ParameterError(name, f"an integer >= {MIN_DRAWS} (the draws before the "
-                             "target is first tested)", value)
+        raise ParameterError(
+            name, f"an integer >= {MIN_DRAWS} (the draws before the target is first tested)", value
+        )
     return number

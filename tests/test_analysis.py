@@ -7,8 +7,18 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from clrough.analysis import (analyze, delta_star_law, f1, f2, fit_kl_star, fit_tail_exponent,
-                              moments, pooled_pdf, psd, spectral_moments)
+from clrough.analysis import (
+    analyze,
+    delta_star_law,
+    f1,
+    f2,
+    fit_kl_star,
+    fit_tail_exponent,
+    moments,
+    pooled_pdf,
+    psd,
+    spectral_moments,
+)
 from clrough.errors import ParameterError
 
 
@@ -144,13 +154,25 @@ def test_bad_input():
 def test_analyze_is_json_serialisable():
     rng = np.random.default_rng(6)
     d0, _, _ = synthetic(draws=3, n=4096, dU=1 / 12, kl=0.1, S0=0.02, rng=rng, mean=3.0)
-    out = analyze(d0.astype(np.float32), 1 / 12, ks_tilde=1.0, b=0.46, L_tilde=44,
-                  delta_z=0.41)
+    out = analyze(d0.astype(np.float32), 1 / 12, ks_tilde=1.0, b=0.46, L_tilde=44, delta_z=0.41)
     json.dumps(out)
-    assert set(out) == {"moments", "confidence", "pdf", "psd", "spectral", "spectral_options",
-                        "spectral_sensitivity", "laws"}
-    assert set(out["spectral"]) == {"alpha_star", "kl_star_variance", "kl_star_paper",
-                                    "lambda0_star", "delta_star"}
+    assert set(out) == {
+        "moments",
+        "confidence",
+        "pdf",
+        "psd",
+        "spectral",
+        "spectral_options",
+        "spectral_sensitivity",
+        "laws",
+    }
+    assert set(out["spectral"]) == {
+        "alpha_star",
+        "kl_star_variance",
+        "kl_star_paper",
+        "lambda0_star",
+        "delta_star",
+    }
     assert out["psd"]["m0"] == pytest.approx(out["psd"]["mean_square"], rel=1e-12)
     assert out["spectral"]["alpha_star"]["spread"] > 0
     assert set(out["laws"]) == {"kl_star_f1", "delta_star", "lambda0_star_f2"}

@@ -48,27 +48,38 @@ def reference(tmp_path_factory):
 
 
 def test_expansion_order_and_seeds():
-    c = parse_campaign({"draws": 2, "seed": 1, "grid": [
-        {"alpha": [4.0, 3.5], "b": 0.46, "L_tilde": [10, 6]}]})
+    c = parse_campaign(
+        {"draws": 2, "seed": 1, "grid": [{"alpha": [4.0, 3.5], "b": 0.46, "L_tilde": [10, 6]}]}
+    )
     assert c.cases == ((4.0, 0.46, 10.0), (4.0, 0.46, 6.0), (3.5, 0.46, 10.0), (3.5, 0.46, 6.0))
     tasks = c.tasks()
     assert [t["draw"] for t in tasks[:4]] == [0, 1, 0, 1]
     assert len({task_key(t) for t in tasks}) == len(tasks)
 
 
-@pytest.mark.parametrize("text, key", [
-    ("draws = 2\ncolour = 1\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n", "colour"),
-    ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\nbeta = 1\n", "grid[0].beta"),
-    ("[constraints]\nmin_Ls = 3\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n",
-     "constraints.min_Ls"),
-    ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = {start = 20, stop = 10, num = 3}\n",
-     "grid[0].L_tilde"),
-    ("[[grid]]\nalpha = []\nb = 0.5\nL_tilde = 10\n", "grid[0].alpha"),
-    ("[constraints]\nmax_Ls = 5\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = [10, 20]\n", "grid[0]"),
-    ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = [1, 2]\n", "grid[0]"),
-    ("draws = 0\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n", "draws"),
-    ("[[grid]]\nalpha = 4\nb = 0.5\n", "grid[0].L_tilde"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ("draws = 2\ncolour = 1\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n", "colour"),
+        ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\nbeta = 1\n", "grid[0].beta"),
+        (
+            "[constraints]\nmin_Ls = 3\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n",
+            "constraints.min_Ls",
+        ),
+        (
+            "[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = {start = 20, stop = 10, num = 3}\n",
+            "grid[0].L_tilde",
+        ),
+        ("[[grid]]\nalpha = []\nb = 0.5\nL_tilde = 10\n", "grid[0].alpha"),
+        (
+            "[constraints]\nmax_Ls = 5\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = [10, 20]\n",
+            "grid[0]",
+        ),
+        ("[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = [1, 2]\n", "grid[0]"),
+        ("draws = 0\n[[grid]]\nalpha = 4\nb = 0.5\nL_tilde = 10\n", "draws"),
+        ("[[grid]]\nalpha = 4\nb = 0.5\n", "grid[0].L_tilde"),
+    ],
+)
 def test_bad_campaign_is_refused_naming_the_key(tmp_path, capsys, text, key):
     path = write(tmp_path, text)
     with pytest.raises(ParameterError) as err:
@@ -136,6 +147,7 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
     are reported as stale and left out of the cases and summary.csv."""
     import clrough.store as store
     from clrough.store import cases
+
     root = tmp_path / "store"
     old = [Store(reference).read(p) for p in sorted(Store(reference).draws.glob("*.npz"))]
     Store(root).draws.mkdir(parents=True)
@@ -144,9 +156,12 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
         patch.setattr(store, "RESULT_VERSION", store.RESULT_VERSION - 1)
         for draw in old:
             meta = draw.meta
-            Store(root).write(meta["task"], draw.d0, {"summary": meta["summary"],
-                                                      "task_seed": meta["task_seed"]},
-                              draw.contacts)
+            Store(root).write(
+                meta["task"],
+                draw.d0,
+                {"summary": meta["summary"], "task_seed": meta["task_seed"]},
+                draw.contacts,
+            )
     found, rejected = cases(root)
     assert found == [] and len(rejected) == 12 and all("stale" in r for r in rejected)
     report = sweep(load_campaign(write(tmp_path, SMALL)), root, workers=1, progress=False)
@@ -157,14 +172,16 @@ def test_draws_of_another_result_version_never_mix(tmp_path, reference, monkeypa
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("change", [("seed = 4", "seed = 5"),
-                                    ("draws = 3", "draws = 3\nkL_factor = 1.2")])
+@pytest.mark.parametrize(
+    "change", [("seed = 4", "seed = 5"), ("draws = 3", "draws = 3\nkL_factor = 1.2")]
+)
 def test_a_store_returns_only_its_campaigns_draws(tmp_path, reference, change):
     """Another campaign swept into the same store (another seed, another kL factor): its
     cases hold exactly its own draws; the first campaign's files are reported as foreign."""
     import shutil
 
     from clrough.store import cases
+
     root = tmp_path / "store"
     shutil.copytree(reference, root)
     other = load_campaign(write(tmp_path, SMALL.replace(*change)))
@@ -183,6 +200,7 @@ def test_a_file_under_another_tasks_name_is_not_used(tmp_path, reference):
     import shutil
 
     from clrough.store import cases
+
     root = tmp_path / "store"
     shutil.copytree(reference, root)
     first, second = sorted((root / "draws").glob("*.npz"))[:2]
@@ -194,6 +212,7 @@ def test_a_file_under_another_tasks_name_is_not_used(tmp_path, reference):
 
 def _claim(root, task, pid):
     import socket
+
     path = Store(root).claim_path(task)
     path.parent.mkdir(parents=True, exist_ok=True)
     Store(root).scope("the other sweep's", [task])  # as the other sweep made it
@@ -240,9 +259,15 @@ def test_two_concurrent_sweeps_compute_each_draw_once(tmp_path):
     text = SMALL.replace("draws = 3", "draws = 12")
     campaign = write(tmp_path, text)
     out = tmp_path / "store"
-    procs = [subprocess.Popen(_sweep_command(campaign, out, "--workers", "1"),
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            _sweep_command(campaign, out, "--workers", "1"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     outputs = [p.communicate(timeout=300) for p in procs]
     assert all(p.returncode == 0 for p in procs), outputs
     computed = [int(o.split(" computed")[0].rsplit(" ", 1)[1]) for o, _ in outputs]
@@ -252,6 +277,7 @@ def test_two_concurrent_sweeps_compute_each_draw_once(tmp_path):
 
 def test_analyze_one_case_of_a_store(tmp_path, reference, capsys):
     import shutil
+
     root = tmp_path / "store"
     shutil.copytree(reference, root)
     assert main(["analyze", str(root)]) == 2  # four cases: which one?
@@ -275,8 +301,17 @@ def test_figures_of_one_case_of_a_store(tmp_path, reference, capsys):
 
 
 def _sweep_command(campaign, out, *extra):
-    return [sys.executable, "-m", "clrough.cli", "sweep", str(campaign), "--out", str(out),
-            "--quiet", *extra]
+    return [
+        sys.executable,
+        "-m",
+        "clrough.cli",
+        "sweep",
+        str(campaign),
+        "--out",
+        str(out),
+        "--quiet",
+        *extra,
+    ]
 
 
 @pytest.mark.slow
@@ -284,9 +319,12 @@ def test_killed_sweep_resumes_to_the_same_results(tmp_path):
     text = SMALL.replace("draws = 3", "draws = 8")
     campaign = write(tmp_path, text)
     out = tmp_path / "killed"
-    proc = subprocess.Popen(_sweep_command(campaign, out, "--workers", "1"),
-                            start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        _sweep_command(campaign, out, "--workers", "1"),
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 120
     while len(list((out / "draws").glob("*.npz"))) < 3 and time.monotonic() < deadline:
         time.sleep(0.02)
@@ -312,16 +350,38 @@ def test_external_scheduler_and_worker(tmp_path, reference):
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     bindir = Path(sys.executable).parent
-    scheduler = subprocess.Popen([bindir / "dask", "scheduler", "--host", "127.0.0.1",
-                                  "--port", str(port), "--no-dashboard"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    worker = subprocess.Popen([bindir / "dask", "worker", address, "--nworkers", "1",
-                               "--nthreads", "1", "--no-dashboard"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen(
+        [
+            bindir / "dask",
+            "scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--no-dashboard",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    worker = subprocess.Popen(
+        [
+            bindir / "dask",
+            "worker",
+            address,
+            "--nworkers",
+            "1",
+            "--nthreads",
+            "1",
+            "--no-dashboard",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         out = tmp_path / "cluster"
-        result = subprocess.run(_sweep_command(write(tmp_path, SMALL), out, "--scheduler",
-                                               address), timeout=300)
+        result = subprocess.run(
+            _sweep_command(write(tmp_path, SMALL), out, "--scheduler", address), timeout=300
+        )
         assert result.returncode == 0
         assert stored(out) == stored(reference)
     finally:
@@ -346,6 +406,7 @@ def test_tilted_campaign_stores_both_sliders(tmp_path, reference):
     tilted slider's arrays in every stored draw and case, and fixed campaigns' task keys
     unchanged (their tasks name no slider freedom)."""
     from clrough.store import cases
+
     tilted = load_campaign(write(tmp_path, 'slider_dof = "tilt"\n' + SMALL))
     assert all(t["slider_dof"] == "tilt" for t in tilted.tasks())
     assert "slider_dof" not in load_campaign(write(tmp_path, SMALL, "f.toml")).tasks()[0]
@@ -361,8 +422,9 @@ def test_tilted_campaign_stores_both_sliders(tmp_path, reference):
         assert tilt.summary["tilt"]["mean"]["value"] < tilt.value("mean")
 
 
-@pytest.mark.parametrize("line, key", [('slider_dof = "wobble"', "slider_dof"),
-                                       ("load_point = [0.5, 3]", "load_point")])
+@pytest.mark.parametrize(
+    "line, key", [('slider_dof = "wobble"', "slider_dof"), ("load_point = [0.5, 3]", "load_point")]
+)
 def test_tilt_keys_are_checked(tmp_path, line, key):
     with pytest.raises(ParameterError) as err:
         load_campaign(write(tmp_path, line + "\n" + SMALL))

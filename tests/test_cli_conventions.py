@@ -36,8 +36,9 @@ def test_version(capsys):
 
 
 def test_python_m_clrough_is_clrough():
-    done = subprocess.run([sys.executable, "-m", "clrough", "--version"], capture_output=True,
-                          text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "clrough", "--version"], capture_output=True, text=True
+    )
     assert done.returncode == 0 and done.stdout == f"clrough {VERSION}\n"
 
 
@@ -117,9 +118,17 @@ class _Device:
         self.name, self.platform = name, platform
 
 
-@pytest.mark.parametrize("value, platform, device", [
-    ("1:0", 1, 0), ("1", 1, 0), ("0:1", 0, 1), ("0", 0, 0), ("beta:2", 1, 2), ("1:device 1", 1, 1),
-])
+@pytest.mark.parametrize(
+    "value, platform, device",
+    [
+        ("1:0", 1, 0),
+        ("1", 1, 0),
+        ("0:1", 0, 1),
+        ("0", 0, 0),
+        ("beta:2", 1, 2),
+        ("1:device 1", 1, 1),
+    ],
+)
 def test_pyopencl_ctx_is_platform_then_device(monkeypatch, value, platform, device):
     platforms = [_Platform("alpha", 2), _Platform("beta", 3)]
     monkeypatch.setattr(cl, "get_platforms", lambda: platforms)
@@ -138,8 +147,9 @@ def test_bad_pyopencl_ctx_is_one_line_and_exit_2(monkeypatch, capsys, value):
 
 def test_bad_pyopencl_ctx_in_a_fresh_process_has_no_traceback():
     env = {**os.environ, "PYOPENCL_CTX": "7:7"}  # the fixture took CLROUGH_DEVICE out
-    done = subprocess.run([sys.executable, "-m", "clrough", *DRY_RUN], capture_output=True,
-                          text=True, env=env)
+    done = subprocess.run(
+        [sys.executable, "-m", "clrough", *DRY_RUN], capture_output=True, text=True, env=env
+    )
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.startswith("clrough: error: invalid $PYOPENCL_CTX='7:7'")
     assert len(done.stderr.strip().splitlines()) == 1

@@ -58,8 +58,7 @@ def test_a_sphere_recedes_from_the_track_so_the_contact_is_near_its_apex(device)
     model = Model.from_dimensionless(*CASE)
     R_tilde = 1.0
     flat = simulate(model, draws=2, seed=4, device=device)
-    run = simulate(model, draws=2, seed=4, device=device,
-                   slider_form=SliderForm("sphere", R_tilde))
+    run = simulate(model, draws=2, seed=4, device=device, slider_form=SliderForm("sphere", R_tilde))
     assert np.all(run.d0 <= flat.d0)
     Ls, dx = model.grid.Ls, model.grid.dx
     r = np.hypot(*(run.contacts - (Ls - 1) / 2).transpose(2, 0, 1)) * dx  # lambda0
@@ -74,10 +73,14 @@ def test_pruned_equals_brute_for_every_form(device, kind):
     model = Model.from_dimensionless(*CASE, slider_rq=0.0 if kind == "smooth" else None)
     rng = np.random.default_rng(7)
     Ls = model.grid.Ls
-    form = {"table": SliderForm.from_array(rng.uniform(0, 2, (Ls, Ls))),
-            "smooth": SliderForm("sphere", 5.0)}.get(kind) or SliderForm(kind, 2.0)
-    runs = [simulate(model, draws=2, seed=9, device=device, scan=scan, slider_form=form)
-            for scan in ("pruned", "brute")]
+    form = {
+        "table": SliderForm.from_array(rng.uniform(0, 2, (Ls, Ls))),
+        "smooth": SliderForm("sphere", 5.0),
+    }.get(kind) or SliderForm(kind, 2.0)
+    runs = [
+        simulate(model, draws=2, seed=9, device=device, scan=scan, slider_form=form)
+        for scan in ("pruned", "brute")
+    ]
     assert np.array_equal(runs[0].d0, runs[1].d0)
     assert np.array_equal(runs[0].contacts, runs[1].contacts)
     assert runs[0].summary["scan_pairs_fraction"] < 0.5  # pruning still prunes
@@ -89,8 +92,7 @@ def test_callable_form_is_the_function_on_the_grid(device):
     table = SliderForm.from_callable(lambda x, y: (x**2 + y**2) / (2 * 2.0))
     Ls, dx = model.grid.Ls, model.grid.dx
     assert np.allclose(table.sag((Ls, Ls), dx), sphere.sag((Ls, Ls), dx), rtol=1e-12, atol=0)
-    runs = [simulate(model, draws=1, seed=1, device=device, slider_form=f)
-            for f in (sphere, table)]
+    runs = [simulate(model, draws=1, seed=1, device=device, slider_form=f) for f in (sphere, table)]
     # the same sag rounded differently (float64 table, float32 parabola): a few ulp of d0
     assert np.allclose(runs[0].d0, runs[1].d0, rtol=0, atol=1e-5)
     assert runs[1].summary["params"]["slider_form"] == "table"
@@ -104,24 +106,21 @@ def test_smooth_slider_is_the_grey_dilation_of_the_track(device, kind):
     its centre is index (Ls - 1)//2 along each axis."""
     model = Model.from_dimensionless(*CASE, slider_rq=0)
     form = SliderForm(kind, 2.0)
-    run = simulate(model, draws=1, seed=5, device=device, keep_surfaces=True,
-                   slider_form=form)
+    run = simulate(model, draws=1, seed=5, device=device, keep_surfaces=True, slider_form=form)
     slider, track = run.surfaces[0]
     Ls, dx = model.grid.Ls, model.grid.dx
     sag = (form.sag((Ls, Ls), dx) * model.rq_star).astype(np.float32)  # float64 formula
     assert np.allclose(slider, sag, rtol=2e-7, atol=0)  # smooth: the form alone
-    dilated = grey_dilation(track, structure=-sag[::-1, ::-1], mode="constant",
-                            cval=-np.inf)
+    dilated = grey_dilation(track, structure=-sag[::-1, ::-1], mode="constant", cval=-np.inf)
     c = (Ls - 1) // 2
-    expected = dilated[c, c:c + model.grid.positions] / np.float32(model.rq_star)
+    expected = dilated[c, c : c + model.grid.positions] / np.float32(model.rq_star)
     # float32 rounding: the kernel's sag and this one differ by an ulp of the sag at most
     ulp = np.finfo(np.float32).eps * (np.abs(track).max() + sag.max()) / model.rq_star
     assert np.allclose(run.d0[0], expected, rtol=0, atol=4 * ulp)
     assert run.summary["slider"] == {"Rq_star": 1.0, "lambda0": 1.0, "smooth": True}
 
 
-def test_footprint_too_small_is_flagged_and_a_larger_slider_gives_the_same_mean(device,
-                                                                                caplog):
+def test_footprint_too_small_is_flagged_and_a_larger_slider_gives_the_same_mean(device, caplog):
     small = Model.from_dimensionless(*CASE)
     form_wide = SliderForm("sphere", 40.0)  # edge sag (4 lambda0)**2/80 = 0.2 Rq*
     with caplog.at_level("WARNING"):
@@ -129,8 +128,7 @@ def test_footprint_too_small_is_flagged_and_a_larger_slider_gives_the_same_mean(
     fp = run.summary["footprint"]
     assert not fp["ok"] and fp["margin"] < 0 and "L_tilde" in caplog.text
     with pytest.raises(ParameterError, match="L_tilde"):
-        simulate(small, draws=1, seed=3, device=device, slider_form=form_wide,
-                 footprint="refuse")
+        simulate(small, draws=1, seed=3, device=device, slider_form=form_wide, footprint="refuse")
     # R_tilde = 1.5 fits in L_tilde = 8; at 16 (kL_factor 2: the same PSD, kL = 1/8) the
     # mean must agree within sampling error: each draw's mean one sample, 5 sigma
     form = SliderForm("sphere", 1.5)
@@ -168,29 +166,40 @@ def test_unlike_slider_records_the_composite_spectrum(device):
 BASE = ["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "1", "--quiet"]
 
 
-@pytest.mark.parametrize("extra, name", [
-    (["--slider-form", "sphere", "--slider-radius", "-1"], "--slider-radius"),
-    (["--slider-form", "sphere", "--slider-radius", "0"], "--slider-radius"),
-    (["--slider-form", "sphere", "--slider-radius", "inf"], "--slider-radius"),
-    (["--slider-form", "sphere", "--slider-radius", "nan"], "--slider-radius"),
-    (["--slider-form", "sphere"], "--slider-radius"),
-    (["--slider-radius", "3"], "--slider-radius"),
-    (["--slider-form", "cone", "--slider-radius", "3"], "--slider-form"),
-    (["--slider-form", "sphere", "--slider-radius", "3", "--slider-dof", "tilt"],
-     "--slider-dof"),
-    (["--slider-form-file", "FORM"], "--slider-form"),
-    (["--slider-form-file", "MISSING"], "--slider-form"),
-    (["--slider-alpha", "2"], "--slider-alpha"),
-    (["--slider-b", "0"], "--slider-b"),
-    (["--slider-b", "1e-9"], "--slider-b"),
-    (["--slider-rq", "-1"], "--slider-rq"),
-    (["--slider-rq", "nan"], "--slider-rq"),
-    (["--model", "white", "--Ls", "64", "--slider-rq", "0"], "--slider-rq"),
-])
+@pytest.mark.parametrize(
+    "extra, name",
+    [
+        (["--slider-form", "sphere", "--slider-radius", "-1"], "--slider-radius"),
+        (["--slider-form", "sphere", "--slider-radius", "0"], "--slider-radius"),
+        (["--slider-form", "sphere", "--slider-radius", "inf"], "--slider-radius"),
+        (["--slider-form", "sphere", "--slider-radius", "nan"], "--slider-radius"),
+        (["--slider-form", "sphere"], "--slider-radius"),
+        (["--slider-radius", "3"], "--slider-radius"),
+        (["--slider-form", "cone", "--slider-radius", "3"], "--slider-form"),
+        (
+            ["--slider-form", "sphere", "--slider-radius", "3", "--slider-dof", "tilt"],
+            "--slider-dof",
+        ),
+        (["--slider-form-file", "FORM"], "--slider-form"),
+        (["--slider-form-file", "MISSING"], "--slider-form"),
+        (["--slider-alpha", "2"], "--slider-alpha"),
+        (["--slider-b", "0"], "--slider-b"),
+        (["--slider-b", "1e-9"], "--slider-b"),
+        (["--slider-rq", "-1"], "--slider-rq"),
+        (["--slider-rq", "nan"], "--slider-rq"),
+        (["--model", "white", "--Ls", "64", "--slider-rq", "0"], "--slider-rq"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_nothing_written(tmp_path, capsys, extra, name):
     np.save(tmp_path / "form.npy", np.zeros((10, 10)))  # not the slider's (96, 96)
-    extra = [str(tmp_path / "form.npy") if a == "FORM" else
-             str(tmp_path / "missing.npy") if a == "MISSING" else a for a in extra]
+    extra = [
+        str(tmp_path / "form.npy")
+        if a == "FORM"
+        else str(tmp_path / "missing.npy")
+        if a == "MISSING"
+        else a
+        for a in extra
+    ]
     args = BASE if "white" not in extra else ["simulate", "--draws", "1", "--quiet"]
     out = tmp_path / "run"
     assert main([*args, *extra, "--out", str(out)]) == 2
@@ -201,14 +210,42 @@ def test_bad_input_exits_2_with_one_line_and_nothing_written(tmp_path, capsys, e
 
 def test_cli_curved_run_and_refused_footprint(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main([*BASE, "--slider-form", "sphere", "--slider-radius", "2", "--slider-rq", "0",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                *BASE,
+                "--slider-form",
+                "sphere",
+                "--slider-radius",
+                "2",
+                "--slider-rq",
+                "0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["params"]["slider_form"] == "sphere"
     assert summary["params"]["slider_rq"] == 0 and summary["footprint"]["ok"]
     refused = tmp_path / "refused"
-    assert main([*BASE, "--slider-form", "sphere", "--slider-radius", "40", "--footprint",
-                 "refuse", "--out", str(refused)]) == 2
+    assert (
+        main(
+            [
+                *BASE,
+                "--slider-form",
+                "sphere",
+                "--slider-radius",
+                "40",
+                "--footprint",
+                "refuse",
+                "--out",
+                str(refused),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid L_tilde" in err, err
     assert not refused.exists() or not any(refused.iterdir())
@@ -222,17 +259,41 @@ def test_scan_of_given_surfaces_takes_the_radius_in_their_unit(device, tmp_path)
     flat = simulate(model, draws=1, seed=8, device=device, keep_surfaces=True)
     slider, track = flat.surfaces[0]
     R_tilde = 3.0
-    curved = simulate(model, draws=1, seed=8, device=device,
-                      slider_form=SliderForm("sphere", R_tilde))
+    curved = simulate(
+        model, draws=1, seed=8, device=device, slider_form=SliderForm("sphere", R_tilde)
+    )
     dx = model.grid.dx
     np.save(tmp_path / "t.npy", track)
     np.save(tmp_path / "s.npy", slider)
     out = tmp_path / "scan"
     R = R_tilde / model.rq_star
-    assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
-                 str(tmp_path / "s.npy"), "--dx", repr(dx), "--slider-face", "down",
-                 "--level", "none", "--rq-star", repr(model.rq_star), "--slider-form",
-                 "sphere", "--slider-radius", repr(R), "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "scan",
+                "--track",
+                str(tmp_path / "t.npy"),
+                "--slider",
+                str(tmp_path / "s.npy"),
+                "--dx",
+                repr(dx),
+                "--slider-face",
+                "down",
+                "--level",
+                "none",
+                "--rq-star",
+                repr(model.rq_star),
+                "--slider-form",
+                "sphere",
+                "--slider-radius",
+                repr(R),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     d0 = np.load(out / "d0.npy")
     assert np.allclose(d0, curved.d0, rtol=0, atol=1e-6)
     summary = json.loads((out / "summary.json").read_text())
@@ -241,28 +302,44 @@ def test_scan_of_given_surfaces_takes_the_radius_in_their_unit(device, tmp_path)
     assert summary["measured"]["R_tilde"] == pytest.approx(R * rq / lambda0**2)
     assert summary["footprint"]["ok"] == curved.summary["footprint"]["ok"]
     np.save(tmp_path / "form.npy", np.zeros((4, 4)))  # not the slider's shape
-    for bad in (["--slider-form", "sphere", "--slider-radius", "-1"],
-                ["--slider-form-file", str(tmp_path / "form.npy")],
-                ["--slider-form", "sphere", "--slider-radius", "1", "--slider-dof", "tilt"]):
+    for bad in (
+        ["--slider-form", "sphere", "--slider-radius", "-1"],
+        ["--slider-form-file", str(tmp_path / "form.npy")],
+        ["--slider-form", "sphere", "--slider-radius", "1", "--slider-dof", "tilt"],
+    ):
         refused = tmp_path / "refused"
-        assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
-                     str(tmp_path / "s.npy"), "--dx", repr(dx), *bad,
-                     "--out", str(refused)]) == 2
+        assert (
+            main(
+                [
+                    "-q",
+                    "scan",
+                    "--track",
+                    str(tmp_path / "t.npy"),
+                    "--slider",
+                    str(tmp_path / "s.npy"),
+                    "--dx",
+                    repr(dx),
+                    *bad,
+                    "--out",
+                    str(refused),
+                ]
+            )
+            == 2
+        )
         assert not refused.exists() or not any(refused.iterdir())
 
 
-@pytest.mark.parametrize("stats", [{"slider_alpha": 3.0, "slider_b": 0.2},
-                                   {"slider_rq": 1 / 3}])
+@pytest.mark.parametrize("stats", [{"slider_alpha": 3.0, "slider_b": 0.2}, {"slider_rq": 1 / 3}])
 def test_an_unlike_slider_is_drawn_from_its_own_psd(device, stats):
     """The slider's heights are the numpy twin's of the slider's PSD (float32 tolerance, as
     for the track in test_surface), the track's those of the track's PSD."""
     from clrough.surface import SLIDER, TRACK, heights_reference, make_source
+
     model = Model.from_dimensionless(*CASE, **stats)
     gen = make_source(device, model, "scipy")
     slider, track = gen.slider(4, 1).get(), gen.track(4, 1).get()
     grid = model.grid
-    assert np.abs(slider - heights_reference(model, grid.slider_shape, 4, 1, SLIDER)).max() \
-        < 1e-5
+    assert np.abs(slider - heights_reference(model, grid.slider_shape, 4, 1, SLIDER)).max() < 1e-5
     assert np.abs(track - heights_reference(model, grid.track_shape, 4, 1, TRACK)).max() < 1e-5
     like = make_source(device, Model.from_dimensionless(*CASE), "scipy")
     assert np.array_equal(track, like.track(4, 1).get())  # the track is today's

@@ -18,10 +18,17 @@ RADII = (1.0, 4.0, 300.0)
 @pytest.fixture(scope="module")
 def curved(device):
     """Spheres of three R_tilde at L_tilde = 7 (2 draws), a smooth tip, and a flat run."""
+
     def run(R, **stats):
         form = None if R is None else SliderForm("sphere", R)
-        return simulate(Model.from_dimensionless(4.0, 0.46, 7.0, **stats), draws=2, seed=5,
-                        device=device, slider_form=form).case
+        return simulate(
+            Model.from_dimensionless(4.0, 0.46, 7.0, **stats),
+            draws=2,
+            seed=5,
+            device=device,
+            slider_form=form,
+        ).case
+
     return [run(R) for R in RADII] + [run(2.0, slider_rq=0.0), run(None)]
 
 
@@ -46,8 +53,7 @@ def test_fig12_points_are_the_cases_and_lines_the_theory(curved):
 
 @pytest.mark.slow
 def test_fig13_is_the_sharpest_tip_against_the_flat_slider(curved):
-    _, data = registry.FIGURES["fig13"].make({"cases": curved,
-                                              "analyses": analyses_of(curved)})
+    _, data = registry.FIGURES["fig13"].make({"cases": curved, "analyses": analyses_of(curved)})
     assert "R_tilde=1" in data["tip"]["case"] and "slider_rq" not in data["tip"]["case"]
     assert data["flat"]["case"] == curved[-1].label  # the flat run, not the largest R_tilde
     k, S = np.array(data["guide"]["k"]), np.array(data["guide"]["S"])
@@ -58,8 +64,7 @@ def test_fig13_is_the_sharpest_tip_against_the_flat_slider(curved):
 
 
 @pytest.mark.slow
-def test_paper_figures_leave_curved_cases_out_and_name_what_they_lack(curved, device,
-                                                                      tmp_path):
+def test_paper_figures_leave_curved_cases_out_and_name_what_they_lack(curved, device, tmp_path):
     results = make_figures(curved[:4], tmp_path, device=device)  # curved only: no paper case
     for name in ("fig5", "fig7", "fig8"):
         assert "flat slider like its track" in results[name]["missing"]
@@ -75,11 +80,14 @@ def test_curved_small_campaign_spans_the_stylus_to_the_flat_slider():
     import sys
 
     from clrough.campaign import load_campaign
+
     c = load_campaign("curved-small")
     assert c.slider_form == "sphere" and c.extra_axes == ("R_tilde", "slider_rq")
     radii = sorted({case[3] for case in c.cases})
     assert radii[0] <= 1.0 and radii[-1] >= 1e6 and len(radii) >= 6  # Fig. 12's range
     assert sum(case[4] == 0.0 for case in c.cases) >= 1  # a smooth tip, for Fig. 13
-    code = ("import sys, clrough.campaign as c; c.load_campaign('curved-small'); "
-            "assert 'pyopencl' not in sys.modules")
+    code = (
+        "import sys, clrough.campaign as c; c.load_campaign('curved-small'); "
+        "assert 'pyopencl' not in sys.modules"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)

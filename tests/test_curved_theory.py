@@ -9,9 +9,17 @@ from scipy import integrate, stats
 from scipy.special import log_ndtr, ndtr
 
 from clrough.errors import ParameterError
-from clrough.evt import (LAMBDA2_TILDE, CurvedEulerCharacteristic, CurvedMaxGaussian,
-                         EulerCharacteristic, MaxGaussian, N_from_L, SliderForm,
-                         large_sphere_ec, predictions)
+from clrough.evt import (
+    LAMBDA2_TILDE,
+    CurvedEulerCharacteristic,
+    CurvedMaxGaussian,
+    EulerCharacteristic,
+    MaxGaussian,
+    N_from_L,
+    SliderForm,
+    large_sphere_ec,
+    predictions,
+)
 from clrough.evt.base import Distribution
 
 LAM = LAMBDA2_TILDE
@@ -30,10 +38,13 @@ def test_flat_form_is_the_flat_prediction():
     flat = SliderForm.of("flat", L)
     y = np.linspace(-2, 7, 37)
     ec = CurvedEulerCharacteristic(flat, variant="poisson")
-    np.testing.assert_allclose(ec.expected_ec(y), EulerCharacteristic(L).expected_ec(y),
-                               rtol=1e-12, atol=1e-14)
-    for mine, ref in ((ec, EulerCharacteristic(L)), (CurvedMaxGaussian(flat),
-                                                      MaxGaussian(N_from_L(L)))):
+    np.testing.assert_allclose(
+        ec.expected_ec(y), EulerCharacteristic(L).expected_ec(y), rtol=1e-12, atol=1e-14
+    )
+    for mine, ref in (
+        (ec, EulerCharacteristic(L)),
+        (CurvedMaxGaussian(flat), MaxGaussian(N_from_L(L))),
+    ):
         for a, b in zip(mine.stats(), ref.stats()):
             assert a == pytest.approx(b, rel=1e-8, abs=1e-8)
 
@@ -43,13 +54,19 @@ def test_large_radius_tends_to_the_flat_prediction():
     # R_tilde -> oo: the sag s = O(L**2/R) vanishes, so each prediction's moments converge to
     # the flat ones, the difference shrinking like 1/R_tilde (checked over two decades)
     L = 12.0
-    flat = [CurvedEulerCharacteristic(SliderForm.of("flat", L)).mean(),
-            CurvedMaxGaussian(SliderForm.of("flat", L)).mean()]
+    flat = [
+        CurvedEulerCharacteristic(SliderForm.of("flat", L)).mean(),
+        CurvedMaxGaussian(SliderForm.of("flat", L)).mean(),
+    ]
     gaps = []
     for R in (1e3, 1e5):
         form = SliderForm.of("sphere", L, R)
-        gaps.append([flat[0] - CurvedEulerCharacteristic(form).mean(),
-                     flat[1] - CurvedMaxGaussian(form).mean()])
+        gaps.append(
+            [
+                flat[0] - CurvedEulerCharacteristic(form).mean(),
+                flat[1] - CurvedMaxGaussian(form).mean(),
+            ]
+        )
     gaps = np.array(gaps)
     assert np.all(gaps > 0)  # a curved slider rests lower than the flat one
     np.testing.assert_allclose(gaps[1] * 100, gaps[0], rtol=0.05)
@@ -62,8 +79,9 @@ def test_small_radius_is_the_apex_gaussian():
     form = SliderForm.of("sphere", 8.0, 1e-3)
     y = np.linspace(-3, 5, 17)
     ec = CurvedEulerCharacteristic(form)
-    np.testing.assert_allclose(ec.expected_ec(y), ndtr(-y) + LAM * 1e-3 * _phi(y),
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        ec.expected_ec(y), ndtr(-y) + LAM * 1e-3 * _phi(y), rtol=1e-9, atol=1e-12
+    )
     for d in (ec, CurvedMaxGaussian(form)):
         mean, var, skew = d.stats()
         assert abs(mean) < 10 * LAM * 1e-3 and abs(var - 1) < 0.02 and abs(skew) < 0.02
@@ -101,8 +119,9 @@ def test_effective_N_of_a_large_sphere():
 def test_cylinder_axes_give_the_same_law():
     # isotropic field, square slider: the axis along or across sliding is the same marginal
     y = np.linspace(-1, 6, 15)
-    a, b = (CurvedEulerCharacteristic(SliderForm.of(k, 10.0, 5.0))
-            for k in ("cylinder-x", "cylinder-y"))
+    a, b = (
+        CurvedEulerCharacteristic(SliderForm.of(k, 10.0, 5.0)) for k in ("cylinder-x", "cylinder-y")
+    )
     np.testing.assert_allclose(a.expected_ec(y), b.expected_ec(y), rtol=1e-13)
 
 
@@ -117,22 +136,25 @@ def _kac_rice_by_scipy(y, L, k1, k2):
     def interior(x2, x1):
         u = y + 0.5 * (k1 * x1**2 + k2 * x2**2)
         grad = math.exp(-((k1 * x1) ** 2 + (k2 * x2) ** 2) / (2 * LAM)) / (2 * math.pi * LAM)
-        return grad * (LAM**2 * u * _phi(u) + (k1 + k2) * LAM * _phi(u)
-                       + k1 * k2 * ndtr(-u))
+        return grad * (LAM**2 * u * _phi(u) + (k1 + k2) * LAM * _phi(u) + k1 * k2 * ndtr(-u))
 
     total = integrate.dblquad(interior, -h, h, -h, h, epsabs=1e-13, epsrel=1e-11)[0]
     for kt, kn in ((k1, k2), (k2, k1)):
+
         def edge(t):
             u = y + 0.5 * (kt * t * t + kn * h * h)
             return _phi(kt * t / root) / root * (LAM * _phi(u) + kt * ndtr(-u))
-        total += 2 * ndtr(-kn * h / root) * integrate.quad(edge, -h, h, epsabs=1e-14,
-                                                           epsrel=1e-12)[0]
+
+        total += (
+            2 * ndtr(-kn * h / root) * integrate.quad(edge, -h, h, epsabs=1e-14, epsrel=1e-12)[0]
+        )
     uc = y + 0.5 * (k1 + k2) * h * h
     return total + 4 * ndtr(-k1 * h / root) * ndtr(-k2 * h / root) * ndtr(-uc)
 
 
-@pytest.mark.parametrize("kind, L, R", [("sphere", 6.0, 4.0), ("sphere", 20.0, 1.5),
-                                         ("cylinder-x", 8.0, 3.0)])
+@pytest.mark.parametrize(
+    "kind, L, R", [("sphere", 6.0, 4.0), ("sphere", 20.0, 1.5), ("cylinder-x", 8.0, 3.0)]
+)
 def test_quadrature_against_scipy(kind, L, R):
     # the fixed Gauss-Legendre rule against adaptive quadrature, edges in reach or not
     form = SliderForm.of(kind, L, R)
@@ -154,11 +176,16 @@ def test_moments_quadrature_against_adaptive():
 # ------------------------------------------------------------------ distributions
 
 
-@pytest.mark.parametrize("make", [
-    lambda: CurvedEulerCharacteristic(SliderForm.of("sphere", 16.0, 1.0)),
-    lambda: CurvedEulerCharacteristic(SliderForm.of("cylinder-y", 16.0, 10.0),
-                                      variant="poisson"),
-    lambda: CurvedMaxGaussian(SliderForm.of("sphere", 16.0, 3.0), offset=0.5)])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: CurvedEulerCharacteristic(SliderForm.of("sphere", 16.0, 1.0)),
+        lambda: CurvedEulerCharacteristic(
+            SliderForm.of("cylinder-y", 16.0, 10.0), variant="poisson"
+        ),
+        lambda: CurvedMaxGaussian(SliderForm.of("sphere", 16.0, 3.0), offset=0.5),
+    ],
+)
 def test_is_a_distribution(make):
     d = make()
     x = np.linspace(d.ppf(1e-9), d.isf(1e-12), 400)
@@ -195,13 +222,19 @@ def test_predictions_list_the_curved_theories():
     assert "EC curved" not in predictions(L_tilde=16.0)
 
 
-@pytest.mark.parametrize("call", [
-    lambda: SliderForm.of("cube", 10.0, 1.0), lambda: SliderForm.of("sphere", 10.0),
-    lambda: SliderForm.of("sphere", 10.0, -1.0), lambda: SliderForm.of("sphere", 10.0, np.inf),
-    lambda: SliderForm.of("sphere", np.nan, 1.0),
-    lambda: predictions(N=100.0, form="sphere", R_tilde=1.0),
-    lambda: predictions(L_tilde=10.0, R_tilde=1.0),
-    lambda: CurvedEulerCharacteristic(SliderForm.of("flat", 5.0), variant="ec")])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: SliderForm.of("cube", 10.0, 1.0),
+        lambda: SliderForm.of("sphere", 10.0),
+        lambda: SliderForm.of("sphere", 10.0, -1.0),
+        lambda: SliderForm.of("sphere", 10.0, np.inf),
+        lambda: SliderForm.of("sphere", np.nan, 1.0),
+        lambda: predictions(N=100.0, form="sphere", R_tilde=1.0),
+        lambda: predictions(L_tilde=10.0, R_tilde=1.0),
+        lambda: CurvedEulerCharacteristic(SliderForm.of("flat", 5.0), variant="ec"),
+    ],
+)
 def test_bad_input_raises(call):
     with pytest.raises(ParameterError):
         call()
@@ -224,10 +257,12 @@ def _curved_maxima(R, n, lam0_px, side, draws, rng):
         z = np.fft.ifft2(np.fft.fft2(rng.standard_normal((n, n))) * amp).real
         for i in range(0, n - side + 1, side + 2 * lam0_px):
             for j in range(0, n - side + 1, side + 2 * lam0_px):
-                w = z[i:i + side, j:j + side] - sag
+                w = z[i : i + side, j : j + side] - sag
                 a, b = np.unravel_index(np.argmax(w), w.shape)
-                gain = sum(-(hi - lo) ** 2 / (8 * (lo + hi - 2 * w[a, b]))
-                           for lo, hi in ((w[a - 1, b], w[a + 1, b]), (w[a, b - 1], w[a, b + 1])))
+                gain = sum(
+                    -((hi - lo) ** 2) / (8 * (lo + hi - 2 * w[a, b]))
+                    for lo, hi in ((w[a - 1, b], w[a + 1, b]), (w[a, b - 1], w[a, b + 1]))
+                )
                 out.append(w[a, b] + gain)
     return np.array(out)
 
@@ -253,8 +288,14 @@ def test_simulation_matches_the_curved_ec(device, R, stats_):
     from clrough.model import Model
     from clrough.simulate import simulate
     from clrough.surface.form import SliderForm as Form
-    run = simulate(Model.from_dimensionless(4.0, 0.46, 16.0, **stats_), draws=40, seed=7,
-                   device=device, slider_form=Form("sphere", R))
+
+    run = simulate(
+        Model.from_dimensionless(4.0, 0.46, 16.0, **stats_),
+        draws=40,
+        seed=7,
+        device=device,
+        slider_form=Form("sphere", R),
+    )
     d0 = run.d0.astype(float)
     means = d0.mean(axis=1)  # the draws are independent, the positions of one are not
     se = means.std(ddof=1) / math.sqrt(len(means))
@@ -271,29 +312,44 @@ def test_analyze_lists_the_curved_predictions(device):
     from clrough.results import analyze_case, theory
     from clrough.simulate import simulate
     from clrough.surface.form import SliderForm as Form
-    curved = simulate(Model.from_dimensionless(4.0, 0.46, 6.0), draws=2, seed=3,
-                      device=device, slider_form=Form("cylinder-y", 5.0)).case
+
+    curved = simulate(
+        Model.from_dimensionless(4.0, 0.46, 6.0),
+        draws=2,
+        seed=3,
+        device=device,
+        slider_form=Form("cylinder-y", 5.0),
+    ).case
     result = analyze_case(curved)
     want = predictions(L_tilde=6.0, form="cylinder-y", R_tilde=5.0)
     for name in ("EVT curved", "EVT+1/2 curved", "EC curved"):
         assert result["theory"][name] == pytest.approx(want[name], rel=1e-12)
         assert name in result["relative_difference"]
-    unlike = simulate(Model.from_dimensionless(4.0, 0.46, 8.0, slider_alpha=3.0, slider_b=0.2),
-                      draws=1, seed=3, device=device).case
+    unlike = simulate(
+        Model.from_dimensionless(4.0, 0.46, 8.0, slider_alpha=3.0, slider_b=0.2),
+        draws=1,
+        seed=3,
+        device=device,
+    ).case
     L_c = math.sqrt(math.pi * unlike.N / 4)
     assert L_c != pytest.approx(8.0, rel=1e-3)  # the composite's lambda0 is not the track's
     assert theory(unlike)["Euler characteristic"] == pytest.approx(
-        EulerCharacteristic(L_c).summary(), rel=1e-12)
+        EulerCharacteristic(L_c).summary(), rel=1e-12
+    )
 
 
 def test_evt_command_prints_the_curved_predictions(capsys):
     from clrough.cli import main
+
     assert main(["evt", "--L", "12", "--slider-form", "cylinder-x", "--slider-radius", "4"]) == 0
     table = capsys.readouterr().out
     want = predictions(L_tilde=12.0, form="cylinder-x", R_tilde=4.0)["EC curved"]
     assert f"{'EC curved':<22}{want['mean']:>10.4f}" in table
-    for bad in (["--slider-form", "sphere"], ["--slider-radius", "3"],
-                ["--slider-form", "sphere", "--slider-radius", "-1"]):
+    for bad in (
+        ["--slider-form", "sphere"],
+        ["--slider-radius", "3"],
+        ["--slider-form", "sphere", "--slider-radius", "-1"],
+    ):
         assert main(["evt", "--L", "12", *bad]) == 2
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
@@ -302,9 +358,14 @@ def test_given_surfaces_are_predicted_with_their_R_tilde():
     # clrough scan records R in the surfaces' unit in params, R_tilde in "measured"
     from clrough.case import Case
     from clrough.results import theory
-    summary = {"params": {"model": "measured", "slider_form": "sphere", "slider_radius": 0.5},
-               "measured": {"L_tilde": 12.0, "R_tilde": 4.0}, "N": N_from_L(12.0),
-               "delta_z": 0.4}
+
+    summary = {
+        "params": {"model": "measured", "slider_form": "sphere", "slider_radius": 0.5},
+        "measured": {"L_tilde": 12.0, "R_tilde": 4.0},
+        "N": N_from_L(12.0),
+        "delta_z": 0.4,
+    }
     got = theory(Case(np.zeros((1, 4), np.float32), summary))["EC curved"]
-    assert got == pytest.approx(predictions(L_tilde=12.0, form="sphere",
-                                            R_tilde=4.0)["EC curved"], rel=1e-12)
+    assert got == pytest.approx(
+        predictions(L_tilde=12.0, form="sphere", R_tilde=4.0)["EC curved"], rel=1e-12
+    )

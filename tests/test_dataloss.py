@@ -24,8 +24,10 @@ def simulate(out, *args):
 
 
 def snapshot(folder):
-    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
-            for p in sorted(folder.rglob("*"))}
+    return {
+        str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
+        for p in sorted(folder.rglob("*"))
+    }
 
 
 def one_error_line(capsys, *words):
@@ -38,10 +40,10 @@ def one_error_line(capsys, *words):
 
 def rewrite_manifest(folder, files):
     """A manifest of clrough's format listing ``files`` with their real digests."""
-    digests = {name: hashlib.sha256((folder / name).read_bytes()).hexdigest()
-               for name in files}
-    (folder / MANIFEST).write_text(json.dumps({"format": "clrough run folder", "schema": 1,
-                                               "files": digests}))
+    digests = {name: hashlib.sha256((folder / name).read_bytes()).hexdigest() for name in files}
+    (folder / MANIFEST).write_text(
+        json.dumps({"format": "clrough run folder", "schema": 1, "files": digests})
+    )
 
 
 @pytest.fixture
@@ -97,8 +99,12 @@ def test_overwrite_removes_only_what_the_manifest_lists(tmp_path):
     assert main(["analyze", str(out)]) == 0
     assert "analysis.json" in json.loads((out / MANIFEST).read_text())["files"]
     assert simulate(out, "--seed", "2", "--overwrite") == 0
-    assert sorted(p.name for p in out.iterdir()) == ["contacts.npy", "d0.npy", "manifest.json",
-                                                     "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "contacts.npy",
+        "d0.npy",
+        "manifest.json",
+        "summary.json",
+    ]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
     assert Case.read(out).params["seed"] == 2
 
@@ -110,10 +116,26 @@ def test_a_second_writer_is_refused_while_the_first_holds_the_lock(tmp_path, cap
     capsys.readouterr()
     with output_lock(out):  # another writer (or reader) at work: here, in a thread
         result = []
-        thread = threading.Thread(target=lambda: result.append(
-            subprocess.run([sys.executable, "-m", "clrough", *CASE, "--seed", "1",
-                            "--overwrite", "--out", str(out)], capture_output=True,
-                           text=True, timeout=120)))
+        thread = threading.Thread(
+            target=lambda: result.append(
+                subprocess.run(
+                    [
+                        sys.executable,
+                        "-m",
+                        "clrough",
+                        *CASE,
+                        "--seed",
+                        "1",
+                        "--overwrite",
+                        "--out",
+                        str(out),
+                    ],
+                    capture_output=True,
+                    text=True,
+                    timeout=120,
+                )
+            )
+        )
         thread.start()
         thread.join()
     proc = result[0]
@@ -129,8 +151,9 @@ def test_analyze_is_refused_while_a_writer_holds_the_run(tmp_path, capsys):
     assert simulate(out, "--seed", "1") == 0
     before = snapshot(out)
     capsys.readouterr()
-    proc = subprocess.Popen([sys.executable, "-c", HOLD_LOCK, str(out)],
-                            stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", HOLD_LOCK, str(out)], stdout=subprocess.PIPE, text=True
+    )
     try:
         assert proc.stdout.readline().strip() == "locked"
         assert main(["analyze", str(out)]) == 2
@@ -162,8 +185,12 @@ def test_two_writers_at_once_keep_one_whole_run(tmp_path):
     wrote the whole run (exit 0) or was refused in one line (exit 2); the run is whole."""
     out = tmp_path / "run"
     args = [*CASE, "--seed", "4", "--save-surfaces", "--out", str(out)]
-    procs = [subprocess.Popen([sys.executable, "-c", CONCURRENT, *args],
-                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", CONCURRENT, *args], stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(2)
+    ]
     results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
     assert any(code == 0 for code, _ in results), results
     for code, err in results:
@@ -173,8 +200,9 @@ def test_two_writers_at_once_keep_one_whole_run(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
-def test_the_current_folder_and_long_names_are_refused_before_any_work(tmp_path, capsys,
-                                                                      monkeypatch):
+def test_the_current_folder_and_long_names_are_refused_before_any_work(
+    tmp_path, capsys, monkeypatch
+):
     monkeypatch.chdir(tmp_path)
     for out in ["./", ".", "..", str(tmp_path)]:
         assert simulate(out) == 2
@@ -192,8 +220,12 @@ def run(tmp_path):
 
 
 def analyze_in_child(out, timeout=60):
-    return subprocess.run([sys.executable, "-m", "clrough", "analyze", str(out)],
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "clrough", "analyze", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.mark.parametrize("special", ["fifo", "dev-zero"])
@@ -224,20 +256,36 @@ def test_every_file_a_reader_uses_must_be_listed(run, capsys, listed):
     one_error_line(capsys, "listed in manifest.json")
 
 
-@pytest.mark.parametrize("manifest", ['{"name": "app"}', '[]', '{"files": []}',
-                                      '{"files": {"d0.npy": 3}}',
-                                      '{"files": {"../d0.npy": "' + "0" * 64 + '"}}',
-                                      '{"format": "other", "schema": 1, "files": {}}', "{"])
+@pytest.mark.parametrize(
+    "manifest",
+    [
+        '{"name": "app"}',
+        '[]',
+        '{"files": []}',
+        '{"files": {"d0.npy": 3}}',
+        '{"files": {"../d0.npy": "' + "0" * 64 + '"}}',
+        '{"format": "other", "schema": 1, "files": {}}',
+        "{",
+    ],
+)
 def test_a_manifest_of_the_wrong_shape_is_invalid(run, capsys, manifest):
     (run / MANIFEST).write_text(manifest)
     assert main(["analyze", str(run)]) == 2
     one_error_line(capsys, "DIR", "manifest.json")
 
 
-@pytest.mark.parametrize("edit", [
-    lambda s: s.pop("device"), lambda s: s.pop("fft_backend"), lambda s: s.pop("version"),
-    lambda s: s.update(device="cpu"), lambda s: s.update(version=3),
-    lambda s: s.update(fft_backend=["scipy"]), lambda s: s.update(scan_method=None)])
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda s: s.pop("device"),
+        lambda s: s.pop("fft_backend"),
+        lambda s: s.pop("version"),
+        lambda s: s.update(device="cpu"),
+        lambda s: s.update(version=3),
+        lambda s: s.update(fft_backend=["scipy"]),
+        lambda s: s.update(scan_method=None),
+    ],
+)
 def test_a_summary_without_its_provenance_is_refused(run, capsys, edit):
     summary = json.loads((run / "summary.json").read_text())
     edit(summary)
@@ -251,7 +299,8 @@ def test_an_npy_header_promising_more_than_the_file_holds_is_refused(run, capsys
     """A 192-byte d0.npy whose header promises 10^7 x 10^7 floats: no MemoryError."""
     with open(run / "d0.npy", "wb") as f:
         np.lib.format.write_array_header_1_0(
-            f, {"descr": "<f4", "fortran_order": False, "shape": (10**7, 10**7)})
+            f, {"descr": "<f4", "fortran_order": False, "shape": (10**7, 10**7)}
+        )
         f.write(b"\0" * 64)
     rewrite_manifest(run, ["summary.json", "d0.npy", "contacts.npy"])
     assert main(["analyze", str(run)]) == 2
@@ -269,16 +318,25 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 READ_FILES = ["d0.npy", "contacts.npy", "summary.json", MANIFEST]
-JSON_VALUES = st.one_of(st.none(), st.booleans(), st.integers(-2**70, 2**70),
-                        st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=5),
-                        st.lists(st.integers(0, 3), max_size=3), st.just({}))
+JSON_VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(2**70), 2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.lists(st.integers(0, 3), max_size=3),
+    st.just({}),
+)
 
 
 def json_paths(value, prefix=()):
     """Every key path of a JSON value, the value itself first."""
     yield prefix
-    items = value.items() if isinstance(value, dict) else (
-        enumerate(value) if isinstance(value, list) else ())
+    items = (
+        value.items()
+        if isinstance(value, dict)
+        else (enumerate(value) if isinstance(value, list) else ())
+    )
     for key, item in items:
         yield from json_paths(item, (*prefix, key))
 
@@ -286,8 +344,11 @@ def json_paths(value, prefix=()):
 @st.composite
 def corruptions(draw):
     name = draw(st.sampled_from(READ_FILES))
-    kind = draw(st.sampled_from(["truncate", "flip", "garbage", "delete", "fifo", "dev-zero",
-                                 "folder", "json-value"]))
+    kind = draw(
+        st.sampled_from(
+            ["truncate", "flip", "garbage", "delete", "fifo", "dev-zero", "folder", "json-value"]
+        )
+    )
     return name, kind, draw(st.integers(0, 10**6)), draw(JSON_VALUES), draw(st.booleans())
 
 
@@ -295,7 +356,7 @@ def corrupt(folder, name, kind, where, value):
     path = folder / name
     data = path.read_bytes()
     if kind == "truncate":
-        path.write_bytes(data[:where % len(data)])
+        path.write_bytes(data[: where % len(data)])
     elif kind == "flip":
         flipped = bytearray(data)
         flipped[where % len(data)] ^= 1 << (where % 8)
@@ -332,16 +393,23 @@ def pristine(tmp_path_factory):
 
 
 @pytest.mark.slow
-@settings(deadline=15_000, max_examples=150, database=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    deadline=15_000,
+    max_examples=150,
+    database=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(corruptions())
-def test_a_corrupted_run_folder_is_read_right_or_refused_in_one_line(pristine, capsys,
-                                                                     tmp_path_factory, change):
+def test_a_corrupted_run_folder_is_read_right_or_refused_in_one_line(
+    pristine, capsys, tmp_path_factory, change
+):
     """Any one file a reader uses, damaged in any way (and the manifest made to agree with
     it, or not): analyze and simulate --overwrite exit 0, or exit 2 with one line; never a
     traceback or a hang; the user's file beside the run is never touched. Unless the
     manifest was made to agree, a damaged file is always refused."""
     import shutil
+
     name, kind, where, value, rehash = change
     root = tmp_path_factory.mktemp("corrupt")
     run = root / "run"
@@ -350,11 +418,13 @@ def test_a_corrupted_run_folder_is_read_right_or_refused_in_one_line(pristine, c
     corrupt(run, name, kind, where, value)
     if rehash and name != MANIFEST and (run / name).is_file():
         rewrite_manifest(run, [n for n in READ_FILES[:3] if (run / n).is_file()])
-    changed = not (run / name).is_file() or not (pristine / name).is_file() or \
-        (run / name).read_bytes() != (pristine / name).read_bytes()
+    changed = (
+        not (run / name).is_file()
+        or not (pristine / name).is_file()
+        or (run / name).read_bytes() != (pristine / name).read_bytes()
+    )
     capsys.readouterr()
-    for argv in (["analyze", str(run)], [*CASE, "--seed", "5", "--overwrite", "--out",
-                                         str(run)]):
+    for argv in (["analyze", str(run)], [*CASE, "--seed", "5", "--overwrite", "--out", str(run)]):
         code = main(argv)
         err = capsys.readouterr().err.strip()
         assert code in (0, 2), (argv, err)

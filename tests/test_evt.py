@@ -9,10 +9,22 @@ from scipy import stats
 from scipy.optimize import brentq
 
 from clrough.errors import ParameterError
-from clrough.evt import (GUMBEL_SKEWNESS, TILT_GAP, TILT_STD, EulerCharacteristic, MaxGaussian,
-                         N_from_L, OrderStatistic, format_table, gumbel_limit,
-                         gumbel_normalisation, poisson_tilt_sample, preumont, predictions,
-                         tilt_prediction)
+from clrough.evt import (
+    GUMBEL_SKEWNESS,
+    TILT_GAP,
+    TILT_STD,
+    EulerCharacteristic,
+    MaxGaussian,
+    N_from_L,
+    OrderStatistic,
+    format_table,
+    gumbel_limit,
+    gumbel_normalisation,
+    poisson_tilt_sample,
+    preumont,
+    predictions,
+    tilt_prediction,
+)
 
 
 def _bootstrap_se(x, statistic, rng, n_boot=200):
@@ -118,16 +130,26 @@ def test_preumont_hand_computed():
     assert std == pytest.approx(math.pi / math.sqrt(6) / s, 1e-12)
     assert (mean, std) == pytest.approx((3.736207, 0.3278969), rel=1e-6)  # by hand
     # delta >= 0.5: constants 0.94 and 4.05; the two pieces do not join at 0.5
-    assert preumont(1000, 0.7)[1] == pytest.approx(math.pi / math.sqrt(6)
-                                                   / math.sqrt(2 * math.log(4050)), 1e-12)
+    assert preumont(1000, 0.7)[1] == pytest.approx(
+        math.pi / math.sqrt(6) / math.sqrt(2 * math.log(4050)), 1e-12
+    )
     assert preumont(1000, 0.5)[0] != pytest.approx(preumont(1000, 0.4999999)[0], rel=1e-3)
 
 
-@pytest.mark.parametrize("call", [
-    lambda: MaxGaussian(0.5), lambda: MaxGaussian(float("nan")), lambda: preumont(100, -0.1),
-    lambda: preumont(100, 1.1), lambda: preumont(0.9, 0.4), lambda: gumbel_limit(1),
-    lambda: N_from_L(-1.0), lambda: EulerCharacteristic(0.0),
-    lambda: EulerCharacteristic(10, variant="x")])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: MaxGaussian(0.5),
+        lambda: MaxGaussian(float("nan")),
+        lambda: preumont(100, -0.1),
+        lambda: preumont(100, 1.1),
+        lambda: preumont(0.9, 0.4),
+        lambda: gumbel_limit(1),
+        lambda: N_from_L(-1.0),
+        lambda: EulerCharacteristic(0.0),
+        lambda: EulerCharacteristic(10, variant="x"),
+    ],
+)
 def test_bad_input_raises(call):
     with pytest.raises(ParameterError):
         call()
@@ -168,8 +190,11 @@ def test_ec_terms_against_the_kinematic_formula():
     d = EulerCharacteristic(L, lambda2=lam2)
     y = 2.5
     e = math.exp(-y * y / 2)
-    expected = (0.5 * math.erfc(y / math.sqrt(2)) + 2 * L * math.sqrt(lam2) * e / (2 * math.pi)
-                + L * L * lam2 * y * e / (2 * math.pi) ** 1.5)
+    expected = (
+        0.5 * math.erfc(y / math.sqrt(2))
+        + 2 * L * math.sqrt(lam2) * e / (2 * math.pi)
+        + L * L * lam2 * y * e / (2 * math.pi) ** 1.5
+    )
     assert d.expected_ec(y) == pytest.approx(expected, rel=1e-14)
 
 
@@ -219,7 +244,7 @@ def _max_of_gaussian_field(n, lam0_px, side, draws, rng):
         z = np.fft.ifft2(np.fft.fft2(rng.standard_normal((n, n))) * amp).real
         for i in range(0, n - side + 1, step):
             for j in range(0, n - side + 1, step):
-                sq = z[i:i + side, j:j + side]
+                sq = z[i : i + side, j : j + side]
                 a, b = np.unravel_index(np.argmax(sq), sq.shape)
                 out.append(sq[a, b] + _parabolic_gain(sq, a, b))
     return np.array(out)
@@ -228,8 +253,10 @@ def _max_of_gaussian_field(n, lam0_px, side, draws, rng):
 def _parabolic_gain(sq, a, b):
     """Rise from the grid maximum to the vertex of a parabola through 3 points, per axis."""
     gain = 0.0
-    for lo, hi in ((sq[a - 1, b], sq[a + 1, b]) if 0 < a < sq.shape[0] - 1 else (None, None),
-                   (sq[a, b - 1], sq[a, b + 1]) if 0 < b < sq.shape[1] - 1 else (None, None)):
+    for lo, hi in (
+        (sq[a - 1, b], sq[a + 1, b]) if 0 < a < sq.shape[0] - 1 else (None, None),
+        (sq[a, b - 1], sq[a, b + 1]) if 0 < b < sq.shape[1] - 1 else (None, None),
+    ):
         if lo is not None:
             gain -= (hi - lo) ** 2 / (8 * (lo + hi - 2 * sq[a, b]))
     return gain
@@ -254,8 +281,14 @@ def test_ec_poisson_matches_monte_carlo_of_a_continuous_field():
 
 def test_predictions_and_table():
     p = predictions(L_tilde=44.0, delta=0.41)
-    assert set(p) == {"EVT", "EVT+1/2", "Gumbel", "Preumont", "Euler characteristic",
-                      "EC (1 - E chi)"}
+    assert set(p) == {
+        "EVT",
+        "EVT+1/2",
+        "Gumbel",
+        "Preumont",
+        "Euler characteristic",
+        "EC (1 - E chi)",
+    }
     assert p["EVT+1/2"]["mean"] == pytest.approx(p["EVT"]["mean"] + 0.5, abs=1e-12)
     assert p["Preumont"]["skew"] == GUMBEL_SKEWNESS
     assert set(predictions(N=100)) == {"EVT", "EVT+1/2", "Gumbel"}

@@ -11,8 +11,27 @@ xr = pytest.importorskip("xarray")
 
 def test_a_run_as_netcdf(tmp_path):
     run = tmp_path / "run"
-    assert main(["simulate", "--alpha", "3.2", "--b", "0.46", "--L", "8", "--draws", "3",
-                 "--seed", "4", "--quiet", "--out", str(run)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--alpha",
+                "3.2",
+                "--b",
+                "0.46",
+                "--L",
+                "8",
+                "--draws",
+                "3",
+                "--seed",
+                "4",
+                "--quiet",
+                "--out",
+                str(run),
+            ]
+        )
+        == 0
+    )
     assert main(["export", str(run), "--out", str(tmp_path / "run.nc")]) == 0
     case = Case.read(run)
     with xr.open_dataset(tmp_path / "run.nc") as ds:
@@ -30,8 +49,10 @@ def test_a_run_as_netcdf(tmp_path):
 @pytest.mark.slow
 def test_a_store_case_as_netcdf(tmp_path, capsys):
     from clrough.campaign import parse_campaign, sweep
-    campaign = parse_campaign({"draws": 3, "seed": 4, "grid": [
-        {"alpha": [3.5, 4.0], "b": 0.46, "L_tilde": [6, 10]}]})
+
+    campaign = parse_campaign(
+        {"draws": 3, "seed": 4, "grid": [{"alpha": [3.5, 4.0], "b": 0.46, "L_tilde": [6, 10]}]}
+    )
     root = tmp_path / "store"
     sweep(campaign, root, workers=1, progress=False)
     out = tmp_path / "case.nc"

@@ -38,12 +38,32 @@ def campaign(device):
     """Every (alpha, b, L_tilde) of alpha in {3.2, 4}, b in {0.3, 0.46}, L_tilde in {6, 10},
     two with a slider free to tilt (L_tilde 5 and 8, alpha 4, b 0.46) and two spheres
     (L_tilde 7, R_tilde 2 and 50: Figs. 12-13, left out of the paper's)."""
-    runs = [simulate(Model.from_dimensionless(a, b, L), draws=2, seed=11, device=device)
-            for a in (3.2, 4.0) for b in (0.3, 0.46) for L in (6.0, 10.0)]
-    runs += [simulate(Model.from_dimensionless(4.0, 0.46, L), draws=2, seed=11, device=device,
-                      slider_dof="tilt") for L in (5.0, 8.0)]
-    runs += [simulate(Model.from_dimensionless(4.0, 0.46, 7.0), draws=2, seed=11, device=device,
-                      slider_form=SliderForm("sphere", R)) for R in (2.0, 50.0)]
+    runs = [
+        simulate(Model.from_dimensionless(a, b, L), draws=2, seed=11, device=device)
+        for a in (3.2, 4.0)
+        for b in (0.3, 0.46)
+        for L in (6.0, 10.0)
+    ]
+    runs += [
+        simulate(
+            Model.from_dimensionless(4.0, 0.46, L),
+            draws=2,
+            seed=11,
+            device=device,
+            slider_dof="tilt",
+        )
+        for L in (5.0, 8.0)
+    ]
+    runs += [
+        simulate(
+            Model.from_dimensionless(4.0, 0.46, 7.0),
+            draws=2,
+            seed=11,
+            device=device,
+            slider_form=SliderForm("sphere", R),
+        )
+        for R in (2.0, 50.0)
+    ]
     return [run.case for run in runs]
 
 
@@ -60,8 +80,14 @@ def _data(out, name):
 
 def _analysis(case):
     """The analysis of a case, called here directly (not through clrough.results)."""
-    return analysis.analyze(case.d0, case.dU, ks_tilde=case.ks_tilde, b=case.b,
-                            L_tilde=case.L_tilde, delta_z=case.delta_z)
+    return analysis.analyze(
+        case.d0,
+        case.dU,
+        ks_tilde=case.ks_tilde,
+        b=case.b,
+        L_tilde=case.L_tilde,
+        delta_z=case.delta_z,
+    )
 
 
 def _paper(campaign):
@@ -71,8 +97,7 @@ def _paper(campaign):
 
 def _find(campaign, point):
     """The case whose (alpha, b, L_tilde) are the point's."""
-    (case,) = [c for c in campaign
-               if c.key == (point["alpha"], point["b"], point["L_tilde"])]
+    (case,) = [c for c in campaign if c.key == (point["alpha"], point["b"], point["L_tilde"])]
     return case
 
 
@@ -108,8 +133,10 @@ def test_images_are_300_dpi_at_column_widths_with_truetype_pdf_fonts(rendered):
         assert image.info["dpi"] == pytest.approx((300, 300), abs=0.01), name
         assert spec.width in ("single", "double")
         assert image.size[0] / 300 == pytest.approx(WIDTHS[spec.width], abs=1 / 300), name
-        assert image.size[0] / 300 in (pytest.approx(3.4, abs=0.004),
-                                       pytest.approx(7.0, abs=0.004)), name
+        assert image.size[0] / 300 in (
+            pytest.approx(3.4, abs=0.004),
+            pytest.approx(7.0, abs=0.004),
+        ), name
         assert image.size[1] / 300 == pytest.approx(spec.height, abs=1 / 300), name
         pdf = (out / f"{name}.pdf").read_bytes()
         assert b"/Subtype /Type3" not in pdf and b"/FontType 3" not in pdf, name
@@ -120,12 +147,19 @@ def test_images_are_300_dpi_at_column_widths_with_truetype_pdf_fonts(rendered):
 def test_multi_panel_figures_are_double_width(drawn):
     """Figures of several panels (grid axes, not insets or colorbars) span both columns."""
     for name, fig in drawn.items():
-        panels = [ax for ax in fig.axes if ax.get_subplotspec() is not None
-                  and ax.get_label() != "<colorbar>"]
+        panels = [
+            ax
+            for ax in fig.axes
+            if ax.get_subplotspec() is not None and ax.get_label() != "<colorbar>"
+        ]
         if len(panels) > 1:
             assert registry.FIGURES[name].width == "double", name
     assert {n for n, s in registry.FIGURES.items() if s.width == "double"} >= {
-        "fig1", "fig3", "fig7", "fig10"}
+        "fig1",
+        "fig3",
+        "fig7",
+        "fig10",
+    }
 
 
 def _unit(label):
@@ -143,15 +177,19 @@ def test_dimensionless_axis_labels_carry_no_unit(drawn):
     assert _unit(r"$\tilde k$ (cycles per $\lambda_0$)") == "(cycles per $)"
     assert _unit("x (grid steps)") and _unit("pdf (1/$R_q$)")
     assert not _unit(r"$f_1(b, \tilde L)$") and not _unit(r"$N = (4/\pi)\,\tilde L^2$")
-    labels = [(name, label) for name, fig in drawn.items() for parent in fig.axes
-              for ax in (parent, *parent.child_axes)
-              for label in (ax.get_xlabel(), ax.get_ylabel()) if label]
+    labels = [
+        (name, label)
+        for name, fig in drawn.items()
+        for parent in fig.axes
+        for ax in (parent, *parent.child_axes)
+        for label in (ax.get_xlabel(), ax.get_ylabel())
+        if label
+    ]
     assert len(labels) >= 25
     assert [(name, label) for name, label in labels if _unit(label)] == []
 
 
-def test_rcparams_are_unchanged_and_progress_is_logged(campaign, device, tmp_path, caplog,
-                                                       capsys):
+def test_rcparams_are_unchanged_and_progress_is_logged(campaign, device, tmp_path, caplog, capsys):
     """make_figures draws in its own style whatever the caller's rcParams (here Type 3 PDF
     fonts, 72 dpi, 13 pt text) and leaves them as they were; it logs one INFO line per
     figure and, stderr not being a terminal, shows no progress bar."""
@@ -190,8 +228,10 @@ def test_report_shows_the_registry_figures_and_captions(rendered):
 def test_importing_figures_and_report_loads_no_opencl():
     """Only Fig. 3 needs OpenCL, and imports it when made: the figures of stored data and the
     report import without pyopencl."""
-    code = ("import sys, clrough.figures, clrough.report; "
-            "assert 'pyopencl' not in sys.modules, 'pyopencl imported'")
+    code = (
+        "import sys, clrough.figures, clrough.report; "
+        "assert 'pyopencl' not in sys.modules, 'pyopencl imported'"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -208,10 +248,12 @@ def test_fig6_data_are_the_analysis_pdfs(rendered, campaign):
             assert size[key] == pdf[key]
         x = np.asarray(size["x"])
         assert size["N"] == case.N
-        np.testing.assert_allclose(size["evt_half_pdf"], MaxGaussian(size["N"], 0.5).pdf(x),
-                                   rtol=1e-12)
-        np.testing.assert_allclose(size["ec_pdf"], EulerCharacteristic(size["L_tilde"]).pdf(x),
-                                   rtol=1e-12)
+        np.testing.assert_allclose(
+            size["evt_half_pdf"], MaxGaussian(size["N"], 0.5).pdf(x), rtol=1e-12
+        )
+        np.testing.assert_allclose(
+            size["ec_pdf"], EulerCharacteristic(size["L_tilde"]).pdf(x), rtol=1e-12
+        )
 
 
 def test_fig7_data_are_the_summaries(rendered, campaign):
@@ -237,7 +279,8 @@ def test_fig7_data_are_the_summaries(rendered, campaign):
         assert lines["EVT"]["skew"][j] == pytest.approx(evt.skew(), rel=1e-12)
     deltas = [c.delta_z for c in campaign]
     assert sorted(float(d) for d in lines["Preumont"]) == pytest.approx(
-        [min(deltas), max(deltas)], rel=1e-3)
+        [min(deltas), max(deltas)], rel=1e-3
+    )
     delta = max(deltas)
     (row,) = [v for d, v in lines["Preumont"].items() if float(d) == pytest.approx(delta, 1e-3)]
     assert row["mean"][-1] == pytest.approx(preumont(N[-1], delta)[0], rel=1e-12)
@@ -259,8 +302,7 @@ def test_fig9_fig10_data_are_the_analysis(rendered, campaign, figure):
         delta_z = case.delta_z
         assert point["law_kl_star_f1"] == pytest.approx(analysis.f1(point["b"], point["L_tilde"]))
         assert point["law_delta_star"] == pytest.approx(analysis.delta_star_law(delta_z))
-        assert point["law_lambda0_star_f2"] == pytest.approx(
-            analysis.f2(delta_z, point["L_tilde"]))
+        assert point["law_lambda0_star_f2"] == pytest.approx(analysis.f2(delta_z, point["L_tilde"]))
 
 
 def test_missing_inputs_are_named_and_the_rest_renders(campaign, device, tmp_path):
@@ -322,8 +364,12 @@ def test_report_is_self_contained_with_the_tables(rendered, campaign):
                 assert f"<td>{row[k]:.4f}</td>" in page
                 assert f"{100 * (row[k] - measured[k]) / abs(measured[k]):+.2f} %" in page
     summary = campaign[0].summary
-    for text in (summary["device"]["name"], summary["fft_backend"], summary["scan_method"],
-                 __version__):
+    for text in (
+        summary["device"]["name"],
+        summary["fft_backend"],
+        summary["scan_method"],
+        __version__,
+    ):
         assert text in page
 
 
@@ -337,8 +383,9 @@ def test_fig11_tilt(rendered, campaign):
     assert len(data["points"]) == len(tilted)
     for point in data["points"]:
         case = _find(campaign, point)
-        assert point["mean_tilt"] == pytest.approx(float(case.tilt["d_tilt"].mean(axis=1).mean()),
-                                                   rel=1e-6)
+        assert point["mean_tilt"] == pytest.approx(
+            float(case.tilt["d_tilt"].mean(axis=1).mean()), rel=1e-6
+        )
         assert point["mean_tilt"] < point["mean_d0"] == pytest.approx(case.value("mean"))
     fixed_only = [c for c in campaign if c.tilt is None]
     with pytest.raises(MissingInput, match="free to tilt"):
@@ -348,6 +395,7 @@ def test_fig11_tilt(rendered, campaign):
 @pytest.mark.parametrize("formats", [("jpgx",), ("png", "")])
 def test_unknown_format_is_refused_before_drawing(campaign, tmp_path, formats):
     from clrough.errors import ParameterError
+
     with pytest.raises(ParameterError) as err:
         make_figures(campaign, tmp_path / "figs", formats=formats)
     assert err.value.name == "formats"

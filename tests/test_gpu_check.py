@@ -27,25 +27,45 @@ def helper():
 
 def clean_env(tmp_path, **extra):
     """This environment without the variables the check reads, its temporary files in tmp_path."""
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("OCL_ICD_VENDORS", "CLROUGH_DEVICE", "PYOPENCL_CTX", "OUT",
-                        "CLROUGH_GPU_LIB_DIRS", "CLROUGH_GPU_NO_LDCONFIG",
-                        "CLROUGH_OPENCL_VENDORS")}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k
+        not in (
+            "OCL_ICD_VENDORS",
+            "CLROUGH_DEVICE",
+            "PYOPENCL_CTX",
+            "OUT",
+            "CLROUGH_GPU_LIB_DIRS",
+            "CLROUGH_GPU_NO_LDCONFIG",
+            "CLROUGH_OPENCL_VENDORS",
+        )
+    }
     env["TMPDIR"] = str(tmp_path)
     env.update(extra)
     return env
 
 
 def run(args, env, timeout=120):
-    return subprocess.run(["bash", *map(str, args)], capture_output=True, text=True, env=env,
-                          timeout=timeout, cwd=ROOT)
+    return subprocess.run(
+        ["bash", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=timeout,
+        cwd=ROOT,
+    )
 
 
 def discover(tmp_path, lib_dir, vendors):
     """bench/gpu.sh --discover-only on the given driver and vendors folders (no ldconfig)."""
     out = tmp_path / "out"
-    env = clean_env(tmp_path, CLROUGH_GPU_LIB_DIRS=str(lib_dir), CLROUGH_GPU_NO_LDCONFIG="1",
-                    CLROUGH_OPENCL_VENDORS=str(vendors))
+    env = clean_env(
+        tmp_path,
+        CLROUGH_GPU_LIB_DIRS=str(lib_dir),
+        CLROUGH_GPU_NO_LDCONFIG="1",
+        CLROUGH_OPENCL_VENDORS=str(vendors),
+    )
     proc = run([GPU_SH, "--discover-only", "--out", out], env)
     return proc, json.loads((out / "gpu-discovery.json").read_text())
 
@@ -76,8 +96,9 @@ def test_scripts_parse_and_are_strict(script):
 
 @pytest.mark.skipif(shutil.which("shellcheck") is None, reason="shellcheck is not installed")
 def test_shellcheck_is_clean():
-    proc = subprocess.run(["shellcheck", str(GPU_SH), str(WHEELS_SH)], capture_output=True,
-                          text=True)
+    proc = subprocess.run(
+        ["shellcheck", str(GPU_SH), str(WHEELS_SH)], capture_output=True, text=True
+    )
     assert proc.returncode == 0, proc.stdout
 
 
@@ -90,21 +111,30 @@ def test_helper_compiles():
 def test_help_names_the_modes(tmp_path):
     proc = run([GPU_SH, "--help"], clean_env(tmp_path))
     assert proc.returncode == 0
-    for word in ("--install wheels", "--install registry", "--install none", "--quick",
-                 "--device SPEC", "OFFLINE"):
+    for word in (
+        "--install wheels",
+        "--install registry",
+        "--install none",
+        "--quick",
+        "--device SPEC",
+        "OFFLINE",
+    ):
         assert word in proc.stdout
     proc = run([WHEELS_SH, "--help"], clean_env(tmp_path))
     assert proc.returncode == 0 and "CPython 3.12" in proc.stdout
 
 
-@pytest.mark.parametrize("args, says", [
-    (["--bogus"], "unknown argument --bogus"),
-    (["--install", "sometimes"], "--install must be wheels, registry or none"),
-    (["--install", "none"], "--install none needs --venv"),
-    (["--only", "tests,dance"], "unknown step dance"),
-    (["--budget", "soon"], "--budget must be a whole number"),
-    (["--device"], "--device needs a value"),
-])
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--bogus"], "unknown argument --bogus"),
+        (["--install", "sometimes"], "--install must be wheels, registry or none"),
+        (["--install", "none"], "--install none needs --venv"),
+        (["--only", "tests,dance"], "unknown step dance"),
+        (["--budget", "soon"], "--budget must be a whole number"),
+        (["--device"], "--device needs a value"),
+    ],
+)
 def test_bad_options_are_refused_before_any_work(tmp_path, args, says):
     proc = run([GPU_SH, *args], clean_env(tmp_path))
     assert proc.returncode == 2
@@ -163,8 +193,7 @@ def test_existing_icd_naming_the_driver_is_used_as_it_is(tmp_path, fake_driver):
     assert "already names the NVIDIA driver" in proc.stdout
 
 
-def test_icd_with_a_bare_name_the_loader_cannot_resolve_gets_an_absolute_one(tmp_path,
-                                                                             fake_driver):
+def test_icd_with_a_bare_name_the_loader_cannot_resolve_gets_an_absolute_one(tmp_path, fake_driver):
     """NVIDIA's own nvidia.icd says 'libnvidia-opencl.so.1'; a driver folder outside the
     loader's search path (no ldconfig entry, not on LD_LIBRARY_PATH) needs an absolute path."""
     lib, vendors = fake_driver
@@ -180,8 +209,13 @@ def test_bare_name_on_ld_library_path_is_enough(tmp_path, fake_driver):
     lib, vendors = fake_driver
     (vendors / "nvidia.icd").write_text("libnvidia-opencl.so.1\n")
     out = tmp_path / "out"
-    env = clean_env(tmp_path, CLROUGH_GPU_LIB_DIRS=str(lib), CLROUGH_GPU_NO_LDCONFIG="1",
-                    CLROUGH_OPENCL_VENDORS=str(vendors), LD_LIBRARY_PATH=str(lib))
+    env = clean_env(
+        tmp_path,
+        CLROUGH_GPU_LIB_DIRS=str(lib),
+        CLROUGH_GPU_NO_LDCONFIG="1",
+        CLROUGH_OPENCL_VENDORS=str(vendors),
+        LD_LIBRARY_PATH=str(lib),
+    )
     proc = run([GPU_SH, "--discover-only", "--out", out], env)
     found = json.loads((out / "gpu-discovery.json").read_text())
     assert proc.returncode == 0
@@ -210,8 +244,22 @@ def test_device_here_is_listed_and_recorded(tmp_path):
     """The existing environment (--install none), the first device here: gpu-check.json
     says it was found and the platforms step passed."""
     out = tmp_path / "out"
-    proc = run([GPU_SH, "--install", "none", "--venv", venv_or_skip(), "--device", "0",
-                "--only", "platforms", "--out", out], clean_env(tmp_path))
+    proc = run(
+        [
+            GPU_SH,
+            "--install",
+            "none",
+            "--venv",
+            venv_or_skip(),
+            "--device",
+            "0",
+            "--only",
+            "platforms",
+            "--out",
+            out,
+        ],
+        clean_env(tmp_path),
+    )
     assert proc.returncode == 0, proc.stdout[-3000:]
     record = json.loads((out / "gpu-check.json").read_text())
     assert record["ok"] is True and record["problems"] == []
@@ -225,8 +273,22 @@ def test_device_here_is_listed_and_recorded(tmp_path):
 
 def test_missing_device_fails_loudly(tmp_path):
     out = tmp_path / "out"
-    proc = run([GPU_SH, "--install", "none", "--venv", venv_or_skip(), "--device",
-                "no-such-device-here", "--only", "platforms", "--out", out], clean_env(tmp_path))
+    proc = run(
+        [
+            GPU_SH,
+            "--install",
+            "none",
+            "--venv",
+            venv_or_skip(),
+            "--device",
+            "no-such-device-here",
+            "--only",
+            "platforms",
+            "--out",
+            out,
+        ],
+        clean_env(tmp_path),
+    )
     assert proc.returncode == 1
     assert "THE DEVICE ASKED FOR (CLROUGH_DEVICE=no-such-device-here) WAS NOT FOUND" in proc.stdout
     record = json.loads((out / "gpu-check.json").read_text())

@@ -10,8 +10,13 @@ from clrough.simulate import simulate
 from clrough.surface import SLIDER, TRACK, make_source
 
 # The issue's cases: L/dx_max rounds up (20, 30, 60) or down (20.04, 44) to the nearest integer
-CASES = [(4.0, 0.46, 20.0), (4.0, 0.46, 20.04), (3.0, 0.1, 30.0), (3.2, 0.46, 44.0),
-         (3.8, 1.0, 60.0)]
+CASES = [
+    (4.0, 0.46, 20.0),
+    (4.0, 0.46, 20.04),
+    (3.0, 0.1, 30.0),
+    (3.2, 0.46, 44.0),
+    (3.8, 1.0, 60.0),
+]
 
 
 def largest_prime_factor(n):
@@ -43,7 +48,7 @@ def test_grid_rule(alpha, b, L):
     assert grid.Ls == smooth_ceil(math.ceil(model.L_over_dx_max))
     for n in (*grid.slider_shape, *grid.track_shape):
         assert largest_prime_factor(n) <= FFT_SMOOTH_BOUND
-    assert grid.dx <= dx_max * (1 + 1e-12)        # at least 12 points per shortest wavelength
+    assert grid.dx <= dx_max * (1 + 1e-12)  # at least 12 points per shortest wavelength
     assert grid.L == pytest.approx(L, rel=1e-14)  # the slider is exactly L wide
 
 
@@ -126,9 +131,14 @@ def test_mean_d0_is_smooth_across_a_grid_step(device):
     fundamental modes (as the old rounding did, here with kL just above 1/L) removes ~0.8 % of
     the variance: <d0~> falls, by several standard errors.
     """
+
     def means(L, kL_factor=1.0):
-        run = simulate(Model.from_dimensionless(4.0, 0.46, L, kL_factor=kL_factor),
-                       draws=120, seed=21, device=device)
+        run = simulate(
+            Model.from_dimensionless(4.0, 0.46, L, kL_factor=kL_factor),
+            draws=120,
+            seed=21,
+            device=device,
+        )
         return run.d0.mean(axis=1, dtype=np.float64)
 
     def paired(diff):

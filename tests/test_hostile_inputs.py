@@ -25,8 +25,20 @@ def files(tmp_path):
 
 
 def scan(files, *args, track="t.npy", slider="s.npy"):
-    return main(["scan", "--track", str(files / track), "--slider", str(files / slider),
-                 "--dx", "0.1", "--out", str(files / "out"), *args])
+    return main(
+        [
+            "scan",
+            "--track",
+            str(files / track),
+            "--slider",
+            str(files / slider),
+            "--dx",
+            "0.1",
+            "--out",
+            str(files / "out"),
+            *args,
+        ]
+    )
 
 
 def refused(capsys, files, name):
@@ -46,10 +58,14 @@ def test_rq_star_must_be_a_height_near_the_measured_one(files, capsys, value):
     refused(capsys, files, "--rq-star")
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--load-point", "0.2,0.3"], "--load-point"),
-    (["--step", "0.2"], "--step"),
-    (["--resample", "fourier", "--step", "1e-5"], "--step")])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--load-point", "0.2,0.3"], "--load-point"),
+        (["--step", "0.2"], "--step"),
+        (["--resample", "fourier", "--step", "1e-5"], "--step"),
+    ],
+)
 def test_options_that_would_be_ignored_or_cannot_fit_are_refused(files, capsys, args, name):
     assert scan(files, *args) == 2
     err = refused(capsys, files, name)
@@ -61,8 +77,10 @@ CONSTANT = lambda z: np.full_like(z, 3.0)  # noqa: E731
 PLANAR = lambda z: 2.0 + 0.5 * np.arange(z.shape[1]) + 0.25 * np.arange(z.shape[0])[:, None]  # noqa: E731
 
 
-@pytest.mark.parametrize("heights, level", [(CONSTANT, "plane"), (CONSTANT, "none"),
-                                            (PLANAR, "plane"), (PLANAR, "quadratic")])
+@pytest.mark.parametrize(
+    "heights, level",
+    [(CONSTANT, "plane"), (CONSTANT, "none"), (PLANAR, "plane"), (PLANAR, "quadratic")],
+)
 def test_a_surface_flat_to_rounding_is_refused(files, capsys, heights, level):
     """Levelled, its rms would be float noise (1e-14): no Rq* to scale d0 by."""
     np.save(files / "flat.npy", heights(np.load(files / "t.npy")))
@@ -130,21 +148,36 @@ def test_a_special_or_lying_topography_file_is_refused(files, capsys, special):
     else:
         with open(files / "bad.npy", "wb") as f:
             np.lib.format.write_array_header_1_0(
-                f, {"descr": "<f8", "fortran_order": False, "shape": (10**7, 10**7)})
+                f, {"descr": "<f8", "fortran_order": False, "shape": (10**7, 10**7)}
+            )
             f.write(b"\0" * 64)
     assert scan(files, track="bad.npy") == 2
     refused(capsys, files, "track")
 
 
-SLOW_RUN = ["simulate", "--alpha", "3.2", "--b", "0.46", "--L", "150", "--draws", "500",
-            "--seed", "0"]
+SLOW_RUN = [
+    "simulate",
+    "--alpha",
+    "3.2",
+    "--b",
+    "0.46",
+    "--L",
+    "150",
+    "--draws",
+    "500",
+    "--seed",
+    "0",
+]
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_run_says_one_line_and_writes_nothing(tmp_path, sig, code):
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "clrough", *SLOW_RUN, "-q", "--out",
-                             str(out)], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "clrough", *SLOW_RUN, "-q", "--out", str(out)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(6)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
@@ -156,8 +189,27 @@ def test_an_interrupted_run_says_one_line_and_writes_nothing(tmp_path, sig, code
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "run"
-    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "6", "--draws", "2",
-                 "--seed", "1", "-q", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--alpha",
+                "4",
+                "--b",
+                "0.46",
+                "--L",
+                "6",
+                "--draws",
+                "2",
+                "--seed",
+                "1",
+                "-q",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -167,8 +219,19 @@ def one_line(capsys, name):
     return err
 
 
-@pytest.mark.parametrize("target", ["a-file", "a-file/x.nc", "/proc/x.nc", "/sys/x.nc",
-                                    "folder", "x.csv", ".nc", "y" * 250 + ".nc"])
+@pytest.mark.parametrize(
+    "target",
+    [
+        "a-file",
+        "a-file/x.nc",
+        "/proc/x.nc",
+        "/sys/x.nc",
+        "folder",
+        "x.csv",
+        ".nc",
+        "y" * 250 + ".nc",
+    ],
+)
 def test_export_refuses_an_unwritable_target_in_one_line(small_run, tmp_path, capsys, target):
     pytest.importorskip("xarray")
     (tmp_path / "a-file").write_text("mine")
@@ -185,9 +248,11 @@ def test_figures_refuse_a_bad_target_or_device_before_drawing(small_run, tmp_pat
     (tmp_path / "a-file").write_text("mine")
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "notes.txt").write_text("mine")
-    for args, name in [(["--out", str(tmp_path / "a-file")], "--out"),
-                       (["--out", str(tmp_path / "mine")], "--out"),
-                       (["--out", str(tmp_path / "new"), "--device", "garbage"], "--device")]:
+    for args, name in [
+        (["--out", str(tmp_path / "a-file")], "--out"),
+        (["--out", str(tmp_path / "mine")], "--out"),
+        (["--out", str(tmp_path / "new"), "--device", "garbage"], "--device"),
+    ]:
         assert main(["figures", str(small_run), *args]) == 2
         one_line(capsys, name)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file", "mine"]
@@ -195,10 +260,10 @@ def test_figures_refuse_a_bad_target_or_device_before_drawing(small_run, tmp_pat
 
 
 @pytest.mark.slow
-def test_figures_are_written_as_a_whole_set_or_not_at_all(small_run, tmp_path, capsys,
-                                                         monkeypatch):
+def test_figures_are_written_as_a_whole_set_or_not_at_all(small_run, tmp_path, capsys, monkeypatch):
     """A disk that fills after two figures leaves no half set: the old set stays whole."""
     from clrough.figures import batch
+
     out = tmp_path / "figs"
     assert main(["figures", str(small_run), "--out", str(out), "-q"]) == 0
     before = snapshot(out)
@@ -222,9 +287,13 @@ def snapshot(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--slider-region", "0:2,0:40"], "slider"),  # the Hann window leaves nothing
-    (["--track-region", "0:900,0:40"], "--track-region")])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--slider-region", "0:2,0:40"], "slider"),  # the Hann window leaves nothing
+        (["--track-region", "0:900,0:40"], "--track-region"),
+    ],
+)
 def test_scan_refusals_name_the_users_parameter(files, capsys, args, name):
     assert scan(files, *args) == 2
     refused(capsys, files, name)
@@ -235,7 +304,8 @@ def test_white_noise_too_small_to_analyse_is_refused_at_simulate(tmp_path, capsy
     """Below 16 points the trace's PSD tail fit has < 3 frequencies: refused up front,
     naming Ls, not later by analyze naming k_min, k_max."""
     out = tmp_path / "w"
-    assert main(["simulate", "--model", "white", "--Ls", Ls, "--draws", "2", "--out",
-                 str(out)]) == 2
+    assert (
+        main(["simulate", "--model", "white", "--Ls", Ls, "--draws", "2", "--out", str(out)]) == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid Ls" in err and not out.exists()

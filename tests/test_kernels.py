@@ -23,16 +23,16 @@ def device():
 
 
 def build(device, name, counters):
-    return device.program(name, **Tiling().defines(), **work_defines(counters), MAX_PIVOTS=1,
-                          MAX_SWEEPS=1)
+    return device.program(
+        name, **Tiling().defines(), **work_defines(counters), MAX_PIVOTS=1, MAX_SWEEPS=1
+    )
 
 
 def test_argument_types_are_the_c_signatures(device):
     """By value: the declared type (through macros: COLUMN_EXTREME, TABLE_PARAMS); a pointer:
     None."""
     bounds = build(device, "bounds", pruned.WORK_COUNTERS)
-    assert arg_dtypes(cl.Kernel(bounds, "column_max")) == [None, I32, I32, I32, None, None,
-                                                            I32]
+    assert arg_dtypes(cl.Kernel(bounds, "column_max")) == [None, I32, I32, I32, None, None, I32]
     tilted = build(device, "tilt", tilt.WORK_COUNTERS)
     assert arg_dtypes(cl.Kernel(tilted, "abs_max")) == [None, I64, I64, None]
     scalars = [d for d in arg_dtypes(cl.Kernel(tilted, "tilt_scan")) if d is not None]
@@ -45,18 +45,21 @@ def test_a_typed_kernel_takes_python_numbers(device):
     kernel = typed_kernel(build(device, "tilt", tilt.WORK_COUNTERS), "abs_max")
     z = np.arange(-50, 30, dtype=np.float32)
     out = cl_array.zeros(device.queue, (2,), np.float32)
-    kernel(device.queue, (2,), None, cl_array.to_device(device.queue, z).data, z.size, 48,
-           out.data)
+    kernel(device.queue, (2,), None, cl_array.to_device(device.queue, z).data, z.size, 48, out.data)
     assert out.get().tolist() == [50.0, 29.0]  # max |z| of z[:48], z[48:]
 
 
 def test_work_defines():
-    assert work_defines(("exact_pairs", "stuck")) == {"WORK_EXACT_PAIRS": 0, "WORK_STUCK": 1,
-                                                      "WORK_COUNTERS": 2}
+    assert work_defines(("exact_pairs", "stuck")) == {
+        "WORK_EXACT_PAIRS": 0,
+        "WORK_STUCK": 1,
+        "WORK_COUNTERS": 2,
+    }
 
 
-@pytest.mark.parametrize("source, counters", [("bounds.cl", pruned.WORK_COUNTERS),
-                                              ("tilt.cl", tilt.WORK_COUNTERS)])
+@pytest.mark.parametrize(
+    "source, counters", [("bounds.cl", pruned.WORK_COUNTERS), ("tilt.cl", tilt.WORK_COUNTERS)]
+)
 def test_kernel_counters_are_the_hosts(source, counters):
     """The kernel uses every counter of the host's WORK_COUNTERS and no other (a name the
     host does not define would not build)."""

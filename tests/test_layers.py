@@ -38,20 +38,25 @@ def unit(path: Path) -> str:
 def imported_units(path: Path) -> set[str]:
     """The clrough units a file imports at run time (not under ``if TYPE_CHECKING``)."""
     tree = ast.parse(path.read_text())
-    typing_only = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If)
-                   and "TYPE_CHECKING" in ast.unparse(node.test) for n in ast.walk(node)}
+    typing_only = {
+        id(n)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        for n in ast.walk(node)
+    }
     inside = path.relative_to(PACKAGE).parent.parts
     units = set()
     for node in ast.walk(tree):
         if id(node) in typing_only or not isinstance(node, (ast.Import, ast.ImportFrom)):
             continue
         if isinstance(node, ast.ImportFrom) and node.level:
-            parts = [*inside[:len(inside) - node.level + 1], *(node.module or "").split(".")]
+            parts = [*inside[: len(inside) - node.level + 1], *(node.module or "").split(".")]
             parts = [p for p in parts if p]
             names = [parts[0]] if parts else [a.name for a in node.names]
         else:
-            modules = [node.module] if isinstance(node, ast.ImportFrom) else [
-                a.name for a in node.names]
+            modules = (
+                [node.module] if isinstance(node, ast.ImportFrom) else [a.name for a in node.names]
+            )
             names = [m.split(".")[1] for m in modules if m.startswith("clrough.")]
         units.update(names)
     return units - {unit(path)} - {"__version__"}
@@ -74,9 +79,12 @@ def test_imports_run_down_the_layers():
 
 def loads_pyopencl(code: str) -> bool:
     """Whether running ``code`` in a fresh interpreter leaves pyopencl in sys.modules."""
-    out = subprocess.run([sys.executable, "-c", f"import sys\n{code}\n"
-                          "print('pyopencl' in sys.modules)"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", f"import sys\n{code}\nprint('pyopencl' in sys.modules)"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     return out.strip().splitlines()[-1] == "True"
 
 
@@ -84,11 +92,14 @@ def test_importing_clrough_loads_no_opencl():
     """The public API is imported lazily (PEP 562): ``import clrough``, listing it and the
     theory (``clrough.evt``) load no OpenCL; a name that needs it does, when first used."""
     assert not loads_pyopencl("import clrough\ndir(clrough)\nclrough.__version__")
-    assert not loads_pyopencl("import clrough as cr\ncr.evt.predictions(N=100.0)\n"
-                              "cr.ParameterError")
+    assert not loads_pyopencl(
+        "import clrough as cr\ncr.evt.predictions(N=100.0)\ncr.ParameterError"
+    )
     assert loads_pyopencl("import clrough as cr\ncr.simulate")
-    assert not loads_pyopencl("import clrough.errors\nimport clrough as cr\n"
-                              "assert cr.ParameterError is clrough.errors.ParameterError")
+    assert not loads_pyopencl(
+        "import clrough.errors\nimport clrough as cr\n"
+        "assert cr.ParameterError is clrough.errors.ParameterError"
+    )
 
 
 def test_every_public_name_resolves():
@@ -96,9 +107,12 @@ def test_every_public_name_resolves():
     ``simulate``, not the submodule of that name, even once the submodule is imported), and
     ``dir`` lists it."""
     import importlib
-    homes = {name: module for module in ("case", "errors", "measured", "model", "results",
-                                         "simulate")
-             for name in dir(importlib.import_module(f"clrough.{module}"))}
+
+    homes = {
+        name: module
+        for module in ("case", "errors", "measured", "model", "results", "simulate")
+        for name in dir(importlib.import_module(f"clrough.{module}"))
+    }
     for name in clrough.__all__:
         value = getattr(clrough, name)
         if name == "evt":
@@ -122,6 +136,7 @@ def test_the_scan_method_names_are_its_strategies():
     """``clrough.scan.METHODS`` (from clrough.scan_names, for the campaign) names the
     strategies, in their order."""
     from clrough import scan, scan_names
+
     assert scan.METHODS is scan_names.METHODS == tuple(scan.STRATEGIES)
     assert scan.SLIDER_DOFS is scan_names.SLIDER_DOFS
 
@@ -132,6 +147,7 @@ def test_every_module_imports():
     import importlib
     import importlib.util
     import pkgutil
+
     optional = {"clrough.fft.clfft": "gpyfft", "clrough.fft.vkfft": "pyvkfft"}
     for module in pkgutil.walk_packages(clrough.__path__, "clrough."):
         needs = optional.get(module.name)

@@ -18,8 +18,7 @@ from clrough.measured import prepare, scan_measured
 from clrough.model import Model
 from clrough.results import analyze_case, analyze_run
 from clrough.simulate import simulate
-from clrough.topography import (Topography, level, read_topography, resample,
-                                spectral_moments)
+from clrough.topography import Topography, level, read_topography, resample, spectral_moments
 
 
 @pytest.fixture(scope="module")
@@ -27,8 +26,7 @@ def sim(tmp_path_factory):
     """What ``clrough simulate --alpha 3.2 --b 0.46 --L 8 --draws 1 --seed 3
     --save-surfaces`` writes (its Python twin): (folder, summary, track, slider)."""
     out = tmp_path_factory.mktemp("sim") / "run"
-    simulate(Model.from_dimensionless(3.2, 0.46, 8), draws=1, seed=3,
-             keep_surfaces=True).write(out)
+    simulate(Model.from_dimensionless(3.2, 0.46, 8), draws=1, seed=3, keep_surfaces=True).write(out)
     summary = json.loads((out / "summary.json").read_text())
     return out, summary, np.load(out / "track_0000.npy"), np.load(out / "slider_0000.npy")
 
@@ -45,18 +43,19 @@ def _write(path, z, dx, unit="um"):
     elif suffix == ".npz":
         np.savez(path, heights=z, dx=dx, unit=unit)
     elif suffix == ".txt":  # %.17g of the float64 of each float32: exact
-        np.savetxt(path, z.astype(np.float64), fmt="%.17g",
-                   header=f"dx = {dx!r}\nunit = {unit}")
+        np.savetxt(path, z.astype(np.float64), fmt="%.17g", header=f"dx = {dx!r}\nunit = {unit}")
     elif suffix == ".xyz":
-        y, x = np.meshgrid(np.arange(z.shape[0]) * dx, np.arange(z.shape[1]) * dx,
-                           indexing="ij")
-        np.savetxt(path, np.stack([x.ravel(), y.ravel(), z.astype(np.float64).ravel()], 1),
-                   fmt="%.17g", header=f"unit = {unit}")
+        y, x = np.meshgrid(np.arange(z.shape[0]) * dx, np.arange(z.shape[1]) * dx, indexing="ij")
+        np.savetxt(
+            path,
+            np.stack([x.ravel(), y.ravel(), z.astype(np.float64).ravel()], 1),
+            fmt="%.17g",
+            header=f"unit = {unit}",
+        )
     elif suffix in (".nc", ".x3p"):
         st = pytest.importorskip("SurfaceTopography")
         ny, nx = z.shape
-        topo = st.Topography(z.astype(np.float64).T, physical_sizes=(nx * dx, ny * dx),
-                             unit=unit)
+        topo = st.Topography(z.astype(np.float64).T, physical_sizes=(nx * dx, ny * dx), unit=unit)
         (topo.to_netcdf if suffix == ".nc" else topo.to_x3p)(str(path))
     return path
 
@@ -65,13 +64,34 @@ def _write(path, z, dx, unit="um"):
 def test_file_scans_to_simulate_bit_for_bit(sim, tmp_path, suffix):
     out, summary, track, slider = sim
     dx = summary["grid"]["dx"]
-    files = [_write(tmp_path / f"{name}{suffix}", z, dx)
-             for name, z in (("track", track), ("slider", slider))]
+    files = [
+        _write(tmp_path / f"{name}{suffix}", z, dx)
+        for name, z in (("track", track), ("slider", slider))
+    ]
     step = ["--dx", repr(dx), "--unit", "um"] if suffix == ".npy" else []
     target = tmp_path / "scan"
-    assert main(["-q", "scan", "--track", str(files[0]), "--slider", str(files[1]), *step,
-                 "--slider-face", "down", "--level", "none",
-                 "--rq-star", repr(_rq_star(summary)), "--out", str(target)]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "scan",
+                "--track",
+                str(files[0]),
+                "--slider",
+                str(files[1]),
+                *step,
+                "--slider-face",
+                "down",
+                "--level",
+                "none",
+                "--rq-star",
+                repr(_rq_star(summary)),
+                "--out",
+                str(target),
+            ]
+        )
+        == 0
+    )
     case, reference = Case.read(target), Case.read(out)
     assert np.array_equal(case.d0, reference.d0)
     assert np.array_equal(case.contacts, reference.contacts)
@@ -101,9 +121,12 @@ def test_python_api_arrays_objects_and_direction(sim):
     run = scan_measured(track.T, slider.T, dx=dx, direction="y", **down)
     assert np.array_equal(run.d0, reference)
     st = pytest.importorskip("SurfaceTopography")
-    objects = [st.Topography(z.astype(float).T, physical_sizes=(z.shape[1] * dx,
-                                                                z.shape[0] * dx), unit="um")
-               for z in (track, slider)]
+    objects = [
+        st.Topography(
+            z.astype(float).T, physical_sizes=(z.shape[1] * dx, z.shape[0] * dx), unit="um"
+        )
+        for z in (track, slider)
+    ]
     assert np.array_equal(scan_measured(*objects, **down).d0, reference)
 
 
@@ -116,7 +139,7 @@ def test_analyze_and_tilt_on_measured(sim, tmp_path):
     case = Case.read(target)
     assert case.is_measured and case.tilt is not None
     m = case.summary["measured"]
-    assert math.isclose(case.N, 4 / math.pi * case.L_tilde ** 2)
+    assert math.isclose(case.N, 4 / math.pi * case.L_tilde**2)
     assert math.isclose(case.L_tilde, 8 * dx * 90 / 8 / m["lambda0"])
     assert math.isclose(m["Rq_star"], math.hypot(m["track"]["Rq"], m["slider"]["Rq"]))
     result = analyze_run(target)
@@ -127,6 +150,7 @@ def test_analyze_and_tilt_on_measured(sim, tmp_path):
     # figures and report take it: the run-based figures say what they lack, the page names it
     from clrough.figures import make_figures
     from clrough.report import write_report
+
     results = make_figures([case], tmp_path / "figs", progress=False)
     assert "PSD model" in results["fig6"]["missing"]
     assert "given surfaces" in write_report([case], results, tmp_path / "figs").read_text()
@@ -153,6 +177,7 @@ def _band_limited(n, dx):
 
     def f(x, y):
         return sum(np.cos(2 * np.pi * (a * x + b * y) / L + p) for a, b, p in modes)
+
     y, x = np.mgrid[0:n, 0:n] * dx
     return Topography(f(x, y), dx, dx), f
 
@@ -170,10 +195,10 @@ def test_fourier_resampling_keeps_a_band_limited_surface(new_step):
 def test_linear_resampling_keeps_grid_points_and_planes():
     topo, _ = _band_limited(64, 0.25)
     out = resample(topo, 0.5, "linear")
-    assert np.array_equal(out.heights, topo.heights[::2, ::2][:out.shape[0], :out.shape[1]])
+    assert np.array_equal(out.heights, topo.heights[::2, ::2][: out.shape[0], : out.shape[1]])
     y, x = np.mgrid[0:30, 0:30] * 0.3
     plane = resample(Topography(1 + 2 * x - y, 0.3, 0.3), 0.45, "linear")
-    yy, xx = np.mgrid[0:plane.shape[0], 0:plane.shape[1]] * 0.45
+    yy, xx = np.mgrid[0 : plane.shape[0], 0 : plane.shape[1]] * 0.45
     assert np.allclose(plane.heights, 1 + 2 * xx - yy, atol=1e-12)
 
 
@@ -184,15 +209,16 @@ def test_measured_moments_match_the_model():
     run = simulate(model, draws=3, seed=1, keep_surfaces=True)
     psd, dx = model.psd, model.grid.dx
     for window, tol in (("none", 0.02), ("hann", 0.10)):
-        found = [spectral_moments(Topography(s.astype(float), dx, dx), window)
-                 for s, _ in run.surfaces]
-        for key, expected in (("Rq", psd.Rq), ("lambda0", psd.lambda0),
-                              ("delta_z", psd.delta_z)):
+        found = [
+            spectral_moments(Topography(s.astype(float), dx, dx), window) for s, _ in run.surfaces
+        ]
+        for key, expected in (("Rq", psd.Rq), ("lambda0", psd.lambda0), ("delta_z", psd.delta_z)):
             value = np.mean([m[key] for m in found])
             assert abs(value / expected - 1) < tol, (window, key, value, expected)
 
 
 # --- bad input: one line, exit 2, nothing written -------------------------------------------
+
 
 def _bad_inputs(tmp_path, track, slider):
     np.save(tmp_path / "t.npy", track)
@@ -207,8 +233,18 @@ def _bad_inputs(tmp_path, track, slider):
     return {
         "--resample": ["--track", t, "--slider", str(tmp_path / "s2.npz"), "--dx", "0.1"],
         "--slider-region": ["--track", s, "--slider", t, "--dx", "0.1"],
-        "track": ["--track", t, "--slider", t, "--dx", "0.1", "--track-region", "0:100,0:90",
-                  "--slider-region", "200:290,0:90"],
+        "track": [
+            "--track",
+            t,
+            "--slider",
+            t,
+            "--dx",
+            "0.1",
+            "--track-region",
+            "0:100,0:90",
+            "--slider-region",
+            "200:290,0:90",
+        ],
         "track ": ["--track", str(tmp_path / "holes.npy"), "--slider", s, "--dx", "0.1"],
         "slider": ["--track", t, "--slider", str(tmp_path / "junk.txt"), "--dx", "0.1"],
         "slider ": ["--track", t, "--slider", str(tmp_path / "junk.sur"), "--dx", "0.1"],
@@ -228,16 +264,19 @@ def test_bad_input_exits_2_and_writes_nothing(sim, tmp_path, capsys):
 
 def test_bad_input_python(sim):
     _, _, track, slider = sim
-    with pytest.raises(ParameterError,
-                       match="invalid resample_method: must be given when the grid steps differ"):
-        prepare(Topography(track.astype(float), 0.1, 0.1), Topography(slider.astype(float),
-                                                                      0.2, 0.2))
+    with pytest.raises(
+        ParameterError, match="invalid resample_method: must be given when the grid steps differ"
+    ):
+        prepare(
+            Topography(track.astype(float), 0.1, 0.1), Topography(slider.astype(float), 0.2, 0.2)
+        )
     bad = slider.astype(float)
     bad[0, 0] = np.nan
     with pytest.raises(ParameterError, match="slider.*1 of 8100 points undefined"):
         prepare(track, bad, dx=0.1)
-    with pytest.raises(ParameterError, match="invalid slider_region: must be shorter than the "
-                       "track"):
+    with pytest.raises(
+        ParameterError, match="invalid slider_region: must be shorter than the track"
+    ):
         prepare(slider, track, dx=0.1)
     with pytest.raises(ParameterError, match="slider"):
         read_topography("/nonexistent.npy", "slider", dx=1.0)
@@ -262,13 +301,16 @@ def draws():
 
 def _d0(pairs, dx, face, device, **options):
     """The d0 trace (units of Rq*) of each (slider, track) pair scanned with ``face``."""
-    return [scan_measured(t, s, dx=dx, slider_face=face, device=device, **options).d0[0]
-            for s, t in pairs]
+    return [
+        scan_measured(t, s, dx=dx, slider_face=face, device=device, **options).d0[0]
+        for s, t in pairs
+    ]
 
 
 def _stats(traces):
     """``(draws, 3)``: mean, std and skewness of each trace."""
     from scipy import stats
+
     return np.array([[d.mean(), d.std(), stats.skew(d)] for d in traces])
 
 
@@ -305,7 +347,7 @@ def test_turning_a_plateau_slider_over_meets_plateau_to_plateau(draws, device):
     mean_shift = down[:, 0] - up[:, 0]
     for values in (mean_shift, down[:, 1] - up[:, 1]):  # t > 6: chance ~1e-5 at 15 dof
         assert values.mean() > 6 * values.std(ddof=1) / math.sqrt(len(values)), values
-    (s, t), = clipped[:1]
+    ((s, t),) = clipped[:1]
     with pytest.raises(ParameterError, match="d0.*constant") as refusal:
         _d0(clipped[:1], dx, "up", device, level_method="mean", rq_star=1.0)
     constant = float(str(refusal.value).split("d0 = ")[1].split(":")[0])
@@ -323,8 +365,7 @@ def test_face_up_is_face_down_of_the_turned_array(draws, device, tmp_path):
     up = scan_measured(t, s, out=tmp_path / "up", **options)
     turned = scan_measured(t, -s[::-1, :], slider_face="down", **options)
     along_y = scan_measured(t.T, s.T, direction="y", **options)
-    along_y_turned = scan_measured(t.T, -s.T[:, ::-1], direction="y", slider_face="down",
-                                   **options)
+    along_y_turned = scan_measured(t.T, -s.T[:, ::-1], direction="y", slider_face="down", **options)
     for run in (turned, along_y, along_y_turned):
         assert np.array_equal(run.d0, up.d0) and np.array_equal(run.contacts, up.contacts)
         assert run.summary["measured"] == up.summary["measured"]
@@ -340,9 +381,24 @@ def test_bad_slider_face_exits_2_and_writes_nothing(sim, tmp_path, capsys, face)
     np.save(tmp_path / "t.npy", track)
     np.save(tmp_path / "s.npy", slider)
     out = tmp_path / "out"
-    assert main(["scan", "--track", str(tmp_path / "t.npy"), "--slider",
-                 str(tmp_path / "s.npy"), "--dx", "0.1", "--slider-face", face,
-                 "--out", str(out)]) == 2
+    assert (
+        main(
+            [
+                "scan",
+                "--track",
+                str(tmp_path / "t.npy"),
+                "--slider",
+                str(tmp_path / "s.npy"),
+                "--dx",
+                "0.1",
+                "--slider-face",
+                face,
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert err.startswith(f"clrough: error: invalid --slider-face={face!r}: must be up ")
@@ -351,9 +407,14 @@ def test_bad_slider_face_exits_2_and_writes_nothing(sim, tmp_path, capsys, face)
         prepare("/nonexistent.npy", "/nonexistent.npy", slider_face=face)
 
 
-@pytest.mark.parametrize("regions", [
-    [], ["--slider-region", "0:90,0:90"],
-    ["--track-region", "0:300,0:90", "--slider-region", "250:340,0:90"]])
+@pytest.mark.parametrize(
+    "regions",
+    [
+        [],
+        ["--slider-region", "0:90,0:90"],
+        ["--track-region", "0:300,0:90", "--slider-region", "250:340,0:90"],
+    ],
+)
 def test_a_slider_overlapping_its_track_is_refused(sim, tmp_path, capsys, regions):
     """A slider cut from the track's own points would meet its own copy (face down: d0 = 0
     at the aligned position): refused, whichever face, in one line."""
@@ -361,8 +422,25 @@ def test_a_slider_overlapping_its_track_is_refused(sim, tmp_path, capsys, region
     np.save(tmp_path / "t.npy", track)
     t, out = str(tmp_path / "t.npy"), tmp_path / "out"
     for face in ("up", "down"):
-        assert main(["scan", "--track", t, "--slider", t, "--dx", "0.1", *regions,
-                     "--slider-face", face, "--out", str(out)]) == 2
+        assert (
+            main(
+                [
+                    "scan",
+                    "--track",
+                    t,
+                    "--slider",
+                    t,
+                    "--dx",
+                    "0.1",
+                    *regions,
+                    "--slider-face",
+                    face,
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 2
+        )
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "invalid --slider-region=" in err, err
         assert "disjoint from --track-region" in err and not out.exists()
@@ -372,9 +450,27 @@ def test_disjoint_regions_of_one_surface_are_accepted(sim, tmp_path):
     _, _, track, _ = sim
     np.save(tmp_path / "t.npy", track)
     t, out = str(tmp_path / "t.npy"), tmp_path / "out"
-    assert main(["-q", "scan", "--track", t, "--slider", t, "--dx", "0.1",
-                 "--track-region", "0:300,0:90", "--slider-region", "300:390,0:90",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "scan",
+                "--track",
+                t,
+                "--slider",
+                t,
+                "--dx",
+                "0.1",
+                "--track-region",
+                "0:300,0:90",
+                "--slider-region",
+                "300:390,0:90",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert Case.read(out).d0.shape == (1, 300 - 90 + 1)
     prepare(track, track, dx=0.1, track_region=(0, 450, 0, 45), slider_region=(0, 90, 45, 90))
     for other in (track, track.copy()):  # one array, or an equal copy: one surface

@@ -18,8 +18,13 @@ from clrough.measured import COPY_CORRELATION, prepare, scan_measured
 from clrough.model import Model
 from clrough.results import analyze_case
 from clrough.simulate import simulate
-from clrough.topography import (Topography, gradient_moments, high_pass, window_correlation,
-                                window_correlation_at)
+from clrough.topography import (
+    Topography,
+    gradient_moments,
+    high_pass,
+    window_correlation,
+    window_correlation_at,
+)
 
 # --- the estimator: heights and forward differences -----------------------------------------
 
@@ -41,8 +46,9 @@ def test_gradient_moments_of_a_plane_wave():
     assert m["Rq"] == pytest.approx(A / math.sqrt(2), rel=1e-12)  # whole periods: exact
     assert G[0][0] == pytest.approx(2 * A**2 * math.sin(math.pi * a) ** 2 / dx**2, rel=tol)
     assert G[1][1] == pytest.approx(2 * A**2 * math.sin(math.pi * b) ** 2 / dy**2, rel=tol)
-    gxy = A**2 * (math.sin(math.pi * (a + b)) ** 2 - math.sin(math.pi * (b - a)) ** 2) / (
-        2 * dx * dy)
+    gxy = (
+        A**2 * (math.sin(math.pi * (a + b)) ** 2 - math.sin(math.pi * (b - a)) ** 2) / (2 * dx * dy)
+    )
     assert G[0][1] == G[1][0] == pytest.approx(gxy, rel=2 * tol)
     # and they are the continuous field's to the forward difference's sinc**2 (kx dx = 1/51)
     assert G[0][0] == pytest.approx((2 * np.pi * kx * A) ** 2 / 2, rel=tol + 2e-3)
@@ -93,7 +99,8 @@ def test_scales_record_the_estimator_its_alternatives_and_their_spread(gauss_run
         values = [m[key], *(a[key] for a in scales["alternatives"].values())]
         assert spread["low"] == min(values) and spread["high"] == max(values)
         assert spread["relative"] == pytest.approx(
-            max(abs(v / m[key] - 1) for v in values), rel=1e-12)
+            max(abs(v / m[key] - 1) for v in values), rel=1e-12
+        )
     assert scales["systematic"]["Rq_star"]["relative"] > 0  # the Hann window's M0 differs
 
 
@@ -111,8 +118,7 @@ def test_analyze_reports_the_systematic_error_of_the_predictions(gauss_run, tmp_
         for k, spread in row.items():
             values = [p[theory][k] for p in errors["predictions"].values()]
             assert spread["low"] <= result["theory"][theory][k] <= spread["high"]
-            assert spread["systematic"] == max(abs(v - result["theory"][theory][k])
-                                               for v in values)
+            assert spread["systematic"] == max(abs(v - result["theory"][theory][k]) for v in values)
     run.write(tmp_path / "run")
     assert main(["analyze", str(tmp_path / "run")]) == 0
     out = capsys.readouterr().out
@@ -121,6 +127,7 @@ def test_analyze_reports_the_systematic_error_of_the_predictions(gauss_run, tmp_
 
 
 # --- the high-pass at 1/Lx -------------------------------------------------------------------
+
 
 def _dct_mode(shape, m, n):
     """The DCT-II mode (m along x, n along y) on a grid of ``shape``."""
@@ -134,8 +141,16 @@ def test_high_pass_keeps_exactly_the_modes_above_the_cut():
     rounding (1e-12 of heights of order 1)."""
     shape, dx = (40, 300), 0.5
     k_cut = 1.0 / 20.0  # 1/Lx for a slider 40 points long
-    modes = [(0, 0, 2.0), (3, 0, 1.5), (5, 1, 0.7), (2, 2, 0.4), (30, 0, 1.0), (40, 3, 0.3),
-             (7, 9, 0.8), (100, 20, 0.2)]
+    modes = [
+        (0, 0, 2.0),
+        (3, 0, 1.5),
+        (5, 1, 0.7),
+        (2, 2, 0.4),
+        (30, 0, 1.0),
+        (40, 3, 0.3),
+        (7, 9, 0.8),
+        (100, 20, 0.2),
+    ]
     kept = np.zeros(shape)
     total = np.zeros(shape)
     for m, n, a in modes:
@@ -156,11 +171,18 @@ def test_high_pass_track_removes_the_tracks_long_waves_from_d0(device):
     rng = np.random.default_rng(7)
     ny, ns, nt, dx = 32, 32, 640, 1.0
     k_cut = 1.0 / (ns * dx)
-    smooth = np.exp(-np.fft.fftfreq(nt)[None, :] ** 2 / 0.02 - np.fft.fftfreq(ny)[:, None] ** 2
-                    / 0.02)
-    rough = [high_pass(Topography(np.fft.ifft2(np.fft.fft2(rng.standard_normal((ny, n)))
-                                               * smooth[:, :n]).real, dx, dx), k_cut).heights
-             for n in (nt, ns)]
+    smooth = np.exp(
+        -(np.fft.fftfreq(nt)[None, :] ** 2) / 0.02 - np.fft.fftfreq(ny)[:, None] ** 2 / 0.02
+    )
+    rough = [
+        high_pass(
+            Topography(
+                np.fft.ifft2(np.fft.fft2(rng.standard_normal((ny, n))) * smooth[:, :n]).real, dx, dx
+            ),
+            k_cut,
+        ).heights
+        for n in (nt, ns)
+    ]
     wave = 5 * rough[0].std() * math.sqrt(2) * _dct_mode((ny, nt), 2 * nt // (4 * ns), 0)
     track, slider = rough[0] + wave, rough[1]
     options = {"dx": dx, "level_method": "none", "device": device, "slider_face": "down"}
@@ -174,6 +196,7 @@ def test_high_pass_track_removes_the_tracks_long_waves_from_d0(device):
 
 
 # --- the Euler characteristic of an anisotropic field ---------------------------------------
+
 
 def test_rectangle_ec_is_the_square_one_when_isotropic():
     L, lam2 = 11.0, 2.3
@@ -195,11 +218,20 @@ def test_rectangle_ec_of_a_stretched_field_is_the_isotropic_one_shrunk(gamma):
     assert (a.A, a.B) == pytest.approx((b.A, b.B), rel=1e-14)
     trace_half = (lam / gamma**2 + lam) / 2
     assert Lx * Ly * trace_half / (2 * np.pi) ** 1.5 / a.B == pytest.approx(
-        (1 + gamma**2) / (2 * gamma), rel=1e-14)
+        (1 + gamma**2) / (2 * gamma), rel=1e-14
+    )
 
 
-@pytest.mark.parametrize("bad", [[[1.0, 2.0], [2.0, 1.0]], [[1.0, 0.1], [0.2, 1.0]],
-                                 [[-1.0, 0.0], [0.0, 1.0]], [[np.nan, 0], [0, 1]], [1.0, 1.0]])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        [[1.0, 2.0], [2.0, 1.0]],
+        [[1.0, 0.1], [0.2, 1.0]],
+        [[-1.0, 0.0], [0.0, 1.0]],
+        [[np.nan, 0], [0, 1]],
+        [1.0, 1.0],
+    ],
+)
 def test_rectangle_ec_refuses_a_matrix_that_is_no_covariance(bad):
     with pytest.raises(ParameterError, match="gradient_covariance"):
         EulerCharacteristic.rectangle(5.0, 5.0, bad)
@@ -208,8 +240,10 @@ def test_rectangle_ec_refuses_a_matrix_that_is_no_covariance(bad):
 def _parabolic_gain(sq, a, b):
     """Rise from the grid maximum to the vertex of a parabola through 3 points, per axis."""
     gain = 0.0
-    for lo, hi in ((sq[a - 1, b], sq[a + 1, b]) if 0 < a < sq.shape[0] - 1 else (None, None),
-                   (sq[a, b - 1], sq[a, b + 1]) if 0 < b < sq.shape[1] - 1 else (None, None)):
+    for lo, hi in (
+        (sq[a - 1, b], sq[a + 1, b]) if 0 < a < sq.shape[0] - 1 else (None, None),
+        (sq[a, b - 1], sq[a, b + 1]) if 0 < b < sq.shape[1] - 1 else (None, None),
+    ):
         if lo is not None:
             gain -= (hi - lo) ** 2 / (8 * (lo + hi - 2 * sq[a, b]))
     return gain
@@ -220,7 +254,7 @@ def _anisotropic_field(shape, sx, sy, rng):
     (cycles per point): its gradient covariance is diag((2 pi sx)**2, (2 pi sy)**2)."""
     ny, nx = shape
     ky, kx = np.meshgrid(np.fft.fftfreq(ny), np.fft.fftfreq(nx), indexing="ij")
-    amp = np.exp(-kx**2 / (4 * sx * sx) - ky**2 / (4 * sy * sy))
+    amp = np.exp(-(kx**2) / (4 * sx * sx) - ky**2 / (4 * sy * sy))
     amp /= math.sqrt(np.sum(amp**2) / (nx * ny))
     return np.fft.ifft2(np.fft.fft2(rng.standard_normal(shape)) * amp).real
 
@@ -241,7 +275,7 @@ def test_anisotropic_ec_matches_monte_carlo_and_the_isotropic_form_does_not():
         z = _anisotropic_field((n, n), sx, sy, rng)
         for i in range(0, n - side + 1, side + 16):
             for j in range(0, n - side + 1, side + 3 * 16):
-                sq = z[i:i + side, j:j + side]
+                sq = z[i : i + side, j : j + side]
                 a, b = np.unravel_index(np.argmax(sq), sq.shape)
                 maxima.append(sq[a, b] + _parabolic_gain(sq, a, b))
     x = np.array(maxima)
@@ -275,17 +309,21 @@ def test_measured_anisotropic_pair_gets_the_rectangle_ec(device):
 
 # --- a slider that is a copy of (part of) the track -----------------------------------------
 
+
 @pytest.mark.parametrize("slider_shape", [(20, 15), (12, 15)])
 def test_window_correlation_is_its_brute_force_reference(slider_shape):
     rng = np.random.default_rng(1)
     track = rng.standard_normal((20, 60)).cumsum(axis=1)
     slider = rng.standard_normal(slider_shape)
-    slider[:, 3:] += track[20 - slider_shape[0]:, 30:27 + slider_shape[1]]  # a bit alike
+    slider[:, 3:] += track[20 - slider_shape[0] :, 30 : 27 + slider_shape[1]]  # a bit alike
     r, (y0, x0) = window_correlation(track, slider)
     ny, nx = slider.shape
-    brute = np.array([[window_correlation_at(track, slider, i, j)
-                       for j in range(track.shape[1] - nx + 1)]
-                      for i in range(track.shape[0] - ny + 1)])
+    brute = np.array(
+        [
+            [window_correlation_at(track, slider, i, j) for j in range(track.shape[1] - nx + 1)]
+            for i in range(track.shape[0] - ny + 1)
+        ]
+    )
     assert r == brute.max() and (y0, x0) == np.unravel_index(np.argmax(brute), brute.shape)
 
 
@@ -306,8 +344,11 @@ def test_a_slider_copied_from_the_track_is_refused(pair):
     y, x = np.mgrid[0:ny, 0:nx]
     for copy in (crop, crop.astype(np.float32), crop + 3.0 + 0.01 * x - 0.02 * y):
         for face in ("up", "down"):
-            with pytest.raises(ParameterError, match=r"slider.*not a copy of the track's: "
-                               r"its heights match the track's points 100:190,0:90"):
+            with pytest.raises(
+                ParameterError,
+                match=r"slider.*not a copy of the track's: "
+                r"its heights match the track's points 100:190,0:90",
+            ):
                 prepare(t, copy, dx=dx, slider_face=face)
     r, _ = window_correlation(t, s)  # the scan's own, independent, slider
     assert r < 0.9 < COPY_CORRELATION
@@ -319,8 +360,22 @@ def test_a_copied_slider_file_exits_2_and_writes_nothing(pair, tmp_path, capsys)
     np.save(tmp_path / "t.npy", t)
     np.save(tmp_path / "crop.npy", t[:, 200:290].astype(np.float32))
     out = tmp_path / "out"
-    assert main(["scan", "--track", str(tmp_path / "t.npy"), "--slider",
-                 str(tmp_path / "crop.npy"), "--dx", repr(dx), "--out", str(out)]) == 2
+    assert (
+        main(
+            [
+                "scan",
+                "--track",
+                str(tmp_path / "t.npy"),
+                "--slider",
+                str(tmp_path / "crop.npy"),
+                "--dx",
+                repr(dx),
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid slider=" in err and "copy" in err, err
     assert not out.exists()
@@ -332,8 +387,24 @@ def test_high_pass_track_on_the_command_line(pair, tmp_path):
     np.save(tmp_path / "t.npy", t)
     np.save(tmp_path / "s.npy", s)
     for flag, out in (([], tmp_path / "off"), (["--high-pass-track"], tmp_path / "on")):
-        assert main(["-q", "scan", "--track", str(tmp_path / "t.npy"), "--slider",
-                     str(tmp_path / "s.npy"), "--dx", repr(dx), *flag, "--out", str(out)]) == 0
+        assert (
+            main(
+                [
+                    "-q",
+                    "scan",
+                    "--track",
+                    str(tmp_path / "t.npy"),
+                    "--slider",
+                    str(tmp_path / "s.npy"),
+                    "--dx",
+                    repr(dx),
+                    *flag,
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
     on = Case.read(tmp_path / "on").summary["params"]["high_pass_track"]
     assert on["k_cut"] == pytest.approx(1 / (s.shape[1] * dx), rel=1e-12)
     assert Case.read(tmp_path / "off").summary["params"]["high_pass_track"] is None
@@ -348,8 +419,9 @@ def test_the_default_unit_of_d0_is_still_the_heights_rms(pair, device, options):
     t, s, dx = pair
     tt, ss = (t.T, s.T) if options.get("direction") == "y" else (t, s)
     prepared = prepare(tt, ss, dx=dx, **options)
-    rq = math.hypot(*(float(np.sqrt(np.mean(v.heights ** 2)))
-                      for v in (prepared.track, prepared.slider)))
+    rq = math.hypot(
+        *(float(np.sqrt(np.mean(v.heights**2))) for v in (prepared.track, prepared.slider))
+    )
     run = scan_measured(tt, ss, dx=dx, device=device, **options)
     assert run.summary["measured"]["Rq_star"] == rq
     given = scan_measured(tt, ss, dx=dx, device=device, rq_star=rq, **options)

@@ -8,8 +8,10 @@ from clrough.model import PSD, Model
 
 def quad_moment(psd, i):
     """M_i = 2 pi int k^(i+1) S(k) dk by adaptive quadrature, piece by piece."""
+
     def f(k):
         return 2 * np.pi * k ** (i + 1) * float(psd(k))
+
     pieces = [(psd.kL, psd.kl), (psd.kl, psd.ks)]
     return sum(quad(f, a, b, epsabs=0, epsrel=1e-13, limit=200)[0] for a, b in pieces if b > a)
 
@@ -32,8 +34,9 @@ def test_log_cases_are_continuous(alpha):
     assert near == pytest.approx([at, at], rel=1e-6)
 
 
-@pytest.mark.parametrize("alpha, b, L_tilde", [(3.2, 0.46, 44), (4.0, 0.46, 1389),
-                                               (3.0, 0.05, 760), (3.6, 1.0, 100)])
+@pytest.mark.parametrize(
+    "alpha, b, L_tilde", [(3.2, 0.46, 44), (4.0, 0.46, 1389), (3.0, 0.05, 760), (3.6, 1.0, 100)]
+)
 def test_dimensionless_units(alpha, b, L_tilde):
     m = Model.from_dimensionless(alpha, b, L_tilde)
     assert m.psd.Rq == pytest.approx(1, rel=1e-12)
@@ -59,8 +62,9 @@ def test_conventions_checkpoints():
 def test_physical_and_dimensionless_agree():
     d = Model.from_dimensionless(3.5, 0.2, 80)
     scale = 3.0  # every length and height x3: k / 3 and S0 (height^2 length^2) x 3^4
-    p = Model.from_physical(S0=d.psd.S0 * scale**4, kl=d.psd.kl / scale, ks=d.psd.ks / scale,
-                            alpha=3.5, L=80 * scale)
+    p = Model.from_physical(
+        S0=d.psd.S0 * scale**4, kl=d.psd.kl / scale, ks=d.psd.ks / scale, alpha=3.5, L=80 * scale
+    )
     assert p.psd.lambda0 == pytest.approx(scale, rel=1e-12)
     assert p.psd.Rq == pytest.approx(scale, rel=1e-12)
     assert p.L_tilde == pytest.approx(80, rel=1e-12)
@@ -69,12 +73,15 @@ def test_physical_and_dimensionless_agree():
     assert p.psd.H == pytest.approx(0.75)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(alpha=2.0, b=0.5, L_tilde=50), "alpha"),
-    (dict(alpha=3.0, b=0.0, L_tilde=50), "b"),
-    (dict(alpha=3.0, b=1.5, L_tilde=50), "b"),
-    (dict(alpha=3.0, b=0.46, L_tilde=2.0), "L_tilde"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(alpha=2.0, b=0.5, L_tilde=50), "alpha"),
+        (dict(alpha=3.0, b=0.0, L_tilde=50), "b"),
+        (dict(alpha=3.0, b=1.5, L_tilde=50), "b"),
+        (dict(alpha=3.0, b=0.46, L_tilde=2.0), "L_tilde"),
+    ],
+)
 def test_bad_parameters_are_named(kwargs, name):
     with pytest.raises(ParameterError) as err:
         Model.from_dimensionless(**kwargs)

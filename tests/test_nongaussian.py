@@ -12,8 +12,7 @@ from clrough.campaign import parse_campaign, sweep, task_seed
 from clrough.cli import main
 from clrough.errors import ParameterError
 from clrough.model import Model, WhiteNoise, check_heights
-from clrough.model.johnson import (KURTOSIS_MAX, Johnson, _sb_moments, _su_moments,
-                                   sb_kurtosis_min)
+from clrough.model.johnson import KURTOSIS_MAX, Johnson, _sb_moments, _su_moments, sb_kurtosis_min
 from clrough.scan import scan_reference
 from clrough.simulate import simulate
 from clrough.store import cases
@@ -23,9 +22,12 @@ SMALL = ["--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2", "--quiet"]
 
 # the fitted domain, on a grid: every admitted (S, K) of |S| <= 3, K <= 12, and each S's
 # smallest kurtosis plus 1e-3
-GRID = [(s, k) for s in np.linspace(-3, 3, 9)
-        for k in [*np.linspace(1.2, KURTOSIS_MAX, 19), sb_kurtosis_min(s) + 1e-3]
-        if k > sb_kurtosis_min(s) and (s, k) != (0, 3)]
+GRID = [
+    (s, k)
+    for s in np.linspace(-3, 3, 9)
+    for k in [*np.linspace(1.2, KURTOSIS_MAX, 19), sb_kurtosis_min(s) + 1e-3]
+    if k > sb_kurtosis_min(s) and (s, k) != (0, 3)
+]
 
 
 def test_fit_reproduces_the_moments_over_the_domain():
@@ -52,8 +54,10 @@ def test_su_closed_forms_match_a_quadrature(s, k):
     def moment(p, mean=0.0):
         def f(z):
             return (np.sinh((z - fit.gamma) / fit.delta) - mean) ** p * np.exp(-z * z / 2)
+
         return integrate.quad(f, -40, 40, limit=400, epsabs=0, epsrel=1e-12)[0] / math.sqrt(
-            2 * math.pi)
+            2 * math.pi
+        )
 
     mean, std, skew, kurt = _su_moments(math.exp(fit.delta**-2), fit.gamma / fit.delta)
     assert moment(1) == pytest.approx(mean, rel=1e-8, abs=1e-12)
@@ -63,8 +67,9 @@ def test_su_closed_forms_match_a_quadrature(s, k):
 
 
 @pytest.mark.filterwarnings(QUAD_ROUNDOFF)
-@pytest.mark.parametrize("gamma, delta", [(0.0, 0.06), (0.3, 0.5), (2.0, 1.0), (40.0, 2.0),
-                                          (0.1, 30.0)])
+@pytest.mark.parametrize(
+    "gamma, delta", [(0.0, 0.06), (0.3, 0.5), (2.0, 1.0), (40.0, 2.0), (0.1, 30.0)]
+)
 def test_sb_quadrature_matches_scipy_quad(gamma, delta):
     for form in ("tanh", "logistic"):
         mean, std, skew, kurt = _sb_moments(gamma, delta, form)
@@ -74,8 +79,10 @@ def test_sb_quadrature_matches_scipy_quad(gamma, delta):
             def f(z):
                 y = 1 / (1 + np.exp(-(z - gamma) / delta)) - shift
                 return (y - centre) ** p * np.exp(-z * z / 2)
-            return integrate.quad(f, -12, 12, points=[gamma], limit=400, epsabs=0,
-                                  epsrel=1e-12)[0] / math.sqrt(2 * math.pi)
+
+            return integrate.quad(f, -12, 12, points=[gamma], limit=400, epsabs=0, epsrel=1e-12)[
+                0
+            ] / math.sqrt(2 * math.pi)
 
         # tanh (near the normal) and logistic (far from it) each keep their own digits
         if form == "tanh" and gamma < delta or form == "logistic" and gamma > delta:
@@ -91,8 +98,9 @@ def test_cdf_pdf_and_transform_agree(s, k):
     z = np.linspace(-6, 6, 2001)
     x = fit.transform(z)
     assert np.all(np.diff(x) > 0)  # T is increasing: the heights' order is the Gaussian's
-    assert fit.cdf(x) == pytest.approx(0.5 * (1 + np.vectorize(math.erf)(z / math.sqrt(2))),
-                                       abs=1e-9)
+    assert fit.cdf(x) == pytest.approx(
+        0.5 * (1 + np.vectorize(math.erf)(z / math.sqrt(2))), abs=1e-9
+    )
     mass = integrate.quad(fit.pdf, x[0], x[-1], limit=400, points=[0.0])[0]
     assert mass == pytest.approx(fit.cdf(x[-1]) - fit.cdf(x[0]), rel=1e-6)
     # mean 0, rms 1 exactly (quadrature of T over the normal)
@@ -101,9 +109,21 @@ def test_cdf_pdf_and_transform_agree(s, k):
     assert weight @ x**2 == pytest.approx(1, rel=1e-5)
 
 
-@pytest.mark.parametrize("s, k", [(float("nan"), 3.0), (0.0, float("inf")), (0.0, 1.0),
-                                  (-3.0, 10.0), (3.5, 14.0), (0.0, 12.5), (2.0, 5.0), (True, 3),
-                                  (-2.0, 5.12), ("1", 4.0)])
+@pytest.mark.parametrize(
+    "s, k",
+    [
+        (float("nan"), 3.0),
+        (0.0, float("inf")),
+        (0.0, 1.0),
+        (-3.0, 10.0),
+        (3.5, 14.0),
+        (0.0, 12.5),
+        (2.0, 5.0),
+        (True, 3),
+        (-2.0, 5.12),
+        ("1", 4.0),
+    ],
+)
 def test_heights_outside_the_family_are_refused(s, k):
     with pytest.raises(ParameterError, match=r"invalid skewness, kurtosis"):
         check_heights(s, k)
@@ -116,8 +136,10 @@ def test_gaussian_heights_make_no_transform_and_todays_d0(device):
     assert same == model and same.marginal is None
     assert make_source(device, same).translation is None
     assert same.params(1, 0) == model.params(1, 0)  # no new keys: old store keys hold
-    assert np.array_equal(simulate(same, draws=2, seed=4, device=device).d0,
-                          simulate(model, draws=2, seed=4, device=device).d0)
+    assert np.array_equal(
+        simulate(same, draws=2, seed=4, device=device).d0,
+        simulate(model, draws=2, seed=4, device=device).d0,
+    )
 
 
 @pytest.mark.parametrize("s, k", [(-2.0, 8.0), (0.0, 1.8), (0.8, 3.2), (0.5, 1.5), (0.0, 6.0)])
@@ -159,8 +181,22 @@ def test_white_noise_heights_translate_too(device):
 
 def test_cli_non_gaussian_run_records_and_recomputes_d0(tmp_path):
     out = tmp_path / "run"
-    assert main(["simulate", *SMALL, "--skewness", "-2", "--kurtosis", "8", "--out", str(out),
-                 "--save-surfaces"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                *SMALL,
+                "--skewness",
+                "-2",
+                "--kurtosis",
+                "8",
+                "--out",
+                str(out),
+                "--save-surfaces",
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["params"]["skewness"] == -2.0 and summary["params"]["kurtosis"] == 8.0
     assert summary["heights"]["family"] == "SB" and summary["heights"]["sign"] == -1.0
@@ -170,16 +206,24 @@ def test_cli_non_gaussian_run_records_and_recomputes_d0(tmp_path):
         track, slider = (np.load(out / f"{name}_{draw:04d}.npy") for name in ("track", "slider"))
         assert np.array_equal(scan_reference(track, slider) / rq_star, d0[draw])
     gauss, plain = tmp_path / "gauss", tmp_path / "plain"
-    assert main(["simulate", *SMALL, "--skewness", "0", "--kurtosis", "3", "--out",
-                 str(gauss)]) == 0
+    assert (
+        main(["simulate", *SMALL, "--skewness", "0", "--kurtosis", "3", "--out", str(gauss)]) == 0
+    )
     assert main(["simulate", *SMALL, "--out", str(plain)]) == 0
     assert np.array_equal(np.load(gauss / "d0.npy"), np.load(plain / "d0.npy"))
     assert "heights" not in json.loads((gauss / "summary.json").read_text())
 
 
-@pytest.mark.parametrize("values", [["--skewness", "-3", "--kurtosis", "9"],
-                                    ["--skewness", "nan"], ["--kurtosis", "inf"],
-                                    ["--kurtosis", "1"], ["--skewness", "5"]])
+@pytest.mark.parametrize(
+    "values",
+    [
+        ["--skewness", "-3", "--kurtosis", "9"],
+        ["--skewness", "nan"],
+        ["--kurtosis", "inf"],
+        ["--kurtosis", "1"],
+        ["--skewness", "5"],
+    ],
+)
 def test_cli_refuses_heights_outside_the_family(tmp_path, capsys, values):
     out = tmp_path / "run"
     assert main(["simulate", *SMALL, *values, "--out", str(out)]) == 2
@@ -188,16 +232,30 @@ def test_cli_refuses_heights_outside_the_family(tmp_path, capsys, values):
     assert not out.exists()
 
 
-NONGAUSS = {"draws": 2, "seed": 1, "grid": [{"alpha": 4.0, "b": 0.46, "L_tilde": 8,
-                                             "skewness": [0.0, -2.0],
-                                             "kurtosis": [3.0, 4.0, 8.0]}]}
+NONGAUSS = {
+    "draws": 2,
+    "seed": 1,
+    "grid": [
+        {
+            "alpha": 4.0,
+            "b": 0.46,
+            "L_tilde": 8,
+            "skewness": [0.0, -2.0],
+            "kurtosis": [3.0, 4.0, 8.0],
+        }
+    ],
+}
 
 
 def test_campaign_sweeps_skewness_and_kurtosis_skipping_pairs_outside_the_family():
     campaign = parse_campaign(NONGAUSS)
     assert campaign.extra_axes == ("skewness", "kurtosis")
-    assert [case[3:] for case in campaign.cases] == [(0.0, 3.0), (0.0, 4.0), (0.0, 8.0),
-                                                     (-2.0, 8.0)]
+    assert [case[3:] for case in campaign.cases] == [
+        (0.0, 3.0),
+        (0.0, 4.0),
+        (0.0, 8.0),
+        (-2.0, 8.0),
+    ]
     # (-2, 3) and (-2, 4) lie below the fitted domain's kurtosis (5.13 at |S| = 2)
     assert [s[3:5] for s in campaign.skipped] == [(-2.0, 3.0), (-2.0, 4.0)]
     assert all("invalid skewness, kurtosis" in s[5] for s in campaign.skipped)
@@ -212,13 +270,21 @@ def test_nongaussian_sweep_stores_each_case_as_its_simulation(tmp_path):
     assert rejected == [] and len(found) == 4
     for case in campaign.cases:
         fields = campaign.case_fields(case)
-        model = Model.from_dimensionless(4.0, 0.46, 8, skewness=fields["skewness"],
-                                         kurtosis=fields["kurtosis"])
+        model = Model.from_dimensionless(
+            4.0, 0.46, 8, skewness=fields["skewness"], kurtosis=fields["kurtosis"]
+        )
         # the Gaussian pair (0, 3) is today's case: its params carry neither key
-        stored = next(c for c in found if c.extras.get("skewness", 0.0) == fields["skewness"]
-                      and c.extras.get("kurtosis", 3.0) == fields["kurtosis"])
-        runs = [simulate(model, draws=1, seed=task_seed(t)) for t in campaign.tasks()
-                if (t["skewness"], t["kurtosis"]) == case[3:]]
+        stored = next(
+            c
+            for c in found
+            if c.extras.get("skewness", 0.0) == fields["skewness"]
+            and c.extras.get("kurtosis", 3.0) == fields["kurtosis"]
+        )
+        runs = [
+            simulate(model, draws=1, seed=task_seed(t))
+            for t in campaign.tasks()
+            if (t["skewness"], t["kurtosis"]) == case[3:]
+        ]
         assert np.array_equal(stored.d0, np.concatenate([r.d0 for r in runs]))
 
 
@@ -233,14 +299,20 @@ def test_realised_skewness_and_kurtosis_are_within_sampling_error_over_the_grid(
     at S = 0, K = 10: the kurtosis is driven by the 8th moment). docs/nongaussian.md tabulates
     the same over 24 draws of another seed (largest deviation 3.7 standard errors)."""
     draws = 16
-    admitted = [(s, k) for s in (-3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0)
-                for k in (3.0, 4.0, 6.0, 8.0, 10.0) if k > sb_kurtosis_min(s) and (s, k) != (0, 3)]
+    admitted = [
+        (s, k)
+        for s in (-3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0)
+        for k in (3.0, 4.0, 6.0, 8.0, 10.0)
+        if k > sb_kurtosis_min(s) and (s, k) != (0, 3)
+    ]
     assert len(admitted) == 27  # S = -3 admits no K <= 10, S = -2 only K >= 5.13
     for s, k in admitted:
         model = Model.from_dimensionless(3.5, 0.2, 16, skewness=s, kurtosis=k)
         source = make_source(device, model)
-        for surface, shape, outward in ((TRACK, model.grid.track_shape, 1.0),
-                                        (SLIDER, model.grid.slider_shape, -1.0)):
+        for surface, shape, outward in (
+            (TRACK, model.grid.track_shape, 1.0),
+            (SLIDER, model.grid.slider_shape, -1.0),
+        ):
             moments = []
             for draw in range(draws):
                 h = outward * source.heights(shape, 11, draw, surface).get().astype(float)

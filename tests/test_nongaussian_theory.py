@@ -12,9 +12,18 @@ import pytest
 from scipy import stats
 
 from clrough.errors import ParameterError
-from clrough.evt import (CompositeHeights, EmpiricalHeights, EulerCharacteristic,
-                         MaxComposite, MaxGaussian, Translated, TranslatedEC, gaussian, johnson,
-                         nongaussian_predictions)
+from clrough.evt import (
+    CompositeHeights,
+    EmpiricalHeights,
+    EulerCharacteristic,
+    MaxComposite,
+    MaxGaussian,
+    Translated,
+    TranslatedEC,
+    gaussian,
+    johnson,
+    nongaussian_predictions,
+)
 from clrough.evt.composite import resolved
 from clrough.measured import outward_heights, prepare
 from clrough.case import Case
@@ -76,16 +85,23 @@ def test_convolution_against_closed_forms():
     assert (mean, std**2, skew, kurt) == pytest.approx((1.0, 1 / 6, 0.0, 2.4), abs=1e-6)
 
 
-@pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
-                                                       ("SB", 0.5, 0.8, -1.0),
-                                                       ("SU", -0.4, 2.0, 1.0)])
+@pytest.mark.parametrize(
+    "family, gamma, delta, sign",
+    [("SU", 1.0, 1.5, -1.0), ("SB", 0.5, 0.8, -1.0), ("SU", -0.4, 2.0, 1.0)],
+)
 def test_johnson_record_and_composite_moments(family, gamma, delta, sign):
     """:func:`johnson` is scipy's Johnson law standardised (mean 0, rms ``scale``), and
     the sum of two copies has skewness S/sqrt(2) and kurtosis 3 + (K - 3)/2."""
     dist = {"SU": stats.johnsonsu, "SB": stats.johnsonsb}[family](gamma, delta)
     mean, var, s, k = (float(v) for v in dist.stats("mvsk"))
-    record = {"family": family, "gamma": gamma, "delta": delta, "sign": sign,
-              "y_mean": mean, "y_std": math.sqrt(var)}
+    record = {
+        "family": family,
+        "gamma": gamma,
+        "delta": delta,
+        "sign": sign,
+        "y_mean": mean,
+        "y_std": math.sqrt(var),
+    }
     body = johnson(record, HALF)
     x = np.linspace(-3, 3, 13)
     y = mean + sign * x * math.sqrt(var) / HALF
@@ -96,13 +112,15 @@ def test_johnson_record_and_composite_moments(family, gamma, delta, sign):
     assert np.all(np.diff(q) > 0) and np.allclose(body.cdf(q), stats.norm.cdf(z), atol=1e-12)
     m, sd, skew, kurt = CompositeHeights(body, body).moments()
     # the grid truncates at the 1e-20 quantiles and bins: 1e-4 covers both (SU's tails)
-    assert (m, sd, skew, kurt) == pytest.approx((0.0, 1.0, sign * s / math.sqrt(2),
-                                                 3 + k / 2), abs=2e-3, rel=1e-3)
+    assert (m, sd, skew, kurt) == pytest.approx(
+        (0.0, 1.0, sign * s / math.sqrt(2), 3 + k / 2), abs=2e-3, rel=1e-3
+    )
 
 
-@pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
-                                                       ("SB", 0.0, 0.6, 1.0),
-                                                       ("SB", 1.626, 0.349, -1.0)])
+@pytest.mark.parametrize(
+    "family, gamma, delta, sign",
+    [("SU", 1.0, 1.5, -1.0), ("SB", 0.0, 0.6, 1.0), ("SB", 1.626, 0.349, -1.0)],
+)
 def test_max_of_iid_composite_heights(family, gamma, delta, sign):
     """The maximum of N = 127 i.i.d. composite heights T(Z1) + T(Z2), 20000 times: its mean
     and std within 4 standard errors of MaxComposite's (se of the mean sd/sqrt(n), of the
@@ -231,8 +249,9 @@ def _euler_characteristic(above: np.ndarray) -> int:
     return int(above.sum() - edges + squares)
 
 
-@pytest.mark.parametrize("family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0),
-                                                       ("SB", 0.5, 0.8, 1.0)])
+@pytest.mark.parametrize(
+    "family, gamma, delta, sign", [("SU", 1.0, 1.5, -1.0), ("SB", 0.5, 0.8, 1.0)]
+)
 def test_gkf_expected_euler_characteristic_by_monte_carlo(family, gamma, delta, sign):
     """E chi of the excursion sets of d = Q(g1) + Q(g2) (two independent smooth Gaussian
     fields, 16 windows of 384 x 384 points, correlation length 6 points) against the
@@ -307,11 +326,11 @@ def test_measured_johnson_models_recover_the_translation(device):
     from clrough.evt import LAMBDA2_TILDE
     from clrough.results import johnson_models
 
-    model = Model.from_dimensionless(3.2, 0.46, 16, track_factor=4, skewness=-1.0,
-                                     kurtosis=5.0)
-    (s, t), = simulate(model, draws=1, seed=6, device=device, keep_surfaces=True).surfaces
-    prepared = prepare(t.astype(float), s.astype(float), dx=model.grid.dx,
-                       slider_face="down", level_method="none")
+    model = Model.from_dimensionless(3.2, 0.46, 16, track_factor=4, skewness=-1.0, kurtosis=5.0)
+    ((s, t),) = simulate(model, draws=1, seed=6, device=device, keep_surfaces=True).surfaces
+    prepared = prepare(
+        t.astype(float), s.astype(float), dx=model.grid.dx, slider_face="down", level_method="none"
+    )
     record = outward_heights(prepared, math.sqrt(2.0) * model.Rq)
     bodies = [EmpiricalHeights.from_record(record[b]) for b in ("track", "slider")]
     assert all(abs(b.moments["skewness"] + 1.0) < 0.35 for b in bodies)

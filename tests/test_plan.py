@@ -24,8 +24,9 @@ sys.exit(code)
 
 def run_child(args, case=CASE):
     """`clrough simulate` in a fresh process: (exit code, stderr, its own peak RSS, bytes)."""
-    proc = subprocess.run([sys.executable, "-c", CHILD, "simulate", *case, *args],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", CHILD, "simulate", *case, *args], capture_output=True, text=True
+    )
     lines = proc.stderr.strip().splitlines()
     peak = int(lines[-1].split()[1]) * 1024  # Linux reports kilobytes
     return proc.returncode, "\n".join(lines[:-1]), peak
@@ -104,14 +105,17 @@ def _gpu_plan(device, fake, max_memory=None, L=1389):
     from clrough.plan import Outputs, make_plan
     from clrough.scan import make_scanner
     from clrough.surface import SlabBuffers, make_source
+
     model = Model.from_dimensionless(4, 0.46, L)
     source = make_source(device, model, "vkfft")
     parts = [SlabBuffers(device, source.streamed), make_scanner(device, "brute"), Outputs(1)]
     return make_plan(model.grid, source, parts, fake, max_memory, size=("L_tilde", L))
 
 
-vkfft = pytest.mark.skipif("vkfft" not in __import__("clrough.fft").fft.available_backends(),
-                           reason="pyvkfft not installed")
+vkfft = pytest.mark.skipif(
+    "vkfft" not in __import__("clrough.fft").fft.available_backends(),
+    reason="pyvkfft not installed",
+)
 
 
 @vkfft
@@ -135,6 +139,7 @@ def test_a_draw_larger_than_the_gpu_streams_in_slabs_there(device):
 @pytest.mark.parametrize("limit", ["global", "alloc"])
 def test_a_gpu_too_small_for_one_slab_is_refused_naming_the_size(device, limit):
     from clrough.errors import ParameterError
+
     fake = FakeGPU(1 << 20, 16 << 30) if limit == "global" else FakeGPU(64 << 30, 1 << 20)
     with pytest.raises(ParameterError) as err:
         _gpu_plan(device, fake)

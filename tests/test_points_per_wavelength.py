@@ -25,8 +25,14 @@ D0_BEFORE = "6dbd7844f46db36b3eda426db7c74ade12f3b0291cff7f707e0b30899407a17e"
 
 
 def _campaign(**extra):
-    return parse_campaign({"draws": 2, "seed": 5, **extra,
-                           "grid": [{"alpha": CASE[0], "b": CASE[1], "L_tilde": CASE[2]}]})
+    return parse_campaign(
+        {
+            "draws": 2,
+            "seed": 5,
+            **extra,
+            "grid": [{"alpha": CASE[0], "b": CASE[1], "L_tilde": CASE[2]}],
+        }
+    )
 
 
 def test_default_keeps_keys_and_params():
@@ -38,16 +44,24 @@ def test_default_keeps_keys_and_params():
     tasks = _campaign(points_per_wavelength=16).tasks()
     assert all(t["points_per_wavelength"] == 16 and is_task(t) for t in tasks)
     assert not set(map(task_key, tasks)) & set(KEYS_BEFORE)
-    assert Model.from_dimensionless(*CASE, points_per_wavelength=16).params(1, 0)[
-        "points_per_wavelength"] == 16
+    assert (
+        Model.from_dimensionless(*CASE, points_per_wavelength=16).params(1, 0)[
+            "points_per_wavelength"
+        ]
+        == 16
+    )
 
 
 def test_default_d0_is_bit_identical(device):
-    if device.info["platform"] != "Portable Computing Language" or "CPU" not in device.info[
-            "type"]:
+    if device.info["platform"] != "Portable Computing Language" or "CPU" not in device.info["type"]:
         pytest.skip("the reference digest is of PoCL's CPU device")
-    run = simulate(Model.from_dimensionless(*CASE, points_per_wavelength=12), draws=2,
-                   seed=3, device=device, fft="scipy")
+    run = simulate(
+        Model.from_dimensionless(*CASE, points_per_wavelength=12),
+        draws=2,
+        seed=3,
+        device=device,
+        fft="scipy",
+    )
     assert hashlib.sha256(run.d0.tobytes()).hexdigest() == D0_BEFORE
 
 
@@ -71,9 +85,26 @@ def test_out_of_range_refused(bad):
 
 @pytest.mark.parametrize("bad", ["3", "12.5", "inf", "nan"])
 def test_cli_refuses_in_one_line(bad, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "clrough", "simulate", "--alpha", "4", "--b",
-                           "0.46", "--L", "8", "--points-per-wavelength", bad, "--out",
-                           str(tmp_path / "run")], capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "clrough",
+            "simulate",
+            "--alpha",
+            "4",
+            "--b",
+            "0.46",
+            "--L",
+            "8",
+            "--points-per-wavelength",
+            bad,
+            "--out",
+            str(tmp_path / "run"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 2 and not (tmp_path / "run").exists()
     assert done.stderr.count("\n") == 1 and "--points-per-wavelength" in done.stderr
 
@@ -85,8 +116,10 @@ def test_same_surfaces_sampled_finer(device):
     order (within a factor 2: the law is the leading term, from one maximum's curvature)."""
     coarse, fine = (Model.from_dimensionless(*CASE, points_per_wavelength=P) for P in (12, 24))
     assert 2 * coarse.grid.Ls == fine.grid.Ls
-    z = [make_source(device, m).heights(m.grid.slider_shape, 5, 0, SLIDER).get()
-         for m in (coarse, fine)]
+    z = [
+        make_source(device, m).heights(m.grid.slider_shape, 5, 0, SLIDER).get()
+        for m in (coarse, fine)
+    ]
     assert np.abs(z[1][::2, ::2] - z[0]).max() < 1e-5 * np.abs(z[0]).max()
     d0 = [simulate(m, draws=20, seed=5, device=device).d0 for m in (coarse, fine)]
     rise = d0[1][:, ::2] - d0[0]

@@ -34,16 +34,21 @@ def code_blocks(path: Path, language: str) -> list[str]:
 
 def section(path: Path, heading: str) -> str:
     """The text of a ``## heading`` section of a Markdown file, up to the next heading."""
-    match = re.search(rf"^## {re.escape(heading)}\n(.*?)(?=^## |\Z)", path.read_text("utf-8"),
-                      re.S | re.M)
+    match = re.search(
+        rf"^## {re.escape(heading)}\n(.*?)(?=^## |\Z)", path.read_text("utf-8"), re.S | re.M
+    )
     assert match, f"{path.name} has no section '## {heading}'"
     return match.group(1)
 
 
 def quick_starts() -> list[tuple[str, str]]:
     """(page, code) of every Python block that starts with ``import clrough as cr``."""
-    return [(path.name, code) for path in PAGES for code in code_blocks(path, "python")
-            if code.startswith("import clrough as cr")]
+    return [
+        (path.name, code)
+        for path in PAGES
+        for code in code_blocks(path, "python")
+        if code.startswith("import clrough as cr")
+    ]
 
 
 def test_the_pages_have_a_quick_start():
@@ -58,8 +63,7 @@ def test_quick_start_runs_as_written(page, code, tmp_path):
     """The block runs in a fresh interpreter in an empty folder; a block that saves a figure
     leaves a PNG (its signature) there."""
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, check=True,
-                   timeout=600)
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, check=True, timeout=600)
     for name in re.findall(r"savefig\(\"([^\"]+)\"\)", code):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", (page, name)
 
@@ -78,18 +82,23 @@ def test_main_job_runs_as_written(tmp_path):
     from clrough.simulate import simulate
 
     commands = main_job()
-    assert [c[:2] for c in commands] == [[".venv/bin/clrough", "simulate"],
-                                         [".venv/bin/clrough", "analyze"]]
+    assert [c[:2] for c in commands] == [
+        [".venv/bin/clrough", "simulate"],
+        [".venv/bin/clrough", "analyze"],
+    ]
     for command in commands:
-        subprocess.run([sys.executable, "-m", "clrough", *command[1:]], cwd=tmp_path,
-                       check=True, timeout=600)
+        subprocess.run(
+            [sys.executable, "-m", "clrough", *command[1:]], cwd=tmp_path, check=True, timeout=600
+        )
     simulate_args = commands[0]
-    value = {flag: simulate_args[i + 1] for i, flag in enumerate(simulate_args)
-             if flag.startswith("--")}
+    value = {
+        flag: simulate_args[i + 1] for i, flag in enumerate(simulate_args) if flag.startswith("--")
+    }
     out = tmp_path / value["--out"]
     assert (out / "analysis.json").is_file()
-    model = Model.from_dimensionless(alpha=float(value["--alpha"]), b=float(value["--b"]),
-                                     L_tilde=float(value["--L"]))
+    model = Model.from_dimensionless(
+        alpha=float(value["--alpha"]), b=float(value["--b"]), L_tilde=float(value["--L"])
+    )
     run = simulate(model, draws=int(value["--draws"]), seed=int(value["--seed"]))
     assert np.array_equal(np.load(out / "d0.npy"), run.d0)
 

@@ -24,8 +24,11 @@ from clrough.report import THEORIES
 from clrough.summary import MOMENTS
 
 REPORT = Path(__file__).resolve().parents[1] / "docs" / "report"
-ROW = re.compile(r'<th rowspan="\d+">(\d+): &alpha; = ([^,]+), b = ([^,]+), L&#771; = ([^<]+)'
-                 r"<br>N = ([^<]+)</th>(.*?)(?=<th rowspan|</tbody>)", re.S)
+ROW = re.compile(
+    r'<th rowspan="\d+">(\d+): &alpha; = ([^,]+), b = ([^,]+), L&#771; = ([^<]+)'
+    r"<br>N = ([^<]+)</th>(.*?)(?=<th rowspan|</tbody>)",
+    re.S,
+)
 
 
 def _points() -> list[dict]:
@@ -67,8 +70,7 @@ def test_report_figures_are_the_committed_images():
     """Every image inlined in report.html is, byte for byte, the figN.png of its name, and
     every figN.png (each with its figN.json) is in the report."""
     page = (REPORT / "report.html").read_text("utf-8")
-    inlined = dict(re.findall(r'<img alt="Fig\. (\d+)" src="data:image/png;base64,([^"]+)"',
-                              page))
+    inlined = dict(re.findall(r'<img alt="Fig\. (\d+)" src="data:image/png;base64,([^"]+)"', page))
     pngs = {p.stem.removeprefix("fig"): p for p in REPORT.glob("fig*.png")}
     assert sorted(inlined) == sorted(pngs)
     for number, data in inlined.items():
@@ -111,5 +113,6 @@ def test_fig6_draws_the_case_todays_rule_picks():
     fig6 = json.loads((REPORT / "fig6.json").read_text("utf-8"))
     assert (fig6["alpha"], fig6["b"]) == cases[small].key[:2] == cases[large].key[:2]
     assert [s["L_tilde"] for s in fig6["sizes"]] == [cases[small].key[2], cases[large].key[2]]
-    assert [s["N"] for s in fig6["sizes"]] == pytest.approx([points[small]["N"],
-                                                             points[large]["N"]], rel=1e-12)
+    assert [s["N"] for s in fig6["sizes"]] == pytest.approx(
+        [points[small]["N"], points[large]["N"]], rel=1e-12
+    )

@@ -44,7 +44,8 @@ def test_analyze_simulated_case(tmp_path, device, capsys):
         assert name in table
     measured = result["moments"]["mean"]["value"]
     assert result["relative_difference"]["EVT"]["mean"] == pytest.approx(
-        (result["theory"]["EVT"]["mean"] - measured) / measured)
+        (result["theory"]["EVT"]["mean"] - measured) / measured
+    )
     assert {"kl_star_f1", "delta_star", "lambda0_star_f2"} <= set(result["laws"])
 
 
@@ -52,8 +53,25 @@ def test_analyze_bad_folders(tmp_path, capsys):
     assert main(["analyze", str(tmp_path / "missing")]) == 2
     assert "invalid DIR" in capsys.readouterr().err
     out = tmp_path / "run"
-    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "6", "--draws", "1",
-                 "--quiet", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--alpha",
+                "4",
+                "--b",
+                "0.46",
+                "--L",
+                "6",
+                "--draws",
+                "1",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     data = (out / "d0.npy").read_bytes()
     (out / "d0.npy").write_bytes(data[: len(data) // 2])
     assert main(["analyze", str(out)]) == 2
@@ -62,9 +80,14 @@ def test_analyze_bad_folders(tmp_path, capsys):
     assert not (out / "analysis.json").exists()
 
 
-@pytest.mark.parametrize("args, name", [(["--N", "0.5"], "N"), (["--N", "10", "--delta", "1.5"],
-                                                                 "delta"),
-                                        (["--N", "10", "--delta", "-0.1"], "delta")])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--N", "0.5"], "N"),
+        (["--N", "10", "--delta", "1.5"], "delta"),
+        (["--N", "10", "--delta", "-0.1"], "delta"),
+    ],
+)
 def test_evt_cli_bad_input(capsys, args, name):
     assert main(["evt", *args]) == 2
     assert f"invalid {name}" in capsys.readouterr().err
@@ -82,8 +105,25 @@ def test_evt_cli_table(capsys):
 @pytest.mark.slow
 def test_figures_cli_on_a_single_run(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2",
-                 "--quiet", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--alpha",
+                "4",
+                "--b",
+                "0.46",
+                "--L",
+                "8",
+                "--draws",
+                "2",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     figs = tmp_path / "figs"
     assert main(["figures", str(out), "--out", str(figs), "--format", "png"]) == 0
     err = capsys.readouterr().err
@@ -97,9 +137,27 @@ def test_figures_from_stored_data_need_no_opencl(tmp_path, capsys, monkeypatch):
     """Without any OpenCL platform, `figures` still draws every figure of stored data; only
     Fig. 3 (topographies generated on a device) says why it is not drawn."""
     import pyopencl as cl
+
     out = tmp_path / "run"
-    assert main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "2",
-                 "--quiet", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--alpha",
+                "4",
+                "--b",
+                "0.46",
+                "--L",
+                "8",
+                "--draws",
+                "2",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     monkeypatch.setattr(cl, "get_platforms", lambda: [])
     figs = tmp_path / "figs"
     assert main(["figures", str(out), "--out", str(figs), "--format", "png"]) == 0

@@ -36,16 +36,23 @@ def test_a_kill_between_the_renames_leaves_no_mixed_run(tmp_path, capsys):
     absent (not old files beside new ones), `analyze` says so, and the next run is whole."""
     out = tmp_path / "run"
     assert simulate(out, "--seed", "1", "--save-surfaces") == 0
-    proc = subprocess.run([sys.executable, "-c", KILLED_AT_SWAP, *CASE, "--seed", "1",
-                           "--out", str(out)], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", KILLED_AT_SWAP, *CASE, "--seed", "1", "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 9
     assert not out.exists()
     assert main(["analyze", str(out)]) == 2
     assert "invalid DIR" in capsys.readouterr().err
     assert simulate(out, "--seed", "1") == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # leftovers cleaned
-    assert sorted(p.name for p in out.iterdir()) == ["contacts.npy", "d0.npy", "manifest.json",
-                                                     "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "contacts.npy",
+        "d0.npy",
+        "manifest.json",
+        "summary.json",
+    ]
 
 
 def test_a_run_of_other_parameters_is_kept_unless_overwrite(tmp_path, capsys):
@@ -60,8 +67,12 @@ def test_a_run_of_other_parameters_is_kept_unless_overwrite(tmp_path, capsys):
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert simulate(out, "--seed", "7", "--overwrite") == 0
     # the old analysis and surfaces went with the old run
-    assert sorted(p.name for p in out.iterdir()) == ["contacts.npy", "d0.npy", "manifest.json",
-                                                     "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "contacts.npy",
+        "d0.npy",
+        "manifest.json",
+        "summary.json",
+    ]
     case = Case.read(out)
     assert case.params["seed"] == 7 and case.d0.shape == (2, case.grid["positions"])
 

@@ -19,8 +19,18 @@ def device(request):
 
 # (Ls, track_nx): Ls = 1 (one row), odd, prime, one past a 256-column chunk, a track exactly
 # one slider long (one position), position counts below, at and past a 512-position block.
-SHAPES = [(1, 1), (1, 7), (2, 3), (3, 15), (13, 67), (31, 31), (64, 575), (100, 612),
-          (257, 300), (97, 1121)]
+SHAPES = [
+    (1, 1),
+    (1, 7),
+    (2, 3),
+    (3, 15),
+    (13, 67),
+    (31, 31),
+    (64, 575),
+    (100, 612),
+    (257, 300),
+    (97, 1121),
+]
 
 
 def assert_scan_exact(device, track, slider):
@@ -36,14 +46,18 @@ def assert_scan_exact(device, track, slider):
 def assert_slabs_exact(device, rng, scanner, Ls, nx, rows):
     """Slabs of ``rows`` rows combined by SlabMax equal the numpy reference, d0 bits and
     contacts, on Gaussian and on integer heights (exact ties across slabs)."""
-    for track, slider in [(rng.standard_normal((Ls, nx)), rng.standard_normal((Ls, Ls))),
-                          (rng.integers(-2, 3, (Ls, nx)), rng.integers(-2, 3, (Ls, Ls)))]:
+    for track, slider in [
+        (rng.standard_normal((Ls, nx)), rng.standard_normal((Ls, Ls))),
+        (rng.integers(-2, 3, (Ls, nx)), rng.integers(-2, 3, (Ls, Ls))),
+    ]:
         track, slider = track.astype(np.float32), slider.astype(np.float32)
         ref_d0, ref_at = scan_reference(track, slider, contacts=True)
         slabs = SlabMax(scanner, nx - Ls + 1)
         for y0 in range(0, Ls, rows):
-            put = [cl_array.to_device(device.queue, np.ascontiguousarray(a[y0:y0 + rows]))
-                   for a in (track, slider)]
+            put = [
+                cl_array.to_device(device.queue, np.ascontiguousarray(a[y0 : y0 + rows]))
+                for a in (track, slider)
+            ]
             slabs.add(*put, y0)
         assert np.array_equal(slabs.d0.view(np.uint32), ref_d0.view(np.uint32))
         assert np.array_equal(slabs.contacts, ref_at)
@@ -74,8 +88,8 @@ def test_kernel_equals_reference_with_ties(device, rng, field):
     if field == "constant":
         track += 1.5
     elif field == "step":
-        track[:, nx // 2:] = 2.0
-        slider[Ls // 2:, :] = -1.0
+        track[:, nx // 2 :] = 2.0
+        slider[Ls // 2 :, :] = -1.0
     elif field == "spike":
         track[17, 101] = 7.0
     else:  # many exact ties at every position
@@ -96,39 +110,58 @@ def test_kernel_equals_reference_on_white_noise(device):
     w = WhiteNoise(50)
     gen = make_source(device, w)
     track, slider = gen.track(1, 0), gen.slider(1, 0)
-    assert np.array_equal(make_scanner(device)(track, slider).d0,
-                          scan_reference(track.get(), slider.get()))
+    assert np.array_equal(
+        make_scanner(device)(track, slider).d0, scan_reference(track.get(), slider.get())
+    )
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("alpha, b, L", [(4.0, 0.46, 12), (3.2, 0.46, 8), (3.6, 0.1, 10),
-                                         (3.0, 1.0, 6), (4.0, 0.05, 14), (3.0, 0.3, 4)])
+@pytest.mark.parametrize(
+    "alpha, b, L",
+    [
+        (4.0, 0.46, 12),
+        (3.2, 0.46, 8),
+        (3.6, 0.1, 10),
+        (3.0, 1.0, 6),
+        (4.0, 0.05, 14),
+        (3.0, 0.3, 4),
+    ],
+)
 def test_pruned_equals_brute_on_correlated_surfaces(device, alpha, b, L):
     gen = make_source(device, Model.from_dimensionless(alpha, b, L))
     assert_scanner_exact(device, gen.track(3, 1), gen.slider(3, 1))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fine, coarse, run", [((8, 8), (4, 4), 256), ((3, 5), (2, 3), 16),
-                                               ((1, 1), (1, 1), 32), ((16, 4), (3, 1), 48)])
+@pytest.mark.parametrize(
+    "fine, coarse, run",
+    [((8, 8), (4, 4), 256), ((3, 5), (2, 3), 16), ((1, 1), (1, 1), 32), ((16, 4), (3, 1), 48)],
+)
 def test_pruned_tilings_all_equal(device, fine, coarse, run):
     # tile sizes that do not divide Ls, degenerate 1 x 1 tiles, runs ending mid-group
     gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 5))
-    assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
-                         run=run)
+    assert_scanner_exact(
+        device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse, run=run
+    )
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fine, coarse, sup, run", [((8, 8), (4, 4), (4, 4), 256),
-                                                    ((3, 5), (2, 3), (3, 2), 16),
-                                                    ((1, 1), (1, 1), (1, 1), 32),
-                                                    ((2, 3), (1, 2), (5, 1), 48),
-                                                    ((4, 4), (2, 2), (2, 2), 64)])
+@pytest.mark.parametrize(
+    "fine, coarse, sup, run",
+    [
+        ((8, 8), (4, 4), (4, 4), 256),
+        ((3, 5), (2, 3), (3, 2), 16),
+        ((1, 1), (1, 1), (1, 1), 32),
+        ((2, 3), (1, 2), (5, 1), 48),
+        ((4, 4), (2, 2), (2, 2), 64),
+    ],
+)
 def test_pruned_super_tilings_all_equal(device, fine, coarse, sup, run):
     # super tiles that do not divide the coarse tile counts, 1 x 1 at every level
     gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 5))
-    assert_scanner_exact(device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse,
-                         super_tile=sup, run=run)
+    assert_scanner_exact(
+        device, gen.track(0, 2), gen.slider(0, 2), fine=fine, coarse=coarse, super_tile=sup, run=run
+    )
 
 
 @pytest.mark.parametrize("sup", [(1, 1), (2, 2), (3, 5)])
@@ -142,8 +175,15 @@ def test_pruned_super_tiles_on_slabs_and_ties(device, rng, sup, rows):
 @pytest.mark.parametrize("strips", [True, False])
 def test_pruned_with_and_without_strips(device, strips):
     gen = make_source(device, Model.from_dimensionless(4.0, 0.46, 8))
-    assert_scanner_exact(device, gen.track(1, 3), gen.slider(1, 3), fine=(4, 4),
-                         coarse=(2, 2), super_tile=(2, 3), strips=strips)
+    assert_scanner_exact(
+        device,
+        gen.track(1, 3),
+        gen.slider(1, 3),
+        fine=(4, 4),
+        coarse=(2, 2),
+        super_tile=(2, 3),
+        strips=strips,
+    )
 
 
 def test_pruned_white_noise_contacts(device):
@@ -154,10 +194,12 @@ def test_pruned_white_noise_contacts(device):
 @pytest.mark.parametrize("Ls, nx", [(1, 1), (1, 40), (2, 2), (2, 9), (3, 3), (3, 13)])
 @pytest.mark.parametrize("field", ["constant", "random"])
 def test_tiny_sliders(device, rng, Ls, nx, field):
-    track = (np.full((Ls, nx), -2.0) if field == "constant"
-             else rng.standard_normal((Ls, nx))).astype(np.float32)
-    slider = (np.full((Ls, Ls), 0.5) if field == "constant"
-              else rng.standard_normal((Ls, Ls))).astype(np.float32)
+    track = (
+        np.full((Ls, nx), -2.0) if field == "constant" else rng.standard_normal((Ls, nx))
+    ).astype(np.float32)
+    slider = (
+        np.full((Ls, Ls), 0.5) if field == "constant" else rng.standard_normal((Ls, Ls))
+    ).astype(np.float32)
     assert_scan_exact(device, track, slider)
 
 
@@ -183,7 +225,7 @@ def test_work_records(device):
     assert first.tiles["super_bounds"] >= first.tiles["super_visits"] > 0
     slabs = SlabMax(brute, track.shape[1] - slider.shape[1] + 1)
     for y0 in (0, 20):
-        slabs.add(track[y0:y0 + 20].copy(), slider[y0:y0 + 20].copy(), y0)
+        slabs.add(track[y0 : y0 + 20].copy(), slider[y0 : y0 + 20].copy(), y0)
     assert slabs.work.exact_pairs == slabs.work.brute_pairs == full * 40 // slider.shape[0]
 
 
@@ -199,8 +241,17 @@ def test_footprint_is_what_the_scan_allocates(device, method, rows):
     assert scanner.footprint(grid, rows).device == scanner.buffers.nbytes
 
 
-@pytest.mark.parametrize("fields", [{"fine": (0, 8)}, {"coarse": (2,)}, {"super_tile": (1.5, 2)},
-                                    {"run": 24}, {"run": 0}, {"column_chunk": 0}])
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"fine": (0, 8)},
+        {"coarse": (2,)},
+        {"super_tile": (1.5, 2)},
+        {"run": 24},
+        {"run": 0},
+        {"column_chunk": 0},
+    ],
+)
 def test_bad_tilings_are_refused(fields):
     with pytest.raises(ParameterError) as err:
         Tiling(**fields)
@@ -258,8 +309,10 @@ def test_non_finite_input_is_refused(device, bad, where, at, method):
     assert err.value.name == where
 
 
-@pytest.mark.parametrize("track_shape, slider_shape", [((5, 20), (5, 0)), ((4, 20), (5, 5)),
-                                                       ((5, 4), (5, 5)), ((0, 20), (0, 5))])
+@pytest.mark.parametrize(
+    "track_shape, slider_shape",
+    [((5, 20), (5, 0)), ((4, 20), (5, 5)), ((5, 4), (5, 5)), ((0, 20), (0, 5))],
+)
 def test_bad_shapes_are_refused(device, track_shape, slider_shape):
     with pytest.raises(ParameterError):
         scan(np.zeros(track_shape, np.float32), np.zeros(slider_shape, np.float32), device=device)

@@ -49,17 +49,20 @@ def test_cli_run_and_saved_surfaces_recompute_d0(tmp_path):
     assert not list(out.glob(".*tmp*"))
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--alpha", "2", "--b", "0.46", "--L", "20"], "alpha"),
-    (["--alpha", "3", "--b", "0", "--L", "20"], "b"),
-    (["--alpha", "3", "--b", "1.2", "--L", "20"], "b"),
-    (["--alpha", "3", "--b", "0.46", "--L", "2"], "L_tilde"),
-    (["--alpha", "3", "--b", "0.46", "--L", "20", "--draws", "0"], "draws"),
-    (["--alpha", "3", "--b", "0.46", "--L", "20", "--device", "no-such-device"], "--device"),
-    (["--alpha", "3", "--b", "0.46", "--L", "20", "--fft", "fftw"], "--fft"),
-    (["--alpha", "3", "--b", "0.46", "--L", "50000"], "L_tilde"),  # ~1 TB: refused up front
-    (["--model", "white"], "--Ls"),
-])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--alpha", "2", "--b", "0.46", "--L", "20"], "alpha"),
+        (["--alpha", "3", "--b", "0", "--L", "20"], "b"),
+        (["--alpha", "3", "--b", "1.2", "--L", "20"], "b"),
+        (["--alpha", "3", "--b", "0.46", "--L", "2"], "L_tilde"),
+        (["--alpha", "3", "--b", "0.46", "--L", "20", "--draws", "0"], "draws"),
+        (["--alpha", "3", "--b", "0.46", "--L", "20", "--device", "no-such-device"], "--device"),
+        (["--alpha", "3", "--b", "0.46", "--L", "20", "--fft", "fftw"], "--fft"),
+        (["--alpha", "3", "--b", "0.46", "--L", "50000"], "L_tilde"),  # ~1 TB: refused up front
+        (["--model", "white"], "--Ls"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, capsys, args, name):
     out = tmp_path / "run"
     assert main(["simulate", *args, "--quiet", "--out", str(out)]) == 2
@@ -83,6 +86,7 @@ def test_devices_lists_memory_and_compute_units(capsys):
 def test_device_from_environment(monkeypatch, device):
     monkeypatch.setenv("CLROUGH_DEVICE", device.info["name"][:10])
     from clrough.device import Device
+
     assert Device().info["name"] == device.info["name"]
     monkeypatch.setenv("CLROUGH_DEVICE", "99")
     with pytest.raises(ParameterError, match=r"invalid \$CLROUGH_DEVICE=.*as for device: "):
@@ -99,6 +103,7 @@ def test_physics_matches_preumont(device):
     standard errors of the 15-draw averages are ~0.3 % and ~3 %.
     """
     from clrough.evt import preumont
+
     model = Model.from_dimensionless(3.2, 0.46, 44)
     run = simulate(model, draws=15, seed=0, device=device)
     mean, std = preumont(model.N, model.psd.delta_z)
@@ -112,6 +117,7 @@ def test_a_simulation_runs_again_with_the_same_buffers(device):
     """Run twice (as a campaign worker does for a case's draws): each run's output and pair
     count are its own, equal to a fresh Simulation's."""
     from clrough.simulate import Simulation
+
     model = Model.from_dimensionless(4.0, 0.46, 12)
     sim = Simulation(model, draws=2, device=device)
     first, again = sim.run(seed=5), sim.run(seed=5)

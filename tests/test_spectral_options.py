@@ -24,8 +24,11 @@ def test_the_defaults_are_the_whole_estimate(run):
     whole = spectral_moments(est.k, est.S)
     for law in ("lambda0_star", "delta_star"):
         assert result["spectral"][law]["value"] == pytest.approx(whole[law], rel=1e-12)
-    assert result["spectral_options"] == {"nperseg": est.nperseg, "window": "hann",
-                                          "psd_cut": "nyquist"}
+    assert result["spectral_options"] == {
+        "nperseg": est.nperseg,
+        "window": "hann",
+        "psd_cut": "nyquist",
+    }
 
 
 def test_a_lower_cut_lengthens_lambda0_star_and_narrows_the_band(run):
@@ -33,8 +36,10 @@ def test_a_lower_cut_lengthens_lambda0_star_and_narrows_the_band(run):
     lambda0* = sqrt(m0/m2)/2 grows and delta* shrinks as the cut goes nyquist -> 2ks -> ks;
     the tail and plateau fits do not move."""
     case = run.case
-    results = [analyze(case.d0, case.dU, case.ks_tilde, psd_cut=cut)["spectral"]
-               for cut in ("nyquist", "2ks", "ks")]
+    results = [
+        analyze(case.d0, case.dU, case.ks_tilde, psd_cut=cut)["spectral"]
+        for cut in ("nyquist", "2ks", "ks")
+    ]
     lam = [r["lambda0_star"]["value"] for r in results]
     delta = [r["delta_star"]["value"] for r in results]
     assert lam[0] < lam[1] < lam[2] and delta[0] > delta[1] > delta[2]
@@ -66,9 +71,14 @@ def test_a_bad_cut_is_refused_before_reading(tmp_path, capsys):
 def test_analyze_records_the_choice(run, tmp_path, capsys):
     out = tmp_path / "run"
     run.write(out)
-    assert main(["analyze", str(out), "--psd-cut", "2ks", "--nperseg", "64",
-                 "--psd-window", "blackman"]) == 0
+    assert (
+        main(
+            ["analyze", str(out), "--psd-cut", "2ks", "--nperseg", "64", "--psd-window", "blackman"]
+        )
+        == 0
+    )
     import json
+
     result = json.loads((out / "analysis.json").read_text())
     assert result["spectral_options"] == {"nperseg": 64, "window": "blackman", "psd_cut": "2ks"}
     assert main(["analyze", str(out), "--psd-window", "square"]) == 2
@@ -79,8 +89,7 @@ def test_analyze_records_the_choice(run, tmp_path, capsys):
 def test_a_short_trace_leaves_out_the_segments_too_short_to_fit(device):
     """L_tilde = 3, 2 draws: an eighth of the trace holds too few frequencies above ks for
     the tail fit; that segment length is left out (and said), the others tabulated."""
-    case = simulate(Model.from_dimensionless(4.0, 0.46, 3), draws=2, seed=1,
-                    device=device).case
+    case = simulate(Model.from_dimensionless(4.0, 0.46, 3), draws=2, seed=1, device=device).case
     table = analyze(case.d0, case.dU, case.ks_tilde)["spectral_sensitivity"]
     assert table["left_out"] and all("k_min" in row["why"] for row in table["left_out"])
     short = {row["nperseg"] for row in table["left_out"]}

@@ -24,8 +24,10 @@ TINY = "draws = 2\nseed = 3\n[[grid]]\nalpha = 4.0\nb = 0.46\nL_tilde = 6\n"
 def tree(root):
     """Every path under ``root`` with its bytes (None for a folder): what "untouched"
     compares."""
-    return {str(p.relative_to(root)): None if p.is_dir() else p.read_bytes()
-            for p in sorted(Path(root).rglob("*"))}
+    return {
+        str(p.relative_to(root)): None if p.is_dir() else p.read_bytes()
+        for p in sorted(Path(root).rglob("*"))
+    }
 
 
 def run(argv, capsys):
@@ -63,17 +65,35 @@ def _user_folder(root, kind):
     elif kind == "tasks of the wrong type":
         (root / "campaign.json").write_text('{"campaign": "c", "tasks": "all of them"}')
     elif kind == "tasks of the wrong shape":
-        (root / "campaign.json").write_text(json.dumps(
-            {"format": STORE_FORMAT, "schema": STORE_SCHEMA, "campaign": "c",
-             "tasks": [{"alpha": "4", "b": 0.46}]}))
+        (root / "campaign.json").write_text(
+            json.dumps(
+                {
+                    "format": STORE_FORMAT,
+                    "schema": STORE_SCHEMA,
+                    "campaign": "c",
+                    "tasks": [{"alpha": "4", "b": 0.46}],
+                }
+            )
+        )
     elif kind == "a newer schema":
-        (root / "campaign.json").write_text(json.dumps(
-            {"format": STORE_FORMAT, "schema": STORE_SCHEMA + 1, "campaign": "c", "tasks": []}))
+        (root / "campaign.json").write_text(
+            json.dumps(
+                {"format": STORE_FORMAT, "schema": STORE_SCHEMA + 1, "campaign": "c", "tasks": []}
+            )
+        )
     return root
 
 
-@pytest.mark.parametrize("kind", ["any campaign.json", "empty draws", "tasks of the wrong type",
-                                  "tasks of the wrong shape", "a newer schema"])
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "any campaign.json",
+        "empty draws",
+        "tasks of the wrong type",
+        "tasks of the wrong shape",
+        "a newer schema",
+    ],
+)
 @pytest.mark.parametrize("flags", [[], ["-q"], ["-v"]])
 def test_a_folder_clrough_did_not_write_is_refused(tmp_path, capsys, kind, flags):
     (tmp_path / "c.toml").write_text(TINY)
@@ -86,12 +106,15 @@ def test_a_folder_clrough_did_not_write_is_refused(tmp_path, capsys, kind, flags
     assert tree(tmp_path) == before
 
 
-@pytest.mark.parametrize("file, content", [("summary.csv", "quarter,revenue\n"),
-                                           ("failures.log", "the user's log\n")])
-def test_a_stores_files_of_another_shape_are_never_replaced(tmp_path, capsys, tiny_store,
-                                                              file, content):
+@pytest.mark.parametrize(
+    "file, content", [("summary.csv", "quarter,revenue\n"), ("failures.log", "the user's log\n")]
+)
+def test_a_stores_files_of_another_shape_are_never_replaced(
+    tmp_path, capsys, tiny_store, file, content
+):
     """A store's summary.csv or failures.log that clrough did not write: refused, kept."""
     import shutil
+
     (tmp_path / "c.toml").write_text(TINY)
     out = tmp_path / "store"
     shutil.copytree(tiny_store, out)
@@ -115,20 +138,30 @@ def test_a_store_of_schema_1_is_resumed_and_marked(tmp_path, capsys, tiny_store)
     (out / "notes.txt").write_text("kept")
     code, _, err = run(["collect", str(out)], capsys)
     assert refused(code, err, "DIR") and "schema 1" in err, err
-    code, out_text, err = run(["sweep", str(tmp_path / "c.toml"), "--out", str(out), "-q"],
-                              capsys)
+    code, out_text, err = run(["sweep", str(tmp_path / "c.toml"), "--out", str(out), "-q"], capsys)
     assert code == 0, err
     record = json.loads((out / "campaign.json").read_text())
-    assert (record["format"], record["schema"], record["tasks"]) == (STORE_FORMAT,
-                                                                     STORE_SCHEMA, tasks)
+    assert (record["format"], record["schema"], record["tasks"]) == (
+        STORE_FORMAT,
+        STORE_SCHEMA,
+        tasks,
+    )
     assert (out / "notes.txt").read_text() == "kept"
     assert (out / "summary.csv").read_text() == (tiny_store / "summary.csv").read_text()
 
 
 # --- claims are leases ---------------------------------------------------------------------
 
-TASK = {"alpha": 4.0, "b": 0.46, "L_tilde": 6.0, "draw": 0, "seed": 3, "kL_factor": 1.0,
-        "fft": "scipy", "scan": "pruned"}
+TASK = {
+    "alpha": 4.0,
+    "b": 0.46,
+    "L_tilde": 6.0,
+    "draw": 0,
+    "seed": 3,
+    "kL_factor": 1.0,
+    "fft": "scipy",
+    "scan": "pruned",
+}
 
 
 def _foreign_claim(store, task, age_s):
@@ -205,9 +238,11 @@ def test_the_end_line_adds_up_after_a_restart(tmp_path, capsys):
 
 # --- nothing read can hang, nothing read is trusted unchecked -------------------------------
 
+
 def bounded(function, seconds=10):
     """``function()``'s value, computed in a thread that must end within ``seconds``."""
     import threading
+
     result = {}
     thread = threading.Thread(target=lambda: result.update(value=function()), daemon=True)
     thread.start()
@@ -220,6 +255,7 @@ def bounded(function, seconds=10):
 def copied(tmp_path, tiny_store):
     """A copy of the tiny store, with a file of the user's in it."""
     import shutil
+
     root = tmp_path / "store"
     shutil.copytree(tiny_store, root)
     (root / "notes.txt").write_text("the user's")
@@ -258,10 +294,12 @@ def test_a_header_promising_more_than_its_member_holds_is_corrupt(copied):
     import zipfile
 
     import numpy as np
+
     victim = _draw_file(copied)
     header = io.BytesIO()
-    np.lib.format.write_array_header_1_0(header, {"descr": "<f4", "fortran_order": False,
-                                                  "shape": (10**7, 10**7)})
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f4", "fortran_order": False, "shape": (10**7, 10**7)}
+    )
     with zipfile.ZipFile(victim, "a") as archive, pytest.warns(UserWarning, match="Duplicate"):
         archive.writestr("d0.npy", header.getvalue().ljust(192, b"\0"))  # a second d0.npy
     with pytest.raises(store_module.CorruptResult):
@@ -278,18 +316,28 @@ def _valid_checksum(meta, arrays):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("change", [
-    lambda meta, arrays: meta["summary"].update(N=1e9),  # an edited meta
-    lambda meta, arrays: meta["summary"].update(delta_z=0.9),
-    lambda meta, arrays: meta.pop("schema"),  # an older clrough's draw
-    lambda meta, arrays: (arrays.update(d0=arrays["d0"].astype("f8")),
-                          _valid_checksum(meta, arrays)),
-    lambda meta, arrays: (arrays.update(d0=arrays["d0"][:-1]), _valid_checksum(meta, arrays)),
-    lambda meta, arrays: (arrays["d0"].__setitem__(3, float("nan")),
-                          _valid_checksum(meta, arrays)),
-    lambda meta, arrays: (arrays.update(contacts=arrays["contacts"][:, :1]),
-                          _valid_checksum(meta, arrays)),
-], ids=["N", "delta_z", "schema 1", "d0 float64", "d0 short", "d0 NaN", "contacts shape"])
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda meta, arrays: meta["summary"].update(N=1e9),  # an edited meta
+        lambda meta, arrays: meta["summary"].update(delta_z=0.9),
+        lambda meta, arrays: meta.pop("schema"),  # an older clrough's draw
+        lambda meta, arrays: (
+            arrays.update(d0=arrays["d0"].astype("f8")),
+            _valid_checksum(meta, arrays),
+        ),
+        lambda meta, arrays: (arrays.update(d0=arrays["d0"][:-1]), _valid_checksum(meta, arrays)),
+        lambda meta, arrays: (
+            arrays["d0"].__setitem__(3, float("nan")),
+            _valid_checksum(meta, arrays),
+        ),
+        lambda meta, arrays: (
+            arrays.update(contacts=arrays["contacts"][:, :1]),
+            _valid_checksum(meta, arrays),
+        ),
+    ],
+    ids=["N", "delta_z", "schema 1", "d0 float64", "d0 short", "d0 NaN", "contacts shape"],
+)
 def test_a_draw_is_used_only_if_all_of_it_checks(copied, tiny_store, capsys, change):
     victim = _draw_file(copied, 1)
     rewrite_draw(victim, change)
@@ -305,10 +353,12 @@ def test_a_draw_is_used_only_if_all_of_it_checks(copied, tiny_store, capsys, cha
 
 # --- the cluster: refused in bounded time, before anything is made ---------------------------
 
+
 @pytest.fixture
 def silent_listener():
     """A TCP listener on 127.0.0.1 that accepts connections and never says anything."""
     import threading
+
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen()
@@ -333,16 +383,22 @@ def _sweep_refused(tmp_path, capsys, args, name="--scheduler"):
     (tmp_path / "c.toml").write_text(TINY)
     before = tree(tmp_path)
     started = time.monotonic()
-    code, _, err = bounded(lambda: run(["sweep", str(tmp_path / "c.toml"), "--out",
-                                        str(tmp_path / "store"), *args], capsys), 60)
+    code, _, err = bounded(
+        lambda: run(
+            ["sweep", str(tmp_path / "c.toml"), "--out", str(tmp_path / "store"), *args], capsys
+        ),
+        60,
+    )
     assert refused(code, err, name), err
     assert tree(tmp_path) == before
     return err, time.monotonic() - started
 
 
-def test_a_silent_listener_as_scheduler_is_refused_in_time(tmp_path, capsys, monkeypatch,
-                                                           silent_listener):
+def test_a_silent_listener_as_scheduler_is_refused_in_time(
+    tmp_path, capsys, monkeypatch, silent_listener
+):
     from clrough import campaign
+
     monkeypatch.setattr(campaign, "SCHEDULER_TIMEOUT_S", 1)
     err, seconds = _sweep_refused(tmp_path, capsys, ["--scheduler", silent_listener])
     assert "did not answer as a Dask scheduler within 1 s" in err and seconds < 5
@@ -358,13 +414,24 @@ def test_a_scheduler_without_workers_is_refused(tmp_path, capsys, monkeypatch):
     import subprocess
     import sys
     from clrough import campaign
+
     monkeypatch.setattr(campaign, "WORKERS_TIMEOUT_S", 1)
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    scheduler = subprocess.Popen([Path(sys.executable).parent / "dask", "scheduler", "--host",
-                                  "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen(
+        [
+            Path(sys.executable).parent / "dask",
+            "scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--no-dashboard",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -392,6 +459,7 @@ def test_quiet_means_quiet(copied, capsys):
     (the port of Dask's HTTP server, 8787, taken)."""
     import subprocess
     import sys
+
     taken = socket.socket()
     try:
         taken.bind(("127.0.0.1", 8787))
@@ -406,9 +474,23 @@ def test_quiet_means_quiet(copied, capsys):
         code, _, err = run(["collect", str(copied)], capsys)
         assert code == 0 and victim.name in err
         (copied / "c.toml").write_text(TINY)
-        result = subprocess.run([sys.executable, "-m", "clrough.cli", "sweep",
-                                 str(copied / "c.toml"), "--out", str(copied), "--workers",
-                                 "1", "-q"], capture_output=True, text=True, timeout=300)
+        result = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "clrough.cli",
+                "sweep",
+                str(copied / "c.toml"),
+                "--out",
+                str(copied),
+                "--workers",
+                "1",
+                "-q",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert (result.returncode, result.stderr) == (0, ""), result.stderr
     finally:
         taken.close()
@@ -419,6 +501,7 @@ def test_a_draw_of_another_compression_is_corrupt(copied, method):
     """The members' compression method (central directory) set to deflate, bzip2, lzma or
     none known: corrupt, never a traceback."""
     import struct
+
     victim = _draw_file(copied)
     data = bytearray(victim.read_bytes())
     at = data.find(b"PK\x01\x02")

@@ -12,9 +12,9 @@ CASES = [(4.0, 0.46, 8.0), (3.2, 0.1, 11.3), (3.6, 1.0, 9.0)]
 BAND_BACKENDS = [f for f in ("scipy", "vkfft") if f in available_backends()]
 # every case on the host FFT; VkFFT (whose plans PoCL compiles slowly) on the first case's
 # track and the prime-sided surface
-SLAB_CASES = ([("scipy", *case, surface) for case in CASES for surface in (SLIDER, TRACK, "prime")]
-              + [("vkfft", *CASES[0], surface) for surface in (TRACK, "prime")
-                 if "vkfft" in BAND_BACKENDS])
+SLAB_CASES = [
+    ("scipy", *case, surface) for case in CASES for surface in (SLIDER, TRACK, "prime")
+] + [("vkfft", *CASES[0], surface) for surface in (TRACK, "prime") if "vkfft" in BAND_BACKENDS]
 
 
 @pytest.mark.parametrize("fft, alpha, b, L, surface", SLAB_CASES)
@@ -24,14 +24,14 @@ def test_slabs_equal_the_whole_surface(device, alpha, b, L, surface, fft):
     shape streams, not only the grid's smooth ones."""
     model = Model.from_dimensionless(alpha, b, L)
     gen = make_source(device, model, fft)
-    shape = {SLIDER: model.grid.slider_shape, TRACK: model.grid.track_shape,
-             "prime": (97, 487)}[surface]
+    shape = {SLIDER: model.grid.slider_shape, TRACK: model.grid.track_shape, "prime": (97, 487)}[
+        surface
+    ]
     surface = SLIDER if surface == "prime" else surface
     whole = gen.heights(shape, 3, 1, surface).get()
     stream = gen.stream(shape, 3, 1, surface)
     for rows in (1, 7, 64):
-        slabs = [stream.rows(y0, min(y0 + rows, shape[0])).get()
-                 for y0 in range(0, shape[0], rows)]
+        slabs = [stream.rows(y0, min(y0 + rows, shape[0])).get() for y0 in range(0, shape[0], rows)]
         assert np.array_equal(np.concatenate(slabs), whole)
     # and the band-limited two-pass transform equals numpy's full irfft2 in float64
     assert np.abs(whole - heights_reference(model, shape, 3, 1, surface)).max() < 2e-5
@@ -51,8 +51,10 @@ def test_band_holds_every_non_zero_column(device):
     pos, rows = gen.band_rows(shape)
     band = gen.spectrum(shape, 0, 0, TRACK, ncols=ncols, rows=(pos, rows)).get()
     neg = rows - pos
-    assert rows < shape[0] and not full[pos:shape[0] - neg].any()
-    assert np.array_equal(band, np.concatenate([full[:pos, :ncols], full[shape[0] - neg:, :ncols]]))
+    assert rows < shape[0] and not full[pos : shape[0] - neg].any()
+    assert np.array_equal(
+        band, np.concatenate([full[:pos, :ncols], full[shape[0] - neg :, :ncols]])
+    )
 
 
 def test_a_stream_whose_buffers_were_taken_refuses_to_read(device):
@@ -67,8 +69,9 @@ def test_a_stream_whose_buffers_were_taken_refuses_to_read(device):
 def test_white_noise_slabs(device):
     gen = make_source(device, WhiteNoise(30))
     stream = gen.stream((30, 150), 2, 0, TRACK)
-    assert np.array_equal(np.concatenate([stream.rows(0, 11).get(), stream.rows(11, 30).get()]),
-                          gen.track(2, 0).get())
+    assert np.array_equal(
+        np.concatenate([stream.rows(0, 11).get(), stream.rows(11, 30).get()]), gen.track(2, 0).get()
+    )
 
 
 def test_interleaved_streams_of_several_shapes(device):
@@ -93,6 +96,7 @@ def test_d0_does_not_depend_on_the_slab_plan(device, monkeypatch, fft):
     bit: the surfaces' bits do not depend on the memory plan (scipy, and VkFFT's chunks)."""
     import clrough.plan
     from clrough.simulate import Simulation
+
     model = Model.from_dimensionless(4.0, 0.46, 20)
     whole = Simulation(model, draws=1, device=device, fft=fft)
     monkeypatch.setattr(clrough.plan, "SLAB_BYTES", 1)  # the smallest slabs: 64 rows

@@ -19,8 +19,9 @@ def round_trips(summary: dict) -> None:
 
 @pytest.mark.parametrize("slider_dof", ["fixed", "tilt"])
 def test_simulate_summaries_round_trip(device, slider_dof):
-    run = simulate(Model.from_dimensionless(4, 0.46, 6), draws=2, seed=1, device=device,
-                   slider_dof=slider_dof)
+    run = simulate(
+        Model.from_dimensionless(4, 0.46, 6), draws=2, seed=1, device=device, slider_dof=slider_dof
+    )
     round_trips(run.summary)
     assert ("tilt" in run.summary) == (slider_dof == "tilt")
     round_trips(simulate(WhiteNoise(16), draws=2, seed=1, device=device).summary)
@@ -28,8 +29,9 @@ def test_simulate_summaries_round_trip(device, slider_dof):
 
 def test_scan_summaries_round_trip(device):
     rng = np.random.default_rng(3)
-    run = scan_measured(rng.standard_normal((40, 200)), rng.standard_normal((40, 40)),
-                        dx=0.1, device=device)
+    run = scan_measured(
+        rng.standard_normal((40, 200)), rng.standard_normal((40, 40)), dx=0.1, device=device
+    )
     round_trips(run.summary)
     assert run.summary["measured"]["d0_unit_is"] == "measured Rq*"
 
@@ -40,10 +42,16 @@ def test_fields_of_a_newer_schema_are_kept():
     assert Summary.from_json(run).to_json()["from_the_future"] == {"x": 1}
 
 
-@pytest.mark.parametrize("edit", [lambda s: s.pop("N"), lambda s: s.update(N=-1.0),
-                                  lambda s: s["mean"].update(value="high"),
-                                  lambda s: s.update(params=[]),
-                                  lambda s: s["grid"].update(positions=True)])
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda s: s.pop("N"),
+        lambda s: s.update(N=-1.0),
+        lambda s: s["mean"].update(value="high"),
+        lambda s: s.update(params=[]),
+        lambda s: s["grid"].update(positions=True),
+    ],
+)
 def test_a_summary_missing_what_readers_use_is_refused(edit):
     run = json.loads(json.dumps(simulate(WhiteNoise(16), draws=1, seed=1).summary))
     edit(run)
@@ -56,9 +64,11 @@ def test_a_store_case_summary_round_trips(tmp_path):
     """A store's case summary is a Summary too (built by it from its draws), tilted or not."""
     from clrough.campaign import parse_campaign, sweep
     from clrough.store import cases
+
     for name, tilt in (("fixed", {}), ("tilt", {"slider_dof": "tilt"})):
-        campaign = parse_campaign({"draws": 2, "seed": 4, **tilt, "grid": [
-            {"alpha": 4.0, "b": 0.46, "L_tilde": 6}]}, name)
+        campaign = parse_campaign(
+            {"draws": 2, "seed": 4, **tilt, "grid": [{"alpha": 4.0, "b": 0.46, "L_tilde": 6}]}, name
+        )
         sweep(campaign, tmp_path / name, workers=1, progress=False)
         [case], rejected = cases(tmp_path / name)
         assert rejected == [] and case.summary["params"]["draws"] == 2

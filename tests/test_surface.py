@@ -5,20 +5,34 @@ import scipy.stats
 from clrough.device import Device, all_devices
 from clrough.fft import available_backends
 from clrough.model import Model, WhiteNoise
-from clrough.surface import (SLIDER, TRACK, heights_reference, make_source, philox4x32,
-                             spectrum_reference, white_reference)
+from clrough.surface import (
+    SLIDER,
+    TRACK,
+    heights_reference,
+    make_source,
+    philox4x32,
+    spectrum_reference,
+    white_reference,
+)
 
 MODEL = Model.from_dimensionless(3.2, 0.46, 20)
 
 
 def test_philox_known_answers():
     """Random123's published known-answer vectors for philox4x32-10."""
+
     def run(ctr, key):
-        return [int(x) for x in philox4x32([np.uint32(c) for c in ctr],
-                                           [np.uint32(k) for k in key])]
+        return [
+            int(x) for x in philox4x32([np.uint32(c) for c in ctr], [np.uint32(k) for k in key])
+        ]
+
     assert run([0] * 4, [0] * 2) == [0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8]
-    assert run([0xFFFFFFFF] * 4, [0xFFFFFFFF] * 2) == [0x408F276D, 0x41C83B0E, 0xA20BC7C6,
-                                                        0x6D5451FD]
+    assert run([0xFFFFFFFF] * 4, [0xFFFFFFFF] * 2) == [
+        0x408F276D,
+        0x41C83B0E,
+        0xA20BC7C6,
+        0x6D5451FD,
+    ]
     pi = [0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344, 0xA4093822, 0x299F31D0]
     assert run(pi[:4], pi[4:]) == [0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1]
 
@@ -40,7 +54,7 @@ def test_spectrum_is_hermitian(device):
     iy = (-np.arange(ny)) % ny
     full = np.zeros((ny, nx), complex)
     full[:, : nx // 2 + 1] = F
-    full[:, nx // 2 + 1:] = np.conj(F[iy][:, 1: nx - nx // 2][:, ::-1])
+    full[:, nx // 2 + 1 :] = np.conj(F[iy][:, 1 : nx - nx // 2][:, ::-1])
     assert np.array_equal(full[iy][:, (-np.arange(nx)) % nx], np.conj(full))
     z = np.fft.ifft2(full)
     assert np.abs(z.imag).max() < 1e-12 * np.abs(z.real).max()

@@ -23,8 +23,10 @@ def device(request):
 
 
 def tilt(device, track, slider, load_point=(0.5, 0.5)):
-    put = [cl_array.to_device(device.queue, np.ascontiguousarray(a, np.float32))
-           for a in (track, slider)]
+    put = [
+        cl_array.to_device(device.queue, np.ascontiguousarray(a, np.float32))
+        for a in (track, slider)
+    ]
     return TiltScan(device, load_point)(*put)
 
 
@@ -40,7 +42,7 @@ def assert_rest_position(track, slider, result, load_point):
     tol = TOL_REL * float(np.abs(track).max() + np.abs(slider).max())
     j, i = np.mgrid[:ny, :Ls]
     for u in range(track.shape[1] - Ls + 1):
-        D = (track[:, u:u + Ls] - slider).astype(np.float64)
+        D = (track[:, u : u + Ls] - slider).astype(np.float64)
         a, b = result.slopes[u]
         P = result.d_tilt[u] + a * (i - px) + b * (j - py)
         assert (D - P).max() <= 2 * tol, u
@@ -56,8 +58,9 @@ def assert_rest_position(track, slider, result, load_point):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("ny, Ls, nx", [(2, 2, 5), (5, 5, 20), (12, 12, 40), (9, 31, 60),
-                                        (16, 7, 300), (20, 20, 80)])
+@pytest.mark.parametrize(
+    "ny, Ls, nx", [(2, 2, 5), (5, 5, 20), (12, 12, 40), (9, 31, 60), (16, 7, 300), (20, 20, 80)]
+)
 @pytest.mark.parametrize("load_point", [(0.5, 0.5), (0.3, 0.8), (1.0, 0.25)])
 def test_tilt_equals_the_dense_linear_program(device, rng, ny, Ls, nx, load_point):
     """Same height (to rounding) and same supports as HiGHS on the dense program, on
@@ -95,7 +98,7 @@ def test_tilt_equals_brute_force_over_triangles(device, rng, load_point):
     result = tilt(device, track, slider, load_point)
     px, py = load_point_indices(load_point, ny, Ls)
     for u in range(7):
-        D = (track[:, u:u + Ls] - slider).astype(np.float64)
+        D = (track[:, u : u + Ls] - slider).astype(np.float64)
         assert result.d_tilt[u] == pytest.approx(best_triangle(D, px, py), abs=1e-12)
 
 
@@ -156,7 +159,7 @@ def test_tilt_on_correlated_surfaces(device):
     track, slider = gen.track(2, 0), gen.slider(2, 0)
     result = TiltScan(device)(track, slider)
     t, s = track.get(), slider.get()
-    ref = tilt_reference(t[:, :model.grid.Ls + 59], s)
+    ref = tilt_reference(t[:, : model.grid.Ls + 59], s)
     scale = np.abs(t).max() + np.abs(s).max()
     assert np.abs(result.d_tilt[:60] - ref["d_tilt"]).max() <= 1e-7 * scale
     assert flat_supports(result, model.grid.Ls)[:60] == ref["supports"]
@@ -192,6 +195,7 @@ def test_load_point_outside_the_slider_is_refused(device, load_point):
 
 # --- the tilted slider in runs ----------------------------------------------------------
 
+
 @pytest.mark.slow
 def test_tilted_run_folder_round_trip(device, tmp_path):
     """A tilted run keeps the fixed run's d0 bit for bit, writes the tilt arrays, reads them
@@ -199,6 +203,7 @@ def test_tilted_run_folder_round_trip(device, tmp_path):
     from clrough.case import TILT_FILES, Case
     from clrough.results import analyze_case
     from clrough.simulate import simulate
+
     model = Model.from_dimensionless(4.0, 0.46, 6)
     fixed = simulate(model, draws=2, seed=4, device=device)
     tilted = simulate(model, draws=2, seed=4, device=device, slider_dof="tilt")
@@ -214,8 +219,13 @@ def test_tilted_run_folder_round_trip(device, tmp_path):
     fractions = result["tilt"]["support_fractions"]
     assert sum(fractions.values()) == pytest.approx(1.0) and fractions["3"] > 0.9
     assert result["tilt"]["moments"]["mean"]["value"] < result["moments"]["mean"]["value"]
-    assert set(result["tilt"]["theory"]) == {"EVT tilt", "EVT+1/2 tilt", "k = 1 highest",
-                                             "k = 2 highest", "k = 3 highest"}
+    assert set(result["tilt"]["theory"]) == {
+        "EVT tilt",
+        "EVT+1/2 tilt",
+        "k = 1 highest",
+        "k = 2 highest",
+        "k = 3 highest",
+    }
 
 
 def test_tilt_angles_are_the_plane_slopes_in_rq_star_per_lambda0(device):
@@ -223,9 +233,9 @@ def test_tilt_angles_are_the_plane_slopes_in_rq_star_per_lambda0(device):
     in units of Rq* (both recomputed from the kept surfaces), and max_angle_rad is the largest
     slope per unit length."""
     from clrough.simulate import simulate
+
     model = Model.from_dimensionless(4.0, 0.46, 5)
-    run = simulate(model, draws=1, seed=1, device=device, slider_dof="tilt",
-                   keep_surfaces=True)
+    run = simulate(model, draws=1, seed=1, device=device, slider_dof="tilt", keep_surfaces=True)
     slider, track = run.surfaces[0]
     raw = tilt(device, track, slider)
     rq_star = np.sqrt(2) * model.Rq
@@ -234,18 +244,37 @@ def test_tilt_angles_are_the_plane_slopes_in_rq_star_per_lambda0(device):
     assert np.allclose(run.tilt["d_tilt"][0], raw.d_tilt / rq_star, rtol=1e-6)
     summary = run.summary["tilt"]
     assert summary["max_angle_rad"] == pytest.approx(
-        np.abs(raw.slopes).max() / model.grid.dx, rel=1e-5)
+        np.abs(raw.slopes).max() / model.grid.dx, rel=1e-5
+    )
 
 
-@pytest.mark.parametrize("argv, name", [
-    (["--slider-dof", "wobble"], "--slider-dof"),
-    (["--slider-dof", "tilt", "--scan", "brute"], "--scan"),
-    (["--slider-dof", "tilt", "--load-point", "2,0.5"], "--load-point"),
-])
+@pytest.mark.parametrize(
+    "argv, name",
+    [
+        (["--slider-dof", "wobble"], "--slider-dof"),
+        (["--slider-dof", "tilt", "--scan", "brute"], "--scan"),
+        (["--slider-dof", "tilt", "--load-point", "2,0.5"], "--load-point"),
+    ],
+)
 def test_tilt_options_are_checked(tmp_path, capsys, argv, name):
     from clrough.cli import main
-    code = main(["simulate", "--alpha", "4", "--b", "0.46", "--L", "5", "--draws", "1",
-                 "--out", str(tmp_path / "run"), *argv])
+
+    code = main(
+        [
+            "simulate",
+            "--alpha",
+            "4",
+            "--b",
+            "0.46",
+            "--L",
+            "5",
+            "--draws",
+            "1",
+            "--out",
+            str(tmp_path / "run"),
+            *argv,
+        ]
+    )
     assert code == 2 and name in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
 
@@ -253,6 +282,7 @@ def test_tilt_options_are_checked(tmp_path, capsys, argv, name):
 def test_white_noise_tilts(device):
     from clrough.model import WhiteNoise
     from clrough.simulate import simulate
+
     run = simulate(WhiteNoise(24), draws=1, device=device, slider_dof="tilt")
     assert (run.tilt["support_count"] >= 1).all()
     assert run.tilt["d_tilt"].mean() < run.d0.mean()
@@ -264,9 +294,16 @@ def test_in_units_divides_heights_and_slopes():
     fixed = ScanResult(d0, contacts, Work()).in_units(2.0, 7.0)
     assert fixed.d0.dtype == np.float32 and fixed.d0.tolist() == [1.5]
     supports = np.array([[[0, 0], [1, 1], [-1, -1]]], np.int32)
-    tilted = TiltResult(d0, contacts, Work(), d_tilt=np.array([1.0]),
-                        slopes=np.array([[4.0, -8.0]]), supports=supports,
-                        support_count=np.array([2], np.int8), tilt_work={}).in_units(2.0, 4.0)
+    tilted = TiltResult(
+        d0,
+        contacts,
+        Work(),
+        d_tilt=np.array([1.0]),
+        slopes=np.array([[4.0, -8.0]]),
+        supports=supports,
+        support_count=np.array([2], np.int8),
+        tilt_work={},
+    ).in_units(2.0, 4.0)
     assert tilted.d0.dtype == np.float32 and tilted.d0.tolist() == [1.5]
     assert tilted.d_tilt.tolist() == [0.5] and tilted.slopes.tolist() == [[1.0, -2.0]]
     assert tilted.supports is supports and tilted.contacts is contacts
@@ -279,6 +316,7 @@ def test_tilt_skew_is_the_poisson_limits():
     error, ~0.03, is smaller)."""
     from scipy import stats
     from clrough.evt import TILT_SKEW, poisson_tilt_sample
+
     _, rest = poisson_tilt_sample(3000, random_state=8)
     rng = np.random.default_rng(0)
     boot = [stats.skew(rest[rng.integers(0, rest.size, rest.size)]) for _ in range(200)]

@@ -6,14 +6,42 @@ from functools import cached_property
 
 import pytest
 
-EVT = ["evt." + m for m in ("base", "euler", "gumbel", "maxgauss", "order", "semiempirical",
-                            "table", "theories", "tilt")]
+EVT = [
+    "evt." + m
+    for m in (
+        "base",
+        "euler",
+        "gumbel",
+        "maxgauss",
+        "order",
+        "semiempirical",
+        "table",
+        "theories",
+        "tilt",
+    )
+]
 ANALYSIS = ["analysis." + m for m in ("base", "fits", "laws", "spectrum", "statistics")]
 STORE = ["store." + m for m in ("draws", "claims", "folder", "grouping")]
 CAMPAIGN = ["campaign." + m for m in ("spec", "worker", "cluster", "runner")]
 IO = ["io." + m for m in ("atomic", "folder", "lock", "read")]
-MODULES = ["evt", *EVT, "analysis", *ANALYSIS, "case", "results", "store", *STORE, "campaign",
-           *CAMPAIGN, "io", *IO, "export", "device", "errors", "summary"]
+MODULES = [
+    "evt",
+    *EVT,
+    "analysis",
+    *ANALYSIS,
+    "case",
+    "results",
+    "store",
+    *STORE,
+    "campaign",
+    *CAMPAIGN,
+    "io",
+    *IO,
+    "export",
+    "device",
+    "errors",
+    "summary",
+]
 
 
 def _public_callables(module):
@@ -44,8 +72,11 @@ def test_public_callables_are_annotated(name):
     missing = []
     for qualname, f in _public_callables(module):
         signature = inspect.signature(f)
-        bare = [p.name for p in signature.parameters.values()
-                if p.annotation is inspect.Parameter.empty and p.name not in ("self", "cls")]
+        bare = [
+            p.name
+            for p in signature.parameters.values()
+            if p.annotation is inspect.Parameter.empty and p.name not in ("self", "cls")
+        ]
         if signature.return_annotation is inspect.Signature.empty:
             bare.append("return")
         if bare:

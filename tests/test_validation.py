@@ -26,9 +26,12 @@ from clrough.errors import ParameterError
 from clrough.fft import available_backends
 from clrough.store import Store
 
-FAST = settings(deadline=timedelta(seconds=15), database=None, derandomize=True,
-                suppress_health_check=[HealthCheck.too_slow,
-                                       HealthCheck.function_scoped_fixture])
+FAST = settings(
+    deadline=timedelta(seconds=15),
+    database=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 
 # --- helpers -------------------------------------------------------------------------------
 
@@ -55,18 +58,43 @@ def check_outcome(code, err):
 
 def snapshot(root):
     """Every path under ``root`` with its size: what "nothing written" compares."""
-    return sorted((str(p.relative_to(root)), p.stat().st_size if p.is_file() else -1)
-                  for p in Path(root).rglob("*"))
+    return sorted(
+        (str(p.relative_to(root)), p.stat().st_size if p.is_file() else -1)
+        for p in Path(root).rglob("*")
+    )
 
 
 TEXT_NUMBERS = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
-    st.integers(-10**25, 10**25).map(str),
-    st.sampled_from(["1e400", "-1e400", "1e-320", "5e-324", "-0", "0", "2", "2.0000001",
-                     "20", "20.5", "0.46", "1", "8", "abc", "", "1_000", "0x10", " 3", "inf",
-                     "nan"]))
-SIZES = st.sampled_from(["1K", "nan", "inf", "1e400", "12G", "0", "-1", "100M", "abc", "5T",
-                         "0.2G", "1e12", "16"])
+    st.integers(-(10**25), 10**25).map(str),
+    st.sampled_from(
+        [
+            "1e400",
+            "-1e400",
+            "1e-320",
+            "5e-324",
+            "-0",
+            "0",
+            "2",
+            "2.0000001",
+            "20",
+            "20.5",
+            "0.46",
+            "1",
+            "8",
+            "abc",
+            "",
+            "1_000",
+            "0x10",
+            " 3",
+            "inf",
+            "nan",
+        ]
+    ),
+)
+SIZES = st.sampled_from(
+    ["1K", "nan", "inf", "1e400", "12G", "0", "-1", "100M", "abc", "5T", "0.2G", "1e12", "16"]
+)
 
 
 def option(name, values):
@@ -106,10 +134,13 @@ PSD = {"--alpha": "3.2", "--b": "0.46", "--L": "8", "--draws": "2"}
 WHITE = {"--model": "white", "--Ls": "16", "--draws": "2"}
 SIMULATE_VALUES = {
     "--model": st.sampled_from(["psd", "white", "pink"]),
-    "--alpha": number("4", "2.5", "20", "2"), "--b": number("1", "0.05", "1e-12"),
-    "--L": number("44", "300", "1389", "1e5", "2"), "--kL-factor": number("0", "2"),
-    "--Ls": st.one_of(st.integers(-3, 2**70).map(str), st.integers(0, 10**5).map(str),
-                      TEXT_NUMBERS),
+    "--alpha": number("4", "2.5", "20", "2"),
+    "--b": number("1", "0.05", "1e-12"),
+    "--L": number("44", "300", "1389", "1e5", "2"),
+    "--kL-factor": number("0", "2"),
+    "--Ls": st.one_of(
+        st.integers(-3, 2**70).map(str), st.integers(0, 10**5).map(str), TEXT_NUMBERS
+    ),
     "--draws": st.one_of(st.integers(-3, 10**22).map(str), TEXT_NUMBERS),
     "--seed": st.integers(-3, 2**66).map(str),
     "--max-memory": SIZES,
@@ -184,11 +215,22 @@ def test_simulate_small_runs_write_all_or_nothing(capsys, args, kind):
             assert snapshot(root) == before
 
 
-EVT_VALUES = {"--N": number("100", "1e6", "1.5", "1e300"), "--delta": number("0.41", "0", "1"),
-              "--L": number("44", "5", "1e100"), "--alpha": number("3.2", "4"),
-              "--b": number("0.46", "1")}
-EVT = perturbed([{"--N": "2423"}, {"--L": "44"}, {"--L": "44", "--alpha": "3.2", "--b": "0.46"},
-                 {"--N": "100", "--delta": "0.41"}], EVT_VALUES)
+EVT_VALUES = {
+    "--N": number("100", "1e6", "1.5", "1e300"),
+    "--delta": number("0.41", "0", "1"),
+    "--L": number("44", "5", "1e100"),
+    "--alpha": number("3.2", "4"),
+    "--b": number("0.46", "1"),
+}
+EVT = perturbed(
+    [
+        {"--N": "2423"},
+        {"--L": "44"},
+        {"--L": "44", "--alpha": "3.2", "--b": "0.46"},
+        {"--N": "100", "--delta": "0.41"},
+    ],
+    EVT_VALUES,
+)
 
 
 @pytest.mark.slow
@@ -205,25 +247,36 @@ def test_evt_with_any_values(capsys, args):
 
 SCALARS = st.one_of(
     st.sampled_from([3.2, 4.0, 0.46, 1.0, 8, 10, 6.0]),  # valid, to reach later checks
-    st.floats(allow_nan=True, allow_infinity=True), st.integers(-2**63, 2**63 - 1),
-    st.booleans(), st.text(max_size=4),
-    st.sampled_from([0, 1, 2, 20, 21, 1e-12, 1e-13, 1e300, 1e9, -1]))
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(2**63), 2**63 - 1),
+    st.booleans(),
+    st.text(max_size=4),
+    st.sampled_from([0, 1, 2, 20, 21, 1e-12, 1e-13, 1e300, 1e9, -1]),
+)
 NUMS = st.one_of(st.integers(1, 4), st.sampled_from([0, -1, 10_001, 10**9, 1.5, True, "3"]))
 RANGES = st.fixed_dictionaries(
     {"start": SCALARS, "stop": SCALARS},
-    optional={"num": NUMS, "spacing": st.sampled_from(["linear", "log", "cubic"]),
-              "step": SCALARS})
+    optional={"num": NUMS, "spacing": st.sampled_from(["linear", "log", "cubic"]), "step": SCALARS},
+)
 AXIS = st.one_of(SCALARS, st.lists(SCALARS, max_size=4), RANGES)
 VALID_GRID = {"alpha": [3.2, 4.0], "b": 0.46, "L_tilde": {"start": 6, "stop": 10, "num": 2}}
 TOP_VALUES = {
     "draws": st.one_of(st.integers(1, 3), st.sampled_from([0, 10**9, 2.0, 40_000]), SCALARS),
-    "seed": SCALARS, "fft": st.one_of(st.sampled_from(["scipy", "vkfft"]), SCALARS),
-    "scan": st.sampled_from(["pruned", "brute", "fast"]), "kL_factor": SCALARS,
+    "seed": SCALARS,
+    "fft": st.one_of(st.sampled_from(["scipy", "vkfft"]), SCALARS),
+    "scan": st.sampled_from(["pruned", "brute", "fast"]),
+    "kL_factor": SCALARS,
     "slider_dof": st.sampled_from(["fixed", "tilt", "x"]),
     "load_point": st.one_of(st.just([0.5, 0.5]), st.lists(SCALARS, max_size=3)),
-    "constraints": st.one_of(st.fixed_dictionaries({}, optional={
-        "max_Ls": st.one_of(st.just(17000), SCALARS), "min_Ls": SCALARS}), SCALARS),
-    "colour": SCALARS, "grid": st.one_of(SCALARS, st.just([]))}
+    "constraints": st.one_of(
+        st.fixed_dictionaries(
+            {}, optional={"max_Ls": st.one_of(st.just(17000), SCALARS), "min_Ls": SCALARS}
+        ),
+        SCALARS,
+    ),
+    "colour": SCALARS,
+    "grid": st.one_of(SCALARS, st.just([])),
+}
 GRID_VALUES = {"alpha": AXIS, "b": AXIS, "L_tilde": AXIS, "L": AXIS, "beta": SCALARS}
 
 
@@ -259,8 +312,9 @@ def toml_value(v):
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) \
-            else repr(v)
+        return (
+            "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+        )
     if isinstance(v, str):
         return json.dumps(v)
     if isinstance(v, list):
@@ -275,8 +329,14 @@ def toml(spec):
 
 @pytest.mark.slow
 @settings(FAST, max_examples=300)
-@given(st.one_of(campaign_specs().map(toml), campaign_specs().map(toml),
-                 st.text(max_size=200), st.binary(max_size=200)))
+@given(
+    st.one_of(
+        campaign_specs().map(toml),
+        campaign_specs().map(toml),
+        st.text(max_size=200),
+        st.binary(max_size=200),
+    )
+)
 def test_campaign_loader_with_any_file(capsys, content):
     """A campaign file of random keys and values, or random text or bytes: loaded within its
     caps or refused naming the key; `clrough sweep` then refuses (or, for a valid file,
@@ -304,13 +364,23 @@ def test_campaign_loader_with_any_file(capsys, content):
 CASE = ["simulate", "--alpha", "3.2", "--b", "0.46", "--L", "8", "--draws", "1", "-q"]
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--alpha", "inf"], "alpha"), (["--alpha", "1e300"], "alpha"), (["--alpha", "200"], "alpha"),
-    (["--L", "inf"], "L_tilde"), (["--L", "1e300"], "L_tilde"), (["--L", "1e9"], "L_tilde"),
-    (["--kL-factor", "1e300"], "kL_factor"), (["--draws", "1000000000"], "draws"),
-    (["--max-memory", "1K"], "--max-memory"), (["--load-point", "0.2,0.2"], "--load-point"),
-    (["--seed", "-1"], "seed"), (["--Ls", "5"], "--Ls"),
-])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--alpha", "inf"], "alpha"),
+        (["--alpha", "1e300"], "alpha"),
+        (["--alpha", "200"], "alpha"),
+        (["--L", "inf"], "L_tilde"),
+        (["--L", "1e300"], "L_tilde"),
+        (["--L", "1e9"], "L_tilde"),
+        (["--kL-factor", "1e300"], "kL_factor"),
+        (["--draws", "1000000000"], "draws"),
+        (["--max-memory", "1K"], "--max-memory"),
+        (["--load-point", "0.2,0.2"], "--load-point"),
+        (["--seed", "-1"], "seed"),
+        (["--Ls", "5"], "--Ls"),
+    ],
+)
 def test_simulate_refusals_name_the_parameter(tmp_path, capsys, args, name):
     argv = [*CASE, "--out", str(tmp_path / "run")]
     for option_name, value in zip(args[::2], args[1::2]):  # replace or add
@@ -326,9 +396,14 @@ def test_simulate_refusals_name_the_parameter(tmp_path, capsys, args, name):
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--Ls", "100000000000"], "Ls"), (["--Ls", "1"], "Ls"), (["--Ls", "64", "--alpha", "3"],
-                                                              "--alpha")])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--Ls", "100000000000"], "Ls"),
+        (["--Ls", "1"], "Ls"),
+        (["--Ls", "64", "--alpha", "3"], "--alpha"),
+    ],
+)
 def test_white_noise_refusals_name_Ls(capsys, args, name):
     code, _, err = run(["simulate", "--model", "white", "--dry-run", *args], capsys)
     assert code == 2 and err.startswith(f"clrough: error: invalid {name}"), err
@@ -345,6 +420,7 @@ def test_draws_refusal_gives_the_most_that_fit(device):
 
     from clrough.model import Model
     from clrough.simulate import Simulation
+
     model = Model.from_dimensionless(3.2, 0.46, 8)
     budget = psutil.Process().memory_info().rss + 2**28  # this process, and 0.25 GiB more
     with pytest.raises(ParameterError) as err:
@@ -356,10 +432,15 @@ def test_draws_refusal_gives_the_most_that_fit(device):
         Simulation(model, draws=int(1.1 * most), device=device, max_memory=budget)
 
 
-@pytest.mark.parametrize("args", [["--N", "100", "--alpha", "3.2", "--b", "0.46"],
-                                  ["--alpha", "3.2", "--L", "10"],
-                                  ["--L", "10", "--alpha", "3.2", "--b", "0.46", "--delta", "0.3"],
-                                  ["--L", "1e300"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--N", "100", "--alpha", "3.2", "--b", "0.46"],
+        ["--alpha", "3.2", "--L", "10"],
+        ["--L", "10", "--alpha", "3.2", "--b", "0.46", "--delta", "0.3"],
+        ["--L", "1e300"],
+    ],
+)
 def test_evt_options_are_never_silently_ignored(capsys, args):
     code, _, err = run(["evt", *args], capsys)
     assert code == 2 and err.startswith("clrough: error: invalid "), err
@@ -367,6 +448,7 @@ def test_evt_options_are_never_silently_ignored(capsys, args):
 
 def test_euler_characteristic_names_its_L():
     from clrough.evt import EulerCharacteristic
+
     with pytest.raises(ParameterError) as err:
         EulerCharacteristic(-1.0, lambda2=2.0)
     assert err.value.name == "L"
@@ -375,35 +457,52 @@ def test_euler_characteristic_names_its_L():
 def test_L_tilde_has_one_spelling_everywhere(tmp_path, capsys):
     """--L, --L-tilde and --L_tilde on the command line; L or L_tilde in a campaign."""
     for spelling in ("--L", "--L-tilde", "--L_tilde"):
-        code, _, err = run(["simulate", "--alpha", "3.2", "--b", "0.46", spelling, "8",
-                            "--dry-run"], capsys)
+        code, _, err = run(
+            ["simulate", "--alpha", "3.2", "--b", "0.46", spelling, "8", "--dry-run"], capsys
+        )
         assert code == 0, err
     text = "draws = 1\n[[grid]]\nalpha = 3.2\nb = 0.46\n{} = [8, 10]\n"
     for key in ("L", "L_tilde"):
         (tmp_path / f"{key}.toml").write_text(text.format(key))
-    assert (load_campaign(tmp_path / "L.toml").cases
-            == load_campaign(tmp_path / "L_tilde.toml").cases)
+    assert (
+        load_campaign(tmp_path / "L.toml").cases == load_campaign(tmp_path / "L_tilde.toml").cases
+    )
     (tmp_path / "both.toml").write_text(text.format("L") + "L_tilde = 8\n")
     with pytest.raises(ParameterError, match=r"grid\[0\]\.L"):
         load_campaign(tmp_path / "both.toml")
 
 
-@pytest.mark.parametrize("text, key", [
-    ("draws = 1\n[[grid]]\nalpha = inf\nb = 0.46\nL_tilde = 10\n", "grid[0].alpha"),
-    ("draws = 1\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = inf\n", "grid[0].L_tilde"),
-    ("draws = 1\n[[grid]]\nalpha = [true, 3.2]\nb = 0.46\nL_tilde = 10\n", "grid[0].alpha[0]"),
-    ("draws = 1\nkL_factor = true\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = 10\n",
-     "kL_factor"),
-    ("draws = 1\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = {start = 10, stop = 20, "
-     "num = 1000000000}\n", "grid"),
-    ("draws = 1000000000\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = 10\n", "draws"),
-    ("draws = 20000\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = [10, 11, 12, 13, 14, 15]\n",
-     "draws"),
-    ("draws = 1\n[[grid]]\nalpha = {start = 2.5, stop = 4, num = 100}\nb = {start = 0.1, "
-     "stop = 1, num = 100}\nL_tilde = {start = 10, stop = 20, num = 100}\n", "grid"),
-    ("draws = 1\nload_point = [0.2, 0.2]\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = 10\n",
-     "load_point"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ("draws = 1\n[[grid]]\nalpha = inf\nb = 0.46\nL_tilde = 10\n", "grid[0].alpha"),
+        ("draws = 1\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = inf\n", "grid[0].L_tilde"),
+        ("draws = 1\n[[grid]]\nalpha = [true, 3.2]\nb = 0.46\nL_tilde = 10\n", "grid[0].alpha[0]"),
+        (
+            "draws = 1\nkL_factor = true\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = 10\n",
+            "kL_factor",
+        ),
+        (
+            "draws = 1\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = {start = 10, stop = 20, "
+            "num = 1000000000}\n",
+            "grid",
+        ),
+        ("draws = 1000000000\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = 10\n", "draws"),
+        (
+            "draws = 20000\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = [10, 11, 12, 13, 14, 15]\n",
+            "draws",
+        ),
+        (
+            "draws = 1\n[[grid]]\nalpha = {start = 2.5, stop = 4, num = 100}\nb = {start = 0.1, "
+            "stop = 1, num = 100}\nL_tilde = {start = 10, stop = 20, num = 100}\n",
+            "grid",
+        ),
+        (
+            "draws = 1\nload_point = [0.2, 0.2]\n[[grid]]\nalpha = 3.2\nb = 0.46\nL_tilde = 10\n",
+            "load_point",
+        ),
+    ],
+)
 def test_campaign_refusals_are_immediate(tmp_path, text, key):
     path = tmp_path / "c.toml"
     path.write_text(text)
@@ -423,10 +522,13 @@ def test_binary_or_endless_campaign_files_are_refused(tmp_path):
         assert err.value.name == "CAMPAIGN"
 
 
-@pytest.mark.parametrize("summary", ["[]", "{}", '{"params": {}}',
-                                     '{"params": {"draws": 1}, "grid": {"positions": 361}}'])
+@pytest.mark.parametrize(
+    "summary",
+    ["[]", "{}", '{"params": {}}', '{"params": {"draws": 1}, "grid": {"positions": 361}}'],
+)
 def test_analyze_of_a_summary_without_its_fields(tmp_path, capsys, summary):
     import hashlib
+
     out = tmp_path / "run"
     assert main([*CASE, "--out", str(out)]) == 0
     (out / "summary.json").write_text(summary)
@@ -443,14 +545,18 @@ def _free_port():
         return s.getsockname()[1]
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--workers", "-2"], "--workers"), (["--workers", "0"], "--workers"),
-    (["--scheduler", "garbage"], "--scheduler"), (["--device", "99"], "--device"),
-    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers"),
-    (["--scheduler", "unreachable"], "--scheduler"),
-])
-def test_sweep_refusals_start_nothing_and_write_nothing(tmp_path, capsys, monkeypatch, args,
-                                                        name):
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--workers", "-2"], "--workers"),
+        (["--workers", "0"], "--workers"),
+        (["--scheduler", "garbage"], "--scheduler"),
+        (["--device", "99"], "--device"),
+        (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers"),
+        (["--scheduler", "unreachable"], "--scheduler"),
+    ],
+)
+def test_sweep_refusals_start_nothing_and_write_nothing(tmp_path, capsys, monkeypatch, args, name):
     monkeypatch.setattr(campaign_module, "SCHEDULER_TIMEOUT_S", 1)
     args = [f"tcp://127.0.0.1:{_free_port()}" if a == "unreachable" else a for a in args]
     path = tmp_path / "c.toml"
@@ -485,8 +591,16 @@ def test_sweep_out_is_checked_first(tmp_path, capsys, kind):
 
 def test_a_refused_task_is_returned_not_raised(tmp_path):
     """What cannot succeed is a failure of the task, never retried by Dask."""
-    task = {"alpha": 3.2, "b": 0.46, "L_tilde": 8.0, "draw": 0, "seed": 0, "kL_factor": 1.0,
-            "fft": "scipy", "scan": "pruned"}
+    task = {
+        "alpha": 3.2,
+        "b": 0.46,
+        "L_tilde": 8.0,
+        "draw": 0,
+        "seed": 0,
+        "kL_factor": 1.0,
+        "fft": "scipy",
+        "scan": "pruned",
+    }
     outcome = run_task(task, tmp_path / "store", device_spec="99")
     assert outcome.startswith("failed: invalid device='99'")
     assert not list((tmp_path / "store" / "draws").glob("*.claim"))
@@ -500,16 +614,14 @@ def test_failures_log_lists_the_last_sweep_only(tmp_path, capsys):
     Store(store).draws.mkdir(parents=True)
     Store(store).scope("an earlier campaign", [])
     (store / "failures.log").write_text('{"task": {}, "cause": "an old failure"}\n')
-    code, _, err = run(["sweep", str(path), "--out", str(store), "--workers", "1", "-q"],
-                       capsys)
+    code, _, err = run(["sweep", str(path), "--out", str(store), "--workers", "1", "-q"], capsys)
     assert code == 0, err
     assert not (store / "failures.log").exists()
     assert (store / "summary.csv").read_text().count("\n") == 2
 
 
 @pytest.mark.parametrize("existing", [False, True])
-def test_a_full_disk_while_writing_leaves_no_partial_run(tmp_path, capsys, monkeypatch,
-                                                         existing):
+def test_a_full_disk_while_writing_leaves_no_partial_run(tmp_path, capsys, monkeypatch, existing):
     out = tmp_path / "run"
     if existing:
         assert main([*CASE, "--out", str(out)]) == 0
@@ -529,9 +641,11 @@ def test_a_full_disk_while_writing_leaves_no_partial_run(tmp_path, capsys, monke
 
 def test_out_without_room_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
     import shutil
+
     usage = shutil.disk_usage(tmp_path)
-    monkeypatch.setattr("clrough.io.atomic.shutil.disk_usage",
-                        lambda path: usage._replace(free=1000))
+    monkeypatch.setattr(
+        "clrough.io.atomic.shutil.disk_usage", lambda path: usage._replace(free=1000)
+    )
     code, _, err = run([*CASE, "--out", str(tmp_path / "run")], capsys)
     assert code == 2 and "room for the output" in err
     assert not (tmp_path / "run").exists()
@@ -546,20 +660,44 @@ STORE_CAMPAIGN = "draws = 2\nseed = 3\n[[grid]]\nalpha = 4.0\nb = 0.46\nL_tilde 
 def small_store(tmp_path_factory):
     """A store of one case, two draws, as `clrough sweep` writes it."""
     from clrough.campaign import sweep
+
     root = tmp_path_factory.mktemp("small-store")
     (root / "c.toml").write_text(STORE_CAMPAIGN)
     sweep(load_campaign(root / "c.toml"), root / "store", workers=1, progress=False)
     return root / "store"
 
 
-VALUES = st.one_of(SCALARS, st.none(), st.lists(SCALARS, max_size=2),
-                   st.dictionaries(st.text(max_size=3), SCALARS, max_size=2))
+VALUES = st.one_of(
+    SCALARS,
+    st.none(),
+    st.lists(SCALARS, max_size=2),
+    st.dictionaries(st.text(max_size=3), SCALARS, max_size=2),
+)
 
 
-RECORD_KEYS = st.one_of(st.sampled_from(["", "format", "schema", "campaign", "tasks", "alpha",
-                                         "seed", "draw", "fft", "checksum", "key", "task_seed",
-                                         "N", "delta_z", "grid", "timings"]),
-                        st.text(max_size=6))
+RECORD_KEYS = st.one_of(
+    st.sampled_from(
+        [
+            "",
+            "format",
+            "schema",
+            "campaign",
+            "tasks",
+            "alpha",
+            "seed",
+            "draw",
+            "fft",
+            "checksum",
+            "key",
+            "task_seed",
+            "N",
+            "delta_z",
+            "grid",
+            "timings",
+        ]
+    ),
+    st.text(max_size=6),
+)
 
 
 @st.composite
@@ -570,8 +708,11 @@ def store_corruptions(draw):
     target = draw(st.sampled_from(["campaign.json", "draw 0", "draw 1"]))
     kind = draw(st.sampled_from(["flip", "cut", "insert", "key"]))
     if kind == "key":
-        where = draw(st.sampled_from(["top", "task", "summary"] if target != "campaign.json"
-                                     else ["top", "task"]))
+        where = draw(
+            st.sampled_from(
+                ["top", "task", "summary"] if target != "campaign.json" else ["top", "task"]
+            )
+        )
         return target, (kind, where, draw(RECORD_KEYS), draw(VALUES))
     return target, (kind, draw(st.integers(0, 10**6)), draw(st.binary(min_size=1, max_size=8)))
 
@@ -580,15 +721,18 @@ def _corrupt_bytes(data, how):
     kind, at, junk = how
     at %= max(len(data), 1)
     if kind == "flip":
-        return data[:at] + bytes([data[at] ^ junk[0] or 1]) + data[at + 1:]
+        return data[:at] + bytes([data[at] ^ junk[0] or 1]) + data[at + 1 :]
     return data[:at] if kind == "cut" else data[:at] + junk + data[at:]
 
 
 def _corrupt_record(record, how):
     """``record`` (campaign.json's, or a draw's meta) with one key set or removed."""
     _, where, key, value = how
-    table = {"top": record, "task": record["tasks"][0] if "tasks" in record else record["task"],
-             "summary": record.get("summary")}[where]
+    table = {
+        "top": record,
+        "task": record["tasks"][0] if "tasks" in record else record["task"],
+        "summary": record.get("summary"),
+    }[where]
     key = key or sorted(table)[0]  # "": the first key
     if value is None:
         table.pop(key, None)
@@ -598,6 +742,7 @@ def _corrupt_record(record, how):
 
 def _apply(root, target, how):
     from clrough.store import Store
+
     if target == "campaign.json":
         path = root / "campaign.json"
         if how[0] == "key":
@@ -627,6 +772,7 @@ def test_a_store_corrupted_at_random(capsys, small_store, corruption):
     draws that are whole (a case of both draws as it was, or fewer draws), or exit 2 with
     one line; never a traceback, never a hang; the user's file in it untouched."""
     import shutil
+
     with TemporaryDirectory() as tmp:
         root = Path(tmp) / "store"
         shutil.copytree(small_store, root)

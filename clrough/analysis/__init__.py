@@ -52,23 +52,52 @@ from .laws import delta_star_law, empirical_laws, f1, f2
 from .spectrum import PSDEstimate, psd, spectral_moments
 from .statistics import RMS_SLOPE, moments, pooled_pdf, support_fractions, tilt_summary
 
-__all__ = ["PSD_CUTS", "RMS_SLOPE", "PSDEstimate", "analyze", "analyze_tilt", "bootstrap_ci",
-           "delta_star_law", "empirical_laws", "f1", "f2", "fit_kl_star", "fit_tail_exponent",
-           "grid_bias", "model_psd",
-           "moments", "plateau_level", "pooled_pdf", "psd", "spectral_moments",
-           "spectral_fits", "spectral_sensitivity", "support_fractions", "tilt_summary"]
+__all__ = [
+    "PSD_CUTS",
+    "RMS_SLOPE",
+    "PSDEstimate",
+    "analyze",
+    "analyze_tilt",
+    "bootstrap_ci",
+    "delta_star_law",
+    "empirical_laws",
+    "f1",
+    "f2",
+    "fit_kl_star",
+    "fit_tail_exponent",
+    "grid_bias",
+    "model_psd",
+    "moments",
+    "plateau_level",
+    "pooled_pdf",
+    "psd",
+    "spectral_moments",
+    "spectral_fits",
+    "spectral_sensitivity",
+    "support_fractions",
+    "tilt_summary",
+]
 
 
 def _pdf_record(values: np.ndarray, bins: int | ArrayLike) -> dict[str, list]:
     """:func:`pooled_pdf` of ``values`` as lists: ``centres``, ``density``, ``error``."""
-    return dict(zip(("centres", "density", "error"),
-                    (v.tolist() for v in pooled_pdf(values, bins))))
+    return dict(
+        zip(("centres", "density", "error"), (v.tolist() for v in pooled_pdf(values, bins)))
+    )
 
 
-def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
-            L_tilde: float | None = None, delta_z: float | None = None,
-            bins: int | ArrayLike = 60, nperseg: int | None = None,
-            psd_cut: str = DEFAULT_CUT, window: str = "hann") -> dict:
+def analyze(
+    d0: ArrayLike,
+    dU: float,
+    ks_tilde: float,
+    b: float | None = None,
+    L_tilde: float | None = None,
+    delta_z: float | None = None,
+    bins: int | ArrayLike = 60,
+    nperseg: int | None = None,
+    psd_cut: str = DEFAULT_CUT,
+    window: str = "hann",
+) -> dict:
     """All statistics of a set of ``d0_tilde`` traces, as a JSON-serialisable dict.
 
     Parameters
@@ -108,18 +137,28 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
     sigma2 = float(np.mean(d0.var(axis=1)))
     mean = mom["mean"]["value"]
     value = spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, psd_cut)
-    per = [spectral_fits(est.k, s, ks_tilde, v, m, psd_cut)
-           for s, v, m in zip(est.S_per_draw, d0.var(axis=1), d0.mean(axis=1))]
-    spectral = {key: {"value": float(value[key]),
-                      "spread": over_draws([p[key] for p in per])["spread"]} for key in value}
+    per = [
+        spectral_fits(est.k, s, ks_tilde, v, m, psd_cut)
+        for s, v, m in zip(est.S_per_draw, d0.var(axis=1), d0.mean(axis=1))
+    ]
+    spectral = {
+        key: {"value": float(value[key]), "spread": over_draws([p[key] for p in per])["spread"]}
+        for key in value
+    }
     moms = spectral_moments(est.k, est.S)
     return {
         "moments": mom,
         "confidence": bootstrap_ci(mom["per_draw"]),
         "pdf": _pdf_record(d0, bins),
-        "psd": {"k": est.k.tolist(), "S": est.S.tolist(), "dk": est.dk,
-                "mean_square": est.mean_square, "nperseg": est.nperseg,
-                "sidedness": "one-sided", **{m: moms[m] for m in ("m0", "m1", "m2")}},
+        "psd": {
+            "k": est.k.tolist(),
+            "S": est.S.tolist(),
+            "dk": est.dk,
+            "mean_square": est.mean_square,
+            "nperseg": est.nperseg,
+            "sidedness": "one-sided",
+            **{m: moms[m] for m in ("m0", "m1", "m2")},
+        },
         "spectral": spectral,
         "spectral_options": {"nperseg": est.nperseg, "window": window, "psd_cut": psd_cut},
         "spectral_sensitivity": spectral_sensitivity(d0, dU, ks_tilde),
@@ -127,8 +166,14 @@ def analyze(d0: ArrayLike, dU: float, ks_tilde: float, b: float | None = None,
     }
 
 
-def analyze_tilt(d_tilt: ArrayLike, angles: ArrayLike, support_count: ArrayLike, dU: float,
-                 bins: int | ArrayLike = 60, nperseg: int | None = None) -> dict:
+def analyze_tilt(
+    d_tilt: ArrayLike,
+    angles: ArrayLike,
+    support_count: ArrayLike,
+    dU: float,
+    bins: int | ArrayLike = 60,
+    nperseg: int | None = None,
+) -> dict:
     """Statistics of a tilted slider's traces, as a JSON-serialisable dict.
 
     Parameters
@@ -156,10 +201,15 @@ def analyze_tilt(d_tilt: ArrayLike, angles: ArrayLike, support_count: ArrayLike,
     return {
         "moments": moments(d_tilt),
         "pdf": _pdf_record(d_tilt, bins),
-        "psd": {"k": est.k.tolist(), "S": est.S.tolist(), "dk": est.dk,
-                **{m: moms[m] for m in ("m0", "m1", "m2")}},
-        "angles": {axis: {"moments": moments(angles[..., n]),
-                          "pdf": _pdf_record(angles[..., n], bins)}
-                   for n, axis in enumerate("xy")},
+        "psd": {
+            "k": est.k.tolist(),
+            "S": est.S.tolist(),
+            "dk": est.dk,
+            **{m: moms[m] for m in ("m0", "m1", "m2")},
+        },
+        "angles": {
+            axis: {"moments": moments(angles[..., n]), "pdf": _pdf_record(angles[..., n], bins)}
+            for n, axis in enumerate("xy")
+        },
         "support_fractions": support_fractions(support_count),
     }

@@ -16,8 +16,9 @@ def check_d0(d0: ArrayLike) -> np.ndarray:
     if d0.ndim == 1:
         d0 = d0[None, :]
     if d0.ndim != 2 or d0.shape[1] < 8:
-        raise ParameterError("d0", "an array (draws, positions) with >= 8 positions",
-                             getattr(d0, "shape", None))
+        raise ParameterError(
+            "d0", "an array (draws, positions) with >= 8 positions", getattr(d0, "shape", None)
+        )
     return d0
 
 
@@ -26,9 +27,12 @@ def check_varies(block: np.ndarray, first: int) -> None:
     constant: it has no distribution, skewness or spectrum to compare with a theory."""
     flat = np.flatnonzero(block.min(axis=1) == block.max(axis=1))
     if flat.size:
-        raise ParameterError("d0", "a separation that varies along the track (draw "
-                             f"{first + flat[0]} is constant, d0 = {block[flat[0], 0]:g}: "
-                             "surfaces that never change the contact height)")
+        raise ParameterError(
+            "d0",
+            "a separation that varies along the track (draw "
+            f"{first + flat[0]} is constant, d0 = {block[flat[0], 0]:g}: "
+            "surfaces that never change the contact height)",
+        )
 
 
 def over_draws(values: ArrayLike) -> dict[str, float]:

@@ -12,8 +12,12 @@ N_RESAMPLES = 999
 SEED = 0
 
 
-def bootstrap_ci(per_draw: dict[str, ArrayLike], confidence: float = CONFIDENCE,
-                 n_resamples: int = N_RESAMPLES, seed: int = SEED) -> dict | None:
+def bootstrap_ci(
+    per_draw: dict[str, ArrayLike],
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = SEED,
+) -> dict | None:
     """Percentile bootstrap intervals of the mean over draws of each per-draw statistic.
 
     Parameters
@@ -37,10 +41,21 @@ def bootstrap_ci(per_draw: dict[str, ArrayLike], confidence: float = CONFIDENCE,
     samples = np.asarray([per_draw[k] for k in names], dtype=np.float64)
     if samples.shape[1] < 2:
         return None
-    result = stats.bootstrap((samples,), np.mean, n_resamples=n_resamples, axis=-1,
-                             confidence_level=confidence, method="percentile",
-                             vectorized=True, rng=np.random.default_rng(seed))
+    result = stats.bootstrap(
+        (samples,),
+        np.mean,
+        n_resamples=n_resamples,
+        axis=-1,
+        confidence_level=confidence,
+        method="percentile",
+        vectorized=True,
+        rng=np.random.default_rng(seed),
+    )
     low, high = result.confidence_interval
-    return {"confidence": confidence, "n_resamples": n_resamples, "seed": seed,
-            "method": "percentile",
-            **{k: {"low": float(lo), "high": float(hi)} for k, lo, hi in zip(names, low, high)}}
+    return {
+        "confidence": confidence,
+        "n_resamples": n_resamples,
+        "seed": seed,
+        "method": "percentile",
+        **{k: {"low": float(lo), "high": float(hi)} for k, lo, hi in zip(names, low, high)},
+    }

@@ -36,8 +36,14 @@ def check_cut(psd_cut: str) -> float | None:
     return PSD_CUTS[psd_cut]
 
 
-def spectral_fits(k: np.ndarray, S: np.ndarray, ks_tilde: float, sigma2: float, mean: float,
-                  psd_cut: str = DEFAULT_CUT) -> dict[str, float]:
+def spectral_fits(
+    k: np.ndarray,
+    S: np.ndarray,
+    ks_tilde: float,
+    sigma2: float,
+    mean: float,
+    psd_cut: str = DEFAULT_CUT,
+) -> dict[str, float]:
     """The laws of one PSD estimate ``S(k)`` (one-sided, ``k`` in cycles per lambda0) of
     traces of variance ``sigma2`` and mean ``mean`` (Rq* units): ``alpha_star``,
     ``kl_star_variance``, ``kl_star_paper`` (cycles per lambda0), and ``lambda0_star``
@@ -68,16 +74,29 @@ def spectral_sensitivity(d0: np.ndarray, dU: float, ks_tilde: float) -> dict:
         for window in SENSITIVITY_WINDOWS:
             est = psd(d0, dU, nperseg, window)
             try:
-                rows += [{"nperseg": nperseg, "window": window, "psd_cut": cut,
-                          **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut)}
-                         for cut in PSD_CUTS]
+                rows += [
+                    {
+                        "nperseg": nperseg,
+                        "window": window,
+                        "psd_cut": cut,
+                        **spectral_fits(est.k, est.S, ks_tilde, sigma2, mean, cut),
+                    }
+                    for cut in PSD_CUTS
+                ]
             except ParameterError as exc:  # too few frequencies for a fit: not estimable
                 left_out.append({"nperseg": nperseg, "window": window, "why": str(exc)})
-    default = next(r for r in rows if r["nperseg"] == max(8, n // 4)
-                   and r["window"] == "hann" and r["psd_cut"] == DEFAULT_CUT)
+    default = next(
+        r
+        for r in rows
+        if r["nperseg"] == max(8, n // 4) and r["window"] == "hann" and r["psd_cut"] == DEFAULT_CUT
+    )
     ranges = {}
     for law in LAWS:
         values = [r[law] for r in rows]
-        ranges[law] = {"default": default[law], "min": min(values), "max": max(values),
-                       "relative_range": (max(values) - min(values)) / abs(default[law])}
+        ranges[law] = {
+            "default": default[law],
+            "min": min(values),
+            "max": max(values),
+            "relative_range": (max(values) - min(values)) / abs(default[law]),
+        }
     return {"rows": rows, "range": ranges, "left_out": left_out}

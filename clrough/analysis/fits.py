@@ -20,8 +20,9 @@ def _fit_range(k: np.ndarray, k_min: float, k_max: float | None) -> np.ndarray:
     return sel
 
 
-def fit_tail_exponent(k: ArrayLike, S: ArrayLike, k_min: float,
-                      k_max: float | None = None) -> float:
+def fit_tail_exponent(
+    k: ArrayLike, S: ArrayLike, k_min: float, k_max: float | None = None
+) -> float:
     """Exponent ``alpha*`` of the PSD tail ``S ~ k**-alpha*`` by least squares in log-log.
 
     Parameters
@@ -52,8 +53,12 @@ def model_psd(k: ArrayLike, kl_star: float, S0_star: float) -> np.ndarray | floa
     return S0_star * np.where(k < kl_star, 1.0, (kl_star / np.maximum(k, kl_star)) ** 4)
 
 
-def plateau_level(kl_star: float, sigma2: float, mean: float | None = None,
-                  variant: Literal["variance", "paper"] = "variance") -> float:
+def plateau_level(
+    kl_star: float,
+    sigma2: float,
+    mean: float | None = None,
+    variant: Literal["variance", "paper"] = "variance",
+) -> float:
     """One-sided plateau ``2 S0*`` of the model tied to the signal's zeroth moment.
 
     ``"variance"``: two-sided zeroth moment ``(8/3) S0* kl* = sigma2`` -> one-sided level
@@ -70,9 +75,14 @@ def plateau_level(kl_star: float, sigma2: float, mean: float | None = None,
     raise ParameterError("variant", "'variance' or 'paper'", variant)
 
 
-def fit_kl_star(k: ArrayLike, S: ArrayLike, sigma2: float, mean: float | None = None,
-                variant: Literal["variance", "paper"] = "variance",
-                k_max: float | None = None) -> tuple[float, float]:
+def fit_kl_star(
+    k: ArrayLike,
+    S: ArrayLike,
+    sigma2: float,
+    mean: float | None = None,
+    variant: Literal["variance", "paper"] = "variance",
+    k_max: float | None = None,
+) -> tuple[float, float]:
     """Fit the crossover ``kl*`` of Eq. k-4 to a one-sided PSD under the zeroth-moment constraint.
 
     Minimises ``sum (log S - log model)**2`` over ``0 < k <= k_max`` (one parameter, bounded
@@ -101,10 +111,12 @@ def fit_kl_star(k: ArrayLike, S: ArrayLike, sigma2: float, mean: float | None = 
 
     def cost(log_kl: float) -> float:
         kl = np.exp(log_kl)
-        return np.sum((logS - np.log(model_psd(kk, kl, plateau_level(kl, sigma2, mean, variant))))
-                      ** 2)
+        return np.sum(
+            (logS - np.log(model_psd(kk, kl, plateau_level(kl, sigma2, mean, variant)))) ** 2
+        )
 
-    res = minimize_scalar(cost, bounds=(np.log(kk[0]), np.log(kk[-1])), method="bounded",
-                          options={"xatol": 1e-10})
+    res = minimize_scalar(
+        cost, bounds=(np.log(kk[0]), np.log(kk[-1])), method="bounded", options={"xatol": 1e-10}
+    )
     kl = float(np.exp(res.x))
     return kl, float(plateau_level(kl, sigma2, mean, variant))

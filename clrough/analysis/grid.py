@@ -33,6 +33,10 @@ def grid_bias(mean: float, dU: float) -> dict[str, float]:
         (``mean_bias / mean``), ``dU`` and ``law`` (the formula in words).
     """
     shortfall = mean * math.pi**2 * dU**2 / 24
-    return {"mean_bias": -shortfall, "relative": -math.pi**2 * dU**2 / 24, "dU": dU,
-            "law": "-<d0~> pi^2 dU^2 / 24 (nearest grid point to a maximum of Hessian "
-                   "-y lambda2, lambda2 = pi^2/lambda0^2)"}
+    return {
+        "mean_bias": -shortfall,
+        "relative": -(math.pi**2) * dU**2 / 24,
+        "dU": dU,
+        "law": "-<d0~> pi^2 dU^2 / 24 (nearest grid point to a maximum of Hessian "
+        "-y lambda2, lambda2 = pi^2/lambda0^2)",
+    }

@@ -22,8 +22,9 @@ def f2(delta_z: ArrayLike, L_tilde: ArrayLike) -> np.ndarray | float:
     return -0.178 * np.asarray(delta_z, float) + 1.50 / np.asarray(L_tilde, float) ** 0.0685
 
 
-def empirical_laws(b: float | None, L_tilde: float | None,
-                   delta_z: float | None) -> dict[str, float]:
+def empirical_laws(
+    b: float | None, L_tilde: float | None, delta_z: float | None
+) -> dict[str, float]:
     """The laws that the given parameters allow: ``kl_star_f1`` (:func:`f1`, with ``b`` and
     ``L_tilde``), ``delta_star`` (:func:`delta_star_law`, with ``delta_z``) and
     ``lambda0_star_f2`` (:func:`f2`, with ``delta_z`` and ``L_tilde``)."""

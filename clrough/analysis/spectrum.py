@@ -47,8 +47,7 @@ WINDOWS = ("hann", "boxcar", "blackman")
 default)."""
 
 
-def psd(d0: ArrayLike, dU: float, nperseg: int | None = None,
-        window: str = "hann") -> PSDEstimate:
+def psd(d0: ArrayLike, dU: float, nperseg: int | None = None, window: str = "hann") -> PSDEstimate:
     """Welch estimate of the one-sided PSD of ``d0_tilde(u_tilde)``, averaged over draws.
 
     Parameters
@@ -75,11 +74,24 @@ def psd(d0: ArrayLike, dU: float, nperseg: int | None = None,
         raise ParameterError("nperseg", f"in [8, {n}]", nperseg)
     if window not in WINDOWS:
         raise ParameterError("window", f"one of {', '.join(WINDOWS)}", window)
-    k, S = signal.welch(d0, fs=1.0 / dU, window=window, nperseg=nperseg,
-                        noverlap=nperseg // 2, detrend="constant", scaling="density", axis=-1)
-    return PSDEstimate(k=k, S=S.mean(axis=0), S_per_draw=S, dk=float(k[1] - k[0]),
-                       mean_square=_windowed_mean_square(d0, nperseg, window),
-                       nperseg=nperseg)
+    k, S = signal.welch(
+        d0,
+        fs=1.0 / dU,
+        window=window,
+        nperseg=nperseg,
+        noverlap=nperseg // 2,
+        detrend="constant",
+        scaling="density",
+        axis=-1,
+    )
+    return PSDEstimate(
+        k=k,
+        S=S.mean(axis=0),
+        S_per_draw=S,
+        dk=float(k[1] - k[0]),
+        mean_square=_windowed_mean_square(d0, nperseg, window),
+        nperseg=nperseg,
+    )
 
 
 def _windowed_mean_square(d0: np.ndarray, nperseg: int, window: str) -> float:
@@ -87,7 +99,7 @@ def _windowed_mean_square(d0: np.ndarray, nperseg: int, window: str) -> float:
     w = signal.get_window(window, nperseg)
     step = nperseg - nperseg // 2
     starts = range(0, d0.shape[1] - nperseg + 1, step)
-    seg = np.stack([d0[:, s:s + nperseg] for s in starts], axis=1)
+    seg = np.stack([d0[:, s : s + nperseg] for s in starts], axis=1)
     seg = seg - seg.mean(axis=-1, keepdims=True)
     return float(np.mean(np.sum(w**2 * seg**2, axis=-1)) / np.sum(w**2))
 
@@ -114,5 +126,10 @@ def spectral_moments(k: ArrayLike, S: ArrayLike) -> dict[str, float]:
     if not np.allclose(np.diff(k), dk):
         raise ParameterError("k", "a uniform grid")
     m0, m1, m2 = (float(np.sum(k**i * S) * dk) for i in range(3))
-    return {"m0": m0, "m1": m1, "m2": m2, "lambda0_star": central_wavelength(m0, m2),
-            "delta_star": bandwidth(m0, m1, m2)}
+    return {
+        "m0": m0,
+        "m1": m1,
+        "m2": m2,
+        "lambda0_star": central_wavelength(m0, m2),
+        "delta_star": bandwidth(m0, m1, m2),
+    }

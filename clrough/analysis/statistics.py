@@ -35,7 +35,7 @@ def moments(d0: ArrayLike) -> dict:
     rows = max(1, MOMENTS_BLOCK_VALUES // d0.shape[1])
     parts = {"mean": [], "std": [], "skew": []}
     for i in range(0, max(len(d0), 1), rows):
-        block = check_d0(d0[i:i + rows])  # float64, one block at a time
+        block = check_d0(d0[i : i + rows])  # float64, one block at a time
         parts["mean"].append(block.mean(axis=1))
         parts["std"].append(block.std(axis=1))
         check_varies(block, i)
@@ -46,8 +46,9 @@ def moments(d0: ArrayLike) -> dict:
     return out
 
 
-def pooled_pdf(d0: ArrayLike,
-               bins: int | ArrayLike = 60) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pooled_pdf(
+    d0: ArrayLike, bins: int | ArrayLike = 60
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Histogram density of all draws pooled, with Poisson counting errors.
 
     Parameters
@@ -88,11 +89,14 @@ def tilt_summary(tilt: dict[str, np.ndarray], rq_star_over_lambda0: float) -> di
     largest angle over it, the factor that makes the angles radians and the largest (rad)."""
     stats = moments(tilt["d_tilt"])
     angles = np.asarray(tilt["tilt_angles"], dtype=float)
-    return {**{k: stats[k] for k in ("mean", "std", "skew")},
-            "support_fractions": support_fractions(tilt["support_count"]),
-            "angle_std": [float(a) for a in angles.reshape(-1, 2).std(axis=0)],
-            "angle_std_over_rms_slope": [float(a) / RMS_SLOPE
-                                         for a in angles.reshape(-1, 2).std(axis=0)],
-            "max_angle_over_rms_slope": float(np.abs(angles).max() / RMS_SLOPE),
-            "rq_star_over_lambda0": float(rq_star_over_lambda0),
-            "max_angle_rad": float(np.abs(angles).max() * rq_star_over_lambda0)}
+    return {
+        **{k: stats[k] for k in ("mean", "std", "skew")},
+        "support_fractions": support_fractions(tilt["support_count"]),
+        "angle_std": [float(a) for a in angles.reshape(-1, 2).std(axis=0)],
+        "angle_std_over_rms_slope": [
+            float(a) / RMS_SLOPE for a in angles.reshape(-1, 2).std(axis=0)
+        ],
+        "max_angle_over_rms_slope": float(np.abs(angles).max() / RMS_SLOPE),
+        "rq_star_over_lambda0": float(rq_star_over_lambda0),
+        "max_angle_rad": float(np.abs(angles).max() * rq_star_over_lambda0),
+    }

@@ -47,16 +47,57 @@ backends probed, a scheduler's connection, the embedded cluster), ``runner`` (:f
 the tasks run into the store). Every public name is here.
 """
 
-from .cluster import (SCHEDULER_TIMEOUT_S, WORKERS_TIMEOUT_S, check_workers, connect,
-                      embedded_cluster, embedded_devices, probe, probe_everywhere,
-                      worker_devices)
-from .spec import (AXES, BUILTIN, CHECKS, MAX_CASES, MAX_FILE_BYTES, MAX_TASKS, TOP_KEYS,
-                   Campaign, load_campaign, parse_campaign, task_seed)
+from .cluster import (
+    SCHEDULER_TIMEOUT_S,
+    WORKERS_TIMEOUT_S,
+    check_workers,
+    connect,
+    embedded_cluster,
+    embedded_devices,
+    probe,
+    probe_everywhere,
+    worker_devices,
+)
+from .spec import (
+    AXES,
+    BUILTIN,
+    CHECKS,
+    MAX_CASES,
+    MAX_FILE_BYTES,
+    MAX_TASKS,
+    TOP_KEYS,
+    Campaign,
+    load_campaign,
+    parse_campaign,
+    task_seed,
+)
 from .runner import SweepReport, check_store_folder, sweep
 from .worker import ENV_WORKER_DEVICES, run_task
 
-__all__ = ["AXES", "BUILTIN", "CHECKS", "ENV_WORKER_DEVICES", "MAX_CASES", "MAX_FILE_BYTES",
-           "MAX_TASKS", "SCHEDULER_TIMEOUT_S", "TOP_KEYS", "WORKERS_TIMEOUT_S", "Campaign",
-           "SweepReport", "check_store_folder", "check_workers", "connect", "embedded_cluster",
-           "embedded_devices", "load_campaign", "parse_campaign", "probe", "probe_everywhere",
-           "run_task", "sweep", "task_seed", "worker_devices"]
+__all__ = [
+    "AXES",
+    "BUILTIN",
+    "CHECKS",
+    "ENV_WORKER_DEVICES",
+    "MAX_CASES",
+    "MAX_FILE_BYTES",
+    "MAX_TASKS",
+    "SCHEDULER_TIMEOUT_S",
+    "TOP_KEYS",
+    "WORKERS_TIMEOUT_S",
+    "Campaign",
+    "SweepReport",
+    "check_store_folder",
+    "check_workers",
+    "connect",
+    "embedded_cluster",
+    "embedded_devices",
+    "load_campaign",
+    "parse_campaign",
+    "probe",
+    "probe_everywhere",
+    "run_task",
+    "sweep",
+    "task_seed",
+    "worker_devices",
+]

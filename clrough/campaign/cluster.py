@@ -30,6 +30,7 @@ def worker_devices() -> list[str]:
     import pyopencl as cl
 
     from ..device import all_devices
+
     devices = all_devices()
     gpus = [str(i) for i, d in enumerate(devices) if d.type & cl.device_type.GPU]
     cpus = [str(i) for i, d in enumerate(devices) if d.type & cl.device_type.CPU]
@@ -41,6 +42,7 @@ def embedded_devices(device: str | None) -> list[str]:
     ``$CLROUGH_DEVICE`` or ``$PYOPENCL_CTX`` names (as an index, as ``--device``); else
     :func:`worker_devices`."""
     from ..device import ENV_DEVICE, ENV_PYOPENCL, all_devices, find_device
+
     if device is not None:
         return [device]
     if any(os.environ.get(name, "").strip() for name in (ENV_DEVICE, ENV_PYOPENCL)):
@@ -55,6 +57,7 @@ def probe(device: str | None, fft: str, where: str = "fft") -> None:
     an FFT backend that is not installed. Cheap: no context is made, no program built."""
     from ..device import check_environment, find_device
     from ..fft import check_backend
+
     check_environment()
     if device is not None:
         find_device(device)
@@ -75,6 +78,7 @@ def probe_everywhere(client: Client | None, device: str | None, fft: str, where:
 def _probe_here(device: str | None, fft: str, where: str) -> tuple | None:
     """:func:`probe` on a worker: None, or the refusal's (name, allowed, value)."""
     from ..device import NoPlatformError
+
     try:
         probe(device, fft, where)
     except ParameterError as exc:
@@ -90,11 +94,13 @@ def check_workers(workers: object, scheduler: str | None) -> int | None:
     if workers is None:
         return None
     if scheduler:
-        raise ParameterError("workers", "given only without {scheduler} (a running "
-                             "cluster has its own workers)", workers)
+        raise ParameterError(
+            "workers",
+            "given only without {scheduler} (a running cluster has its own workers)",
+            workers,
+        )
     most = 4 * (os.cpu_count() or 1)
-    if not (isinstance(workers, int) and not isinstance(workers, bool)
-            and 1 <= workers <= most):
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= most):
         raise ParameterError("workers", f"an integer in [1, {most}]", workers)
     return workers
 
@@ -106,6 +112,7 @@ def connect(scheduler: str) -> Client:
     (:func:`_identity`: a listener that accepts and stays silent is refused in time) and
     has at least one worker within ``WORKERS_TIMEOUT_S``."""
     from distributed import Client
+
     _check_scheduler_answers(scheduler)
     timeout, workers_s = _package.SCHEDULER_TIMEOUT_S, _package.WORKERS_TIMEOUT_S
     client = Client(scheduler, timeout=timeout)
@@ -113,8 +120,11 @@ def connect(scheduler: str) -> Client:
         client.wait_for_workers(1, timeout=workers_s)
     except TimeoutError:
         client.close()
-        raise ParameterError("scheduler", f"{SCHEDULER_HINT} with at least one worker (none "
-                             f"joined within {workers_s} s)", scheduler) from None
+        raise ParameterError(
+            "scheduler",
+            f"{SCHEDULER_HINT} with at least one worker (none joined within {workers_s} s)",
+            scheduler,
+        ) from None
     return client
 
 
@@ -127,6 +137,7 @@ def _check_scheduler_answers(scheduler: str) -> None:
     import time
 
     from distributed.comm.addressing import parse_address, parse_host_port
+
     timeout = _package.SCHEDULER_TIMEOUT_S
     try:
         scheme, location = parse_address(scheduler)
@@ -134,28 +145,38 @@ def _check_scheduler_answers(scheduler: str) -> None:
     except (ValueError, TypeError):
         raise ParameterError("scheduler", SCHEDULER_HINT, scheduler) from None
     if scheme != "tcp":
-        raise ParameterError("scheduler", f"{SCHEDULER_HINT} (only tcp:// is supported, "
-                             f"not {scheme}://)", scheduler)
+        raise ParameterError(
+            "scheduler", f"{SCHEDULER_HINT} (only tcp:// is supported, not {scheme}://)", scheduler
+        )
     deadline = time.monotonic() + timeout
     try:
         socket.create_connection((host, port), timeout=timeout).close()
     except OSError as exc:
-        raise ParameterError("scheduler", f"{SCHEDULER_HINT} (nothing accepted a connection "
-                             f"there within {timeout} s: {exc.strerror or exc})",
-                             scheduler) from None
+        raise ParameterError(
+            "scheduler",
+            f"{SCHEDULER_HINT} (nothing accepted a connection "
+            f"there within {timeout} s: {exc.strerror or exc})",
+            scheduler,
+        ) from None
     try:
-        identity = asyncio.run(asyncio.wait_for(_identity(scheduler),
-                                                max(deadline - time.monotonic(), 0.1)))
+        identity = asyncio.run(
+            asyncio.wait_for(_identity(scheduler), max(deadline - time.monotonic(), 0.1))
+        )
     except (OSError, TimeoutError, ValueError):
         identity = None
     if not (isinstance(identity, dict) and identity.get("type") == "Scheduler"):
-        raise ParameterError("scheduler", f"{SCHEDULER_HINT} (what listens there did not "
-                             f"answer as a Dask scheduler within {timeout} s)", scheduler)
+        raise ParameterError(
+            "scheduler",
+            f"{SCHEDULER_HINT} (what listens there did not "
+            f"answer as a Dask scheduler within {timeout} s)",
+            scheduler,
+        )
 
 
 async def _identity(address: str) -> object:
     """The reply of the Dask server at ``address`` to ``identity``."""
     from distributed.comm import connect as comm_connect
+
     comm = await comm_connect(address, timeout=_package.SCHEDULER_TIMEOUT_S)
     try:
         await comm.write({"op": "identity", "reply": True})
@@ -169,13 +190,18 @@ def embedded_cluster(workers: int | None, device: str | None) -> LocalCluster:
     :func:`embedded_devices`), one thread each, their devices assigned by worker name; its
     Dask logs at this package's logging level if that is INFO or DEBUG, else only errors."""
     from distributed import LocalCluster
+
     specs = embedded_devices(device)
     n = workers or len(specs)
     level = log.getEffectiveLevel()
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None,  # its HTTP server on any port:
-                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                           silence_logs=level if level <= logging.INFO else logging.ERROR,
-                           env={ENV_WORKER_DEVICES: ",".join(specs)})
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,  # its HTTP server on any port:
+        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        silence_logs=level if level <= logging.INFO else logging.ERROR,
+        env={ENV_WORKER_DEVICES: ",".join(specs)},
+    )
     log.info("embedded cluster: %d workers, devices %s", n, ",".join(specs))
     return cluster

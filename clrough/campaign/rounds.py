@@ -34,8 +34,7 @@ def rounds(campaign: Campaign, store: Store) -> Iterator[list[dict]]:
     counts, open_cases = {}, []
     for case in campaign.cases:
         decision = target.decide(means[case])
-        counts[case] = decision.draws if decision else target.checkpoint_after(
-            len(means[case]))
+        counts[case] = decision.draws if decision else target.checkpoint_after(len(means[case]))
         if decision is None:
             open_cases.append(case)
     while True:
@@ -52,8 +51,12 @@ def rounds(campaign: Campaign, store: Store) -> Iterator[list[dict]]:
                 open_cases.remove(case)
 
 
-def _stored_means(store: Store, campaign: Campaign, case: tuple, means: list[float],
-                  ) -> list[float]:
+def _stored_means(
+    store: Store,
+    campaign: Campaign,
+    case: tuple,
+    means: list[float],
+) -> list[float]:
     """``means`` (each draw's mean of d0, Rq*, of the case's first draws) extended by the
     case's next stored draws, in draw order, up to the first one missing or not whole."""
     while len(means) < campaign.draws:

@@ -50,21 +50,28 @@ def check_store_folder(out: str | Path) -> Path:
     (:meth:`clrough.store.Store.check_own_files`): nothing of the user's is replaced."""
     from ..io import check_output_path
     from ..store import STORE_SCHEMA, Store
+
     root = check_output_path(out, "out", inside=True)
     if root.is_dir() and any(root.iterdir()):
         store = Store(root)
         try:
             store.tasks("out", schemas=(1, STORE_SCHEMA))
         except ParameterError as exc:
-            raise ParameterError("out", f"a new or empty folder, or {exc.allowed}",
-                                 str(out)) from None
+            raise ParameterError(
+                "out", f"a new or empty folder, or {exc.allowed}", str(out)
+            ) from None
         store.check_own_files("out")
     return root
 
 
-def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
-          workers: int | None = None, device: str | None = None,
-          progress: bool = True) -> SweepReport:
+def sweep(
+    campaign: Campaign,
+    out: str | Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    device: str | None = None,
+    progress: bool = True,
+) -> SweepReport:
     """Run every unfinished task of ``campaign`` into the store at ``out``; rebuild summary.csv.
 
     Parameters
@@ -95,6 +102,7 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
     INFO or DEBUG (``clrough -v``), else only its errors.
     """
     from ..results import collect
+
     root = check_store_folder(out)
     workers = check_workers(workers, scheduler)
     pool = _Pool(connect(scheduler) if scheduler else None, workers, device)
@@ -115,16 +123,21 @@ def sweep(campaign: Campaign, out: str | Path, scheduler: str | None = None,
         pool.close()
     collect(store.root)
     computed, claimed = outcomes.count("computed"), outcomes.count("claimed")
-    return SweepReport(total=len(tasks),
-                       skipped_done=len(tasks) - computed - claimed - len(failures),
-                       recomputed=recomputed, failures=failures,
-                       seconds=time.perf_counter() - start, computed=computed,
-                       claimed=claimed)
+    return SweepReport(
+        total=len(tasks),
+        skipped_done=len(tasks) - computed - claimed - len(failures),
+        recomputed=recomputed,
+        failures=failures,
+        seconds=time.perf_counter() - start,
+        computed=computed,
+        claimed=claimed,
+    )
 
 
 def _new(task: dict, seen: set[str]) -> bool:
     """Whether ``task`` is not in ``seen`` (its keys), which it is added to."""
     from ..store import task_key
+
     key = task_key(task)
     fresh = key not in seen
     seen.add(key)
@@ -135,13 +148,13 @@ class _Pool:
     """A sweep's Dask client: a running scheduler's (``client``), or that of an embedded
     cluster of ``workers`` workers on ``device``, started when first needed."""
 
-    def __init__(self, client: Client | None, workers: int | None,
-                 device: str | None) -> None:
+    def __init__(self, client: Client | None, workers: int | None, device: str | None) -> None:
         self.client, self.workers, self.device, self.cluster = client, workers, device, None
 
     def start(self) -> Client:
         """The client, the embedded cluster started if there is none yet."""
         from distributed import Client
+
         if self.client is None:
             self.cluster = embedded_cluster(self.workers, self.device)
             self.client = Client(self.cluster)
@@ -160,6 +173,7 @@ def _open_store(root: Path) -> Store:
     removed (its ``campaign.json`` is written by each round)."""
     from ..io import WriteError
     from ..store import FAILURES, Store
+
     store = Store(root)
     try:
         store.draws.mkdir(parents=True, exist_ok=True)
@@ -183,8 +197,9 @@ def _unfinished(store: Store, tasks: list[dict]) -> tuple[list[dict], list[str]]
     return todo, recomputed
 
 
-def _run(client: Client, store: Store, todo: list[dict], total: int, device: str | None,
-         progress: bool) -> tuple[list[tuple[dict, str]], list[str]]:
+def _run(
+    client: Client, store: Store, todo: list[dict], total: int, device: str | None, progress: bool
+) -> tuple[list[tuple[dict, str]], list[str]]:
     """Run the ``todo`` tasks (:func:`~clrough.campaign.run_task`, one Dask task each, named
     by its key, retried once on an error) as they complete; ``(failures, outcomes)``:
     the failed tasks with their cause (each logged to ``failures.log`` at once), and the
@@ -193,15 +208,30 @@ def _run(client: Client, store: Store, todo: list[dict], total: int, device: str
     from tqdm import tqdm
 
     from ..store import task_key
-    futures = {client.submit(run_task, task, str(store.root.resolve()), device,
-                             key=f"clrough-draw-{task_key(task)}", retries=1): task
-               for task in todo}
-    bar = tqdm(total=total, initial=total - len(todo), unit="draw", desc="sweep",
-               disable=None if progress else True)
+
+    futures = {
+        client.submit(
+            run_task,
+            task,
+            str(store.root.resolve()),
+            device,
+            key=f"clrough-draw-{task_key(task)}",
+            retries=1,
+        ): task
+        for task in todo
+    }
+    bar = tqdm(
+        total=total,
+        initial=total - len(todo),
+        unit="draw",
+        desc="sweep",
+        disable=None if progress else True,
+    )
     failures, outcomes = [], []
     for future in as_completed(futures):
-        outcome = ("failed: " + repr(future.exception()) if future.status == "error"
-                   else future.result())
+        outcome = (
+            "failed: " + repr(future.exception()) if future.status == "error" else future.result()
+        )
         if outcome.startswith("failed: "):
             failures.append((futures[future], outcome.removeprefix("failed: ")))
             _log_failure(store.root, *failures[-1])
@@ -214,6 +244,7 @@ def _run(client: Client, store: Store, todo: list[dict], total: int, device: str
 
 def _log_failure(root: str | Path, task: dict, cause: str) -> None:
     from ..store import FAILURES
+
     try:
         with open(Path(root) / FAILURES, "a") as f:
             f.write(json.dumps({"task": task, "cause": cause}) + "\n")

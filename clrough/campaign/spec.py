@@ -19,15 +19,34 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..fft import BACKENDS
-from ..model import (CASE_AXES, POINTS_PER_SHORTEST_WAVELENGTH, check_alpha, check_b,
-                     check_kL_factor, check_L_tilde, check_points_per_wavelength,
-                     extra_values)
+from ..model import (
+    CASE_AXES,
+    POINTS_PER_SHORTEST_WAVELENGTH,
+    check_alpha,
+    check_b,
+    check_kL_factor,
+    check_L_tilde,
+    check_points_per_wavelength,
+    extra_values,
+)
 from ..scan_names import CENTRE, FORMS, METHODS, SLIDER_DOFS, check_load_point
 from ..target import DEFAULT_MAX_DRAWS, Target, parse_target
 
-TOP_KEYS = {"draws", "seed", "fft", "scan", "kL_factor", "slider_dof", "load_point",
-            "constraints", "grid", "target_se", "max_draws", "points_per_wavelength",
-            "slider_form"}
+TOP_KEYS = {
+    "draws",
+    "seed",
+    "fft",
+    "scan",
+    "kL_factor",
+    "slider_dof",
+    "load_point",
+    "constraints",
+    "grid",
+    "target_se",
+    "max_draws",
+    "points_per_wavelength",
+    "slider_form",
+}
 CURVED_FORMS = FORMS[1:]  # clrough.surface.form's, each with its R_tilde
 CONSTRAINT_KEYS = {"max_Ls"}
 AXES = ("alpha", "b", "L_tilde")  # every case's; beyond them, clrough.model.CASE_AXES
@@ -71,16 +90,30 @@ class Campaign:
         slider, its ``slider_form``; a case of extra axes, their values: a default
         campaign's tasks, and so their store keys, are those before the options); ``counts``:
         the draws of each case (default ``draws`` each)."""
-        tilt = ({"slider_dof": "tilt", "load_point": list(self.load_point)}
-                if self.slider_dof == "tilt" else {})
+        tilt = (
+            {"slider_dof": "tilt", "load_point": list(self.load_point)}
+            if self.slider_dof == "tilt"
+            else {}
+        )
         points = self.points_per_wavelength
-        grid = ({} if points == POINTS_PER_SHORTEST_WAVELENGTH
-                else {"points_per_wavelength": points})
+        grid = {} if points == POINTS_PER_SHORTEST_WAVELENGTH else {"points_per_wavelength": points}
         form = {} if self.slider_form == "flat" else {"slider_form": self.slider_form}
         counts = counts or dict.fromkeys(self.cases, self.draws)
-        return [{**self.case_fields(case), "draw": d, "seed": self.seed,
-                 "kL_factor": self.kL_factor, "fft": self.fft, "scan": self.scan, **tilt,
-                 **grid, **form} for case in self.cases for d in range(counts[case])]
+        return [
+            {
+                **self.case_fields(case),
+                "draw": d,
+                "seed": self.seed,
+                "kL_factor": self.kL_factor,
+                "fft": self.fft,
+                "scan": self.scan,
+                **tilt,
+                **grid,
+                **form,
+            }
+            for case in self.cases
+            for d in range(counts[case])
+        ]
 
 
 def task_seed(task: dict) -> int:
@@ -89,8 +122,16 @@ def task_seed(task: dict) -> int:
     campaign without them are unchanged)."""
     extras = [[k, v] for k, v in extra_values(task).items()]
     extras += [["slider_form", task["slider_form"]]] if "slider_form" in task else []
-    blob = json.dumps([task["seed"], task["alpha"], task["b"], task["L_tilde"], task["draw"],
-                       *([extras] if extras else [])])
+    blob = json.dumps(
+        [
+            task["seed"],
+            task["alpha"],
+            task["b"],
+            task["L_tilde"],
+            task["draw"],
+            *([extras] if extras else []),
+        ]
+    )
     return int.from_bytes(hashlib.sha256(blob.encode()).digest()[:8], "little")
 
 
@@ -130,31 +171,45 @@ def parse_campaign(spec: dict, name: str = "campaign") -> Campaign:
     extra_axes = tuple(a for a in CASE_AXES if any(a in t for t in tables))
     _check_form(settings["slider_form"], settings["slider_dof"], tables, wheres, name)
     _count_cases(tables, wheres, name)
-    cases, skipped = _expand(tables, wheres, settings["kL_factor"], max_Ls,
-                             settings["points_per_wavelength"], extra_axes)
+    cases, skipped = _expand(
+        tables, wheres, settings["kL_factor"], max_Ls, settings["points_per_wavelength"], extra_axes
+    )
     draws = settings["draws"]
     if len(cases) * draws > MAX_TASKS:
         key = "max_draws" if settings["target"] else "draws"
-        raise ParameterError(f"{name}: {key}", f"at most {MAX_TASKS // len(cases)} for "
-                             f"{len(cases)} cases (at most {MAX_TASKS} draws in all)", draws)
-    return Campaign(name=name, cases=tuple(cases), skipped=tuple(skipped),
-                    extra_axes=extra_axes, **settings)
+        raise ParameterError(
+            f"{name}: {key}",
+            f"at most {MAX_TASKS // len(cases)} for "
+            f"{len(cases)} cases (at most {MAX_TASKS} draws in all)",
+            draws,
+        )
+    return Campaign(
+        name=name, cases=tuple(cases), skipped=tuple(skipped), extra_axes=extra_axes, **settings
+    )
 
 
-def _check_form(form: str, slider_dof: str, tables: list[dict], wheres: list[str],
-                name: str) -> None:
+def _check_form(
+    form: str, slider_dof: str, tables: list[dict], wheres: list[str], name: str
+) -> None:
     """A curved ``slider_form`` needs ``R_tilde`` in every grid and a fixed slider; a flat
     one, none."""
     for table, where in zip(tables, wheres):
         if form == "flat" and "R_tilde" in table:
-            raise ParameterError(f"{where}.R_tilde", "given only with a curved slider_form "
-                                 f"(one of {', '.join(CURVED_FORMS)})")
+            raise ParameterError(
+                f"{where}.R_tilde",
+                f"given only with a curved slider_form (one of {', '.join(CURVED_FORMS)})",
+            )
         if form != "flat" and "R_tilde" not in table:
-            raise ParameterError(f"{where}.R_tilde", f"given with slider_form = {form!r} "
-                                 "(R_tilde = R Rq*/lambda0**2)")
+            raise ParameterError(
+                f"{where}.R_tilde",
+                f"given with slider_form = {form!r} (R_tilde = R Rq*/lambda0**2)",
+            )
     if form != "flat" and slider_dof == "tilt":
-        raise ParameterError(f"{name}: slider_dof", "fixed with a curved slider_form (a "
-                             "curved slider free to tilt is not implemented)", slider_dof)
+        raise ParameterError(
+            f"{name}: slider_dof",
+            "fixed with a curved slider_form (a curved slider free to tilt is not implemented)",
+            slider_dof,
+        )
 
 
 def _settings(spec: dict, name: str) -> dict:
@@ -179,20 +234,31 @@ def _settings(spec: dict, name: str) -> dict:
     if slider_dof not in SLIDER_DOFS:
         raise ParameterError(f"{name}: slider_dof", f"one of {SLIDER_DOFS}", slider_dof)
     if "load_point" in spec and slider_dof != "tilt":
-        raise ParameterError(f"{name}: load_point", 'given only with slider_dof = "tilt"',
-                             spec["load_point"])
+        raise ParameterError(
+            f"{name}: load_point", 'given only with slider_dof = "tilt"', spec["load_point"]
+        )
     target = _target(spec, name)
     slider_form = spec.get("slider_form", "flat")
     if slider_form not in ("flat", *CURVED_FORMS):
-        raise ParameterError(f"{name}: slider_form", f"one of flat, {', '.join(CURVED_FORMS)}",
-                             slider_form)
-    return {"draws": target.max_draws if target else draws, "seed": seed, "fft": fft,
-            "slider_form": slider_form,
-            "scan": scan, "kL_factor": float(kL_factor), "slider_dof": slider_dof,
-            "max_Ls": max_Ls, "load_point": _load_point(spec, slider_dof, name),
-            "target": target, "points_per_wavelength": check_points_per_wavelength(
-                spec.get("points_per_wavelength", POINTS_PER_SHORTEST_WAVELENGTH),
-                f"{name}: points_per_wavelength")}
+        raise ParameterError(
+            f"{name}: slider_form", f"one of flat, {', '.join(CURVED_FORMS)}", slider_form
+        )
+    return {
+        "draws": target.max_draws if target else draws,
+        "seed": seed,
+        "fft": fft,
+        "slider_form": slider_form,
+        "scan": scan,
+        "kL_factor": float(kL_factor),
+        "slider_dof": slider_dof,
+        "max_Ls": max_Ls,
+        "load_point": _load_point(spec, slider_dof, name),
+        "target": target,
+        "points_per_wavelength": check_points_per_wavelength(
+            spec.get("points_per_wavelength", POINTS_PER_SHORTEST_WAVELENGTH),
+            f"{name}: points_per_wavelength",
+        ),
+    }
 
 
 def _target(spec: dict, name: str) -> Target | None:
@@ -200,14 +266,22 @@ def _target(spec: dict, name: str) -> Target | None:
     or None; ``draws`` beside ``target_se``, or ``max_draws`` without it, refused."""
     if "target_se" not in spec:
         if "max_draws" in spec:
-            raise ParameterError(f"{name}: max_draws", "given only with target_se",
-                                 spec["max_draws"])
+            raise ParameterError(
+                f"{name}: max_draws", "given only with target_se", spec["max_draws"]
+            )
         return None
     if "draws" in spec:
-        raise ParameterError(f"{name}: draws", "given only without target_se (which decides "
-                             "the draws: max_draws caps them)", spec["draws"])
-    return parse_target(spec["target_se"], spec.get("max_draws", DEFAULT_MAX_DRAWS),
-                        f"{name}: target_se", f"{name}: max_draws")
+        raise ParameterError(
+            f"{name}: draws",
+            "given only without target_se (which decides the draws: max_draws caps them)",
+            spec["draws"],
+        )
+    return parse_target(
+        spec["target_se"],
+        spec.get("max_draws", DEFAULT_MAX_DRAWS),
+        f"{name}: target_se",
+        f"{name}: max_draws",
+    )
 
 
 def _load_point(spec: dict, slider_dof: str, name: str) -> tuple[float, float]:
@@ -223,22 +297,35 @@ def _count_cases(tables: list[dict], wheres: list[str], name: str) -> None:
     form: no axis is expanded before the campaign's size is known."""
     counted = 0
     for table, where in zip(tables, wheres):
-        counted += math.prod(_axis_length(table[axis], f"{where}.{axis}")
-                             for axis in (*AXES, *CASE_AXES) if axis in table)
+        counted += math.prod(
+            _axis_length(table[axis], f"{where}.{axis}")
+            for axis in (*AXES, *CASE_AXES)
+            if axis in table
+        )
         if counted > MAX_CASES:
-            raise ParameterError(f"{name}: grid", f"grids of at most {MAX_CASES} cases in all "
-                                 f"(up to {where.rsplit(': ', 1)[-1]}: {counted})")
+            raise ParameterError(
+                f"{name}: grid",
+                f"grids of at most {MAX_CASES} cases in all "
+                f"(up to {where.rsplit(': ', 1)[-1]}: {counted})",
+            )
 
 
-def _expand(tables: list[dict], wheres: list[str], kL_factor: float, max_Ls: int,
-            points: int, extra_axes: tuple[str, ...] = ()) -> tuple[list[tuple], list[tuple]]:
+def _expand(
+    tables: list[dict],
+    wheres: list[str],
+    kL_factor: float,
+    max_Ls: int,
+    points: int,
+    extra_axes: tuple[str, ...] = (),
+) -> tuple[list[tuple], list[tuple]]:
     """``(cases, skipped)`` of the grids, in order, each case once (``extra_axes``: a value
     each after alpha, b, L_tilde, None where a grid does not give it); a ParameterError
     naming a grid none of whose cases meets the constraints."""
     cases, skipped, accepted, seen = [], [], set(), set()  # sets: no quadratic search
     for table, where in zip(tables, wheres):
         axes = [_axis(table, axis, where) for axis in AXES] + [
-            _axis(table, axis, where) if axis in table else [None] for axis in extra_axes]
+            _axis(table, axis, where) if axis in table else [None] for axis in extra_axes
+        ]
         kept = 0
         for case in itertools.product(*axes):
             if case not in seen:  # duplicates run once
@@ -256,15 +343,16 @@ def _expand(tables: list[dict], wheres: list[str], kL_factor: float, max_Ls: int
     return cases, skipped
 
 
-def _refuse_grid(where: str, axes: list[list[float]], skipped: list[tuple],
-                 max_Ls: int) -> None:
+def _refuse_grid(where: str, axes: list[list[float]], skipped: list[tuple], max_Ls: int) -> None:
     """The ParameterError of a grid with no admissible case, naming the latest reason one
     of its cases was skipped for."""
     listed = set(itertools.product(*axes))
     why = next((r for *case, r in reversed(skipped) if tuple(case) in listed), "")
-    raise ParameterError(where, "a grid with at least one case meeting the constraints"
-                         f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does"
-                         + (f" (one: {why})" if why else ""))
+    raise ParameterError(
+        where,
+        "a grid with at least one case meeting the constraints"
+        f" (kL < kl, L/dx_max < max_Ls={max_Ls}); none does" + (f" (one: {why})" if why else ""),
+    )
 
 
 def _no_unknown(table: object, allowed: set[str], where: str) -> None:
@@ -272,8 +360,9 @@ def _no_unknown(table: object, allowed: set[str], where: str) -> None:
         raise ParameterError(where, "a table")
     unknown = sorted(set(table) - allowed)
     if unknown:
-        raise ParameterError(f"{where}.{unknown[0]}",
-                             f"one of the known keys {sorted(allowed)} (unknown key)")
+        raise ParameterError(
+            f"{where}.{unknown[0]}", f"one of the known keys {sorted(allowed)} (unknown key)"
+        )
 
 
 def _integer(value: object, where: str, minimum: int) -> int:
@@ -292,13 +381,13 @@ def _grid_table(grid: object, where: str) -> dict:
     for alias, axis in AXIS_ALIASES.items():
         if alias in table:
             if axis in table:
-                raise ParameterError(f"{where}.{alias}", f"given without {axis} (the same "
-                                     "axis)")
+                raise ParameterError(f"{where}.{alias}", f"given without {axis} (the same axis)")
             table[axis] = table.pop(alias)
     for axis in AXES:
         if axis not in table:
-            raise ParameterError(f"{where}.{axis}", "given (a number, a list, or "
-                                 "{start, stop, num})")
+            raise ParameterError(
+                f"{where}.{axis}", "given (a number, a list, or {start, stop, num})"
+            )
     return table
 
 
@@ -340,15 +429,26 @@ def _axis(grid: dict, axis: str, where: str) -> list[float]:
     raise ParameterError(key, "a number, a list of numbers, or {start, stop, num}", value)
 
 
-def _violation(case: tuple[float, float, float], kL_factor: float, max_Ls: int,
-               points_per_wavelength: int, extras: dict | None = None) -> str | None:
+def _violation(
+    case: tuple[float, float, float],
+    kL_factor: float,
+    max_Ls: int,
+    points_per_wavelength: int,
+    extras: dict | None = None,
+) -> str | None:
     """Why a case (``extras``: its extra axes by name) breaks the constraints, or None."""
     from ..model import Model, model_options
+
     alpha, b, L = case
     try:
-        points = Model.from_dimensionless(alpha, b, L, kL_factor=kL_factor,
-                                          points_per_wavelength=points_per_wavelength,
-                                          **model_options(extras or {})).L_over_dx_max
+        points = Model.from_dimensionless(
+            alpha,
+            b,
+            L,
+            kL_factor=kL_factor,
+            points_per_wavelength=points_per_wavelength,
+            **model_options(extras or {}),
+        ).L_over_dx_max
     except ParameterError as exc:
         return str(exc)
     return None if points < max_Ls else f"L/dx_max={points:.0f} >= max_Ls={max_Ls}"

@@ -32,6 +32,7 @@ def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> st
     ``"failed: <why>"`` for a refusal (bad input: a ParameterError, no OpenCL platform),
     which would fail again: returned, not raised, so Dask neither retries nor logs it."""
     from ..store import Store
+
     store = Store(root)
     try:
         with store.held(task) as mine:
@@ -43,14 +44,19 @@ def run_task(task: dict, root: str | Path, device_spec: str | None = None) -> st
 def _compute(task: dict, store: Store, device_spec: str | None) -> str:
     """:func:`run_task` of a task this process holds the claim of."""
     from ..device import NoPlatformError
+
     if store.status(task) == "done":  # finished by another sweep since this one looked
         return "done"
     try:
         seed = task_seed(task)
         run = _simulation_for(task, _device_for_this_worker(device_spec)).run(seed)
-        store.write(task, run.d0[0], {"summary": run.summary, "task_seed": seed},
-                    contacts=run.contacts[0],
-                    tilt=None if run.tilt is None else {k: v[0] for k, v in run.tilt.items()})
+        store.write(
+            task,
+            run.d0[0],
+            {"summary": run.summary, "task_seed": seed},
+            contacts=run.contacts[0],
+            tilt=None if run.tilt is None else {k: v[0] for k, v in run.tilt.items()},
+        )
         return "computed"
     except (ParameterError, NoPlatformError) as exc:
         return f"failed: {exc}"
@@ -60,6 +66,7 @@ def _device_for_this_worker(spec: str | None) -> Device:
     from distributed import get_worker
 
     from ..device import Device
+
     if spec is None:
         assigned = os.environ.get(ENV_WORKER_DEVICES, "").split(",")
         name = get_worker().name
@@ -76,19 +83,41 @@ def _simulation_for(task: dict, device: Device) -> Simulation:
     from ..model import POINTS_PER_SHORTEST_WAVELENGTH, Model, extra_values, model_options
     from ..simulate import Simulation
     from ..surface.form import SliderForm
+
     dof = task.get("slider_dof", "fixed"), tuple(task.get("load_point", CENTRE))
     points = task.get("points_per_wavelength", POINTS_PER_SHORTEST_WAVELENGTH)
     extras, form = extra_values(task), task.get("slider_form", "flat")
-    key = (task["alpha"], task["b"], task["L_tilde"], task["kL_factor"], points, task["fft"],
-           task["scan"], *dof, form, *extras.items(), device)
+    key = (
+        task["alpha"],
+        task["b"],
+        task["L_tilde"],
+        task["kL_factor"],
+        points,
+        task["fft"],
+        task["scan"],
+        *dof,
+        form,
+        *extras.items(),
+        device,
+    )
     if key not in _WORKER_SIMULATION:
         _WORKER_SIMULATION.clear()  # free the last case's buffers before planning this one
-        model = Model.from_dimensionless(task["alpha"], task["b"], task["L_tilde"],
-                                         kL_factor=task["kL_factor"],
-                                         points_per_wavelength=points,
-                                         **model_options(extras))
+        model = Model.from_dimensionless(
+            task["alpha"],
+            task["b"],
+            task["L_tilde"],
+            kL_factor=task["kL_factor"],
+            points_per_wavelength=points,
+            **model_options(extras),
+        )
         _WORKER_SIMULATION[key] = Simulation(
-            model, draws=1, device=device, fft=task["fft"], scan=task["scan"],
-            slider_dof=dof[0], load_point=dof[1],
-            slider_form=SliderForm(form, extras.get("R_tilde")))
+            model,
+            draws=1,
+            device=device,
+            fft=task["fft"],
+            scan=task["scan"],
+            slider_dof=dof[0],
+            load_point=dof[1],
+            slider_form=SliderForm(form, extras.get("R_tilde")),
+        )
     return _WORKER_SIMULATION[key]

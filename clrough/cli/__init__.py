@@ -32,8 +32,7 @@ class _StderrHandler(logging.StreamHandler):
 def _log_to_stderr(verbosity: int) -> Iterator[None]:
     """While the block runs, the ``clrough`` loggers' records go to stderr (only there) from
     WARNING, or INFO (``verbosity`` 1), DEBUG (2 or more), ERROR (-1)."""
-    level = (logging.ERROR if verbosity < 0
-             else max(logging.DEBUG, logging.WARNING - 10 * verbosity))
+    level = logging.ERROR if verbosity < 0 else max(logging.DEBUG, logging.WARNING - 10 * verbosity)
     logger = logging.getLogger("clrough")
     handler = _StderrHandler()
     handler.setFormatter(logging.Formatter("%(name)s: %(levelname)s: %(message)s"))
@@ -70,14 +69,14 @@ def _terminate_on_sigterm() -> Iterator[None]:
         signal.signal(signal.SIGTERM, saved)
 
 
-STOPPED = ("nothing half-written was left; `clrough sweep` resumes a store where it "
-           "stopped")
+STOPPED = "nothing half-written was left; `clrough sweep` resumes a store where it stopped"
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code:
     0, 2 for bad input (one line on stderr), 130 after Ctrl-C, 143 after SIGTERM."""
     from ..device import NoPlatformError
+
     args = parser().parse_args(argv)
     args.quiet = getattr(args, "quiet", False)
     with _log_to_stderr(-1 if args.quiet else getattr(args, "verbose", 0)):

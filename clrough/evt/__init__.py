@@ -71,17 +71,52 @@ from .order import OrderStatistic
 from .scales import scale_predictions, scale_systematic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
-from .theories import (L_TILDE_MAX, curved_predictions, ec_shift, nongaussian_predictions,
-                       predictions)
+from .theories import (
+    L_TILDE_MAX,
+    curved_predictions,
+    ec_shift,
+    nongaussian_predictions,
+    predictions,
+)
 from .tilt import TILT_GAP, TILT_SKEW, TILT_STD, poisson_tilt_sample, tilt_prediction
 from .translated import TranslatedEC
 
-__all__ = ["FORMS", "GUMBEL_SKEWNESS", "LAMBDA2_TILDE", "L_TILDE_MAX", "TILT_GAP", "TILT_SKEW",
-           "TILT_STD", "CompositeHeights", "CurvedEulerCharacteristic", "CurvedMaxGaussian",
-           "Distribution", "EmpiricalHeights", "EulerCharacteristic", "Marginal",
-           "MaxComposite", "MaxGaussian", "N_from_L", "OrderStatistic", "SliderForm",
-           "Translated", "TranslatedEC", "curved_predictions", "ec_shift", "format_table",
-           "gaussian", "gumbel_limit", "gumbel_normalisation", "johnson", "large_sphere_ec",
-           "nongaussian_predictions",
-           "poisson_tilt_sample", "predictions", "preumont", "preumont_kappas",
-           "scale_predictions", "scale_systematic", "tilt_prediction"]
+__all__ = [
+    "FORMS",
+    "GUMBEL_SKEWNESS",
+    "LAMBDA2_TILDE",
+    "L_TILDE_MAX",
+    "TILT_GAP",
+    "TILT_SKEW",
+    "TILT_STD",
+    "CompositeHeights",
+    "CurvedEulerCharacteristic",
+    "CurvedMaxGaussian",
+    "Distribution",
+    "EmpiricalHeights",
+    "EulerCharacteristic",
+    "Marginal",
+    "MaxComposite",
+    "MaxGaussian",
+    "N_from_L",
+    "OrderStatistic",
+    "SliderForm",
+    "Translated",
+    "TranslatedEC",
+    "curved_predictions",
+    "ec_shift",
+    "format_table",
+    "gaussian",
+    "gumbel_limit",
+    "gumbel_normalisation",
+    "johnson",
+    "large_sphere_ec",
+    "nongaussian_predictions",
+    "poisson_tilt_sample",
+    "predictions",
+    "preumont",
+    "preumont_kappas",
+    "scale_predictions",
+    "scale_systematic",
+    "tilt_prediction",
+]

@@ -86,8 +86,11 @@ class Distribution:
         """Inverse survival function: ``x`` with ``sf(x) = p``, accurate for small ``p``."""
         return self._isf(np.asarray(p, dtype=float)) + self.offset
 
-    def rvs(self, size: int | tuple[int, ...] | None = None,
-            random_state: int | np.random.Generator | None = None) -> np.ndarray | float:
+    def rvs(
+        self,
+        size: int | tuple[int, ...] | None = None,
+        random_state: int | np.random.Generator | None = None,
+    ) -> np.ndarray | float:
         """Exact inverse-cdf samples; ``random_state`` is a seed or a ``numpy`` Generator."""
         u = as_generator(random_state).random(size)
         return self.isf(u)
@@ -102,8 +105,9 @@ class Distribution:
 
             def integral(f: Callable[[np.ndarray], np.ndarray], order: int) -> float:
                 pdf = lambda y: np.exp(self._logpdf(y)) * f(y)  # noqa: E731
-                return quad(pdf, lo, hi, points=pts, limit=400,
-                            epsabs=1e-13 * width**order, epsrel=1e-12)[0]
+                return quad(
+                    pdf, lo, hi, points=pts, limit=400, epsabs=1e-13 * width**order, epsrel=1e-12
+                )[0]
 
             y_a, p_a = self._atom
             mean = integral(lambda y: y, 1) + p_a * y_a

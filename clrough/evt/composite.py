@@ -82,8 +82,9 @@ class CompositeHeights:
         ``P(d <= edge)``, ``P(d > edge)`` at the edges (``S`` summed from the top).
     """
 
-    def __init__(self, track: Marginal, slider: Marginal, step: float = STEP,
-                 above: float | None = None) -> None:
+    def __init__(
+        self, track: Marginal, slider: Marginal, step: float = STEP, above: float | None = None
+    ) -> None:
         if not (np.isfinite(step) and step > 0):
             raise ParameterError("step", "a finite number > 0", step)
         ranges = [m.quantile_range(TAIL_CUT) for m in (track, slider)]
@@ -91,8 +92,9 @@ class CompositeHeights:
             (lo1, hi1), (lo2, hi2) = ranges
             ranges = [(max(lo1, above - hi2), hi1), (max(lo2, above - hi1), hi2)]
         step = max(step, max(hi - lo for lo, hi in ranges) / MAX_BINS)
-        grids = [step * np.arange(np.floor(lo / step) - 1, np.ceil(hi / step) + 2)
-                 for lo, hi in ranges]
+        grids = [
+            step * np.arange(np.floor(lo / step) - 1, np.ceil(hi / step) + 2) for lo, hi in ranges
+        ]
         masses = [_masses(m, g) for m, g in zip((track, slider), grids)]
         self.step = step
         self.mass = np.maximum(fftconvolve(*masses), 0.0)
@@ -126,8 +128,9 @@ class Gridded(Distribution):
     within a bin), with a possible atom at ``edges[0]`` (mass ``F[0]``); moments by sums
     over the bins' midpoints."""
 
-    def __init__(self, edges: np.ndarray, F: np.ndarray, S: np.ndarray,
-                 offset: float = 0.0) -> None:
+    def __init__(
+        self, edges: np.ndarray, F: np.ndarray, S: np.ndarray, offset: float = 0.0
+    ) -> None:
         self.edges, self.F, self.S = edges, F, S
         self.offset = float(offset)
         self._atom = (float(edges[0]), float(F[0]))

@@ -125,8 +125,10 @@ class _Curved(Distribution):
             y_a, p_a = self._atom
             points, masses = np.append(y, y_a), np.append(weight, p_a)
             mean = np.sum(masses * points)
-            self._cm = tuple(float(np.sum(masses * (points - mean) ** n)) if n else float(mean)
-                             for n in (0, 2, 3))
+            self._cm = tuple(
+                float(np.sum(masses * (points - mean) ** n)) if n else float(mean)
+                for n in (0, 2, 3)
+            )
         return self._cm
 
     def _lower_bound(self) -> float:
@@ -136,8 +138,7 @@ class _Curved(Distribution):
         y = np.asarray(y, dtype=float)
         flat = np.atleast_1d(y).ravel()
         with np.errstate(divide="ignore"):
-            out = np.where(flat < self.y_plus, -np.inf,
-                           self._log_F(np.maximum(flat, self.y_plus)))
+            out = np.where(flat < self.y_plus, -np.inf, self._log_F(np.maximum(flat, self.y_plus)))
         return out.reshape(y.shape)
 
     def _logsf(self, y: np.ndarray) -> np.ndarray:
@@ -157,15 +158,25 @@ class _Curved(Distribution):
         q = np.asarray(q, dtype=float)
         with np.errstate(divide="ignore"):
             log_q = np.log(q)
-            x = _bisect(lambda v: self._log_F(v.ravel()).reshape(v.shape), log_q,
-                        max(self.y_plus, Y_MIN), self._y_hi, True)
+            x = _bisect(
+                lambda v: self._log_F(v.ravel()).reshape(v.shape),
+                log_q,
+                max(self.y_plus, Y_MIN),
+                self._y_hi,
+                True,
+            )
         return x
 
     def _isf(self, p: np.ndarray) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         with np.errstate(divide="ignore"):
-            return _bisect(lambda v: self._logsf(v.ravel()).reshape(v.shape), np.log(p),
-                           max(self.y_plus, Y_MIN), self._y_hi, False)
+            return _bisect(
+                lambda v: self._logsf(v.ravel()).reshape(v.shape),
+                np.log(p),
+                max(self.y_plus, Y_MIN),
+                self._y_hi,
+                False,
+            )
 
 
 class CurvedMaxGaussian(_Curved):
@@ -197,7 +208,8 @@ class CurvedMaxGaussian(_Curved):
 
     def _integral(self, y: np.ndarray) -> np.ndarray:
         return POINT_DENSITY * self.form.area_integral(
-            lambda v, x1, x2: log_ndtr(v + self.form.sag(x1, x2)), y)
+            lambda v, x1, x2: log_ndtr(v + self.form.sag(x1, x2)), y
+        )
 
     def _log_F(self, y: np.ndarray) -> np.ndarray:
         return np.minimum(log_ndtr(y), self._integral(y))
@@ -205,7 +217,8 @@ class CurvedMaxGaussian(_Curved):
     def _dlog_F(self, y: np.ndarray) -> np.ndarray:
         hazard = lambda u: np.exp(-0.5 * u**2 - 0.5 * np.log(2 * np.pi) - log_ndtr(u))  # noqa
         dense = POINT_DENSITY * self.form.area_integral(
-            lambda v, x1, x2: hazard(v + self.form.sag(x1, x2)), y)
+            lambda v, x1, x2: hazard(v + self.form.sag(x1, x2)), y
+        )
         return np.where(self._integral(y) < log_ndtr(y), dense, hazard(y))
 
 
@@ -247,8 +260,13 @@ class CurvedEulerCharacteristic(_Curved):
     offset : float, optional
     """
 
-    def __init__(self, form: SliderForm, lambda2: float = LAMBDA2_TILDE,
-                 variant: Literal["power", "poisson"] = "power", offset: float = 0.0) -> None:
+    def __init__(
+        self,
+        form: SliderForm,
+        lambda2: float = LAMBDA2_TILDE,
+        variant: Literal["power", "poisson"] = "power",
+        offset: float = 0.0,
+    ) -> None:
         if variant not in VARIANTS:
             raise ParameterError("variant", "one of " + ", ".join(VARIANTS), variant)
         self.form, self.lambda2, self.variant = form, float(lambda2), variant
@@ -266,21 +284,32 @@ class CurvedEulerCharacteristic(_Curved):
 
         def bulk(u: np.ndarray) -> np.ndarray:  # the interior bracket and its u-derivative
             phi, psi = _phi(u), _psi(u)
-            return np.stack([lam**2 * u * phi + (k1 + k2) * lam * phi + k1 * k2 * psi,
-                             (lam**2 * (1 - u**2) - (k1 + k2) * lam * u - k1 * k2) * phi])
+            return np.stack(
+                [
+                    lam**2 * u * phi + (k1 + k2) * lam * phi + k1 * k2 * psi,
+                    (lam**2 * (1 - u**2) - (k1 + k2) * lam * u - k1 * k2) * phi,
+                ]
+            )
 
         def rim(u: np.ndarray, k_t: float) -> np.ndarray:
             phi = _phi(u)
             return np.stack([lam * phi + k_t * _psi(u), -(lam * u + k_t) * phi])
 
-        interior = f.area_integral(lambda v, x1, x2: np.exp(
-            -((k1 * x1) ** 2 + (k2 * x2) ** 2) / (2 * lam)) * bulk(v + f.sag(x1, x2)),
-            y, lam) / (2 * np.pi * lam)
+        interior = f.area_integral(
+            lambda v, x1, x2: (
+                np.exp(-((k1 * x1) ** 2 + (k2 * x2) ** 2) / (2 * lam)) * bulk(v + f.sag(x1, x2))
+            ),
+            y,
+            lam,
+        ) / (2 * np.pi * lam)
         total = interior
         for k_t, k_n in ((k1, k2), (k2, k1)):  # edges along x (x2 = +-h), then along y
             total = total + 2.0 * _psi(np.array(k_n * h / root)) / root * f.edge_integral(
-                lambda v, t: _phi(k_t * t / root) * rim(v + 0.5 * (k_t * t**2 + k_n * h**2),
-                                                        k_t), k_t, y, lam)
+                lambda v, t: _phi(k_t * t / root) * rim(v + 0.5 * (k_t * t**2 + k_n * h**2), k_t),
+                k_t,
+                y,
+                lam,
+            )
         u_c = y + f.sag(np.array(h), np.array(h))
         corner = 4.0 * _psi(np.array(k1 * h / root)) * _psi(np.array(k2 * h / root))
         total = total + corner * np.stack([_psi(u_c), -_phi(u_c)])
@@ -295,8 +324,9 @@ class CurvedEulerCharacteristic(_Curved):
             return -ec
         return np.minimum(log_ndtr(y), -ec * _log_phi_ratio(y))
 
-    def _dlog_F(self, y: np.ndarray, ec: np.ndarray | None = None,
-                dec: np.ndarray | None = None) -> np.ndarray:
+    def _dlog_F(
+        self, y: np.ndarray, ec: np.ndarray | None = None, dec: np.ndarray | None = None
+    ) -> np.ndarray:
         if ec is None:
             ec, dec = self._terms(y)
         if self.variant == "poisson":
@@ -307,8 +337,7 @@ class CurvedEulerCharacteristic(_Curved):
         return np.where(-ec * r < log_ndtr(y), power, floor)
 
 
-def large_sphere_ec(y: ArrayLike, R_tilde: float,
-                    lambda2: float = LAMBDA2_TILDE) -> np.ndarray:
+def large_sphere_ec(y: ArrayLike, R_tilde: float, lambda2: float = LAMBDA2_TILDE) -> np.ndarray:
     """``E chi(y) = Psi(y) + lambda2 R_tilde phi(y)``: the closed form for a sphere whose
     square is larger than its footprint (the sag at the edges out of reach), exact."""
     y = np.asarray(y, dtype=float)

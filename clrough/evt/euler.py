@@ -20,8 +20,14 @@ LAMBDA2_TILDE = np.pi**2 / 2.0
 """Gradient variance per component of the normalised difference field, per ``lambda0**2``."""
 
 
-def _bisect(f: Callable[[np.ndarray], np.ndarray], target: ArrayLike, lo: float, hi: float,
-            increasing: bool, n_iter: int = 80) -> np.ndarray:
+def _bisect(
+    f: Callable[[np.ndarray], np.ndarray],
+    target: ArrayLike,
+    lo: float,
+    hi: float,
+    increasing: bool,
+    n_iter: int = 80,
+) -> np.ndarray:
     """Vectorised bisection for ``f(y) = target`` on [lo, hi], ``f`` monotone."""
     target = np.asarray(target, dtype=float)
     a, b = np.full(target.shape, lo), np.full(target.shape, hi)
@@ -65,8 +71,13 @@ class EulerCharacteristic(Distribution):
         Shift, units of Rq* (0: the heuristic has no empirical correction).
     """
 
-    def __init__(self, L: float, lambda2: float = LAMBDA2_TILDE,
-                 variant: Literal["ec", "poisson"] = "poisson", offset: float = 0.0) -> None:
+    def __init__(
+        self,
+        L: float,
+        lambda2: float = LAMBDA2_TILDE,
+        variant: Literal["ec", "poisson"] = "poisson",
+        offset: float = 0.0,
+    ) -> None:
         if not (np.isscalar(L) and np.isfinite(L) and L > 0):  # L_tilde in lambda0 units
             raise ParameterError("L", "a finite number > 0", L)
         if not (np.isscalar(lambda2) and np.isfinite(lambda2) and lambda2 > 0):
@@ -74,8 +85,12 @@ class EulerCharacteristic(Distribution):
         if variant not in ("ec", "poisson"):
             raise ParameterError("variant", "'ec' or 'poisson'", variant)
         self.L, self.lambda2 = float(L), float(lambda2)
-        self._set(2.0 * self.L * np.sqrt(self.lambda2) / (2.0 * np.pi),
-                  self.L**2 * self.lambda2 / (2.0 * np.pi) ** 1.5, variant, offset)
+        self._set(
+            2.0 * self.L * np.sqrt(self.lambda2) / (2.0 * np.pi),
+            self.L**2 * self.lambda2 / (2.0 * np.pi) ** 1.5,
+            variant,
+            offset,
+        )
 
     def _set(self, A: float, B: float, variant: str, offset: float) -> None:
         """The coefficients of ``E chi`` and what the variant derives from them."""
@@ -86,9 +101,14 @@ class EulerCharacteristic(Distribution):
             self._atom = (self.y_plus, float(np.exp(-self.expected_ec(self.y_plus))))
 
     @classmethod
-    def rectangle(cls, Lx: float, Ly: float, gradient_covariance: ArrayLike,
-                  variant: Literal["ec", "poisson"] = "poisson",
-                  offset: float = 0.0) -> EulerCharacteristic:
+    def rectangle(
+        cls,
+        Lx: float,
+        Ly: float,
+        gradient_covariance: ArrayLike,
+        variant: Literal["ec", "poisson"] = "poisson",
+        offset: float = 0.0,
+    ) -> EulerCharacteristic:
         """The prediction over an ``Lx`` x ``Ly`` rectangle (sides along x and y) of a
         stationary, possibly anisotropic field: ``gradient_covariance`` ``Lambda`` the 2 x 2
         covariance of the gradient of the unit-variance field (1/length**2, the lengths of
@@ -106,19 +126,25 @@ class EulerCharacteristic(Distribution):
         square = lam.shape == (2, 2) and bool(np.all(np.isfinite(lam)))
         det = float(np.linalg.det(lam)) if square else float("nan")
         if not (square and lam[0, 1] == lam[1, 0] and lam[0, 0] > 0 and det > 0):
-            raise ParameterError("gradient_covariance", "a symmetric positive-definite "
-                                 "2 x 2 matrix", lam.tolist())
+            raise ParameterError(
+                "gradient_covariance", "a symmetric positive-definite 2 x 2 matrix", lam.tolist()
+            )
         if variant not in ("ec", "poisson"):
             raise ParameterError("variant", "'ec' or 'poisson'", variant)
         self = cls.__new__(cls)
         self.L, self.lambda2 = float(np.sqrt(Lx * Ly)), float(np.sqrt(det))
-        self._set((Lx * np.sqrt(lam[0, 0]) + Ly * np.sqrt(lam[1, 1])) / (2.0 * np.pi),
-                  Lx * Ly * np.sqrt(det) / (2.0 * np.pi) ** 1.5, variant, offset)
+        self._set(
+            (Lx * np.sqrt(lam[0, 0]) + Ly * np.sqrt(lam[1, 1])) / (2.0 * np.pi),
+            Lx * Ly * np.sqrt(det) / (2.0 * np.pi) ** 1.5,
+            variant,
+            offset,
+        )
         return self
 
     @classmethod
-    def from_moments(cls, M0: float, M2: float, L: float,
-                     variant: Literal["ec", "poisson"] = "poisson") -> EulerCharacteristic:
+    def from_moments(
+        cls, M0: float, M2: float, L: float, variant: Literal["ec", "poisson"] = "poisson"
+    ) -> EulerCharacteristic:
         """Prediction from the topographies' radial moments and the slider side.
 
         Parameters
@@ -150,8 +176,7 @@ class EulerCharacteristic(Distribution):
         hi = self.y_plus + 1.0
         while self.expected_ec(hi) >= 1.0:
             hi += 1.0
-        return brentq(lambda y: self.expected_ec(y) - 1.0, self.y_plus, hi,
-                      xtol=1e-15, rtol=1e-15)
+        return brentq(lambda y: self.expected_ec(y) - 1.0, self.y_plus, hi, xtol=1e-15, rtol=1e-15)
 
     def _lower_bound(self) -> float:
         return self.y1

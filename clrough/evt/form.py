@@ -85,8 +85,12 @@ class SliderForm:
         out = np.minimum(self.h, np.sqrt(2.0 * (np.maximum(0.0, -y) + SAG_CUT) / k))
         return out if lambda2 is None else np.minimum(out, np.sqrt(2 * lambda2 * SLOPE_CUT) / k)
 
-    def area_integral(self, f: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-                      y: np.ndarray, lambda2: float | None = None) -> np.ndarray:
+    def area_integral(
+        self,
+        f: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+        y: np.ndarray,
+        lambda2: float | None = None,
+    ) -> np.ndarray:
         """``int f(y, x1, x2) d^2x`` over the square for each level ``y`` (1-D array),
         ``f`` even in ``x1`` and ``x2`` (4 times the quadrant), broadcasting over
         ``(y, x1, x2)`` of shapes ``(n, 1, 1)``, ``(n, NODES, 1)`` and ``(n, 1, NODES)``;
@@ -94,7 +98,7 @@ class SliderForm:
         ``lambda2``: as :meth:`reach`."""
         parts = []
         for start in range(0, y.size, CHUNK):  # bounded memory: CHUNK * NODES**2 values
-            part = y[start:start + CHUNK]
+            part = y[start : start + CHUNK]
             a1 = self.reach(self.k1, part, lambda2)[:, None]
             a2 = self.reach(self.k2, part, lambda2)[:, None]
             x1, x2 = a1 * _T, a2 * _T
@@ -103,8 +107,13 @@ class SliderForm:
             parts.append(4.0 * np.sum(w * values, axis=(-2, -1)))
         return np.concatenate(parts, axis=-1)
 
-    def edge_integral(self, f: Callable[[np.ndarray, np.ndarray], np.ndarray], k: float,
-                      y: np.ndarray, lambda2: float | None = None) -> np.ndarray:
+    def edge_integral(
+        self,
+        f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+        k: float,
+        y: np.ndarray,
+        lambda2: float | None = None,
+    ) -> np.ndarray:
         """``int f(y, t) dt`` along an edge whose tangential curvature is ``k``, ``t`` from
         the edge's midpoint, ``f`` even in ``t``; shapes ``(n, 1)`` and ``(n, NODES)``, leading
         axes as :meth:`area_integral`."""

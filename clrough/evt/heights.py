@@ -77,8 +77,14 @@ class Translated(Marginal):
         The rms of ``X`` (units of d0's unit).
     """
 
-    def __init__(self, dist, mean: float | None = None, std: float | None = None,
-                 sign: float = 1.0, scale: float = 1.0) -> None:
+    def __init__(
+        self,
+        dist,
+        mean: float | None = None,
+        std: float | None = None,
+        sign: float = 1.0,
+        scale: float = 1.0,
+    ) -> None:
         if sign not in (1.0, -1.0) or not (np.isfinite(scale) and scale > 0):
             raise ParameterError("sign, scale", "sign +1 or -1, scale > 0", (sign, scale))
         self.dist = dist
@@ -162,16 +168,24 @@ class EmpiricalHeights(Marginal):
         The sample's ``std``, ``skewness`` and ``kurtosis`` (recorded).
     """
 
-    def __init__(self, quantiles: ArrayLike, tail_fraction: float, shape: float | None,
-                 scale: float | None, n: int, moments: dict | None = None) -> None:
+    def __init__(
+        self,
+        quantiles: ArrayLike,
+        tail_fraction: float,
+        shape: float | None,
+        scale: float | None,
+        n: int,
+        moments: dict | None = None,
+    ) -> None:
         self.q = np.asarray(quantiles, dtype=float)
         self.tail_fraction, self.n = float(tail_fraction), int(n)
         self.moments = moments
         self.p = np.linspace(0.0, 1.0 - self.tail_fraction, self.q.size)
         self.threshold = float(self.q[-1])
         self.shape, self.scale = shape, scale
-        self.gpd = None if shape is None else stats.genpareto(shape, loc=self.threshold,
-                                                              scale=scale)
+        self.gpd = (
+            None if shape is None else stats.genpareto(shape, loc=self.threshold, scale=scale)
+        )
 
     @classmethod
     def fit(cls, heights: ArrayLike, tail_fraction: float = TAIL_FRACTION) -> EmpiricalHeights:
@@ -187,33 +201,57 @@ class EmpiricalHeights(Marginal):
         if not np.all(np.isfinite(x)):
             raise ParameterError("heights", "finite values", "non-finite values")
         if x.size * tail_fraction < MIN_EXCEEDANCES:
-            raise ParameterError("heights", f"at least {MIN_EXCEEDANCES / tail_fraction:.0f} "
-                                 "values (for the tail fit)", f"{x.size} values")
-        moments = {"std": float(x.std()), "skewness": float(stats.skew(x)),
-                   "kurtosis": float(stats.kurtosis(x, fisher=False))}
+            raise ParameterError(
+                "heights",
+                f"at least {MIN_EXCEEDANCES / tail_fraction:.0f} values (for the tail fit)",
+                f"{x.size} values",
+            )
+        moments = {
+            "std": float(x.std()),
+            "skewness": float(stats.skew(x)),
+            "kurtosis": float(stats.kurtosis(x, fisher=False)),
+        }
         q = np.quantile(x, np.linspace(0.0, 1.0 - tail_fraction, BULK_QUANTILES))
         excess = x[x > q[-1]] - q[-1]
         if excess.size < MIN_EXCEEDANCES:  # a plateau: the top is the sample's own
-            return cls(np.quantile(x, np.linspace(0.0, 1.0, BULK_QUANTILES)), 0.0, None, None,
-                       x.size, moments)
+            return cls(
+                np.quantile(x, np.linspace(0.0, 1.0, BULK_QUANTILES)),
+                0.0,
+                None,
+                None,
+                x.size,
+                moments,
+            )
         shape, _, scale = stats.genpareto.fit(excess, floc=0.0)
         return cls(q, tail_fraction, float(shape), float(scale), x.size, moments)
 
     @classmethod
     def from_record(cls, record: dict) -> EmpiricalHeights:
         """From :meth:`record`'s dict."""
-        return cls(record["quantiles"], record["tail_fraction"], record["gpd_shape"],
-                   record["gpd_scale"], record["n"], record.get("moments"))
+        return cls(
+            record["quantiles"],
+            record["tail_fraction"],
+            record["gpd_shape"],
+            record["gpd_scale"],
+            record["n"],
+            record.get("moments"),
+        )
 
     def record(self) -> dict:
         """JSON-serialisable record (``summary.json``)."""
-        return {"quantiles": self.q.tolist(), "tail_fraction": self.tail_fraction,
-                "threshold": self.threshold, "gpd_shape": self.shape,
-                "gpd_scale": self.scale, "n": self.n, "moments": self.moments,
-                "model": "empirical quantiles (linear between) up to the threshold, the "
-                         "sample's 1 - tail_fraction quantile; a generalised Pareto law "
-                         "(maximum likelihood) above it (none: a tied top, tail_fraction "
-                         "0, the quantiles to the maximum)"}
+        return {
+            "quantiles": self.q.tolist(),
+            "tail_fraction": self.tail_fraction,
+            "threshold": self.threshold,
+            "gpd_shape": self.shape,
+            "gpd_scale": self.scale,
+            "n": self.n,
+            "moments": self.moments,
+            "model": "empirical quantiles (linear between) up to the threshold, the "
+            "sample's 1 - tail_fraction quantile; a generalised Pareto law "
+            "(maximum likelihood) above it (none: a tied top, tail_fraction "
+            "0, the quantiles to the maximum)",
+        }
 
     def cdf(self, x: ArrayLike) -> np.ndarray:
         x = np.asarray(x, dtype=float)

@@ -63,8 +63,11 @@ class MaxGaussian(Distribution):
         e = np.exp(ell)
         return np.where(ell < -20, -ndtri_exp(ell - e / 2), ndtri_exp(-e))
 
-    def rvs(self, size: int | tuple[int, ...] | None = None,
-            random_state: int | np.random.Generator | None = None) -> np.ndarray | float:
+    def rvs(
+        self,
+        size: int | tuple[int, ...] | None = None,
+        random_state: int | np.random.Generator | None = None,
+    ) -> np.ndarray | float:
         """Exact samples: ``ndtri_exp(-E/N)`` with ``E`` standard exponential (``U = e**-E``)."""
         e = as_generator(random_state).standard_exponential(size)
         return ndtri_exp(-e / self.N) + self.offset

@@ -4,8 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import stats
-from scipy.special import (gammainc, gammaincc, gammainccinv, gammaincinv, gammaln, log_ndtr,
-                           ndtri_exp)
+from scipy.special import (
+    gammainc,
+    gammaincc,
+    gammainccinv,
+    gammaincinv,
+    gammaln,
+    log_ndtr,
+    ndtri_exp,
+)
 
 from ..errors import ParameterError
 from .base import Distribution, check_N, log_minus_log_ndtr
@@ -48,8 +55,14 @@ class OrderStatistic(Distribution):
 
     def _logpdf(self, y: np.ndarray) -> np.ndarray:
         log_t = self._log_t(y)
-        return ((self.k - 1) * log_t - np.exp(log_t) - gammaln(self.k) + np.log(self.N)
-                + stats.norm.logpdf(y) - log_ndtr(y))
+        return (
+            (self.k - 1) * log_t
+            - np.exp(log_t)
+            - gammaln(self.k)
+            + np.log(self.N)
+            + stats.norm.logpdf(y)
+            - log_ndtr(y)
+        )
 
     def _ppf(self, q: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore"):

@@ -12,8 +12,9 @@ from .theories import predictions
 EC_ROWS = (("Euler characteristic", "poisson"), ("EC (1 - E chi)", "ec"))
 
 
-def scale_predictions(scales: dict, form: str = "flat",
-                      R_tilde: float | None = None) -> dict[str, dict[str, float]]:
+def scale_predictions(
+    scales: dict, form: str = "flat", R_tilde: float | None = None
+) -> dict[str, dict[str, float]]:
     """Every theory's (mean, std, skew) of ``d0 / Rq*`` for one estimator's ``scales``
     (``N``, ``delta_z``, ``L_tilde``, ``Rq_star``, the slider's sides ``Lx``, ``Ly`` and the
     composite's ``gradient_covariance``, unit**2/length**2): :func:`predictions`, with the
@@ -21,12 +22,18 @@ def scale_predictions(scales: dict, form: str = "flat",
     covariance over ``Rq*``**2 (:meth:`EulerCharacteristic.rectangle`: ``sqrt(det)``, not
     the isotropic ``trace/2``). ``form``, ``R_tilde``: a curved slider's, whose predictions
     (:func:`predictions`) are added."""
-    out = predictions(N=scales["N"], delta=scales["delta_z"], L_tilde=scales["L_tilde"],
-                      form=form, R_tilde=R_tilde)
+    out = predictions(
+        N=scales["N"],
+        delta=scales["delta_z"],
+        L_tilde=scales["L_tilde"],
+        form=form,
+        R_tilde=R_tilde,
+    )
     lam = np.asarray(scales["gradient_covariance"], dtype=float) / scales["Rq_star"] ** 2
     for name, variant in EC_ROWS:
-        out[name] = EulerCharacteristic.rectangle(scales["Lx"], scales["Ly"], lam,
-                                                  variant).summary()
+        out[name] = EulerCharacteristic.rectangle(
+            scales["Lx"], scales["Ly"], lam, variant
+        ).summary()
     return out
 
 
@@ -40,12 +47,20 @@ def scale_systematic(measured: dict) -> dict:
     rows = {record["estimator"]: scale_predictions(measured)}
     for name, scales in record["alternatives"].items():
         factor = scales["Rq_star"] / measured["Rq_star"]
-        rows[name] = {theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
-                      for theory, row in scale_predictions(scales).items()}
+        rows[name] = {
+            theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
+            for theory, row in scale_predictions(scales).items()
+        }
     primary = rows[record["estimator"]]
-    spread = {theory: {k: {"low": min(r[theory][k] for r in rows.values()),
-                           "high": max(r[theory][k] for r in rows.values()),
-                           "systematic": max(abs(r[theory][k] - v) for r in rows.values())}
-                       for k, v in row.items()}
-              for theory, row in primary.items()}
+    spread = {
+        theory: {
+            k: {
+                "low": min(r[theory][k] for r in rows.values()),
+                "high": max(r[theory][k] for r in rows.values()),
+                "systematic": max(abs(r[theory][k] - v) for r in rows.values()),
+            }
+            for k, v in row.items()
+        }
+        for theory, row in primary.items()
+    }
     return {"estimator": record["estimator"], "predictions": rows, "spread": spread}

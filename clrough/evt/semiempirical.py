@@ -44,9 +44,13 @@ def preumont(N: float, delta: float) -> tuple[float, float]:
     N = check_N(N)
     kappa_u, kappa_alpha = preumont_kappas(delta)
     if min(kappa_u, kappa_alpha) * N <= 1:
-        raise ParameterError("N", f"> 1/min(kappa_u, kappa_alpha) = "
-                                  f"{1 / max(min(kappa_u, kappa_alpha), 1e-300):.4g} "
-                                  f"at delta={delta}", N)
+        raise ParameterError(
+            "N",
+            f"> 1/min(kappa_u, kappa_alpha) = "
+            f"{1 / max(min(kappa_u, kappa_alpha), 1e-300):.4g} "
+            f"at delta={delta}",
+            N,
+        )
     s_alpha = np.sqrt(2.0 * np.log(kappa_alpha * N))
     mean = np.sqrt(2.0 * np.log(kappa_u * N)) + np.euler_gamma / s_alpha
     return float(mean), float(np.pi / np.sqrt(6.0) / s_alpha)

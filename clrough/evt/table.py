@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 
-def format_table(predictions: dict[str, dict[str, float]],
-                 simulation: dict[str, float] | None = None) -> str:
+def format_table(
+    predictions: dict[str, dict[str, float]], simulation: dict[str, float] | None = None
+) -> str:
     """Plain-text table of predictions, optionally with relative differences to a simulation.
 
     Parameters
@@ -30,6 +31,7 @@ def format_table(predictions: dict[str, dict[str, float]],
         line = f"{name:<22}" + "".join(f"{row[k]:>10.4f}" for k in keys)
         if simulation is not None:
             line += "".join(
-                f"{100 * (row[k] - simulation[k]) / abs(simulation[k]):>+10.2f}" for k in keys)
+                f"{100 * (row[k] - simulation[k]) / abs(simulation[k]):>+10.2f}" for k in keys
+            )
         lines.append(line)
     return "\n".join(lines)

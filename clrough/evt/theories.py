@@ -19,9 +19,13 @@ from .translated import resolved_ec
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
 
-def predictions(N: float | None = None, delta: float | None = None,
-                L_tilde: float | None = None, form: str = "flat",
-                R_tilde: float | None = None) -> dict[str, dict[str, float]]:
+def predictions(
+    N: float | None = None,
+    delta: float | None = None,
+    L_tilde: float | None = None,
+    form: str = "flat",
+    R_tilde: float | None = None,
+) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness of ``d0_tilde`` from every theory.
 
     Parameters
@@ -49,8 +53,12 @@ def predictions(N: float | None = None, delta: float | None = None,
         ``"EC (1 - E chi)"`` (the clipped variant); units of Rq*.
     """
     if L_tilde is not None:  # N = (4/pi) L_tilde**2 > 1 (the Gumbel limit) and finite
-        real(L_tilde, "L_tilde", f"a number in ({np.sqrt(np.pi / 4):.4g}, {L_TILDE_MAX:g}] "
-             "(N = (4/pi) L_tilde**2 > 1)", lambda L: np.sqrt(np.pi / 4) < L <= L_TILDE_MAX)
+        real(
+            L_tilde,
+            "L_tilde",
+            f"a number in ({np.sqrt(np.pi / 4):.4g}, {L_TILDE_MAX:g}] (N = (4/pi) L_tilde**2 > 1)",
+            lambda L: np.sqrt(np.pi / 4) < L <= L_TILDE_MAX,
+        )
     if N is None:
         if L_tilde is None:
             raise ParameterError("N", "given, or L_tilde given")
@@ -67,8 +75,7 @@ def predictions(N: float | None = None, delta: float | None = None,
     if form == "flat" and R_tilde is not None:
         raise ParameterError("R_tilde", "given only with a curved slider form", R_tilde)
     if form != "flat":
-        out.update(curved_predictions(SliderForm.of(form, _given(L_tilde, "L_tilde"),
-                                                    R_tilde)))
+        out.update(curved_predictions(SliderForm.of(form, _given(L_tilde, "L_tilde"), R_tilde)))
     return out
 
 
@@ -85,9 +92,12 @@ def curved_predictions(form: SliderForm) -> dict[str, dict[str, float]]:
     the curved EVT shifted by the flat slider's continuous-field correction, the flat EC's
     mean less the flat EVT's on the same square (``ec_shift``; a heuristic, docs/curved.md)."""
     evt = CurvedMaxGaussian(form).summary()
-    return {"EVT curved": evt, "EVT+1/2 curved": {**evt, "mean": evt["mean"] + 0.5},
-            "EVT curved + EC shift": {**evt, "mean": evt["mean"] + ec_shift(form.L)},
-            "EC curved": CurvedEulerCharacteristic(form).summary()}
+    return {
+        "EVT curved": evt,
+        "EVT+1/2 curved": {**evt, "mean": evt["mean"] + 0.5},
+        "EVT curved + EC shift": {**evt, "mean": evt["mean"] + ec_shift(form.L)},
+        "EC curved": CurvedEulerCharacteristic(form).summary(),
+    }
 
 
 def ec_shift(L_tilde: float) -> float:
@@ -96,9 +106,13 @@ def ec_shift(L_tilde: float) -> float:
     return float(EulerCharacteristic(L_tilde).mean() - MaxGaussian(N_from_L(L_tilde)).mean())
 
 
-def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
-                            L_tilde: float | None = None,
-                            lambda2: float = LAMBDA2_TILDE) -> dict[str, dict[str, float]]:
+def nongaussian_predictions(
+    track: Marginal,
+    slider: Marginal,
+    N: float,
+    L_tilde: float | None = None,
+    lambda2: float = LAMBDA2_TILDE,
+) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness of ``d0_tilde`` from the non-Gaussian theories.
 
     Parameters
@@ -122,8 +136,10 @@ def nongaussian_predictions(track: Marginal, slider: Marginal, N: float,
         ``resolved_ec``).
     """
     composite = resolved(track, slider, N)
-    out = {"NG EVT": MaxComposite(composite, N).summary(),
-           "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary()}
+    out = {
+        "NG EVT": MaxComposite(composite, N).summary(),
+        "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary(),
+    }
     if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
         out["NG EC"] = resolved_ec(track, slider, L_tilde, lambda2, composite).summary()
     return out

@@ -66,8 +66,9 @@ def _curvature(m: Translated, z: np.ndarray) -> np.ndarray:
     return (_slope(m, z + H) - _slope(m, z - H)) / (2 * H)
 
 
-def minkowski(track: Translated, slider: Translated, y: np.ndarray) -> tuple[np.ndarray,
-                                                                              np.ndarray]:
+def minkowski(
+    track: Translated, slider: Translated, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """``M1(y)`` and ``M2(y)`` of ``D_y`` (module docstring), for an array of levels."""
     a, w = _gauss_legendre(-A_RANGE, A_RANGE, A_NODES)
     x1 = track.quantile(a)
@@ -106,9 +107,14 @@ class TranslatedEC(Gridded):
         The composite of the two (for ``M0`` and the grid); default computed.
     """
 
-    def __init__(self, track: Translated, slider: Translated, L_tilde: float,
-                 lambda2: float = LAMBDA2_TILDE,
-                 composite: CompositeHeights | None = None) -> None:
+    def __init__(
+        self,
+        track: Translated,
+        slider: Translated,
+        L_tilde: float,
+        lambda2: float = LAMBDA2_TILDE,
+        composite: CompositeHeights | None = None,
+    ) -> None:
         if not (np.isscalar(L_tilde) and np.isfinite(L_tilde) and L_tilde > 0):
             raise ParameterError("L_tilde", "a finite number > 0", L_tilde)
         self.L1 = 2.0 * L_tilde * np.sqrt(lambda2)
@@ -133,13 +139,16 @@ class TranslatedEC(Gridded):
     def expected_ec(self, y: np.ndarray) -> np.ndarray:
         """``E chi`` of the composite's excursion set above ``y`` over the slider."""
         m1, m2 = minkowski(self.track, self.slider, np.asarray(y, dtype=float))
-        return (self.composite.sf(y) + self.L1 * m1 / np.sqrt(2 * np.pi)
-                + self.L2 * m2 / (2 * np.pi))
+        return self.composite.sf(y) + self.L1 * m1 / np.sqrt(2 * np.pi) + self.L2 * m2 / (2 * np.pi)
 
 
-def resolved_ec(track: Translated, slider: Translated, L_tilde: float,
-                lambda2: float = LAMBDA2_TILDE,
-                composite: CompositeHeights | None = None) -> TranslatedEC:
+def resolved_ec(
+    track: Translated,
+    slider: Translated,
+    L_tilde: float,
+    lambda2: float = LAMBDA2_TILDE,
+    composite: CompositeHeights | None = None,
+) -> TranslatedEC:
     """:class:`TranslatedEC` on a grid fine enough for it: ``composite`` (default the
     default grid's), or, where the prediction's std is below ``RESOLVE`` of its steps
     (bounded heights pinned at their top), a composite of step std/``RESOLVE`` on the

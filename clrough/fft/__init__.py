@@ -61,8 +61,10 @@ def check_backend(name: object, where: str = "fft") -> str:
     if not isinstance(name, str) or name not in BACKENDS:
         raise ParameterError(where, f"one of {', '.join(BACKENDS)}", name)
     if name not in available_backends():
-        extra = {"vkfft": "pip install 'clrough[vkfft]' (needs the OpenCL headers)",
-                 "clfft": "Debian's python3-gpyfft"}[name]
+        extra = {
+            "vkfft": "pip install 'clrough[vkfft]' (needs the OpenCL headers)",
+            "clfft": "Debian's python3-gpyfft",
+        }[name]
         raise ParameterError(where, f"an installed backend ({extra} for {name})", name)
     return name
 

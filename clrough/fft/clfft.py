@@ -40,12 +40,17 @@ class ClFFT:
     def irfft2(self, spectrum: cl_array.Array, shape: tuple[int, int]) -> cl_array.Array:
         """The real field (device, float32, ``shape``) of the half spectrum (device, complex64)."""
         if not all(clfft_supports(n) for n in shape):
-            raise ParameterError("fft", "scipy or vkfft for this grid: clFFT takes only sizes "
-                                 f"whose prime factors are in {RADICES}", f"clfft on {shape}")
+            raise ParameterError(
+                "fft",
+                "scipy or vkfft for this grid: clFFT takes only sizes "
+                f"whose prime factors are in {RADICES}",
+                f"clfft on {shape}",
+            )
         z = cl_array.empty(self.device.queue, shape, np.float32)
         if shape not in self._plans:
-            self._plans[shape] = FFT(self.device.context, self.device.queue, spectrum, z,
-                                     axes=(1, 0), real=True)
+            self._plans[shape] = FFT(
+                self.device.context, self.device.queue, spectrum, z, axes=(1, 0), real=True
+            )
         (event,) = self._plans[shape].enqueue_arrays(spectrum, z, forward=False)
         event.wait()
         return z

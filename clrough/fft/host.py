@@ -71,9 +71,9 @@ class HostFFT:
 
         def transform(c0: int) -> None:
             c1 = min(c0 + chunk, y1)
-            padded = self._padded(chunk, nx)[:c1 - c0]
+            padded = self._padded(chunk, nx)[: c1 - c0]
             padded[:, :ncols] = columns[c0:c1]  # the other columns stay zero
-            out[c0 - y0:c1 - y0] = scipy.fft.irfft(padded, n=nx, axis=1, workers=1)
+            out[c0 - y0 : c1 - y0] = scipy.fft.irfft(padded, n=nx, axis=1, workers=1)
 
         for _ in self._pool.map(transform, range(y0, y1, chunk)):
             pass  # re-raises a worker's exception here

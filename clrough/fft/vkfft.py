@@ -53,13 +53,15 @@ class VkFFT:
         """First pass, in place: inverse FFT along y (axis 0) of the kept columns (device,
         complex64, ``(ny, ncols)``), 1/ny."""
         if columns.shape not in self._apps:
-            self._apps[columns.shape] = VkFFTApp(columns.shape, np.complex64,
-                                                 self.device.queue, ndim=1, axes=(0,), norm=1)
+            self._apps[columns.shape] = VkFFTApp(
+                columns.shape, np.complex64, self.device.queue, ndim=1, axes=(0,), norm=1
+            )
         self._apps[columns.shape].ifft(columns)
         return columns
 
-    def rows(self, columns: cl_array.Array, nx: int, y0: int, y1: int,
-             out: cl_array.Array) -> cl_array.Array:
+    def rows(
+        self, columns: cl_array.Array, nx: int, y0: int, y1: int, out: cl_array.Array
+    ) -> cl_array.Array:
         """Second pass: rows y0 .. y1 - 1 of the heights, 1/nx, written into ``out`` (device,
         float32, ``(y1 - y0, nx)``); returns it."""
         if out.shape != (y1 - y0, nx) or out.dtype != np.float32:
@@ -67,10 +69,14 @@ class VkFFT:
         for c0 in range(y0 // CHUNK_ROWS * CHUNK_ROWS, y1, CHUNK_ROWS):
             chunk = self._chunk(columns, nx, c0)
             r0, r1 = max(y0, c0), min(y1, c0 + CHUNK_ROWS)
-            cl.enqueue_copy(self.device.queue, out.data, chunk.data,
-                            byte_count=(r1 - r0) * nx * FLOAT32,
-                            src_offset=(r0 - c0) * nx * FLOAT32,
-                            dst_offset=(r0 - y0) * nx * FLOAT32)
+            cl.enqueue_copy(
+                self.device.queue,
+                out.data,
+                chunk.data,
+                byte_count=(r1 - r0) * nx * FLOAT32,
+                src_offset=(r0 - c0) * nx * FLOAT32,
+                dst_offset=(r0 - y0) * nx * FLOAT32,
+            )
         return out
 
     def _chunk(self, columns: cl_array.Array, nx: int, c0: int) -> cl_array.Array:
@@ -79,11 +85,27 @@ class VkFFT:
         (ny, ncols), width = columns.shape, nx // 2 + 1
         padded = self.buffers.array("padded", (CHUNK_ROWS, width), np.complex64)
         heights = self.buffers.array("heights", (CHUNK_ROWS, nx), np.float32)
-        self._pad(self.device.queue, (width, CHUNK_ROWS), None, columns.data, np.int32(ncols),
-                  np.int32(ny), np.int32(c0), padded.data, np.int32(width),
-                  np.int32(CHUNK_ROWS))
+        self._pad(
+            self.device.queue,
+            (width, CHUNK_ROWS),
+            None,
+            columns.data,
+            np.int32(ncols),
+            np.int32(ny),
+            np.int32(c0),
+            padded.data,
+            np.int32(width),
+            np.int32(CHUNK_ROWS),
+        )
         if nx not in self._apps:
-            self._apps[nx] = VkFFTApp((CHUNK_ROWS, nx), np.float32, self.device.queue, ndim=1,
-                                      r2c=True, inplace=False, norm=1)
+            self._apps[nx] = VkFFTApp(
+                (CHUNK_ROWS, nx),
+                np.float32,
+                self.device.queue,
+                ndim=1,
+                r2c=True,
+                inplace=False,
+                norm=1,
+            )
         self._apps[nx].ifft(padded, heights)
         return heights

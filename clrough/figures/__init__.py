@@ -26,14 +26,31 @@ from .save import save_figure
 from .select import MissingInput, analyses_of
 from .separation import contact_jumps, fig5_trace, fig6_pdfs, fig7_moments
 from .spectral import fig8_psd_d0, fig9_kl_star, fig10_spectral
-from .surfaces import (FIG3_SHAPES, FIG4_B, fig1_contact, fig2_psd, fig3_topographies,
-                       fig4_bandwidth)
+from .surfaces import FIG3_SHAPES, FIG4_B, fig1_contact, fig2_psd, fig3_topographies, fig4_bandwidth
 from .curved import fig12_curved_moments, fig13_tip_psd
 from .tilt import fig11_tilt
 
-__all__ = ["FIG3_SHAPES", "FIG4_B", "FIGURES", "FigureSpec", "MissingInput", "analyses_of",
-           "contact_jumps", "fig10_spectral", "fig11_tilt", "fig12_curved_moments",
-           "fig13_tip_psd", "fig1_contact", "fig2_psd",
-           "fig3_topographies",
-           "fig4_bandwidth", "fig5_trace", "fig6_pdfs", "fig7_moments", "fig8_psd_d0",
-           "fig9_kl_star", "make_figures", "save_figure"]
+__all__ = [
+    "FIG3_SHAPES",
+    "FIG4_B",
+    "FIGURES",
+    "FigureSpec",
+    "MissingInput",
+    "analyses_of",
+    "contact_jumps",
+    "fig10_spectral",
+    "fig11_tilt",
+    "fig12_curved_moments",
+    "fig13_tip_psd",
+    "fig1_contact",
+    "fig2_psd",
+    "fig3_topographies",
+    "fig4_bandwidth",
+    "fig5_trace",
+    "fig6_pdfs",
+    "fig7_moments",
+    "fig8_psd_d0",
+    "fig9_kl_star",
+    "make_figures",
+    "save_figure",
+]

@@ -24,9 +24,13 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
-def make_figures(cases: Iterable[Case], out_dir: str | Path, formats: Sequence[str] = ("png",),
-                 device: Device | str | None = None,
-                 progress: bool = True) -> dict[str, Path | dict[str, str]]:
+def make_figures(
+    cases: Iterable[Case],
+    out_dir: str | Path,
+    formats: Sequence[str] = ("png",),
+    device: Device | str | None = None,
+    progress: bool = True,
+) -> dict[str, Path | dict[str, str]]:
     """Render every figure the cases support into ``out_dir``.
 
     Each figure is made and saved in :func:`~clrough.figures.style.journal_style` at the size
@@ -65,8 +69,13 @@ def make_figures(cases: Iterable[Case], out_dir: str | Path, formats: Sequence[s
                 log.info("%s: not drawn, its inputs are missing", name)
                 continue
             results[name] = save_figure(fig, data, out_dir, name, formats)["png"]
-            log.info("%s: wrote %s (%s) in %.1f s", name, results[name].with_suffix(""),
-                     ", ".join(formats), time.perf_counter() - start)
+            log.info(
+                "%s: wrote %s (%s) in %.1f s",
+                name,
+                results[name].with_suffix(""),
+                ", ".join(formats),
+                time.perf_counter() - start,
+            )
     return results
 
 
@@ -75,7 +84,12 @@ def _around(bar: tqdm) -> AbstractContextManager:
     above it (:func:`tqdm.contrib.logging.logging_redirect_tqdm`), not across it."""
     if bar.disable:
         return nullcontext()
-    loggers = [lg for lg in (logging.getLogger("clrough"), logging.getLogger())
-               if any(isinstance(h, logging.StreamHandler) and h.stream in (sys.stdout, sys.stderr)
-                      for h in lg.handlers)]
+    loggers = [
+        lg
+        for lg in (logging.getLogger("clrough"), logging.getLogger())
+        if any(
+            isinstance(h, logging.StreamHandler) and h.stream in (sys.stdout, sys.stderr)
+            for h in lg.handlers
+        )
+    ]
     return logging_redirect_tqdm(loggers)

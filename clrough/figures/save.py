@@ -25,13 +25,15 @@ def check_formats(formats: Sequence[str]) -> tuple[str, ...]:
     supported = sorted(FigureCanvasAgg.get_supported_filetypes())
     for fmt in formats:
         if fmt not in supported:
-            raise ParameterError("formats", "comma-separated formats among "
-                                 f"{', '.join(supported)}", fmt)
+            raise ParameterError(
+                "formats", f"comma-separated formats among {', '.join(supported)}", fmt
+            )
     return tuple(formats)
 
 
-def save_figure(fig: Figure, data: dict, out_dir: str | Path, name: str,
-                formats: Sequence[str] = ("png",)) -> dict[str, Path]:
+def save_figure(
+    fig: Figure, data: dict, out_dir: str | Path, name: str, formats: Sequence[str] = ("png",)
+) -> dict[str, Path]:
     """Write ``name.<format>`` for each format, and ``name.json`` (the data).
 
     Images are saved inside :func:`~clrough.figures.style.journal_style`: raster formats at

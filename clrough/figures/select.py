@@ -28,14 +28,17 @@ def psd_cases(cases: Sequence[Case], figure: str, needed: int = 1) -> list[int]:
     """
     index = [i for i, case in enumerate(cases) if case.is_psd and not case.extras]
     if len(index) < needed:
-        raise MissingInput(f"{figure} needs at least {needed} run(s) of the PSD model "
-                           "(alpha, b, L_tilde) with the paper's flat slider like its track; "
-                           f"the campaign has {len(index)}")
+        raise MissingInput(
+            f"{figure} needs at least {needed} run(s) of the PSD model "
+            "(alpha, b, L_tilde) with the paper's flat slider like its track; "
+            f"the campaign has {len(index)}"
+        )
     return index
 
 
-def model_of(cases: Sequence[Case],
-             default: tuple[float, float, float] = (3.2, 0.46, 44.0)) -> tuple[float, float, float]:
+def model_of(
+    cases: Sequence[Case], default: tuple[float, float, float] = (3.2, 0.46, 44.0)
+) -> tuple[float, float, float]:
     """The first PSD-model case's (alpha, b, L_tilde), or ``default`` (the paper's Fig. 6)."""
     for case in cases:
         if case.is_psd:
@@ -50,14 +53,17 @@ def _distance(alpha: float, b: float, target: tuple[float, float]) -> float:
 
 def pick(cases: Sequence[Case], index: Sequence[int], target: tuple[float, float]) -> int:
     """Index of the case closest to ``target = (alpha, b)``, the largest L_tilde first."""
+
     def rank(i):
         alpha, b, L_tilde = cases[i].key
         return (_distance(alpha, b, target), -L_tilde)
+
     return min(index, key=rank)
 
 
-def two_sizes(cases: Sequence[Case], index: Sequence[int], target: tuple[float, float],
-              figure: str) -> tuple[int, int]:
+def two_sizes(
+    cases: Sequence[Case], index: Sequence[int], target: tuple[float, float], figure: str
+) -> tuple[int, int]:
     """Indices of the smallest and largest L_tilde of one (alpha, b), the one nearest ``target``.
 
     Raises
@@ -72,8 +78,10 @@ def two_sizes(cases: Sequence[Case], index: Sequence[int], target: tuple[float, 
     usable = {k: v for k, v in groups.items() if len({L for L, _ in v}) >= 2}
     if not usable:
         have = ", ".join(f"({a:g}, {b:g}, {L:.3g})" for (a, b), v in groups.items() for L, _ in v)
-        raise MissingInput(f"{figure} needs runs of two slider sizes L_tilde with the same "
-                           f"(alpha, b); the campaign has (alpha, b, L_tilde) = {have or 'none'}")
+        raise MissingInput(
+            f"{figure} needs runs of two slider sizes L_tilde with the same "
+            f"(alpha, b); the campaign has (alpha, b, L_tilde) = {have or 'none'}"
+        )
     best = min(usable, key=lambda shape: _distance(*shape, target))
     sizes = sorted(usable[best])
     return sizes[0][1], sizes[-1][1]

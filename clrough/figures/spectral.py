@@ -18,14 +18,24 @@ from matplotlib.lines import Line2D
 from .. import analysis
 from ..case import Case
 from .select import analysis_at, pick, psd_cases
-from .style import (EQUALITY_STYLE, FACE_ALPHA, K_LABEL, LAW_STYLE, case_label, inside_legend,
-                    mark_wavenumber, scatter, style_handles)
+from .style import (
+    EQUALITY_STYLE,
+    FACE_ALPHA,
+    K_LABEL,
+    LAW_STYLE,
+    case_label,
+    inside_legend,
+    mark_wavenumber,
+    scatter,
+    style_handles,
+)
 
 SPECTRAL_PARAMETERS = ("kl_star_variance", "kl_star_paper", "delta_star", "lambda0_star")
 
 
-def fig8_psd_d0(cases: Sequence[Case],
-                analyses: Sequence[dict | None] | None = None) -> tuple[Figure, dict]:
+def fig8_psd_d0(
+    cases: Sequence[Case], analyses: Sequence[dict | None] | None = None
+) -> tuple[Figure, dict]:
     """Fig. 8: PSD of d0_tilde with the fitted plateau + k^-4 model and ks_tilde marked.
 
     The case nearest the paper's (alpha = 3.6, b = 0.1), the largest L_tilde first. The
@@ -56,17 +66,26 @@ def fig8_psd_d0(cases: Sequence[Case],
     fig = Figure(layout="constrained")
     ax = fig.subplots()
     ax.loglog(k, S, color="0.45", lw=0.7, label="simulation (Welch)")
-    ax.loglog(k, model, color="black", lw=1.1,
-              label=r"plateau + $\tilde k^{-4}$ fit")
+    ax.loglog(k, model, color="black", lw=1.1, label=r"plateau + $\tilde k^{-4}$ fit")
     for value, name, color in ((kl, r"$\tilde k_l^*$", "black"), (ks, r"$\tilde k_s$", "tab:red")):
         mark_wavenumber(ax, value, name, color=color, label_color=color)
     ax.plot([], [], ls="", label=rf"tail exponent $\alpha^*$ = {alpha_star:.2f}")
     ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{\tilde d_0\tilde d_0}(\tilde k)$")
     inside_legend(ax, loc="lower left", title=case_label(alpha, b, L_tilde))
-    return fig, {"alpha": alpha, "b": b, "L_tilde": L_tilde, "k": k, "S": S,
-                 "model": model, "kl_star": kl, "S0_star": S0, "ks_tilde": ks,
-                 "alpha_star": alpha_star, "sidedness": "one-sided",
-                 "units": "k in cycles per lambda0, S in Rq*^2 lambda0"}
+    return fig, {
+        "alpha": alpha,
+        "b": b,
+        "L_tilde": L_tilde,
+        "k": k,
+        "S": S,
+        "model": model,
+        "kl_star": kl,
+        "S0_star": S0,
+        "ks_tilde": ks,
+        "alpha_star": alpha_star,
+        "sidedness": "one-sided",
+        "units": "k in cycles per lambda0, S in Rq*^2 lambda0",
+    }
 
 
 def _spectral_point(case: Case, result: dict) -> dict:
@@ -81,8 +100,9 @@ def _spectral_point(case: Case, result: dict) -> dict:
     return point
 
 
-def _spectral_points(cases: Sequence[Case], analyses: Sequence[dict | None] | None,
-                     figure: str) -> tuple[list[Case], list[dict]]:
+def _spectral_points(
+    cases: Sequence[Case], analyses: Sequence[dict | None] | None, figure: str
+) -> tuple[list[Case], list[dict]]:
     """The PSD-model cases (at least two) and their :func:`_spectral_point`."""
     index = psd_cases(cases, figure, needed=2)
     points = [_spectral_point(cases[i], analysis_at(cases, analyses, i)) for i in index]
@@ -96,8 +116,9 @@ def _equality(ax: Axes, values: Sequence[float]) -> None:
     ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], label="equality", **EQUALITY_STYLE)
 
 
-def fig9_kl_star(cases: Sequence[Case],
-                 analyses: Sequence[dict | None] | None = None) -> tuple[Figure, dict]:
+def fig9_kl_star(
+    cases: Sequence[Case], analyses: Sequence[dict | None] | None = None
+) -> tuple[Figure, dict]:
     """Fig. 9: simulated kl* against the paper's f1(b, L_tilde), with the equality line.
 
     The paper's f1 is in units of ``2 pi / lambda0``: kl* (cycles per lambda0) is plotted
@@ -125,24 +146,54 @@ def fig9_kl_star(cases: Sequence[Case],
     ax = fig.subplots()
     paper = 1 / (2 * np.pi)  # cycles per lambda0 -> the paper's unit, 2 pi / lambda0
     for name, filled in (("kl_star_variance", True), ("kl_star_paper", False)):
-        scatter(ax, f1, [paper * p[name] for p in points],
-                [paper * p[f"{name}_spread"] for p in points], chosen, filled=filled)
-    _equality(ax, f1 + [paper * p[n] for p in points
-                        for n in ("kl_star_variance", "kl_star_paper")])
-    ax.set(xlabel=r"$f_1(b, \tilde L)$",
-           ylabel=r"simulated $\tilde k_l^*/2\pi$")  # the caption says why (no unit)
-    handles = [Line2D([], [], **EQUALITY_STYLE, label="equality"),
-               Line2D([], [], ls="", marker="o", ms=5, mfc=to_rgba("0.4", FACE_ALPHA),
-                      mec="black", mew=0.5, label="zeroth moment = variance"),
-               Line2D([], [], ls="", marker="o", ms=5, mfc="none", mec="0.4", mew=0.6,
-                      label="paper's literal $S_0^*$")]
-    fig.legend(handles=handles + style_handles(chosen), loc="outside lower center", ncols=2,
-               frameon=False)
+        scatter(
+            ax,
+            f1,
+            [paper * p[name] for p in points],
+            [paper * p[f"{name}_spread"] for p in points],
+            chosen,
+            filled=filled,
+        )
+    _equality(
+        ax, f1 + [paper * p[n] for p in points for n in ("kl_star_variance", "kl_star_paper")]
+    )
+    ax.set(
+        xlabel=r"$f_1(b, \tilde L)$", ylabel=r"simulated $\tilde k_l^*/2\pi$"
+    )  # the caption says why (no unit)
+    handles = [
+        Line2D([], [], **EQUALITY_STYLE, label="equality"),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            ms=5,
+            mfc=to_rgba("0.4", FACE_ALPHA),
+            mec="black",
+            mew=0.5,
+            label="zeroth moment = variance",
+        ),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            ms=5,
+            mfc="none",
+            mec="0.4",
+            mew=0.6,
+            label="paper's literal $S_0^*$",
+        ),
+    ]
+    fig.legend(
+        handles=handles + style_handles(chosen), loc="outside lower center", ncols=2, frameon=False
+    )
     return fig, {"points": points, "units": "cycles per lambda0"}
 
 
-def fig10_spectral(cases: Sequence[Case],
-                   analyses: Sequence[dict | None] | None = None) -> tuple[Figure, dict]:
+def fig10_spectral(
+    cases: Sequence[Case], analyses: Sequence[dict | None] | None = None
+) -> tuple[Figure, dict]:
     """Fig. 10: (a) delta* against delta_z with the paper's law; (b) lambda0* against f2.
 
     ``cases`` and ``analyses`` as for :func:`fig9_kl_star`.
@@ -159,16 +210,30 @@ def fig10_spectral(cases: Sequence[Case],
     delta = np.linspace(0, 1, 101)
     law = analysis.delta_star_law(delta)
     ax_d.plot(delta, law, label=r"$0.38\,\delta_z^2 + 0.58$", **LAW_STYLE)
-    scatter(ax_d, [p["delta_z"] for p in points], [p["delta_star"] for p in points],
-            [p["delta_star_spread"] for p in points], chosen)
+    scatter(
+        ax_d,
+        [p["delta_z"] for p in points],
+        [p["delta_star"] for p in points],
+        [p["delta_star_spread"] for p in points],
+        chosen,
+    )
     ax_d.set(xlabel=r"$\delta_z$", ylabel=r"$\delta^*$", xlim=(0, 1), title="(a)")
     inside_legend(ax_d, loc="upper left")
     f2 = [p["law_lambda0_star_f2"] for p in points]
     _equality(ax_l, f2 + [p["lambda0_star"] for p in points])
-    scatter(ax_l, f2, [p["lambda0_star"] for p in points],
-            [p["lambda0_star_spread"] for p in points], chosen)
+    scatter(
+        ax_l,
+        f2,
+        [p["lambda0_star"] for p in points],
+        [p["lambda0_star_spread"] for p in points],
+        chosen,
+    )
     ax_l.set(xlabel=r"$f_2(\delta_z, \tilde L)$", ylabel=r"$\tilde\lambda_0^*$", title="(b)")
     inside_legend(ax_l, loc="upper left")
     fig.legend(handles=style_handles(chosen), loc="outside right center", frameon=False)
-    return fig, {"points": points, "law_delta_z": delta, "law_delta_star": law,
-                 "units": "lambda0* in lambda0, delta dimensionless"}
+    return fig, {
+        "points": points,
+        "law_delta_z": delta,
+        "law_delta_star": law,
+        "units": "lambda0* in lambda0, delta dimensionless",
+    }

@@ -34,16 +34,36 @@ Width = Literal["single", "double"]
 WIDTHS: dict[str, float] = {"single": 3.4, "double": 7.0}
 """Figure widths, inches: one journal column and the full page."""
 PRINT_RC: dict[str, Any] = {
-    "savefig.dpi": DPI, "pdf.fonttype": 42, "ps.fonttype": 42,
-    "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "xtick.labelsize": 7,
-    "ytick.labelsize": 7, "legend.fontsize": 7, "legend.title_fontsize": 7,
-    "axes.linewidth": 0.6, "lines.linewidth": 1.0, "lines.markersize": 4,
-    "xtick.major.width": 0.6, "ytick.major.width": 0.6, "xtick.minor.width": 0.4,
-    "ytick.minor.width": 0.4, "xtick.major.size": 3, "ytick.major.size": 3,
-    "xtick.minor.size": 1.5, "ytick.minor.size": 1.5, "patch.linewidth": 0.6,
-    "legend.framealpha": 0.85, "legend.edgecolor": "0.7", "legend.fancybox": False,
-    "legend.borderaxespad": 0.4, "legend.handlelength": 1.8, "legend.labelspacing": 0.3,
-    "axes.titlepad": 4, "figure.constrained_layout.h_pad": 0.02,
+    "savefig.dpi": DPI,
+    "pdf.fonttype": 42,
+    "ps.fonttype": 42,
+    "font.size": 8,
+    "axes.titlesize": 8,
+    "axes.labelsize": 8,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "legend.fontsize": 7,
+    "legend.title_fontsize": 7,
+    "axes.linewidth": 0.6,
+    "lines.linewidth": 1.0,
+    "lines.markersize": 4,
+    "xtick.major.width": 0.6,
+    "ytick.major.width": 0.6,
+    "xtick.minor.width": 0.4,
+    "ytick.minor.width": 0.4,
+    "xtick.major.size": 3,
+    "ytick.major.size": 3,
+    "xtick.minor.size": 1.5,
+    "ytick.minor.size": 1.5,
+    "patch.linewidth": 0.6,
+    "legend.framealpha": 0.85,
+    "legend.edgecolor": "0.7",
+    "legend.fancybox": False,
+    "legend.borderaxespad": 0.4,
+    "legend.handlelength": 1.8,
+    "legend.labelspacing": 0.3,
+    "axes.titlepad": 4,
+    "figure.constrained_layout.h_pad": 0.02,
     "figure.constrained_layout.w_pad": 0.02,
 }
 """The print settings :func:`journal_style` applies."""
@@ -59,12 +79,16 @@ SIZE_COLORS = ("tab:blue", "tab:orange")
 U_LABEL = r"$\tilde u = u/\lambda_0$"
 D0_LABEL = r"$\tilde d_0 = d_0/R_q^*$"
 K_LABEL = r"$\tilde k = k\,\lambda_0$"
-MOMENT_LABELS = {"mean": r"$\langle\tilde d_0\rangle$", "std": r"$\sigma_{\tilde d_0}$",
-                 "skew": r"$sk_{\tilde d_0}$"}
+MOMENT_LABELS = {
+    "mean": r"$\langle\tilde d_0\rangle$",
+    "std": r"$\sigma_{\tilde d_0}$",
+    "skew": r"$sk_{\tilde d_0}$",
+}
 
 
-def journal_style(width: Width | None = None,
-                  height: float | None = None) -> AbstractContextManager:
+def journal_style(
+    width: Width | None = None, height: float | None = None
+) -> AbstractContextManager:
     """A context in which figures are made and saved for print (:data:`PRINT_RC`).
 
     Parameters
@@ -114,19 +138,47 @@ def style_handles(cases: Sequence[Case]) -> list[Line2D]:
         a = c.alpha
         if ("a", a) not in seen:
             seen.add(("a", a))
-            handles.append(Line2D([], [], ls="", marker="o", ms=5, mfc=to_rgba(grey, FACE_ALPHA),
-                                  mec="black", mew=0.5, label=rf"$\alpha$ = {a:g}"))
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    ls="",
+                    marker="o",
+                    ms=5,
+                    mfc=to_rgba(grey, FACE_ALPHA),
+                    mec="black",
+                    mew=0.5,
+                    label=rf"$\alpha$ = {a:g}",
+                )
+            )
     for c, size in sorted(zip(cases, sizes), key=lambda t: t[0].b):
         b = c.b
         if ("b", b) not in seen:
             seen.add(("b", b))
-            handles.append(Line2D([], [], ls="", marker="o", ms=math.sqrt(size), mfc="white",
-                                  mec="black", mew=0.5, label=f"b = {b:g}"))
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    ls="",
+                    marker="o",
+                    ms=math.sqrt(size),
+                    mfc="white",
+                    mec="black",
+                    mew=0.5,
+                    label=f"b = {b:g}",
+                )
+            )
     return handles
 
 
-def scatter(ax: Axes, x: Sequence[float], y: Sequence[float], yerr: Sequence[float],
-            cases: Sequence[Case], filled: bool = True) -> None:
+def scatter(
+    ax: Axes,
+    x: Sequence[float],
+    y: Sequence[float],
+    yerr: Sequence[float],
+    cases: Sequence[Case],
+    filled: bool = True,
+) -> None:
     """Campaign points with error bars ``yerr``, sized by b and grey by alpha.
 
     Filled faces are semi-transparent (:data:`FACE_ALPHA`) with black edges, so that points
@@ -134,19 +186,36 @@ def scatter(ax: Axes, x: Sequence[float], y: Sequence[float], yerr: Sequence[flo
     by alpha.
     """
     sizes, greys = marker_styles(cases)
-    ax.errorbar(x, y, yerr=yerr, fmt="none", ecolor="0.45", elinewidth=0.5, capsize=1.5,
-                capthick=0.5, zorder=2)
+    ax.errorbar(
+        x,
+        y,
+        yerr=yerr,
+        fmt="none",
+        ecolor="0.45",
+        elinewidth=0.5,
+        capsize=1.5,
+        capthick=0.5,
+        zorder=2,
+    )
     face = [to_rgba(g, FACE_ALPHA) for g in greys] if filled else "none"
     edge = "black" if filled else greys
     ax.scatter(x, y, s=sizes, facecolors=face, edgecolors=edge, linewidths=0.6, zorder=3)
 
 
-def mark_wavenumber(ax: Axes, k: float, label: str, color: str = "0.5",
-                    label_color: str = "black") -> None:
+def mark_wavenumber(
+    ax: Axes, k: float, label: str, color: str = "0.5", label_color: str = "black"
+) -> None:
     """A dotted vertical line at wavenumber ``k`` with ``label`` just above the axes."""
     ax.axvline(k, color=color, ls=":", lw=0.8)
-    ax.text(k, 1.01, label, transform=ax.get_xaxis_transform(), ha="center", va="bottom",
-            color=label_color)
+    ax.text(
+        k,
+        1.01,
+        label,
+        transform=ax.get_xaxis_transform(),
+        ha="center",
+        va="bottom",
+        color=label_color,
+    )
 
 
 def log_ticks(axis: Axis, lo: float, hi: float) -> None:

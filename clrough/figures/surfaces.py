@@ -53,16 +53,33 @@ def fig1_contact(n: int = 40, seed: int = 3) -> tuple[Figure, dict]:
     ax, axp = fig.subplots(1, 2, sharey=True, width_ratios=(3, 1))
     heights = (-4.0, d0 + 4.0)
     _draw_contact(ax, x, z1, z2, contact, heights)
-    fig.legend(handles=ax.get_legend_handles_labels()[0], loc="outside lower center", ncols=3,
-               frameon=False)
+    fig.legend(
+        handles=ax.get_legend_handles_labels()[0],
+        loc="outside lower center",
+        ncols=3,
+        frameon=False,
+    )
     _draw_height_pdfs(axp, d0, heights)
-    data = {"x": x, "z1": z1, "z2": z2, "d0": d0, "contact_index": contact,
-            "units": "heights in Rq, x in grid steps", "seed": seed}
+    data = {
+        "x": x,
+        "z1": z1,
+        "z2": z2,
+        "d0": d0,
+        "contact_index": contact,
+        "units": "heights in Rq, x in grid steps",
+        "seed": seed,
+    }
     return fig, data
 
 
-def _draw_contact(ax: Axes, x: np.ndarray, z1: np.ndarray, z2: np.ndarray, contact: int,
-                  heights: tuple[float, float]) -> None:
+def _draw_contact(
+    ax: Axes,
+    x: np.ndarray,
+    z1: np.ndarray,
+    z2: np.ndarray,
+    contact: int,
+    heights: tuple[float, float],
+) -> None:
     """Panel (a): track ``z1`` and slider ``z2`` (facing down) touching at ``contact``."""
     low, high = heights
     d0 = z1[contact] + z2[contact]
@@ -72,13 +89,30 @@ def _draw_contact(ax: Axes, x: np.ndarray, z1: np.ndarray, z2: np.ndarray, conta
     ax.step(x, d0 - z2, where="mid", color="black", lw=0.7)
     for level in (0.0, d0):
         ax.axhline(level, color="black", ls="--", lw=0.6)
-    ax.plot(x[contact], z1[contact], "o", color="tab:red", mec="black", mew=0.5, ms=5,
-            label="contact point")
-    ax.annotate("", xy=(-3.5, d0), xytext=(-3.5, 0.0),
-                arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.0})
+    ax.plot(
+        x[contact],
+        z1[contact],
+        "o",
+        color="tab:red",
+        mec="black",
+        mew=0.5,
+        ms=5,
+        label="contact point",
+    )
+    ax.annotate(
+        "",
+        xy=(-3.5, d0),
+        xytext=(-3.5, 0.0),
+        arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.0},
+    )
     ax.text(-3.0, d0 / 2, "$d_0$", color="tab:red", va="center", fontsize=9)
-    ax.set(xlim=(-5, len(x)), ylim=heights, xlabel=r"$x/\Delta x$", ylabel=r"height $z/R_q$",
-           title="(a) single-point contact")
+    ax.set(
+        xlim=(-5, len(x)),
+        ylim=heights,
+        xlabel=r"$x/\Delta x$",
+        ylabel=r"height $z/R_q$",
+        title="(a) single-point contact",
+    )
 
 
 def _draw_height_pdfs(ax: Axes, d0: float, heights: tuple[float, float]) -> None:
@@ -86,8 +120,13 @@ def _draw_height_pdfs(ax: Axes, d0: float, heights: tuple[float, float]) -> None
     h = np.linspace(*heights, 400)
     gauss = np.exp(-0.5 * h**2) / np.sqrt(2 * np.pi)
     ax.plot(gauss, h, color="0.4", label="$Z_1$")
-    ax.plot(np.exp(-0.5 * (h - d0) ** 2) / np.sqrt(2 * np.pi), h, color="black", ls="--",
-            label="$Z_2$ (about $d_0$)")
+    ax.plot(
+        np.exp(-0.5 * (h - d0) ** 2) / np.sqrt(2 * np.pi),
+        h,
+        color="black",
+        ls="--",
+        label="$Z_2$ (about $d_0$)",
+    )
     ax.set(xlabel="pdf", title="(b) pdfs", xlim=(0, 0.5))
     inside_legend(ax, loc="upper right")
 
@@ -116,23 +155,40 @@ def fig2_psd(cases: Sequence[Case] = ()) -> tuple[Figure, dict]:
     ax.set_ylim(S.min() / 5, psd.S0 * 8)
     for value, name in ((psd.kL, r"$k_L$"), (psd.kl, r"$k_l$"), (psd.ks, r"$k_s$")):
         mark_wavenumber(ax, value, name)
-    ax.text(np.sqrt(psd.kL * psd.kl), psd.S0 * 1.4, r"$\mathcal{S}_0$", ha="center",
-            va="bottom")
+    ax.text(np.sqrt(psd.kL * psd.kl), psd.S0 * 1.4, r"$\mathcal{S}_0$", ha="center", va="bottom")
     mid = np.sqrt(psd.kl * psd.ks)
-    ax.text(mid * 1.2, psd(mid) / 4, f"slope\n" rf"$-\alpha$ = $-{alpha:g}$", ha="right",
-            va="top", multialignment="right")
+    ax.text(
+        mid * 1.2,
+        psd(mid) / 4,
+        f"slope\n" rf"$-\alpha$ = $-{alpha:g}$",
+        ha="right",
+        va="top",
+        multialignment="right",
+    )
     ax.set(xlabel=K_LABEL, ylabel=r"$\mathcal{S}_{zz}\,/\,(R_q^2\lambda_0^2)$")
     ax.set_title(case_label(alpha, b, L_tilde), pad=12)
-    data = {"k": k, "S": S, "alpha": alpha, "b": b, "L_tilde": L_tilde, "kL": psd.kL,
-            "kl": psd.kl, "ks": psd.ks, "S0": psd.S0,
-            "units": "k in cycles per lambda0, S in Rq^2 lambda0^2"}
+    data = {
+        "k": k,
+        "S": S,
+        "alpha": alpha,
+        "b": b,
+        "L_tilde": L_tilde,
+        "kL": psd.kL,
+        "kl": psd.kl,
+        "ks": psd.ks,
+        "S0": psd.S0,
+        "units": "k in cycles per lambda0, S in Rq^2 lambda0^2",
+    }
     return fig, data
 
 
-def fig3_topographies(shapes: Sequence[tuple[float, float]] = FIG3_SHAPES,
-                      L_tilde: float = 10.0, seed: int = 0,
-                      device: Device | str | None = None,
-                      max_points: int = 160) -> tuple[Figure, dict]:
+def fig3_topographies(
+    shapes: Sequence[tuple[float, float]] = FIG3_SHAPES,
+    L_tilde: float = 10.0,
+    seed: int = 0,
+    device: Device | str | None = None,
+    max_points: int = 160,
+) -> tuple[Figure, dict]:
     """Fig. 3: example slider topographies for several (alpha, b).
 
     Parameters
@@ -163,17 +219,22 @@ def fig3_topographies(shapes: Sequence[tuple[float, float]] = FIG3_SHAPES,
     axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True).ravel()
     for ax, p in zip(axes, panels):
         extent = (0, p["x"][-1], 0, p["x"][-1])
-        image = ax.imshow(p["z"], cmap="gray", origin="lower", extent=extent, vmin=-limit,
-                          vmax=limit)
+        image = ax.imshow(
+            p["z"], cmap="gray", origin="lower", extent=extent, vmin=-limit, vmax=limit
+        )
         ax.set_title(f"{case_label(p['alpha'], p['b'])}\n" rf"$\delta_z$ = {p['delta_z']:.2f}")
         ax.set(xlabel=r"$x/\lambda_0$")
     for ax in axes[::cols]:
         ax.set_ylabel(r"$y/\lambda_0$")
-    for ax in axes[len(panels):]:
+    for ax in axes[len(panels) :]:
         ax.set_axis_off()
     fig.colorbar(image, ax=axes.tolist(), label=r"height $z/R_q$", aspect=15)
-    return fig, {"L_tilde": L_tilde, "seed": seed, "panels": panels,
-                 "units": "x in lambda0, z in Rq"}
+    return fig, {
+        "L_tilde": L_tilde,
+        "seed": seed,
+        "panels": panels,
+        "units": "x in lambda0, z in Rq",
+    }
 
 
 def _device(device: Device | str | None) -> Device:
@@ -185,19 +246,21 @@ def _device(device: Device | str | None) -> Device:
         If there is no OpenCL platform.
     """
     from ..device import Device, NoPlatformError
+
     if isinstance(device, Device):
         return device
     try:
         return Device(device)
     except NoPlatformError as exc:
-        raise MissingInput(f"its topographies are generated on an OpenCL device: {exc}") \
-            from exc
+        raise MissingInput(f"its topographies are generated on an OpenCL device: {exc}") from exc
 
 
-def _topography(alpha: float, b: float, L_tilde: float, seed: int, device: Device,
-                max_points: int) -> dict:
+def _topography(
+    alpha: float, b: float, L_tilde: float, seed: int, device: Device, max_points: int
+) -> dict:
     """One panel: the slider of draw 0, every ``ceil(Ls/max_points)``-th point (z in Rq)."""
     from ..surface import make_source
+
     model = Model.from_dimensionless(alpha, b, L_tilde)
     z = make_source(device, model).slider(seed, 0).get()
     step = -(-z.shape[0] // max_points)
@@ -206,8 +269,9 @@ def _topography(alpha: float, b: float, L_tilde: float, seed: int, device: Devic
     return {"alpha": alpha, "b": b, "delta_z": float(model.psd.delta_z), "x": x, "z": z}
 
 
-def fig4_bandwidth(cases: Sequence[Case] = (), b_values: Sequence[float] = FIG4_B,
-                   alphas: np.ndarray = FIG4_ALPHAS) -> tuple[Figure, dict]:
+def fig4_bandwidth(
+    cases: Sequence[Case] = (), b_values: Sequence[float] = FIG4_B, alphas: np.ndarray = FIG4_ALPHAS
+) -> tuple[Figure, dict]:
     """Fig. 4: the spectral bandwidth delta_z against alpha for several b (closed form).
 
     The curves are for ``kL -> 0`` (delta_z is then a function of alpha and b only); the
@@ -231,11 +295,23 @@ def fig4_bandwidth(cases: Sequence[Case] = (), b_values: Sequence[float] = FIG4_
     ax = fig.subplots()
     for (name, values), grey in zip(curves.items(), np.linspace(0.0, 0.65, len(curves))):
         ax.plot(alphas, values, color=str(grey), lw=1.1, label=f"b = {name}")
-    points = [{"alpha": c.alpha, "b": c.b, "L_tilde": c.L_tilde, "delta_z": c.delta_z}
-              for c in cases if c.is_psd]
+    points = [
+        {"alpha": c.alpha, "b": c.b, "L_tilde": c.L_tilde, "delta_z": c.delta_z}
+        for c in cases
+        if c.is_psd
+    ]
     if points:
-        ax.plot([p["alpha"] for p in points], [p["delta_z"] for p in points], ls="", marker="o",
-                ms=4, mfc="none", mec="tab:red", mew=0.8, label=r"campaign ($k_L = 1/L$)")
+        ax.plot(
+            [p["alpha"] for p in points],
+            [p["delta_z"] for p in points],
+            ls="",
+            marker="o",
+            ms=4,
+            mfc="none",
+            mec="tab:red",
+            mew=0.8,
+            label=r"campaign ($k_L = 1/L$)",
+        )
     ax.set(xlabel=r"$\alpha$", ylabel=r"$\delta_z$", ylim=(0, 1))
     inside_legend(ax, loc="lower center", ncols=2)
     return fig, {"alpha": alphas, "delta_z": curves, "kL": 0.0, "campaign": points}

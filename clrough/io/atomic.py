@@ -25,8 +25,9 @@ class WriteError(ParameterError):
 
     def __init__(self, path: str | Path, exc: OSError) -> None:
         reason = exc.strerror or str(exc)  # numpy's short writes have no errno
-        super().__init__("output", f"writable with room for it (writing failed: {reason})",
-                         str(path))
+        super().__init__(
+            "output", f"writable with room for it (writing failed: {reason})", str(path)
+        )
 
 
 def size_text(n: float) -> str:
@@ -37,8 +38,9 @@ def size_text(n: float) -> str:
     return f"{int(n)} bytes"
 
 
-def check_output_path(path: str | Path, name: str = "out", needed_bytes: int = 0,
-                      inside: bool = False) -> Path:
+def check_output_path(
+    path: str | Path, name: str = "out", needed_bytes: int = 0, inside: bool = False
+) -> Path:
     """``path`` as a Path if it can take an output folder, else a ParameterError naming
     ``name``: a non-empty path, not a file, under a folder where a probe folder can be made
     (``inside``: in ``path`` itself when it exists, as a store's files are; else beside it,
@@ -53,8 +55,9 @@ def check_output_path(path: str | Path, name: str = "out", needed_bytes: int = 0
     return path
 
 
-def check_output_file(path: str | Path, name: str = "out", suffix: str = "",
-                      needed_bytes: int = 0) -> Path:
+def check_output_file(
+    path: str | Path, name: str = "out", suffix: str = "", needed_bytes: int = 0
+) -> Path:
     """``path`` as a Path if a file can be written there whole (:func:`write_bytes`'s
     temporary name, then the rename), else a ParameterError naming ``name``: a name ending
     in ``suffix``, not a folder nor a special file, under a folder where files can be made,
@@ -63,8 +66,9 @@ def check_output_file(path: str | Path, name: str = "out", suffix: str = "",
     text = str(path)
     path = Path(text)
     if not text.strip() or not path.name.endswith(suffix) or path.name == suffix:
-        raise ParameterError(name, f"a file name ending in {suffix}" if suffix
-                             else "a file name", text)
+        raise ParameterError(
+            name, f"a file name ending in {suffix}" if suffix else "a file name", text
+        )
     if path.is_dir() or (os.path.lexists(path) and not path.is_file()):
         raise ParameterError(name, "a file (this is a folder or a special file)", text)
     _check_writable(path, name, needed_bytes, path.parent)
@@ -82,19 +86,28 @@ def _check_writable(path: Path, name: str, needed_bytes: int, where: Path) -> No
         raise ParameterError(name, f"a path under folders ({where} is a file)", text)
     longest = os.pathconf(where, "PC_NAME_MAX") - len(".tmp-XXXXXXXX.lock.")
     if any(len(os.fsencode(part)) > longest for part in path.parts):
-        raise ParameterError(name, f"a path whose every name is at most {longest} bytes "
-                             "(clrough adds to it for its temporary names)", text)
+        raise ParameterError(
+            name,
+            f"a path whose every name is at most {longest} bytes "
+            "(clrough adds to it for its temporary names)",
+            text,
+        )
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".clrough-probe-", dir=where))
     except OSError as exc:
-        raise ParameterError(name, f"in a folder where files can be written ({where}: "
-                             f"{exc.strerror or exc})", text) from None
+        raise ParameterError(
+            name, f"in a folder where files can be written ({where}: {exc.strerror or exc})", text
+        ) from None
     if needed_bytes:
         free = shutil.disk_usage(where).free
         if free < needed_bytes:
-            raise ParameterError(name, f"on a file system with room for the output: "
-                                 f"{size_text(needed_bytes)} needed, {size_text(free)} free "
-                                 f"under {where}", text)
+            raise ParameterError(
+                name,
+                f"on a file system with room for the output: "
+                f"{size_text(needed_bytes)} needed, {size_text(free)} free "
+                f"under {where}",
+                text,
+            )
 
 
 def write_bytes(path: str | Path, data: bytes) -> None:

@@ -38,8 +38,9 @@ def check_replaceable(path: str | Path, name: str = "out", needed_bytes: int = 0
     path = check_output_path(path, name, needed_bytes)
     here = Path.cwd()
     if path.resolve() in (here, *here.parents):
-        raise ParameterError(name, "a folder path other than the current folder or one "
-                             "above it", str(path))
+        raise ParameterError(
+            name, "a folder path other than the current folder or one above it", str(path)
+        )
     if path.exists() and any(path.iterdir()):
         owned_files(path, name)
     return path
@@ -74,8 +75,10 @@ def new_folder(path: str | Path) -> Iterator[Path]:
     :func:`write_folder`, whose caller's duties are the same); on error it is removed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    for leftover in [*path.parent.glob(f".{path.name}.tmp-*"),
-                     *path.parent.glob(f".{path.name}.old-*")]:
+    for leftover in [
+        *path.parent.glob(f".{path.name}.tmp-*"),
+        *path.parent.glob(f".{path.name}.old-*"),
+    ]:
         _remove_owned(leftover)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
     old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.tmp-', 1)[1]}")
@@ -96,8 +99,9 @@ def new_folder(path: str | Path) -> Iterator[Path]:
             _remove_owned(old)
     finally:
         if tmp.exists():  # ours, made above: only the regular files in it
-            _remove_files(tmp, [e.name for e in os.scandir(tmp)
-                                if e.is_file(follow_symlinks=False)])
+            _remove_files(
+                tmp, [e.name for e in os.scandir(tmp) if e.is_file(follow_symlinks=False)]
+            )
 
 
 def add_to_folder(path: str | Path, name: str, content: Any) -> None:
@@ -151,26 +155,36 @@ def manifest_files(path: str | Path) -> dict[str, str]:
     except (OSError, ValueError) as exc:
         raise ParameterError("DIR", f"{allowed} ({MANIFEST}: {exc})", str(path)) from None
     if not _is_manifest(manifest):
-        raise ParameterError("DIR", f"{allowed} ({MANIFEST} is not of clrough's format)",
-                             str(path))
+        raise ParameterError("DIR", f"{allowed} ({MANIFEST} is not of clrough's format)", str(path))
     return dict(manifest["files"])
 
 
 def _is_manifest(manifest: object) -> bool:
     if not isinstance(manifest, dict) or not isinstance(manifest.get("files"), dict):
         return False
-    if set(manifest) != {"files"} and (manifest.get("format") != MANIFEST_FORMAT
-                                       or manifest.get("schema") != MANIFEST_SCHEMA
-                                       or set(manifest) != {"format", "schema", "files"}):
+    if set(manifest) != {"files"} and (
+        manifest.get("format") != MANIFEST_FORMAT
+        or manifest.get("schema") != MANIFEST_SCHEMA
+        or set(manifest) != {"format", "schema", "files"}
+    ):
         return False
-    return all(_is_plain_name(name) and name != MANIFEST and isinstance(digest, str)
-               and len(digest) == 64 and all(c in "0123456789abcdef" for c in digest)
-               for name, digest in manifest["files"].items())
+    return all(
+        _is_plain_name(name)
+        and name != MANIFEST
+        and isinstance(digest, str)
+        and len(digest) == 64
+        and all(c in "0123456789abcdef" for c in digest)
+        for name, digest in manifest["files"].items()
+    )
 
 
 def _is_plain_name(name: object) -> bool:
-    return (isinstance(name, str) and name not in ("", ".", "..") and "/" not in name
-            and "\x00" not in name)
+    return (
+        isinstance(name, str)
+        and name not in ("", ".", "..")
+        and "/" not in name
+        and "\x00" not in name
+    )
 
 
 def owned_files(path: str | Path, name: str = "out") -> dict[str, str]:
@@ -181,9 +195,12 @@ def owned_files(path: str | Path, name: str = "out") -> dict[str, str]:
     try:
         files = manifest_files(path)
     except ParameterError as exc:
-        raise ParameterError(name, f"a new or empty folder, or a folder clrough wrote "
-                             f"({exc.allowed.split('(', 1)[-1].rstrip(')')})", str(path)) \
-            from None
+        raise ParameterError(
+            name,
+            f"a new or empty folder, or a folder clrough wrote "
+            f"({exc.allowed.split('(', 1)[-1].rstrip(')')})",
+            str(path),
+        ) from None
     for entry in os.scandir(path):
         if entry.name == MANIFEST:
             continue
@@ -195,8 +212,11 @@ def owned_files(path: str | Path, name: str = "out") -> dict[str, str]:
         elif _sha256(entry.path) != files[entry.name]:
             why = f"{entry.name} was changed since clrough wrote it"
         if why:
-            raise ParameterError(name, "a new or empty folder, or a folder clrough "
-                                 f"wrote, unchanged ({why})", str(path))
+            raise ParameterError(
+                name,
+                f"a new or empty folder, or a folder clrough wrote, unchanged ({why})",
+                str(path),
+            )
     return files
 
 
@@ -218,8 +238,7 @@ def _remove_files(folder: Path, names: Iterable[str]) -> None:
         os.rmdir(folder)
 
 
-def verify_folder(path: str | Path, required: Iterable[str],
-                  optional: Iterable[str] = ()) -> None:
+def verify_folder(path: str | Path, required: Iterable[str], optional: Iterable[str] = ()) -> None:
     """Check the files a reader uses against the manifest of run folder ``path``: each of
     ``required``, and each of ``optional`` that is present or listed, must be a regular file
     that the manifest lists with its SHA-256 (ParameterError naming the file if not)."""
@@ -229,16 +248,21 @@ def verify_folder(path: str | Path, required: Iterable[str],
         if not needed and name not in files and not os.path.lexists(path / name):
             continue
         if name not in files:
-            raise ParameterError(name, f"listed in {MANIFEST}, as clrough writes it",
-                                 str(path))
+            raise ParameterError(name, f"listed in {MANIFEST}, as clrough writes it", str(path))
         try:
             digest = _sha256(path / name)
         except OSError as exc:
-            raise ParameterError(name, f"a regular file, present, as {MANIFEST} lists it "
-                                 f"({exc.strerror or exc})", str(path)) from None
+            raise ParameterError(
+                name,
+                f"a regular file, present, as {MANIFEST} lists it ({exc.strerror or exc})",
+                str(path),
+            ) from None
         if digest != files[name]:
-            raise ParameterError(name, f"unchanged since written (its SHA-256 differs from "
-                                 f"{MANIFEST})", str(path / name))
+            raise ParameterError(
+                name,
+                f"unchanged since written (its SHA-256 differs from {MANIFEST})",
+                str(path / name),
+            )
 
 
 def _sha256(path: str | Path) -> str:

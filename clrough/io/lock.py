@@ -34,8 +34,11 @@ def output_lock(path: str | Path, name: str = "out") -> Iterator[None]:
         except BlockingIOError:
             os.close(fd)
             _remove_empty(made)
-            raise ParameterError(name, "an output no other clrough process is writing or "
-                                 "reading (one holds its lock now)", str(path)) from None
+            raise ParameterError(
+                name,
+                "an output no other clrough process is writing or reading (one holds its lock now)",
+                str(path),
+            ) from None
         try:  # the lock file may have been released and removed before we locked it
             same = os.stat(lock).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:

@@ -37,8 +37,10 @@ def open_regular(path: str | Path, max_bytes: int | None = None) -> IO[bytes]:
         if not stat.S_ISREG(info.st_mode):
             raise UnsafeFile(f"{path}: not a regular file")
         if max_bytes is not None and info.st_size > max_bytes:
-            raise UnsafeFile(f"{path}: {size_text(info.st_size)}, more than the "
-                             f"{size_text(max_bytes)} it may hold")
+            raise UnsafeFile(
+                f"{path}: {size_text(info.st_size)}, more than the "
+                f"{size_text(max_bytes)} it may hold"
+            )
         os.set_blocking(fd, True)
         return os.fdopen(fd, "rb")
     except BaseException:
@@ -63,8 +65,10 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
     192-byte file that promises 10^14 elements is refused before anything is allocated."""
     try:
         version = np.lib.format.read_magic(f)
-        read_header = {(1, 0): np.lib.format.read_array_header_1_0,
-                       (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+        read_header = {
+            (1, 0): np.lib.format.read_array_header_1_0,
+            (2, 0): np.lib.format.read_array_header_2_0,
+        }.get(version)
         if read_header is None:
             raise ValueError(f"format version {version}")
         shape, fortran, dtype = read_header(f)
@@ -74,8 +78,10 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
         raise UnsafeFile("an array of Python objects")
     count = int(np.prod(shape, dtype=object))
     if count * dtype.itemsize != size - f.tell():
-        raise UnsafeFile(f"its header promises {shape} {dtype} ({count * dtype.itemsize} "
-                         f"bytes), the file holds {size - f.tell()}")
+        raise UnsafeFile(
+            f"its header promises {shape} {dtype} ({count * dtype.itemsize} "
+            f"bytes), the file holds {size - f.tell()}"
+        )
     raw = f.read(count * dtype.itemsize)
     if len(raw) != count * dtype.itemsize:
         raise UnsafeFile(f"cut short: {len(raw)} of {count * dtype.itemsize} bytes")
@@ -84,8 +90,14 @@ def load_npy(f: IO[bytes], size: int) -> np.ndarray:
     return data.reshape(shape, order=order).copy(order=order)
 
 
-NPZ_ERRORS = (zipfile.BadZipFile, NotImplementedError, EOFError, RuntimeError, zlib.error,
-              lzma.LZMAError)
+NPZ_ERRORS = (
+    zipfile.BadZipFile,
+    NotImplementedError,
+    EOFError,
+    RuntimeError,
+    zlib.error,
+    lzma.LZMAError,
+)
 """What zipfile raises for a damaged archive: not a zip, a compression it cannot read, an
 encrypted member, a stream cut short or corrupt."""
 
@@ -102,16 +114,13 @@ def read_npz(path: str | Path, max_bytes: int | None = None) -> dict[str, np.nda
             with zipfile.ZipFile(f) as archive:
                 members = archive.infolist()
                 if sum(info.file_size for info in members) > limit:
-                    raise UnsafeFile(f"{path}: its members would take more than "
-                                     f"{size_text(limit)}")
-                return {info.filename[:-4]: _npz_member(archive, info, path)
-                        for info in members}
+                    raise UnsafeFile(f"{path}: its members would take more than {size_text(limit)}")
+                return {info.filename[:-4]: _npz_member(archive, info, path) for info in members}
         except NPZ_ERRORS as exc:
             raise UnsafeFile(f"{path}: not a whole .npz archive ({exc})") from exc
 
 
-def _npz_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: str | Path
-                ) -> np.ndarray:
+def _npz_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: str | Path) -> np.ndarray:
     if not info.filename.endswith(".npy"):
         raise UnsafeFile(f"{path}: {info.filename} is not an .npy member")
     with archive.open(info) as member:

@@ -31,20 +31,64 @@ Two models of both surfaces satisfy :class:`SurfaceModel` (``base.py``): :class:
 
 from .axes import CASE_AXES, CaseAxis, extra_values, model_options, register_axis
 from .base import SurfaceModel
-from .domain import (ALPHA_MAX, B_MIN, POINTS_PER_WAVELENGTH_RANGE, check_alpha, check_b,
-                     check_kL_factor, check_L_tilde, check_points_per_wavelength,
-                     check_R_tilde, check_slider_rq)
+from .domain import (
+    ALPHA_MAX,
+    B_MIN,
+    POINTS_PER_WAVELENGTH_RANGE,
+    check_alpha,
+    check_b,
+    check_kL_factor,
+    check_L_tilde,
+    check_points_per_wavelength,
+    check_R_tilde,
+    check_slider_rq,
+)
 from .johnson import Johnson, check_heights
-from .grid import (FFT_SMOOTH_BOUND, GRID_RULE, MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH,
-                   TRACK_FACTOR, Grid, LatticeBand, grid_rule, smooth_ceil)
+from .grid import (
+    FFT_SMOOTH_BOUND,
+    GRID_RULE,
+    MAX_LS,
+    POINTS_PER_SHORTEST_WAVELENGTH,
+    TRACK_FACTOR,
+    Grid,
+    LatticeBand,
+    grid_rule,
+    smooth_ceil,
+)
 from .psd import PSD
 from .psd_model import Model
 from .white import MIN_WHITE_LS, WhiteNoise
 
-__all__ = ["ALPHA_MAX", "B_MIN", "CASE_AXES", "CaseAxis", "check_R_tilde", "check_slider_rq",
-           "extra_values", "model_options", "register_axis", "FFT_SMOOTH_BOUND",
-           "GRID_RULE", "MAX_LS", "MIN_WHITE_LS",
-           "POINTS_PER_SHORTEST_WAVELENGTH", "POINTS_PER_WAVELENGTH_RANGE", "PSD",
-           "TRACK_FACTOR", "Grid", "Johnson", "LatticeBand", "Model", "SurfaceModel", "WhiteNoise",
-           "check_L_tilde", "check_alpha", "check_b", "check_heights", "check_kL_factor",
-           "check_points_per_wavelength", "grid_rule", "smooth_ceil"]
+__all__ = [
+    "ALPHA_MAX",
+    "B_MIN",
+    "CASE_AXES",
+    "CaseAxis",
+    "check_R_tilde",
+    "check_slider_rq",
+    "extra_values",
+    "model_options",
+    "register_axis",
+    "FFT_SMOOTH_BOUND",
+    "GRID_RULE",
+    "MAX_LS",
+    "MIN_WHITE_LS",
+    "POINTS_PER_SHORTEST_WAVELENGTH",
+    "POINTS_PER_WAVELENGTH_RANGE",
+    "PSD",
+    "TRACK_FACTOR",
+    "Grid",
+    "Johnson",
+    "LatticeBand",
+    "Model",
+    "SurfaceModel",
+    "WhiteNoise",
+    "check_L_tilde",
+    "check_alpha",
+    "check_b",
+    "check_heights",
+    "check_kL_factor",
+    "check_points_per_wavelength",
+    "grid_rule",
+    "smooth_ceil",
+]

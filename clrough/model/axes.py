@@ -53,8 +53,11 @@ register_axis(CaseAxis("kurtosis", check_kurtosis, "kurtosis"))
 def model_options(values: dict) -> dict:
     """The keywords of :meth:`~clrough.model.Model.from_dimensionless` among ``values`` (a
     task, or a case's extra axes by name)."""
-    return {axis.param: values[name] for name, axis in CASE_AXES.items()
-            if axis.target == "model" and name in values}
+    return {
+        axis.param: values[name]
+        for name, axis in CASE_AXES.items()
+        if axis.target == "model" and name in values
+    }
 
 
 def extra_values(values: dict) -> dict:

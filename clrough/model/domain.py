@@ -50,12 +50,12 @@ def check_points_per_wavelength(points: object, name: str = "points_per_waveleng
 def check_R_tilde(R_tilde: object, name: str = "R_tilde") -> float:
     """A curved slider's ``R_tilde = R Rq*/lambda0**2`` as a float, or a ParameterError
     naming ``name``: finite, > 0."""
-    return real(R_tilde, name, "a finite number > 0 (R_tilde = R Rq*/lambda0**2)",
-                lambda v: v > 0)
+    return real(R_tilde, name, "a finite number > 0 (R_tilde = R Rq*/lambda0**2)", lambda v: v > 0)
 
 
 def check_slider_rq(rq: object, name: str = "slider_rq") -> float:
     """The slider's rms over the track's as a float, or a ParameterError naming ``name``:
     finite, >= 0 (0: a smooth slider)."""
-    return real(rq, name, "a finite number >= 0 (rms of the slider over the track's)",
-                lambda v: v >= 0)
+    return real(
+        rq, name, "a finite number >= 0 (rms of the slider over the track's)", lambda v: v >= 0
+    )

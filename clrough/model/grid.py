@@ -20,9 +20,11 @@ FFT_SMOOTH_BOUND = 5  # largest prime factor of a grid count (bench/fftlen.py)
 
 def grid_rule(points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH) -> str:
     """The grid rule in words, with ``P`` points per shortest wavelength (``dx_max = 1/(P ks)``)."""
-    return (f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH_BOUND}, "
-            f"dx = L/Ls, dx_max = 1/({points_per_wavelength} ks); modes kL <= |k| <= ks "
-            "decided on lattice indices")
+    return (
+        f"Ls = smallest count >= L/dx_max with prime factors <= {FFT_SMOOTH_BOUND}, "
+        f"dx = L/Ls, dx_max = 1/({points_per_wavelength} ks); modes kL <= |k| <= ks "
+        "decided on lattice indices"
+    )
 
 
 GRID_RULE = grid_rule()
@@ -114,9 +116,13 @@ class LatticeBand:
         ny, nx = shape
         g = math.gcd(nx, ny)
         scale = nx * ny * dx / g
-        band = cls(wx=ny // g, wy=nx // g,
-                   q_lo=math.ceil((psd.kL * scale) ** 2 * (1 - cls.MARGIN)),
-                   q_hi=math.floor((psd.ks * scale) ** 2 * (1 + cls.MARGIN)), scale=scale)
+        band = cls(
+            wx=ny // g,
+            wy=nx // g,
+            q_lo=math.ceil((psd.kL * scale) ** 2 * (1 - cls.MARGIN)),
+            q_hi=math.floor((psd.ks * scale) ** 2 * (1 + cls.MARGIN)),
+            scale=scale,
+        )
         if (nx // 2 * band.wx) ** 2 + (ny // 2 * band.wy) ** 2 >= 2**63:
             raise ParameterError("shape", "small enough for 64-bit lattice indices", shape)
         return band

@@ -85,8 +85,11 @@ class Johnson:
         s, k = abs(float(skewness)), float(kurtosis)
         k_line = math.inf if s == 0 else _lognormal_kurtosis(_lognormal_omega(s))
         if s == 0 and k == 3:
-            raise ParameterError("skewness, kurtosis", "not (0, 3) for a Johnson fit: that is "
-                                 "the Gaussian, without a transform", (skewness, kurtosis))
+            raise ParameterError(
+                "skewness, kurtosis",
+                "not (0, 3) for a Johnson fit: that is the Gaussian, without a transform",
+                (skewness, kurtosis),
+            )
         family = "SU" if k > k_line or (s == 0 and k > 3) else "SB"
         fitted = (_fit_su if family == "SU" else _fit_sb)(s, k)
         if fitted is None:  # at the lognormal line, to within ~exp(-SHIFT_MAX)
@@ -144,8 +147,10 @@ class Johnson:
         field's ``M2`` over the Gaussian's (the height and the gradient of a Gaussian field
         are independent at a point), so ``lambda0`` becomes ``lambda0 / sqrt(slope)``."""
         z, weight = _nodes(200)
-        return {"linear": float(weight @ (self.transform(z) * z)) ** 2,
-                "slope": float(weight @ self.slope(z) ** 2)}
+        return {
+            "linear": float(weight @ (self.transform(z) * z)) ** 2,
+            "slope": float(weight @ self.slope(z) ** 2),
+        }
 
     def cdf(self, x: np.ndarray) -> np.ndarray:
         """``P(h <= x)`` of the heights ``h`` (mean 0, rms 1) of this translation."""
@@ -159,8 +164,13 @@ class Johnson:
         std, y = self.y_moments[1], self._y(x)
         with np.errstate(divide="ignore", invalid="ignore"):
             u = _forward(self.family, y)
-            dens = (self.delta * _forward_slope(self.family, y) * std
-                    * np.exp(-0.5 * (self.gamma + self.delta * u) ** 2) / math.sqrt(2 * math.pi))
+            dens = (
+                self.delta
+                * _forward_slope(self.family, y)
+                * std
+                * np.exp(-0.5 * (self.gamma + self.delta * u) ** 2)
+                / math.sqrt(2 * math.pi)
+            )
         return np.where(np.isfinite(dens), dens, 0.0)
 
     def _y(self, x: np.ndarray) -> np.ndarray:
@@ -171,11 +181,18 @@ class Johnson:
     def record(self) -> dict:
         """The fit as ``summary.json`` records it (``heights``)."""
         mean, std = self.y_moments[:2]
-        return {"family": self.family, "gamma": self.gamma, "delta": self.delta,
-                "sign": self.sign, "y_mean": mean, "y_std": std,
-                "skewness": self.skewness, "kurtosis": self.kurtosis,
-                "linear_fraction": self.spectral_factors["linear"],
-                "slope_factor": self.spectral_factors["slope"]}
+        return {
+            "family": self.family,
+            "gamma": self.gamma,
+            "delta": self.delta,
+            "sign": self.sign,
+            "y_mean": mean,
+            "y_std": std,
+            "skewness": self.skewness,
+            "kurtosis": self.kurtosis,
+            "linear_fraction": self.spectral_factors["linear"],
+            "slope_factor": self.spectral_factors["slope"],
+        }
 
 
 def check_heights(skewness: object = 0.0, kurtosis: object = 3.0) -> Johnson | None:
@@ -184,9 +201,11 @@ def check_heights(skewness: object = 0.0, kurtosis: object = 3.0) -> Johnson | N
     12`` and ``kurtosis > sb_kurtosis_min(skewness)`` (``1 + skewness**2`` plus 0.055 to 0.23:
     every distribution has ``kurtosis >= 1 + skewness**2``, reached by SB only as ``delta ->
     0``, a two-point distribution; the fit stops at ``delta = DELTA_MIN``)."""
-    allowed = (f"finite, |skewness| <= {SKEWNESS_MAX:g}, kurtosis <= {KURTOSIS_MAX:g} and "
-               "kurtosis > 1 + skewness**2 + a margin of 0.055 (skewness 0) to 0.23 "
-               "(skewness 3) (Johnson's family as fitted; Gaussian: 0, 3)")
+    allowed = (
+        f"finite, |skewness| <= {SKEWNESS_MAX:g}, kurtosis <= {KURTOSIS_MAX:g} and "
+        "kurtosis > 1 + skewness**2 + a margin of 0.055 (skewness 0) to 0.23 "
+        "(skewness 3) (Johnson's family as fitted; Gaussian: 0, 3)"
+    )
     name = "skewness, kurtosis"
     try:
         s, k = real(skewness, "skewness", allowed), real(kurtosis, "kurtosis", allowed)
@@ -197,23 +216,29 @@ def check_heights(skewness: object = 0.0, kurtosis: object = 3.0) -> Johnson | N
     if (s, k) == (0.0, 3.0):
         return None
     if not k > sb_kurtosis_min(s):
-        raise ParameterError(name, f"{allowed}; here kurtosis > {sb_kurtosis_min(s):.6g}",
-                             (skewness, kurtosis))
+        raise ParameterError(
+            name, f"{allowed}; here kurtosis > {sb_kurtosis_min(s):.6g}", (skewness, kurtosis)
+        )
     return Johnson.fit(s, k)
 
 
 def check_skewness(skewness: object, name: str = "skewness") -> float:
     """The heights' skewness as a float (a campaign axis), or a ParameterError naming ``name``:
     finite, ``|skewness| <= 3`` (with the kurtosis: :func:`check_heights`)."""
-    return real(skewness, name, f"a number in [-{SKEWNESS_MAX:g}, {SKEWNESS_MAX:g}]",
-                lambda v: abs(v) <= SKEWNESS_MAX)
+    return real(
+        skewness,
+        name,
+        f"a number in [-{SKEWNESS_MAX:g}, {SKEWNESS_MAX:g}]",
+        lambda v: abs(v) <= SKEWNESS_MAX,
+    )
 
 
 def check_kurtosis(kurtosis: object, name: str = "kurtosis") -> float:
     """The heights' kurtosis as a float (a campaign axis), or a ParameterError naming ``name``:
     finite, in ``(1, 12]`` (with the skewness: :func:`check_heights`)."""
-    return real(kurtosis, name, f"a number in (1, {KURTOSIS_MAX:g}]",
-                lambda v: 1 < v <= KURTOSIS_MAX)
+    return real(
+        kurtosis, name, f"a number in (1, {KURTOSIS_MAX:g}]", lambda v: 1 < v <= KURTOSIS_MAX
+    )
 
 
 def heights_params(marginal: Johnson | None) -> dict:
@@ -226,8 +251,11 @@ def heights_params(marginal: Johnson | None) -> dict:
 
 _KERNEL_F = {"sinh": np.sinh, "tanh": np.tanh, "expm1": np.expm1, "logistic": expit}
 _KERNEL_DF: dict[str, Callable[[np.ndarray], np.ndarray]] = {
-    "sinh": np.cosh, "tanh": lambda u: 1 - np.tanh(u) ** 2, "expm1": np.exp,
-    "logistic": lambda u: expit(u) * expit(-u)}
+    "sinh": np.cosh,
+    "tanh": lambda u: 1 - np.tanh(u) ** 2,
+    "expm1": np.exp,
+    "logistic": lambda u: expit(u) * expit(-u),
+}
 
 
 def _forward(family: str, y: np.ndarray) -> np.ndarray:
@@ -259,13 +287,21 @@ def _su_moments(omega: float, big_omega: float) -> tuple[float, float, float, fl
     mean = -math.sqrt(w) * math.sinh(o)
     var = wm1 * (w * math.cosh(2 * o) + 1) / 2
     mu3 = -math.sqrt(w) * wm1**2 * (w * (w + 2) * math.sinh(3 * o) + 3 * math.sinh(o)) / 4
-    mu4 = wm1**2 * (w**2 * (w**4 + 2 * w**3 + 3 * w**2 - 3) * math.cosh(4 * o)
-                    + 4 * w**2 * (w + 2) * math.cosh(2 * o) + 3 * (2 * w + 1)) / 8
+    mu4 = (
+        wm1**2
+        * (
+            w**2 * (w**4 + 2 * w**3 + 3 * w**2 - 3) * math.cosh(4 * o)
+            + 4 * w**2 * (w + 2) * math.cosh(2 * o)
+            + 3 * (2 * w + 1)
+        )
+        / 8
+    )
     return mean, math.sqrt(var), mu3 / var**1.5, mu4 / var**2
 
 
-def _sb_moments(gamma: float, delta: float, form: str = "logistic"
-                ) -> tuple[float, float, float, float]:
+def _sb_moments(
+    gamma: float, delta: float, form: str = "logistic"
+) -> tuple[float, float, float, float]:
     """Moments of ``y = 1/(1 + exp(-(z - gamma)/delta))`` (``form`` ``tanh``: less 1/2) by
     the trapezoid rule over the normal (two passes: central moments without cancellation),
     nodes at most ``min(0.02, delta/20)`` apart (a power of 2 times 1000 of them): 20 per
@@ -296,8 +332,12 @@ def _moments(form: str, gamma: float, delta: float) -> tuple[float, float, float
     if form in ("tanh", "logistic"):
         return _sb_moments(gamma, delta, form)
     w = math.exp(1 / delta**2)
-    return math.expm1(0.5 / delta**2), math.sqrt(w * (w - 1)), (w + 2) * math.sqrt(w - 1), \
-        _lognormal_kurtosis(w)
+    return (
+        math.expm1(0.5 / delta**2),
+        math.sqrt(w * (w - 1)),
+        (w + 2) * math.sqrt(w - 1),
+        _lognormal_kurtosis(w),
+    )
 
 
 def _grow(f, start: float) -> float:
@@ -317,6 +357,7 @@ def _root(f, lo: float, hi: float) -> float:
 def _fit_su(s: float, k: float) -> tuple[float, float] | None:
     """SU's ``(gamma, delta)`` of skewness ``s >= 0`` (``gamma <= 0``) and kurtosis ``k``;
     None where it needs ``|gamma|/delta > SHIFT_MAX`` (lognormal to within ~exp(-SHIFT_MAX))."""
+
     def big_omega(w: float) -> float:  # -gamma/delta at which the skewness is s
         return 0.0 if s == 0 else _root(lambda o: _su_moments(w, -o)[2] - s, 0.0, SHIFT_MAX)
 
@@ -350,6 +391,7 @@ def sb_kurtosis_min(skewness: float) -> float:
 def _fit_sb(s: float, k: float) -> tuple[float, float] | None:
     """SB's ``(gamma, delta)`` of skewness ``s >= 0`` (``gamma >= 0``) and kurtosis ``k``;
     None where it needs ``gamma/delta > SHIFT_MAX`` (lognormal to within ~exp(-SHIFT_MAX))."""
+
     def gamma_of(delta: float) -> float:
         return _sb_gamma(s, delta)
 

@@ -57,8 +57,10 @@ class PSD:
             raise ParameterError("kl", f"in (0, ks={self.ks}]", self.kl)
         if not 0 <= self.kL < self.kl:
             raise ParameterError(
-                "kL", f"in [0, kl={self.kl:.6g}) so the PSD has a plateau (a larger slider)",
-                self.kL)
+                "kL",
+                f"in [0, kl={self.kl:.6g}) so the PSD has a plateau (a larger slider)",
+                self.kL,
+            )
 
     def __call__(self, k: ArrayLike) -> np.ndarray:
         """S(k) for radial wavenumbers k (cycles per length), length**4."""

@@ -10,11 +10,24 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ParameterError, real
-from .domain import (check_alpha, check_b, check_kL_factor, check_L_tilde,
-                     check_points_per_wavelength, check_slider_rq)
+from .domain import (
+    check_alpha,
+    check_b,
+    check_kL_factor,
+    check_L_tilde,
+    check_points_per_wavelength,
+    check_slider_rq,
+)
 from .johnson import Johnson, check_heights, heights_params
-from .grid import (MAX_LS, POINTS_PER_SHORTEST_WAVELENGTH, TRACK_FACTOR, Grid, LatticeBand,
-                   grid_rule, smooth_ceil)
+from .grid import (
+    MAX_LS,
+    POINTS_PER_SHORTEST_WAVELENGTH,
+    TRACK_FACTOR,
+    Grid,
+    LatticeBand,
+    grid_rule,
+    smooth_ceil,
+)
 from .psd import PSD
 
 
@@ -45,10 +58,19 @@ class Model:
     size_name = "L_tilde"
 
     @classmethod
-    def from_physical(cls, S0: float, kl: float, ks: float, alpha: float, L: float,
-                      kL: float | None = None, track_factor: int = TRACK_FACTOR,
-                      points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
-                      skewness: float = 0.0, kurtosis: float = 3.0) -> Model:
+    def from_physical(
+        cls,
+        S0: float,
+        kl: float,
+        ks: float,
+        alpha: float,
+        L: float,
+        kL: float | None = None,
+        track_factor: int = TRACK_FACTOR,
+        points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
+        skewness: float = 0.0,
+        kurtosis: float = 3.0,
+    ) -> Model:
         """Build from S0 (length**4), kl, ks (cycles/length), alpha and L (length).
 
         ``kL`` defaults to ``1/L``. ``skewness``, ``kurtosis``: of the heights (default the
@@ -57,17 +79,29 @@ class Model:
         real(L, "L", "a finite number > 0", lambda v: v > 0)
         marginal = check_heights(skewness, kurtosis)
         psd = PSD(S0=S0, kL=1.0 / L if kL is None else kL, kl=kl, ks=ks, alpha=alpha)
-        return cls(psd=psd, L=L, track_factor=track_factor,
-                   points_per_wavelength=check_points_per_wavelength(points_per_wavelength),
-                   marginal=marginal)
+        return cls(
+            psd=psd,
+            L=L,
+            track_factor=track_factor,
+            points_per_wavelength=check_points_per_wavelength(points_per_wavelength),
+            marginal=marginal,
+        )
 
     @classmethod
-    def from_dimensionless(cls, alpha: float, b: float, L_tilde: float, kL_factor: float = 1.0,
-                           track_factor: int = TRACK_FACTOR,
-                           points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
-                           slider_alpha: float | None = None, slider_b: float | None = None,
-                           slider_rq: float | None = None,
-                           skewness: float = 0.0, kurtosis: float = 3.0) -> Model:
+    def from_dimensionless(
+        cls,
+        alpha: float,
+        b: float,
+        L_tilde: float,
+        kL_factor: float = 1.0,
+        track_factor: int = TRACK_FACTOR,
+        points_per_wavelength: int = POINTS_PER_SHORTEST_WAVELENGTH,
+        slider_alpha: float | None = None,
+        slider_b: float | None = None,
+        slider_rq: float | None = None,
+        skewness: float = 0.0,
+        kurtosis: float = 3.0,
+    ) -> Model:
         """Build in the units Rq = 1, lambda0 = 1 (the track's) from alpha, b = kl/ks and
         L_tilde = L/lambda0.
 
@@ -95,12 +129,16 @@ class Model:
         if kL > 0 and (L_tilde < needed * (1 - 1e-6) or lambda0_minus_one(ks_min) <= 0):
             if kL_factor != 1:
                 raise ParameterError(
-                    "kL_factor", f"< {L_tilde / _smallest_L_tilde(alpha, b, 1.0):.4g} for "
+                    "kL_factor",
+                    f"< {L_tilde / _smallest_L_tilde(alpha, b, 1.0):.4g} for "
                     f"alpha={alpha:.12g}, b={b:.12g}, L_tilde={L_tilde:.12g} so that kL < kl",
-                    kL_factor)
+                    kL_factor,
+                )
             raise ParameterError(
-                "L_tilde", f"> {needed:.4g} for alpha={alpha:.12g}, b={b:.12g} so that kL < kl",
-                L_tilde)
+                "L_tilde",
+                f"> {needed:.4g} for alpha={alpha:.12g}, b={b:.12g} so that kL < kl",
+                L_tilde,
+            )
         # lambda0 scales as 1/ks without the cut at kL, which only lowers it: the root lies
         # below the uncut PSD's; the usual bracket's end (1e6) holds it but for very steep,
         # narrow PSDs (alpha = 20, b = 1e-12: ks ~ 7e11)
@@ -110,9 +148,14 @@ class Model:
         ks = brentq(lambda0_minus_one, ks_min, hi, xtol=1e-15, rtol=1e-15)
         unit = PSD(1.0, kL, b * ks, ks, alpha)
         psd = PSD(1.0 / unit.M0, kL, b * ks, ks, alpha)
-        return cls(psd=psd, L=float(L_tilde), track_factor=track_factor,
-                   points_per_wavelength=points, marginal=marginal,
-                   **_slider(psd, alpha, b, slider_alpha, slider_b, slider_rq))
+        return cls(
+            psd=psd,
+            L=float(L_tilde),
+            track_factor=track_factor,
+            points_per_wavelength=points,
+            marginal=marginal,
+            **_slider(psd, alpha, b, slider_alpha, slider_b, slider_rq),
+        )
 
     @property
     def like_track(self) -> bool:
@@ -125,8 +168,7 @@ class Model:
 
     def _moment(self, i: int) -> float:
         """The composite spectrum's moment ``M_i``: the track's plus the slider's."""
-        return self.psd.moment(i) + (0.0 if self.slider_psd is None
-                                     else self.slider_psd.moment(i))
+        return self.psd.moment(i) + (0.0 if self.slider_psd is None else self.slider_psd.moment(i))
 
     @property
     def rq_star(self) -> float:
@@ -147,7 +189,7 @@ class Model:
         the composite spectrum for a slider unlike its track; else ``(4/pi) L_tilde**2``)."""
         if self.like_track:
             return 4 / np.pi * self.L_tilde**2
-        return 4 / np.pi * (self.L / self.lambda0)**2
+        return 4 / np.pi * (self.L / self.lambda0) ** 2
 
     @property
     def Rq(self) -> float:
@@ -188,8 +230,11 @@ class Model:
         """
         points = self.L_over_dx_max
         if not points <= MAX_LS:
-            raise ParameterError("L_tilde", f"small enough for at most {MAX_LS} points per side "
-                                 f"(L/dx = {points:.4g})", float(f"{self.L_tilde:.12g}"))
+            raise ParameterError(
+                "L_tilde",
+                f"small enough for at most {MAX_LS} points per side (L/dx = {points:.4g})",
+                float(f"{self.L_tilde:.12g}"),
+            )
         # a hair of tolerance: L/dx_max = 500.0000000001 from rounding still needs 500 points
         Ls = smooth_ceil(math.ceil(points * (1 - 1e-12)))
         return Grid(Ls=Ls, dx=self.L / Ls, track_factor=self.track_factor)
@@ -201,32 +246,63 @@ class Model:
         those of every run before these options)."""
         psd = self.psd
         points = self.points_per_wavelength
-        return {"model": "psd", "alpha": psd.alpha, "b": psd.b, "L_tilde": self.L_tilde,
-                "track_factor": self.track_factor, "seed": seed, "draws": draws, "kL": psd.kL,
-                "S0": psd.S0, "kl": psd.kl, "ks": psd.ks, "L": self.L, "Rq": psd.Rq,
-                "lambda0": psd.lambda0,
-                **({} if points == POINTS_PER_SHORTEST_WAVELENGTH
-                   else {"points_per_wavelength": points}),
-                **({} if self.like_track else dict(zip(
-                    ("slider_alpha", "slider_b", "slider_rq"), self.slider_stats or ()))),
-                **heights_params(self.marginal)}
+        return {
+            "model": "psd",
+            "alpha": psd.alpha,
+            "b": psd.b,
+            "L_tilde": self.L_tilde,
+            "track_factor": self.track_factor,
+            "seed": seed,
+            "draws": draws,
+            "kL": psd.kL,
+            "S0": psd.S0,
+            "kl": psd.kl,
+            "ks": psd.ks,
+            "L": self.L,
+            "Rq": psd.Rq,
+            "lambda0": psd.lambda0,
+            **(
+                {}
+                if points == POINTS_PER_SHORTEST_WAVELENGTH
+                else {"points_per_wavelength": points}
+            ),
+            **(
+                {}
+                if self.like_track
+                else dict(zip(("slider_alpha", "slider_b", "slider_rq"), self.slider_stats or ()))
+            ),
+            **heights_params(self.marginal),
+        }
 
     def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json``: sizes, steps and the rule that made them."""
         grid, lambda0 = self.grid, self.psd.lambda0
-        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
-                "positions": grid.positions, "dx": grid.dx, "dU": grid.dx / lambda0,
-                "L": grid.L, "dx_max": 1 / (self.points_per_wavelength * self.psd.ks),
-                "L_over_dx_max": self.L_over_dx_max, "ks_tilde": self.psd.ks * lambda0,
-                "rule": grid_rule(self.points_per_wavelength)}
+        return {
+            "slider_shape": list(grid.slider_shape),
+            "track_shape": list(grid.track_shape),
+            "positions": grid.positions,
+            "dx": grid.dx,
+            "dU": grid.dx / lambda0,
+            "L": grid.L,
+            "dx_max": 1 / (self.points_per_wavelength * self.psd.ks),
+            "L_over_dx_max": self.L_over_dx_max,
+            "ks_tilde": self.psd.ks * lambda0,
+            "rule": grid_rule(self.points_per_wavelength),
+        }
 
     def band(self, shape: tuple[int, int]) -> LatticeBand:
         """The :class:`LatticeBand` of this model's PSD on a surface of ``shape`` (its grid)."""
         return LatticeBand.of(self.psd, shape, self.grid.dx)
 
 
-def _slider(psd: PSD, alpha: float, b: float, slider_alpha: float | None,
-            slider_b: float | None, slider_rq: float | None) -> dict:
+def _slider(
+    psd: PSD,
+    alpha: float,
+    b: float,
+    slider_alpha: float | None,
+    slider_b: float | None,
+    slider_rq: float | None,
+) -> dict:
     """The slider's fields of a :class:`Model` of track ``psd`` (``alpha``, ``b``): none when
     the given statistics are the track's."""
     s_alpha = alpha if slider_alpha is None else check_alpha(slider_alpha, "slider_alpha")
@@ -238,11 +314,16 @@ def _slider(psd: PSD, alpha: float, b: float, slider_alpha: float | None,
     if rq == 0:
         return {**stats, "smooth_slider": True}
     if not s_b * psd.ks > psd.kL:
-        raise ParameterError("slider_b", f"> {psd.kL / psd.ks:.4g} (kL/ks: the slider's PSD "
-                             "needs its plateau, kL < kl)", s_b)
+        raise ParameterError(
+            "slider_b",
+            f"> {psd.kL / psd.ks:.4g} (kL/ks: the slider's PSD needs its plateau, kL < kl)",
+            s_b,
+        )
     shape = PSD(1.0, psd.kL, s_b * psd.ks, psd.ks, s_alpha)
-    return {**stats, "slider_psd": PSD(rq**2 * psd.M0 / shape.M0, psd.kL, s_b * psd.ks,
-                                       psd.ks, s_alpha)}
+    return {
+        **stats,
+        "slider_psd": PSD(rq**2 * psd.M0 / shape.M0, psd.kL, s_b * psd.ks, psd.ks, s_alpha),
+    }
 
 
 def _smallest_L_tilde(alpha: float, b: float, kL_factor: float) -> float:

@@ -37,8 +37,11 @@ class WhiteNoise:
     size_name = "Ls"
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.Ls, (int, np.integer)) and not isinstance(self.Ls, bool)
-                and MIN_WHITE_LS <= self.Ls <= MAX_LS):
+        if not (
+            isinstance(self.Ls, (int, np.integer))
+            and not isinstance(self.Ls, bool)
+            and MIN_WHITE_LS <= self.Ls <= MAX_LS
+        ):
             raise ParameterError("Ls", f"an integer in [{MIN_WHITE_LS}, {MAX_LS}]", self.Ls)
 
     @property
@@ -54,12 +57,25 @@ class WhiteNoise:
     def params(self, draws: int, seed: int) -> dict:
         """The ``params`` of ``summary.json``: the slider side, seed and draws (and the
         heights' ``skewness`` and ``kurtosis`` when they are not Gaussian)."""
-        return {"model": "white", "Ls": int(self.Ls), "track_factor": self.track_factor,
-                "seed": seed, "draws": draws, **heights_params(self.marginal)}
+        return {
+            "model": "white",
+            "Ls": int(self.Ls),
+            "track_factor": self.track_factor,
+            "seed": seed,
+            "draws": draws,
+            **heights_params(self.marginal),
+        }
 
     def grid_record(self) -> dict:
         """The grid as recorded in ``summary.json`` (lengths in grid steps)."""
         grid = self.grid
-        return {"slider_shape": list(grid.slider_shape), "track_shape": list(grid.track_shape),
-                "positions": grid.positions, "dx": 1.0, "dU": 1.0, "L": float(grid.Ls),
-                "ks_tilde": 1 / 12, "rule": "white noise: Ls given, dx = 1"}
+        return {
+            "slider_shape": list(grid.slider_shape),
+            "track_shape": list(grid.track_shape),
+            "positions": grid.positions,
+            "dx": 1.0,
+            "dU": 1.0,
+            "L": float(grid.Ls),
+            "ks_tilde": 1 / 12,
+            "rule": "white noise: Ls given, dx = 1",
+        }

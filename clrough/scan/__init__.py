@@ -41,14 +41,33 @@ from .tilt import TiltResult, TiltScan, tilt_reference
 
 STRATEGIES: dict[str, type[Scan]] = {"pruned": PrunedScan, "brute": BruteScan}
 
-__all__ = ["MAX_ABS_HEIGHT", "METHODS", "SLIDER_DOFS", "STRATEGIES", "BruteScan",
-           "PrunedScan", "Scan", "ScanResult", "SlabMax", "Tables", "TiltResult", "TiltScan",
-           "Tiling", "WholeSlab", "Work", "check_shapes", "make_scanner", "scan",
-           "scan_reference", "tilt_reference"]
+__all__ = [
+    "MAX_ABS_HEIGHT",
+    "METHODS",
+    "SLIDER_DOFS",
+    "STRATEGIES",
+    "BruteScan",
+    "PrunedScan",
+    "Scan",
+    "ScanResult",
+    "SlabMax",
+    "Tables",
+    "TiltResult",
+    "TiltScan",
+    "Tiling",
+    "WholeSlab",
+    "Work",
+    "check_shapes",
+    "make_scanner",
+    "scan",
+    "scan_reference",
+    "tilt_reference",
+]
 
 
-def make_scanner(device: Device, method: str = "pruned", slider_dof: str = "fixed",
-                 **options) -> Scan:
+def make_scanner(
+    device: Device, method: str = "pruned", slider_dof: str = "fixed", **options
+) -> Scan:
     """The scan strategy on ``device``: ``method`` (one of :data:`METHODS`) for the fixed
     slider, :class:`TiltScan` for ``slider_dof = "tilt"`` (its fixed d0 by the pruned scan);
     ``options`` go to the class (``pruned``: a :class:`Tiling` or its fields; ``tilt``:
@@ -59,22 +78,29 @@ def make_scanner(device: Device, method: str = "pruned", slider_dof: str = "fixe
         raise ParameterError("slider_dof", f"one of {', '.join(SLIDER_DOFS)}", slider_dof)
     if slider_dof == "tilt":
         if method != "pruned":
-            raise ParameterError("scan", "pruned with {slider_dof} tilt (its tables bound "
-                                 "the tilted search)", method)
+            raise ParameterError(
+                "scan", "pruned with {slider_dof} tilt (its tables bound the tilted search)", method
+            )
         return TiltScan(device, **options)
     return STRATEGIES[method](device, **options)
 
 
-def scan(track: ArrayLike, slider: ArrayLike, method: str = "pruned",
-         device: Device | None = None,
-         contacts: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+def scan(
+    track: ArrayLike,
+    slider: ArrayLike,
+    method: str = "pruned",
+    device: Device | None = None,
+    contacts: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """d0 of host arrays ``track`` (ny, nx) and ``slider`` (ny, Ls) on an OpenCL device.
 
     ``device`` is a :class:`~clrough.device.Device` (default: ``Device()``). With
     ``contacts=True`` returns ``(d0, contacts)``, contacts int32 ``(positions, 2)`` = (i, j).
     """
     device = Device() if device is None else device
-    put = [cl_array.to_device(device.queue, np.ascontiguousarray(a, dtype=np.float32))
-           for a in (track, slider)]
+    put = [
+        cl_array.to_device(device.queue, np.ascontiguousarray(a, dtype=np.float32))
+        for a in (track, slider)
+    ]
     result = make_scanner(device, method)(*put)
     return (result.d0, result.contacts) if contacts else result.d0

@@ -43,8 +43,11 @@ def refuse_out_of_range(counts) -> None:
     that are NaN, infinite or beyond MAX_ABS_HEIGHT."""
     for name, count in zip(("slider", "track"), counts):
         if count:
-            raise ParameterError(name, f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
-                                 " (it holds NaN, inf or larger values)")
+            raise ParameterError(
+                name,
+                f"finite heights with |z| <= {MAX_ABS_HEIGHT:.0e}"
+                " (it holds NaN, inf or larger values)",
+            )
 
 
 @dataclass(frozen=True)
@@ -57,10 +60,12 @@ class Work:
     tiles: Mapping[str, int] = field(default_factory=dict)
 
     def __add__(self, other: Work) -> Work:
-        tiles = {k: self.tiles.get(k, 0) + other.tiles.get(k, 0)
-                 for k in {**self.tiles, **other.tiles}}
-        return Work(self.exact_pairs + other.exact_pairs, self.brute_pairs + other.brute_pairs,
-                    tiles)
+        tiles = {
+            k: self.tiles.get(k, 0) + other.tiles.get(k, 0) for k in {**self.tiles, **other.tiles}
+        }
+        return Work(
+            self.exact_pairs + other.exact_pairs, self.brute_pairs + other.brute_pairs, tiles
+        )
 
     @property
     def fraction(self) -> float:
@@ -71,8 +76,10 @@ class Work:
 def work_defines(counters: tuple[str, ...]) -> dict[str, int]:
     """Build options of a kernel's work counters (one uint64 each per work-item, in the order
     of ``counters``): ``WORK_<NAME>`` the index of each, ``WORK_COUNTERS`` their number."""
-    return {**{f"WORK_{name.upper()}": k for k, name in enumerate(counters)},
-            "WORK_COUNTERS": len(counters)}
+    return {
+        **{f"WORK_{name.upper()}": k for k, name in enumerate(counters)},
+        "WORK_COUNTERS": len(counters),
+    }
 
 
 @dataclass(frozen=True)
@@ -91,9 +98,13 @@ class ScanResult:
         by ``slope``, each in its own precision (d0 by float32 division, as the units of Rq*
         have always been taken)."""
         units = {**dict.fromkeys(self.HEIGHTS, height), **dict.fromkeys(self.SLOPES, slope)}
-        return dataclasses.replace(self, **{
-            name: getattr(self, name) / getattr(self, name).dtype.type(unit)
-            for name, unit in units.items()})
+        return dataclasses.replace(
+            self,
+            **{
+                name: getattr(self, name) / getattr(self, name).dtype.type(unit)
+                for name, unit in units.items()
+            },
+        )
 
 
 class Scan(ABC):
@@ -114,8 +125,9 @@ class Scan(ABC):
         npos = check_shapes(track.shape, slider.shape)
         return self.scan_slab(track, slider, np.full(npos, LOWEST, np.float32))
 
-    def scan_slab(self, track: cl_array.Array, slider: cl_array.Array,
-                  prior: np.ndarray) -> ScanResult:
+    def scan_slab(
+        self, track: cl_array.Array, slider: cl_array.Array, prior: np.ndarray
+    ) -> ScanResult:
         """d0, contacts (slab row indices) and work of one slab of rows, seeded by ``prior``
         (host float32 per position): valid where ``d0 > prior``."""
         npos = check_shapes(track.shape, slider.shape)
@@ -135,8 +147,10 @@ class Scan(ABC):
 
     def _results(self, npos: int) -> tuple[cl_array.Array, cl_array.Array]:
         """The device d0 (float32) and contacts (int32 (npos, 2)) of a call."""
-        return (self.buffers.array("d0", (npos,), np.float32),
-                self.buffers.array("contacts", (npos, 2), np.int32))
+        return (
+            self.buffers.array("d0", (npos,), np.float32),
+            self.buffers.array("contacts", (npos, 2), np.int32),
+        )
 
     @staticmethod
     def _result_bytes(npos: int) -> int:

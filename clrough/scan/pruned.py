@@ -26,8 +26,13 @@ if TYPE_CHECKING:
 
 GROUP = 16  # positions per float16 in bb_scan
 ANCHOR_BYTES = 8  # int2 (j, i)
-WORK_COUNTERS = ("exact_pairs", "coarse_visits", "fine_visits", "super_visits",
-                 "coarse_bounds")  # per work-item of bb_scan (its WORK_<NAME>: work_defines)
+WORK_COUNTERS = (
+    "exact_pairs",
+    "coarse_visits",
+    "fine_visits",
+    "super_visits",
+    "coarse_bounds",
+)  # per work-item of bb_scan (its WORK_<NAME>: work_defines)
 
 
 def _cdiv(a: int, b: int) -> int:
@@ -111,14 +116,26 @@ class Tiling:
     def defines(self) -> dict[str, int]:
         """Build options of ``kernels/bounds.cl`` (the tiles': ``kernels/tables.h``)."""
         (px, py), (cx, cy), (sx, sy) = self.fine, self.coarse, self.super_tile
-        return {"FINE_X": px, "FINE_Y": py, "COARSE_X": cx, "COARSE_Y": cy, "SUPER_X": sx,
-                "SUPER_Y": sy, "RUN": self.run, "STRIPS": int(self.strips),
-                "CHUNK": self.column_chunk, "MAX_ABS_HEIGHT": f"{MAX_ABS_HEIGHT:.0e}f"}
+        return {
+            "FINE_X": px,
+            "FINE_Y": py,
+            "COARSE_X": cx,
+            "COARSE_Y": cy,
+            "SUPER_X": sx,
+            "SUPER_Y": sy,
+            "RUN": self.run,
+            "STRIPS": int(self.strips),
+            "CHUNK": self.column_chunk,
+            "MAX_ABS_HEIGHT": f"{MAX_ABS_HEIGHT:.0e}f",
+        }
 
     def as_dict(self) -> dict[str, list[int]]:
         """Tile sizes in slider points (x, y), as recorded in benchmark results."""
-        return {"fine": list(self.fine), "coarse": list(self.coarse_points),
-                "super": list(self.super_points)}
+        return {
+            "fine": list(self.fine),
+            "coarse": list(self.coarse_points),
+            "super": list(self.super_points),
+        }
 
 
 @dataclass(frozen=True)
@@ -139,18 +156,24 @@ class Tables:
     @classmethod
     def of(cls, tiling: Tiling, ny: int, Ls: int, nx: int) -> Tables:
         (_, nfy), (ncx, ncy), (nsx, nsy) = tiling.counts(ny, Ls)
-        shapes = {"slider_min_fine": (nfy, Ls), "slider_min_coarse": (ncy, Ls),
-                  "track_max_fine": (nfy, nx), "track_max_coarse": (ncy, nx),
-                  "track_max_super": (nsy, nx), "window_coarse": (ncy, nx),
-                  "window_super": (nsy, nx), "window_strip": (nsy, nx),
-                  "tile_min_coarse": (ncy, ncx), "tile_min_strip": (nsy, ncx),
-                  "tile_min_super": (nsy, nsx)}
+        shapes = {
+            "slider_min_fine": (nfy, Ls),
+            "slider_min_coarse": (ncy, Ls),
+            "track_max_fine": (nfy, nx),
+            "track_max_coarse": (ncy, nx),
+            "track_max_super": (nsy, nx),
+            "window_coarse": (ncy, nx),
+            "window_super": (nsy, nx),
+            "window_strip": (nsy, nx),
+            "tile_min_coarse": (ncy, ncx),
+            "tile_min_strip": (nsy, ncx),
+            "tile_min_super": (nsy, nsx),
+        }
         return cls(shapes, nsx * nsy)
 
     @property
     def nbytes(self) -> int:
-        return (sum(r * c for r, c in self.shapes.values()) * FLOAT32
-                + self.anchors * ANCHOR_BYTES)
+        return sum(r * c for r, c in self.shapes.values()) * FLOAT32 + self.anchors * ANCHOR_BYTES
 
 
 SHAPE_DEFAULTS = {"cpu": {}, "gpu": {"run": GROUP, "column_chunk": 1}}  # Tiling.for_shape
@@ -173,10 +196,8 @@ class PrunedScan(Scan):
             raise ParameterError("tiling", "a Tiling or its fields, not both", tiling_fields)
         shape = device.kernel_shape
         self.tiling = Tiling.for_shape(shape, **tiling_fields) if tiling is None else tiling
-        program = device.program("bounds", **self.tiling.defines(),
-                                 **work_defines(WORK_COUNTERS))
-        self._column = {name: typed_kernel(program, name)
-                        for name in ("column_max", "column_min")}
+        program = device.program("bounds", **self.tiling.defines(), **work_defines(WORK_COUNTERS))
+        self._column = {name: typed_kernel(program, name) for name in ("column_max", "column_min")}
         self._segment_min = typed_kernel(program, "segment_min")
         self._sliding_max = typed_kernel(program, "sliding_max")
         self._super_anchors = typed_kernel(program, "super_anchors")
@@ -190,8 +211,7 @@ class PrunedScan(Scan):
         npos = nx - Ls + 1
         prior = npos * FLOAT32
         work = _cdiv(npos, self.tiling.run) * len(WORK_COUNTERS) * 8
-        return (self._result_bytes(npos) + prior + Tables.of(self.tiling, ny, Ls, nx).nbytes
-                + work)
+        return self._result_bytes(npos) + prior + Tables.of(self.tiling, ny, Ls, nx).nbytes + work
 
     def _launch(self, kernel, size, *args):
         size = tuple(_cdiv(n, m) * m for n, m in zip(size, self._pass_local))
@@ -201,8 +221,7 @@ class PrunedScan(Scan):
         """``out[c, x]``: extreme (column_max/min) of ``z`` over row block ``c`` of ``rows``."""
         nr, n = z.shape
         size = (_cdiv(n, self.tiling.column_chunk), _cdiv(nr, rows))
-        self._launch(self._column[which], size, z.data, n, nr, rows, out.data, bad.data,
-                     surface)
+        self._launch(self._column[which], size, z.data, n, nr, rows, out.data, bad.data, surface)
 
     def _per_segment(self, kernel, z, width, out):
         nr, n = z.shape
@@ -212,8 +231,10 @@ class PrunedScan(Scan):
         """The device arrays of the slab's :class:`Tables` (by name) and of its anchors, on
         this scanner's buffers: after a scan of that shape they hold its tables."""
         tables = Tables.of(self.tiling, ny, Ls, nx)
-        arrays = {name: self.buffers.array(name, shape, np.float32)
-                  for name, shape in tables.shapes.items()}
+        arrays = {
+            name: self.buffers.array(name, shape, np.float32)
+            for name, shape in tables.shapes.items()
+        }
         return arrays, self.buffers.array("anchors", (tables.anchors, 2), np.int32)
 
     @staticmethod
@@ -221,11 +242,24 @@ class PrunedScan(Scan):
         """The arguments ``TABLE_PARAMS`` of the searches (``kernels/tables.h``), in order:
         per level the tables ``t`` of :meth:`_table_arrays` and the tile ``counts``."""
         (nfx, nfy), (ncx, ncy), (nsx, nsy) = counts
-        return (t["window_super"].data, t["tile_min_super"].data, nsx, nsy,
-                t["window_strip"].data, t["tile_min_strip"].data,
-                t["window_coarse"].data, t["tile_min_coarse"].data, ncx, ncy,
-                t["track_max_coarse"].data, t["slider_min_coarse"].data,
-                t["track_max_fine"].data, t["slider_min_fine"].data, nfx, nfy)
+        return (
+            t["window_super"].data,
+            t["tile_min_super"].data,
+            nsx,
+            nsy,
+            t["window_strip"].data,
+            t["tile_min_strip"].data,
+            t["window_coarse"].data,
+            t["tile_min_coarse"].data,
+            ncx,
+            ncy,
+            t["track_max_coarse"].data,
+            t["slider_min_coarse"].data,
+            t["track_max_fine"].data,
+            t["slider_min_fine"].data,
+            nfx,
+            nfy,
+        )
 
     def _tables(self, track, slider, bad):
         """The slab's :class:`Tables` on the device (and anchors). Counts the out-of-range
@@ -235,29 +269,42 @@ class PrunedScan(Scan):
         t, anchors = self._table_arrays(ny, Ls, nx)
         tiling = self.tiling
         _, (ncx, ncy), (nsx, nsy) = tiling.counts(ny, Ls)
-        (_, fine_y), (_, coarse_y), (super_x, super_y) = (tiling.fine, tiling.coarse,
-                                                          tiling.super_tile)
+        (_, fine_y), (_, coarse_y), (super_x, super_y) = (
+            tiling.fine,
+            tiling.coarse,
+            tiling.super_tile,
+        )
         width, super_width = tiling.coarse_points[0], tiling.super_points[0]
         self._column_pass("column_min", slider, fine_y, t["slider_min_fine"], bad, 0)
-        self._column_pass("column_min", t["slider_min_fine"], coarse_y,
-                          t["slider_min_coarse"], bad, 0)
-        self._per_segment(self._segment_min, t["slider_min_coarse"], width,
-                          t["tile_min_coarse"])
-        self._column_pass("column_min", t["tile_min_coarse"], super_y, t["tile_min_strip"],
-                          bad, 0)
-        self._per_segment(self._segment_min, t["tile_min_strip"], super_x,
-                          t["tile_min_super"])
-        self._launch(self._super_anchors, (nsx, nsy), slider.data, Ls, ny,
-                     t["tile_min_coarse"].data, ncx, ncy, t["tile_min_super"].data, nsx, nsy,
-                     anchors.data)
+        self._column_pass(
+            "column_min", t["slider_min_fine"], coarse_y, t["slider_min_coarse"], bad, 0
+        )
+        self._per_segment(self._segment_min, t["slider_min_coarse"], width, t["tile_min_coarse"])
+        self._column_pass("column_min", t["tile_min_coarse"], super_y, t["tile_min_strip"], bad, 0)
+        self._per_segment(self._segment_min, t["tile_min_strip"], super_x, t["tile_min_super"])
+        self._launch(
+            self._super_anchors,
+            (nsx, nsy),
+            slider.data,
+            Ls,
+            ny,
+            t["tile_min_coarse"].data,
+            ncx,
+            ncy,
+            t["tile_min_super"].data,
+            nsx,
+            nsy,
+            anchors.data,
+        )
         self._column_pass("column_max", track, fine_y, t["track_max_fine"], bad, 1)
-        self._column_pass("column_max", t["track_max_fine"], coarse_y, t["track_max_coarse"],
-                          bad, 1)
-        self._column_pass("column_max", t["track_max_coarse"], super_y, t["track_max_super"],
-                          bad, 1)
+        self._column_pass(
+            "column_max", t["track_max_fine"], coarse_y, t["track_max_coarse"], bad, 1
+        )
+        self._column_pass(
+            "column_max", t["track_max_coarse"], super_y, t["track_max_super"], bad, 1
+        )
         self._per_segment(self._sliding_max, t["track_max_coarse"], width, t["window_coarse"])
-        self._per_segment(self._sliding_max, t["track_max_super"], super_width,
-                          t["window_super"])
+        self._per_segment(self._sliding_max, t["track_max_super"], super_width, t["window_super"])
         self._per_segment(self._sliding_max, t["track_max_super"], width, t["window_strip"])
         return t, anchors
 
@@ -272,15 +319,32 @@ class PrunedScan(Scan):
         d0, contacts = self._results(npos)
         items = _cdiv(npos, self.tiling.run)
         work = self.buffers.array("work", (items, len(WORK_COUNTERS)), np.uint64)
-        self._bb_scan(self.device.queue, (items,), self._run_local, track.data, nx,
-                      slider.data, Ls, ny, *self._table_args(t, counts), anchors.data,
-                      prior_device.data, npos, d0.data, contacts.data, work.data)
+        self._bb_scan(
+            self.device.queue,
+            (items,),
+            self._run_local,
+            track.data,
+            nx,
+            slider.data,
+            Ls,
+            ny,
+            *self._table_args(t, counts),
+            anchors.data,
+            prior_device.data,
+            npos,
+            d0.data,
+            contacts.data,
+            work.data,
+        )
         totals = dict(zip(WORK_COUNTERS, (int(x) for x in work.get().sum(axis=0))))
         fine_per_coarse = self.tiling.coarse[0] * self.tiling.coarse[1]
         nsx, nsy = counts.super
-        tiles = {"super_bounds": npos * nsx * nsy, "super_visits": totals["super_visits"],
-                 "coarse_bounds": totals["coarse_bounds"],
-                 "coarse_visits": totals["coarse_visits"],
-                 "fine_bounds": totals["coarse_visits"] * fine_per_coarse,
-                 "fine_visits": totals["fine_visits"]}
+        tiles = {
+            "super_bounds": npos * nsx * nsy,
+            "super_visits": totals["super_visits"],
+            "coarse_bounds": totals["coarse_bounds"],
+            "coarse_visits": totals["coarse_visits"],
+            "fine_bounds": totals["coarse_visits"] * fine_per_coarse,
+            "fine_visits": totals["fine_visits"],
+        }
         return d0, contacts, totals["exact_pairs"], tiles

@@ -8,8 +8,9 @@ from numpy.typing import ArrayLike
 from .base import check_shapes
 
 
-def scan_reference(track: ArrayLike, slider: ArrayLike,
-                   contacts: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+def scan_reference(
+    track: ArrayLike, slider: ArrayLike, contacts: bool = False
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """d0 for every position (float32, ``track_nx - Ls + 1`` values).
 
     With ``contacts=True``, also the contact points, int32 ``(positions, 2)`` = (i, j):
@@ -22,7 +23,7 @@ def scan_reference(track: ArrayLike, slider: ArrayLike,
     d0 = np.empty(npos, np.float32)
     at = np.empty((npos, 2), np.int32)
     for u in range(npos):
-        diff = track[:, u:u + Ls] - slider
+        diff = track[:, u : u + Ls] - slider
         d0[u] = diff.max() + np.float32(0)  # -0 -> +0
         j, i = divmod(int(np.flatnonzero(diff == d0[u])[0]), Ls)
         at[u] = i, j

@@ -34,6 +34,7 @@ from ..errors import ParameterError
 from ..memory import FLOAT32
 from ..scan_names import CENTRE, check_load_point
 from .base import ScanResult, Work, check_shapes, work_defines  # noqa: F401 (Work: the
+
 # fields of TiltResult, resolved by typing.get_type_hints)
 from .pruned import PrunedScan, Tiling, _cdiv
 from .slabs import WholeSlab
@@ -45,8 +46,16 @@ TOL_REL = 1e-10  # a point is above the plane if by more than TOL_REL * (max|tra
 MAX_PIVOTS = 64  # per local solve on candidate supports
 MAX_SWEEPS = 256  # sweeps over the tiles per group of positions
 TILT_RUN = 256  # positions per work-item (warm starts run along them)
-WORK_COUNTERS = ("exact_pairs", "super_bounds", "coarse_bounds", "column_bounds", "fine_bounds",
-                 "fine_visits", "pivots", "stuck")  # per work-item of tilt_scan (work_defines)
+WORK_COUNTERS = (
+    "exact_pairs",
+    "super_bounds",
+    "coarse_bounds",
+    "column_bounds",
+    "fine_bounds",
+    "fine_visits",
+    "pivots",
+    "stuck",
+)  # per work-item of tilt_scan (work_defines)
 ABS_MAX_ITEMS = 64  # work-items of the height scale's pass, their partial maxima
 
 
@@ -110,16 +119,22 @@ class TiltScan(PrunedScan):
     method = "pruned"  # its d0; the tilted search is its own (summary: params.slider_dof)
     slab_accumulator = WholeSlab  # the whole slider at once
 
-    def __init__(self, device: Device, load_point: tuple[float, float] = CENTRE,
-                 tiling: Tiling | None = None):
+    def __init__(
+        self, device: Device, load_point: tuple[float, float] = CENTRE, tiling: Tiling | None = None
+    ):
         super().__init__(device, tiling)
         self.load_point = check_load_point(load_point)
         if not device.cl_device.double_fp_config:
-            raise ParameterError("slider_dof", "a device with float64 (cl_khr_fp64) for "
-                                 "tilt", device.info["name"])
-        program = device.program("tilt", **{**self.tiling.defines(), "RUN": TILT_RUN},
-                                 **work_defines(WORK_COUNTERS), MAX_PIVOTS=MAX_PIVOTS,
-                                 MAX_SWEEPS=MAX_SWEEPS)
+            raise ParameterError(
+                "slider_dof", "a device with float64 (cl_khr_fp64) for tilt", device.info["name"]
+            )
+        program = device.program(
+            "tilt",
+            **{**self.tiling.defines(), "RUN": TILT_RUN},
+            **work_defines(WORK_COUNTERS),
+            MAX_PIVOTS=MAX_PIVOTS,
+            MAX_SWEEPS=MAX_SWEEPS,
+        )
         self._tilt = typed_kernel(program, "tilt_scan")
         self._abs_max = typed_kernel(program, "abs_max")
 
@@ -139,19 +154,46 @@ class TiltScan(PrunedScan):
         weight = self.buffers.array("weight", (npos, 3), np.float64)
         items = _cdiv(npos, TILT_RUN)
         work = self.buffers.array("tilt_work", (items, len(WORK_COUNTERS)), np.uint64)
-        self._tilt(self.device.queue, (items,), self._run_local, track.data, nx, slider.data,
-                   Ls, ny, *self._table_args(t, self.tiling.counts(ny, Ls)), npos, px, py,
-                   TOL_REL * scale, scale, *start_triangle(px, py, ny, Ls), contacts.data,
-                   plane.data, support.data, weight.data, work.data)
+        self._tilt(
+            self.device.queue,
+            (items,),
+            self._run_local,
+            track.data,
+            nx,
+            slider.data,
+            Ls,
+            ny,
+            *self._table_args(t, self.tiling.counts(ny, Ls)),
+            npos,
+            px,
+            py,
+            TOL_REL * scale,
+            scale,
+            *start_triangle(px, py, ny, Ls),
+            contacts.data,
+            plane.data,
+            support.data,
+            weight.data,
+            work.data,
+        )
         tilt_work = dict(zip(WORK_COUNTERS, (int(x) for x in work.get().sum(axis=0))))
         if tilt_work["stuck"]:
-            raise RuntimeError(f"tilt: {tilt_work['stuck']} positions reached {MAX_SWEEPS} "
-                               "sweeps of the tiles without converging")
+            raise RuntimeError(
+                f"tilt: {tilt_work['stuck']} positions reached {MAX_SWEEPS} "
+                "sweeps of the tiles without converging"
+            )
         supports, count = _supports(support.get(), weight.get(), Ls)
         h_a_b = plane.get()
-        return TiltResult(fixed.d0, fixed.contacts, fixed.work, d_tilt=h_a_b[:, 0],
-                          slopes=h_a_b[:, 1:], supports=supports, support_count=count,
-                          tilt_work=tilt_work)
+        return TiltResult(
+            fixed.d0,
+            fixed.contacts,
+            fixed.work,
+            d_tilt=h_a_b[:, 0],
+            slopes=h_a_b[:, 1:],
+            supports=supports,
+            support_count=count,
+            tilt_work=tilt_work,
+        )
 
     def _height_scale(self, track: cl_array.Array, slider: cl_array.Array) -> float:
         """max|track| + max|slider|, height units: the tolerance's scale."""
@@ -159,15 +201,20 @@ class TiltScan(PrunedScan):
         for name, z in (("abs_max_track", track), ("abs_max_slider", slider)):
             out = self.buffers.array(name, (ABS_MAX_ITEMS,), np.float32)
             chunk = 16 * _cdiv(z.size, 16 * ABS_MAX_ITEMS)
-            self._abs_max(self.device.queue, (ABS_MAX_ITEMS,), None, z.data, z.size, chunk,
-                          out.data)
+            self._abs_max(
+                self.device.queue, (ABS_MAX_ITEMS,), None, z.data, z.size, chunk, out.data
+            )
             maxima.append(out)
         return sum(float(m.get().max()) for m in maxima)
 
     def _device_bytes(self, ny, Ls, nx):
         npos = nx - Ls + 1
-        return (super()._device_bytes(ny, Ls, nx) + npos * 3 * (8 + FLOAT32 + 8)
-                + _cdiv(npos, TILT_RUN) * len(WORK_COUNTERS) * 8 + 2 * ABS_MAX_ITEMS * FLOAT32)
+        return (
+            super()._device_bytes(ny, Ls, nx)
+            + npos * 3 * (8 + FLOAT32 + 8)
+            + _cdiv(npos, TILT_RUN) * len(WORK_COUNTERS) * 8
+            + 2 * ABS_MAX_ITEMS * FLOAT32
+        )
 
 
 def _supports(flat: np.ndarray, weight: np.ndarray, Ls: int) -> tuple[np.ndarray, np.ndarray]:
@@ -182,13 +229,15 @@ def _supports(flat: np.ndarray, weight: np.ndarray, Ls: int) -> tuple[np.ndarray
     return supports, loaded.sum(axis=1).astype(np.int8)
 
 
-def tilt_reference(track: ArrayLike, slider: ArrayLike,
-                   load_point: tuple[float, float] = CENTRE) -> dict[str, np.ndarray]:
+def tilt_reference(
+    track: ArrayLike, slider: ArrayLike, load_point: tuple[float, float] = CENTRE
+) -> dict[str, np.ndarray]:
     """Plain twin of :class:`TiltScan`: the dense linear program of every position, solved
     by scipy's HiGHS. Returns ``d_tilt`` (float64), ``slopes`` (float64 ``(positions, 2)``)
     and ``supports``: per position, the sorted flat indices ``j * Ls + i`` of the points
     whose dual weight exceeds 1e-9 (a tuple)."""
     from scipy.optimize import linprog
+
     track = np.asarray(track, dtype=np.float32)
     slider = np.asarray(slider, dtype=np.float32)
     npos = check_shapes(track.shape, slider.shape)
@@ -199,9 +248,8 @@ def tilt_reference(track: ArrayLike, slider: ArrayLike,
     A = -np.stack([np.ones(ny * Ls), i - px, j - py], axis=1)
     out = {"d_tilt": np.empty(npos), "slopes": np.empty((npos, 2)), "supports": []}
     for u in range(npos):
-        D = (track[:, u:u + Ls] - slider).astype(np.float64).ravel()
-        res = linprog([1.0, 0.0, 0.0], A_ub=A, b_ub=-D, bounds=[(None, None)] * 3,
-                      method="highs")
+        D = (track[:, u : u + Ls] - slider).astype(np.float64).ravel()
+        res = linprog([1.0, 0.0, 0.0], A_ub=A, b_ub=-D, bounds=[(None, None)] * 3, method="highs")
         if res.status != 0:
             raise RuntimeError(f"tilt_reference: HiGHS failed at u = {u}: {res.message}")
         out["d_tilt"][u], out["slopes"][u] = res.x[0], res.x[1:]

@@ -36,14 +36,56 @@ that setting them here takes effect.
 """
 
 from .claims import CLAIM_LEASE_S, CLAIM_MAX_BYTES, CLAIM_RENEW_S
-from .draws import (ARRAYS, NOT_RESULT_AFFECTING, RESULT_VERSION, STORE_SCHEMA, UNREADABLE,
-                    CorruptResult, StoredDraw, read_draw, task_key, write_draw)
-from .folder import (CAMPAIGN, FAILURES, STORE_FORMAT, STORE_HINT, SUMMARY, TASK_FIELDS,
-                     TILT_TASK_FIELDS, Store, is_task, store_schema)
+from .draws import (
+    ARRAYS,
+    NOT_RESULT_AFFECTING,
+    RESULT_VERSION,
+    STORE_SCHEMA,
+    UNREADABLE,
+    CorruptResult,
+    StoredDraw,
+    read_draw,
+    task_key,
+    write_draw,
+)
+from .folder import (
+    CAMPAIGN,
+    FAILURES,
+    STORE_FORMAT,
+    STORE_HINT,
+    SUMMARY,
+    TASK_FIELDS,
+    TILT_TASK_FIELDS,
+    Store,
+    is_task,
+    store_schema,
+)
 from .grouping import case_key, cases
 
-__all__ = ["ARRAYS", "CAMPAIGN", "CLAIM_LEASE_S", "CLAIM_MAX_BYTES", "CLAIM_RENEW_S",
-           "FAILURES", "NOT_RESULT_AFFECTING", "RESULT_VERSION", "STORE_FORMAT", "STORE_HINT",
-           "STORE_SCHEMA", "SUMMARY", "TASK_FIELDS", "TILT_TASK_FIELDS", "UNREADABLE",
-           "CorruptResult", "Store", "StoredDraw", "case_key", "cases", "is_task", "read_draw",
-           "store_schema", "task_key", "write_draw"]
+__all__ = [
+    "ARRAYS",
+    "CAMPAIGN",
+    "CLAIM_LEASE_S",
+    "CLAIM_MAX_BYTES",
+    "CLAIM_RENEW_S",
+    "FAILURES",
+    "NOT_RESULT_AFFECTING",
+    "RESULT_VERSION",
+    "STORE_FORMAT",
+    "STORE_HINT",
+    "STORE_SCHEMA",
+    "SUMMARY",
+    "TASK_FIELDS",
+    "TILT_TASK_FIELDS",
+    "UNREADABLE",
+    "CorruptResult",
+    "Store",
+    "StoredDraw",
+    "case_key",
+    "cases",
+    "is_task",
+    "read_draw",
+    "store_schema",
+    "task_key",
+    "write_draw",
+]

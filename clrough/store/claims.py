@@ -62,8 +62,7 @@ def held(path: Path) -> Iterator[bool]:
         yield False
         return
     stop = threading.Event()
-    renewer = threading.Thread(target=_renew, args=(path, stop), name="clrough-claim",
-                               daemon=True)
+    renewer = threading.Thread(target=_renew, args=(path, stop), name="clrough-claim", daemon=True)
     renewer.start()
     try:
         yield True

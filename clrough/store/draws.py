@@ -55,17 +55,33 @@ class CorruptResult(Exception):
     """A stored draw that cannot be read back whole."""
 
 
-def write_draw(path: Path, task: dict, d0: ArrayLike, meta: dict,
-               contacts: ArrayLike | None = None,
-               tilt: dict[str, ArrayLike] | None = None) -> None:
+def write_draw(
+    path: Path,
+    task: dict,
+    d0: ArrayLike,
+    meta: dict,
+    contacts: ArrayLike | None = None,
+    tilt: dict[str, ArrayLike] | None = None,
+) -> None:
     """Write one finished draw of ``task`` atomically at ``path`` (``tilt``: the tilted
     slider's arrays), its checksum over its meta and arrays."""
     given = {"d0": d0, "contacts": contacts, **(tilt or {})}
-    arrays = {name: np.asarray(given[name], ARRAYS[name][1]) for name in ARRAYS
-              if given.get(name) is not None}
-    meta = json.loads(json.dumps({**meta, "task": task, "key": task_key(task),
-                                  "result_version": _package.RESULT_VERSION,
-                                  "schema": STORE_SCHEMA}))  # as read back
+    arrays = {
+        name: np.asarray(given[name], ARRAYS[name][1])
+        for name in ARRAYS
+        if given.get(name) is not None
+    }
+    meta = json.loads(
+        json.dumps(
+            {
+                **meta,
+                "task": task,
+                "key": task_key(task),
+                "result_version": _package.RESULT_VERSION,
+                "schema": STORE_SCHEMA,
+            }
+        )
+    )  # as read back
     meta["checksum"] = _checksum(meta, arrays)
     buffer = io.BytesIO()
     np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
@@ -84,16 +100,20 @@ def read_draw(path: str | Path, task: dict | None = None) -> StoredDraw:
     _check_draw(Path(path), meta, arrays)
     if task is not None and (meta["task"] != task or meta["key"] != task_key(task)):
         raise CorruptResult(f"{path}: holds another task than its name says")
-    return StoredDraw(arrays["d0"], arrays.get("contacts"), meta,
-                      {name: arrays[name] for name in TILT_FILES} if TILT_FILES.keys()
-                      <= arrays.keys() else None)
+    return StoredDraw(
+        arrays["d0"],
+        arrays.get("contacts"),
+        meta,
+        {name: arrays[name] for name in TILT_FILES} if TILT_FILES.keys() <= arrays.keys() else None,
+    )
 
 
 def _checksum(meta: dict, arrays: dict[str, np.ndarray]) -> str:
     """SHA-256 of everything a draw's readers use: the canonical JSON of ``meta`` (but its
     checksum) and each array's name, dtype, shape and bytes, in name order."""
-    h = hashlib.sha256(json.dumps({k: v for k, v in meta.items() if k != "checksum"},
-                                  sort_keys=True).encode())
+    h = hashlib.sha256(
+        json.dumps({k: v for k, v in meta.items() if k != "checksum"}, sort_keys=True).encode()
+    )
     for name in sorted(arrays):
         array = np.ascontiguousarray(arrays[name])
         h.update(f"\n{name} {array.dtype.str} {array.shape}\n".encode())
@@ -106,8 +126,10 @@ def _check_draw(path: Path, meta: object, arrays: dict[str, np.ndarray]) -> None
     stored under its key: the checksum over both matches, the arrays are d0 (finite), and
     contacts and the tilted slider's arrays or not, each of its dtype and shape."""
     if not isinstance(meta, dict) or meta.get("schema") != STORE_SCHEMA:
-        raise CorruptResult(f"{path}: not of store schema {STORE_SCHEMA} (an older clrough's "
-                            "draw, its meta not checksummed, or no draw)")
+        raise CorruptResult(
+            f"{path}: not of store schema {STORE_SCHEMA} (an older clrough's "
+            "draw, its meta not checksummed, or no draw)"
+        )
     if meta.get("checksum") != _checksum(meta, arrays) or path.stem != meta.get("key"):
         raise CorruptResult(f"{path}: checksum or key mismatch")
     extra = arrays.keys() - {"d0", "contacts"}
@@ -120,7 +142,9 @@ def _check_draw(path: Path, meta: object, arrays: dict[str, np.ndarray]) -> None
     for name, array in arrays.items():
         trailing, dtype = ARRAYS[name]
         if array.dtype != dtype or array.shape != (positions, *trailing):
-            raise CorruptResult(f"{path}: {name} is {array.dtype} of shape {array.shape}, not "
-                                f"{np.dtype(dtype)} of shape {(positions, *trailing)}")
+            raise CorruptResult(
+                f"{path}: {name} is {array.dtype} of shape {array.shape}, not "
+                f"{np.dtype(dtype)} of shape {(positions, *trailing)}"
+            )
     if not np.isfinite(arrays["d0"]).all():
         raise CorruptResult(f"{path}: d0 is not finite")

@@ -30,8 +30,7 @@ STORE_FORMAT = "clrough store"  # campaign.json's "format"
 
 
 def _is_real(value: object) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _is_count(value: object) -> bool:
@@ -46,12 +45,22 @@ def _is_point(value: object) -> bool:
     return isinstance(value, list) and len(value) == 2 and all(map(_is_real, value))
 
 
-TASK_FIELDS = {"alpha": _is_real, "b": _is_real, "L_tilde": _is_real, "draw": _is_count,
-               "seed": _is_count, "kL_factor": _is_real, "fft": _is_text, "scan": _is_text}
+TASK_FIELDS = {
+    "alpha": _is_real,
+    "b": _is_real,
+    "L_tilde": _is_real,
+    "draw": _is_count,
+    "seed": _is_count,
+    "kL_factor": _is_real,
+    "fft": _is_text,
+    "scan": _is_text,
+}
 TILT_TASK_FIELDS = {"slider_dof": _is_text, "load_point": _is_point}  # both or neither
 GRID_TASK_FIELDS = {"points_per_wavelength": _is_count}  # only when not the paper's 12
-CASE_TASK_FIELDS = {"slider_form": _is_text,  # each only where the campaign gives it
-                    **dict.fromkeys(CASE_AXES, _is_real)}
+CASE_TASK_FIELDS = {
+    "slider_form": _is_text,  # each only where the campaign gives it
+    **dict.fromkeys(CASE_AXES, _is_real),
+}
 
 
 def is_task(task: object) -> bool:
@@ -61,9 +70,12 @@ def is_task(task: object) -> bool:
     its type."""
     if not isinstance(task, dict):
         return False
-    fields = {**TASK_FIELDS, **(TILT_TASK_FIELDS if "slider_dof" in task else {}),
-              **(GRID_TASK_FIELDS if "points_per_wavelength" in task else {}),
-              **{k: ok for k, ok in CASE_TASK_FIELDS.items() if k in task}}
+    fields = {
+        **TASK_FIELDS,
+        **(TILT_TASK_FIELDS if "slider_dof" in task else {}),
+        **(GRID_TASK_FIELDS if "points_per_wavelength" in task else {}),
+        **{k: ok for k, ok in CASE_TASK_FIELDS.items() if k in task},
+    }
     return task.keys() == fields.keys() and all(ok(task[k]) for k, ok in fields.items())
 
 
@@ -73,14 +85,21 @@ def store_schema(record: object) -> int | None:
     (schema 1: ``campaign`` and ``tasks`` alone; a campaign with a target standard error
     also has ``"target"``, :meth:`clrough.target.Target.as_dict`), every task as
     :func:`is_task` says."""
-    if not (isinstance(record, dict) and isinstance(record.get("campaign"), str)
-            and isinstance(record.get("tasks"), list) and all(map(is_task, record["tasks"]))):
+    if not (
+        isinstance(record, dict)
+        and isinstance(record.get("campaign"), str)
+        and isinstance(record.get("tasks"), list)
+        and all(map(is_task, record["tasks"]))
+    ):
         return None
     if record.keys() == {"campaign", "tasks"}:
         return 1
-    if (record.keys() - {"target"} == {"format", "schema", "campaign", "tasks"}
-            and record["format"] == STORE_FORMAT and _is_count(record["schema"])
-            and _is_target(record.get("target"))):
+    if (
+        record.keys() - {"target"} == {"format", "schema", "campaign", "tasks"}
+        and record["format"] == STORE_FORMAT
+        and _is_count(record["schema"])
+        and _is_target(record.get("target"))
+    ):
         return record["schema"]
     return None
 
@@ -93,8 +112,9 @@ def _is_target(record: object) -> bool:
         return False
 
 
-STORE_HINT = (f"a campaign store, a folder whose {CAMPAIGN} clrough wrote (store schema "
-              f"{STORE_SCHEMA})")
+STORE_HINT = (
+    f"a campaign store, a folder whose {CAMPAIGN} clrough wrote (store schema {STORE_SCHEMA})"
+)
 
 
 class Store:
@@ -112,8 +132,13 @@ class Store:
         """Record the campaign whose draws this store holds (``campaign.json``, with the
         store's marker, and its ``target`` if it has one): readers return exactly its
         tasks' draws and report every other file."""
-        record = {"format": STORE_FORMAT, "schema": STORE_SCHEMA, "campaign": name,
-                  "tasks": tasks, **({"target": target.as_dict()} if target else {})}
+        record = {
+            "format": STORE_FORMAT,
+            "schema": STORE_SCHEMA,
+            "campaign": name,
+            "tasks": tasks,
+            **({"target": target.as_dict()} if target else {}),
+        }
         write_bytes(self.root / CAMPAIGN, json.dumps(record, indent=1).encode())
 
     def tasks(self, name: str = "DIR", schemas: tuple[int, ...] = (STORE_SCHEMA,)) -> list[dict]:
@@ -126,8 +151,9 @@ class Store:
         except (OSError, ValueError, RecursionError):
             pass
         if schema not in schemas:
-            raise ParameterError(name, f"{STORE_HINT} ({_schema_text(path, schema)})",
-                                 str(self.root))
+            raise ParameterError(
+                name, f"{STORE_HINT} ({_schema_text(path, schema)})", str(self.root)
+            )
         return record["tasks"]
 
     def target(self) -> Target | None:
@@ -150,11 +176,20 @@ class Store:
             except (OSError, ValueError):
                 own = False
             if not own:
-                raise ParameterError(name, f"a store whose {file} clrough wrote (this one "
-                                     "it did not: move it away first)", str(path))
+                raise ParameterError(
+                    name,
+                    f"a store whose {file} clrough wrote (this one it did not: move it away first)",
+                    str(path),
+                )
 
-    def write(self, task: dict, d0: ArrayLike, meta: dict, contacts: ArrayLike | None = None,
-              tilt: dict[str, ArrayLike] | None = None) -> None:
+    def write(
+        self,
+        task: dict,
+        d0: ArrayLike,
+        meta: dict,
+        contacts: ArrayLike | None = None,
+        tilt: dict[str, ArrayLike] | None = None,
+    ) -> None:
         """Store one finished draw atomically (``tilt``: the tilted slider's arrays), its
         checksum over its meta and arrays (:func:`clrough.store.draws.write_draw`)."""
         self.draws.mkdir(parents=True, exist_ok=True)
@@ -210,8 +245,10 @@ class Store:
                 draw = self.read(path)
                 version = draw.meta.get("result_version")
                 if version != _package.RESULT_VERSION:
-                    corrupt.append(f"{path}: stale, result version {version} (this clrough "
-                                   f"writes {_package.RESULT_VERSION})")
+                    corrupt.append(
+                        f"{path}: stale, result version {version} (this clrough "
+                        f"writes {_package.RESULT_VERSION})"
+                    )
                     continue
                 if path.stem not in expected:
                     corrupt.append(f"{path}: foreign, not a task of this store's campaign")

@@ -41,10 +41,26 @@ if TYPE_CHECKING:
     from ..device import Device
     from ..model import SurfaceModel
 
-__all__ = ["SLIDER", "TRACK", "BandSource", "Key", "Shape", "SlabBuffers", "Source",
-           "SpectralSource", "Stream", "WhiteSource", "WholeSource", "Workspace",
-           "heights_reference", "make_source", "philox4x32", "spectrum_reference",
-           "split_seed", "white_reference"]
+__all__ = [
+    "SLIDER",
+    "TRACK",
+    "BandSource",
+    "Key",
+    "Shape",
+    "SlabBuffers",
+    "Source",
+    "SpectralSource",
+    "Stream",
+    "WhiteSource",
+    "WholeSource",
+    "Workspace",
+    "heights_reference",
+    "make_source",
+    "philox4x32",
+    "spectrum_reference",
+    "split_seed",
+    "white_reference",
+]
 
 
 def make_source(device: Device, model: SurfaceModel, fft: str | None = None) -> Source:

@@ -57,8 +57,9 @@ class BandSource(SpectralSource):
         widths = (grid.slider_shape[1], grid.track_shape[1])
         return super().footprint(grid, rows) + self.fft.scratch(widths, min(rows, grid.Ls))
 
-    def _begin(self, shape: Shape, key: Key,
-               workspace: Workspace | None) -> np.ndarray | cl_array.Array:
+    def _begin(
+        self, shape: Shape, key: Key, workspace: Workspace | None
+    ) -> np.ndarray | cl_array.Array:
         """The band's columns transformed along y (complex64, ``(ny, ncols)``; host, or
         device with a device FFT)."""
         workspace = Workspace() if workspace is None else workspace  # its own, if not reused
@@ -68,8 +69,12 @@ class BandSource(SpectralSource):
     def _device_columns(self, shape: Shape, key: Key, workspace: Workspace) -> cl_array.Array:
         """The kept spectrum columns on the device, every row (the kernel writes the zeros
         outside the band's rows: a twelfth of the spectrum, no copies)."""
-        columns = workspace.array("band", lambda s, t: cl_array.empty(self.device.queue, s, t),
-                                  (shape[0], self.columns(shape)), np.complex64)
+        columns = workspace.array(
+            "band",
+            lambda s, t: cl_array.empty(self.device.queue, s, t),
+            (shape[0], self.columns(shape)),
+            np.complex64,
+        )
         return self.spectrum(shape, *key, ncols=columns.shape[1], out=columns)
 
     def _band_columns(self, shape: Shape, key: Key, workspace: Workspace) -> np.ndarray:
@@ -78,25 +83,27 @@ class BandSource(SpectralSource):
         ncols = self.columns(shape)
         pos_rows, nrows = self.band_rows(shape)
         band = workspace.array(
-            "band", lambda s, t: cl_array.empty(queue, s, t), (nrows, ncols), np.complex64)
+            "band", lambda s, t: cl_array.empty(queue, s, t), (nrows, ncols), np.complex64
+        )
         columns = workspace.array("columns", np.empty, (ny, ncols), np.complex64)
         self.spectrum(shape, *key, ncols=ncols, rows=(pos_rows, nrows), out=band)
         negative = nrows - pos_rows
         cl.enqueue_copy(queue, columns[:pos_rows], band.data)
         if negative:
-            cl.enqueue_copy(queue, columns[ny - negative:], band.data,
-                            src_offset=pos_rows * ncols * COMPLEX64)
-        columns[pos_rows:ny - negative] = 0
+            cl.enqueue_copy(
+                queue, columns[ny - negative :], band.data, src_offset=pos_rows * ncols * COMPLEX64
+            )
+        columns[pos_rows : ny - negative] = 0
         return columns
 
-    def _slab(self, stream: Stream, y0: int, y1: int,
-              out: cl_array.Array | None) -> cl_array.Array:
+    def _slab(self, stream: Stream, y0: int, y1: int, out: cl_array.Array | None) -> cl_array.Array:
         queue, nx = self.device.queue, stream.shape[1]
         out = cl_array.empty(queue, (y1 - y0, nx), np.float32) if out is None else out
         if self.fft.on_device:
             return self.fft.rows(stream.held, nx, y0, y1, out=out)
-        heights, _ = cl.enqueue_map_buffer(queue, out.data, cl.map_flags.WRITE_INVALIDATE_REGION,
-                                           0, out.shape, np.float32)
+        heights, _ = cl.enqueue_map_buffer(
+            queue, out.data, cl.map_flags.WRITE_INVALIDATE_REGION, 0, out.shape, np.float32
+        )
         try:  # on a CPU device the mapped buffer is the device memory itself: no copy
             self.fft.rows(stream.held, nx, y0, y1, out=heights)
         finally:

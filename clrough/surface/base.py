@@ -70,8 +70,9 @@ class Source(ABC):
         """Memory of the slider's and the track's streams (the same for any slab of ``rows``)."""
         return self.stream_footprint(grid.slider_shape) + self.stream_footprint(grid.track_shape)
 
-    def stream(self, shape: Shape, seed: int, draw: int, surface: int,
-               reuse: bool = False) -> Stream:
+    def stream(
+        self, shape: Shape, seed: int, draw: int, surface: int, reuse: bool = False
+    ) -> Stream:
         """The surface ``(seed, draw, surface)`` of ``shape`` as a :class:`Stream`.
 
         With ``reuse=True`` the stream takes this source's workspace for ``shape``, and an
@@ -101,8 +102,7 @@ class Source(ABC):
         return None
 
     @abstractmethod
-    def _slab(self, stream: Stream, y0: int, y1: int,
-              out: cl_array.Array | None) -> cl_array.Array:
+    def _slab(self, stream: Stream, y0: int, y1: int, out: cl_array.Array | None) -> cl_array.Array:
         """Rows ``y0 .. y1 - 1`` of ``stream``, into ``out`` if given (checked by the stream)."""
 
 
@@ -115,8 +115,9 @@ class Stream:
     the whole surface (device), or nothing (white noise).
     """
 
-    def __init__(self, source: Source, shape: Shape, key: Key,
-                 workspace: Workspace | None = None) -> None:
+    def __init__(
+        self, source: Source, shape: Shape, key: Key, workspace: Workspace | None = None
+    ) -> None:
         self.source, self.shape, self.key = source, shape, key
         self._workspace = workspace
         self._owner = None if workspace is None else workspace.owner
@@ -141,8 +142,9 @@ class Stream:
         if rows is self.held:  # the whole surface held (clFFT) stays Gaussian: a copy
             rows = rows.copy()
         surface = self.key[2]
-        return translation.apply(rows, -1.0 if surface == SLIDER else 1.0,
-                                 self.source.surface_rq(surface))
+        return translation.apply(
+            rows, -1.0 if surface == SLIDER else 1.0, self.source.surface_rq(surface)
+        )
 
 
 class Workspace:

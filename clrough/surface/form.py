@@ -73,26 +73,36 @@ class SliderForm:
                 raise ParameterError("slider_form", "a table from an array or a callable")
             return
         if self.kind not in FORMS:
-            raise ParameterError("slider_form", f"one of {', '.join(FORMS)} (or a table)",
-                                 self.kind)
+            raise ParameterError(
+                "slider_form", f"one of {', '.join(FORMS)} (or a table)", self.kind
+            )
         if self.kind == "flat":
             if self.R_tilde is not None:
-                raise ParameterError("slider_radius", "given only with a curved "
-                                     "{slider_form}", self.R_tilde)
+                raise ParameterError(
+                    "slider_radius", "given only with a curved {slider_form}", self.R_tilde
+                )
             return
         if self.R_tilde is None:
-            raise ParameterError("slider_radius", f"given with {{slider_form}} {self.kind} "
-                                 "(R_tilde = R Rq*/lambda0**2)")
+            raise ParameterError(
+                "slider_radius",
+                f"given with {{slider_form}} {self.kind} (R_tilde = R Rq*/lambda0**2)",
+            )
         object.__setattr__(self, "R_tilde", check_R_tilde(self.R_tilde, "slider_radius"))
 
     @classmethod
     def from_array(cls, heights: np.ndarray, name: str = "array") -> SliderForm:
         """A tabulated form: ``heights`` (Ls, Ls) [y, x] in units of Rq*, finite."""
         heights = np.asarray(heights)
-        if heights.ndim != 2 or not np.issubdtype(heights.dtype, np.number) \
-                or not np.all(np.isfinite(heights)):
-            raise ParameterError("slider_form", "a 2-D array of finite heights (Rq*) of "
-                                 "the slider's shape", f"{name} {heights.dtype} {heights.shape}")
+        if (
+            heights.ndim != 2
+            or not np.issubdtype(heights.dtype, np.number)
+            or not np.all(np.isfinite(heights))
+        ):
+            raise ParameterError(
+                "slider_form",
+                "a 2-D array of finite heights (Rq*) of the slider's shape",
+                f"{name} {heights.dtype} {heights.shape}",
+            )
         return cls(kind=TABLE, table=np.array(heights, np.float64), name=name)
 
     @classmethod
@@ -102,8 +112,9 @@ class SliderForm:
         try:
             heights = np.load(path, allow_pickle=False)
         except (OSError, ValueError) as exc:
-            raise ParameterError("slider_form", "a .npy file of the slider's form (Rq*)",
-                                 f"{path} ({exc})") from None
+            raise ParameterError(
+                "slider_form", "a .npy file of the slider's form (Rq*)", f"{path} ({exc})"
+            ) from None
         return cls.from_array(heights, name=str(path))
 
     @classmethod
@@ -112,8 +123,11 @@ class SliderForm:
         centre, lambda0) giving the sag in units of Rq*."""
         if not callable(function):
             raise ParameterError("slider_form", "a callable f(x_tilde, y_tilde)", function)
-        return cls(kind=TABLE, function=function,
-                   name=getattr(function, "__qualname__", type(function).__name__))
+        return cls(
+            kind=TABLE,
+            function=function,
+            name=getattr(function, "__qualname__", type(function).__name__),
+        )
 
     @property
     def flat(self) -> bool:
@@ -130,12 +144,14 @@ class SliderForm:
         else:
             table = self.table
         if table.shape != tuple(shape) or not np.all(np.isfinite(table)):
-            raise ParameterError("slider_form", f"finite heights of the slider's shape "
-                                 f"{tuple(shape)}", f"{self.name} of shape {table.shape}")
+            raise ParameterError(
+                "slider_form",
+                f"finite heights of the slider's shape {tuple(shape)}",
+                f"{self.name} of shape {table.shape}",
+            )
         return table
 
-    def table_heights(self, shape: tuple[int, int], dx_tilde: float,
-                      rq_star: float) -> np.ndarray:
+    def table_heights(self, shape: tuple[int, int], dx_tilde: float, rq_star: float) -> np.ndarray:
         """A table's form in height units (float32 ``shape``), as it is added to the slider
         (``rq_star``: Rq* in height units)."""
         return (self.heights(shape, dx_tilde) * rq_star).astype(np.float32)
@@ -151,8 +167,9 @@ class SliderForm:
         ax, ay = PARABOLAS[self.kind]
         return np.float32(ax * c), np.float32(ay * c)
 
-    def sag_rows(self, shape: tuple[int, int], y0: int, y1: int, cx: np.float32,
-                 cy: np.float32) -> np.ndarray:
+    def sag_rows(
+        self, shape: tuple[int, int], y0: int, y1: int, cx: np.float32, cy: np.float32
+    ) -> np.ndarray:
         """A parabola's sag on rows ``y0 .. y1 - 1`` of a slider of ``shape = (ny, nx)``
         (float32 (y1 - y0, nx), height units), rounded as ``kernels/form.cl`` rounds it."""
         ny, nx = shape
@@ -204,8 +221,14 @@ class FormApplier:
         Rq* in height units, and the grid step in lambda0 (given surfaces: 1, and the step).
     """
 
-    def __init__(self, device: Device, form: SliderForm, shape: tuple[int, int],
-                 rq_star: float, dx_tilde: float) -> None:
+    def __init__(
+        self,
+        device: Device,
+        form: SliderForm,
+        shape: tuple[int, int],
+        rq_star: float,
+        dx_tilde: float,
+    ) -> None:
         self.device, self.form, self.shape = device, form, tuple(shape)
         program = device.program("form")
         if form.kind == TABLE:
@@ -221,21 +244,34 @@ class FormApplier:
         """A table's whole form on the host and one slab of its rows on the device."""
         if self.table is None:
             return Footprint()
-        return Footprint(host=grid.Ls**2 * FLOAT32, device=rows * grid.Ls * FLOAT32,
-                         largest=rows * grid.Ls * FLOAT32)
+        return Footprint(
+            host=grid.Ls**2 * FLOAT32,
+            device=rows * grid.Ls * FLOAT32,
+            largest=rows * grid.Ls * FLOAT32,
+        )
 
     def __call__(self, rows: cl_array.Array, y0: int) -> None:
         """Add the form to the slider's rows ``y0 ..`` held in ``rows`` (device float32
         ``(n, nx)``), in place."""
         (ny, nx), n, queue = self.shape, rows.shape[0], self.device.queue
         if self.table is None:
-            self._add(queue, (nx, n), None, rows.data, nx, y0, np.float32((nx - 1) / 2),
-                      np.float32((ny - 1) / 2), self.cx, self.cy)
+            self._add(
+                queue,
+                (nx, n),
+                None,
+                rows.data,
+                nx,
+                y0,
+                np.float32((nx - 1) / 2),
+                np.float32((ny - 1) / 2),
+                self.cx,
+                self.cy,
+            )
             return
         if self._rows is None or self._rows.shape[0] < n:
             self._rows = cl_array.empty(queue, (n, nx), np.float32)
         part = self._rows[:n]
-        part.set(self.table[y0:y0 + n])
+        part.set(self.table[y0 : y0 + n])
         self._add(queue, (n * nx,), None, rows.data, part.data)
 
 
@@ -250,9 +286,11 @@ def check_footprint(record: dict, policy: str, name: str, value: object) -> dict
     with ``policy = "refuse"`` (one of :data:`clrough.scan_names.FOOTPRINT_POLICIES`,
     checked by the caller before any work) a ParameterError naming it."""
     if not record["ok"]:
-        text = (f"a larger slider than {value:.6g} for this form: its edge sag "
-                f"{record['edge_sag']:.4g} Rq* does not exceed the height range "
-                f"{record['height_range']:.4g} Rq* that could win there")
+        text = (
+            f"a larger slider than {value:.6g} for this form: its edge sag "
+            f"{record['edge_sag']:.4g} Rq* does not exceed the height range "
+            f"{record['height_range']:.4g} Rq* that could win there"
+        )
         if policy == "refuse":
             raise ParameterError(name, text)
         log.warning("%s: %s", name, text)

@@ -38,8 +38,9 @@ def _unit(word: np.ndarray) -> np.ndarray:
     return (word >> np.uint32(8)).astype(np.float64) * 2.0**-24
 
 
-def spectrum_reference(model: Model, shape: Shape, seed: int, draw: int,
-                       surface: int) -> np.ndarray:
+def spectrum_reference(
+    model: Model, shape: Shape, seed: int, draw: int, surface: int
+) -> np.ndarray:
     """Numpy twin of ``fill_spectrum`` in float64 (complex128, ``(ny, nx//2 + 1)``)."""
     ny, nx = shape
     psd, dx = model.surface_psd(surface), model.grid.dx
@@ -53,16 +54,21 @@ def spectrum_reference(model: Model, shape: Shape, seed: int, draw: int,
     sign = np.where(own_column & (ky < 0), -1, 1)
     ix_b, kyc = np.broadcast_arrays(ix, sign * ky)
     zeros = np.zeros(ix_b.shape, dtype=np.uint32)
-    r = philox4x32([ix_b.astype(np.uint32), kyc.astype(np.int64).astype(np.uint32),
-                    zeros + np.uint32(draw), zeros + np.uint32(surface)],
-                   [zeros + k for k in split_seed(seed)])
+    r = philox4x32(
+        [
+            ix_b.astype(np.uint32),
+            kyc.astype(np.int64).astype(np.uint32),
+            zeros + np.uint32(draw),
+            zeros + np.uint32(surface),
+        ],
+        [zeros + k for k in split_seed(seed)],
+    )
     phase = sign * 2 * np.pi * _unit(r[0])
     A = np.sqrt(nx * ny * S) / dx
     return np.where(self_conjugate, 0.0, A * np.exp(1j * phase))
 
 
-def heights_reference(model: Model, shape: Shape, seed: int, draw: int,
-                      surface: int) -> np.ndarray:
+def heights_reference(model: Model, shape: Shape, seed: int, draw: int, surface: int) -> np.ndarray:
     """Numpy twin of a :class:`SpectralSource`'s heights (float64, numpy's irfft2)."""
     return np.fft.irfft2(spectrum_reference(model, shape, seed, draw, surface), s=shape)
 
@@ -72,7 +78,9 @@ def white_reference(shape: Shape, seed: int, draw: int, surface: int) -> np.ndar
     ny, nx = shape
     i, j = np.meshgrid(np.arange(nx, dtype=np.uint32), np.arange(ny, dtype=np.uint32))
     zeros = np.zeros_like(i)
-    r = philox4x32([i, j, zeros + np.uint32(draw), zeros + np.uint32(surface | 0x80000000)],
-                   [zeros + k for k in split_seed(seed)])
+    r = philox4x32(
+        [i, j, zeros + np.uint32(draw), zeros + np.uint32(surface | 0x80000000)],
+        [zeros + k for k in split_seed(seed)],
+    )
     u1 = 1.0 - _unit(r[0])
     return np.sqrt(-2 * np.log(u1)) * np.cos(2 * np.pi * _unit(r[1]))

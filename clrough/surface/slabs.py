@@ -35,6 +35,8 @@ class SlabBuffers:
         if not self.streamed:
             return None, None
         if self._arrays is None:
-            self._arrays = tuple(cl_array.empty(self.device.queue, (rows, shape[1]), np.float32)
-                                 for shape in (grid.slider_shape, grid.track_shape))
+            self._arrays = tuple(
+                cl_array.empty(self.device.queue, (rows, shape[1]), np.float32)
+                for shape in (grid.slider_shape, grid.track_shape)
+            )
         return self._arrays

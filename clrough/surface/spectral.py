@@ -33,9 +33,16 @@ class SpectralSource(Source):
         """The backend's name."""
         return self.fft.name
 
-    def spectrum(self, shape: Shape, seed: int, draw: int, surface: int,
-                 ncols: int | None = None, rows: tuple[int, int] | None = None,
-                 out: cl_array.Array | None = None) -> cl_array.Array:
+    def spectrum(
+        self,
+        shape: Shape,
+        seed: int,
+        draw: int,
+        surface: int,
+        ncols: int | None = None,
+        rows: tuple[int, int] | None = None,
+        out: cl_array.Array | None = None,
+    ) -> cl_array.Array:
         """Half spectrum (device, complex64, ``(rows, ncols)``; default ``(ny, nx//2 + 1)``).
 
         ``rows = (pos_rows, rows)`` as :meth:`BandSource.band_rows` gives; ``out`` a device
@@ -50,9 +57,25 @@ class SpectralSource(Source):
             out = cl_array.empty(self.device.queue, (nrows, ncols), np.complex64)
         f32, i32, i64 = np.float32, np.int32, np.int64
         self._fill_spectrum(
-            self.device.queue, (ncols, nrows), None, out.data,
-            i32(nx), i32(ny), i32(ncols), i32(pos_rows), i32(nrows),
-            f32(np.sqrt(nx * ny * psd.S0) / dx), f32(psd.kl**2), f32(1 / band.scale**2),
-            f32(psd.alpha / 4), i64(band.wx), i64(band.wy), i64(band.q_lo), i64(band.q_hi),
-            *split_seed(seed), np.uint32(draw), np.uint32(surface))
+            self.device.queue,
+            (ncols, nrows),
+            None,
+            out.data,
+            i32(nx),
+            i32(ny),
+            i32(ncols),
+            i32(pos_rows),
+            i32(nrows),
+            f32(np.sqrt(nx * ny * psd.S0) / dx),
+            f32(psd.kl**2),
+            f32(1 / band.scale**2),
+            f32(psd.alpha / 4),
+            i64(band.wx),
+            i64(band.wy),
+            i64(band.q_lo),
+            i64(band.q_hi),
+            *split_seed(seed),
+            np.uint32(draw),
+            np.uint32(surface),
+        )
         return out

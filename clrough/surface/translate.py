@@ -39,8 +39,16 @@ class Translation:
         key = (outward, Rq)
         if key not in self._coefficients:
             self._coefficients[key] = tuple(
-                np.float32(v) for v in self.marginal.coefficients(Rq, outward))
+                np.float32(v) for v in self.marginal.coefficients(Rq, outward)
+            )
         n = rows.size
-        self._kernel(self.device.queue, ((n + 15) // 16,), None, rows.data, n,
-                     FORMS.index(self.marginal.form), *self._coefficients[key])
+        self._kernel(
+            self.device.queue,
+            ((n + 15) // 16,),
+            None,
+            rows.data,
+            n,
+            FORMS.index(self.marginal.form),
+            *self._coefficients[key],
+        )
         return rows

@@ -33,11 +33,20 @@ class WhiteSource(Source):
         """Nothing: there is no spectrum."""
         return Footprint()
 
-    def _slab(self, stream: Stream, y0: int, y1: int,
-              out: cl_array.Array | None) -> cl_array.Array:
+    def _slab(self, stream: Stream, y0: int, y1: int, out: cl_array.Array | None) -> cl_array.Array:
         queue, nx = self.device.queue, stream.shape[1]
         out = cl_array.empty(queue, (y1 - y0, nx), np.float32) if out is None else out
         seed, draw, surface = stream.key
-        self._fill_white(queue, (nx, y1 - y0), None, out.data, np.int32(nx), np.int32(y0),
-                         np.int32(y1), *split_seed(seed), np.uint32(draw), np.uint32(surface))
+        self._fill_white(
+            queue,
+            (nx, y1 - y0),
+            None,
+            out.data,
+            np.int32(nx),
+            np.int32(y0),
+            np.int32(y1),
+            *split_seed(seed),
+            np.uint32(draw),
+            np.uint32(surface),
+        )
         return out

@@ -32,11 +32,15 @@ class WholeSource(SpectralSource):
         """The whole surface (device, float32)."""
         return self.fft.irfft2(self.spectrum(shape, *key), shape)
 
-    def _slab(self, stream: Stream, y0: int, y1: int,
-              out: cl_array.Array | None) -> cl_array.Array:
+    def _slab(self, stream: Stream, y0: int, y1: int, out: cl_array.Array | None) -> cl_array.Array:
         whole, (ny, nx) = stream.held, stream.shape
         if out is None:
             return whole if (y0, y1) == (0, ny) else whole[y0:y1].copy()
-        cl.enqueue_copy(self.device.queue, out.data, whole.data, byte_count=out.nbytes,
-                        src_offset=y0 * nx * FLOAT32)
+        cl.enqueue_copy(
+            self.device.queue,
+            out.data,
+            whole.data,
+            byte_count=out.nbytes,
+            src_offset=y0 * nx * FLOAT32,
+        )
         return out

@@ -26,18 +26,51 @@ the region used must hold none (:func:`check_defined`), else a ParameterError sa
 and where; cut them out with a region.
 """
 
-from .core import (STEP_RTOL, UNITS, Region, Topography, TopographySource, check_fits,
-                   to_unit)
-from .grid import (LEVELS, RESAMPLERS, ROUNDING_RMS, check_defined, check_rough, cut, level,
-                   high_pass, parse_region, resample)
+from .core import STEP_RTOL, UNITS, Region, Topography, TopographySource, check_fits, to_unit
+from .grid import (
+    LEVELS,
+    RESAMPLERS,
+    ROUNDING_RMS,
+    check_defined,
+    check_rough,
+    cut,
+    level,
+    high_pass,
+    parse_region,
+    resample,
+)
 from .match import window_correlation, window_correlation_at
 from .readers import TEXT_SUFFIXES, as_topography, read_topography
 from .slopes import gradient_moments
 from .spectrum import M2_FRACTION, WINDOWS, moments_record, periodogram, spectral_moments
 
-__all__ = ["LEVELS", "M2_FRACTION", "RESAMPLERS", "ROUNDING_RMS", "STEP_RTOL", "TEXT_SUFFIXES",
-           "UNITS", "WINDOWS", "Region", "Topography", "TopographySource", "as_topography",
-           "check_defined", "check_fits", "check_rough", "cut", "gradient_moments", "high_pass",
-           "level", "moments_record", "parse_region", "periodogram", "read_topography",
-           "resample", "spectral_moments", "to_unit", "window_correlation",
-           "window_correlation_at"]
+__all__ = [
+    "LEVELS",
+    "M2_FRACTION",
+    "RESAMPLERS",
+    "ROUNDING_RMS",
+    "STEP_RTOL",
+    "TEXT_SUFFIXES",
+    "UNITS",
+    "WINDOWS",
+    "Region",
+    "Topography",
+    "TopographySource",
+    "as_topography",
+    "check_defined",
+    "check_fits",
+    "check_rough",
+    "cut",
+    "gradient_moments",
+    "high_pass",
+    "level",
+    "moments_record",
+    "parse_region",
+    "periodogram",
+    "read_topography",
+    "resample",
+    "spectral_moments",
+    "to_unit",
+    "window_correlation",
+    "window_correlation_at",
+]

@@ -21,8 +21,9 @@ def parse_region(text: str | None, name: str) -> Region | None:
     try:
         (x0, x1), (y0, y1) = (tuple(int(v) for v in part.split(":")) for part in text.split(","))
     except ValueError:
-        raise ParameterError(name, "X0:X1,Y0:Y1 (grid points of the file, end exclusive)",
-                             text) from None
+        raise ParameterError(
+            name, "X0:X1,Y0:Y1 (grid points of the file, end exclusive)", text
+        ) from None
     return x0, x1, y0, y1
 
 
@@ -33,8 +34,11 @@ def cut(topography: Topography, region: Region | None, name: str) -> Topography:
     x0, x1, y0, y1 = region
     ny, nx = topography.shape
     if not (0 <= x0 < x1 <= nx and 0 <= y0 < y1 <= ny and x1 - x0 >= 2 and y1 - y0 >= 2):
-        raise ParameterError(f"{name}_region", f"X0:X1,Y0:Y1 inside the file's {nx} x {ny} "
-                             "points, at least 2 x 2", region)
+        raise ParameterError(
+            f"{name}_region",
+            f"X0:X1,Y0:Y1 inside the file's {nx} x {ny} points, at least 2 x 2",
+            region,
+        )
     return replace(topography, heights=topography.heights[y0:y1, x0:x1])
 
 
@@ -43,11 +47,14 @@ def check_defined(topography: Topography, name: str) -> None:
     bad = ~np.isfinite(topography.heights)
     if bad.any():
         rows, cols = np.nonzero(bad)
-        raise ParameterError(name, "defined at every point used (undefined points are never "
-                             "taken as heights: cut them out with a region)",
-                             f"{topography.source}: {int(bad.sum())} of {bad.size} points "
-                             f"undefined, in x {cols.min()}..{cols.max()}, "
-                             f"y {rows.min()}..{rows.max()}")
+        raise ParameterError(
+            name,
+            "defined at every point used (undefined points are never "
+            "taken as heights: cut them out with a region)",
+            f"{topography.source}: {int(bad.sum())} of {bad.size} points "
+            f"undefined, in x {cols.min()}..{cols.max()}, "
+            f"y {rows.min()}..{rows.max()}",
+        )
 
 
 ROUNDING_RMS = 1e-9
@@ -62,10 +69,12 @@ def check_rough(read: Topography, levelled: Topography, name: str) -> None:
     rms = float(np.std(levelled.heights))
     scale = float(np.abs(read.heights).max())
     if rms <= ROUNDING_RMS * scale or rms == 0:
-        raise ParameterError(name, "a rough surface (after levelling its rms height is at "
-                             "rounding level: a constant or planar surface)",
-                             f"{read.source}: rms {rms:.3g} of heights up to {scale:.3g} "
-                             f"{read.unit}")
+        raise ParameterError(
+            name,
+            "a rough surface (after levelling its rms height is at "
+            "rounding level: a constant or planar surface)",
+            f"{read.source}: rms {rms:.3g} of heights up to {scale:.3g} {read.unit}",
+        )
 
 
 def level(topography: Topography, method: str = "plane") -> Topography:
@@ -79,8 +88,7 @@ def level(topography: Topography, method: str = "plane") -> Topography:
     z = topography.heights
     ny, nx = z.shape
     y, x = np.meshgrid(np.linspace(-1, 1, ny), np.linspace(-1, 1, nx), indexing="ij")
-    terms = [x ** p * y ** q for p in range(degree[method] + 1)
-             for q in range(degree[method] + 1 - p)]
+    terms = [x**p * y**q for p in range(degree[method] + 1) for q in range(degree[method] + 1 - p)]
     basis = np.stack([t.ravel() for t in terms], axis=1)
     coef, *_ = np.linalg.lstsq(basis, z.ravel(), rcond=None)
     return replace(topography, heights=z - (basis @ coef).reshape(z.shape))
@@ -116,12 +124,17 @@ def resample(topography: Topography, step: float, method: str = "fourier") -> To
 
 def _fourier_axis(z: np.ndarray, axis: int, old: float, step: float) -> np.ndarray:
     from scipy import signal
+
     n = z.shape[axis]
     new = n * old / step
     if abs(new - round(new)) > 1e-6 * new or round(new) < 2:
-        raise ParameterError("step", f"a step that divides the extent {n * old:g} into a "
-                             "whole number of points (Fourier resampling), or {resample_method} "
-                             "linear", step)
+        raise ParameterError(
+            "step",
+            f"a step that divides the extent {n * old:g} into a "
+            "whole number of points (Fourier resampling), or {resample_method} "
+            "linear",
+            step,
+        )
     return signal.resample(z, int(round(new)), axis=axis)
 
 
@@ -151,6 +164,7 @@ def high_pass(topography: Topography, k_cut: float) -> Topography:
     mean, is always removed. Exact to rounding: a sum of such modes keeps exactly those with
     ``|k| >= k_cut`` (``tests/test_measured.py``)."""
     from scipy import fft
+
     if not (math.isfinite(k_cut) and k_cut > 0):
         raise ParameterError("high-pass wavenumber", "a finite number > 0", k_cut)
     z = topography.heights

@@ -10,8 +10,7 @@ import numpy as np
 def _basis(shape: tuple[int, int]) -> list[np.ndarray]:
     """An orthonormal basis of the planes on a grid of ``shape``: constant, x, y."""
     ny, nx = shape
-    y, x = np.meshgrid(np.arange(ny) - (ny - 1) / 2, np.arange(nx) - (nx - 1) / 2,
-                       indexing="ij")
+    y, x = np.meshgrid(np.arange(ny) - (ny - 1) / 2, np.arange(nx) - (nx - 1) / 2, indexing="ij")
     return [b / np.linalg.norm(b) for b in (np.ones(shape), x, y) if np.any(b)]
 
 
@@ -25,7 +24,7 @@ def window_correlation_at(track: np.ndarray, slider: np.ndarray, y0: int, x0: in
     their least-squares planes: ``<s', w'>/(|s'| |w'|)``, 0 where either is planar (the
     plain reference of :func:`window_correlation`)."""
     ny, nx = slider.shape
-    s, w = _residual(slider), _residual(track[y0:y0 + ny, x0:x0 + nx])
+    s, w = _residual(slider), _residual(track[y0 : y0 + ny, x0 : x0 + nx])
     norm = np.linalg.norm(s) * np.linalg.norm(w)
     return float(np.sum(s * w) / norm) if norm > 0 else 0.0
 
@@ -40,6 +39,7 @@ def window_correlation(track: np.ndarray, slider: np.ndarray) -> tuple[float, tu
     track's own grid, which no window that fits wraps. The peak found is recomputed directly
     (:func:`window_correlation_at`), so the value is not the FFT's rounding."""
     from scipy import fft
+
     track = np.asarray(track, dtype=np.float64)
     slider = np.asarray(slider, dtype=np.float64)
     if any(s > t for s, t in zip(slider.shape, track.shape)):
@@ -54,7 +54,7 @@ def window_correlation(track: np.ndarray, slider: np.ndarray) -> tuple[float, tu
     def correlate(spectrum: np.ndarray, template: np.ndarray) -> np.ndarray:
         return fft.irfft2(spectrum * np.conj(fft.rfft2(template, shape)), shape)[valid]
 
-    heights, squares = fft.rfft2(levelled, shape), fft.rfft2(levelled ** 2, shape)
+    heights, squares = fft.rfft2(levelled, shape), fft.rfft2(levelled**2, shape)
     numerator = correlate(heights, s)
     power = correlate(squares, np.ones(slider.shape))
     power -= sum(correlate(heights, b) ** 2 for b in _basis(slider.shape))

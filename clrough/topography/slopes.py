@@ -33,17 +33,22 @@ def gradient_moments(topography: Topography, name: str = "heights") -> dict:
     """``Rq``, ``Rdq``, ``M0``, ``M2`` (cycles per length), ``lambda0 = pi Rq/Rdq`` and the
     gradient covariance ``[[Gxx, Gxy], [Gxy, Gyy]]`` (unit**2/length**2) of a levelled
     topography (module docstring); ParameterError naming ``name`` if its slopes are zero."""
-    m0 = float(np.mean(topography.heights ** 2))  # as the array is laid out (the d0 unit)
+    m0 = float(np.mean(topography.heights**2))  # as the array is laid out (the d0 unit)
     z = np.ascontiguousarray(topography.heights, dtype=np.float64)
     dx, dy = topography.dx, topography.dy
-    gxx = float(np.mean(np.diff(z, axis=1) ** 2)) / dx ** 2
-    gyy = float(np.mean(np.diff(z, axis=0) ** 2)) / dy ** 2
+    gxx = float(np.mean(np.diff(z, axis=1) ** 2)) / dx**2
+    gyy = float(np.mean(np.diff(z, axis=0) ** 2)) / dy**2
     d1, d2 = z[1:, 1:] - z[:-1, :-1], z[1:, :-1] - z[:-1, 1:]
-    gxy = (float(np.mean(d1 ** 2)) - float(np.mean(d2 ** 2))) / (4.0 * dx * dy)
+    gxy = (float(np.mean(d1**2)) - float(np.mean(d2**2))) / (4.0 * dx * dy)
     if not (m0 > 0 and gxx + gyy > 0):
-        raise ParameterError(name, "rough (its rms height and rms gradient are > 0)",
-                             (m0, gxx + gyy))
-    return {"Rq": math.sqrt(m0), "Rdq": math.sqrt(gxx + gyy), "M0": m0,
-            "M2": (gxx + gyy) / (2 * math.pi) ** 2,
-            "lambda0": math.pi * math.sqrt(m0 / (gxx + gyy)),
-            "gradient_covariance": [[gxx, gxy], [gxy, gyy]]}
+        raise ParameterError(
+            name, "rough (its rms height and rms gradient are > 0)", (m0, gxx + gyy)
+        )
+    return {
+        "Rq": math.sqrt(m0),
+        "Rdq": math.sqrt(gxx + gyy),
+        "M0": m0,
+        "M2": (gxx + gyy) / (2 * math.pi) ** 2,
+        "lambda0": math.pi * math.sqrt(m0 / (gxx + gyy)),
+        "gradient_covariance": [[gxx, gxy], [gxy, gyy]],
+    }

@@ -21,8 +21,13 @@ READERS = {suffix: module for module in (npy, npz, text, xyz) for suffix in modu
 TEXT_SUFFIXES = text.SUFFIXES
 
 
-def as_topography(obj: object, name: str, dx: float | None = None, dy: float | None = None,
-                  unit: str | None = None) -> Topography:
+def as_topography(
+    obj: object,
+    name: str,
+    dx: float | None = None,
+    dy: float | None = None,
+    unit: str | None = None,
+) -> Topography:
     """A :class:`Topography` of ``obj``: one already, a path (:func:`read_topography`), a
     SurfaceTopography topography (``heights()`` indexed ``[x, y]``, transposed here) or an
     array ``z[y, x]`` with its step ``dx`` (``dy`` default ``dx``) in ``unit``.
@@ -42,8 +47,13 @@ def as_topography(obj: object, name: str, dx: float | None = None, dy: float | N
     return Topography(heights, *grid_steps(name, dx, dy), unit or "unit", "array")
 
 
-def read_topography(path: str | Path, name: str, dx: float | None = None,
-                    dy: float | None = None, unit: str | None = None) -> Topography:
+def read_topography(
+    path: str | Path,
+    name: str,
+    dx: float | None = None,
+    dy: float | None = None,
+    unit: str | None = None,
+) -> Topography:
     """Read a topography file (formats: :mod:`clrough.topography`); ``dx``, ``dy``, ``unit``
     serve files that do not state their grid. A file that does not parse: ParameterError
     naming ``name``."""
@@ -58,8 +68,9 @@ def read_topography(path: str | Path, name: str, dx: float | None = None,
     except ParameterError:
         raise
     except (OSError, ValueError, KeyError, EOFError) as exc:
-        raise ParameterError(name, f"a readable {suffix or 'topography'} file ({exc})",
-                             str(path)) from exc
+        raise ParameterError(
+            name, f"a readable {suffix or 'topography'} file ({exc})", str(path)
+        ) from exc
     heights = as_heights(heights, name, str(path))
     meta = {"dx": dx, "dy": dy, "unit": unit, **{k: v for k, v in meta.items() if v is not None}}
     steps = grid_steps(name, meta["dx"], meta["dy"], str(path))

@@ -16,6 +16,8 @@ def read(path: Path) -> tuple[np.ndarray, dict]:
     not)."""
     f = read_npz(path)
     key = "heights" if "heights" in f else "z"
-    meta = {k: (str(f[k]) if k == "unit" else float(f[k])) if k in f else None
-            for k in ("dx", "dy", "unit")}
+    meta = {
+        k: (str(f[k]) if k == "unit" else float(f[k])) if k in f else None
+        for k in ("dx", "dy", "unit")
+    }
     return f[key], meta

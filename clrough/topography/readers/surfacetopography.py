@@ -19,15 +19,22 @@ def read(path: Path, name: str) -> Topography:
     try:
         from SurfaceTopography import read_topography as st_read
     except ImportError as exc:
-        raise ParameterError(name, f"a .npy, .npz, {', '.join(TEXT_SUFFIXES)} or .xyz file; "
-                             "other formats need SurfaceTopography (pip install "
-                             "clrough[topography])", str(path)) from exc
+        raise ParameterError(
+            name,
+            f"a .npy, .npz, {', '.join(TEXT_SUFFIXES)} or .xyz file; "
+            "other formats need SurfaceTopography (pip install "
+            "clrough[topography])",
+            str(path),
+        ) from exc
     try:
         topography = st_read(str(path))
     except Exception as exc:  # SurfaceTopography raises many types for an unreadable file
         first = next((line.strip() for line in str(exc).splitlines() if line.strip()), "")
-        raise ParameterError(name, f"a file SurfaceTopography can read ({type(exc).__name__}: "
-                             f"{first[:200]})", str(path)) from exc
+        raise ParameterError(
+            name,
+            f"a file SurfaceTopography can read ({type(exc).__name__}: {first[:200]})",
+            str(path),
+        ) from exc
     return from_surface_topography(topography, name, str(path))
 
 
