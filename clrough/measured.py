@@ -60,11 +60,11 @@ from .device import Device
 from .errors import ParameterError, real
 from .evt.heights import MIN_EXCEEDANCES, TAIL_FRACTION, EmpiricalHeights
 from .scan import make_scanner
-from .scan_names import CENTRE, FOOTPRINT_POLICIES
+from .scan_names import CENTRE
 from .simulate import Run
 from .spectral import bandwidth
 from .summary import Summary, footprint_record
-from .surface.form import FormApplier, SliderForm, check_footprint
+from .surface.form import FormApplier, SliderForm, check_footprint, check_form
 from .topography import (
     STEP_RTOL,
     WINDOWS,
@@ -517,7 +517,7 @@ def scan_measured(
     a curved slider in the surfaces' units (see the module docstring), added to the slider
     as scanned (its apex the slider's centre); ``footprint`` as in ``simulate``.
     """
-    form = _check_form(slider_form, slider_dof, footprint)
+    form = check_form(slider_form, slider_dof, footprint)
     prepared = prepare(track, slider, **options)
     measured = surface_moments(prepared, window)
     _check_rq_star(rq_star, measured["Rq_star"])
@@ -613,24 +613,6 @@ def _check_rq_star(rq_star: float | None, measured: float) -> None:
         f"{measured:.4g} within a factor {RQ_STAR_RANGE:g})",
         lambda v: low <= v <= high,
     )
-
-
-def _check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> SliderForm:
-    """The slider's form (default flat), refused with a tilting slider; ``footprint`` one of
-    :data:`clrough.scan_names.FOOTPRINT_POLICIES`."""
-    form = SliderForm() if form is None else form
-    if not isinstance(form, SliderForm):
-        raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", form)
-    if not form.flat and slider_dof == "tilt":
-        raise ParameterError(
-            "slider_dof",
-            "fixed with a curved {slider_form} (a curved "
-            "slider free to tilt is another problem, not implemented)",
-            slider_dof,
-        )
-    if footprint not in FOOTPRINT_POLICIES:
-        raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}", footprint)
-    return form
 
 
 def _run(

@@ -34,10 +34,10 @@ from .io import check_replaceable, output_lock, read_json, write_folder
 from .model import SurfaceModel
 from .plan import Outputs, make_plan
 from .scan import ScanResult, Work, make_scanner
-from .scan_names import CENTRE, FOOTPRINT_POLICIES
+from .scan_names import CENTRE
 from .summary import Summary, footprint_record
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
-from .surface.form import FormApplier, SliderForm, check_footprint
+from .surface.form import FormApplier, SliderForm, check_footprint, check_form
 from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
 
 
@@ -156,18 +156,7 @@ class Simulation:
         footprint: str = "warn",
     ):
         self.target = target
-        self.form = SliderForm() if slider_form is None else slider_form
-        if not isinstance(self.form, SliderForm):
-            raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", slider_form)
-        if not self.form.flat and slider_dof == "tilt":
-            raise ParameterError(
-                "slider_dof",
-                "fixed with a curved {slider_form} (a curved "
-                "slider free to tilt is another problem, not implemented)",
-                slider_dof,
-            )
-        if footprint not in FOOTPRINT_POLICIES:
-            raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}", footprint)
+        self.form = check_form(slider_form, slider_dof, footprint)
         self.footprint_policy = footprint
         draws = draws if target is None else target.max_draws
         if not (

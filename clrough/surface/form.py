@@ -37,7 +37,7 @@ from ..device import typed_kernel
 from ..errors import ParameterError
 from ..memory import FLOAT32, Footprint
 from ..model import check_R_tilde
-from ..scan_names import FORMS
+from ..scan_names import FOOTPRINT_POLICIES, FORMS
 
 if TYPE_CHECKING:
     from ..device import Device
@@ -295,3 +295,21 @@ def check_footprint(record: dict, policy: str, name: str, value: object) -> dict
             raise ParameterError(name, text)
         log.warning("%s: %s", name, text)
     return record
+
+
+def check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> SliderForm:
+    """The slider's form (None: flat), refused with a slider free to tilt; ``footprint``
+    one of :data:`clrough.scan_names.FOOTPRINT_POLICIES` (ParameterError otherwise)."""
+    form = SliderForm() if form is None else form
+    if not isinstance(form, SliderForm):
+        raise ParameterError("slider_form", "a clrough.surface.form.SliderForm", form)
+    if not form.flat and slider_dof == "tilt":
+        raise ParameterError(
+            "slider_dof",
+            "fixed with a curved {slider_form} (a curved "
+            "slider free to tilt is another problem, not implemented)",
+            slider_dof,
+        )
+    if footprint not in FOOTPRINT_POLICIES:
+        raise ParameterError("footprint", f"one of {', '.join(FOOTPRINT_POLICIES)}", footprint)
+    return form
