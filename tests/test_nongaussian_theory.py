@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 from scipy import stats
+from scipy.integrate import quad
 
 from clrough.errors import ParameterError
 from clrough.evt import (
@@ -166,6 +167,62 @@ def test_gpd_fit_recovers_a_known_tail():
     assert plateau.cdf(np.nextafter(plateau.q[-1], 0)) == pytest.approx(0.9, abs=1e-3)
     with pytest.raises(ParameterError, match="heights"):
         EmpiricalHeights.fit(np.append(x, np.nan))
+
+
+def _heavy_tailed(shape):
+    """Measured heights with a normal bulk and a generalised Pareto top 5 % of ``shape``."""
+    z = np.linspace(-4.0, stats.norm.isf(0.05), 1001)
+    return EmpiricalHeights(HALF * z, 0.05, shape, 0.3, 10**6)
+
+
+def _max_moments(body, N):
+    """Mean, std and skewness of the maximum of N heights of ``body`` by quadrature in z
+    (``E[g(M)] = int g(Q(z)) N Phi(z)**(N-1) phi(z) dz``): the reference where the slider
+    is flat, so the composite is the track's own law."""
+
+    def moment(k, c):
+        def f(z):
+            weight = (N - 1) * stats.norm.logcdf(z) + stats.norm.logpdf(z)
+            return (float(body.quantile(z)) - c) ** k * N * np.exp(weight)
+
+        cuts = [-8, 0, 3, 6, 10, 20, 30]  # past z = 30 the integrand is below e**-40
+        return sum(quad(f, a, b, limit=400, epsabs=1e-14)[0] for a, b in zip(cuts, cuts[1:]))
+
+    mean = moment(1, 0.0)
+    var = moment(2, mean)
+    return mean, math.sqrt(var), moment(3, mean) / var**1.5
+
+
+@pytest.mark.parametrize("shape", [0.1, 0.2, 0.3])
+def test_heavy_measured_tail_against_quadrature(shape):
+    """A heavy upper tail (GPD shape xi > 0, as heights with spikes give) against a flat
+    slider: the non-Gaussian EVT's moments are the quadrature's, the std and skewness to
+    1e-3 (the part beyond the grid taken by the one big jump: at xi = 0.3 it holds over a
+    third of the third moment, the grid alone giving a skewness of 9.9 for 13.5), the mean
+    to the grid's step (the flat slider is an atom,
+    moved to its bin's centre). The grid no longer widens to the tail's 1e-20 quantile: at
+    xi = 0.3 its step would have been ~6 Rq*, against the maximum's std of ~2."""
+    N = 300.0
+    track, flat = _heavy_tailed(shape), EmpiricalHeights.fit(np.zeros(5000))
+    composite = resolved(track, flat, N)
+    got, want = MaxComposite(composite, N), _max_moments(track, N)
+    assert composite.step < 0.02
+    assert got.mean() == pytest.approx(want[0], abs=composite.step)
+    assert got.std() == pytest.approx(want[1], rel=1e-3)
+    assert got.skew() == pytest.approx(want[2], rel=1e-3)
+
+
+def test_moments_of_the_maximum_that_do_not_exist_are_not_numbers():
+    """The maximum's k-th moment is infinite for k xi >= 1: the skewness for xi >= 1/3, the
+    std (and so the skewness) for xi >= 1/2; the mean stays finite below xi = 1."""
+    N, flat = 300.0, EmpiricalHeights.fit(np.zeros(5000))
+    third = nongaussian_predictions(_heavy_tailed(0.4), flat, N=N)["NG EVT"]
+    assert math.isfinite(third["mean"]) and math.isfinite(third["std"])
+    assert third["skew"] == math.inf
+    second = nongaussian_predictions(_heavy_tailed(0.6), flat, N=N)["NG EVT"]
+    assert math.isfinite(second["mean"]) and second["std"] == math.inf
+    assert math.isnan(second["skew"])
+    assert gaussian().tail_shape == 0.0 and _heavy_tailed(-0.1).tail_shape == 0.0
 
 
 def test_empirical_gaussian_heights_give_the_gaussian_evt():

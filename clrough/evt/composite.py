@@ -21,6 +21,17 @@ bin). Atoms (clipped, plateau heights) are kept. The grid's error in the moments
 ``O(step**2)`` (Sheppard's corrections: the variance of the composite is high by
 ``step**2/4``): at the default step ``1e-3`` Rq*, about ``1e-7`` relative.
 
+Heavy upper tails (measured heights whose generalised Pareto shape xi is positive): for the
+maximum of ``N`` the grid ends at each marginal's ``1 - TOP/N`` quantile (not its
+``1 - 1e-20``: at xi = 0.3 that is ~1e6 Rq* away, and the bins would be coarser than the
+maximum's spread), and the maximum's moments add the part beyond the grid's top ``Y`` by
+quadrature, ``E[g(M)] = E[g(min(M, Y))] + int_Y^inf g'(y) P(M > y) dy``, with
+``P(M > y) = 1 - (1 - P(d > y))**N`` and, that far out, ``P(d > y)`` the one-big-jump
+``sf_track(y - median_slider) + sf_slider(y - median_track)`` (exact to first order for
+such tails; light tails leave out less than ``2 TOP`` of the maximum, and nothing is
+added). The k-th moment of the maximum is infinite for ``k xi >= 1``: the mean, std or
+skewness is then ``inf`` (or ``nan``, ``inf/inf``), not a number the grid happens to give.
+
 :class:`MaxComposite` is then ``G(y) = F_c(y)**N`` (the paper's Eq. eq_pdf with the
 composite's cdf for ``Phi``), ``N = (4/pi) L_tilde**2``, optionally shifted by the paper's
 ``+1/2`` (in Rq*, the same shift as ``EVT+1/2``: with Gaussian heights it is ``MaxGaussian(N,
@@ -31,6 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.integrate import quad
 from scipy.signal import fftconvolve
 
 from ..errors import ParameterError
@@ -44,6 +56,12 @@ TAIL_CUT = 1e-20
 beyond lies in the end bins)."""
 MAX_BINS = 60_000
 """Bins per marginal at most: a wider range coarsens the step."""
+T_MAX = 150.0
+"""The quadrature beyond the grid's top ``Y`` stops at ``Y + |Y| e**T_MAX``: past it a
+finite moment's integrand is below ``e**(-T_MAX (1/xi - k))`` of its start."""
+TOP = 1e-8
+"""For the maximum of ``N``, each marginal's grid ends at its ``1 - TOP/N`` quantile: the
+maximum passes the grid's top with probability below ``2 TOP``."""
 
 
 def _masses(marginal: Marginal, edges: np.ndarray) -> np.ndarray:
@@ -71,6 +89,9 @@ class CompositeHeights:
         Only ``d > above`` is wanted: each marginal's grid starts at ``above`` minus the
         other's top (its mass below in the first bin), so a fine step costs only the
         window; ``F`` and ``S`` are then exact (to the grid) from ``above + 2 step`` up.
+    top : float, optional
+        Each marginal's grid ends at its ``1 - top`` quantile (the mass above in the last
+        bin); beyond the composite's grid, :meth:`tail_sf`.
 
     Attributes
     ----------
@@ -83,11 +104,17 @@ class CompositeHeights:
     """
 
     def __init__(
-        self, track: Marginal, slider: Marginal, step: float = STEP, above: float | None = None
+        self,
+        track: Marginal,
+        slider: Marginal,
+        step: float = STEP,
+        above: float | None = None,
+        top: float = TAIL_CUT,
     ) -> None:
         if not (np.isfinite(step) and step > 0):
             raise ParameterError("step", "a finite number > 0", step)
-        ranges = [m.quantile_range(TAIL_CUT) for m in (track, slider)]
+        self.marginals = (track, slider)
+        ranges = [(m.quantile_range(TAIL_CUT)[0], m.quantile_range(top)[1]) for m in self.marginals]
         if above is not None:
             (lo1, hi1), (lo2, hi2) = ranges
             ranges = [(max(lo1, above - hi2), hi1), (max(lo2, above - hi1), hi2)]
@@ -108,6 +135,12 @@ class CompositeHeights:
     def sf(self, y: ArrayLike) -> np.ndarray:
         """``P(d > y)`` (linear within a bin)."""
         return np.interp(y, self.edges, self.S, left=1.0, right=0.0)
+
+    def tail_sf(self, y: float) -> float:
+        """``P(d > y)`` beyond the grid's top: the one big jump (module docstring)."""
+        track, slider = self.marginals
+        median_t, median_s = (float(m.quantile(0.0)) for m in self.marginals)
+        return float(min(track.sf(y - median_s) + slider.sf(y - median_t), 1.0))
 
     def cdf(self, y: ArrayLike) -> np.ndarray:
         """``P(d <= y)`` (linear within a bin)."""
@@ -190,6 +223,34 @@ class MaxComposite(Gridded):
         first = max(int(np.argmax(keep)) - 1, 0)  # one empty edge below the mass
         super().__init__(composite.edges[first:], F[first:], S[first:], offset)
 
+    def _central_moments(self) -> tuple[float, float, float]:
+        """The grid's moments and the part beyond its top (module docstring)."""
+        if not hasattr(self, "_cm"):
+            mean, var, mu3 = super()._central_moments()
+            a1, a2, a3 = (self._beyond(k, mean) for k in (1, 2, 3))
+            A2, A3 = var + a2, mu3 + a3  # moments about the grid's mean
+            self._cm = (mean + a1, A2 - a1**2, A3 - 3 * a1 * A2 + 2 * a1**3)
+        return self._cm
+
+    def _beyond(self, k: int, c: float) -> float:
+        """``int_Y^inf k (y - c)**(k - 1) P(M > y) dy`` past the grid's top ``Y``: 0 for
+        light tails (the grid holds all but ``2 TOP`` of the maximum), ``inf`` when the
+        k-th moment is."""
+        shape = max(m.tail_shape for m in self.composite.marginals)
+        if shape == 0.0:
+            return 0.0
+        if k * shape >= 1:
+            return np.inf
+        top = float(self.edges[-1])
+        scale = max(abs(top), 1.0)
+
+        def integrand(t: float) -> float:  # y = top + scale (e^t - 1): power tails decay in t
+            y = top + scale * np.expm1(t)  # t <= T_MAX: no overflow in y**3
+            exceed = -np.expm1(self.N * np.log1p(-self.composite.tail_sf(y)))
+            return k * (y - c) ** (k - 1) * exceed * scale * np.exp(t)
+
+        return quad(integrand, 0.0, T_MAX, limit=200)[0]
+
 
 RESOLVE = 100
 """A maximum's distribution narrower than ``RESOLVE`` grid steps (std) is recomputed on a
@@ -201,9 +262,10 @@ def resolved(track: Marginal, slider: Marginal, N: float) -> CompositeHeights:
     where that maximum's std is below ``RESOLVE`` steps (bounded heights pinned at their
     top: Johnson SB of strong skewness, plateaus), a step of std/``RESOLVE`` on the window
     above the maximum's ``1e-12`` quantile (:class:`CompositeHeights`'s ``above``)."""
-    coarse = CompositeHeights(track, slider)
+    coarse = CompositeHeights(track, slider, top=TOP / N)
     top = MaxComposite(coarse, N)
     if top.std() >= RESOLVE * coarse.step:
         return coarse
     step = max(top.std(), 1e-3 * coarse.step) / RESOLVE
-    return CompositeHeights(track, slider, step, above=float(top.ppf(1e-12)) - 4 * coarse.step)
+    above = float(top.ppf(1e-12)) - 4 * coarse.step
+    return CompositeHeights(track, slider, step, above=above, top=TOP / N)

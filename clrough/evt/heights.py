@@ -42,7 +42,10 @@ the record in ``summary.json``)."""
 
 class Marginal:
     """Base of the outward height distributions: ``cdf``, ``sf``, ``quantile`` and
-    ``quantile_range``."""
+    ``quantile_range``; ``tail_shape``, the upper tail's generalised Pareto shape xi (the
+    k-th moment is finite for k xi < 1; 0: every moment is)."""
+
+    tail_shape = 0.0
 
     def cdf(self, x: ArrayLike) -> np.ndarray:
         """``P(X <= x)``."""
@@ -186,6 +189,7 @@ class EmpiricalHeights(Marginal):
         self.gpd = (
             None if shape is None else stats.genpareto(shape, loc=self.threshold, scale=scale)
         )
+        self.tail_shape = 0.0 if shape is None else max(float(shape), 0.0)
 
     @classmethod
     def fit(cls, heights: ArrayLike, tail_fraction: float = TAIL_FRACTION) -> EmpiricalHeights:
