@@ -121,17 +121,25 @@ def slider_form(case: Case) -> tuple[str, float | None]:
     return form, None if form == "flat" else R_tilde
 
 
-def nongaussian_theory(case: Case) -> dict[str, dict[str, float]]:
+def nongaussian_theory(case: Case, scales: dict | None = None) -> dict[str, dict[str, float]]:
     """The non-Gaussian theories of the case's heights (:func:`height_marginals`; none for
     Gaussian ones): :func:`clrough.evt.nongaussian_predictions`, and for measured heights the
-    EC of their Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``."""
+    EC of their Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``.
+
+    ``scales``: given surfaces' scales of one estimator (``N``, ``L_tilde``; default the
+    case's own), for :func:`clrough.evt.scale_systematic`.
+    """
     marginals = height_marginals(case)
     if marginals is None:
         return {}
-    out = nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde)
+    N, L_tilde = (
+        (case.N, case.theory_L_tilde) if scales is None else (scales["N"], scales["L_tilde"])
+    )
+    out = nongaussian_predictions(*marginals, N=N, L_tilde=L_tilde)
     models = johnson_models(marginals) if case.is_measured else None  # type: ignore[arg-type]
     if models is not None:
-        out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], case.L_tilde, models[2]).summary()
+        side = case.L_tilde if scales is None else scales["L_tilde"]  # a measured case's
+        out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], side, models[2]).summary()
     return out
 
 
@@ -254,7 +262,9 @@ def analyze_case(case: Case, **spectral: Any) -> dict:
     if case.tilt is not None:
         result["tilt"] = analyze_tilt_case(case)
     if _has_scales(case):
-        result["scale_systematic"] = scale_systematic(case.summary["measured"])
+        result["scale_systematic"] = scale_systematic(
+            case.summary["measured"], lambda scales: nongaussian_theory(case, scales)
+        )
     return result
 
 

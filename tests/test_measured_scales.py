@@ -13,7 +13,12 @@ import pytest
 from clrough.case import Case
 from clrough.cli import main
 from clrough.errors import ParameterError
-from clrough.evt import EulerCharacteristic, scale_predictions
+from clrough.evt import (
+    EmpiricalHeights,
+    EulerCharacteristic,
+    nongaussian_predictions,
+    scale_predictions,
+)
 from clrough.measured import COPY_CORRELATION, prepare, scan_measured
 from clrough.model import Model
 from clrough.results import analyze_case
@@ -108,12 +113,20 @@ def test_analyze_reports_the_systematic_error_of_the_predictions(gauss_run, tmp_
     run, result, _ = gauss_run
     errors = result["scale_systematic"]
     m = run.summary["measured"]
-    gaussian = {name: result["theory"][name] for name in scale_predictions(m)}  # and NG rows
-    assert errors["predictions"]["gradient"] == gaussian == scale_predictions(m)
+    # the estimator's row: every theory analyze lists, the Gaussian and the non-Gaussian
+    assert errors["predictions"]["gradient"] == result["theory"]
+    assert {"NG EVT", "NG EVT+1/2"} <= set(result["theory"]) > set(scale_predictions(m))
     hann = m["scales"]["alternatives"]["periodogram, hann window"]
     factor = hann["Rq_star"] / m["Rq_star"]
-    alt = errors["predictions"]["periodogram, hann window"]["EVT+1/2"]
-    assert alt["mean"] == pytest.approx(scale_predictions(hann)["EVT+1/2"]["mean"] * factor)
+    alt = errors["predictions"]["periodogram, hann window"]
+    assert alt["EVT+1/2"]["mean"] == pytest.approx(
+        scale_predictions(hann)["EVT+1/2"]["mean"] * factor
+    )
+    # the non-Gaussian ones: the same measured heights (in the estimator's Rq*), the
+    # alternative's N
+    bodies = [EmpiricalHeights.from_record(m["heights"][b]) for b in ("track", "slider")]
+    assert alt["NG EVT"] == nongaussian_predictions(*bodies, N=hann["N"])["NG EVT"]
+    assert hann["N"] != m["N"] and alt["NG EVT"] != result["theory"]["NG EVT"]
     for theory, row in errors["spread"].items():
         for k, spread in row.items():
             values = [p[theory][k] for p in errors["predictions"].values()]

@@ -4,6 +4,8 @@ docs/measured.md): the systematic error the choice of estimator leaves."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .euler import EulerCharacteristic
@@ -37,19 +39,30 @@ def scale_predictions(
     return out
 
 
-def scale_systematic(measured: dict) -> dict:
+def scale_systematic(
+    measured: dict, heights: Callable[[dict], dict[str, dict[str, float]]] | None = None
+) -> dict:
     """The predictions of each estimator of ``measured.scales`` (the estimator's own, at the
     record's top level, and each alternative's), in units of the estimator's Rq* (an
     alternative's mean and std times its ``Rq_star`` over the estimator's; the skewness has
     no unit), and for each theory and moment their range ``low``, ``high`` and the largest
-    deviation of an alternative from the estimator's (``systematic``)."""
+    deviation of an alternative from the estimator's (``systematic``).
+
+    ``heights``: the theories of the measured height distributions (the non-Gaussian ones)
+    at one estimator's scales (its ``N`` and ``L_tilde``), added to each row as they are:
+    those heights are in the estimator's Rq* whatever the scales.
+    """
     record = measured["scales"]
-    rows = {record["estimator"]: scale_predictions(measured)}
+    extra = heights or (lambda scales: {})
+    rows = {record["estimator"]: {**scale_predictions(measured), **extra(measured)}}
     for name, scales in record["alternatives"].items():
         factor = scales["Rq_star"] / measured["Rq_star"]
         rows[name] = {
-            theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
-            for theory, row in scale_predictions(scales).items()
+            **{
+                theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
+                for theory, row in scale_predictions(scales).items()
+            },
+            **extra(scales),
         }
     primary = rows[record["estimator"]]
     spread = {
