@@ -396,3 +396,25 @@ def test_measured_johnson_models_recover_the_translation(device):
     truth = johnson(model.marginal.record(), HALF)
     want = TranslatedEC(truth, truth, 16.0).mean()
     assert TranslatedEC(track, slider, 16.0, lambda2).mean() == pytest.approx(want, rel=0.05)
+
+
+def test_evt_command_prints_the_nongaussian_predictions(capsys):
+    """``clrough evt --skewness --kurtosis``: the non-Gaussian rows of two bodies of that
+    Johnson translation, each of rms Rq*/sqrt(2) (what ``analyze`` lists for a ``simulate``
+    run of those heights), after the Gaussian ones; (0, 3) adds none; heights outside the
+    family are refused in one line naming them."""
+    from clrough.cli import main
+    from clrough.evt import N_from_L
+
+    assert main(["evt", "--L", "10", "--skewness", "-1", "--kurtosis", "5"]) == 0
+    table = capsys.readouterr().out
+    body = johnson(check_heights(-1.0, 5.0).record(), HALF)
+    want = nongaussian_predictions(body, body, N=float(N_from_L(10.0)), L_tilde=10.0)
+    for name in ("NG EVT", "NG EVT+1/2", "NG EC"):
+        assert f"{name:<22}{want[name]['mean']:>10.4f}{want[name]['std']:>10.4f}" in table
+    assert "EVT+1/2 " in table and "Euler characteristic" in table
+    assert main(["evt", "--L", "10", "--skewness", "0", "--kurtosis", "3"]) == 0
+    assert "NG " not in capsys.readouterr().out
+    assert main(["evt", "--L", "10", "--skewness", "-3", "--kurtosis", "10"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "skewness, kurtosis" in err[0]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 
 from ..errors import ParameterError
 
@@ -255,7 +256,9 @@ def _scan_measured(args):
 
 def _evt(args):
     from ..evt import format_table, predictions
-    from ..model import Model
+    from ..model import Model, check_heights
+
+    marginal = check_heights(*_heights(args))  # before any computing
 
     delta = args.delta
     if (args.alpha is None) != (args.b is None):
@@ -273,17 +276,22 @@ def _evt(args):
                 "--delta", "given only without --alpha and --b (they set delta = delta_z)", delta
             )
         delta = Model.from_dimensionless(args.alpha, args.b, args.L).psd.delta_z
-    print(
-        format_table(
-            predictions(
-                N=args.N,
-                delta=delta,
-                L_tilde=args.L,
-                form=args.slider_form,
-                R_tilde=args.slider_radius,
-            )
-        )
+    out = predictions(
+        N=args.N, delta=delta, L_tilde=args.L, form=args.slider_form, R_tilde=args.slider_radius
     )
+    if marginal is not None:
+        out.update(_nongaussian(marginal, args.N, args.L))
+    print(format_table(out))
+
+
+def _nongaussian(marginal, N, L_tilde):
+    """The non-Gaussian theories of two bodies of Johnson's ``marginal`` (each of rms
+    Rq*/sqrt(2), as ``simulate`` makes them) for ``N`` points (default ``(4/pi) L**2``)."""
+    from ..evt import N_from_L, johnson, nongaussian_predictions
+
+    body = johnson(marginal.record(), 1 / math.sqrt(2.0))
+    N = float(N_from_L(L_tilde)) if N is None else N
+    return nongaussian_predictions(body, body, N=N, L_tilde=L_tilde)
 
 
 def _analyze(args):

@@ -286,20 +286,7 @@ def _add_simulate(command: Command) -> None:
         help="grid points per shortest wavelength, dx_max = 1/(P ks): an integer in "
         "[4, 64] (default: 12, the paper's)",
     )
-    s.add_argument(
-        "--skewness",
-        type=float,
-        metavar="S",
-        help="skewness of both surfaces' heights, each seen from outside it "
-        "(default 0: Gaussian); Johnson's translation, docs/nongaussian.md",
-    )
-    s.add_argument(
-        "--kurtosis",
-        type=float,
-        metavar="K",
-        help="kurtosis of both surfaces' heights (default 3: Gaussian; "
-        "K > 1 + S**2 + 0.055 to 0.23, K <= 12, |S| <= 3)",
-    )
+    _add_heights(s)
     s.add_argument("--Ls", type=int, help="slider side in points (required with --model white)")
     s.add_argument(
         "--draws", type=int, help="independent draws, not with --target-se (default: 15)"
@@ -461,8 +448,30 @@ def _add_scan(command: Command) -> None:
     )
 
 
+def _add_heights(parser: argparse.ArgumentParser) -> None:
+    """``--skewness`` and ``--kurtosis`` (simulate's heights; evt's theories of them)."""
+    parser.add_argument(
+        "--skewness",
+        type=float,
+        metavar="S",
+        help="skewness of both surfaces' heights, each seen from outside it "
+        "(default 0: Gaussian); Johnson's translation, docs/nongaussian.md",
+    )
+    parser.add_argument(
+        "--kurtosis",
+        type=float,
+        metavar="K",
+        help="kurtosis of both surfaces' heights (default 3: Gaussian; "
+        "K > 1 + S**2 + 0.055 to 0.23, K <= 12, |S| <= 3)",
+    )
+
+
 def _add_evt(command: Command) -> None:
-    e = command("evt", "theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char.")
+    e = command(
+        "evt",
+        "theory table: EVT, EVT + 1/2, Gumbel, Preumont, Euler char. (and, with --skewness "
+        "--kurtosis, the non-Gaussian EVT and EC)",
+    )
     e.add_argument("--N", type=float, help="number of independent points (default: (4/pi) L^2)")
     e.add_argument(
         "--delta",
@@ -495,6 +504,7 @@ def _add_evt(command: Command) -> None:
         metavar="R_TILDE",
         help="R_tilde = R Rq*/lambda0**2 of --slider-form (default: none)",
     )
+    _add_heights(e)  # other than 0, 3: the non-Gaussian theories too
     e.set_defaults(run=_evt)
 
 
