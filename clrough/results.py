@@ -16,11 +16,11 @@ from .case import Case
 from .errors import ParameterError
 from .evt import (
     FORMS,
-    LAMBDA2_TILDE,
     EmpiricalHeights,
     Marginal,
     OrderStatistic,
     Translated,
+    TranslatedEC,
     format_table,
     gaussian,
     johnson,
@@ -124,23 +124,43 @@ def slider_form(case: Case) -> tuple[str, float | None]:
 def nongaussian_theory(case: Case, scales: dict | None = None) -> dict[str, dict[str, float]]:
     """The non-Gaussian theories of the case's heights (:func:`height_marginals`; none for
     Gaussian ones): :func:`clrough.evt.nongaussian_predictions`, and for measured heights the
-    EC of their Johnson models (:func:`johnson_models`) as ``"NG EC (Johnson fit)"``.
+    EC of their Johnson models (:func:`johnson_ec`) as ``"NG EC (Johnson fit)"``.
 
-    ``scales``: given surfaces' scales of one estimator (``N``, ``L_tilde``; default the
-    case's own), for :func:`clrough.evt.scale_systematic`.
+    ``scales``: given surfaces' scales of one estimator (``N``, ``L_tilde``, the slider's
+    sides and the composite's gradient covariance; default the case's own), for
+    :func:`clrough.evt.scale_systematic`.
     """
     marginals = height_marginals(case)
     if marginals is None:
         return {}
-    N, L_tilde = (
-        (case.N, case.theory_L_tilde) if scales is None else (scales["N"], scales["L_tilde"])
-    )
-    out = nongaussian_predictions(*marginals, N=N, L_tilde=L_tilde)
-    models = johnson_models(marginals) if case.is_measured else None  # type: ignore[arg-type]
-    if models is not None:
-        side = case.L_tilde if scales is None else scales["L_tilde"]  # a measured case's
-        out["NG EC (Johnson fit)"] = resolved_ec(*models[:2], side, models[2]).summary()
+    if not case.is_measured:
+        return nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde)
+    measured = case.summary["measured"]
+    scales = measured if scales is None else scales
+    out = nongaussian_predictions(*marginals, N=scales["N"])
+    ec = johnson_ec(marginals, scales, measured["d0_unit"])  # type: ignore[arg-type]
+    if ec is not None:
+        out["NG EC (Johnson fit)"] = ec.summary()
     return out
+
+
+def johnson_ec(
+    marginals: tuple[EmpiricalHeights, EmpiricalHeights], scales: dict, unit: float
+) -> TranslatedEC | None:
+    """The EC prediction of measured heights as translated fields (:func:`johnson_models`)
+    on the slider's ``Lx`` x ``Ly`` rectangle (:meth:`TranslatedEC.rectangle`), the
+    Gaussian fields' gradient covariance the measured composite's (``scales``'
+    ``gradient_covariance``, height unit**2/length**2) over ``unit**2`` (the heights', d0's
+    unit) and over the translations' gradient factor; None where :func:`johnson_models` is."""
+    models = johnson_models(marginals)
+    if models is None:
+        return None
+    track, slider, slope_variance = models
+    covariance = np.asarray(scales["gradient_covariance"], dtype=float) / unit**2
+    ec = TranslatedEC.rectangle(
+        track, slider, scales["Lx"], scales["Ly"], covariance / slope_variance
+    )
+    return resolved_ec(ec)
 
 
 def johnson_models(
@@ -148,11 +168,11 @@ def johnson_models(
 ) -> tuple[Translated, Translated, float] | None:
     """Measured heights as translated fields, for the EC prediction: each body the Johnson
     translation of its sample's skewness and kurtosis (:func:`clrough.model.check_heights`)
-    at its rms, and the gradient variance ``lambda2`` of the underlying Gaussian fields per
-    ``lambda0**-2``, taken equal for both (the GKF's assumption) and matched to the measured
-    composite's: ``(pi**2/2) sum(s**2) / sum(s**2 E[T'(Z)**2])``, ``s`` each body's rms.
-    None where a body's moments are outside Johnson's domain or not recorded."""
-    bodies, weights = [], []
+    at its rms ``s``, and their gradient factor ``sum(s**2 E[T'(Z)**2])``: the composite's
+    gradient covariance over it is the underlying Gaussian fields', taken equal for both
+    (the GKF's assumption). None where a body's moments are outside Johnson's domain or not
+    recorded."""
+    bodies, slope_variance = [], 0.0
     for m in marginals:
         if m.moments is None:
             return None
@@ -162,9 +182,8 @@ def johnson_models(
             return None
         std = m.moments["std"]
         bodies.append(gaussian(std) if fit is None else johnson(fit.record(), std))
-        weights.append((std**2, std**2 * (1.0 if fit is None else fit.record()["slope_factor"])))
-    lambda2 = LAMBDA2_TILDE * sum(w[0] for w in weights) / sum(w[1] for w in weights)
-    return bodies[0], bodies[1], lambda2
+        slope_variance += std**2 * (1.0 if fit is None else fit.record()["slope_factor"])
+    return bodies[0], bodies[1], slope_variance
 
 
 UNLIKE_TRACK = {"slider_alpha", "slider_b", "slider_rq"}

@@ -33,6 +33,7 @@ from clrough.results import analyze_run
 from clrough.simulate import simulate
 
 HALF = 1 / math.sqrt(2.0)  # each body's rms in units of Rq* = sqrt(2) Rq
+LAMBDA2 = math.pi**2 / 2  # the Gaussian fields' gradient variance per lambda0**-2
 
 # The grid's error: Sheppard's correction makes the composite's variance high by
 # step**2/4 = 2.5e-7 (step 1e-3); the maximum's moments move by the same order.
@@ -67,6 +68,26 @@ def test_gaussian_heights_give_euler_characteristic(L):
     for k in ("mean", "std"):
         assert got[k] == pytest.approx(want[k], rel=GRID_RTOL)
     assert got["skew"] == pytest.approx(want["skew"], abs=2e-6)
+
+
+def test_translated_ec_on_a_rectangle_with_a_lay():
+    """``TranslatedEC.rectangle``: Gaussian heights on a 12 x 6 slider of a lay (gradient
+    variances 9 : 1, correlated) give ``EulerCharacteristic.rectangle``'s E chi; an isotropic
+    square gives the square's prediction bit for bit; and a lay changes a translated
+    field's prediction as the rectangle's L1, L2 say (a non-Gaussian pair)."""
+    g = gaussian(HALF)
+    lay = np.array([[9.0, 0.6], [0.6, 1.0]]) * LAMBDA2
+    y = np.array([1.5, 2.5, 3.5, 4.5])
+    got = TranslatedEC.rectangle(g, g, 12.0, 6.0, lay).expected_ec(y)
+    want = EulerCharacteristic.rectangle(12.0, 6.0, lay).expected_ec(y)
+    assert np.allclose(got, want, rtol=1e-8, atol=0)
+    body = johnson(check_heights(-1.0, 5.0).record(), HALF)
+    square = TranslatedEC.rectangle(body, body, 10.0, 10.0, LAMBDA2 * np.eye(2))
+    assert square.summary() == TranslatedEC(body, body, 10.0).summary()
+    laid = TranslatedEC.rectangle(body, body, 12.0, 6.0, lay)
+    assert laid.L1 == pytest.approx(12.0 * 3.0 * math.sqrt(LAMBDA2) + 6.0 * math.sqrt(LAMBDA2))
+    assert laid.L2 == pytest.approx(72.0 * math.sqrt(9.0 - 0.36) * LAMBDA2)
+    assert laid.mean() > TranslatedEC(body, body, math.sqrt(72.0)).mean()  # more maxima
 
 
 def test_convolution_against_closed_forms():
@@ -375,27 +396,40 @@ def test_simulated_fields_follow_the_translated_ec(skewness, kurtosis, device, t
 def test_measured_johnson_models_recover_the_translation(device):
     """``scan``'s Johnson models of measured heights, on a translated pair of ``simulate``
     (S = -1, K = 5, L_tilde 16, track 4 sliders long; ``--slider-face down``: simulate's
-    slider is already seen from the track): each body's sample skewness within 0.35 of -1,
-    the Gaussian fields' lambda2 within 5 % of pi**2/2 (the translation's own E[T'**2]
-    divided out), and the EC of the models within 5 % of the true translation's. One
-    surface's moments are a sample of a few hundred correlated patches: over seeds 6, 7, 8
-    the skewness spreads by 0.23 and the models' EC mean by 3 %, lambda2 by 1 %."""
+    slider is already seen from the track; d0 in the model's Rq*): each body's sample
+    skewness within 0.35 of -1, the Gaussian fields' gradient covariance recovered from the
+    measured composite's (the translation's own E[T'**2] divided out) within 5 % of the
+    model's (pi**2/2) I per lambda0**2, and the EC of the models on the slider's rectangle
+    within 5 % of the true translation's. One surface's moments are a sample of a few
+    hundred correlated patches: over seeds 6, 7, 8 the skewness spreads by 0.23 and the
+    models' EC mean by 3 %, the covariance by 1 %."""
     from clrough.evt import LAMBDA2_TILDE
-    from clrough.results import johnson_models
+    from clrough.measured import scan_measured
+    from clrough.results import johnson_models, nongaussian_theory
 
     model = Model.from_dimensionless(3.2, 0.46, 16, track_factor=4, skewness=-1.0, kurtosis=5.0)
     ((s, t),) = simulate(model, draws=1, seed=6, device=device, keep_surfaces=True).surfaces
-    prepared = prepare(
-        t.astype(float), s.astype(float), dx=model.grid.dx, slider_face="down", level_method="none"
+    unit = math.sqrt(2.0) * model.Rq
+    run = scan_measured(
+        t.astype(float),
+        s.astype(float),
+        dx=model.grid.dx,
+        unit="um",
+        slider_face="down",
+        level_method="none",
+        rq_star=unit,
+        device=device,
     )
-    record = outward_heights(prepared, math.sqrt(2.0) * model.Rq)
-    bodies = [EmpiricalHeights.from_record(record[b]) for b in ("track", "slider")]
+    m = run.summary["measured"]
+    bodies = [EmpiricalHeights.from_record(m["heights"][b]) for b in ("track", "slider")]
     assert all(abs(b.moments["skewness"] + 1.0) < 0.35 for b in bodies)
-    track, slider, lambda2 = johnson_models(bodies)
-    assert lambda2 == pytest.approx(LAMBDA2_TILDE, rel=0.05)
+    _, _, slope_variance = johnson_models(bodies)
+    gaussian_fields = np.asarray(m["gradient_covariance"]) / unit**2 / slope_variance
+    assert np.allclose(gaussian_fields * model.lambda0**2 / LAMBDA2_TILDE, np.eye(2), atol=0.05)
     truth = johnson(model.marginal.record(), HALF)
     want = TranslatedEC(truth, truth, 16.0).mean()
-    assert TranslatedEC(track, slider, 16.0, lambda2).mean() == pytest.approx(want, rel=0.05)
+    got = nongaussian_theory(run.case)["NG EC (Johnson fit)"]["mean"]
+    assert got == pytest.approx(want, rel=0.05)
 
 
 def test_evt_command_prints_the_nongaussian_predictions(capsys):

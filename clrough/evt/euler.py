@@ -119,26 +119,12 @@ class EulerCharacteristic(Distribution):
         (the area). The isotropic form takes ``det`` as ``(trace/2)**2``, which overstates
         ``B`` by ``(1 + g**2)/(2 g)``, ``g**2 = Lambda_xx/Lambda_yy`` of a lay along an
         axis. A square of isotropic ``Lambda = lambda2 I`` is ``cls(L, lambda2)``."""
-        lam = np.asarray(gradient_covariance, dtype=float)
-        for name, value in (("Lx", Lx), ("Ly", Ly)):
-            if not (np.isscalar(value) and np.isfinite(value) and value > 0):
-                raise ParameterError(name, "a finite number > 0", value)
-        square = lam.shape == (2, 2) and bool(np.all(np.isfinite(lam)))
-        det = float(np.linalg.det(lam)) if square else float("nan")
-        if not (square and lam[0, 1] == lam[1, 0] and lam[0, 0] > 0 and det > 0):
-            raise ParameterError(
-                "gradient_covariance", "a symmetric positive-definite 2 x 2 matrix", lam.tolist()
-            )
         if variant not in ("ec", "poisson"):
             raise ParameterError("variant", "'ec' or 'poisson'", variant)
+        L1, L2 = lipschitz_killing(Lx, Ly, gradient_covariance)
         self = cls.__new__(cls)
-        self.L, self.lambda2 = float(np.sqrt(Lx * Ly)), float(np.sqrt(det))
-        self._set(
-            (Lx * np.sqrt(lam[0, 0]) + Ly * np.sqrt(lam[1, 1])) / (2.0 * np.pi),
-            Lx * Ly * np.sqrt(det) / (2.0 * np.pi) ** 1.5,
-            variant,
-            offset,
-        )
+        self.L, self.lambda2 = float(np.sqrt(Lx * Ly)), L2 / (Lx * Ly)
+        self._set(L1 / (2.0 * np.pi), L2 / (2.0 * np.pi) ** 1.5, variant, offset)
         return self
 
     @classmethod
@@ -217,3 +203,22 @@ class EulerCharacteristic(Distribution):
     def _isf(self, p: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore"):
             return _bisect(self._logsf, np.log(p), self.y1, self._hi(), False)
+
+
+def lipschitz_killing(Lx: float, Ly: float, gradient_covariance: ArrayLike) -> tuple[float, float]:
+    """``(L1, L2)`` of an ``Lx`` x ``Ly`` rectangle (sides along x and y) in the metric of a
+    unit-variance field's gradient covariance ``Lambda`` (1/length**2, the lengths of
+    ``Lx``, ``Ly``): ``L1 = Lx sqrt(Lambda_xx) + Ly sqrt(Lambda_yy)`` (half the perimeter,
+    each side measured by the gradient along it), ``L2 = Lx Ly sqrt(det Lambda)`` (the area);
+    a square of side L and ``Lambda = lambda2 I``: ``2 L sqrt(lambda2)``, ``L**2 lambda2``."""
+    lam = np.asarray(gradient_covariance, dtype=float)
+    for name, value in (("Lx", Lx), ("Ly", Ly)):
+        if not (np.isscalar(value) and np.isfinite(value) and value > 0):
+            raise ParameterError(name, "a finite number > 0", value)
+    square = lam.shape == (2, 2) and bool(np.all(np.isfinite(lam)))
+    det = float(np.linalg.det(lam)) if square else float("nan")
+    if not (square and lam[0, 1] == lam[1, 0] and lam[0, 0] > 0 and det > 0):
+        raise ParameterError(
+            "gradient_covariance", "a symmetric positive-definite 2 x 2 matrix", lam.tolist()
+        )
+    return Lx * np.sqrt(lam[0, 0]) + Ly * np.sqrt(lam[1, 1]), Lx * Ly * np.sqrt(det)

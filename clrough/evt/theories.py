@@ -14,7 +14,7 @@ from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
 from .heights import Marginal, Translated
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
-from .translated import resolved_ec
+from .translated import TranslatedEC, resolved_ec
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
@@ -141,5 +141,6 @@ def nongaussian_predictions(
         "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary(),
     }
     if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
-        out["NG EC"] = resolved_ec(track, slider, L_tilde, lambda2, composite).summary()
+        ec = TranslatedEC(track, slider, L_tilde, lambda2, composite)
+        out["NG EC"] = resolved_ec(ec).summary()
     return out

@@ -12,7 +12,8 @@ excursion set above ``y`` is ``(g1, g2)^-1(D_y)`` with ``D_y = {(a, b): F(a, b) 
     E chi(y) = M0(y) + L1 M1(y)/sqrt(2 pi) + L2 M2(y)/(2 pi),
 
 ``L1 = 2 L sqrt(lambda2)``, ``L2 = L**2 lambda2`` (the square slider in the Gaussian fields'
-metric), and ``Mj`` the Gaussian Minkowski functionals of ``D_y``: ``M0 = P(d > y)``,
+metric; a rectangle in an anisotropic one: :meth:`TranslatedEC.rectangle`), and ``Mj`` the
+Gaussian Minkowski functionals of ``D_y``: ``M0 = P(d > y)``,
 ``M1 = int_{dD} phi2 ds``, ``M2 = int_{dD} phi2 (kappa - <x, n>) ds`` (``n`` the outward
 normal of ``D_y``, ``kappa`` the curvature of its boundary). Parametrised by ``a``, with
 ``x2 = y - Q1(a)`` and ``b = Q2^-1(x2)``:
@@ -27,13 +28,14 @@ normal of ``D_y``, ``kappa`` the curvature of its boundary). Parametrised by ``a
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 from scipy.special import ndtri
 from scipy.stats import norm
 
 from ..errors import ParameterError
 from .composite import RESOLVE, CompositeHeights, Gridded
-from .euler import LAMBDA2_TILDE
+from .euler import LAMBDA2_TILDE, lipschitz_killing
 from .heights import Translated
 
 A_RANGE = 12.0
@@ -117,8 +119,46 @@ class TranslatedEC(Gridded):
     ) -> None:
         if not (np.isscalar(L_tilde) and np.isfinite(L_tilde) and L_tilde > 0):
             raise ParameterError("L_tilde", "a finite number > 0", L_tilde)
-        self.L1 = 2.0 * L_tilde * np.sqrt(lambda2)
-        self.L2 = L_tilde**2 * lambda2
+        self._build(
+            track, slider, 2.0 * L_tilde * np.sqrt(lambda2), L_tilde**2 * lambda2, composite
+        )
+
+    @classmethod
+    def rectangle(
+        cls,
+        track: Translated,
+        slider: Translated,
+        Lx: float,
+        Ly: float,
+        gradient_covariance: ArrayLike,
+        composite: CompositeHeights | None = None,
+    ) -> TranslatedEC:
+        """The prediction over an ``Lx`` x ``Ly`` slider (sides along x and y) of fields
+        possibly anisotropic: ``gradient_covariance`` the 2 x 2 covariance of the gradient of
+        the underlying unit-variance Gaussian fields (1/length**2, the lengths of ``Lx``,
+        ``Ly``), ``L1``, ``L2`` the rectangle's (:func:`clrough.evt.euler.lipschitz_killing`,
+        as :meth:`EulerCharacteristic.rectangle`). A square of ``lambda2 I`` is ``cls(track,
+        slider, L, lambda2)``."""
+        self = cls.__new__(cls)
+        self._build(track, slider, *lipschitz_killing(Lx, Ly, gradient_covariance), composite)
+        return self
+
+    def on(self, composite: CompositeHeights) -> TranslatedEC:
+        """The same prediction on another grid of the same composite."""
+        other = type(self).__new__(type(self))
+        other._build(self.track, self.slider, self.L1, self.L2, composite)
+        return other
+
+    def _build(
+        self,
+        track: Translated,
+        slider: Translated,
+        L1: float,
+        L2: float,
+        composite: CompositeHeights | None,
+    ) -> None:
+        """``E chi`` on the composite's grid, from the slider's ``L1`` and ``L2``."""
+        self.L1, self.L2 = float(L1), float(L2)
         comp = CompositeHeights(track, slider) if composite is None else composite
         self.track, self.slider, self.composite = track, slider, comp
         # E chi peaks above the median (a windowed composite: above its window's start)
@@ -134,7 +174,7 @@ class TranslatedEC(Gridded):
         self.y_plus = float(edges[0])
         log_ec = spline(edges)
         F = np.exp(-np.exp(log_ec))
-        super().__init__(edges, F, -np.expm1(-np.exp(log_ec)))
+        Gridded.__init__(self, edges, F, -np.expm1(-np.exp(log_ec)))
 
     def expected_ec(self, y: np.ndarray) -> np.ndarray:
         """``E chi`` of the composite's excursion set above ``y`` over the slider."""
@@ -142,22 +182,14 @@ class TranslatedEC(Gridded):
         return self.composite.sf(y) + self.L1 * m1 / np.sqrt(2 * np.pi) + self.L2 * m2 / (2 * np.pi)
 
 
-def resolved_ec(
-    track: Translated,
-    slider: Translated,
-    L_tilde: float,
-    lambda2: float = LAMBDA2_TILDE,
-    composite: CompositeHeights | None = None,
-) -> TranslatedEC:
-    """:class:`TranslatedEC` on a grid fine enough for it: ``composite`` (default the
-    default grid's), or, where the prediction's std is below ``RESOLVE`` of its steps
-    (bounded heights pinned at their top), a composite of step std/``RESOLVE`` on the
-    window above the prediction's ``1e-12`` quantile (as
+def resolved_ec(ec: TranslatedEC) -> TranslatedEC:
+    """``ec`` on a grid fine enough for it: as it is, or, where its std is below ``RESOLVE``
+    of its composite's steps (bounded heights pinned at their top), on a composite of step
+    std/``RESOLVE`` over the window above its ``1e-12`` quantile (as
     :func:`clrough.evt.composite.resolved` for the EVT)."""
-    comp = CompositeHeights(track, slider) if composite is None else composite
-    ec = TranslatedEC(track, slider, L_tilde, lambda2, comp)
+    comp = ec.composite
     if ec.std() >= RESOLVE * comp.step:
         return ec
     step = max(ec.std(), 1e-3 * comp.step) / RESOLVE
-    fine = CompositeHeights(track, slider, step, above=float(ec.ppf(1e-12)) - 4 * comp.step)
-    return TranslatedEC(track, slider, L_tilde, lambda2, fine)
+    above = float(ec.ppf(1e-12)) - 4 * comp.step
+    return ec.on(CompositeHeights(ec.track, ec.slider, step, above=above))
