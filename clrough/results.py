@@ -26,6 +26,7 @@ from .evt import (
     johnson,
     nongaussian_predictions,
     predictions,
+    rescaled,
     scale_predictions,
     scale_systematic,
     tilt_prediction,
@@ -103,7 +104,16 @@ def theory(case: Case) -> dict[str, dict[str, float]]:
         if L_tilde is not None and "slider" in case.summary:
             L_tilde = float(np.sqrt(np.pi * case.N / 4.0))  # the composite spectrum's
         out = predictions(N=case.N, delta=case.delta_z, L_tilde=L_tilde, form=form, R_tilde=R_tilde)
-    return {**out, **nongaussian_theory(case)}
+    return {**rescaled(out, rq_star_in_d0_unit(case)), **nongaussian_theory(case)}
+
+
+def rq_star_in_d0_unit(case: Case) -> float:
+    """Rq* (the Gaussian theories' unit) in d0's: ``Rq*/d0_unit`` for given surfaces scanned
+    with a given ``rq_star``, else 1."""
+    if not case.is_measured:
+        return 1.0
+    measured = case.summary["measured"]
+    return measured["Rq_star"] / measured.get("d0_unit", measured["Rq_star"])
 
 
 def slider_form(case: Case) -> tuple[str, float | None]:
@@ -137,7 +147,7 @@ def nongaussian_theory(case: Case, scales: dict | None = None) -> dict[str, dict
         return nongaussian_predictions(*marginals, N=case.N, L_tilde=case.theory_L_tilde)
     measured = case.summary["measured"]
     scales = measured if scales is None else scales
-    out = nongaussian_predictions(*marginals, N=scales["N"])
+    out = nongaussian_predictions(*marginals, N=scales["N"], rq_star=rq_star_in_d0_unit(case))
     ec = johnson_ec(marginals, scales, measured["d0_unit"])  # type: ignore[arg-type]
     if ec is not None:
         out["NG EC (Johnson fit)"] = ec.summary()
@@ -299,7 +309,7 @@ def analyze_tilt_case(case: Case) -> dict:
     assert arrays is not None  # analyze_case calls it for a tilted case only
     tilt = analyze_tilt(arrays["d_tilt"], arrays["tilt_angles"], arrays["support_count"], case.dU)
     measured = {k: tilt["moments"][k]["value"] for k in MOMENTS}
-    tilt["theory"] = {
+    theory = {
         "EVT tilt": tilt_prediction(case.N),
         "EVT+1/2 tilt": tilt_prediction(case.N, offset=0.5),
         **{
@@ -308,6 +318,7 @@ def analyze_tilt_case(case: Case) -> dict:
             if k <= case.N
         },
     }
+    tilt["theory"] = rescaled(theory, rq_star_in_d0_unit(case))
     tilt["relative_difference"] = {
         name: relative_difference(row, measured) for name, row in tilt["theory"].items()
     }

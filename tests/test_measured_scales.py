@@ -139,6 +139,30 @@ def test_analyze_reports_the_systematic_error_of_the_predictions(gauss_run, tmp_
     assert "EVT+1/2: mean +-" in out
 
 
+def test_a_given_rq_star_puts_every_theory_in_d0s_unit(gauss_run):
+    """``rq_star``: d0 is in that unit, and so is every prediction (the Gaussian ones,
+    their spread over the estimators and the non-Gaussian ones): twice the measured Rq*
+    halves d0 and each prediction's mean and std, and leaves every relative difference."""
+    run, result, (t, s, dx) = gauss_run
+    given = scan_measured(t, s, dx=dx, unit="um", rq_star=2 * run.summary["measured"]["Rq_star"])
+    assert np.allclose(given.d0, run.d0 / 2, rtol=1e-6)  # float32 of d0 / rq_star
+    halved = analyze_case(given.case)
+    assert set(halved["theory"]) == set(result["theory"])
+    # the Gaussian rows scale exactly; the non-Gaussian ones are computed on a grid of step
+    # 1e-3 in d0's unit, whose O(step**2) error moves them by ~1e-5
+    for name, row in result["theory"].items():
+        rel = 1e-4 if name.startswith("NG") else 1e-9
+        assert halved["theory"][name]["mean"] == pytest.approx(row["mean"] / 2, rel=rel)
+        assert halved["theory"][name]["std"] == pytest.approx(row["std"] / 2, rel=rel)
+        assert halved["theory"][name]["skew"] == pytest.approx(row["skew"], rel=rel)
+        for k, v in result["relative_difference"][name].items():
+            assert halved["relative_difference"][name][k] == pytest.approx(v, abs=1e-4)
+    spread = halved["scale_systematic"]["spread"]["EVT+1/2"]["mean"]
+    assert spread["systematic"] == pytest.approx(
+        result["scale_systematic"]["spread"]["EVT+1/2"]["mean"]["systematic"] / 2, rel=1e-9
+    )
+
+
 # --- the high-pass at 1/Lx -------------------------------------------------------------------
 
 

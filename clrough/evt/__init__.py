@@ -46,8 +46,9 @@ generalised Pareto tail):
 ``predictions`` and ``nongaussian_predictions`` (``theories.py``) gather every theory's mean,
 standard deviation and skewness; ``scale_predictions`` and ``scale_systematic`` (``scales.py``)
 do so for given surfaces' measured scales (the Euler characteristic from their 2-D gradient
-covariance, ``EulerCharacteristic.rectangle``) and over the estimators of those scales;
-``format_table`` (``table.py``) prints them, beside a simulation's.
+covariance, ``EulerCharacteristic.rectangle``) and over the estimators of those scales,
+``rescaled`` into another height unit; ``format_table`` (``table.py``) prints them, beside a
+simulation's.
 
 Accuracy
 --------
@@ -68,7 +69,7 @@ from .gumbel import GUMBEL_SKEWNESS, gumbel_limit, gumbel_normalisation
 from .heights import EmpiricalHeights, Marginal, Translated, gaussian, johnson
 from .maxgauss import MaxGaussian, N_from_L
 from .order import OrderStatistic
-from .scales import scale_predictions, scale_systematic
+from .scales import rescaled, scale_predictions, scale_systematic
 from .semiempirical import preumont, preumont_kappas
 from .table import format_table
 from .theories import (
@@ -116,6 +117,7 @@ __all__ = [
     "predictions",
     "preumont",
     "preumont_kappas",
+    "rescaled",
     "scale_predictions",
     "scale_systematic",
     "tilt_prediction",

@@ -39,31 +39,40 @@ def scale_predictions(
     return out
 
 
+def rescaled(predictions: dict[str, dict[str, float]], factor: float) -> dict:
+    """``predictions`` with their means and stds times ``factor`` (another height unit; the
+    skewness has none)."""
+    return {
+        theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
+        for theory, row in predictions.items()
+    }
+
+
 def scale_systematic(
     measured: dict, heights: Callable[[dict], dict[str, dict[str, float]]] | None = None
 ) -> dict:
     """The predictions of each estimator of ``measured.scales`` (the estimator's own, at the
-    record's top level, and each alternative's), in units of the estimator's Rq* (an
-    alternative's mean and std times its ``Rq_star`` over the estimator's; the skewness has
-    no unit), and for each theory and moment their range ``low``, ``high`` and the largest
-    deviation of an alternative from the estimator's (``systematic``).
+    record's top level, and each alternative's), in d0's unit (``measured["d0_unit"]``: the
+    estimator's Rq*, or a given one; each estimator's mean and std times its ``Rq_star`` over
+    it; the skewness has no unit), and for each theory and moment their range ``low``,
+    ``high`` and the largest deviation of an alternative from the estimator's
+    (``systematic``).
 
     ``heights``: the theories of the measured height distributions (the non-Gaussian ones)
-    at one estimator's scales (its ``N`` and ``L_tilde``), added to each row as they are:
-    those heights are in the estimator's Rq* whatever the scales.
+    at one estimator's scales (its ``N``, the slider's sides and gradient covariance), added
+    to each row as they are: those heights are in d0's unit whatever the scales.
     """
     record = measured["scales"]
+    unit = measured.get("d0_unit", measured["Rq_star"])
     extra = heights or (lambda scales: {})
-    rows = {record["estimator"]: {**scale_predictions(measured), **extra(measured)}}
-    for name, scales in record["alternatives"].items():
-        factor = scales["Rq_star"] / measured["Rq_star"]
-        rows[name] = {
-            **{
-                theory: {k: v * (factor if k != "skew" else 1.0) for k, v in row.items()}
-                for theory, row in scale_predictions(scales).items()
-            },
+    estimators = {record["estimator"]: measured, **record["alternatives"]}
+    rows = {
+        name: {
+            **rescaled(scale_predictions(scales), scales["Rq_star"] / unit),
             **extra(scales),
         }
+        for name, scales in estimators.items()
+    }
     primary = rows[record["estimator"]]
     spread = {
         theory: {

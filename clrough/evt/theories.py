@@ -112,6 +112,7 @@ def nongaussian_predictions(
     N: float,
     L_tilde: float | None = None,
     lambda2: float = LAMBDA2_TILDE,
+    rq_star: float = 1.0,
 ) -> dict[str, dict[str, float]]:
     """Mean, standard deviation and skewness of ``d0_tilde`` from the non-Gaussian theories.
 
@@ -126,6 +127,9 @@ def nongaussian_predictions(
     lambda2 : float, optional
         The underlying Gaussian fields' gradient variance per ``lambda0**-2``
         (:class:`TranslatedEC`).
+    rq_star : float, optional
+        Rq* in d0's unit (1 unless d0's unit is another, a given ``rq_star`` of ``scan``):
+        the paper's +1/2 is ``0.5 Rq*``.
 
     Returns
     -------
@@ -138,7 +142,7 @@ def nongaussian_predictions(
     composite = resolved(track, slider, N)
     out = {
         "NG EVT": MaxComposite(composite, N).summary(),
-        "NG EVT+1/2": MaxComposite(composite, N, 0.5).summary(),
+        "NG EVT+1/2": MaxComposite(composite, N, 0.5 * rq_star).summary(),
     }
     if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
         ec = TranslatedEC(track, slider, L_tilde, lambda2, composite)
