@@ -109,11 +109,11 @@ def theory(case: Case) -> dict[str, dict[str, float]]:
 
 def rq_star_in_d0_unit(case: Case) -> float:
     """Rq* (the Gaussian theories' unit) in d0's: ``Rq*/d0_unit`` for given surfaces scanned
-    with a given ``rq_star``, else 1."""
-    if not case.is_measured:
+    with a given ``rq_star``, else 1 (a summary without ``d0_unit``: d0 is in Rq*)."""
+    measured = case.summary["measured"] if case.is_measured else {}
+    if "d0_unit" not in measured:
         return 1.0
-    measured = case.summary["measured"]
-    return measured["Rq_star"] / measured.get("d0_unit", measured["Rq_star"])
+    return measured["Rq_star"] / measured["d0_unit"]
 
 
 def slider_form(case: Case) -> tuple[str, float | None]:
