@@ -31,7 +31,7 @@ from .evt import (
     scale_systematic,
     tilt_prediction,
 )
-from .evt.translated import resolved_ec
+from .evt.translated import ec_summary
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
 from .model import check_heights
 from .store import SUMMARY, Store, cases
@@ -150,27 +150,29 @@ def nongaussian_theory(case: Case, scales: dict | None = None) -> dict[str, dict
     out = nongaussian_predictions(*marginals, N=scales["N"], rq_star=rq_star_in_d0_unit(case))
     ec = johnson_ec(marginals, scales, measured["d0_unit"])  # type: ignore[arg-type]
     if ec is not None:
-        out["NG EC (Johnson fit)"] = ec.summary()
+        out["NG EC (Johnson fit)"] = ec
     return out
 
 
 def johnson_ec(
     marginals: tuple[EmpiricalHeights, EmpiricalHeights], scales: dict, unit: float
-) -> TranslatedEC | None:
-    """The EC prediction of measured heights as translated fields (:func:`johnson_models`)
-    on the slider's ``Lx`` x ``Ly`` rectangle (:meth:`TranslatedEC.rectangle`), the
-    Gaussian fields' gradient covariance the measured composite's (``scales``'
-    ``gradient_covariance``, height unit**2/length**2) over ``unit**2`` (the heights', d0's
-    unit) and over the translations' gradient factor; None where :func:`johnson_models` is."""
+) -> dict[str, float] | None:
+    """The EC prediction (:func:`clrough.evt.translated.ec_summary`) of measured heights as
+    translated fields (:func:`johnson_models`) on the slider's ``Lx`` x ``Ly`` rectangle
+    (:meth:`TranslatedEC.rectangle`), the Gaussian fields' gradient covariance the measured
+    composite's (``scales``' ``gradient_covariance``, height unit**2/length**2) over
+    ``unit**2`` (the heights', d0's unit) and over the translations' gradient factor; None
+    where :func:`johnson_models` is."""
     models = johnson_models(marginals)
     if models is None:
         return None
     track, slider, slope_variance = models
     covariance = np.asarray(scales["gradient_covariance"], dtype=float) / unit**2
-    ec = TranslatedEC.rectangle(
-        track, slider, scales["Lx"], scales["Ly"], covariance / slope_variance
+    return ec_summary(
+        lambda: TranslatedEC.rectangle(
+            track, slider, scales["Lx"], scales["Ly"], covariance / slope_variance
+        )
     )
-    return resolved_ec(ec)
 
 
 def johnson_models(

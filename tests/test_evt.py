@@ -298,6 +298,10 @@ def test_predictions_and_table():
     evt_row = next(line for line in text.splitlines() if line.startswith("EVT "))
     assert f"{100 * (p['EVT']['mean'] - 4.0) / 4.0:+.2f}" in evt_row
     assert N_from_L(44.0) == pytest.approx(4 / math.pi * 44.0**2)
+    # a number wider than its column stays apart from its neighbour
+    wide = format_table({"X": {"mean": 1e6, "std": 2e5, "skew": 0.1}}, sim)
+    row = wide.splitlines()[-1].split()
+    assert row[1:4] == ["1000000.0000", "200000.0000", "0.1000"] and len(row) == 7
 
 
 @pytest.mark.parametrize("N", [3.0, 100.0, 1e6])

@@ -452,3 +452,28 @@ def test_evt_command_prints_the_nongaussian_predictions(capsys):
     assert main(["evt", "--L", "10", "--skewness", "-3", "--kurtosis", "10"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "skewness, kurtosis" in err[0]
+
+
+def test_what_the_theories_cannot_resolve_is_not_a_number(caplog):
+    """At the edge of Johnson's family (S = -3, K = 10.23: K_min is 10.228) the heights are
+    nearly two-valued: the maximum of N is pinned within a few grid steps of the composite's
+    top, so the non-Gaussian EVT keeps its mean (that top) and gives NaN for the std and
+    skewness (they were -4e16), and E chi has no decreasing tail, so the EC is NaN; each
+    with a warning. N past 1e10 (the composite's tail stops at P ~ 1e-14) is refused."""
+    body = johnson(check_heights(-3.0, 10.23).record(), HALF)
+    with caplog.at_level("WARNING"):
+        got = nongaussian_predictions(body, body, N=127.3, L_tilde=10.0)
+    evt = got["NG EVT"]
+    assert 0.4 < evt["mean"] < 0.5 and math.isnan(evt["std"]) and math.isnan(evt["skew"])
+    assert all(math.isnan(v) for v in got["NG EC"].values())
+    assert "pinned" in caplog.text and "undefined" in caplog.text
+    wide = johnson(check_heights(1.0, 5.0).record(), HALF)
+    with pytest.raises(ParameterError, match="N"):
+        nongaussian_predictions(wide, wide, N=1.3e12)
+
+
+def test_a_mean_that_does_not_exist_is_infinite():
+    """xi >= 1: the maximum's mean is infinite (its std and skewness then undefined), not a
+    grid of NaN steps."""
+    got = nongaussian_predictions(_heavy_tailed(1.1), EmpiricalHeights.fit(np.zeros(5000)), N=300.0)
+    assert got["NG EVT"]["mean"] == math.inf and math.isnan(got["NG EVT"]["std"])

@@ -217,8 +217,11 @@ class MaxComposite(Gridded):
     def __init__(self, composite: CompositeHeights, N: float, offset: float = 0.0) -> None:
         self.N, self.composite = check_N(N), composite
         with np.errstate(divide="ignore"):
-            F = np.exp(self.N * np.log(composite.F))
-            S = -np.expm1(self.N * np.log1p(-composite.S))
+            # log F from S in the upper half: F = 1 - S there has lost S's digits, and N
+            # log F must keep them (N ~ 1e12 at L_tilde ~ 1e6)
+            log_F = np.where(composite.S < 0.5, np.log1p(-composite.S), np.log(composite.F))
+            F = np.exp(self.N * log_F)
+            S = -np.expm1(self.N * log_F)
         keep = (F > 1e-300) | (np.arange(F.size) == F.size - 1)
         first = max(int(np.argmax(keep)) - 1, 0)  # one empty edge below the mass
         super().__init__(composite.edges[first:], F[first:], S[first:], offset)
@@ -264,7 +267,7 @@ def resolved(track: Marginal, slider: Marginal, N: float) -> CompositeHeights:
     above the maximum's ``1e-12`` quantile (:class:`CompositeHeights`'s ``above``)."""
     coarse = CompositeHeights(track, slider, top=TOP / N)
     top = MaxComposite(coarse, N)
-    if top.std() >= RESOLVE * coarse.step:
+    if not top.std() < RESOLVE * coarse.step:  # resolved, or of no finite std (xi >= 1/2)
         return coarse
     step = max(top.std(), 1e-3 * coarse.step) / RESOLVE
     above = float(top.ppf(1e-12)) - 4 * coarse.step

@@ -26,12 +26,18 @@ def format_table(
         head += "".join(f"{'d' + k + ' %':>10}" for k in keys)
     lines = [head, "-" * len(head)]
     if simulation is not None:
-        lines.append(f"{'simulation':<22}" + "".join(f"{simulation[k]:>10.4f}" for k in keys))
+        lines.append(f"{'simulation':<22}" + "".join(_cell(f"{simulation[k]:.4f}") for k in keys))
     for name, row in predictions.items():
-        line = f"{name:<22}" + "".join(f"{row[k]:>10.4f}" for k in keys)
+        line = f"{name:<22}" + "".join(_cell(f"{row[k]:.4f}") for k in keys)
         if simulation is not None:
             line += "".join(
-                f"{100 * (row[k] - simulation[k]) / abs(simulation[k]):>+10.2f}" for k in keys
+                _cell(f"{100 * (row[k] - simulation[k]) / abs(simulation[k]):+.2f}") for k in keys
             )
         lines.append(line)
     return "\n".join(lines)
+
+
+def _cell(text: str, width: int = 10) -> str:
+    """``text`` right-aligned in ``width`` characters, or after a space if it is wider (a
+    large number never runs into its neighbour)."""
+    return text.rjust(width) if len(text) < width else " " + text

@@ -3,6 +3,8 @@ Gaussian ones (:func:`predictions`) and the non-Gaussian ones (:func:`nongaussia
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from ..errors import ParameterError, real
@@ -14,7 +16,16 @@ from .gumbel import GUMBEL_SKEWNESS, gumbel_limit
 from .heights import Marginal, Translated
 from .maxgauss import MaxGaussian, N_from_L
 from .semiempirical import preumont
-from .translated import TranslatedEC, resolved_ec
+from .translated import TranslatedEC, ec_summary
+
+log = logging.getLogger(__name__)
+
+PINNED_BINS = 10
+"""A maximum whose std spans fewer bins of its grid is pinned at the composite's top (heights
+at the edge of Johnson's family, nearly two-valued): its std and skewness are not resolved."""
+NG_N_MAX = 1e10
+"""The non-Gaussian theories' largest N (the composite's tail, ``P >~ 1e-14``, holds the
+maximum of up to ~1e10 points)."""
 
 L_TILDE_MAX = 1e150  # N = (4/pi) L_tilde**2 stays a float64
 
@@ -139,12 +150,31 @@ def nongaussian_predictions(
         (:class:`TranslatedEC`), each on a grid that resolves it (``resolved``,
         ``resolved_ec``).
     """
+    if not N <= NG_N_MAX:
+        raise ParameterError(
+            "N",
+            f"at most {NG_N_MAX:.0e} for the non-Gaussian theories (the composite's FFT "
+            "round-off limits its tail to P >~ 1e-14)",
+            N,
+        )
     composite = resolved(track, slider, N)
-    out = {
-        "NG EVT": MaxComposite(composite, N).summary(),
-        "NG EVT+1/2": MaxComposite(composite, N, 0.5 * rq_star).summary(),
-    }
+    evt = _spread_resolved(MaxComposite(composite, N))
+    out = {"NG EVT": evt, "NG EVT+1/2": {**evt, "mean": evt["mean"] + 0.5 * rq_star}}
     if L_tilde is not None and isinstance(track, Translated) and isinstance(slider, Translated):
-        ec = TranslatedEC(track, slider, L_tilde, lambda2, composite)
-        out["NG EC"] = resolved_ec(ec).summary()
+        out["NG EC"] = ec_summary(lambda: TranslatedEC(track, slider, L_tilde, lambda2, composite))
+    return out
+
+
+def _spread_resolved(top: MaxComposite) -> dict[str, float]:
+    """``top``'s summary; its std and skewness NaN, with a warning, where the grid does not
+    resolve them (:data:`PINNED_BINS`): the mean, the top it is pinned at, stays."""
+    out = top.summary()
+    if out["std"] < PINNED_BINS * top.composite.step:
+        log.warning(
+            "the non-Gaussian EVT's maximum is pinned within %d grid steps (%.2g) of the "
+            "composite's top: its std and skewness are below the grid's resolution",
+            PINNED_BINS,
+            top.composite.step,
+        )
+        out["std"] = out["skew"] = float("nan")
     return out

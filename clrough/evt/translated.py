@@ -27,6 +27,9 @@ normal of ``D_y``, ``kappa`` the curvature of its boundary). Parametrised by ``a
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
@@ -37,6 +40,8 @@ from ..errors import ParameterError
 from .composite import RESOLVE, CompositeHeights, Gridded
 from .euler import LAMBDA2_TILDE, lipschitz_killing
 from .heights import Translated
+
+log = logging.getLogger(__name__)
 
 A_RANGE = 12.0
 """The boundary integrals run over ``|a| <= A_RANGE`` (phi(12) ~ 1e-32)."""
@@ -64,8 +69,10 @@ def _slope(m: Translated, z: np.ndarray, x: np.ndarray | None = None) -> np.ndar
 
 
 def _curvature(m: Translated, z: np.ndarray) -> np.ndarray:
-    """``Q''(z)`` by central differences of ``Q'``."""
-    return (_slope(m, z + H) - _slope(m, z - H)) / (2 * H)
+    """``Q''(z)`` by central differences of ``Q'`` (not finite where ``Q'`` is not: left
+    out of the boundary integrals by :func:`minkowski`)."""
+    with np.errstate(invalid="ignore"):
+        return (_slope(m, z + H) - _slope(m, z - H)) / (2 * H)
 
 
 def minkowski(
@@ -193,3 +200,15 @@ def resolved_ec(ec: TranslatedEC) -> TranslatedEC:
     step = max(ec.std(), 1e-3 * comp.step) / RESOLVE
     above = float(ec.ppf(1e-12)) - 4 * comp.step
     return ec.on(CompositeHeights(ec.track, ec.slider, step, above=above))
+
+
+def ec_summary(build: Callable[[], TranslatedEC]) -> dict[str, float]:
+    """Mean, std and skewness of :func:`resolved_ec` of ``build()``; NaN, with a warning,
+    where ``E chi`` is not positive above its peak (heights at the edge of Johnson's family,
+    nearly two-valued: no excursion-set tail for the heuristic to stand on)."""
+    try:
+        ec = resolved_ec(build())
+    except ArithmeticError as error:
+        log.warning("the Euler-characteristic prediction of these heights is undefined: %s", error)
+        return dict.fromkeys(("mean", "std", "skew"), float("nan"))
+    return ec.summary()
