@@ -33,7 +33,7 @@ from .evt import (
 )
 from .evt.translated import ec_summary
 from .io import add_to_folder, check_output_path, output_lock, save_json, write_bytes
-from .model import check_heights
+from .model import CASE_AXES, check_heights
 from .store import SUMMARY, Store, cases
 from .summary import MOMENTS
 from .target import draw_means, standard_error
@@ -58,7 +58,12 @@ def load_cases(path: str | Path) -> list[Case]:
 
 def store_case(path: str | Path, key: tuple | None = None) -> Case:
     """The case ``key = (alpha, b, L_tilde, *(name, value) pairs of its extras)`` of the store
-    at ``path`` (needless if it holds only one; the pairs, if its cases differ in them)."""
+    at ``path`` (needless if it holds only one; the pairs, if its cases differ in them).
+
+    A case matches where each pair is its value (an axis it does not record: the axis'
+    default, Gaussian heights' skewness 0 and kurtosis 3); of several, the one whose every
+    recorded extra that the matches differ in is named: ``ALPHA,B,L`` alone is the case of
+    no extra axes, as its label says."""
     found = load_cases(path)
     listed = "; ".join(c.label for c in sorted(found, key=_key))
     if key is None:
@@ -71,12 +76,24 @@ def store_case(path: str | Path, key: tuple | None = None) -> Case:
         c
         for c in found
         if np.allclose(c.key, key[:3], rtol=1e-9, atol=0)
-        and all(_same(c.extras.get(name), value) for name, value in key[3:])
+        and all(_same(_extra(c, name), value) for name, value in key[3:])
     ]
+    if len(hits) > 1:
+        named = {name for name, _ in key[3:]}
+        differ = {
+            n for c in hits for n in c.extras if len({str(h.extras.get(n)) for h in hits}) > 1
+        }
+        hits = [c for c in hits if not (set(c.extras) & differ) - named]
     if len(hits) != 1:
         given = ",".join([*(f"{v:g}" for v in key[:3]), *(f"{k}={v}" for k, v in key[3:])])
         raise ParameterError("key", f"one of the store's cases: {listed}", given)
     return hits[0]
+
+
+def _extra(case: Case, name: str) -> object:
+    """The case's value of extra ``name``: recorded, or the axis' default."""
+    axis = CASE_AXES.get(name)
+    return case.extras.get(name, None if axis is None else axis.default)
 
 
 def _same(value: object, wanted: object) -> bool:
@@ -396,6 +413,8 @@ SUMMARY_COLUMNS = [
     "alpha",
     "b",
     "L_tilde",
+    "slider_form",
+    *CASE_AXES,  # a case's extra axes (empty where it records none)
     "N",
     "delta_z",
     "draws",
@@ -424,7 +443,7 @@ SUMMARY_COLUMNS = [
 
 
 def summary_row(case: Case) -> dict:
-    """One summary.csv row of a case: statistics, theories, spectral parameters, the
+    """One summary.csv row of a case: its extra axes, statistics, theories, spectral parameters, the
     standard error of the mean of d0 (Rq*, nan for one draw) and, for a campaign with a
     target, the target in Rq* and why the case stopped (:mod:`clrough.target`)."""
     result = analyze_case(case)
@@ -433,6 +452,7 @@ def summary_row(case: Case) -> dict:
         "alpha": case.alpha,
         "b": case.b,
         "L_tilde": case.L_tilde,
+        **{name: case.extras.get(name, "") for name in ("slider_form", *CASE_AXES)},
         "N": case.N,
         "delta_z": case.delta_z,
         "draws": case.draws,

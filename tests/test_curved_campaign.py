@@ -2,6 +2,8 @@
 Existing campaigns' tasks, seeds and store keys must not change; a store's cases split by
 the extra axes; each stored draw is the simulation of its task."""
 
+import csv
+
 import numpy as np
 import pytest
 
@@ -9,6 +11,7 @@ from clrough.campaign import load_campaign, parse_campaign, sweep, task_seed
 from clrough.cli import main
 from clrough.errors import ParameterError
 from clrough.model import CASE_AXES, Model
+from clrough.results import store_case
 from clrough.simulate import simulate
 from clrough.store import cases, task_key
 from clrough.surface.form import SliderForm
@@ -113,3 +116,17 @@ def test_curved_sweep_stores_each_case_as_its_simulation(tmp_path, capsys):
     assert "R_tilde" in capsys.readouterr().err
     assert main(["analyze", store, "--case", "4,0.46,8,R_tilde=4", "--quiet"]) == 0
     assert list((tmp_path / "store" / "analysis").glob("*R_tilde4*.json"))
+    # R_tilde 2 alone is its two slider_rq cases; each case's own label picks it
+    assert main(["analyze", store, "--case", "4,0.46,8,R_tilde=2", "--quiet"]) == 2
+    assert "slider_rq" in capsys.readouterr().err
+    for c in found:
+        assert store_case(store, (*c.key, *c.extras.items())).label == c.label
+    # summary.csv tells the rows apart
+    rows = list(csv.DictReader(open(tmp_path / "store" / "summary.csv")))
+    assert {r["slider_form"] for r in rows} == {"sphere"}
+    assert sorted((r["R_tilde"], r["slider_rq"]) for r in rows) == [
+        ("1", ""),
+        ("2", "0"),
+        ("2", "0.5"),
+        ("4", ""),
+    ]

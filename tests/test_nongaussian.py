@@ -1,6 +1,7 @@
 """Non-Gaussian heights (issue 23 part 3): Johnson's fit, the device translation against its
 numpy twin, the identity at (0, 3), slab invariance, the CLI and its refusals."""
 
+import csv
 import json
 import math
 
@@ -15,6 +16,7 @@ from clrough.model import Model, WhiteNoise, check_heights
 from clrough.model.johnson import KURTOSIS_MAX, Johnson, _sb_moments, _su_moments, sb_kurtosis_min
 from clrough.scan import scan_reference
 from clrough.simulate import simulate
+from clrough.results import store_case
 from clrough.store import cases
 from clrough.surface import SLIDER, TRACK, make_source
 
@@ -240,7 +242,7 @@ NONGAUSS = {
             "alpha": 4.0,
             "b": 0.46,
             "L_tilde": 8,
-            "skewness": [0.0, -2.0],
+            "skewness": [0.0, -0.0, -2.0],
             "kurtosis": [3.0, 4.0, 8.0],
         }
     ],
@@ -250,12 +252,17 @@ NONGAUSS = {
 def test_campaign_sweeps_skewness_and_kurtosis_skipping_pairs_outside_the_family():
     campaign = parse_campaign(NONGAUSS)
     assert campaign.extra_axes == ("skewness", "kurtosis")
+    # -0.0 is 0.0, and the Gaussian pair (0, 3) is the paper's case: no extras, and the
+    # tasks (so the seeds and store keys) of a campaign without these axes
     assert [case[3:] for case in campaign.cases] == [
-        (0.0, 3.0),
+        (None, None),
         (0.0, 4.0),
         (0.0, 8.0),
         (-2.0, 8.0),
     ]
+    plain = parse_campaign({**NONGAUSS, "grid": [{"alpha": 4.0, "b": 0.46, "L_tilde": 8}]})
+    gaussian = [t for t in campaign.tasks() if "skewness" not in t]
+    assert [task_seed(t) for t in gaussian] == [task_seed(t) for t in plain.tasks()]
     # (-2, 3) and (-2, 4) lie below the fitted domain's kurtosis (5.13 at |S| = 2)
     assert [s[3:5] for s in campaign.skipped] == [(-2.0, 3.0), (-2.0, 4.0)]
     assert all("invalid skewness, kurtosis" in s[5] for s in campaign.skipped)
@@ -268,24 +275,31 @@ def test_nongaussian_sweep_stores_each_case_as_its_simulation(tmp_path):
     assert report.failures == [] and report.computed == 8
     found, rejected = cases(tmp_path / "store")
     assert rejected == [] and len(found) == 4
+    root = tmp_path / "store"
     for case in campaign.cases:
         fields = campaign.case_fields(case)
-        model = Model.from_dimensionless(
-            4.0, 0.46, 8, skewness=fields["skewness"], kurtosis=fields["kurtosis"]
-        )
-        # the Gaussian pair (0, 3) is today's case: its params carry neither key
-        stored = next(
-            c
-            for c in found
-            if c.extras.get("skewness", 0.0) == fields["skewness"]
-            and c.extras.get("kurtosis", 3.0) == fields["kurtosis"]
-        )
+        heights = fields.get("skewness", 0.0), fields.get("kurtosis", 3.0)
+        model = Model.from_dimensionless(4.0, 0.46, 8, skewness=heights[0], kurtosis=heights[1])
+        # each case by its full label; the Gaussian pair (0, 3), today's case, by its own
+        stored = store_case(root, (4.0, 0.46, 8.0, *zip(("skewness", "kurtosis"), heights)))
         runs = [
             simulate(model, draws=1, seed=task_seed(t))
             for t in campaign.tasks()
-            if (t["skewness"], t["kurtosis"]) == case[3:]
+            if (t.get("skewness", 0.0), t.get("kurtosis", 3.0)) == heights
         ]
         assert np.array_equal(stored.d0, np.concatenate([r.d0 for r in runs]))
+    # ALPHA,B,L alone is the case of no extra axes; skewness 0 alone, (0, 3) (kurtosis'
+    # default), not (0, 4); summary.csv tells the rows apart
+    assert store_case(root, (4.0, 0.46, 8.0)).extras == {}
+    assert store_case(root, (4.0, 0.46, 8.0, ("skewness", 0.0))).extras == {}
+    assert store_case(root, (4.0, 0.46, 8.0, ("kurtosis", 4.0))).extras["kurtosis"] == 4.0
+    rows = list(csv.DictReader(open(root / "summary.csv")))
+    assert sorted((r["skewness"], r["kurtosis"]) for r in rows) == [
+        ("", ""),
+        ("-2", "8"),
+        ("0", "4"),
+        ("0", "8"),
+    ]
 
 
 @pytest.mark.slow

@@ -327,7 +327,7 @@ def _expand(
             _axis(table, axis, where) if axis in table else [None] for axis in extra_axes
         ]
         kept = 0
-        for case in itertools.product(*axes):
+        for case in (_canonical(c, extra_axes) for c in itertools.product(*axes)):
             if case not in seen:  # duplicates run once
                 seen.add(case)
                 extras = {k: v for k, v in zip(extra_axes, case[3:]) if v is not None}
@@ -341,6 +341,25 @@ def _expand(
         if not kept:
             _refuse_grid(where, axes, skipped, max_Ls)
     return cases, skipped
+
+
+def _canonical(case: tuple, extra_axes: tuple[str, ...]) -> tuple:
+    """The case as it runs: -0.0 as 0.0, and a group of axes given at the values that make
+    them no option (Gaussian heights: skewness 0, kurtosis 3; a slider like its track: its
+    alpha and b the track's, rq 1; each given or left at that value) as not given, so the
+    case is the one without them: its seeds and store key those of a campaign without
+    these axes, its label the one ``summary.json`` gives it."""
+    alpha, b, _ = case[:3]
+    values = [v + 0.0 if isinstance(v, float) else v for v in case[3:]]
+    named = dict(zip(extra_axes, values))
+    for plain in (
+        {"skewness": 0.0, "kurtosis": 3.0},
+        {"slider_alpha": alpha, "slider_b": b, "slider_rq": 1.0},
+    ):
+        given = [n for n in plain if named.get(n) is not None]
+        if given and all(named[n] == plain[n] for n in given):
+            named.update(dict.fromkeys(given))
+    return (*case[:3], *(named[n] for n in extra_axes))
 
 
 def _refuse_grid(where: str, axes: list[list[float]], skipped: list[tuple], max_Ls: int) -> None:

@@ -28,6 +28,7 @@ class CaseAxis:
     check: Callable[[object, str], float]
     param: str
     target: str = "model"  # "model": Model.from_dimensionless(param=...); "form": R_tilde
+    default: float | None = None  # a case's value where it records none (None: no value)
 
 
 CASE_AXES: dict[str, CaseAxis] = {}
@@ -44,10 +45,10 @@ def register_axis(axis: CaseAxis) -> CaseAxis:
 register_axis(CaseAxis("R_tilde", check_R_tilde, "slider_radius", "form"))
 register_axis(CaseAxis("slider_alpha", check_alpha, "slider_alpha"))
 register_axis(CaseAxis("slider_b", check_b, "slider_b"))
-register_axis(CaseAxis("slider_rq", check_slider_rq, "slider_rq"))
+register_axis(CaseAxis("slider_rq", check_slider_rq, "slider_rq", default=1.0))
 # non-Gaussian heights (docs/nongaussian.md): a pair outside Johnson's family is skipped
-register_axis(CaseAxis("skewness", check_skewness, "skewness"))
-register_axis(CaseAxis("kurtosis", check_kurtosis, "kurtosis"))
+register_axis(CaseAxis("skewness", check_skewness, "skewness", default=0.0))
+register_axis(CaseAxis("kurtosis", check_kurtosis, "kurtosis", default=3.0))
 
 
 def model_options(values: dict) -> dict:

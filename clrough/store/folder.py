@@ -273,9 +273,16 @@ def _schema_text(path: Path, schema: int | None) -> str:
     return f"this one is of store schema {schema}, a newer clrough's"
 
 
+SUMMARY_HEADS = (
+    b"alpha,b,L_tilde,N,delta_z,draws,",  # before the extra axes' columns
+    ",".join(["alpha", "b", "L_tilde", "slider_form", *CASE_AXES, "N,delta_z,draws,"]).encode(),
+)
+"""The first columns of each summary.csv clrough has written."""
+
+
 def _is_summary(data: bytes) -> bool:
     """Whether ``data`` is a summary.csv as clrough writes it (its first columns)."""
-    return data.startswith(b"alpha,b,L_tilde,N,delta_z,draws,")
+    return data.startswith(SUMMARY_HEADS)
 
 
 def _is_failures_log(data: bytes) -> bool:
