@@ -529,9 +529,7 @@ def scan_measured(
 
         check_run_folder(out, params, overwrite)
     device = device if isinstance(device, Device) else Device(device)
-    scanner = make_scanner(
-        device, method, slider_dof, **({"load_point": load_point} if slider_dof == "tilt" else {})
-    )
+    scanner = make_scanner(device, method, slider_dof, load_point=load_point)
     start = time.perf_counter()
     t32, s32 = (
         np.ascontiguousarray(v.heights, np.float32) for v in (prepared.track, prepared.slider)

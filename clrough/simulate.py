@@ -166,8 +166,7 @@ class Simulation:
         self.model, self.draws, self.keep_surfaces = model, int(draws), keep_surfaces
         self.device = device if isinstance(device, Device) else Device(device)
         self.tilt = slider_dof == "tilt"
-        options = {"load_point": load_point} if self.tilt else {}
-        self.scanner = make_scanner(self.device, scan, slider_dof, **options)
+        self.scanner = make_scanner(self.device, scan, slider_dof, load_point=load_point)
         self.generator = make_source(self.device, model, fft)
         self.slab_buffers = SlabBuffers(self.device, self.generator.streamed)
         self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)

@@ -321,3 +321,15 @@ def test_tilt_skew_is_the_poisson_limits():
     rng = np.random.default_rng(0)
     boot = [stats.skew(rest[rng.integers(0, rest.size, rest.size)]) for _ in range(200)]
     assert abs(stats.skew(rest) - TILT_SKEW) < 4 * np.std(boot)
+
+
+def test_a_load_point_without_tilt_is_refused_in_python_too():
+    """``load_point`` means nothing to the fixed slider: ``simulate`` and ``Simulation``
+    refuse it (as the CLI's ``--load-point``), the centre (its default) passes."""
+    from clrough.simulate import Simulation, simulate
+
+    model = Model.from_dimensionless(4.0, 0.46, 5.0)
+    for make in (simulate, Simulation):
+        with pytest.raises(ParameterError, match="load_point"):
+            make(model, draws=1, load_point=(0.2, 0.2))
+    assert simulate(model, draws=1, load_point=(0.5, 0.5)).d0.shape[0] == 1

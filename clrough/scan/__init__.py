@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from ..device import Device
 from ..errors import ParameterError
-from ..scan_names import METHODS, SLIDER_DOFS
+from ..scan_names import CENTRE, METHODS, SLIDER_DOFS
 from .base import MAX_ABS_HEIGHT, Scan, ScanResult, Work, check_shapes
 from .brute import BruteScan
 from .pruned import PrunedScan, Tables, Tiling
@@ -71,12 +71,16 @@ def make_scanner(
     """The scan strategy on ``device``: ``method`` (one of :data:`METHODS`) for the fixed
     slider, :class:`TiltScan` for ``slider_dof = "tilt"`` (its fixed d0 by the pruned scan);
     ``options`` go to the class (``pruned``: a :class:`Tiling` or its fields; ``tilt``:
-    ``load_point``)."""
+    ``load_point``, which the fixed slider refuses)."""
     if method not in STRATEGIES:
         raise ParameterError("scan", f"one of {', '.join(METHODS)}", method)
     if slider_dof not in SLIDER_DOFS:
         raise ParameterError("slider_dof", f"one of {', '.join(SLIDER_DOFS)}", slider_dof)
+    load_point = options.pop("load_point", CENTRE)
+    if slider_dof != "tilt" and not np.array_equal(load_point, CENTRE):  # never ignored
+        raise ParameterError("load_point", "given only with slider_dof 'tilt'", load_point)
     if slider_dof == "tilt":
+        options["load_point"] = load_point
         if method != "pruned":
             raise ParameterError(
                 "scan", "pruned with {slider_dof} tilt (its tables bound the tilted search)", method
