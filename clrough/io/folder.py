@@ -14,7 +14,8 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
-import tempfile
+import secrets
+import stat
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -28,22 +29,83 @@ from .read import open_regular, read_json
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = "clrough run folder"
 MANIFEST_SCHEMA = 1
+STORE_MARKER = "campaign.json"  # a campaign store's marker (clrough.store.CAMPAIGN)
 
 
 def check_replaceable(path: str | Path, name: str = "out", needed_bytes: int = 0) -> Path:
     """``path`` as a Path if a folder written whole (:func:`write_folder`,
     :func:`new_folder`) may take its place, else a ParameterError naming ``name``: a path
-    :func:`check_output_path` accepts, not the current folder or one above it, and new,
+    :func:`check_output_path` accepts, not a symbolic link, not the current folder or one
+    above it, not inside a run folder or store (:func:`check_outside_outputs`), and new,
     empty, or a folder clrough wrote, unchanged (:func:`owned_files`)."""
     path = check_output_path(path, name, needed_bytes)
+    if path.is_symlink():
+        raise ParameterError(name, "a folder path that is not a symbolic link", str(path))
     here = Path.cwd()
     if path.resolve() in (here, *here.parents):
         raise ParameterError(
             name, "a folder path other than the current folder or one above it", str(path)
         )
+    check_outside_outputs(path, name)
     if path.exists() and any(path.iterdir()):
         owned_files(path, name)
     return path
+
+
+def check_apart(out: str | Path, inputs: Mapping[str, str | Path], name: str = "out") -> Path:
+    """``out`` as a Path unless it is one of ``inputs`` ({what: path}, the paths a command
+    reads), a folder holding one, or a path inside one: a ParameterError naming ``name``,
+    since writing it would replace or change what is read."""
+    out = Path(out)
+    mine = [out.resolve(), *out.resolve().parents]
+    for what, given in inputs.items():
+        source = Path(given).resolve()
+        theirs = [source, *source.parents]
+        if any(_same(p, source) for p in mine) or any(_same(p, mine[0]) for p in theirs):
+            raise ParameterError(
+                name,
+                f"a path apart from the input {what} ({given}): not it, "
+                "a folder holding it, nor a path inside it",
+                str(out),
+            )
+    return out
+
+
+def _same(a: Path, b: Path) -> bool:
+    """Whether resolved paths ``a`` and ``b`` name one file (also through a bind mount)."""
+    if a == b:
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist: then the resolved names decide
+        return False
+
+
+def check_outside_outputs(path: str | Path, name: str = "out") -> Path:
+    """``path`` as a Path unless a folder above it is a run folder clrough wrote (a
+    ``manifest.json`` of clrough's) or a campaign store: a ParameterError naming ``name``,
+    since a file of someone else's inside one makes it a folder clrough may no longer
+    replace."""
+    path = Path(path)
+    for folder in path.resolve().parents:
+        if (folder / "draws").is_dir() or (folder / STORE_MARKER).is_file():
+            what = "a campaign store"
+        elif (folder / MANIFEST).is_file() and _is_manifest_of(folder):
+            what = "a folder clrough wrote"
+        else:
+            continue
+        raise ParameterError(
+            name, f"a path outside clrough's run folders and stores ({folder} is {what})", str(path)
+        )
+    return path
+
+
+def _is_manifest_of(folder: Path) -> bool:
+    try:
+        manifest_files(folder)
+    except ParameterError:
+        return False
+    return True
 
 
 def write_folder(path: str | Path, files: Mapping[str, Any]) -> None:
@@ -72,7 +134,11 @@ def _write_folder(path: Path, files: Mapping[str, Any]) -> None:
 def new_folder(path: str | Path) -> Iterator[Path]:
     """A temporary folder beside ``path`` to fill with regular files; when the block ends
     without error, their manifest is written and the folder replaces ``path`` whole (as
-    :func:`write_folder`, whose caller's duties are the same); on error it is removed."""
+    :func:`write_folder`, whose caller's duties are the same); on error it is removed.
+
+    The new folder has the mode of the one it replaces, else that of a plain ``mkdir``
+    (``0o777`` less the umask). The replaced folder is removed once the new one is in
+    place; if the swap fails, it is put back."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     for leftover in [
@@ -80,28 +146,42 @@ def new_folder(path: str | Path) -> Iterator[Path]:
         *path.parent.glob(f".{path.name}.old-*"),
     ]:
         _remove_owned(leftover)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    tmp = _sibling_folder(path)
     old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.tmp-', 1)[1]}")
     try:
         yield tmp
         names = sorted(entry.name for entry in os.scandir(tmp))
         write_bytes(tmp / MANIFEST, json_bytes(_manifest(tmp, names)))
-        if path.exists():
+        replacing = path.exists()
+        if replacing:
+            os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode))
             os.rename(path, old)
         try:
             os.rename(tmp, path)
         except OSError:
-            if old.exists():  # put the old folder back
+            if replacing:  # put the old folder back
                 os.rename(old, path)
             raise
         fsync_folder(path.parent)
-        if old.exists():
+        if replacing:
             _remove_owned(old)
     finally:
         if tmp.exists():  # ours, made above: only the regular files in it
             _remove_files(
                 tmp, [e.name for e in os.scandir(tmp) if e.is_file(follow_symlinks=False)]
             )
+
+
+def _sibling_folder(path: Path) -> Path:
+    """A new empty folder ``.NAME.tmp-XXXXXXXX`` beside ``path``, of a plain ``mkdir``'s
+    mode (the umask applies, unlike :func:`tempfile.mkdtemp`'s 0o700)."""
+    while True:
+        tmp = path.with_name(f".{path.name}.tmp-{secrets.token_hex(4)}")
+        try:
+            os.mkdir(tmp, 0o777)
+        except FileExistsError:
+            continue
+        return tmp
 
 
 def add_to_folder(path: str | Path, name: str, content: Any) -> None:
@@ -221,8 +301,14 @@ def owned_files(path: str | Path, name: str = "out") -> dict[str, str]:
 
 
 def _remove_owned(path: Path) -> None:
-    """Remove folder ``path`` if clrough wrote it (:func:`owned_files`): its listed files and
-    manifest, then the folder if nothing else is in it. Anything else is left alone."""
+    """Remove folder ``path`` if it is empty, or if clrough wrote it (:func:`owned_files`):
+    its listed files and manifest, then the folder if nothing else is in it. Anything else
+    (a symbolic link included: never followed) is left alone."""
+    if path.is_symlink() or not path.is_dir():
+        return
+    with contextlib.suppress(OSError):  # not empty: then only if it is clrough's
+        os.rmdir(path)
+        return
     try:
         listed = owned_files(path)
     except ParameterError:

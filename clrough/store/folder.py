@@ -17,13 +17,13 @@ from numpy.typing import ArrayLike
 
 from .. import store as _package  # its settings, read when used
 from ..errors import ParameterError
-from ..io import read_json, read_regular, write_bytes
+from ..io import STORE_MARKER, read_json, read_regular, write_bytes
 from ..model import CASE_AXES
 from ..target import Target
 from .claims import claim, held, release
 from .draws import STORE_SCHEMA, CorruptResult, StoredDraw, read_draw, task_key, write_draw
 
-CAMPAIGN = "campaign.json"  # the store's marker, and the tasks whose draws it holds
+CAMPAIGN = STORE_MARKER  # the store's marker, and the tasks whose draws it holds
 FAILURES = "failures.log"  # the failures of the last sweep
 SUMMARY = "summary.csv"  # one row per case, rebuilt from the draws
 STORE_FORMAT = "clrough store"  # campaign.json's "format"
