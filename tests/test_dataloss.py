@@ -433,3 +433,99 @@ def test_a_corrupted_run_folder_is_read_right_or_refused_in_one_line(
         elif argv[0] == "analyze" and changed and not rehash:
             pytest.fail(f"a damaged {name} ({kind}) was analysed")
     assert (root / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("out", ["run", "", "run/figures"])
+def test_figures_are_never_written_over_or_into_their_input(tmp_path, capsys, out):
+    """The run folder itself, a folder holding it, or a folder inside it: all refused."""
+    run = tmp_path / "w" / "run"
+    assert simulate(run) == 0
+    before = snapshot(tmp_path)
+    capsys.readouterr()
+    assert main(["figures", str(run), "--out", str(tmp_path / "w" / out), "--quiet"]) == 2
+    one_error_line(capsys, "--out", "apart from the input DIR")
+    assert snapshot(tmp_path) == before
+
+
+def test_a_scan_is_never_written_over_its_own_surfaces(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert simulate(run, "--save-surfaces") == 0
+    before = snapshot(tmp_path)
+    capsys.readouterr()
+    surfaces = ["--track", str(run / "track_0000.npy"), "--slider", str(run / "slider_0000.npy")]
+    args = ["scan", *surfaces, "--dx", "1", "--quiet", "--overwrite", "--out"]
+    assert main([*args, str(run)]) == 2
+    one_error_line(capsys, "--out", "apart from the input --track")
+    assert snapshot(tmp_path) == before
+    assert main([*args, str(tmp_path / "scan")]) == 0  # elsewhere: scanned
+
+
+@pytest.mark.parametrize("command", ["simulate", "figures"])
+def test_an_empty_folder_is_replaced_without_leftovers(tmp_path, command):
+    out = tmp_path / "empty"
+    if command == "figures":
+        assert simulate(tmp_path / "run") == 0
+    out.mkdir()
+    if command == "simulate":
+        assert simulate(out) == 0
+        assert Case.read(out).draws == 2
+    else:
+        assert main(["figures", str(tmp_path / "run"), "--out", str(out), "--quiet"]) == 0
+        assert (out / "report.html").is_file()
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_a_folder_gets_the_mode_of_a_mkdir_and_a_replaced_one_keeps_its_own(tmp_path):
+    old = os.umask(0o027)
+    try:
+        assert simulate(tmp_path / "run", "--seed", "1") == 0
+        assert (tmp_path / "run").stat().st_mode & 0o7777 == 0o750
+        (tmp_path / "run").chmod(0o705)
+        assert simulate(tmp_path / "run", "--seed", "2", "--overwrite") == 0
+        assert (tmp_path / "run").stat().st_mode & 0o7777 == 0o705
+        (tmp_path / "empty").mkdir()
+        (tmp_path / "empty").chmod(0o711)
+        assert simulate(tmp_path / "empty") == 0
+        assert (tmp_path / "empty").stat().st_mode & 0o7777 == 0o711
+    finally:
+        os.umask(old)
+
+
+def test_a_failed_swap_puts_the_old_folder_back(tmp_path, monkeypatch):
+    from clrough.io import WriteError, write_folder
+
+    out = tmp_path / "run"
+    assert simulate(out, "--seed", "1") == 0
+    before = snapshot(out)
+    rename = os.rename
+
+    def failing(src, dst):
+        if ".tmp-" in os.fspath(src):
+            raise OSError(28, "No space left on device")
+        return rename(src, dst)
+
+    monkeypatch.setattr(os, "rename", failing)
+    with pytest.raises(WriteError, match="No space left"):
+        write_folder(out, {"summary.json": {"params": {}}})
+    assert snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+@pytest.mark.parametrize("overwrite", [[], ["--overwrite"]])
+def test_a_symlink_as_out_is_refused(tmp_path, capsys, overwrite):
+    (tmp_path / "f2").mkdir()
+    (tmp_path / "lnk").symlink_to("f2")
+    assert simulate(tmp_path / "lnk", *overwrite) == 2
+    one_error_line(capsys, "--out", "symbolic link")
+    assert os.readlink(tmp_path / "lnk") == "f2" and list((tmp_path / "f2").iterdir()) == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f2", "lnk"]
+
+
+def test_a_leftover_link_beside_out_is_not_followed(tmp_path):
+    """A link named as an interrupted write's old folder may point at a run: never emptied."""
+    target = tmp_path / "target"
+    assert simulate(target, "--seed", "1") == 0
+    before = snapshot(target)
+    (tmp_path / ".run.old-abcd1234").symlink_to("target")
+    assert simulate(tmp_path / "run", "--seed", "2") == 0
+    assert snapshot(target) == before

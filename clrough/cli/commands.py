@@ -110,8 +110,18 @@ def _slider_form(args):
     return SliderForm(args.slider_form, args.slider_radius)
 
 
+def _inputs(args) -> dict:
+    """{flag: path} of the files a run reads (``--track``, ``--slider``, ``--slider-form-file``)."""
+    names = {"track": "--track", "slider": "--slider", "slider_form_file": "--slider-form-file"}
+    return {
+        flag: getattr(args, dest)
+        for dest, flag in names.items()
+        if getattr(args, dest, None) is not None
+    }
+
+
 def _simulate(args):
-    from ..io import output_lock
+    from ..io import check_apart, output_lock
     from ..scan_names import CENTRE
     from ..simulate import Simulation, check_run_folder
 
@@ -124,6 +134,7 @@ def _simulate(args):
             ",".join(f"{v:g}" for v in args.load_point),
         )
     if args.out is not None:  # a path that cannot take the run: refused before any work
+        check_apart(args.out, _inputs(args))
         check_run_folder(args.out, None)
     target = _target(args)
     form = _slider_form(args)
@@ -205,7 +216,7 @@ def _moments(value) -> str:
 
 
 def _scan_measured(args):
-    from ..io import output_lock
+    from ..io import check_apart, output_lock
     from ..measured import scan_measured
     from ..scan_names import CENTRE
     from ..simulate import check_run_folder
@@ -218,6 +229,7 @@ def _scan_measured(args):
             ",".join(f"{v:g}" for v in args.load_point),
         )
     form = _slider_form(args)
+    check_apart(args.out, _inputs(args))  # a run over its own track or slider: refused
     check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
     with output_lock(args.out):
         run = scan_measured(
@@ -368,7 +380,7 @@ def _sweep(args):
 def _export(args):
     from ..export import export
 
-    print(f"wrote {export(args.dir, args.out, args.case)}")
+    print(f"wrote {export(args.dir, args.out, args.case, overwrite=args.overwrite)}")
 
 
 def _collect(args):
@@ -381,11 +393,12 @@ def _figures(args):
     from ..device import Device
     from ..figures import make_figures
     from ..figures.save import check_formats
-    from ..io import WriteError, check_replaceable, new_folder, output_lock
+    from ..io import WriteError, check_apart, check_replaceable, new_folder, output_lock
     from ..report import write_report
     from ..results import load_cases, store_case
 
     formats = check_formats([f.strip() for f in args.format.split(",") if f.strip()])
+    check_apart(args.out, {"DIR": args.dir})  # figures over their own input: refused
     out = check_replaceable(args.out)  # all refusals before the first figure is drawn
     # Fig. 3's topographies: a device asked for is probed now; none asked, none is needed
     device = None if args.device is None else Device(args.device)
