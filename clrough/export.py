@@ -70,19 +70,26 @@ def _attributes(summary: dict) -> dict[str, str | int | float]:
 
 
 def export(
-    path: str | Path, out: str | Path, case: tuple[float, float, float] | None = None
+    path: str | Path,
+    out: str | Path,
+    case: tuple[float, float, float] | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """Write the run folder (or one case of the store) at ``path`` to the netCDF file ``out``.
 
     ``case``: ``(alpha, b, L_tilde)`` of a store's case (needless if it holds only one).
-    Written under a temporary name and renamed when complete.
+    ``out`` must be new (an existing file is replaced only with ``overwrite``), not a
+    symbolic link, and outside every run folder and store. Written under a temporary name
+    and renamed when complete, holding the file's lock (``clrough.io.output_lock``).
     """
     from .case import Case
-    from .io import WriteError, check_output_file
+    from .io import WriteError, check_apart, check_outside_outputs, check_output_file, output_lock
     from .results import store_case
 
     path = Path(path)
-    out = check_output_file(out, "out", ".nc")
+    out = _check_export_path(out, overwrite)
+    check_apart(out, {"DIR": path})
+    check_outside_outputs(out, "out")
     if (path / "draws").is_dir():
         found = store_case(path, case)
     else:
@@ -91,13 +98,30 @@ def export(
         found = Case.read(path)
     dataset = to_dataset(found)
     check_output_file(out, "out", ".nc", needed_bytes=2 * dataset.nbytes)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    try:
-        dataset.to_netcdf(tmp)
-        os.replace(tmp, out)
-    except OSError as exc:
-        raise WriteError(out, exc) from exc
-    finally:
-        tmp.unlink(missing_ok=True)
+    with output_lock(out):
+        _check_export_path(out, overwrite)  # again, as the lock's holder
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+        try:
+            dataset.to_netcdf(tmp)
+            os.replace(tmp, out)
+        except OSError as exc:
+            raise WriteError(out, exc) from exc
+        finally:
+            tmp.unlink(missing_ok=True)
+    return out
+
+
+def _check_export_path(out: str | Path, overwrite: bool) -> Path:
+    """``out`` as a Path if a netCDF file may be written there: :func:`clrough.io.
+    check_output_file`'s path, not a symbolic link, new unless ``overwrite``."""
+    from .io import check_output_file
+
+    out = check_output_file(out, "out", ".nc")
+    if out.is_symlink():
+        raise ParameterError("out", "a file path that is not a symbolic link", str(out))
+    if out.exists() and not overwrite:
+        raise ParameterError(
+            "out", "a new file (this one exists: {overwrite} replaces it)", str(out)
+        )
     return out

@@ -546,6 +546,7 @@ def _add_readers(command: Command) -> None:
     x.add_argument("dir", help="a folder written by `clrough simulate`, or a store")
     x.add_argument("--out", required=True, help="the netCDF file to write, .nc (required)")
     x.add_argument("--case", type=_case, help=case)
+    x.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     x.set_defaults(run=_export, python_names={"key": "case"})
 
     c = command("collect", "rebuild DIR/summary.csv from a campaign store")
