@@ -113,7 +113,7 @@ def test_a_file_inside_a_run_folder_or_store_is_refused(run, tmp_path, capsys, w
         case = ["simulate", "--alpha", "4", "--b", "0.46", "--L", "6", "--draws", "2"]
         assert main([*case, "--quiet", "--out", str(tmp_path / "other")]) == 0
     if where == "store":
-        (tmp_path / "store").mkdir()
+        (tmp_path / "store" / "draws").mkdir(parents=True)  # a store's two marks
         (tmp_path / "store" / "campaign.json").write_text("{}")
     folder = tmp_path / where
     before = sorted(p.name for p in folder.iterdir())

@@ -83,12 +83,13 @@ def _same(a: Path, b: Path) -> bool:
 
 def check_outside_outputs(path: str | Path, name: str = "out") -> Path:
     """``path`` as a Path unless a folder above it is a run folder clrough wrote (a
-    ``manifest.json`` of clrough's) or a campaign store: a ParameterError naming ``name``,
+    ``manifest.json`` of clrough's) or a campaign store (``draws/`` and ``campaign.json``:
+    either alone may be a user's): a ParameterError naming ``name``,
     since a file of someone else's inside one makes it a folder clrough may no longer
     replace."""
     path = Path(path)
     for folder in path.resolve().parents:
-        if (folder / "draws").is_dir() or (folder / STORE_MARKER).is_file():
+        if (folder / "draws").is_dir() and (folder / STORE_MARKER).is_file():
             what = "a campaign store"
         elif (folder / MANIFEST).is_file() and _is_manifest_of(folder):
             what = "a folder clrough wrote"
