@@ -193,3 +193,16 @@ def test_help_gives_defaults_and_choices(capsys):
     assert "{" + ",".join(METHODS) + "}" in simulate["--scan"]
     assert "(default: pruned)" in simulate["--scan"] and "(default: 15)" in simulate["--draws"]
     assert "(default: 0)" in simulate["--seed"]
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly():
+    """stdout a pipe whose reader has gone (``clrough ... | head``): exit 141, no traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "clrough.cli", "simulate", "--alpha", "3.2", "--b", "0.46"]
+        + ["--L", "8", "--dry-run"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()  # before the interpreter has even imported clrough
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141 and "Traceback" not in err

@@ -8,6 +8,7 @@ default, ``-v`` adds info, ``-vv`` debug, ``-q`` leaves errors only (and no prog
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 import threading
@@ -69,12 +70,13 @@ def _terminate_on_sigterm() -> Iterator[None]:
         signal.signal(signal.SIGTERM, saved)
 
 
-STOPPED = "nothing half-written was left; `clrough sweep` resumes a store where it stopped"
+STOPPED = "nothing half-written was left (`clrough sweep` resumes a store where it stopped)"
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``clrough`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code:
-    0, 2 for bad input (one line on stderr), 130 after Ctrl-C, 143 after SIGTERM."""
+    0, 2 for bad input (one line on stderr), 130 after Ctrl-C, 143 after SIGTERM, 141 when
+    the reader of stdout has gone (a pipe into ``head``)."""
     from ..device import NoPlatformError
 
     args = parser().parse_args(argv)
@@ -95,3 +97,6 @@ def main(argv: list[str] | None = None) -> int:
         except _Terminated:
             print(f"clrough: terminated; {STOPPED}", file=sys.stderr)
             return 143
+        except BrokenPipeError:  # the reader of stdout left (`| head`): no traceback
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 141
