@@ -64,7 +64,7 @@ from .scan_names import CENTRE
 from .simulate import Run
 from .spectral import bandwidth
 from .summary import Summary, footprint_record
-from .surface.form import FormApplier, SliderForm, check_footprint, check_form
+from .surface.form import FormApplier, SliderForm, check_apex, check_footprint, check_form
 from .topography import (
     STEP_RTOL,
     WINDOWS,
@@ -537,6 +537,7 @@ def scan_measured(
     track_dev, slider_dev = (cl_array.to_device(device.queue, a) for a in (t32, s32))
     dx = prepared.track.dx
     if not form.flat:  # in the surfaces' units: R (length), heights as they are
+        check_apex(form, s32.shape, dx, measured["Rq_star"])
         FormApplier(device, form, s32.shape, 1.0, dx)(slider_dev, 0)
     result = scanner(track_dev, slider_dev)
     seconds = time.perf_counter() - start

@@ -37,7 +37,7 @@ from .scan import ScanResult, Work, make_scanner
 from .scan_names import CENTRE
 from .summary import Summary, footprint_record
 from .surface import SLIDER, TRACK, SlabBuffers, make_source, split_seed
-from .surface.form import FormApplier, SliderForm, check_footprint, check_form
+from .surface.form import FormApplier, SliderForm, check_apex, check_footprint, check_form
 from .target import MIN_DRAWS, Decision, Target, draw_means, standard_error
 
 
@@ -172,6 +172,7 @@ class Simulation:
         self.outputs = Outputs(self.draws, keep_surfaces, self.tilt)
         self.smooth = bool(getattr(model, "smooth_slider", False))
         grid = model.grid
+        check_apex(self.form, grid.slider_shape, grid.dx / model.lambda0, 1.0)  # sag in Rq*
         self.applier = (
             None
             if self.form.flat

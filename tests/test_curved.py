@@ -343,3 +343,19 @@ def test_an_unlike_slider_is_drawn_from_its_own_psd(device, stats):
     assert np.abs(track - heights_reference(model, grid.track_shape, 4, 1, TRACK)).max() < 1e-5
     like = make_source(device, Model.from_dimensionless(*CASE), "scipy")
     assert np.array_equal(track, like.track(4, 1).get())  # the track is today's
+
+
+def test_a_tip_the_grid_does_not_resolve_is_warned_of(caplog):
+    """A sphere far smaller than the grid step (R_tilde 1e-3 at 12 points per wavelength):
+    the apex lies between grid points, whose sag (dx_tilde**2 / (4 R_tilde) ~ 1.7 Rq*)
+    lowers d0 below zero; the run says so. R_tilde 10 (a sag of 2e-4 Rq*) does not."""
+    model = Model.from_dimensionless(4.0, 0.46, 8)
+    dx = model.grid.dx / model.lambda0
+    with caplog.at_level("WARNING"):
+        run = simulate(model, draws=1, slider_form=SliderForm("sphere", 1e-3))
+    assert "does not resolve the slider's apex" in caplog.text
+    assert run.d0.mean() < -(dx**2) / (4e-3) / 2  # lowered by about that sag
+    caplog.clear()
+    with caplog.at_level("WARNING"):
+        simulate(model, draws=1, slider_form=SliderForm("sphere", 10.0))
+    assert "apex" not in caplog.text

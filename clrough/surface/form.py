@@ -297,6 +297,30 @@ def check_footprint(record: dict, policy: str, name: str, value: object) -> dict
     return record
 
 
+APEX_SAG = 0.02
+"""A parabola's sag at its lowest grid points (the apex lies between them on a slider of an
+even side) above which the grid does not resolve the form (Rq*)."""
+
+
+def check_apex(form: SliderForm, shape: tuple[int, int], dx: float, unit: float) -> None:
+    """Warn where the grid does not resolve a parabola's apex: its lowest grid points sag
+    more than :data:`APEX_SAG` of ``unit`` (Rq*, in the form's height units; ``dx`` the grid
+    step in the radius' units): ``R`` is then below ~``dx**2 / (4 APEX_SAG)``, and d0 is
+    lowered by that sag, not set by the tip."""
+    if form.flat or form.kind == TABLE:
+        return
+    sag = float(form.sag(shape, dx).min()) / unit
+    if sag > APEX_SAG:
+        log.warning(
+            "the grid does not resolve the slider's apex: its lowest points sag %.3g Rq* "
+            "(over %g), so d0 is lowered by that much; a finer grid or a larger radius than "
+            "%.3g resolves it",
+            sag,
+            APEX_SAG,
+            form.R_tilde,
+        )
+
+
 def check_form(form: SliderForm | None, slider_dof: str, footprint: str) -> SliderForm:
     """The slider's form (None: flat), refused with a slider free to tilt; ``footprint``
     one of :data:`clrough.scan_names.FOOTPRINT_POLICIES` (ParameterError otherwise)."""
