@@ -180,8 +180,10 @@ BASE = ["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "1", "
             ["--slider-form", "sphere", "--slider-radius", "3", "--slider-dof", "tilt"],
             "--slider-dof",
         ),
-        (["--slider-form-file", "FORM"], "--slider-form"),
-        (["--slider-form-file", "MISSING"], "--slider-form"),
+        (["--slider-form-file", "FORM"], "--slider-form-file"),
+        (["--slider-form-file", "MISSING"], "--slider-form-file"),
+        (["--slider-form-file", "NEGATIVE"], "--slider-form-file"),
+        (["--slider-form-file", "COMPLEX"], "--slider-form-file"),
         (["--slider-alpha", "2"], "--slider-alpha"),
         (["--slider-b", "0"], "--slider-b"),
         (["--slider-b", "1e-9"], "--slider-b"),
@@ -192,14 +194,10 @@ BASE = ["simulate", "--alpha", "4", "--b", "0.46", "--L", "8", "--draws", "1", "
 )
 def test_bad_input_exits_2_with_one_line_and_nothing_written(tmp_path, capsys, extra, name):
     np.save(tmp_path / "form.npy", np.zeros((10, 10)))  # not the slider's (96, 96)
-    extra = [
-        str(tmp_path / "form.npy")
-        if a == "FORM"
-        else str(tmp_path / "missing.npy")
-        if a == "MISSING"
-        else a
-        for a in extra
-    ]
+    np.save(tmp_path / "negative.npy", np.full((96, 96), -5.0))  # a sag below the apex
+    np.save(tmp_path / "complex.npy", np.full((96, 96), 5j))
+    files = {"FORM": "form", "MISSING": "missing", "NEGATIVE": "negative", "COMPLEX": "complex"}
+    extra = [str(tmp_path / f"{files[a]}.npy") if a in files else a for a in extra]
     args = BASE if "white" not in extra else ["simulate", "--draws", "1", "--quiet"]
     out = tmp_path / "run"
     assert main([*args, *extra, "--out", str(out)]) == 2

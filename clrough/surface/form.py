@@ -66,6 +66,7 @@ class SliderForm:
     table: np.ndarray | None = field(default=None, compare=False, repr=False)
     function: Callable | None = field(default=None, compare=False, repr=False)
     name: str | None = None  # a table's record: the callable's name or the file's
+    source: str = field(default="slider_form", compare=False, repr=False)  # what errors name
 
     def __post_init__(self) -> None:
         if self.kind == TABLE:
@@ -90,20 +91,27 @@ class SliderForm:
         object.__setattr__(self, "R_tilde", check_R_tilde(self.R_tilde, "slider_radius"))
 
     @classmethod
-    def from_array(cls, heights: np.ndarray, name: str = "array") -> SliderForm:
-        """A tabulated form: ``heights`` (Ls, Ls) [y, x] in units of Rq*, finite."""
+    def from_array(
+        cls, heights: np.ndarray, name: str = "array", parameter: str = "slider_form"
+    ) -> SliderForm:
+        """A tabulated form: ``heights`` (Ls, Ls) [y, x], its sag in units of Rq*: real,
+        finite and >= 0 (the sag, as the parabolas', lies above the form's lowest point).
+        ``parameter``: what a refusal names."""
         heights = np.asarray(heights)
-        if (
-            heights.ndim != 2
-            or not np.issubdtype(heights.dtype, np.number)
-            or not np.all(np.isfinite(heights))
-        ):
+        real = np.issubdtype(heights.dtype, np.integer) or np.issubdtype(heights.dtype, np.floating)
+        if not (heights.ndim == 2 and real and np.all(np.isfinite(heights))):
             raise ParameterError(
-                "slider_form",
-                "a 2-D array of finite heights (Rq*) of the slider's shape",
+                parameter,
+                "a 2-D array of finite real heights (Rq*) of the slider's shape",
                 f"{name} {heights.dtype} {heights.shape}",
             )
-        return cls(kind=TABLE, table=np.array(heights, np.float64), name=name)
+        if heights.min() < 0:
+            raise ParameterError(
+                parameter,
+                "a sag >= 0 everywhere (heights above the form's lowest point)",
+                f"{name}: its lowest {heights.min():.4g}",
+            )
+        return cls(kind=TABLE, table=np.array(heights, np.float64), name=name, source=parameter)
 
     @classmethod
     def from_file(cls, path: str) -> SliderForm:
@@ -113,9 +121,9 @@ class SliderForm:
             heights = np.load(path, allow_pickle=False)
         except (OSError, ValueError) as exc:
             raise ParameterError(
-                "slider_form", "a .npy file of the slider's form (Rq*)", f"{path} ({exc})"
+                "slider_form_file", "a .npy file of the slider's form (Rq*)", f"{path} ({exc})"
             ) from None
-        return cls.from_array(heights, name=str(path))
+        return cls.from_array(heights, name=str(path), parameter="slider_form_file")
 
     @classmethod
     def from_callable(cls, function: Callable) -> SliderForm:
@@ -145,9 +153,15 @@ class SliderForm:
             table = self.table
         if table.shape != tuple(shape) or not np.all(np.isfinite(table)):
             raise ParameterError(
-                "slider_form",
+                self.source,
                 f"finite heights of the slider's shape {tuple(shape)}",
                 f"{self.name} of shape {table.shape}",
+            )
+        if table.min() < 0:
+            raise ParameterError(
+                self.source,
+                "a sag >= 0 everywhere (heights above the form's lowest point)",
+                f"{self.name}: its lowest {table.min():.4g}",
             )
         return table
 
