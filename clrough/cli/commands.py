@@ -110,6 +110,17 @@ def _slider_form(args):
     return SliderForm(args.slider_form, args.slider_radius)
 
 
+def _check_load_point(args) -> None:
+    """``--load-point`` only with ``--slider-dof tilt``, refused before any work (given at
+    the centre too: the fixed slider has no load point)."""
+    if args.load_point is not None and args.slider_dof != "tilt":
+        raise ParameterError(
+            "--load-point",
+            "given only with --slider-dof tilt",
+            ",".join(f"{v:g}" for v in args.load_point),
+        )
+
+
 def _inputs(args) -> dict:
     """{flag: path} of the files a run reads (``--track``, ``--slider``, ``--slider-form-file``)."""
     names = {"track": "--track", "slider": "--slider", "slider_form_file": "--slider-form-file"}
@@ -127,12 +138,7 @@ def _simulate(args):
 
     if args.out is None and not args.dry_run:
         raise ParameterError("--out", "given (the output folder), unless --dry-run")
-    if args.load_point is not None and args.slider_dof != "tilt":
-        raise ParameterError(
-            "--load-point",
-            "given only with --slider-dof tilt",
-            ",".join(f"{v:g}" for v in args.load_point),
-        )
+    _check_load_point(args)
     if args.out is not None:  # a path that cannot take the run: refused before any work
         check_apart(args.out, _inputs(args))
         check_run_folder(args.out, None)
@@ -222,12 +228,7 @@ def _scan_measured(args):
     from ..simulate import check_run_folder
     from ..topography import parse_region
 
-    if args.load_point is not None and args.slider_dof != "tilt":
-        raise ParameterError(
-            "--load-point",
-            "given only with --slider-dof tilt",
-            ",".join(f"{v:g}" for v in args.load_point),
-        )
+    _check_load_point(args)
     form = _slider_form(args)
     check_apart(args.out, _inputs(args))  # a run over its own track or slider: refused
     check_run_folder(args.out, None)  # a path that cannot take the run: before the lock
